@@ -88,7 +88,7 @@ static const char* HELP_BENCH =
     "magsep bench NAME [options]\n"
     "  dem-settle [--n N] [--steps S] [--settle S0] [--threads T]\n"
     "      N spheres (default 20000) settled in a 44 mm x 44 mm box, then S (default 2000) timed steps.\n"
-    "      Prints: dem-settle n=N steps=S threads=T neighbours_per_particle=X particle_steps_per_s=Y\n";
+    "      Prints: dem-settle n=N steps=S threads=T neighbours_per_particle=X particle_steps_per_s=Y digest=H\n";
 
 int cmd_help(int argc, char** argv)
 {
@@ -300,6 +300,7 @@ int cmd_bench(int argc, char** argv)
         printf("dem-settle n=%lld steps=%lld threads=%d neighbours_per_particle=%.2f particle_steps_per_s=%.4g",
                (long long)r.n, (long long)r.steps, r.threads, r.neighbours_per_particle, r.particle_steps_per_s);
         if (r.ranks > 1) printf(" ranks=%d bytes_per_step=%.4g bytes_per_particle_step=%.4g", r.ranks, r.bytes_per_step, r.bytes_per_step / (double)r.n);
+        else printf(" digest=%016llx", (unsigned long long)r.digest);
         printf("\n");
         fprintf(stderr, "  (settling: %lld steps in %.1f s, kinetic energy after %.3g J; contacts per particle %.2f; "
                         "%lld list builds in the timed steps)\n", (long long)r.settle_steps, r.settle_seconds, r.kinetic_energy,

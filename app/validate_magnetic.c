@@ -34,7 +34,8 @@ const char* const BENCH_DIPOLE_HELP =
     "      chi X (1), cut-off C diameters (4), model M (cyclic; or selfconsistent), tol 1e-6, warm start;\n"
     "      every step moves the particles by 2e-4 d through the DEM integrator. Minimum of R (3) runs of\n"
     "      S (20) steps. Prints: dipole n=N pairs_per_particle=X cycles_per_step=C ns_per_pair=Y\n"
-    "      particle_steps_per_s=Z (ns_per_pair: the whole magnetic step per interacting pair).\n";
+    "      particle_steps_per_s=Z digest=H (ns_per_pair: the whole magnetic step per interacting pair;\n"
+    "      digest: a hash of the final particle state, equal when the trajectories are bitwise equal).\n";
 
 static const double LD[] = {1.0, 1.05, 1.1, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0};
 #define NLD ((int)(sizeof LD / sizeof LD[0]))
@@ -299,6 +300,7 @@ int bench_dipole(int argc, char** argv)
     printf("dipole n=%lld pairs_per_particle=%.2f cycles_per_step=%.2f ns_per_pair=%.2f particle_steps_per_s=%.4g",
            (long long)r.n, r.pairs_per_particle, r.cycles_per_step, r.ns_per_pair, r.particle_steps_per_s);
     if (r.ranks > 1) printf(" ranks=%d bytes_per_step=%.4g bytes_per_particle_step=%.4g", r.ranks, r.bytes_per_step, r.bytes_per_step / (double)r.n);
+    else printf(" digest=%016llx", (unsigned long long)r.digest);
     printf("\n");
     if (verbose)
         fprintf(stderr, "  threads=%d box=%.4g m  per pair: tensor+first cycle %.2f ns, further cycle %.2f ns, force %.2f ns; "

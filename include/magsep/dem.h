@@ -185,6 +185,8 @@ MS_API double ms_world_max_radius(const ms_world* w);
 MS_API ms_status ms_world_add_force_term(ms_world* w, const ms_force_term* term);
 MS_API ms_particle_view ms_world_particles(const ms_world* w);
 MS_API void ms_world_stats_get(ms_world* w, ms_world_stats* s);
+/// FNV-1a hash of this rank's owned particle state (x, v, omega, f, torque, moment) in storage order.
+MS_API uint64_t ms_world_digest(const ms_world* w);
 MS_API double ms_world_time(const ms_world* w);
 MS_API int64_t ms_world_step_count(const ms_world* w);
 MS_API double ms_world_dt(const ms_world* w);

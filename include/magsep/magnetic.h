@@ -191,6 +191,7 @@ typedef struct ms_dipole_bench_result {
     int64_t list_builds;            ///< neighbour-list rebuilds during the timed steps (all repeats)
     int ranks;                      ///< MPI ranks (1 when serial)
     double bytes_per_step;          ///< bytes sent per timed step, all ranks (ghosts, moments, rebuilds)
+    uint64_t digest;                ///< ms_world_digest of the final state (serial runs)
 } ms_dipole_bench_result;
 
 /// Run the benchmark: n random non-overlapping spheres (d = 1 mm) in a periodic cube, a uniform

@@ -162,6 +162,7 @@ typedef struct ms_bench_settle {
     int ranks;                      ///< MPI ranks (1 when serial)
     double bytes_per_step;          ///< bytes sent per timed step, all ranks (ghost updates, migrations, ghost builds)
     double imbalance;               ///< max owned / mean owned particles at the end
+    uint64_t digest;                ///< ms_world_digest of the final state (serial runs)
 } ms_bench_settle;
 MS_API ms_status ms_bench_dem_settle(int64_t n, int64_t steps, int64_t settle_steps, int threads, ms_bench_settle* out);
 #ifdef __cplusplus

@@ -394,6 +394,24 @@ ms_particle_view ms_world_particles(const ms_world* w)
     return v;
 }
 
+uint64_t ms_world_digest(const ms_world* w)
+{
+    // FNV-1a over the bytes of the owned particles' state in storage order: equal digests mean
+    // bitwise equal trajectories (used by the benchmarks and tools/check-identical.sh).
+    const dem_particles* p = &w->p;
+    uint64_t h = 1469598103934665603ull;
+    const double* cols[] = {p->x, p->v, p->w, p->f, p->t};
+    for (size_t c = 0; c < sizeof cols / sizeof cols[0]; c++) {
+        const unsigned char* b = (const unsigned char*)cols[c];
+        for (size_t k = 0; k < 3 * p->n * sizeof(double); k++) h = (h ^ b[k]) * 1099511628211ull;
+    }
+    if (p->moment) {
+        const unsigned char* b = (const unsigned char*)p->moment;
+        for (size_t k = 0; k < 3 * p->n * sizeof(double); k++) h = (h ^ b[k]) * 1099511628211ull;
+    }
+    return h;
+}
+
 void ms_world_stats_get(ms_world* w, ms_world_stats* s)
 {
     if (w->ordered) { dem_ordered_stats(w, s); return; } // collective under MPI

@@ -103,6 +103,7 @@ ms_status ms_bench_dem_settle(int64_t n, int64_t steps, int64_t settle_steps, in
     out->particle_steps_per_s = (double)s.particles * (double)steps / (t2 - t1);
     out->kinetic_energy = s0.kinetic_energy;
     out->list_builds = s.list_builds - s0.list_builds;
+    out->digest = ms_world_digest(w);
     ms_world_destroy(&w);
     return st;
 }
