@@ -54,8 +54,7 @@ static int nz3(const double* h) { return h[0] != 0.0 || h[1] != 0.0 || h[2] != 0
 
 ms_status ms_world_save(const ms_world* w, const char* path)
 {
-    if (w->ordered) return w->par_ops->save(w, path); // gathered on rank 0 in id order
-    return dem_checkpoint_write(w, &w->p, NULL, 0, 0, path);
+    return w->ops->save(w, path); // ordered mode: gathered on rank 0 in id order
 }
 
 /// Write the checkpoint of world w with the particles p. rec != NULL: the history records
@@ -172,7 +171,7 @@ ms_status ms_world_load(ms_world* w, const char* path)
     w->lists_valid = false;
     for (size_t i = 0; i < n; i++)
         if (p->material[i] < 0 || p->material[i] >= w->nmat) return ms_error(MS_ERR_IO, "%s: corrupt particle data", path);
-    if (w->ordered && w->rank != 0) { // distributed: rank 0 holds the particles until the first rebuild
+    if (w->rank != 0) { // distributed (rank is 0 when serial): rank 0 holds the particles until the first rebuild
         p->n = 0;
         w->npending_hist = w->npending_whist = 0;
         w->removed = 0; // a total over the ranks

@@ -6,61 +6,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dem/world.h"
+#include "dem/history.h"
 
 // ---------------------------------------------------------------------------------------------
-// History hash: (key_a, key_b) -> 3 doubles. Open addressing, linear probing.
-typedef struct hist_entry { int64_t a, b; double h[3]; } hist_entry;
-typedef struct hist_table { hist_entry* e; size_t mask; size_t bytes; } hist_table;
-
-static inline uint64_t mix64(uint64_t x)
-{
-    x ^= x >> 33; x *= 0xff51afd7ed558ccdULL; x ^= x >> 33; x *= 0xc4ceb9fe1a85ec53ULL; x ^= x >> 33;
-    return x;
-}
-static inline size_t hslot(int64_t a, int64_t b, size_t mask) { return (size_t)(mix64((uint64_t)a * 0x9E3779B97F4A7C15ULL ^ (uint64_t)b) & mask); }
-
-static ms_status hist_init(hist_table* t, size_t count)
-{
-    size_t cap = 16;
-    while (cap < 2 * count + 16) cap <<= 1;
-    t->bytes = cap * sizeof(hist_entry);
-    t->e = ms_alloc(t->bytes);
-    if (!t->e) return ms_error(MS_ERR_NOMEM, "out of memory (contact history table)");
-    for (size_t i = 0; i < cap; i++) t->e[i].a = -1;
-    t->mask = cap - 1;
-    return MS_OK;
-}
-static void hist_put(hist_table* t, int64_t a, int64_t b, const double* h)
-{
-    size_t s = hslot(a, b, t->mask);
-    while (t->e[s].a != -1) s = (s + 1) & t->mask;
-    t->e[s].a = a; t->e[s].b = b; t->e[s].h[0] = h[0]; t->e[s].h[1] = h[1]; t->e[s].h[2] = h[2];
-}
-static const double* hist_get(const hist_table* t, int64_t a, int64_t b)
-{
-    size_t s = hslot(a, b, t->mask);
-    while (t->e[s].a != -1) {
-        if (t->e[s].a == a && t->e[s].b == b) return t->e[s].h;
-        s = (s + 1) & t->mask;
-    }
-    return NULL;
-}
-static void hist_free(hist_table* t) { ms_free(t->e, t->bytes); t->e = NULL; }
-
-static inline bool nonzero3(const double* h) { return h[0] != 0.0 || h[1] != 0.0 || h[2] != 0.0; }
-
-// ---------------------------------------------------------------------------------------------
-#define ENSURE_CAP(ptr, type, capvar, need)                                               \
-    do {                                                                                  \
-        if ((need) > (capvar)) {                                                          \
-            size_t nc_ = (need) + (need) / 2 + 16;                                        \
-            type* np_ = ms_realloc(ptr, sizeof(type) * (capvar), sizeof(type) * nc_);     \
-            if (!np_) return ms_error(MS_ERR_NOMEM, "out of memory in neighbour search"); \
-            ptr = np_; capvar = nc_;                                                      \
-        }                                                                                 \
-    } while (0)
-
 static ms_status pairs_reserve(dem_pairs* P, size_t np, bool rolling)
 {
     if (np <= P->cap) return MS_OK;
@@ -105,25 +53,32 @@ static void wrap_periodic(ms_world* w)
     }
 }
 
-static double pair_cut_max(const ms_world* w)
+double dem_pair_cut_max(const ms_world* w)
 {
     double c = 2.0 * w->rmax;
     if (w->range > c) c = w->range;
     return c + w->skin;
 }
 
+ms_status dem_periodic_check(const ms_world* w, double rc)
+{
+    for (int d = 0; d < 3; d++)
+        if (w->def.periodic[d] && w->def.hi[d] - w->def.lo[d] <= 2.0 * rc)
+            return ms_error(MS_ERR_INPUT,
+                            "periodic length %g m along %c is too small for the neighbour range %g m "
+                            "(need more than twice the range: 2 x (largest diameter or interaction range + skin))",
+                            w->def.hi[d] - w->def.lo[d], "xyz"[d], rc);
+    return MS_OK;
+}
+
 static ms_status make_ghosts(ms_world* w, double rc)
 {
     dem_particles* p = &w->p;
     p->ng = 0;
+    MS_TRY(dem_periodic_check(w, rc));
     for (int d = 0; d < 3; d++) {
         if (!w->def.periodic[d]) continue;
         double lo = w->def.lo[d], hi = w->def.hi[d], L = hi - lo;
-        if (L <= 2.0 * rc)
-            return ms_error(MS_ERR_INPUT,
-                            "periodic length %g m along %c is too small for the neighbour range %g m "
-                            "(need more than twice the range: 2 x (largest diameter or interaction range + skin))",
-                            L, "xyz"[d], rc);
         size_t m = p->n + p->ng;
         for (size_t k = 0; k < m; k++) {
             double xk = p->x[3 * k + d];
@@ -146,7 +101,7 @@ static ms_status make_ghosts(ms_world* w, double rc)
     return MS_OK;
 }
 
-void dem_ghosts_update(ms_world* w)
+ms_status dem_ghosts_update(ms_world* w)
 {
     dem_particles* p = &w->p;
     size_t n = p->n, ng = p->ng;
@@ -160,6 +115,7 @@ void dem_ghosts_update(ms_world* w)
             p->moment[3 * g + c] = p->moment[3 * s + c];
         }
     }
+    return MS_OK;
 }
 
 // Grid over the bounding box of indices [0, m) with cells no smaller than rc; the cell array
@@ -210,9 +166,9 @@ static ms_status grid_build(const double* x, size_t m, double rc, dem_grid* g)
 {
     grid_dims(x, m, rc, g);
     size_t ncells = (size_t)g->nc[0] * g->nc[1] * g->nc[2];
-    ENSURE_CAP(g->start, int64_t, g->start_cap, ncells + 1);
-    ENSURE_CAP(g->idx, int64_t, g->idx_cap, m + 1);
-    ENSURE_CAP(g->cof, int64_t, g->cof_cap, m + 1);
+    DEM_GROW(g->start, int64_t, g->start_cap, ncells + 1);
+    DEM_GROW(g->idx, int64_t, g->idx_cap, m + 1);
+    DEM_GROW(g->cof, int64_t, g->cof_cap, m + 1);
     int64_t* cs = g->start;
     memset(cs, 0, sizeof(int64_t) * (ncells + 1));
     for (size_t k = 0; k < m; k++) {
@@ -235,11 +191,13 @@ static ms_status sort_by_cell(ms_world* w, double rc)
     return dem_particles_sort(w, w->grid.cof);
 }
 
-// One pass of the half-list construction over the grid: pass 0 counts into start[i + 1],
-// pass 1 fills jout from start[i]. range <= 0: contact cut r_i + r_j + skin; else the
-// centre-distance cut range + skin. Each pair once: owned-owned with j > i, owned-ghost
-// with id_i < id_ghost (no self images). Rows come in a fixed order (cells, then index).
-static void half_list_pass(const ms_world* w, const dem_grid* g, double range, int pass, int64_t* start, int64_t* jout)
+// One pass of a list construction over the grid: pass 0 counts into start[i + 1], pass 1 fills
+// jout from start[i]. range <= 0: contact cut r_i + r_j + skin; else the centre-distance cut
+// range + skin. Half lists (serial mode) hold each pair once: owned-owned with j > i,
+// owned-ghost with id_i < id_ghost (no self images); rows come in a fixed order (cells, then
+// index). Full lists (ordered mode) hold every partner but i's own images, each row sorted by
+// partner id.
+void dem_list_pass(const ms_world* w, const dem_grid* g, double range, bool full, int pass, int64_t* start, int64_t* jout)
 {
     const dem_particles* p = &w->p;
     const size_t n = p->n;
@@ -271,7 +229,8 @@ static void half_list_pass(const ms_world* w, const dem_grid* g, double range, i
                     int64_t cc = ((int64_t)z * ncl[1] + y) * ncl[0] + xx;
                     for (int64_t q = cstart[cc]; q < cstart[cc + 1]; q++) {
                         size_t k = (size_t)cidx[q];
-                        if (k < n) { if (k <= i) continue; }
+                        if (full) { if (id[k] == id[i]) continue; } // itself or its own periodic image
+                        else if (k < n) { if (k <= i) continue; }
                         else if (id[k] <= id[i]) continue;
                         double ddx = x[3 * k] - xi0, ddy = x[3 * k + 1] - xi1, ddz = x[3 * k + 2] - xi2;
                         double d2 = ddx * ddx + ddy * ddy + ddz * ddz;
@@ -286,6 +245,14 @@ static void half_list_pass(const ms_world* w, const dem_grid* g, double range, i
             }
         }
         if (!pass) start[i + 1] = cnt;
+        else if (full) { // insertion sort of the row by partner id (rows are short)
+            int64_t* r = &jout[start[i]];
+            for (int64_t a = 1; a < cnt; a++) {
+                int64_t v = r[a], b = a - 1;
+                while (b >= 0 && id[r[b]] > id[v]) { r[b + 1] = r[b]; b--; }
+                r[b + 1] = v;
+            }
+        }
     }
 }
 
@@ -294,13 +261,13 @@ static ms_status range_list_build(ms_world* w)
     dem_range_pairs* R = &w->rpairs;
     const size_t n = w->p.n, m = w->p.n + w->p.ng;
     MS_TRY(grid_build(w->p.x, m, w->range + w->skin, &w->rgrid));
-    ENSURE_CAP(R->start, int64_t, R->start_cap, n + 1);
-    half_list_pass(w, &w->rgrid, w->range, 0, R->start, NULL);
+    DEM_GROW(R->start, int64_t, R->start_cap, n + 1);
+    dem_list_pass(w, &w->rgrid, w->range, false, 0, R->start, NULL);
     R->start[0] = 0;
     for (size_t i = 0; i < n; i++) R->start[i + 1] += R->start[i];
     size_t np = (size_t)R->start[n];
-    ENSURE_CAP(R->j, int64_t, R->cap, np + 1);
-    half_list_pass(w, &w->rgrid, w->range, 1, R->start, R->j);
+    DEM_GROW(R->j, int64_t, R->cap, np + 1);
+    dem_list_pass(w, &w->rgrid, w->range, false, 1, R->start, R->j);
     R->npairs = np;
     return MS_OK;
 }
@@ -325,39 +292,81 @@ ms_status dem_lists_built(ms_world* w)
     return MS_OK;
 }
 
-ms_status dem_neighbour_build(ms_world* w)
+ms_status dem_neighbour_build(ms_world* w) { return w->ops->build(w); }
+
+// Tables of np particle records then nw wall records (a checkpoint's or the ordered mode's).
+ms_status dem_hist_tables(const dem_hist_rec* r, size_t np, size_t nw, dem_hist_table* ht, dem_hist_table* wt)
 {
-    if (w->ordered) return dem_ordered_build(w); // distributed: full lists in id order (ordered.c)
+    MS_TRY(dem_hist_init(ht, np));
+    ms_status st = dem_hist_init(wt, nw);
+    if (st != MS_OK) { dem_hist_free(ht); return st; }
+    for (size_t k = 0; k < np; k++) dem_hist_put(ht, r[k].a, r[k].b, r[k].h);
+    for (size_t k = 0; k < nw; k++) dem_hist_put(wt, r[np + k].a, r[np + k].b, r[np + k].h);
+    return MS_OK;
+}
+
+// Particle-wall candidates (used by both modes' builds).
+ms_status dem_wall_candidates_build(ms_world* w, const dem_hist_table* wt)
+{
+    const dem_particles* p = &w->p;
+    dem_wall_pairs* W = &w->wpairs;
+    const size_t n = p->n;
+    DEM_GROW(W->start, int64_t, W->start_cap, n + 1);
+    W->start[0] = 0;
+    size_t cnt = 0;
+    for (size_t i = 0; i < n; i++) {
+        for (int q = 0; q < w->nwalls; q++) {
+            double dist, nrm[3];
+            if (dem_wall_distance(&w->walls[q], &p->x[3 * i], &dist, nrm) && dist < p->radius[i] + w->skin) {
+                if (cnt + 1 > W->cap) {
+                    size_t nc = 2 * W->cap + 64;
+                    int32_t* a = ms_realloc(W->wall, sizeof(int32_t) * W->cap, sizeof(int32_t) * nc);
+                    if (!a) return ms_error(MS_ERR_NOMEM, "out of memory (wall list)");
+                    W->wall = a;
+                    double* b = ms_realloc(W->hist, sizeof(double) * 3 * W->cap, sizeof(double) * 3 * nc);
+                    if (!b) return ms_error(MS_ERR_NOMEM, "out of memory (wall list)");
+                    W->hist = b;
+                    W->cap = nc;
+                }
+                W->wall[cnt] = q;
+                const double* h = dem_hist_get(wt, p->id[i], q);
+                double* d = &W->hist[3 * cnt];
+                if (h) { d[0] = h[0]; d[1] = h[1]; d[2] = h[2]; } else { d[0] = d[1] = d[2] = 0.0; }
+                cnt++;
+            }
+        }
+        W->start[i + 1] = (int64_t)cnt;
+    }
+    W->npairs = cnt;
+    return MS_OK;
+}
+
+// The serial mode's build: half lists.
+ms_status dem_serial_build(ms_world* w)
+{
     dem_particles* p = &w->p;
     dem_pairs* P = &w->pairs;
     dem_wall_pairs* W = &w->wpairs;
 
     // 1. Save the contact history of touching pairs, keyed by particle ids.
-    hist_table ht = {0}, wt = {0};
+    dem_hist_table ht = {0}, wt = {0};
     {
         size_t cnt = 0;
-        for (size_t k = 0; k < P->npairs; k++) cnt += nonzero3(&P->hist[3 * k]);
-        MS_TRY(hist_init(&ht, cnt));
+        for (size_t k = 0; k < P->npairs; k++) cnt += dem_nonzero3(&P->hist[3 * k]);
+        MS_TRY(dem_hist_init(&ht, cnt));
         for (size_t i = 0; i < w->n_built && P->npairs; i++)
             for (int64_t k = P->start[i]; k < P->start[i + 1]; k++)
-                if (nonzero3(&P->hist[3 * k])) hist_put(&ht, p->id[i], P->jid[k], &P->hist[3 * k]);
+                if (dem_nonzero3(&P->hist[3 * k])) dem_hist_put(&ht, p->id[i], P->jid[k], &P->hist[3 * k]);
         size_t wc = 0;
-        for (size_t k = 0; k < W->npairs; k++) wc += nonzero3(&W->hist[3 * k]);
-        ms_status s = hist_init(&wt, wc);
-        if (s != MS_OK) { hist_free(&ht); return s; }
+        for (size_t k = 0; k < W->npairs; k++) wc += dem_nonzero3(&W->hist[3 * k]);
+        ms_status s = dem_hist_init(&wt, wc);
+        if (s != MS_OK) { dem_hist_free(&ht); return s; }
         for (size_t i = 0; i < w->n_built && W->npairs; i++)
             for (int64_t k = W->start[i]; k < W->start[i + 1]; k++)
-                if (nonzero3(&W->hist[3 * k])) hist_put(&wt, p->id[i], W->wall[k], &W->hist[3 * k]);
+                if (dem_nonzero3(&W->hist[3 * k])) dem_hist_put(&wt, p->id[i], W->wall[k], &W->hist[3 * k]);
         if (w->pending_hist) { // from a checkpoint
-            hist_free(&ht); hist_free(&wt);
-            MS_TRY(hist_init(&ht, w->npending_hist));
-            s = hist_init(&wt, w->npending_whist);
-            if (s != MS_OK) { hist_free(&ht); return s; }
-            for (size_t k = 0; k < w->npending_hist; k++) hist_put(&ht, w->pending_hist[k].a, w->pending_hist[k].b, w->pending_hist[k].h);
-            for (size_t k = 0; k < w->npending_whist; k++) {
-                const dem_hist_rec* r = &w->pending_hist[w->npending_hist + k];
-                hist_put(&wt, r->a, r->b, r->h);
-            }
+            dem_hist_free(&ht); dem_hist_free(&wt);
+            MS_TRY(dem_hist_tables(w->pending_hist, w->npending_hist, w->npending_whist, &ht, &wt));
             ms_free(w->pending_hist, 0);
             w->pending_hist = NULL;
             w->npending_hist = w->npending_whist = 0;
@@ -369,7 +378,7 @@ ms_status dem_neighbour_build(ms_world* w)
     dem_particles_compact(w);
     p->ng = 0;
     wrap_periodic(w);
-    double rc = pair_cut_max(w);
+    double rc = dem_pair_cut_max(w);
     if (w->def.sort_every > 0 && w->builds % w->def.sort_every == 0) {
         st = sort_by_cell(w, rc);
         if (st != MS_OK) goto done;
@@ -388,17 +397,14 @@ ms_status dem_neighbour_build(ms_world* w)
         P->start = q; P->start_cap = nc;
     }
     // 4. Contact half list: count, prefix sum, fill.
-    const double skin = w->skin;
-    const double* x = p->x;
-    const double* rad = p->radius;
     const int64_t* id = p->id;
     int64_t* start = P->start;
-    half_list_pass(w, &w->grid, 0.0, 0, start, NULL);
+    dem_list_pass(w, &w->grid, 0.0, false, 0, start, NULL);
     start[0] = 0;
     for (size_t i = 0; i < n; i++) start[i + 1] += start[i];
     st = pairs_reserve(P, (size_t)start[n], w->any_rolling);
     if (st != MS_OK) goto done;
-    half_list_pass(w, &w->grid, 0.0, 1, start, P->j);
+    dem_list_pass(w, &w->grid, 0.0, false, 1, start, P->j);
     P->npairs = (size_t)start[n];
     if (w->range > 0) {
         st = range_list_build(w);
@@ -413,11 +419,11 @@ ms_status dem_neighbour_build(ms_world* w)
         for (size_t i = 0; i < n; i++) {
             for (int64_t k = start[i]; k < start[i + 1]; k++) {
                 int64_t a = id[i], b = id[jj[k]];
-                const double* h = hist_get(&ht, a, b);
+                const double* h = dem_hist_get(&ht, a, b);
                 double* d = &hist[3 * k];
                 P->jid[k] = b;
                 if (h) { d[0] = h[0]; d[1] = h[1]; d[2] = h[2]; }
-                else if ((h = hist_get(&ht, b, a))) { d[0] = -h[0]; d[1] = -h[1]; d[2] = -h[2]; }
+                else if ((h = dem_hist_get(&ht, b, a))) { d[0] = -h[0]; d[1] = -h[1]; d[2] = -h[2]; }
                 else { d[0] = d[1] = d[2] = 0.0; }
                 // force slots start at zero; a carried spring must be cleared if the pair no longer touches
                 double* fz = &P->fpair[3 * k];
@@ -454,47 +460,14 @@ ms_status dem_neighbour_build(ms_world* w)
     }
 
     // 7. Particle-wall candidates.
-    {
-        if (n + 1 > W->start_cap) {
-            size_t nc = n + 1 + n / 2 + 16;
-            int64_t* q = ms_realloc(W->start, sizeof(int64_t) * W->start_cap, sizeof(int64_t) * nc);
-            if (!q) { st = ms_error(MS_ERR_NOMEM, "out of memory (wall list)"); goto done; }
-            W->start = q; W->start_cap = nc;
-        }
-        int64_t* ws = W->start;
-        ws[0] = 0;
-        size_t cnt = 0;
-        for (size_t i = 0; i < n; i++) {
-            for (int q = 0; q < w->nwalls; q++) {
-                double dist, nrm[3];
-                if (dem_wall_distance(&w->walls[q], &x[3 * i], &dist, nrm) && dist < rad[i] + skin) {
-                    if (cnt + 1 > W->cap) {
-                        size_t nc = 2 * W->cap + 64;
-                        int32_t* a = ms_realloc(W->wall, sizeof(int32_t) * W->cap, sizeof(int32_t) * nc);
-                        if (!a) { st = ms_error(MS_ERR_NOMEM, "out of memory (wall list)"); goto done; }
-                        W->wall = a;
-                        double* b = ms_realloc(W->hist, sizeof(double) * 3 * W->cap, sizeof(double) * 3 * nc);
-                        if (!b) { st = ms_error(MS_ERR_NOMEM, "out of memory (wall list)"); goto done; }
-                        W->hist = b;
-                        W->cap = nc;
-                    }
-                    W->wall[cnt] = q;
-                    const double* h = hist_get(&wt, id[i], q);
-                    double* d = &W->hist[3 * cnt];
-                    if (h) { d[0] = h[0]; d[1] = h[1]; d[2] = h[2]; } else { d[0] = d[1] = d[2] = 0.0; }
-                    cnt++;
-                }
-            }
-            ws[i + 1] = (int64_t)cnt;
-        }
-        W->npairs = cnt;
-    }
+    st = dem_wall_candidates_build(w, &wt);
+    if (st != MS_OK) goto done;
 
     // 8. Remember positions for the skin criterion.
     st = dem_lists_built(w);
 done:
-    hist_free(&ht);
-    hist_free(&wt);
+    dem_hist_free(&ht);
+    dem_hist_free(&wt);
     return st;
 }
 

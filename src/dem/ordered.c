@@ -16,58 +16,13 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dem/world.h"
+#include "dem/history.h"
 
-ms_status dem_reduce(ms_world* w, double* v, int k, int op)
-{
-    if (!w->ordered || !w->par_ops) return MS_OK;
-    return w->par_ops->reduce(w, v, k, op);
-}
+static ms_status ordered_reduce(ms_world* w, double* v, int k, int op) { return w->par_ops->reduce(w, v, k, op); }
+static ms_status ordered_ghosts(ms_world* w) { return w->par_ops->update(w); }
+static ms_status ordered_save(const ms_world* w, const char* path) { return w->par_ops->save(w, path); } // rank 0, id order
 
 // ---------------------------------------------------------------------------------------------
-// (owner id, partner id) -> spring, open addressing.
-typedef struct okey { int64_t a, b; const double* h; } okey;
-typedef struct otable { okey* e; size_t mask, bytes; } otable;
-
-static inline size_t oslot(int64_t a, int64_t b, size_t mask)
-{
-    uint64_t x = (uint64_t)a * 0x9E3779B97F4A7C15ULL ^ ((uint64_t)b + 0x632BE59BD9B4E019ULL);
-    x ^= x >> 33; x *= 0xff51afd7ed558ccdULL; x ^= x >> 33;
-    return (size_t)(x & mask);
-}
-static ms_status otable_init(otable* t, size_t count)
-{
-    size_t cap = 16;
-    while (cap < 2 * count + 16) cap <<= 1;
-    t->bytes = cap * sizeof(okey);
-    t->e = ms_alloc(t->bytes);
-    if (!t->e) return ms_error(MS_ERR_NOMEM, "out of memory (contact history table)");
-    for (size_t i = 0; i < cap; i++) t->e[i].h = NULL;
-    t->mask = cap - 1;
-    return MS_OK;
-}
-static void otable_put(otable* t, int64_t a, int64_t b, const double* h)
-{
-    size_t s = oslot(a, b, t->mask);
-    while (t->e[s].h) {
-        if (t->e[s].a == a && t->e[s].b == b) return; // keep the first
-        s = (s + 1) & t->mask;
-    }
-    t->e[s].a = a; t->e[s].b = b; t->e[s].h = h;
-}
-static const double* otable_get(const otable* t, int64_t a, int64_t b)
-{
-    size_t s = oslot(a, b, t->mask);
-    while (t->e[s].h) {
-        if (t->e[s].a == a && t->e[s].b == b) return t->e[s].h;
-        s = (s + 1) & t->mask;
-    }
-    return NULL;
-}
-static void otable_free(otable* t) { ms_free(t->e, t->bytes); t->e = NULL; }
-
-static inline bool nz3(const double* h) { return h[0] != 0.0 || h[1] != 0.0 || h[2] != 0.0; }
-
 static ms_status ohist_reserve(ms_world* w, size_t need)
 {
     if (need <= w->ohist_cap) return MS_OK;
@@ -90,16 +45,16 @@ static ms_status collect_history(ms_world* w)
         // reverse record (b, a, -h) where it is missing.
         size_t np = w->npending_hist, nw = w->npending_whist;
         MS_TRY(ohist_reserve(w, 2 * np + nw));
-        otable t = {0};
-        MS_TRY(otable_init(&t, np));
-        for (size_t k = 0; k < np; k++) otable_put(&t, w->pending_hist[k].a, w->pending_hist[k].b, w->pending_hist[k].h);
+        dem_hist_table t = {0};
+        MS_TRY(dem_hist_init(&t, np));
+        for (size_t k = 0; k < np; k++) dem_hist_put(&t, w->pending_hist[k].a, w->pending_hist[k].b, w->pending_hist[k].h);
         size_t c = 0;
         for (size_t k = 0; k < np; k++) {
             const dem_hist_rec* r = &w->pending_hist[k];
             w->ohist[c++] = *r;
-            if (!otable_get(&t, r->b, r->a)) w->ohist[c++] = (dem_hist_rec){r->b, r->a, {-r->h[0], -r->h[1], -r->h[2]}};
+            if (!dem_hist_get(&t, r->b, r->a)) w->ohist[c++] = (dem_hist_rec){r->b, r->a, {-r->h[0], -r->h[1], -r->h[2]}};
         }
-        otable_free(&t);
+        dem_hist_free(&t);
         w->nohist = c;
         for (size_t k = 0; k < nw; k++) w->ohist[c++] = w->pending_hist[np + k];
         w->nowhist = nw;
@@ -112,22 +67,22 @@ static ms_status collect_history(ms_world* w)
     const size_t nb = w->n_built < p->n ? w->n_built : p->n;
     size_t cnt = 0;
     for (size_t i = 0; i < nb; i++)
-        for (int64_t k = w->oc.start[i]; k < w->oc.start[i + 1]; k++) cnt += nz3(&w->oc.hist[3 * k]);
+        for (int64_t k = w->oc.start[i]; k < w->oc.start[i + 1]; k++) cnt += dem_nonzero3(&w->oc.hist[3 * k]);
     size_t wc = 0;
     for (size_t i = 0; i < nb && w->wpairs.start; i++)
-        for (int64_t k = w->wpairs.start[i]; k < w->wpairs.start[i + 1]; k++) wc += nz3(&w->wpairs.hist[3 * k]);
+        for (int64_t k = w->wpairs.start[i]; k < w->wpairs.start[i + 1]; k++) wc += dem_nonzero3(&w->wpairs.hist[3 * k]);
     MS_TRY(ohist_reserve(w, cnt + wc));
     size_t c = 0;
     for (size_t i = 0; i < nb; i++)
         for (int64_t k = w->oc.start[i]; k < w->oc.start[i + 1]; k++) {
             const double* h = &w->oc.hist[3 * k];
-            if (nz3(h)) w->ohist[c++] = (dem_hist_rec){p->id[i], w->oc.jid_cache ? w->oc.jid_cache[k] : -1, {h[0], h[1], h[2]}};
+            if (dem_nonzero3(h)) w->ohist[c++] = (dem_hist_rec){p->id[i], w->oc.jid_cache ? w->oc.jid_cache[k] : -1, {h[0], h[1], h[2]}};
         }
     w->nohist = c;
     for (size_t i = 0; i < nb && w->wpairs.start; i++)
         for (int64_t k = w->wpairs.start[i]; k < w->wpairs.start[i + 1]; k++) {
             const double* h = &w->wpairs.hist[3 * k];
-            if (nz3(h)) w->ohist[c++] = (dem_hist_rec){p->id[i], w->wpairs.wall[k], {h[0], h[1], h[2]}};
+            if (dem_nonzero3(h)) w->ohist[c++] = (dem_hist_rec){p->id[i], w->wpairs.wall[k], {h[0], h[1], h[2]}};
         }
     w->nowhist = wc;
     return MS_OK;
@@ -166,74 +121,11 @@ ms_status dem_ordered_history(const ms_world* w, dem_hist_rec** out, size_t* npa
 // ---------------------------------------------------------------------------------------------
 // Full lists.
 
-#define OGROW(ptr, type, capv, need)                                                         \
-    do {                                                                                     \
-        if ((need) > (capv)) {                                                               \
-            size_t nc_ = (need) + (need) / 2 + 16;                                           \
-            type* q_ = ms_realloc(ptr, sizeof(type) * (capv), sizeof(type) * nc_);           \
-            if (!q_) return ms_error(MS_ERR_NOMEM, "out of memory (neighbour list)");        \
-            ptr = q_; capv = nc_;                                                            \
-        }                                                                                    \
-    } while (0)
-
-// One pass over the grid: pass 0 counts into start[i + 1], pass 1 fills j from start[i] and
-// sorts each row by partner id. range <= 0: contact cut r_i + r_j + skin, else range + skin.
-static void full_pass(const ms_world* w, const dem_grid* g, double range, int pass, int64_t* start, int64_t* jout)
-{
-    const dem_particles* p = &w->p;
-    const size_t n = p->n;
-    const double skin = w->skin;
-    const double* x = p->x;
-    const double* rad = p->radius;
-    const int64_t* id = p->id;
-    const double rcut2 = (range + skin) * (range + skin);
-#pragma omp parallel for schedule(dynamic, 256) if (n > DEM_PAR_MIN)
-    for (size_t i = 0; i < n; i++) {
-        int64_t c = g->cof[i];
-        int cx = (int)(c % g->nc[0]), cy = (int)((c / g->nc[0]) % g->nc[1]), cz = (int)(c / ((int64_t)g->nc[0] * g->nc[1]));
-        int64_t cnt = 0, pos = pass ? start[i] : 0;
-        for (int dz = -1; dz <= 1; dz++) {
-            int z = cz + dz;
-            if (z < 0 || z >= g->nc[2]) continue;
-            for (int dy = -1; dy <= 1; dy++) {
-                int y = cy + dy;
-                if (y < 0 || y >= g->nc[1]) continue;
-                for (int dx = -1; dx <= 1; dx++) {
-                    int xx = cx + dx;
-                    if (xx < 0 || xx >= g->nc[0]) continue;
-                    int64_t cc = ((int64_t)z * g->nc[1] + y) * g->nc[0] + xx;
-                    for (int64_t q = g->start[cc]; q < g->start[cc + 1]; q++) {
-                        size_t k = (size_t)g->idx[q];
-                        if (id[k] == id[i]) continue; // itself or its own periodic image
-                        double d0 = x[3 * k] - x[3 * i], d1 = x[3 * k + 1] - x[3 * i + 1], d2 = x[3 * k + 2] - x[3 * i + 2];
-                        double dd = d0 * d0 + d1 * d1 + d2 * d2;
-                        double cut2 = rcut2;
-                        if (range <= 0) { double cut = rad[i] + rad[k] + skin; cut2 = cut * cut; }
-                        if (dd < cut2) {
-                            if (pass) jout[pos++] = (int64_t)k;
-                            cnt++;
-                        }
-                    }
-                }
-            }
-        }
-        if (!pass) start[i + 1] = cnt;
-        else { // insertion sort of the row by partner id (rows are short)
-            int64_t* r = &jout[start[i]];
-            for (int64_t a = 1; a < cnt; a++) {
-                int64_t v = r[a], b = a - 1;
-                while (b >= 0 && id[r[b]] > id[v]) { r[b + 1] = r[b]; b--; }
-                r[b + 1] = v;
-            }
-        }
-    }
-}
-
 static ms_status full_list_build(ms_world* w, dem_grid* g, double range, dem_full_list* L, bool hist)
 {
     const size_t n = w->p.n;
-    OGROW(L->start, int64_t, L->start_cap, n + 1);
-    full_pass(w, g, range, 0, L->start, NULL);
+    DEM_GROW(L->start, int64_t, L->start_cap, n + 1);
+    dem_list_pass(w, g, range, true, 0, L->start, NULL);
     L->start[0] = 0;
     for (size_t i = 0; i < n; i++) L->start[i + 1] += L->start[i];
     size_t ne = (size_t)L->start[n];
@@ -252,15 +144,14 @@ static ms_status full_list_build(ms_world* w, dem_grid* g, double range, dem_ful
         }
         L->cap = nc;
     }
-    full_pass(w, g, range, 1, L->start, L->j);
+    dem_list_pass(w, g, range, true, 1, L->start, L->j);
     L->n = ne;
     return MS_OK;
 }
 
-ms_status dem_ordered_build(ms_world* w)
+static ms_status ordered_build(ms_world* w)
 {
     dem_particles* p = &w->p;
-    dem_wall_pairs* W = &w->wpairs;
     // Replicated scalars that a particle added by hand on one rank changes there only: the
     // largest radius (halo, cells, skin), the next id and the insertion count.
     double rq[3] = {w->rmax, (double)w->next_id, (double)w->inserted};
@@ -271,15 +162,8 @@ ms_status dem_ordered_build(ms_world* w)
     dem_particles_compact(w);
     p->ng = 0;
     dem_wrap_periodic(w);
-    double halo = 2.0 * w->rmax;
-    if (w->range > halo) halo = w->range;
-    halo += w->skin;
-    for (int d = 0; d < 3; d++)
-        if (w->def.periodic[d] && w->def.hi[d] - w->def.lo[d] <= 2.0 * halo)
-            return ms_error(MS_ERR_INPUT,
-                            "periodic length %g m along %c is too small for the neighbour range %g m "
-                            "(need more than twice the range: 2 x (largest diameter or interaction range + skin))",
-                            w->def.hi[d] - w->def.lo[d], "xyz"[d], halo);
+    double halo = dem_pair_cut_max(w);
+    MS_TRY(dem_periodic_check(w, halo));
     // migration, re-sorting and ghosts (other ranks' particles and periodic images)
     MS_TRY(w->par_ops->exchange(w, halo));
     const size_t n = p->n, m = p->n + p->ng;
@@ -292,61 +176,21 @@ ms_status dem_ordered_build(ms_world* w)
     } else w->orr.n = 0;
 
     // carry the directed springs
-    otable ht = {0}, wt = {0};
-    MS_TRY(otable_init(&ht, w->nohist));
-    ms_status st = otable_init(&wt, w->nowhist);
-    if (st != MS_OK) { otable_free(&ht); return st; }
-    for (size_t k = 0; k < w->nohist; k++) otable_put(&ht, w->ohist[k].a, w->ohist[k].b, w->ohist[k].h);
-    for (size_t k = 0; k < w->nowhist; k++) {
-        const dem_hist_rec* r = &w->ohist[w->nohist + k];
-        otable_put(&wt, r->a, r->b, r->h);
-    }
+    dem_hist_table ht = {0}, wt = {0};
+    MS_TRY(dem_hist_tables(w->ohist, w->nohist, w->nowhist, &ht, &wt));
     for (size_t i = 0; i < n; i++)
         for (int64_t k = w->oc.start[i]; k < w->oc.start[i + 1]; k++) {
             int64_t b = p->id[w->oc.j[k]];
-            const double* h = otable_get(&ht, p->id[i], b);
+            const double* h = dem_hist_get(&ht, p->id[i], b);
             double* d = &w->oc.hist[3 * k];
             w->oc.jid_cache[k] = b;
             if (h) { d[0] = h[0]; d[1] = h[1]; d[2] = h[2]; } else d[0] = d[1] = d[2] = 0.0;
         }
-    // particle-wall candidates, as in the serial list (wall order)
-    if (n + 1 > W->start_cap) {
-        size_t nc = n + 1 + n / 2 + 16;
-        int64_t* q = ms_realloc(W->start, sizeof(int64_t) * W->start_cap, sizeof(int64_t) * nc);
-        if (!q) { st = ms_error(MS_ERR_NOMEM, "out of memory (wall list)"); goto done; }
-        W->start = q; W->start_cap = nc;
-    }
-    W->start[0] = 0;
-    size_t cnt = 0;
-    for (size_t i = 0; i < n; i++) {
-        for (int q = 0; q < w->nwalls; q++) {
-            double dist, nrm[3];
-            if (dem_wall_distance(&w->walls[q], &p->x[3 * i], &dist, nrm) && dist < p->radius[i] + w->skin) {
-                if (cnt + 1 > W->cap) {
-                    size_t nc = 2 * W->cap + 64;
-                    int32_t* a = ms_realloc(W->wall, sizeof(int32_t) * W->cap, sizeof(int32_t) * nc);
-                    if (!a) { st = ms_error(MS_ERR_NOMEM, "out of memory (wall list)"); goto done; }
-                    W->wall = a;
-                    double* b = ms_realloc(W->hist, sizeof(double) * 3 * W->cap, sizeof(double) * 3 * nc);
-                    if (!b) { st = ms_error(MS_ERR_NOMEM, "out of memory (wall list)"); goto done; }
-                    W->hist = b;
-                    W->cap = nc;
-                }
-                W->wall[cnt] = q;
-                const double* h = otable_get(&wt, p->id[i], q);
-                double* d = &W->hist[3 * cnt];
-                if (h) { d[0] = h[0]; d[1] = h[1]; d[2] = h[2]; } else d[0] = d[1] = d[2] = 0.0;
-                cnt++;
-            }
-        }
-        W->start[i + 1] = (int64_t)cnt;
-    }
-    W->npairs = cnt;
+    ms_status st = dem_wall_candidates_build(w, &wt); // as in the serial list (wall order)
     w->nohist = w->nowhist = 0;
-    st = dem_lists_built(w);
-done:
-    otable_free(&ht);
-    otable_free(&wt);
+    if (st == MS_OK) st = dem_lists_built(w);
+    dem_hist_free(&ht);
+    dem_hist_free(&wt);
     return st;
 }
 
@@ -370,7 +214,7 @@ static bool insert_pending(const ms_world* w)
     return false;
 }
 
-ms_status dem_ordered_insert(ms_world* w)
+static ms_status ordered_insert(ms_world* w)
 {
     if (!insert_pending(w)) return MS_OK;
     size_t no = 0;
@@ -394,51 +238,20 @@ ms_status dem_ordered_insert(ms_world* w)
 }
 
 // ---------------------------------------------------------------------------------------------
-void dem_ordered_stats(ms_world* w, ms_world_stats* s)
+// Elastic energy, contacts, wall contacts and pairs of this rank's lists: each pair is in the
+// lists of both members, so it counts half from each.
+static void ordered_contact_stats(const ms_world* w, double q[4])
 {
-    memset(s, 0, sizeof *s);
-    const dem_particles* p = &w->p;
-    s->step = ms_world_step_count(w);
-    s->time = w->time;
-    s->inserted = w->inserted;
-    s->list_builds = w->builds;
-    double q[12] = {0};
-    q[0] = (double)p->n; q[1] = (double)p->ng; q[2] = (double)w->removed;
-    for (size_t i = 0; i < p->n; i++) {
-        const double* v = &p->v[3 * i];
-        const double* om = &p->w[3 * i];
-        q[3] += 0.5 * p->mass[i] * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-        q[4] += 0.5 / p->inv_inertia[i] * (om[0] * om[0] + om[1] * om[1] + om[2] * om[2]);
-        for (int c = 0; c < 3; c++) q[5 + c] += p->mass[i] * v[c];
+    if (!w->lists_valid || !w->oc.start) return;
+    double e;
+    for (size_t i = 0; i < w->n_built && i < w->p.n; i++) {
+        for (int64_t k = w->oc.start[i]; k < w->oc.start[i + 1]; k++)
+            if (dem_pair_energy(w, i, (size_t)w->oc.j[k], &e)) { q[0] += 0.5 * e; q[1] += 0.5; }
+        for (int64_t k = w->wpairs.start[i]; k < w->wpairs.start[i + 1]; k++)
+            if (dem_wall_energy(w, i, k, &e)) { q[0] += e; q[2] += 1.0; }
     }
-    if (w->lists_valid && w->oc.start) {
-        for (size_t i = 0; i < w->n_built && i < p->n; i++) {
-            for (int64_t k = w->oc.start[i]; k < w->oc.start[i + 1]; k++) {
-                size_t j = (size_t)w->oc.j[k];
-                double d[3] = {p->x[3 * j] - p->x[3 * i], p->x[3 * j + 1] - p->x[3 * i + 1], p->x[3 * j + 2] - p->x[3 * i + 2]};
-                double dn = p->radius[i] + p->radius[j] - sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-                if (dn <= 0) continue;
-                q[9] += 0.5; // each contact is seen by both members
-                double rs = p->radius[i] * p->radius[j] / (p->radius[i] + p->radius[j]);
-                q[8] += 0.5 * (8.0 / 15.0) * w->coef[p->material[i] * w->nmat + p->material[j]].estar * sqrt(rs) * pow(dn, 2.5);
-            }
-            for (int64_t k = w->wpairs.start[i]; k < w->wpairs.start[i + 1]; k++) {
-                const dem_wall* wl = &w->walls[w->wpairs.wall[k]];
-                double dist, nv[3];
-                if (!dem_wall_distance(wl, &p->x[3 * i], &dist, nv) || dist >= p->radius[i]) continue;
-                q[10] += 1.0;
-                double dn = p->radius[i] - dist;
-                q[8] += (8.0 / 15.0) * w->coef[p->material[i] * w->nmat + wl->material].estar * sqrt(p->radius[i]) * pow(dn, 2.5);
-            }
-        }
-        q[11] = 0.5 * (double)w->oc.n;
-    }
-    dem_reduce(w, q, 12, 0);
-    double mo = w->max_overlap_last;
-    dem_reduce(w, &mo, 1, 1);
-    s->particles = (size_t)q[0]; s->ghosts = (size_t)q[1]; s->removed = (int64_t)q[2];
-    s->kinetic_energy = q[3]; s->rotational_energy = q[4];
-    s->momentum[0] = q[5]; s->momentum[1] = q[6]; s->momentum[2] = q[7];
-    s->elastic_energy = q[8]; s->contacts = (size_t)q[9]; s->wall_contacts = (size_t)q[10]; s->pairs = (size_t)q[11];
-    s->max_overlap = mo;
+    q[3] = 0.5 * (double)w->oc.n;
 }
+
+const dem_mode_ops dem_ordered_ops = {"ordered",      DEM_LISTS_FULL, ordered_build,         ordered_insert,
+                                      ordered_ghosts, ordered_reduce, ordered_contact_stats, ordered_save};

@@ -80,23 +80,17 @@ static ms_status check_def(const ms_world_def* d)
     return MS_OK;
 }
 
+// The coefficients of every material pair, from the pair's contact law (one law, Hertz-Mindlin,
+// for now: a world whose pairs used different laws would need the contact loops run per law).
 static void build_coefficients(ms_world* w)
 {
     int nm = w->nmat;
     w->any_rolling = false;
+    w->model = &dem_hertz_mindlin;
     for (int a = 0; a < nm; a++)
         for (int b = 0; b < nm; b++) {
             const ms_material_def* A = &w->materials[a];
             const ms_material_def* B = &w->materials[b];
-            double ie = 0.0, ig = 0.0;
-            if (!A->rigid) {
-                ie += (1 - A->poisson_ratio * A->poisson_ratio) / A->youngs_modulus;
-                ig += 2 * (2 - A->poisson_ratio) * (1 + A->poisson_ratio) / A->youngs_modulus;
-            }
-            if (!B->rigid) {
-                ie += (1 - B->poisson_ratio * B->poisson_ratio) / B->youngs_modulus;
-                ig += 2 * (2 - B->poisson_ratio) * (1 + B->poisson_ratio) / B->youngs_modulus;
-            }
             double e = sqrt(A->restitution * B->restitution);
             double mu = 0.5 * (A->friction + B->friction);
             double mr = 0.5 * (A->rolling_friction + B->rolling_friction);
@@ -107,15 +101,8 @@ static void build_coefficients(ms_world* w)
                 }
             }
             dem_pair_coef* c = &w->coef[a * nm + b];
-            c->estar = ie > 0 ? 1.0 / ie : INFINITY;
-            c->gstar = ig > 0 ? 1.0 / ig : INFINITY;
-            double le = log(e);
-            double beta = le / sqrt(le * le + M_PI * M_PI);
-            c->damp = -2.0 * sqrt(5.0 / 6.0) * beta;
-            c->cn = c->damp * sqrt(2.0 * c->estar);
-            c->ct = c->damp * sqrt(8.0 * c->gstar);
-            c->mu = mu;
-            c->mu_roll = mr;
+            c->model = w->model;
+            c->model->coef(A, B, e, mu, mr, c);
             if (mr > 0) w->any_rolling = true;
         }
 }
@@ -142,6 +129,7 @@ ms_world* ms_world_create(const ms_world_def* def, ms_status* status)
     w->def.pairs = pairs;
     w->coef = ms_alloc(sizeof(dem_pair_coef) * (size_t)(w->nmat * w->nmat));
     build_coefficients(w);
+    w->ops = &dem_serial_ops; // until the parallel module attaches (dem_ordered_ops)
     dem_walls_build(w);
     w->set_state = ms_calloc((size_t)(w->nsets + 1), sizeof(dem_set_state));
     w->rng = gsl_rng_alloc(gsl_rng_mt19937);
@@ -334,26 +322,23 @@ static ms_status nan_error(ms_world* w)
 ms_status ms_world_step(ms_world* w, int64_t nsteps)
 {
     if (w->step < 0) { // first call: insert what is due at t = 0, build, evaluate forces
-        MS_TRY(w->ordered ? dem_ordered_insert(w) : dem_insert_due(w));
+        MS_TRY(w->ops->insert(w));
         MS_TRY(rebuild(w));
         MS_TRY(dem_forces(w));
         w->step = 0;
     }
     for (int64_t s = 0; s < nsteps; s++) {
-        if (w->nsets) MS_TRY(w->ordered ? dem_ordered_insert(w) : dem_insert_due(w));
+        if (w->nsets) MS_TRY(w->ops->insert(w));
         bool bad;
         double md2;
         size_t out = kick_drift(w, &bad, &md2);
-        if (w->ordered) { // the rebuild and the blow-up are decided for all ranks together
-            double q[4] = {bad ? 1.0 : 0.0, md2, (double)out, w->need_rebuild ? 1.0 : 0.0};
-            MS_TRY(dem_reduce(w, q, 4, 1));
-            bad = q[0] != 0.0; md2 = q[1]; out = (size_t)q[2]; w->need_rebuild = q[3] != 0.0;
-        }
+        // the rebuild and the blow-up are decided for all ranks together
+        double q[4] = {bad ? 1.0 : 0.0, md2, (double)out, w->need_rebuild ? 1.0 : 0.0};
+        MS_TRY(w->ops->reduce(w, q, 4, 1));
+        bad = q[0] != 0.0; md2 = q[1]; out = (size_t)q[2]; w->need_rebuild = q[3] != 0.0;
         if (bad) return nan_error(w);
         if (out || md2 > 0.25 * w->skin * w->skin) w->need_rebuild = true;
-        if (w->need_rebuild) MS_TRY(rebuild(w));
-        else if (w->ordered) MS_TRY(w->par_ops->update(w));
-        else dem_ghosts_update(w);
+        MS_TRY(w->need_rebuild ? rebuild(w) : w->ops->ghosts(w));
         w->time += w->def.dt;
         w->step++;
         ms_status st = dem_forces(w);
@@ -412,57 +397,77 @@ uint64_t ms_world_digest(const ms_world* w)
     return h;
 }
 
+bool dem_pair_energy(const ms_world* w, size_t i, size_t j, double* e)
+{
+    const dem_particles* p = &w->p;
+    double d[3] = {p->x[3 * j] - p->x[3 * i], p->x[3 * j + 1] - p->x[3 * i + 1], p->x[3 * j + 2] - p->x[3 * i + 2]};
+    double dn = p->radius[i] + p->radius[j] - sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    if (dn <= 0) return false;
+    double rs = p->radius[i] * p->radius[j] / (p->radius[i] + p->radius[j]);
+    const dem_pair_coef* c = &w->coef[p->material[i] * w->nmat + p->material[j]];
+    *e = c->model->energy(c, rs, dn);
+    return true;
+}
+
+bool dem_wall_energy(const ms_world* w, size_t i, int64_t k, double* e)
+{
+    const dem_particles* p = &w->p;
+    const dem_wall* wl = &w->walls[w->wpairs.wall[k]];
+    double dist, nv[3];
+    if (!dem_wall_distance(wl, &p->x[3 * i], &dist, nv) || dist >= p->radius[i]) return false;
+    const dem_pair_coef* c = &w->coef[p->material[i] * w->nmat + wl->material];
+    *e = c->model->energy(c, p->radius[i], p->radius[i] - dist);
+    return true;
+}
+
+// Elastic energy, contacts, wall contacts and pairs of the half lists.
+static void serial_contact_stats(const ms_world* w, double q[4])
+{
+    const dem_pairs* P = &w->pairs;
+    q[3] = (double)P->npairs;
+    if (!P->npairs || !w->p.n || !w->lists_valid) return;
+    double e;
+    for (size_t i = 0; i < w->n_built; i++)
+        for (int64_t k = P->start[i]; k < P->start[i + 1]; k++)
+            if (dem_pair_energy(w, i, (size_t)P->j[k], &e)) { q[0] += e; q[1] += 1.0; }
+    for (size_t i = 0; i < w->n_built; i++)
+        for (int64_t k = w->wpairs.start[i]; k < w->wpairs.start[i + 1]; k++)
+            if (dem_wall_energy(w, i, k, &e)) { q[0] += e; q[2] += 1.0; }
+}
+
+static ms_status serial_reduce(ms_world* w, double* v, int k, int op) { (void)w; (void)v; (void)k; (void)op; return MS_OK; }
+static ms_status serial_save(const ms_world* w, const char* path) { return dem_checkpoint_write(w, &w->p, NULL, 0, 0, path); }
+
+const dem_mode_ops dem_serial_ops = {"serial",          DEM_LISTS_HALF, dem_serial_build,     dem_insert_due,
+                                     dem_ghosts_update, serial_reduce,  serial_contact_stats, serial_save};
+
+ms_status dem_reduce(ms_world* w, double* v, int k, int op) { return w->ops->reduce(w, v, k, op); }
+
 void ms_world_stats_get(ms_world* w, ms_world_stats* s)
 {
-    if (w->ordered) { dem_ordered_stats(w, s); return; } // collective under MPI
+    // collective in the ordered mode: every count and sum is reduced over the ranks
     memset(s, 0, sizeof *s);
     const dem_particles* p = &w->p;
     s->step = ms_world_step_count(w);
     s->time = w->time;
-    s->particles = p->n;
-    s->ghosts = p->ng;
     s->inserted = w->inserted;
-    s->removed = w->removed;
-    double ke = 0, re = 0, mx = 0, my = 0, mz = 0;
+    s->list_builds = w->builds;
+    double q[12] = {0};
+    q[0] = (double)p->n; q[1] = (double)p->ng; q[2] = (double)w->removed;
     for (size_t i = 0; i < p->n; i++) {
         const double* v = &p->v[3 * i];
         const double* om = &p->w[3 * i];
-        ke += 0.5 * p->mass[i] * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-        re += 0.5 / p->inv_inertia[i] * (om[0] * om[0] + om[1] * om[1] + om[2] * om[2]);
-        mx += p->mass[i] * v[0]; my += p->mass[i] * v[1]; mz += p->mass[i] * v[2];
+        q[3] += 0.5 * p->mass[i] * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+        q[4] += 0.5 / p->inv_inertia[i] * (om[0] * om[0] + om[1] * om[1] + om[2] * om[2]);
+        for (int c = 0; c < 3; c++) q[5 + c] += p->mass[i] * v[c];
     }
-    s->kinetic_energy = ke;
-    s->rotational_energy = re;
-    s->momentum[0] = mx; s->momentum[1] = my; s->momentum[2] = mz;
-    // elastic energy of the normal springs: (8/15) E* sqrt(R*) dn^(5/2)
-    double el = 0;
-    size_t contacts = 0;
-    const dem_pairs* P = &w->pairs;
-    if (P->npairs && p->n && w->lists_valid) {
-        for (size_t i = 0; i < w->n_built; i++)
-            for (int64_t k = P->start[i]; k < P->start[i + 1]; k++) {
-                size_t j = (size_t)P->j[k];
-                double d[3] = {p->x[3 * j] - p->x[3 * i], p->x[3 * j + 1] - p->x[3 * i + 1], p->x[3 * j + 2] - p->x[3 * i + 2]};
-                double dist = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-                double dn = p->radius[i] + p->radius[j] - dist;
-                if (dn <= 0) continue;
-                contacts++;
-                double rs = p->radius[i] * p->radius[j] / (p->radius[i] + p->radius[j]);
-                el += (8.0 / 15.0) * w->coef[p->material[i] * w->nmat + p->material[j]].estar * sqrt(rs) * pow(dn, 2.5);
-            }
-        for (size_t i = 0; i < w->n_built; i++)
-            for (int64_t k = w->wpairs.start[i]; k < w->wpairs.start[i + 1]; k++) {
-                const dem_wall* wl = &w->walls[w->wpairs.wall[k]];
-                double dist, nv[3];
-                if (!dem_wall_distance(wl, &p->x[3 * i], &dist, nv) || dist >= p->radius[i]) continue;
-                s->wall_contacts++;
-                double dn = p->radius[i] - dist;
-                el += (8.0 / 15.0) * w->coef[p->material[i] * w->nmat + wl->material].estar * sqrt(p->radius[i]) * pow(dn, 2.5);
-            }
-    }
-    s->elastic_energy = el;
-    s->contacts = contacts;
-    s->pairs = P->npairs;
-    s->max_overlap = w->max_overlap_last;
-    s->list_builds = w->builds;
+    w->ops->contact_stats(w, &q[8]);
+    w->ops->reduce(w, q, 12, 0);
+    double mo = w->max_overlap_last;
+    w->ops->reduce(w, &mo, 1, 1);
+    s->particles = (size_t)q[0]; s->ghosts = (size_t)q[1]; s->removed = (int64_t)q[2];
+    s->kinetic_energy = q[3]; s->rotational_energy = q[4];
+    s->momentum[0] = q[5]; s->momentum[1] = q[6]; s->momentum[2] = q[7];
+    s->elastic_energy = q[8]; s->contacts = (size_t)q[9]; s->wall_contacts = (size_t)q[10]; s->pairs = (size_t)q[11];
+    s->max_overlap = mo;
 }

@@ -6,6 +6,18 @@
 
 #include "magsep/dem.h"
 
+/// Grow array ptr (capacity capvar, in elements) to hold need elements; returns MS_ERR_NOMEM
+/// from the calling function when out of memory.
+#define DEM_GROW(ptr, type, capvar, need)                                                 \
+    do {                                                                                  \
+        if ((need) > (capvar)) {                                                          \
+            size_t nc_ = (need) + (need) / 2 + 16;                                        \
+            type* np_ = ms_realloc(ptr, sizeof(type) * (capvar), sizeof(type) * nc_);     \
+            if (!np_) return ms_error(MS_ERR_NOMEM, "out of memory (neighbour lists)");   \
+            ptr = np_; capvar = nc_;                                                      \
+        }                                                                                 \
+    } while (0)
+
 /// Loops over fewer items than this run on one thread: thread start-up and barriers cost more
 /// than they save, and badly so on a machine whose cores are shared.
 #define DEM_PAR_MIN 4096
@@ -129,7 +141,9 @@ typedef struct dem_par_ops {
     ms_status (*save)(const ms_world* w, const char* path);
 } dem_par_ops;
 
-/// Precomputed contact constants of a material pair.
+struct dem_contact_model;
+
+/// Precomputed contact constants of a material pair (filled by the pair's contact model).
 typedef struct dem_pair_coef {
     double estar;      // E*, Pa
     double gstar;      // G*, Pa
@@ -138,7 +152,51 @@ typedef struct dem_pair_coef {
     double ct;         // damp * sqrt(8 G*)
     double mu;         // sliding friction
     double mu_roll;    // rolling friction
+    const struct dem_contact_model* model; // the law of this material pair
 } dem_pair_coef;
+
+/// The two drivers of the contact kernels (src/dem/contact.c), one per neighbour-list form.
+typedef enum dem_lists { DEM_LISTS_HALF = 0, DEM_LISTS_FULL = 1, DEM_LISTS_COUNT } dem_lists;
+
+/// Contact sums of one force evaluation (this rank's particles).
+typedef struct dem_contact_sums { double max_overlap; size_t contacts, wall_contacts; } dem_contact_sums;
+
+/// A contact law (docs/models.md): its coefficients per material pair, its stored elastic
+/// energy, and the contact loops instantiated with its force evaluation, one per list form, so
+/// that the law is chosen once per force call, outside the pair loop.
+typedef struct dem_contact_model {
+    const char* name;
+    /// Coefficients of materials a and b with the pair's restitution e, friction mu and rolling
+    /// friction mu_r.
+    void (*coef)(const ms_material_def* a, const ms_material_def* b, double e, double mu, double mu_r, dem_pair_coef* c);
+    /// Elastic energy stored in a contact of effective radius rstar (m) and overlap dn > 0 (m), J.
+    double (*energy)(const dem_pair_coef* c, double rstar, double dn);
+    /// Particle and wall contact forces added to f, t (indexed by dem_lists).
+    void (*forces[DEM_LISTS_COUNT])(ms_world* w, dem_contact_sums* s);
+} dem_contact_model;
+extern const dem_contact_model dem_hertz_mindlin; // contact.c
+
+/// The mode of a world, chosen once: serial (half lists, world.c) at ms_world_create, or
+/// ordered (full lists in id order, ordered.c) when the parallel module attaches. Everything
+/// that differs between the two goes through this table.
+typedef struct dem_mode_ops {
+    const char* name;
+    dem_lists lists;                               // the neighbour-list form the contact kernels read
+    ms_status (*build)(ms_world* w);               // neighbour lists, ghosts, carried springs
+    ms_status (*insert)(ms_world* w);              // particles due now
+    ms_status (*ghosts)(ms_world* w);              // every step: refresh the ghosts' x, v, w
+    /// In-place reduction of k doubles over the ranks (serial: nothing): op 0 sum, 1 max, 2 min.
+    ms_status (*reduce)(ms_world* w, double* v, int k, int op);
+    /// Elastic energy (J), contacts, wall contacts and pairs of this rank's lists into q[0..3].
+    void (*contact_stats)(const ms_world* w, double q[4]);
+    ms_status (*save)(const ms_world* w, const char* path); // checkpoint
+} dem_mode_ops;
+extern const dem_mode_ops dem_serial_ops;  // world.c
+/// Elastic energy (J) of particles i and j into *e if they touch (docs/models.md section 2).
+bool dem_pair_energy(const ms_world* w, size_t i, size_t j, double* e);
+/// Elastic energy (J) of owned particle i's wall candidate k into *e if it touches.
+bool dem_wall_energy(const ms_world* w, size_t i, int64_t k, double* e);
+extern const dem_mode_ops dem_ordered_ops; // ordered.c
 
 typedef struct dem_set_state {
     int64_t inserted;
@@ -154,6 +212,8 @@ struct ms_world {
     ms_wall_def* user_walls;
     int nmat, nsets, nuser_walls;
     dem_pair_coef* coef;   // nmat * nmat
+    const dem_contact_model* model; // the law of every material pair (one law per world for now)
+    const dem_mode_ops* ops;        // serial or ordered mode
     dem_wall* walls;
     int nwalls;
     bool any_rolling;
@@ -191,16 +251,14 @@ struct ms_world {
     struct dem_hist_rec* pending_hist;
     size_t npending_hist, npending_whist; // pairs first, then wall records
     size_t n_built;       // owned particles when the lists were built
-    size_t wall_contacts_last;
     size_t contacts_last;
     double max_overlap_last;
     int threads;
 
-    // ordered (distributed) mode: set by the parallel module, see dem_par_ops
+    // ordered (distributed) mode: set by the parallel module with ops = &dem_ordered_ops
     const dem_par_ops* par_ops;
     void* par;
     void (*free_par)(void* par);     // frees par at ms_world_destroy
-    bool ordered;
     int rank, nranks;                // this rank and the rank count (0, 1 when serial)
     dem_full_list oc, orr;           // contact and long-range full lists
     dem_hist_rec* ohist;             // directed history records between rebuilds (owner id in a)
@@ -215,14 +273,22 @@ void dem_particles_copy(dem_particles* p, size_t dst, size_t src);
 void dem_particles_compact(ms_world* w);                    // drop DEM_FLAG_REMOVE particles
 ms_status dem_particles_sort(ms_world* w, const int64_t* key); // stable reorder of owned particles by key
 // neighbour.c
+/// The neighbour lists of the world's mode (w->ops->build).
 ms_status dem_neighbour_build(ms_world* w);
+ms_status dem_serial_build(ms_world* w);
 ms_status dem_lists_built(ms_world* w); // end of a build: positions for the skin check, lists valid
-void dem_ghosts_update(ms_world* w);
+ms_status dem_ghosts_update(ms_world* w);
+struct dem_hist_table;
+/// Particle-wall candidates of the owned particles (walls within r + skin) in wall order, with
+/// the springs carried from table wt (keyed particle id, wall index).
+ms_status dem_wall_candidates_build(ms_world* w, const struct dem_hist_table* wt);
+/// Tables ht (particle records) and wt (wall records) of np particle records then nw wall records.
+ms_status dem_hist_tables(const dem_hist_rec* r, size_t np, size_t nw, struct dem_hist_table* ht, struct dem_hist_table* wt);
 /// Copy the owners' magnetic moments to their ghosts (each cycle of a distributed/periodic solve).
 void dem_ghosts_copy_moments(ms_world* w);
 // contact.c
+/// Body, force-term and contact forces and torques of the owned particles; checks the overlap.
 ms_status dem_forces(ms_world* w);
-void dem_contact_pair_kernel(ms_world* w);
 // walls.c
 bool dem_wall_distance(const dem_wall* wl, const double x[3], double* dist, double nrm[3]);
 void dem_walls_build(ms_world* w);
@@ -232,15 +298,17 @@ double dem_size_sample(const ms_size_def* s, gsl_rng* r);
 double dem_size_max(const ms_size_def* s);
 ms_status dem_size_check(const ms_size_def* s);
 // ordered.c (ordered mode: full lists in id order; hooks for the parallel module)
-ms_status dem_ordered_build(ms_world* w);
-ms_status dem_ordered_forces(ms_world* w);
-ms_status dem_ordered_insert(ms_world* w);
-void dem_ordered_stats(ms_world* w, ms_world_stats* s);
 /// Directed history records (owner id, partner id or wall, h) of the owned particles, sorted.
 ms_status dem_ordered_history(const ms_world* w, dem_hist_rec** out, size_t* npair, size_t* nwall);
-/// Reduce k doubles over the ranks of an ordered world (no-op otherwise); op 0 sum, 1 max, 2 min.
+/// Reduce k doubles over the ranks of the world (w->ops->reduce; serial: nothing); op 0 sum, 1 max, 2 min.
 ms_status dem_reduce(ms_world* w, double* v, int k, int op);
 // neighbour.c helpers shared with ordered.c
+/// The neighbour range (centre distance): max(largest diameter, interaction range) + skin, m.
+double dem_pair_cut_max(const ms_world* w);
+/// MS_ERR_INPUT unless every periodic length exceeds 2 rc.
+ms_status dem_periodic_check(const ms_world* w, double rc);
+/// One pass (0 count, 1 fill) of a half (serial) or full (ordered, rows by partner id) list.
+void dem_list_pass(const ms_world* w, const dem_grid* g, double range, bool full, int pass, int64_t* start, int64_t* jout);
 ms_status dem_grid_build(const double* x, size_t m, double rc, dem_grid* g);
 void dem_wrap_periodic(ms_world* w);
 ms_status dem_sort_by_cell(ms_world* w, double rc);
@@ -248,6 +316,10 @@ ms_status dem_sort_by_cell(ms_world* w, double rc);
 ms_status dem_checkpoint_write(const ms_world* w, const dem_particles* p, const dem_hist_rec* rec, size_t npair,
                                size_t nwall, const char* path);
 // world.c
+/// Elastic energy (J) of particles i and j into *e if they touch (docs/models.md section 2).
+bool dem_pair_energy(const ms_world* w, size_t i, size_t j, double* e);
+/// Elastic energy (J) of owned particle i's wall candidate k into *e if it touches.
+bool dem_wall_energy(const ms_world* w, size_t i, int64_t k, double* e);
 ms_status dem_add_particle(ms_world* w, const double x[3], const double v[3], const double om[3], double r,
                            int mat, int set, int64_t* id);
 #endif

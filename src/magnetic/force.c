@@ -283,7 +283,9 @@ static void force_pass(ms_magnetic* M, double* f, size_t* npairs, double* mmax_o
 
 ms_status mag_evaluate(ms_magnetic* M, double* f)
 {
-    if (M->w->ordered) return mag_evaluate_ordered(M, f); // distributed (ordered.c)
+    // The long-range list is the ordered mode's full list (w->orr), not the half list: the step
+    // for it is in ordered.c (one solve controller over both is issue 11's magnetic part).
+    if (M->w->ops->lists == DEM_LISTS_FULL) return mag_evaluate_ordered(M, f);
     double t0 = ms_wtime();
     ms_world* w = M->w;
     const dem_particles* p = &w->p;

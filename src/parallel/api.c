@@ -94,7 +94,7 @@ struct ms_gathered { dem_particles p; };
 ms_status ms_parallel_gather(const ms_world* w, ms_gathered** g, ms_particle_view* view)
 {
     *g = NULL;
-    if (!w->ordered) { *view = ms_world_particles(w); return MS_OK; }
+    if (!w->par) { *view = ms_world_particles(w); return MS_OK; } // not attached: the world holds them all
     ms_gathered* G = calloc(1, sizeof *G);
     if (!G) return ms_error(MS_ERR_NOMEM, "out of memory (gather)");
     ms_status st = par_gather_particles((ms_par*)w->par, w, &G->p);

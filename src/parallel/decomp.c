@@ -684,7 +684,7 @@ ms_status par_attach(ms_world* w, MPI_Comm comm, double threshold)
     }
     w->par = P;
     w->par_ops = &OPS;
-    w->ordered = true;
+    w->ops = &dem_ordered_ops;
     w->rank = P->rank;
     w->nranks = P->size;
     w->free_par = par_free_void;
@@ -704,7 +704,7 @@ void par_free_void(void* p) { par_free((ms_par*)p); }
 void par_stats(const ms_world* w, ms_parallel_stats* s)
 {
     memset(s, 0, sizeof *s);
-    const ms_par* P = w->ordered ? PAR(w) : NULL;
+    const ms_par* P = PAR(w); // NULL unless attached
     if (!P) { s->ranks = 1; s->owned = w->p.n; s->ghosts = w->p.ng; s->imbalance = 1.0; return; }
     s->ranks = P->size;
     s->rebalances = P->rebalances;
