@@ -1,22 +1,22 @@
-// Magnetic forces on the particles and the module's life cycle (PHYSICS.md sections 3-4).
+// Magnetic forces on the particles and the module's life cycle (docs/magnetics.md sections 1-2
+// and 4).
 //
 // Per step (the force term registered with the world, called inside dem_forces after the
-// neighbour lists and the ghost positions are current):
+// neighbour lists and the ghost positions are current; the step itself is mag_evaluate in
+// mutual.c):
 //   1. H0, grad H0 at every owned particle in one ms_field_eval call; fixed moments law(H0);
 //   2. the moments of the chosen interaction model (mutual.c);
 //   3. the force on each particle, F_n = mu_f (m_n . grad) H0(x_n) + sum_k F_kn, with the pair
 //      force on j from i (n = (x_j - x_i)/r, q = 1/r)
 //        F_ij = (3 mu_f q^4 / (4 pi)) [ (m_i.n) m_j + (m_j.n) m_i + (m_i.m_j - 5 (m_i.n)(m_j.n)) n ]
-//      computed once per pair, added to j and subtracted from i in a fixed order (mutual.c
-//      explains the chunk phases); stored in fmag and added into the world's force array.
+//      summed in a fixed order by the force sweep (pairs.c); stored in fmag and added into the
+//      world's force array.
 // The moments are parallel to the local field for every law, so there is no magnetic torque.
 #include <float.h>
 #include <math.h>
 #include <string.h>
 
 #include "magnetic/magnetic_internal.h"
-
-#define MAG_BLOCK_F 256
 
 const char* ms_interaction_model_name(ms_interaction_model model)
 {
@@ -132,7 +132,6 @@ void ms_magnetic_destroy(ms_magnetic** pm)
     ms_free(M->acc, 0);
     ms_free(M->dF, 0); ms_free(M->dG, 0); ms_free(M->fprev, 0); ms_free(M->gprev, 0);
     ms_free(M->blk, 0);
-    ms_free(M->oma, 0); ms_free(M->omb, 0);
     ms_free(M, sizeof *M);
     *pm = NULL;
 }
@@ -191,71 +190,27 @@ ms_status mag_field_pass(ms_magnetic* M)
     return MS_OK;
 }
 
-// 3. Forces: each interacting pair once, F_ij on j, -F_ij on i (scattered in the fixed order of
-//    the chunk phases, far pairs through slots), then fmag = applied-field force + pair sum.
-static inline void force_row(ms_magnetic* M, size_t i, const double* restrict mom, double* restrict acc, double c3)
-{
-    const int64_t e0 = M->fstart[i], e1 = e0 + M->acnt[i];
-    const int32_t* restrict aj = M->aj;
-    const mag_rec* restrict rec = M->rec;
-    const int32_t* restrict farown = M->farown;
-    double* restrict fslot = M->fslot;
-    const double mi0 = mom[3 * i], mi1 = mom[3 * i + 1], mi2 = mom[3 * i + 2];
-    double f0 = 0.0, f1 = 0.0, f2 = 0.0;
-    for (int64_t e = e0; e < e1; e++) {
-        const mag_rec* rr = &rec[e];
-        const int32_t code = aj[e];
-        const size_t oj = code >= 0 ? (size_t)code : (size_t)farown[-(int64_t)code - 1];
-        const double* mj = &mom[3 * oj];
-        const double n0 = rr->n[0], n1 = rr->n[1], n2 = rr->n[2];
-        // force on j from i: 3 mu S q^4/(4 pi) [(mi.n) mj + (mj.n) mi + (mi.mj) n - 5 (mi.n)(mj.n) n]
-        const double a = n0 * mi0 + n1 * mi1 + n2 * mi2;
-        const double b = n0 * mj[0] + n1 * mj[1] + n2 * mj[2];
-        const double pp = mi0 * mj[0] + mi1 * mj[1] + mi2 * mj[2];
-        const double c = c3 * (rr->c * rr->q);
-        const double t = pp - 5.0 * (a * b);
-        const double F0 = c * (a * mj[0] + b * mi0 + t * n0);
-        const double F1 = c * (a * mj[1] + b * mi1 + t * n1);
-        const double F2 = c * (a * mj[2] + b * mi2 + t * n2);
-        f0 -= F0; f1 -= F1; f2 -= F2;
-        double* d = code >= 0 ? &acc[3 * (size_t)code] : &fslot[3 * (size_t)(-(int64_t)code - 1)];
-        d[0] += F0; d[1] += F1; d[2] += F2;
-    }
-    acc[3 * i] += f0; acc[3 * i + 1] += f1; acc[3 * i + 2] += f2;
-}
-
-static void force_pass(ms_magnetic* M, double* f, size_t* npairs, double* mmax_out)
+// 3. Forces: after the force sweep, fmag = applied-field force + pair sum.
+void mag_force_finish(ms_magnetic* M, double* f, size_t* npairs, double* mmax_out)
 {
     dem_particles* p = &M->w->p;
     const size_t n = p->n;
-    const size_t nb = (n + MAG_BLOCK_F - 1) / MAG_BLOCK_F;
+    const size_t nb = (n + MAG_BLOCK - 1) / MAG_BLOCK;
     const double* restrict mom = p->moment;
     double* restrict fmag = p->fmag;
     const double* restrict G0 = M->G0;
     const uint8_t* restrict mg = M->magn;
     const int32_t* restrict acnt = M->acnt;
-    const int64_t* restrict fts = M->fts;
-    const int32_t* restrict ftp = M->ftp;
-    const double* restrict fslot = M->fslot;
-    double* restrict acc = M->acc;
     const double mu = M->def.mu_f;
-    const double c3 = 3.0 * mu;
     const bool grad = M->def.applied_force;
     const bool pairs = M->def.model != MS_INTERACT_NONE && M->nent > 0;
     double t0 = ms_wtime();
-    if (M->nfar) memset(M->fslot, 0, sizeof(double) * 3 * M->nfar);
-#pragma omp parallel for schedule(static) if (n >= MAG_PAR_MIN)
-    for (size_t b = 0; b < nb; b++) {
-        size_t i0 = b * MAG_BLOCK_F, i1 = (b + 1) * MAG_BLOCK_F < n ? (b + 1) * MAG_BLOCK_F : n;
-        memset(&acc[3 * i0], 0, sizeof(double) * 3 * (i1 - i0));
-    }
-    if (pairs) MAG_CHUNK_PHASES(M, n, if (mg[i]) force_row(M, i, mom, acc, c3));
     size_t np = 0;
     double mmax = 0.0;
 #pragma omp parallel for schedule(static) if (n >= MAG_PAR_MIN) reduction(+ : np) reduction(max : mmax)
     for (size_t b = 0; b < nb; b++) {
-        size_t i1 = (b + 1) * MAG_BLOCK_F < n ? (b + 1) * MAG_BLOCK_F : n;
-        for (size_t i = b * MAG_BLOCK_F; i < i1; i++) {
+        size_t i1 = (b + 1) * MAG_BLOCK < n ? (b + 1) * MAG_BLOCK : n;
+        for (size_t i = b * MAG_BLOCK; i < i1; i++) {
             double* F = &fmag[3 * i];
             if (!mg[i]) { F[0] = F[1] = F[2] = 0.0; continue; }
             const double ms0 = mom[3 * i], ms1 = mom[3 * i + 1], ms2 = mom[3 * i + 2];
@@ -266,54 +221,16 @@ static void force_pass(ms_magnetic* M, double* f, size_t* npairs, double* mmax_o
                 const double* G = &G0[9 * i];
                 for (int c = 0; c < 3; c++) fa[c] = mu * (ms0 * G[3 * c] + ms1 * G[3 * c + 1] + ms2 * G[3 * c + 2]);
             }
-            double s0 = acc[3 * i], s1 = acc[3 * i + 1], s2 = acc[3 * i + 2];
-            for (int64_t k = fts[i]; k < fts[i + 1]; k++) {
-                const double* q = &fslot[3 * (size_t)ftp[k]];
-                s0 += q[0]; s1 += q[1]; s2 += q[2];
-            }
+            double s[3];
+            mag_gather(M, i, s);
             if (pairs) np += (size_t)acnt[i];
-            F[0] = fa[0] + s0; F[1] = fa[1] + s1; F[2] = fa[2] + s2;
+            F[0] = fa[0] + s[0]; F[1] = fa[1] + s[1]; F[2] = fa[2] + s[2];
             if (f) { f[3 * i] += F[0]; f[3 * i + 1] += F[1]; f[3 * i + 2] += F[2]; }
         }
     }
     M->t.force += ms_wtime() - t0;
     *npairs = np;
     *mmax_out = mmax;
-}
-
-ms_status mag_evaluate(ms_magnetic* M, double* f)
-{
-    if (M->w->ordered) return mag_evaluate_ordered(M, f); // distributed (ordered.c)
-    double t0 = ms_wtime();
-    ms_world* w = M->w;
-    const dem_particles* p = &w->p;
-    if (M->def.model != MS_INTERACT_NONE) {
-        double need = M->def.cutoff * 2.0 * w->rmax;
-        if (need > w->range * (1.0 + 1e-12)) {
-            if (!M->range_warned)
-                ms_log(MS_LOG_WARN, "magnetic: particles larger than at attach time: the interaction range grows from %g m "
-                                    "to %g m at the next step; this step may miss pairs", w->range, need);
-            M->range_warned = true;
-            MS_TRY(ms_world_set_interaction_range(w, need));
-        }
-    }
-    if (p->n == 0) { // nothing inserted yet
-        M->st.cycles = 0; M->st.residual = 0.0; M->st.pairs = 0; M->st.outside = 0; M->st.max_moment = 0.0;
-        M->st.steps++;
-        M->st.seconds += ms_wtime() - t0;
-        return MS_OK;
-    }
-    if (M->builds_seen != w->builds || M->n_topo != p->n || M->ng_topo != p->ng) MS_TRY(mag_topology(M));
-    MS_TRY(mag_field_pass(M));
-    MS_TRY(mag_solve(M));
-    size_t np;
-    double mmax;
-    force_pass(M, f, &np, &mmax);
-    M->st.pairs = np;
-    M->st.max_moment = mmax;
-    M->st.steps++;
-    M->st.seconds += ms_wtime() - t0;
-    return MS_OK;
 }
 
 static ms_status term_apply(void* ctx, ms_world* w, double* f, double* t)

@@ -1,16 +1,27 @@
-// Internal state of the magnetic module (src/magnetic only).
+// Internal state of the magnetic module (src/magnetic only; docs/magnetics.md section 4,
+// docs/architecture.md "Magnetics: one controller, two back-ends").
 //
-// Pair data layout (mutual.c). The world's long-range half list w->rpairs holds each pair once,
-// in the row of its first (owned) particle i, the second one j owned (j > i) or a periodic ghost.
-// At every list rebuild the module keeps the magnetic pairs of it as CANDIDATES (row-wise, in
-// the world's order), and per step compacts each row to the interacting pairs
-// (r < cutoff (r_i + r_j)), storing their geometry once (n = (x_j - x_i)/r, the tensor weight c
-// and q = 1/r: 40 bytes) next to a 4-byte code of the second particle. The cycles and the force pass stream these
-// records, each pair ONCE: the contribution to i is summed in registers, the one to j is
-// scattered.
+// One solve controller (mutual.c: models, warm start, cycles, convergence, Anderson mixing,
+// rescue and fallback, statistics) drives one pair store (pairs.c) over a back-end
+// (mag_backend_ops, backend.c) that says which pair list to use and how the ranks talk:
+//   serial       the world's long-range HALF list w->rpairs: each pair once, in the row of its
+//                first (owned) particle i, the second one j owned (j > i) or a periodic ghost;
+//                no exchange, no reduction;
+//   distributed  the world's FULL list w->orr in partner-id order (ordered mode, docs/parallel.md):
+//                each pair evaluated by both members from their own side, so that every sum has
+//                the same order whatever the rank layout; ghost moments exchanged before every
+//                cycle, the cycle statistics reduced over the ranks.
 //
-// Deterministic scatter without atomics: the owned particles are split into chunks of C
-// consecutive indices (C is chosen from the list, never from the thread count). A pair whose
+// Pair data layout (pairs.c). At every list rebuild the module keeps the magnetic pairs of the
+// back-end's list as CANDIDATES (row-wise, in the list's order), and per step compacts each row
+// to the interacting pairs (r < cutoff (r_i + r_j)), storing their geometry once
+// (n = (x_j - x_i)/r, the tensor weight c and q = 1/r: 40 bytes) next to a 4-byte code of the
+// second particle. The cycles and the force pass stream these records. With the half list the
+// contribution to i is summed in registers and the one to j is scattered; with the full list
+// only the first is made.
+//
+// Deterministic scatter without atomics (half list): the owned particles are split into chunks
+// of C consecutive indices (C is chosen from the list, never from the thread count). A pair whose
 // second particle lies in the same or the next chunk is NEAR and is added straight into the
 // accumulator of j; chunks are processed in two phases (even chunks, then odd chunks), so no
 // two chunks running at once write the same accumulator, and each chunk runs its rows in
@@ -20,7 +31,8 @@
 // are never read for moments: a far code names the owner, i.e. moments are "copied to the
 // ghosts" implicitly and ghost contributions are folded into their owners in a fixed order.
 // The pair force is computed once and added to j and subtracted from i: Newton's third law
-// holds exactly.
+// holds exactly. With the full list every code is the position of the partner (owned or
+// ghost), nothing is scattered and there are no far slots.
 #ifndef MS_MAGNETIC_INTERNAL_H
 #define MS_MAGNETIC_INTERNAL_H
 
@@ -29,6 +41,8 @@
 #include "magsep/magnetic.h"
 
 #define MAG_INV_4PI 0.07957747154594766788 // 1/(4 pi)
+#define MAG_BLOCK 256 // particles per block of the deterministic reductions
+#define MAG_NQ 4      // outputs of a cycle: max relative change, change norm, max |m|, non-finite flag
 
 /// One interacting pair (i, j): n = (x_j - x_i)/r; c = S(r)/(4 pi r^3), the weight of the dipole
 /// tensor T = c (3 n n^T - I); q = 1/r (the force weight is 3 mu_f c q). S = 1 except in the
@@ -38,8 +52,32 @@ typedef struct mag_rec { double n[3]; double c; double q; } mag_rec;
 /// Material law parameters of one particle.
 typedef struct mag_law { double vchi; double vms; int law; } mag_law;
 
+/// Back-end of the magnetic step: the pair list and the communication between ranks (backend.c).
+typedef struct mag_backend_ops {
+    const char* name;
+    /// true: half list, each pair once (scatter to the second particle); false: full list in
+    /// partner-id order, each pair evaluated by both members.
+    bool half;
+    /// true: every rank takes part in every step (collective calls), even with no particles.
+    bool collective;
+    /// true: Anderson mixing (model selfconsistent, the rescue of a diverging cyclic step) is
+    /// offered. Its inner products are global sums, which the distributed back-end cannot yet
+    /// form independently of the rank layout.
+    bool anderson;
+    /// The pair list: CSR rows over the owned particles, entries are positions (owned or ghost).
+    void (*pair_list)(const ms_world* w, const int64_t** start, const int64_t** j);
+    /// Make the ghost entries (n .. n + ng) of the moment array m (3 per particle) current.
+    ms_status (*ghost_moments)(ms_world* w, double* m);
+    /// Reduce k values over the ranks in place: op 0 sum, 1 max.
+    ms_status (*reduce)(ms_world* w, double* v, int k, int op);
+} mag_backend_ops;
+
+extern const mag_backend_ops mag_backend_serial;
+extern const mag_backend_ops mag_backend_distributed;
+
 struct ms_magnetic {
     ms_world* w;
+    const mag_backend_ops* be;  // back-end of the current topology
     ms_magnetic_def def;
     const ms_field* field;
 
@@ -48,7 +86,7 @@ struct ms_magnetic {
     size_t n_topo;              // owned particles of the current topology
     size_t ng_topo;
     int64_t* fstart; size_t fstart_cap;   // n + 1: candidates of row i
-    int32_t* cj; size_t cj_cap;           // E: >= 0 near second particle (owned index), < 0 -(slot+1) far
+    int32_t* cj; size_t cj_cap;           // E: >= 0 near second particle (position), < 0 -(slot+1) far
     size_t nent;                // candidates E
     size_t chunk;               // C
     size_t nfar;                // far slots
@@ -71,8 +109,9 @@ struct ms_magnetic {
     uint8_t* magn;   // n: 1 if the particle's material has chi > 0
     mag_law* law;    // n
     double* m0;      // 3n fixed moments law(H0)
-    double* ma;      // 3n iterate (input of a cycle)
-    double* mb;      // 3n cycle output law(h)
+    double* ma;      // 3 (n + ng) iterate (input of a cycle; ghost entries: distributed only)
+    double* mb;      // 3 (n + ng) cycle output law(h)
+    size_t mcap;     // capacity of ma and mb (doubles)
     double* h;       // 3n local field of the last cycle
     double* mprev;   // 3n moments of the evaluation before the last (extrapolation)
     double* acc;     // 3n scatter accumulator of a pass (fields or forces)
@@ -93,9 +132,6 @@ struct ms_magnetic {
     double mom_floor;          // 1e-12 x largest fixed moment of this step
     int64_t warned_nc;         // warning thresholds already logged
     bool range_warned;
-
-    // ---- ordered (distributed) mode: moments of owned + ghost particles ----
-    double* oma; double* omb; size_t ocap; // 3 (n + ng)
 };
 
 // dipole.c
@@ -136,18 +172,35 @@ extern size_t mag_par_min;
         }                                                                                   \
     } while (0)
 
-// mutual.c
-ms_status mag_topology(ms_magnetic* m);
-ms_status mag_solve(ms_magnetic* m);
+// mutual.c: the step and the solve controller (both back-ends)
+ms_status mag_evaluate(ms_magnetic* m, double* f);
+
+// pairs.c: candidates, geometry, the field and force sweeps over the pairs
 ms_status mag_reserve_particles(ms_magnetic* m, size_t n);
+/// Candidates from the back-end's pair list (at every list rebuild).
+ms_status mag_topology(ms_magnetic* m);
+/// One sweep over the pairs: geom compacts the rows to the interacting pairs and stores their
+/// geometry; field sets acc (and the far slots) to the sums of the dipole fields T m_in.
+void mag_field_sweep(ms_magnetic* m, bool geom, bool field, const double* min);
+/// acc (and the far slots) = the sums of the pair forces of the moments mom.
+void mag_force_sweep(ms_magnetic* m, const double* mom);
+/// The pair sum of owned particle i: its accumulator plus its far slots, in slot order.
+static inline void mag_gather(const ms_magnetic* M, size_t i, double s[3])
+{
+    double s0 = M->acc[3 * i], s1 = M->acc[3 * i + 1], s2 = M->acc[3 * i + 2];
+    for (int64_t k = M->fts[i]; k < M->fts[i + 1]; k++) {
+        const double* f = &M->fslot[3 * (size_t)M->ftp[k]];
+        s0 += f[0]; s1 += f[1]; s2 += f[2];
+    }
+    s[0] = s0; s[1] = s1; s[2] = s2;
+}
 
 // force.c
-ms_status mag_evaluate(ms_magnetic* m, double* f);
 /// H0, grad H0 and the fixed moments law(H0) of the owned particles.
 ms_status mag_field_pass(ms_magnetic* m);
-// ordered.c: the same step for a distributed world (full lists in id order, ghost moments
-// exchanged every cycle, convergence decided over all ranks)
-ms_status mag_evaluate_ordered(ms_magnetic* m, double* f);
+/// fmag = applied-field force + pair sum (after mag_force_sweep), added into f when f != NULL;
+/// the interacting pairs counted by the owned particles and the largest moment.
+void mag_force_finish(ms_magnetic* m, double* f, size_t* npairs, double* mmax);
 
 /// After the field h of a particle is known: mo = law(h) and the cycle statistics q (max
 /// relative change, weighted change norm, max |m|, non-finite flag); mi is the input moment.
@@ -167,7 +220,7 @@ static inline void mag_finish_particle(const mag_law* L, const double h[3], cons
     if (nm > q[2]) q[2] = nm;
 }
 
-/// Grow *ptr (capacity *cap elements of elem bytes) to hold at least need elements (mutual.c).
+/// Grow *ptr (capacity *cap elements of elem bytes) to hold at least need elements (pairs.c).
 ms_status mag_grow(void** ptr, size_t* cap, size_t need, size_t elem);
 #define GROW(ptr, cap, need) mag_grow((void**)&(ptr), &(cap), (need), sizeof *(ptr))
 

@@ -1,4 +1,5 @@
-// Mutual induction of the particles' dipoles (PHYSICS.md section 4) [Keaveny & Maxey 2008;
+// The magnetic step and its solve controller, one for both back-ends: mutual induction of the
+// particles' dipoles (docs/magnetics.md sections 3 and 4) [Keaveny & Maxey 2008;
 // Clercx & Bossis 1993; Jones 1995].
 //
 // The moment of particle n is its material law evaluated at the local field
@@ -29,308 +30,86 @@
 //
 // Cost per cycle and pair: one 44-byte record streamed, 36 flops (bench/README-dipole.md).
 // All reductions (residuals, Anderson inner products) are summed per fixed block of particles
-// and then over the blocks in order: bitwise independent of the thread count.
+// and then over the blocks in order: bitwise independent of the thread count; then over the
+// ranks (the back-end's reduce). The max reductions are exact, so every rank takes the same
+// convergence decision.
+//
+// The back-end (mag_backend_ops, backend.c) is chosen once per step from the world's mode; the
+// controller below never asks which one it has: it calls the pair sweeps (pairs.c), the ghost
+// exchange of the moments before every cycle and the reductions after it. Anderson mixing is
+// offered where the back-end says so (serial only for now, docs/parallel.md).
 #include <float.h>
 #include <math.h>
 #include <string.h>
 
 #include "magnetic/magnetic_internal.h"
 
-#define MAG_BLOCK 256
-#define MAG_NQ 4 // per-block pass outputs: res, dm2, mmax, bad
-
-ms_status mag_grow(void** ptr, size_t* cap, size_t need, size_t elem)
-{
-    if (need <= *cap) return MS_OK;
-    size_t nc = need + need / 2 + 64;
-    void* q = ms_realloc(*ptr, elem * *cap, elem * nc);
-    if (!q) return ms_error(MS_ERR_NOMEM, "out of memory in the magnetic module (%zu x %zu bytes)", nc, elem);
-    *ptr = q;
-    *cap = nc;
-    return MS_OK;
-}
-
 static size_t nblocks(size_t n) { return (n + MAG_BLOCK - 1) / MAG_BLOCK; }
-
-ms_status mag_reserve_particles(ms_magnetic* M, size_t n)
-{
-    if (n <= M->pcap) return MS_OK;
-    size_t nc = n + n / 2 + 64, oc = M->pcap;
-#define RP(arr, k)                                                                              \
-    do {                                                                                        \
-        void* q_ = ms_realloc(M->arr, sizeof *M->arr * (k) * oc, sizeof *M->arr * (k) * nc);    \
-        if (!q_) return ms_error(MS_ERR_NOMEM, "out of memory in the magnetic module (%zu particles)", nc); \
-        M->arr = q_;                                                                            \
-    } while (0)
-    RP(H0, 3); RP(G0, 9); RP(outside, 1); RP(magn, 1); RP(law, 1);
-    RP(m0, 3); RP(ma, 3); RP(mb, 3); RP(h, 3); RP(mprev, 3); RP(acc, 3);
-#undef RP
-    M->pcap = nc;
-    return MS_OK;
-}
-
-// ---------------------------------------------------------------------------------------------
-// Topology: the magnetic candidate pairs of w->rpairs, near/far classification, far slots.
-
-static inline int ceil_log2(uint64_t v)
-{
-    int b = 0;
-    while (b < 63 && ((uint64_t)1 << b) < v) b++;
-    return b;
-}
-
-ms_status mag_topology(ms_magnetic* M)
-{
-    ms_world* w = M->w;
-    const dem_particles* p = &w->p;
-    const size_t n = p->n;
-    MS_TRY(mag_reserve_particles(M, n));
-    MS_TRY(GROW(M->fstart, M->fstart_cap, n + 1));
-    MS_TRY(GROW(M->acnt, M->acnt_cap, n + 1));
-    MS_TRY(GROW(M->fts, M->fts_cap, n + 1));
-    for (size_t i = 0; i < n; i++) {
-        const ms_material_def* mat = &w->materials[p->material[i]];
-        M->magn[i] = mat->chi > 0.0;
-        mag_law_from_material(mat, p->radius[i], &M->law[i]);
-    }
-    int64_t* fs = M->fstart;
-    memset(fs, 0, sizeof *fs * (n + 1));
-    memset(M->fts, 0, sizeof *M->fts * (n + 1));
-    M->nent = 0;
-    M->nfar = 0;
-    M->chunk = n > 0 ? n : 1;
-    const dem_range_pairs* R = &w->rpairs;
-    const bool pairs = M->def.model != MS_INTERACT_NONE && w->range > 0 && R->start && n > 0;
-    if (pairs) {
-        const int64_t* rs = R->start;
-        const int64_t* rj = R->j;
-        const int64_t* gsrc = p->ghost_src;
-        const uint8_t* mg = M->magn;
-        // Chunk size: the smallest power of two (>= 64) for which at most 1% of the owned pairs
-        // reach beyond the next chunk (index gap > C), but at most max(256, n/8) so that there
-        // are chunks to share among threads. A function of the list only.
-        int64_t hist[64];
-        memset(hist, 0, sizeof hist);
-        int64_t owned = 0;
-        for (size_t i = 0; i < n; i++) {
-            if (!mg[i]) continue;
-            for (int64_t k = rs[i]; k < rs[i + 1]; k++) {
-                size_t j = (size_t)rj[k];
-                size_t o = j < n ? j : (size_t)gsrc[j];
-                if (!mg[o]) continue;
-                fs[i + 1]++;
-                if (j < n) { hist[ceil_log2(j - i)]++; owned++; }
-            }
-        }
-        size_t cap = n / 8 > 256 ? n / 8 : 256;
-        int b = 6;
-        int64_t beyond = owned;
-        for (int q = 0; q <= b; q++) beyond -= hist[q];
-        while (b < 62 && ((size_t)1 << b) < cap && beyond > owned / 100) { b++; beyond -= hist[b]; }
-        size_t C = (size_t)1 << b;
-        if (C > cap) C = cap;
-        M->chunk = C;
-        for (size_t i = 0; i < n; i++) fs[i + 1] += fs[i];
-        const size_t E = (size_t)fs[n];
-        MS_TRY(GROW(M->cj, M->cj_cap, E + 1));
-        MS_TRY(GROW(M->aj, M->aj_cap, E + 1));
-        MS_TRY(GROW(M->rec, M->rec_cap, E + 1));
-        // classify and fill; far slots numbered in candidate order
-        size_t nfar = 0;
-        for (size_t i = 0; i < n; i++) {
-            if (!mg[i]) continue;
-            for (int64_t k = rs[i]; k < rs[i + 1]; k++) {
-                size_t j = (size_t)rj[k];
-                size_t o = j < n ? j : (size_t)gsrc[j];
-                if (!mg[o]) continue;
-                nfar += j >= n || j / C > i / C + 1;
-            }
-        }
-        MS_TRY(GROW(M->farpos, M->farpos_cap, nfar + 1));
-        MS_TRY(GROW(M->farown, M->farown_cap, nfar + 1));
-        MS_TRY(GROW(M->ftp, M->ftp_cap, nfar + 1));
-        MS_TRY(GROW(M->fslot, M->fslot_cap, 3 * nfar + 3));
-        int32_t* cj = M->cj;
-        int64_t* fts = M->fts;
-        size_t e = 0, s = 0;
-        for (size_t i = 0; i < n; i++) {
-            if (!mg[i]) continue;
-            for (int64_t k = rs[i]; k < rs[i + 1]; k++) {
-                size_t j = (size_t)rj[k];
-                size_t o = j < n ? j : (size_t)gsrc[j];
-                if (!mg[o]) continue;
-                if (j >= n || j / C > i / C + 1) {
-                    M->farpos[s] = (int32_t)j;
-                    M->farown[s] = (int32_t)o;
-                    fts[o + 1]++;
-                    cj[e++] = -(int32_t)(s + 1);
-                    s++;
-                } else cj[e++] = (int32_t)j;
-            }
-        }
-        for (size_t o = 0; o < n; o++) fts[o + 1] += fts[o];
-        // transposed far index: slots of each owner in slot order (pos1 as cursors)
-        int64_t* cur = (int64_t*)M->acc; // 3n doubles of scratch, >= n int64
-        for (size_t o = 0; o < n; o++) cur[o] = fts[o];
-        for (size_t t = 0; t < nfar; t++) M->ftp[cur[M->farown[t]]++] = (int32_t)t;
-        M->nent = E;
-        M->nfar = nfar;
-    }
-    memset(M->acnt, 0, sizeof *M->acnt * (n + 1));
-    M->builds_seen = w->builds;
-    M->n_topo = n;
-    M->ng_topo = p->ng;
-    M->hist = 0; // the extrapolation needs two evaluations with this topology
-    return MS_OK;
-}
 
 // ---------------------------------------------------------------------------------------------
 // Passes over the pairs.
 
 typedef enum { PASS_GEOMETRY = 0, PASS_GEOMETRY_FIELD = 1, PASS_FIELD = 2 } pass_kind;
 
-/// One row of a pass. GEOMETRY: compact row i to its interacting pairs and store their
-/// geometry. FIELD: add T m_j to particle i (in registers) and T m_i to j (accumulator or
-/// far slot) for each stored pair. GEOMETRY_FIELD: both in one sweep.
-static inline void row_pass(ms_magnetic* M, bool geom, bool field, size_t i, const double* restrict min,
-                            double* restrict acc)
-{
-    const dem_particles* p = &M->w->p;
-    const double* restrict x = p->x;
-    const double* restrict rad = p->radius;
-    const int64_t e0 = M->fstart[i];
-    const int32_t* restrict farpos = M->farpos;
-    const int32_t* restrict farown = M->farown;
-    double* restrict fslot = M->fslot;
-    int32_t* restrict aj = M->aj;
-    mag_rec* restrict rec = M->rec;
-    double mi0 = 0.0, mi1 = 0.0, mi2 = 0.0;
-    if (field) { mi0 = min[3 * i]; mi1 = min[3 * i + 1]; mi2 = min[3 * i + 2]; }
-    double h0 = 0.0, h1 = 0.0, h2 = 0.0;
-    int64_t e1;
-    if (geom) {
-        const int32_t* restrict cj = M->cj;
-        const double cutoff = M->def.cutoff, taper = M->def.taper;
-        const double cut0 = cutoff - taper, itaper = taper > 0.0 ? 1.0 / taper : 0.0;
-        const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2], ri = rad[i];
-        int64_t a = e0;
-        double rb_last = -1.0, isum = 0.0;
-        for (int64_t e = e0; e < M->fstart[i + 1]; e++) {
-            const int32_t code = cj[e];
-            const size_t pj = code >= 0 ? (size_t)code : (size_t)farpos[-(int64_t)code - 1];
-            double d0 = x[3 * pj] - xi0, d1 = x[3 * pj + 1] - xi1, d2 = x[3 * pj + 2] - xi2;
-            double r2 = d0 * d0 + d1 * d1 + d2 * d2;
-            double cut = cutoff * (ri + rad[pj]);
-            // Branch-free compaction: the record is always written at the next free place and
-            // kept only if the pair interacts (the skin makes about one candidate in ten a miss).
-            const int active = (r2 < cut * cut) & (r2 > 0.0);
-            double iq = 1.0 / sqrt(r2);
-            double sw = 1.0;
-            if (taper > 0.0) { // smooth switch-off S = 1 - 3 u^2 + 2 u^3 over the last taper (r_i + r_j)
-                // 1/(r_i + r_j) is cached: one division per size pair, not per pair (the divider
-                // is the bottleneck of this pass, already busy with 1/sqrt(r2))
-                if (rad[pj] != rb_last) { rb_last = rad[pj]; isum = 1.0 / (ri + rb_last); }
-                double u = (r2 * iq * isum - cut0) * itaper;
-                u = 0.5 * (u + fabs(u)); // max(u, 0) exactly, without a branch
-                sw = 1.0 - u * u * (3.0 - 2.0 * u);
-            }
-            mag_rec* rr = &rec[a];
-            rr->n[0] = d0 * iq; rr->n[1] = d1 * iq; rr->n[2] = d2 * iq;
-            rr->c = sw * (MAG_INV_4PI * (iq * iq * iq));
-            rr->q = iq;
-            aj[a] = code;
-            a += active;
-        }
-        M->acnt[i] = (int32_t)(a - e0);
-        e1 = a;
-        if (!field) return;
-    } else e1 = e0 + M->acnt[i];
-    for (int64_t e = e0; e < e1; e++) {
-        const mag_rec* rr = &rec[e];
-        const int32_t code = aj[e];
-        const size_t oj = code >= 0 ? (size_t)code : (size_t)farown[-(int64_t)code - 1];
-        const double* mo = &min[3 * oj];
-        const double n0 = rr->n[0], n1 = rr->n[1], n2 = rr->n[2], c = rr->c;
-        const double so = 3.0 * (n0 * mo[0] + n1 * mo[1] + n2 * mo[2]);
-        const double si = 3.0 * (n0 * mi0 + n1 * mi1 + n2 * mi2);
-        h0 += c * (so * n0 - mo[0]);
-        h1 += c * (so * n1 - mo[1]);
-        h2 += c * (so * n2 - mo[2]);
-        const double v0 = c * (si * n0 - mi0), v1 = c * (si * n1 - mi1), v2 = c * (si * n2 - mi2);
-        double* t = code >= 0 ? &acc[3 * (size_t)code] : &fslot[3 * (size_t)(-(int64_t)code - 1)];
-        t[0] += v0; t[1] += v1; t[2] += v2;
-    }
-    acc[3 * i] += h0; acc[3 * i + 1] += h1; acc[3 * i + 2] += h2;
-}
-
 /// One pass. GEOMETRY: compact the rows and store the geometry. GEOMETRY_FIELD: the same
 /// and a cycle with the input moments min. FIELD: a cycle on the stored geometry. A cycle
-/// writes h = H0 + sum T m_in and mout = law(h) for every magnetic particle and returns max
-/// relative change, sum |dm|^2, max |m_out| and a non-finite flag.
-static void pass(ms_magnetic* M, pass_kind kind, const double* restrict min, double* restrict mout, double* restrict hout,
-                 double out[MAG_NQ])
+/// refreshes the ghosts of min, writes h = H0 + sum T m_in and mout = law(h) for every owned
+/// magnetic particle and returns, reduced over the ranks, max relative change, sum |dm|^2,
+/// max |m_out| and a non-finite flag.
+static ms_status pass(ms_magnetic* M, pass_kind kind, double* restrict min, double* restrict mout, double* restrict hout,
+                      double out[MAG_NQ])
 {
-    const size_t n = M->w->p.n;
+    ms_world* w = M->w;
+    const mag_backend_ops* B = M->be;
+    const size_t n = w->p.n;
     const size_t nb = nblocks(n);
-    const uint8_t* restrict mg = M->magn;
     const bool geom = kind != PASS_FIELD, field = kind != PASS_GEOMETRY;
-    double* restrict acc = M->acc;
+    out[0] = out[1] = out[2] = out[3] = 0.0;
+    if (field) MS_TRY(B->ghost_moments(w, min));
+    double t0 = ms_wtime();
+    mag_field_sweep(M, geom, field, min);
     if (field) {
-        if (M->nfar) memset(M->fslot, 0, sizeof(double) * 3 * M->nfar);
+        const uint8_t* restrict mg = M->magn;
+        const double* restrict H0 = M->H0;
+        const mag_law* restrict law = M->law;
+        const double floor = M->mom_floor;
+        double* restrict blk = M->blk;
 #pragma omp parallel for schedule(static) if (n >= MAG_PAR_MIN)
         for (size_t b = 0; b < nb; b++) {
-            size_t i0 = b * MAG_BLOCK, i1 = (b + 1) * MAG_BLOCK < n ? (b + 1) * MAG_BLOCK : n;
-            memset(&acc[3 * i0], 0, sizeof(double) * 3 * (i1 - i0));
-        }
-    }
-    if (M->nent > 0) MAG_CHUNK_PHASES(M, n, if (mg[i]) row_pass(M, geom, field, i, min, acc));
-    out[0] = out[1] = out[2] = out[3] = 0.0;
-    if (!field) return;
-    const double* restrict H0 = M->H0;
-    const mag_law* restrict law = M->law;
-    const int64_t* restrict fts = M->fts;
-    const int32_t* restrict ftp = M->ftp;
-    const double* restrict fslot = M->fslot;
-    const double floor = M->mom_floor;
-    double* restrict blk = M->blk;
-#pragma omp parallel for schedule(static) if (n >= MAG_PAR_MIN)
-    for (size_t b = 0; b < nb; b++) {
-        double q[MAG_NQ] = {0.0, 0.0, 0.0, 0.0};
-        size_t i1 = (b + 1) * MAG_BLOCK < n ? (b + 1) * MAG_BLOCK : n;
-        for (size_t i = b * MAG_BLOCK; i < i1; i++) {
-            double* hi = &hout[3 * i];
-            if (!mg[i]) { // non-magnetic: no moment, the applied field only
-                mout[3 * i] = mout[3 * i + 1] = mout[3 * i + 2] = 0.0;
-                hi[0] = H0[3 * i]; hi[1] = H0[3 * i + 1]; hi[2] = H0[3 * i + 2];
-                continue;
+            double q[MAG_NQ] = {0.0, 0.0, 0.0, 0.0};
+            size_t i1 = (b + 1) * MAG_BLOCK < n ? (b + 1) * MAG_BLOCK : n;
+            for (size_t i = b * MAG_BLOCK; i < i1; i++) {
+                double* hi = &hout[3 * i];
+                if (!mg[i]) { // non-magnetic: no moment, the applied field only
+                    mout[3 * i] = mout[3 * i + 1] = mout[3 * i + 2] = 0.0;
+                    hi[0] = H0[3 * i]; hi[1] = H0[3 * i + 1]; hi[2] = H0[3 * i + 2];
+                    continue;
+                }
+                double s[3];
+                mag_gather(M, i, s);
+                hi[0] = H0[3 * i] + s[0]; hi[1] = H0[3 * i + 1] + s[1]; hi[2] = H0[3 * i + 2] + s[2];
+                mag_finish_particle(&law[i], hi, &min[3 * i], &mout[3 * i], floor, q);
             }
-            double s0 = acc[3 * i], s1 = acc[3 * i + 1], s2 = acc[3 * i + 2];
-            for (int64_t k = fts[i]; k < fts[i + 1]; k++) {
-                const double* f = &fslot[3 * (size_t)ftp[k]];
-                s0 += f[0]; s1 += f[1]; s2 += f[2];
-            }
-            hi[0] = H0[3 * i] + s0; hi[1] = H0[3 * i + 1] + s1; hi[2] = H0[3 * i + 2] + s2;
-            mag_finish_particle(&law[i], hi, &min[3 * i], &mout[3 * i], floor, q);
+            for (int k = 0; k < MAG_NQ; k++) blk[MAG_NQ * b + k] = q[k];
         }
-        for (int k = 0; k < MAG_NQ; k++) blk[MAG_NQ * b + k] = q[k];
+        for (size_t b = 0; b < nb; b++) {
+            const double* q = &blk[MAG_NQ * b];
+            if (q[0] > out[0]) out[0] = q[0];
+            out[1] += q[1];
+            if (q[2] > out[2]) out[2] = q[2];
+            if (q[3] != 0.0) out[3] = 1.0;
+        }
+        M->t.cycle_passes++;
     }
-    for (size_t b = 0; b < nb; b++) {
-        const double* q = &blk[MAG_NQ * b];
-        if (q[0] > out[0]) out[0] = q[0];
-        out[1] += q[1];
-        if (q[2] > out[2]) out[2] = q[2];
-        if (q[3] != 0.0) out[3] = 1.0;
-    }
-    M->t.cycle_passes++;
-}
-
-static void timed_pass(ms_magnetic* M, pass_kind kind, const double* min, double* mout, double* hout, double out[MAG_NQ])
-{
-    double t0 = ms_wtime();
-    pass(M, kind, min, mout, hout, out);
     double dt = ms_wtime() - t0;
     if (kind == PASS_FIELD) M->t.cycle += dt;
     else M->t.tensor += dt;
+    if (!field) return MS_OK;
+    double mx[3] = {out[0], out[2], out[3]};
+    MS_TRY(B->reduce(w, mx, 3, 1));
+    MS_TRY(B->reduce(w, &out[1], 1, 0));
+    out[0] = mx[0]; out[2] = mx[1]; out[3] = mx[2];
+    return MS_OK;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -400,7 +179,8 @@ static bool diverged_now(const ms_magnetic* M, const double q[MAG_NQ])
 /// On exit mb = the accepted moments and M->h their field; *cycles counts passes made here.
 static solve_result anderson(ms_magnetic* M, double q[MAG_NQ], int* cycles, ms_status* st)
 {
-    const size_t n = M->w->p.n;
+    ms_world* w = M->w;
+    const size_t n = w->p.n;
     const size_t nb = nblocks(n);
     const int depth = M->def.anderson_depth;
     const int maxc = M->def.max_cycles;
@@ -464,10 +244,16 @@ static solve_result anderson(ms_magnetic* M, double q[MAG_NQ], int* cycles, ms_s
             }
             for (int c = 0; c < nq; c++) blk[(size_t)nq * b + c] = acc[c];
         }
-        double A[256], g[16];
+        double A[256], g[16], tot[16 * 17 / 2 + 16];
         for (int c = 0; c < nq; c++) {
             double s = 0.0;
             for (size_t b = 0; b < nb; b++) s += blk[(size_t)nq * b + c];
+            tot[c] = s;
+        }
+        *st = M->be->reduce(w, tot, nq, 0);
+        if (*st != MS_OK) return SOLVE_DIVERGED;
+        for (int c = 0; c < nq; c++) {
+            const double s = tot[c];
             if (c < mk * (mk + 1) / 2) {
                 // unpack the upper triangle
                 int a = 0, z = c;
@@ -495,14 +281,15 @@ static solve_result anderson(ms_magnetic* M, double q[MAG_NQ], int* cycles, ms_s
             }
         }
         M->t.anderson += ms_wtime() - t0;
-        timed_pass(M, PASS_FIELD, M->ma, M->mb, M->h, q);
+        *st = pass(M, PASS_FIELD, M->ma, M->mb, M->h, q);
+        if (*st != MS_OK) return SOLVE_DIVERGED;
         (*cycles)++;
         k++;
     }
 }
 
 /// Plain cycling. On entry ma = x_0, mb = g(x_0), q its pass output, *cycles = 1.
-static solve_result cycling(ms_magnetic* M, double q[MAG_NQ], int* cycles)
+static solve_result cycling(ms_magnetic* M, double q[MAG_NQ], int* cycles, ms_status* st)
 {
     double last = -1.0;
     int grew = 0;
@@ -515,7 +302,8 @@ static solve_result cycling(ms_magnetic* M, double q[MAG_NQ], int* cycles)
         if (grew >= 3) return SOLVE_DIVERGED;
         if (*cycles >= M->def.max_cycles) return SOLVE_MAXCYCLES;
         double* t = M->ma; M->ma = M->mb; M->mb = t;
-        timed_pass(M, PASS_FIELD, M->ma, M->mb, M->h, q);
+        *st = pass(M, PASS_FIELD, M->ma, M->mb, M->h, q);
+        if (*st != MS_OK) return SOLVE_DIVERGED;
         (*cycles)++;
     }
 }
@@ -523,6 +311,7 @@ static solve_result cycling(ms_magnetic* M, double q[MAG_NQ], int* cycles)
 static void log_problem(ms_magnetic* M, const char* what, double res)
 {
     int64_t c = M->st.nonconverged_steps;
+    if (M->w->rank != 0) return;
     bool say = c == 1;
     for (int64_t t = 10; t <= c && !say; t *= 10) say = c == t;
     if (!say) return;
@@ -533,7 +322,8 @@ static void log_problem(ms_magnetic* M, const char* what, double res)
            (long long)M->st.rescued_steps);
 }
 
-ms_status mag_solve(ms_magnetic* M)
+/// The moments of the interaction model into p->moment and their local fields into p->hloc.
+static ms_status solve(ms_magnetic* M)
 {
     ms_world* w = M->w;
     dem_particles* p = &w->p;
@@ -547,9 +337,10 @@ ms_status mag_solve(ms_magnetic* M)
     const double* hres = M->H0;
     M->st.residual = 0.0;
 
-    if (model == MS_INTERACT_FIXED) timed_pass(M, PASS_GEOMETRY, NULL, NULL, NULL, q);
+    if (model == MS_INTERACT_FIXED) MS_TRY(pass(M, PASS_GEOMETRY, NULL, NULL, NULL, q));
     else if (model == MS_INTERACT_MULTI) {
-        timed_pass(M, PASS_GEOMETRY_FIELD, M->m0, M->mb, M->h, q);
+        if (n) memcpy(M->ma, M->m0, sizeof(double) * 3 * n); // the input needs room for ghosts
+        MS_TRY(pass(M, PASS_GEOMETRY_FIELD, M->ma, M->mb, M->h, q));
         cycles = 1;
         if (diverged_now(M, q))
             return ms_error(MS_ERR_NAN, "magnetic: the multi-dipole correction gave a non-finite moment at step %lld",
@@ -579,15 +370,15 @@ ms_status mag_solve(ms_magnetic* M)
                 xi[0] = mi[0]; xi[1] = mi[1]; xi[2] = mi[2];
             }
         }
-        timed_pass(M, PASS_GEOMETRY_FIELD, M->ma, M->mb, M->h, q);
+        MS_TRY(pass(M, PASS_GEOMETRY_FIELD, M->ma, M->mb, M->h, q));
         cycles = 1;
         ms_status ast = MS_OK;
-        solve_result r = model == MS_INTERACT_CYCLIC ? cycling(M, q, &cycles) : anderson(M, q, &cycles, &ast);
+        solve_result r = model == MS_INTERACT_CYCLIC ? cycling(M, q, &cycles, &ast) : anderson(M, q, &cycles, &ast);
         if (ast != MS_OK) return ast;
-        if (r == SOLVE_DIVERGED && model == MS_INTERACT_CYCLIC && M->def.rescue) {
+        if (r == SOLVE_DIVERGED && model == MS_INTERACT_CYCLIC && M->def.rescue && M->be->anderson) {
             // Rescue: the same fixed point by Anderson mixing, from the fixed moments.
             memcpy(M->ma, M->m0, sizeof(double) * 3 * n);
-            timed_pass(M, PASS_FIELD, M->ma, M->mb, M->h, q);
+            MS_TRY(pass(M, PASS_FIELD, M->ma, M->mb, M->h, q));
             int c2 = 1;
             r = anderson(M, q, &c2, &ast);
             if (ast != MS_OK) return ast;
@@ -601,45 +392,97 @@ ms_status mag_solve(ms_magnetic* M)
             }
         }
         M->st.residual = q[0];
-        if (r == SOLVE_CONVERGED) { result = M->mb; hres = M->h; }
-        else if (r == SOLVE_MAXCYCLES) {
+        if (r != SOLVE_CONVERGED) {
+            const bool div = r == SOLVE_DIVERGED;
             M->st.nonconverged_steps++;
+            M->st.diverged_steps += div;
             if (M->def.on_nonconvergence) {
                 M->st.cycles = cycles;
                 M->st.total_cycles += cycles;
-                return ms_error(MS_ERR_NOT_CONVERGED,
-                                "magnetic: step %lld (t = %.6g s): the %s solve did not converge in %d cycles "
-                                "(residual %.3g > tol %.3g); raise magnetic.max_cycles, loosen magnetic.tol or use "
-                                "model selfconsistent", (long long)ms_world_step_count(w), ms_world_time(w),
-                                ms_interaction_model_name(model), cycles, q[0], M->def.tol);
-            }
-            log_problem(M, "did not converge in max_cycles; the last iterate is used", q[0]);
-            result = M->mb; hres = M->h;
-        } else {
-            M->st.nonconverged_steps++;
-            M->st.diverged_steps++;
-            if (M->def.on_nonconvergence) {
-                M->st.cycles = cycles;
-                M->st.total_cycles += cycles;
+                if (!div)
+                    return ms_error(MS_ERR_NOT_CONVERGED,
+                                    "magnetic: step %lld (t = %.6g s): the %s solve did not converge in %d cycles "
+                                    "(residual %.3g > tol %.3g); raise magnetic.max_cycles, loosen magnetic.tol or use "
+                                    "model selfconsistent", (long long)ms_world_step_count(w), ms_world_time(w),
+                                    ms_interaction_model_name(model), cycles, q[0], M->def.tol);
                 return ms_error(MS_ERR_NOT_CONVERGED,
                                 "magnetic: step %lld (t = %.6g s): the %s solve diverged after %d cycles%s; the dipole "
                                 "model breaks down for this cluster (lower the susceptibility or the cut-off)",
                                 (long long)ms_world_step_count(w), ms_world_time(w), ms_interaction_model_name(model),
                                 cycles, q[3] != 0.0 ? " (non-finite moments)" : "");
             }
-            log_problem(M, "diverged; the fixed dipole moments law(H0) are used for this step", q[0]);
-            result = M->m0; hres = M->H0;
+            log_problem(M, div ? "diverged; the fixed dipole moments law(H0) are used for this step"
+                               : "did not converge in max_cycles; the last iterate is used", q[0]);
         }
+        if (r != SOLVE_DIVERGED) { result = M->mb; hres = M->h; } // else law(H0): a diverged moment is never used
     }
     // Keep the last moments for the extrapolation, then publish the result.
-    if (M->def.extrapolate && (model == MS_INTERACT_CYCLIC || model == MS_INTERACT_SELFCONSISTENT))
+    if (n && M->def.extrapolate && (model == MS_INTERACT_CYCLIC || model == MS_INTERACT_SELFCONSISTENT))
         memcpy(M->mprev, p->moment, sizeof(double) * 3 * n);
-    memcpy(p->moment, result, sizeof(double) * 3 * n);
-    memcpy(p->hloc, hres, sizeof(double) * 3 * n);
+    if (n) {
+        memcpy(p->moment, result, sizeof(double) * 3 * n);
+        memcpy(p->hloc, hres, sizeof(double) * 3 * n);
+    }
     M->t_prev = M->t_last;
     M->t_last = ms_world_time(w);
     M->hist++;
     M->st.cycles = cycles;
     M->st.total_cycles += cycles;
+    return MS_OK;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The step: topology when the lists changed, the applied field, the moments, the forces.
+
+ms_status mag_evaluate(ms_magnetic* M, double* f)
+{
+    double t0 = ms_wtime();
+    ms_world* w = M->w;
+    dem_particles* p = &w->p;
+    const mag_backend_ops* B = w->ordered ? &mag_backend_distributed : &mag_backend_serial;
+    if (M->def.model == MS_INTERACT_SELFCONSISTENT && !B->anderson)
+        return ms_error(MS_ERR_UNSUPPORTED, "magnetic: model selfconsistent is not available with the %s back-end; use "
+                                            "cyclic (or none, fixed, multi)", B->name);
+    if (M->def.model != MS_INTERACT_NONE) {
+        double need = M->def.cutoff * 2.0 * w->rmax;
+        if (need > w->range * (1.0 + 1e-12)) {
+            if (!M->range_warned && w->rank == 0)
+                ms_log(MS_LOG_WARN, "magnetic: particles larger than at attach time: the interaction range grows from %g m "
+                                    "to %g m at the next step; this step may miss pairs", w->range, need);
+            M->range_warned = true;
+            MS_TRY(ms_world_set_interaction_range(w, need));
+        }
+    }
+    if (p->n == 0 && !B->collective) { // nothing inserted yet
+        M->st.cycles = 0; M->st.residual = 0.0; M->st.pairs = 0; M->st.outside = 0; M->st.max_moment = 0.0;
+        M->st.steps++;
+        M->st.seconds += ms_wtime() - t0;
+        return MS_OK;
+    }
+    if (M->be != B || M->builds_seen != w->builds || M->n_topo != p->n || M->ng_topo != p->ng) {
+        M->be = B;
+        MS_TRY(mag_topology(M));
+    }
+    // the applied field: a local failure is reported on every rank (collective decision)
+    ms_status fst = mag_field_pass(M);
+    double chk[3] = {fst != MS_OK ? 1.0 : 0.0, M->mom_floor, (double)M->st.outside};
+    MS_TRY(B->reduce(w, chk, 2, 1));
+    if (chk[0] != 0.0) return fst != MS_OK ? fst : ms_error(MS_ERR_NAN, "magnetic: the applied field is not finite on another rank");
+    M->mom_floor = chk[1];
+    MS_TRY(B->reduce(w, &chk[2], 1, 0));
+    M->st.outside = (size_t)chk[2];
+    MS_TRY(solve(M));
+    MS_TRY(B->ghost_moments(w, p->moment)); // final moments of the ghosts, for the forces
+    mag_force_sweep(M, p->moment);
+    size_t np;
+    double r[2];
+    mag_force_finish(M, f, &np, &r[1]);
+    r[0] = (double)np;
+    MS_TRY(B->reduce(w, r, 1, 0));
+    MS_TRY(B->reduce(w, &r[1], 1, 1));
+    M->st.pairs = B->half ? np : (size_t)(0.5 * r[0]); // the full list counts each pair at both members
+    M->st.max_moment = r[1];
+    M->st.steps++;
+    M->st.seconds += ms_wtime() - t0;
     return MS_OK;
 }
