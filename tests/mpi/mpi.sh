@@ -2,8 +2,9 @@
 # Distributed runs (label mpi): the same case on 1, 2 and 4 ranks (oversubscribed) gives the
 # same trajectories within 1e-10 over 1000 steps with contacts and dipole interactions; no
 # particle is lost or duplicated and the momentum bookkeeping agrees (checked by test_mpi on
-# every run); the distributed dipole solve equals the serial one; a checkpoint written on 2
-# ranks restarts on 1 and on 4 ranks and continues as the uninterrupted run.
+# every run); the distributed dipole solve equals the serial one (also with the taper and the
+# multi model); a checkpoint written on 2 ranks restarts on 1 and on 4 ranks and continues as
+# the uninterrupted run.
 # Environment (CTest): TEST_MPI (the driver), MPIEXEC, MS_SOURCE_DIR, MS_BINARY_DIR.
 # Argument: traj | dipole | checkpoint
 set -u
@@ -26,6 +27,15 @@ case "$1" in
     ;;
   dipole)
     for np in 1 2 4; do run "$np" dipole "$CASE" "$WORK/np$np.txt"; done
+    # the same with the taper (one geometry code for both back-ends) and with the one-cycle model
+    sed -e 's/^  tol: 1.0e-8/  tol: 1.0e-8\n  taper: 0.5/' "$CASE" > "$WORK/taper.yaml"
+    sed -e 's/^  model: cyclic/  model: multi/' "$CASE" > "$WORK/multi.yaml"
+    grep -q "taper: 0.5" "$WORK/taper.yaml" && grep -q "model: multi" "$WORK/multi.yaml" \
+      || { echo "FAIL: mpi-mixed.yaml changed: update this test"; FAILS=$((FAILS + 1)); }
+    for np in 1 2; do
+      run "$np" dipole "$WORK/taper.yaml" "$WORK/taper_np$np.txt"
+      run "$np" dipole "$WORK/multi.yaml" "$WORK/multi_np$np.txt"
+    done
     ;;
   checkpoint)
     mkdir -p "$WORK/ck"
