@@ -36,12 +36,26 @@ typedef struct ms_pair_def {
     double restitution, friction, rolling_friction;
 } ms_pair_def;
 
-typedef enum ms_wall_type { MS_WALL_PLANE = 0, MS_WALL_BOX = 1, MS_WALL_CYLINDER = 2 } ms_wall_type;
+/// The wall shapes, in enum order: X(enum value, case-file type name). Each shape's geometry
+/// lives in src/shape/<name>.c; adding one is that file plus one line here (docs/architecture.md,
+/// "Wall shapes").
+#define MS_WALL_SHAPES(X) X(MS_WALL_PLANE, plane) X(MS_WALL_BOX, box) X(MS_WALL_CYLINDER, cylinder) X(MS_WALL_DRUM, drum)
 
-/// A static wall. Plane: point + normal (particles live on the side the normal points to).
+typedef enum ms_wall_type {
+#define MS_WALL_ENUM_(id, name) id,
+    MS_WALL_SHAPES(MS_WALL_ENUM_)
+#undef MS_WALL_ENUM_
+    MS_WALL_NTYPES
+} ms_wall_type;
+
+/// A wall. Plane: point + normal (particles live on the side the normal points to).
 /// Box: lo/hi corners; inside = particles contained in it, else a solid block.
 /// Cylinder: centre, axis, radius, length (0 = infinite); inside = a pipe holding the particles,
-/// else a solid rod or wire.
+/// else a solid rod or wire. Drum: a cylindrical shell (centre, axis, radius of its outer
+/// surface, thickness, length; 0 = infinite) with open ends, particles on either side of it.
+/// Motion: the surface may move in place with v + omega x (x - rotation_point): a plane sliding
+/// in its own plane (a conveyor belt), a cylinder or drum turning about (or, if infinite, sliding
+/// along) its own axis. Boxes do not move.
 typedef struct ms_wall_def {
     char name[MS_NAME_MAX];
     ms_wall_type type;
@@ -49,12 +63,18 @@ typedef struct ms_wall_def {
     double point[3];       ///< plane: a point on it, m
     double normal[3];      ///< plane: normal (need not be unit)
     double lo[3], hi[3];   ///< box corners, m
-    double center[3];      ///< cylinder: a point on the axis (middle of a finite one), m
-    double axis[3];        ///< cylinder: axis direction
-    double radius;         ///< cylinder radius, m
-    double length;         ///< cylinder length, m (0 = infinite)
+    double center[3];      ///< cylinder, drum: a point on the axis (middle of a finite one), m
+    double axis[3];        ///< cylinder, drum: axis direction
+    double radius;         ///< cylinder radius, drum outer radius, m
+    double length;         ///< cylinder, drum length, m (0 = infinite)
+    double thickness;      ///< drum shell thickness, m (0 = a thin shell)
     bool inside;           ///< box/cylinder: particles inside
     bool magnetic;         ///< this body is a magnetised wire (for capture statistics)
+    double velocity[3];        ///< translation velocity of the surface, m/s (default 0)
+    double angular_velocity;   ///< rotation rate about rotation_axis (right-hand rule), rad/s (default 0)
+    double rotation_axis[3];   ///< direction of the rotation axis; zero = the wall's own axis (cylinder,
+                               ///< drum axis, plane normal), and then rotation_point is the wall's centre
+    double rotation_point[3];  ///< a point on the rotation axis, m
 } ms_wall_def;
 
 typedef enum ms_size_dist { MS_SIZE_MONO = 0, MS_SIZE_NORMAL, MS_SIZE_LOGNORMAL, MS_SIZE_ROSIN_RAMMLER } ms_size_dist;

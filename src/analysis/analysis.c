@@ -25,6 +25,7 @@
 
 #include "core/fileio.h"
 #include "magsep/analysis.h"
+#include "shape/shape.h"
 
 typedef struct abuf { void* p; size_t bytes; } abuf;
 
@@ -52,6 +53,7 @@ enum {
 struct ms_analysis {
     ms_analysis_def def;
     ms_wall_def* walls;
+    shape* shapes;       // one per wall (a container box stays one shape: its nearest face)
     ms_material_def* mats;
     int ncol;
     int* col_wall;
@@ -109,13 +111,14 @@ ms_status ms_analysis_create(const ms_analysis_def* def, ms_analysis** out)
     a->def = *def;
     int nw = def->nwalls, nm = def->nmaterials;
     a->walls = ms_calloc((size_t)nw + 1, sizeof *a->walls);
+    a->shapes = ms_calloc((size_t)nw + 1, sizeof *a->shapes);
     a->mats = ms_calloc((size_t)nm + 1, sizeof *a->mats);
     a->col_wall = ms_calloc((size_t)nw + 1, sizeof *a->col_wall);
     a->frame = ms_calloc((size_t)nw + 1, sizeof *a->frame);
     a->is_cyl = ms_calloc((size_t)nw + 1, sizeof *a->is_cyl);
     a->bcount = ms_calloc(((size_t)nw + 1) * (size_t)def->nbins, sizeof *a->bcount);
     a->brb = ms_calloc(((size_t)nw + 1) * (size_t)def->nbins, sizeof *a->brb);
-    if (!a->walls || !a->mats || !a->col_wall || !a->frame || !a->is_cyl || !a->bcount || !a->brb) {
+    if (!a->walls || !a->shapes || !a->mats || !a->col_wall || !a->frame || !a->is_cyl || !a->bcount || !a->brb) {
         ms_analysis_destroy(&a);
         return ms_error(MS_ERR_NOMEM, "out of memory (analysis)");
     }
@@ -123,6 +126,13 @@ ms_status ms_analysis_create(const ms_analysis_def* def, ms_analysis** out)
     if (nm) memcpy(a->mats, def->materials, (size_t)nm * sizeof *a->mats);
     a->def.walls = a->walls;
     a->def.materials = a->mats;
+    for (int k = 0; k < nw; k++) {
+        if (!shape_of(a->walls[k].type)) {
+            ms_analysis_destroy(&a);
+            return ms_error(MS_ERR_INPUT, "ms_analysis_create: wall %d has an unknown type %d", k, (int)def->walls[k].type);
+        }
+        shape_init(&a->shapes[k], &a->walls[k]);
+    }
     bool any = false;
     for (int k = 0; k < nw; k++) any = any || a->walls[k].magnetic;
     for (int k = 0; k < nw; k++) {
@@ -161,6 +171,7 @@ void ms_analysis_destroy(ms_analysis** pa)
     int nw = a->def.nwalls, nm = a->def.nmaterials;
     for (int k = 0; k < B_COUNT; k++) ms_free(a->b[k].p, a->b[k].bytes);
     ms_free(a->walls, ((size_t)nw + 1) * sizeof *a->walls);
+    ms_free(a->shapes, ((size_t)nw + 1) * sizeof *a->shapes);
     ms_free(a->mats, ((size_t)nm + 1) * sizeof *a->mats);
     ms_free(a->col_wall, ((size_t)nw + 1) * sizeof *a->col_wall);
     ms_free(a->frame, ((size_t)nw + 1) * sizeof *a->frame);
@@ -212,48 +223,11 @@ static void uf_union(int32_t* p, int32_t i, int32_t j)
     else p[i] = j;
 }
 
-// Gap between the surface of a particle (centre x, radius r) and a wall, m.
-static double wall_gap(const ms_wall_def* w, const double x[3], double r)
+// Gap between the surface of a particle (centre x, radius r) and a wall (src/shape/), m.
+static double wall_gap(const shape* w, const double x[3], double r)
 {
-    switch (w->type) {
-    case MS_WALL_PLANE: {
-        double l = sqrt(dot3(w->normal, w->normal));
-        double d[3] = {x[0] - w->point[0], x[1] - w->point[1], x[2] - w->point[2]};
-        return (l > 0 ? dot3(d, w->normal) / l : INFINITY) - r;
-    }
-    case MS_WALL_BOX: {
-        if (w->inside) { // the faces from inside
-            double m = INFINITY;
-            for (int k = 0; k < 3; k++) m = fmin(m, fmin(x[k] - w->lo[k], w->hi[k] - x[k]));
-            return m - r;
-        }
-        double s = 0, in = INFINITY;
-        bool inside = true;
-        for (int k = 0; k < 3; k++) {
-            double q = x[k] < w->lo[k] ? w->lo[k] - x[k] : (x[k] > w->hi[k] ? x[k] - w->hi[k] : 0.0);
-            if (q > 0) inside = false;
-            s += q * q;
-            in = fmin(in, fmin(x[k] - w->lo[k], w->hi[k] - x[k]));
-        }
-        return (inside ? -in : sqrt(s)) - r;
-    }
-    case MS_WALL_CYLINDER: {
-        double l = sqrt(dot3(w->axis, w->axis));
-        if (!(l > 0)) return INFINITY;
-        double e[3] = {w->axis[0] / l, w->axis[1] / l, w->axis[2] / l};
-        double d[3] = {x[0] - w->center[0], x[1] - w->center[1], x[2] - w->center[2]};
-        double t = dot3(d, e);
-        double p[3] = {d[0] - t * e[0], d[1] - t * e[1], d[2] - t * e[2]};
-        double rho = sqrt(dot3(p, p));
-        double h = w->length > 0 ? 0.5 * w->length : INFINITY;
-        if (w->inside) return (fabs(t) > h ? INFINITY : w->radius - rho) - r;
-        double dr = rho - w->radius, da = fabs(t) - h;
-        if (dr <= 0 && da <= 0) return fmax(dr, da) - r; // centre inside the rod
-        double qr = fmax(dr, 0), qa = fmax(da, 0);
-        return sqrt(qr * qr + qa * qa) - r;
-    }
-    }
-    return INFINITY;
+    double d, n[3];
+    return shape_distance(w, x, &d, n) ? d - r : INFINITY;
 }
 
 static int64_t cell_coord(double x, double lo, double h, int64_t nc, bool per)
@@ -440,7 +414,7 @@ ms_status ms_analysis_update(ms_analysis* a, const ms_particle_view* v, int64_t 
     const double tol = a->def.contact_tol;
     for (size_t i = 0; i < n; i++) {
         for (int c = 0; c < a->ncol && touch[i] < 0; c++)
-            if (wall_gap(&a->walls[a->col_wall[c]], &v->x[3 * i], v->radius[i]) <= tol * v->radius[i]) touch[i] = c;
+            if (wall_gap(&a->shapes[a->col_wall[c]], &v->x[3 * i], v->radius[i]) <= tol * v->radius[i]) touch[i] = c;
         if (touch[i] >= 0) {
             int32_t r = uf_find(ufc, (int32_t)i);
             if (touch[i] < compw[r]) compw[r] = touch[i];

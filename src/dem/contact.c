@@ -2,6 +2,8 @@
 //   F_n = (4/3) E* sqrt(R*) dn^(3/2) + 2 sqrt(5/6) |beta| sqrt(S_n m*) v_n,   S_n = 2 E* sqrt(R* dn)
 //   F_t = -S_t xi - 2 sqrt(5/6) |beta| sqrt(S_t m*) v_t,  S_t = 8 G* sqrt(R* dn),  |F_t| <= mu |F_n|
 //   beta = ln e / sqrt(ln^2 e + pi^2); xi = tangential spring, rotated into the tangent plane.
+// Walls: v_rel = v_i + r_i omega_i x n - v_s(x_c), v_s the wall's surface velocity at the contact
+// point (a moving wall, src/shape/shape.h; zero for a fixed one).
 // Forces are computed once per pair (half list) into per-pair slots, then gathered per particle
 // in a fixed order, so the result is bitwise independent of the number of threads.
 #include <math.h>
@@ -195,7 +197,9 @@ static void gather(ms_world* w, double* wall_maxov, size_t* wall_contacts)
                 const double* om = &p->w[3 * i];
                 double rw[3] = {rad[i] * om[0], rad[i] * om[1], rad[i] * om[2]}, wxn[3];
                 cross3(rw, nv, wxn);
-                double vrel[3] = {p->v[3 * i] + wxn[0], p->v[3 * i + 1] + wxn[1], p->v[3 * i + 2] + wxn[2]};
+                double vw[3]; // the wall's surface velocity at the contact point (zero for a fixed wall)
+                dem_wall_velocity(wl, x, dist, nv, vw);
+                double vrel[3] = {p->v[3 * i] + wxn[0] - vw[0], p->v[3 * i + 1] + wxn[1] - vw[1], p->v[3 * i + 2] + wxn[2] - vw[2]};
                 const dem_pair_coef* c = &w->coef[p->material[i] * nmat + wl->material];
                 double Fw[3], Uw[3], fn;
                 hertz_mindlin(c, rad[i], p->mass[i], dn, nv, vrel, dt, xi, Fw, Uw, &fn);
@@ -330,7 +334,9 @@ static void ordered_contacts(ms_world* w, double* wall_maxov, size_t* pcontacts,
             const double* o = &om[3 * i];
             double rw[3] = {rad[i] * o[0], rad[i] * o[1], rad[i] * o[2]}, wxn[3];
             cross3(rw, nv, wxn);
-            double vrel[3] = {v[3 * i] + wxn[0], v[3 * i + 1] + wxn[1], v[3 * i + 2] + wxn[2]};
+            double vw[3]; // the wall's surface velocity at the contact point (zero for a fixed wall)
+            dem_wall_velocity(wl, &x[3 * i], dist, nv, vw);
+            double vrel[3] = {v[3 * i] + wxn[0] - vw[0], v[3 * i + 1] + wxn[1] - vw[1], v[3 * i + 2] + wxn[2] - vw[2]};
             const dem_pair_coef* c = &w->coef[mat[i] * nmat + wl->material];
             double Fw[3], Uw[3], fn;
             hertz_mindlin(c, rad[i], p->mass[i], dn, nv, vrel, dt, xi, Fw, Uw, &fn);

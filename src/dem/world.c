@@ -67,9 +67,14 @@ static ms_status check_def(const ms_world_def* d)
         if (!(m->restitution > 0 && m->restitution <= 1)) return ms_error(MS_ERR_INPUT, "material '%s': restitution must be in (0, 1]", m->name);
         if (!m->rigid && !(m->density > 0)) return ms_error(MS_ERR_INPUT, "material '%s': density must be > 0", m->name);
     }
-    for (int k = 0; k < d->nwalls; k++)
+    for (int k = 0; k < d->nwalls; k++) {
         if (d->walls[k].material < 0 || d->walls[k].material >= d->nmaterials)
             return ms_error(MS_ERR_INPUT, "wall %d: unknown material index %d", k, d->walls[k].material);
+        char msg[320];
+        const char* key = "";
+        if (!shape_check(&d->walls[k], msg, sizeof msg, &key))
+            return ms_error(MS_ERR_INPUT, "wall %d ('%s'), %s: %s", k, d->walls[k].name, key, msg);
+    }
     for (int k = 0; k < d->nsets; k++) {
         const ms_particle_set_def* s = &d->sets[k];
         if (s->material < 0 || s->material >= d->nmaterials) return ms_error(MS_ERR_INPUT, "particle set '%s': unknown material", s->name);

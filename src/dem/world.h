@@ -5,6 +5,7 @@
 #include <gsl/gsl_rng.h>
 
 #include "magsep/dem.h"
+#include "shape/shape.h"
 
 /// Loops over fewer items than this run on one thread: thread start-up and barriers cost more
 /// than they save, and badly so on a machine whose cores are shared.
@@ -84,15 +85,11 @@ typedef struct dem_wall_pairs {
     double* hist;       // 3 npairs
 } dem_wall_pairs;
 
-/// Internal wall: boxes used as containers are split into 6 planes.
+/// Internal wall: one shape (src/shape/shape.h); boxes used as containers are split into 6 planes.
 typedef struct dem_wall {
-    ms_wall_type type;
+    shape s;
     int material;
     int user_index;     // index in the def's wall list
-    bool inside;
-    double p[3], n[3];  // plane
-    double lo[3], hi[3];
-    double c[3], a[3], radius, half_length; // cylinder (half_length <= 0: infinite)
 } dem_wall;
 
 /// Full neighbour list of the ordered mode (src/dem/ordered.c): for each owned particle i, every
@@ -224,7 +221,18 @@ void dem_ghosts_copy_moments(ms_world* w);
 ms_status dem_forces(ms_world* w);
 void dem_contact_pair_kernel(ms_world* w);
 // walls.c
-bool dem_wall_distance(const dem_wall* wl, const double x[3], double* dist, double nrm[3]);
+/// Distance from a particle centre x to the wall surface and the unit normal from x towards it.
+static inline bool dem_wall_distance(const dem_wall* wl, const double x[3], double* dist, double nrm[3])
+{
+    return shape_distance(&wl->s, x, dist, nrm);
+}
+/// The wall's surface velocity at the contact point x + dist nrm of a particle at x, m/s.
+static inline void dem_wall_velocity(const dem_wall* wl, const double x[3], double dist, const double nrm[3], double v[3])
+{
+    if (!wl->s.moving) { v[0] = v[1] = v[2] = 0.0; return; }
+    double xc[3] = {x[0] + dist * nrm[0], x[1] + dist * nrm[1], x[2] + dist * nrm[2]};
+    shape_velocity(&wl->s, xc, v);
+}
 void dem_walls_build(ms_world* w);
 // insert.c
 ms_status dem_insert_due(ms_world* w);

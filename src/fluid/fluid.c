@@ -231,6 +231,7 @@ void ms_fluid_destroy(ms_fluid** pf)
         if (f->wnode[c]) ms_free(f->wnode[c], 0);
         if (f->wwgt[c]) ms_free(f->wwgt[c], 0);
         if (f->solid_nodes[c]) ms_free(f->solid_nodes[c], 0);
+        if (f->solid_u[c]) ms_free(f->solid_u[c], 0);
         if (c == 0 && f->dead) ms_free(f->dead, 0);
     }
     fl_free(&f->p); fl_free(&f->phi); fl_free(&f->div);
@@ -241,6 +242,7 @@ void ms_fluid_destroy(ms_fluid** pf)
     fl_free(&f->nut); fl_free(&f->nueff);
     fl_output_destroy(f);
     if (f->walls) ms_free(f->walls, 0);
+    if (f->shapes) ms_free(f->shapes, 0);
     if (f->pforce) ms_free(f->pforce, f->pforce_cap * sizeof(double));
     ms_free(f, sizeof *f);
     *pf = NULL;

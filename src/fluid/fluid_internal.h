@@ -14,6 +14,7 @@
 #include <stdint.h>
 
 #include "magsep/fluid.h"
+#include "shape/shape.h"
 
 /// Loops over fewer items than this run on one thread.
 #define FL_PAR_MIN 65536
@@ -51,6 +52,7 @@ typedef struct fl_ibm_node {
     size_t node;
     size_t idx[8];
     double w[8];
+    double b;      // + b: the wall's surface velocity times D / (d + D) (moving walls only)
 } fl_ibm_node;
 
 /// A tangential velocity node next to a Dirichlet face: its Laplacian uses the quadratic
@@ -105,6 +107,10 @@ struct ms_fluid {
     int nibm[3];
     size_t* solid_nodes[3];
     size_t nsolid[3];
+    double* solid_u[3];   // their imposed velocity (moving walls only; NULL otherwise)
+    shape* shapes;        // the immersed shapes (src/shape/), fixed when the grid is built
+    int nshapes;
+    bool ibm_moving;      // a shape moves: solid_u and fl_ibm_node.b are used
     fl_dead_cell* dead;
     size_t ndead;
     uint8_t* solid_cell;  // cell centre inside a solid

@@ -1,12 +1,14 @@
-// Immersed solids: the DEM walls (ms_wall_def: planes, boxes, cylinders of any axis) inside
-// the fluid box, by direct forcing with reconstruction along the surface normal [Fadlun et al.,
-// JCP 161 (2000) 35; Balaras, Comput. Fluids 33 (2004) 375]:
-//   solid nodes  (signed distance d <= 0):  u = 0;
-//   forced nodes (d > 0, a grid neighbour solid):  u = d / (d + D) u(x + D n),
+// Immersed solids: the DEM walls (src/shape/: planes, boxes, cylinders of any axis, drums)
+// inside the fluid box, by direct forcing with reconstruction along the surface normal
+// [Fadlun et al., JCP 161 (2000) 35; Balaras, Comput. Fluids 33 (2004) 375]:
+//   solid nodes  (signed distance d <= 0):  u = u_s(x);
+//   forced nodes (d > 0, a grid neighbour solid):  u = d / (d + D) u(x + D n) + D / (d + D) u_s(x - d n),
 // the velocity interpolated (trilinear) at a probe a distance D = |h n| beyond the node along
-// the outward normal n, so that u varies linearly from 0 on the surface (second order for the
-// no-slip condition). The reconstruction is a fixed linear map, applied to the predicted
+// the outward normal n, so that u varies linearly from the wall's surface velocity u_s (zero
+// for a fixed wall; v + omega x (x - x_r) for a moving one) on the surface (second order for the
+// no-slip condition). The reconstruction is a fixed affine map, applied to the predicted
 // velocity before the projection (three sweeps, as probes may touch other forced nodes).
+// The distance d is the shapes' (the nearest wall's); n is its gradient by central differences.
 // Walls that lie on or outside the fluid box (a container box equal to the domain, a plane
 // on a boundary) are left to the boundary conditions of the box.
 #include <math.h>
@@ -14,85 +16,61 @@
 
 #include "fluid/fluid_internal.h"
 
-static double dot3(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-
-// Signed distance of one wall, > 0 in the liquid; INFINITY if the wall does not cut the box.
-static double wall_sdf(const ms_fluid* f, const ms_wall_def* w, const double x[3])
+// The immersed shapes: the walls' (a container box as its six faces), less those clear of the
+// fluid box (in 2-D, of its mid-plane).
+static ms_status shapes_build(ms_fluid* f)
 {
     const fl_grid* G = &f->g;
     const double tol = 1e-9 * (G->h[0] + G->h[1] + G->h[2]);
-    switch (w->type) {
-    case MS_WALL_PLANE: {
-        double l = sqrt(dot3(w->normal, w->normal));
-        double nh[3] = {w->normal[0] / l, w->normal[1] / l, w->normal[2] / l};
-        // no solid inside the box: every corner on the liquid side
-        bool cuts = false;
-        for (int q = 0; q < 8; q++) {
-            double c[3] = {(q & 1) ? G->hi[0] : G->lo[0], (q & 2) ? G->hi[1] : G->lo[1], (q & 4) ? G->hi[2] : G->lo[2]};
-            if (G->dim == 2) c[2] = 0.5 * (G->lo[2] + G->hi[2]);
-            double dc[3] = {c[0] - w->point[0], c[1] - w->point[1], c[2] - w->point[2]};
-            if (dot3(dc, nh) < -tol) cuts = true;
+    double lo[3] = {G->lo[0], G->lo[1], G->lo[2]}, hi[3] = {G->hi[0], G->hi[1], G->hi[2]};
+    if (G->dim == 2) lo[2] = hi[2] = 0.5 * (G->lo[2] + G->hi[2]);
+    shape parts[SHAPE_MAX_PARTS];
+    int cnt = 0;
+    for (int k = 0; k < f->nwalls; k++) cnt += shape_build(&f->walls[k], parts);
+    if (f->shapes) ms_free(f->shapes, 0);
+    f->shapes = ms_alloc(sizeof(shape) * (size_t)(cnt + 1));
+    if (!f->shapes) return ms_error(MS_ERR_NOMEM, "fluid: out of memory");
+    f->nshapes = 0;
+    f->ibm_moving = false;
+    for (int k = 0; k < f->nwalls; k++) {
+        int np = shape_build(&f->walls[k], parts);
+        for (int q = 0; q < np; q++) {
+            const shape* sp = &parts[q];
+            if (sp->ops->clear_of && sp->ops->clear_of(sp, lo, hi, tol)) continue;
+            f->shapes[f->nshapes++] = *sp;
+            if (sp->moving) f->ibm_moving = true;
         }
-        if (!cuts) return INFINITY;
-        double dx[3] = {x[0] - w->point[0], x[1] - w->point[1], x[2] - w->point[2]};
-        return dot3(dx, nh);
     }
-    case MS_WALL_BOX: {
-        if (w->inside) { // a container: liquid inside, walls on the box faces inside the domain
-            double d = INFINITY;
-            for (int a = 0; a < G->dim; a++) {
-                if (w->lo[a] > G->lo[a] + tol) { double q = x[a] - w->lo[a]; if (q < d) d = q; }
-                if (w->hi[a] < G->hi[a] - tol) { double q = w->hi[a] - x[a]; if (q < d) d = q; }
-            }
-            return d;
-        }
-        double out2 = 0, in = -INFINITY;
-        for (int a = 0; a < 3; a++) {
-            if (a == 2 && G->dim == 2 && w->lo[2] <= G->lo[2] + tol && w->hi[2] >= G->hi[2] - tol) continue; // spans the slab
-            double c = 0.5 * (w->lo[a] + w->hi[a]), hh = 0.5 * (w->hi[a] - w->lo[a]);
-            double q = fabs(x[a] - c) - hh;
-            if (q > 0) out2 += q * q;
-            if (q > in) in = q;
-        }
-        return out2 > 0 ? sqrt(out2) : in;
-    }
-    case MS_WALL_CYLINDER: {
-        double l = sqrt(dot3(w->axis, w->axis));
-        double a[3] = {w->axis[0] / l, w->axis[1] / l, w->axis[2] / l};
-        double r[3] = {x[0] - w->center[0], x[1] - w->center[1], x[2] - w->center[2]};
-        double s = dot3(r, a);
-        double rr[3] = {r[0] - s * a[0], r[1] - s * a[1], r[2] - s * a[2]};
-        double rho = sqrt(dot3(rr, rr));
-        if (w->inside) return w->radius - rho; // a pipe holding the liquid (taken as infinite)
-        double dr = rho - w->radius;
-        if (!(w->length > 0)) return dr;
-        double da = fabs(s) - 0.5 * w->length;
-        if (dr > 0 && da > 0) return sqrt(dr * dr + da * da);
-        return dr > da ? dr : da;
-    }
-    }
-    return INFINITY;
+    return MS_OK;
 }
 
-double fl_sdf(const ms_fluid* f, const double x[3], double nrm[3])
+static double shape_sdf(const shape* s, const double x[3])
+{
+    double d, n[3];
+    return shape_distance(s, x, &d, n) ? d : INFINITY;
+}
+
+// Signed distance to the nearest shape (> 0 in the liquid), its gradient and the shape's index.
+static double sdf_nearest(const ms_fluid* f, const double x[3], double nrm[3], int* which)
 {
     double d = INFINITY;
     int best = -1;
-    for (int k = 0; k < f->nwalls; k++) {
-        double q = wall_sdf(f, &f->walls[k], x);
+    for (int k = 0; k < f->nshapes; k++) {
+        double q = shape_sdf(&f->shapes[k], x);
         if (q < d) { d = q; best = k; }
     }
+    if (which) *which = best;
     if (nrm) {
         nrm[0] = nrm[1] = nrm[2] = 0;
         if (best >= 0 && isfinite(d)) {
-            const ms_wall_def* w = &f->walls[best];
+            const shape* w = &f->shapes[best];
             double e = 1e-4 * (f->g.h[0] < f->g.h[1] ? f->g.h[0] : f->g.h[1]);
             double l2 = 0;
             for (int a = 0; a < f->g.dim; a++) {
                 double xp[3] = {x[0], x[1], x[2]}, xm[3] = {x[0], x[1], x[2]};
                 xp[a] += e;
                 xm[a] -= e;
-                nrm[a] = (wall_sdf(f, w, xp) - wall_sdf(f, w, xm)) / (2 * e);
+                nrm[a] = (shape_sdf(w, xp) - shape_sdf(w, xm)) / (2 * e);
                 l2 += nrm[a] * nrm[a];
             }
             if (l2 > 0) for (int a = 0; a < 3; a++) nrm[a] /= sqrt(l2);
@@ -100,6 +78,8 @@ double fl_sdf(const ms_fluid* f, const double x[3], double nrm[3])
     }
     return d;
 }
+
+double fl_sdf(const ms_fluid* f, const double x[3], double nrm[3]) { return sdf_nearest(f, x, nrm, NULL); }
 
 // Cells whose faces are all imposed (solid or forced nodes, Dirichlet boundary faces). The
 // momentum equation of a free node never reads their pressure, and the projection, which
@@ -173,6 +153,7 @@ ms_status fl_ibm_build(ms_fluid* f)
 {
     const fl_grid* G = &f->g;
     for (int c = 0; c < 3; c++) { f->nibm[c] = 0; f->nsolid[c] = 0; }
+    MS_TRY(shapes_build(f));
     // cells inside solids (output, particle deposits)
     for (int k = 0; k < G->n[2]; k++)
         for (int j = 0; j < G->n[1]; j++)
@@ -214,16 +195,31 @@ ms_status fl_ibm_build(ms_fluid* f)
                 }
         f->solid_nodes[c] = ms_alloc((nsol + 1) * sizeof(size_t));
         f->ibm[c] = ms_alloc((nfor + 1) * sizeof(fl_ibm_node));
-        if (!f->solid_nodes[c] || !f->ibm[c]) { st = ms_error(MS_ERR_NOMEM, "fluid: out of memory"); break; }
+        if (f->ibm_moving) f->solid_u[c] = ms_alloc((nsol + 1) * sizeof(double));
+        if (!f->solid_nodes[c] || !f->ibm[c] || (f->ibm_moving && !f->solid_u[c])) {
+            st = ms_error(MS_ERR_NOMEM, "fluid: out of memory");
+            break;
+        }
         for (int k = 0; k < hi[2]; k++)
             for (int j = 0; j < hi[1]; j++)
                 for (int i = 0; i < hi[0]; i++) {
                     size_t m = fl_idx(G, i, j, k);
-                    if (mk[m] == FL_SOLID) f->solid_nodes[c][f->nsolid[c]++] = m;
+                    if (mk[m] == FL_SOLID) {
+                        if (f->ibm_moving) { // the rigid-body velocity of the solid the node lies in
+                            double x[3], vs[3];
+                            int which;
+                            fl_node_pos(G, c, i, j, k, x);
+                            sdf_nearest(f, x, NULL, &which);
+                            shape_velocity(&f->shapes[which], x, vs);
+                            f->solid_u[c][f->nsolid[c]] = vs[c];
+                        }
+                        f->solid_nodes[c][f->nsolid[c]++] = m;
+                    }
                     if (mk[m] != FL_FORCED) continue;
                     double x[3], nrm[3];
+                    int which;
                     fl_node_pos(G, c, i, j, k, x);
-                    double d = fl_sdf(f, x, nrm);
+                    double d = sdf_nearest(f, x, nrm, &which);
                     // probe one grid spacing along the normal (the spacing seen in that direction)
                     double D = 0;
                     for (int a = 0; a < G->dim; a++) D += nrm[a] * nrm[a] * G->h[a] * G->h[a];
@@ -236,6 +232,11 @@ ms_status fl_ibm_build(ms_fluid* f)
                     int cnt = fl_interp_stencil(G, c, xq, nd->idx, nd->w);
                     double fac = d / (d + D);
                     for (int q = 0; q < cnt; q++) nd->w[q] *= fac;
+                    if (f->ibm_moving) { // the surface velocity at the foot of the normal, weight D / (d + D)
+                        double xs[3] = {x[0] - d * nrm[0], x[1] - d * nrm[1], x[2] - d * nrm[2]}, vs[3];
+                        shape_velocity(&f->shapes[which], xs, vs);
+                        nd->b = (1.0 - fac) * vs[c];
+                    }
                     for (int q = cnt; q < 8; q++) { nd->idx[q] = m; nd->w[q] = 0; }
                 }
     }
@@ -247,12 +248,13 @@ ms_status fl_ibm_build(ms_fluid* f)
 
 void fl_ibm_apply(ms_fluid* f, int c, double* u)
 {
-    for (size_t q = 0; q < f->nsolid[c]; q++) u[f->solid_nodes[c][q]] = 0.0;
+    const bool mv = f->ibm_moving; // fixed walls: no constant terms (keeps the results bit for bit)
+    for (size_t q = 0; q < f->nsolid[c]; q++) u[f->solid_nodes[c][q]] = mv ? f->solid_u[c][q] : 0.0;
     for (int sweep = 0; sweep < 3; sweep++)
         for (int q = 0; q < f->nibm[c]; q++) {
             const fl_ibm_node* nd = &f->ibm[c][q];
             double s = 0;
             for (int k = 0; k < 8; k++) s += nd->w[k] * u[nd->idx[k]];
-            u[nd->node] = s;
+            u[nd->node] = mv ? s + nd->b : s;
         }
 }

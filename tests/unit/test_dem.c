@@ -110,13 +110,13 @@ static void test_wall_distance(void** state)
 {
     (void)state;
     double dist, nv[3];
-    dem_wall pl = {.type = MS_WALL_PLANE, .p = {0, 0, 1}, .n = {0, 0, 1}};
+    dem_wall pl = {.s = {.ops = shape_of(MS_WALL_PLANE), .p = {0, 0, 1}, .n = {0, 0, 1}}};
     assert_true(dem_wall_distance(&pl, (double[3]){5, -3, 1.25}, &dist, nv));
     ASSERT_ABS(dist, 0.25, 1e-15);
     ASSERT_ABS(nv[2], -1.0, 0);
     // infinite cylinder along (1,1,0)/sqrt2 through the origin, radius 0.5
     double s = 1 / sqrt(2.0);
-    dem_wall cy = {.type = MS_WALL_CYLINDER, .c = {0, 0, 0}, .a = {s, s, 0}, .radius = 0.5};
+    dem_wall cy = {.s = {.ops = shape_of(MS_WALL_CYLINDER), .c = {0, 0, 0}, .a = {s, s, 0}, .radius = 0.5}};
     assert_true(dem_wall_distance(&cy, (double[3]){3, 3, 2}, &dist, nv));
     ASSERT_ABS(dist, 1.5, 1e-14);
     ASSERT_ABS(nv[2], -1.0, 1e-14);
@@ -125,7 +125,7 @@ static void test_wall_distance(void** state)
     ASSERT_ABS(nv[0], -s, 1e-14);
     ASSERT_ABS(nv[1], s, 1e-14);
     // finite rod along z, half length 1: beyond the cap, on the axis
-    dem_wall rod = {.type = MS_WALL_CYLINDER, .c = {0, 0, 0}, .a = {0, 0, 1}, .radius = 0.5, .half_length = 1};
+    dem_wall rod = {.s = {.ops = shape_of(MS_WALL_CYLINDER), .c = {0, 0, 0}, .a = {0, 0, 1}, .radius = 0.5, .half_length = 1}};
     assert_true(dem_wall_distance(&rod, (double[3]){0.1, 0, 1.3}, &dist, nv));
     ASSERT_ABS(dist, 0.3, 1e-14);
     ASSERT_ABS(nv[2], -1, 1e-14);
@@ -133,12 +133,12 @@ static void test_wall_distance(void** state)
     assert_true(dem_wall_distance(&rod, (double[3]){0.8, 0, 1.4}, &dist, nv));
     ASSERT_ABS(dist, 0.5, 1e-14);
     // pipe (inside), radius 2 along x
-    dem_wall pipe = {.type = MS_WALL_CYLINDER, .c = {0, 0, 0}, .a = {1, 0, 0}, .radius = 2, .inside = true};
+    dem_wall pipe = {.s = {.ops = shape_of(MS_WALL_CYLINDER), .c = {0, 0, 0}, .a = {1, 0, 0}, .radius = 2, .inside = true}};
     assert_true(dem_wall_distance(&pipe, (double[3]){7, 0, 1.5}, &dist, nv));
     ASSERT_ABS(dist, 0.5, 1e-14);
     ASSERT_ABS(nv[2], 1, 1e-14);
     // solid block: closest point on an edge
-    dem_wall bx = {.type = MS_WALL_BOX, .lo = {0, 0, 0}, .hi = {1, 1, 1}};
+    dem_wall bx = {.s = {.ops = shape_of(MS_WALL_BOX), .lo = {0, 0, 0}, .hi = {1, 1, 1}}};
     assert_true(dem_wall_distance(&bx, (double[3]){1.3, 1.4, 0.5}, &dist, nv));
     ASSERT_ABS(dist, 0.5, 1e-14);
     ASSERT_ABS(nv[0], -0.6, 1e-14);
