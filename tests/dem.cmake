@@ -1,3 +1,4 @@
 ms_add_test(test_contact SOURCES tests/unit/test_contact.c)
 ms_add_test(test_dem SOURCES tests/unit/test_dem.c)
+ms_add_test(test_wall_motion SOURCES tests/unit/test_wall_motion.c)
 ms_add_test(test_energy SOURCES tests/verify/test_energy.c LABELS "verify")

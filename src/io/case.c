@@ -13,6 +13,7 @@
 #include "io/case_magnetic.h"
 #include "io/cfg.h"
 #include "magsep/io.h"
+#include "shape/shape.h"
 
 static const char* DEFAULT_CASE =
     "# magsep built-in default case: a small single-wire HGMS cell in the longitudinal (\"parallel\")\n"
@@ -261,9 +262,12 @@ static void read_cylinder(cfg_doc* d, const cfg_node* m, bool length_required, d
     cfg_double(d, m, "length", 0.0, length_required ? CFG_POSITIVE : CFG_NONNEG, "m", length);
 }
 
+// Walls: `type` picks the shape (src/shape/), whose own table lists its geometry keys; then
+// the keys every wall has (name, material, magnetic and the motion). The shape's check judges
+// the values together (a box's max above its min, a motion that keeps the wall in place).
 static void parse_walls(cfg_doc* d, const cfg_node* root, ms_case* c, const name_list* mats)
 {
-    static const char* types[] = {"plane", "box", "cylinder", NULL};
+    const char* const* types = shape_names();
     const cfg_node* seq = cfg_get_seq(d, root, "walls");
     size_t n = cfg_seq_len(d, seq);
     c->walls = calloc(n + 1, sizeof(ms_wall_def));
@@ -275,22 +279,33 @@ static void parse_walls(cfg_doc* d, const cfg_node* root, ms_case* c, const name
         wd->type = (ms_wall_type)type;
         int wm = read_name_and_material(d, m, "wall", k, mats, wd->name);
         wd->material = wm < 0 ? 0 : wm;
-        if (!type_ok) {
-            continue; // the type is wrong or missing: its keys cannot be judged
-        } else if (type == MS_WALL_PLANE) {
-            cfg_require(d, m, "point");
-            cfg_require(d, m, "normal");
-            cfg_vec(d, m, "point", 3, NULL, CFG_ANY, "m", wd->point);
-            if (cfg_vec(d, m, "normal", 3, NULL, CFG_ANY, "", wd->normal) && norm3(wd->normal) == 0)
-                cfg_errorf_key(d, m, "normal", "the normal must not be zero");
-        } else if (type == MS_WALL_BOX) {
-            read_box(d, m, wd->lo, wd->hi);
-            cfg_bool(d, m, "inside", false, &wd->inside);
-        } else {
-            read_cylinder(d, m, false, wd->center, wd->axis, &wd->radius, &wd->length);
-            cfg_bool(d, m, "inside", false, &wd->inside);
+        if (!type_ok) continue; // the type is wrong or missing: its keys cannot be judged
+        size_t errors = cfg_error_count(d);
+        const shape_key* keys = shape_of(wd->type)->keys;
+        for (const shape_key* q = keys; q->name; q++)
+            if (q->required) cfg_require(d, m, q->name);
+        for (const shape_key* q = keys; q->name; q++) {
+            char* at = (char*)wd + q->offset;
+            switch (q->kind) {
+            case SHAPE_KEY_POINT: cfg_vec(d, m, q->name, 3, NULL, CFG_ANY, "m", (double*)at); break;
+            case SHAPE_KEY_DIR:
+                if (cfg_vec(d, m, q->name, 3, NULL, CFG_ANY, "", (double*)at) && norm3((double*)at) == 0)
+                    cfg_errorf_key(d, m, q->name, "the %s must not be zero", q->name);
+                break;
+            case SHAPE_KEY_LENGTH: cfg_double(d, m, q->name, 0.0, CFG_POSITIVE, "m", (double*)at); break;
+            case SHAPE_KEY_LENGTH0: cfg_double(d, m, q->name, 0.0, CFG_NONNEG, "m", (double*)at); break;
+            case SHAPE_KEY_BOOL: cfg_bool(d, m, q->name, false, (bool*)at); break;
+            }
         }
         cfg_bool(d, m, "magnetic", false, &wd->magnetic);
+        cfg_vec(d, m, "velocity", 3, NULL, CFG_ANY, "m/s", wd->velocity);
+        cfg_double(d, m, "angular_velocity", 0.0, CFG_ANY, "rad/s", &wd->angular_velocity);
+        if (cfg_vec(d, m, "rotation_axis", 3, NULL, CFG_ANY, "", wd->rotation_axis) && norm3(wd->rotation_axis) == 0)
+            cfg_errorf_key(d, m, "rotation_axis", "the rotation_axis must not be zero (leave it out to turn about the wall's own axis)");
+        cfg_vec(d, m, "rotation_point", 3, NULL, CFG_ANY, "m", wd->rotation_point);
+        char msg[320];
+        const char* key = "type";
+        if (cfg_error_count(d) == errors && !shape_check(wd, msg, sizeof msg, &key)) cfg_errorf_key(d, m, key, "%s", msg);
         cfg_finish_map(d, m);
     }
     c->world.nwalls = (int)n;

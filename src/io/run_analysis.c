@@ -10,6 +10,7 @@
 #include "io/run_analysis.h"
 #include "magsep/analysis.h"
 #include "magsep/parallel.h"
+#include "shape/shape.h"
 
 typedef struct tbuf { char* p; size_t len, cap; } tbuf;
 
@@ -280,7 +281,7 @@ void run_ana_summary(const run_ana* r, FILE* fp)
         const ms_wall_def* wd = &r->c->walls[wi];
         wall_name(r->c, wi, name, sizeof name);
         fprintf(fp, "%s{\"name\": \"%s\", \"type\": \"%s\", \"center\": ", k ? ", " : "", name,
-                wd->type == MS_WALL_CYLINDER ? "cylinder" : (wd->type == MS_WALL_PLANE ? "plane" : "box"));
+                shape_of(wd->type)->name);
         json_vec(fp, wd->center);
         fprintf(fp, ", \"axis\": ");
         json_vec(fp, wd->axis);

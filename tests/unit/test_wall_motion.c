@@ -1,0 +1,216 @@
+// Moving walls (src/shape/, the surface velocity in the wall contact of src/dem/contact.c)
+// against closed forms worked out here, not taken from the library:
+//
+// A sphere (mass m, radius r, I = 2/5 m r^2) at rest, pressed with a constant normal force N
+// onto a surface that moves tangentially at speed V, slides first: Coulomb friction mu N acts
+// along the surface velocity, so
+//   v(t) = mu N t / m,   r |omega(t)| = (5/2) mu N t / m,
+// and the slip speed V - (7/2) mu N t / m vanishes at t* = 2 m V / (7 mu N). From then on it
+// rolls without slipping (no rolling resistance) with
+//   v = (2/7) V,   r |omega| = (5/7) V,
+// i.e. it lags the surface by 5/7 V. (1) a drum: a shell of radius R_d turning at omega_d,
+// V = omega_d R_d, the sphere on its top pressed by a constant force, gravity off; (2) a
+// conveyor belt: a plane sliding in its own plane at V, the sphere held down by gravity.
+// During sliding the tangential contact force is the Mindlin spring capped at mu |F_n|, and it
+// points along the surface velocity at the contact point.
+#include <math.h>
+#include <string.h>
+
+#include "magsep/dem.h"
+#include "test_util.h"
+
+typedef struct press { double f[3]; } press;
+
+static ms_status press_apply(void* ctx, ms_world* w, double* f, double* t)
+{
+    (void)t;
+    const press* p = ctx;
+    size_t n = ms_world_particles(w).n;
+    for (size_t i = 0; i < n; i++)
+        for (int c = 0; c < 3; c++) f[3 * i + c] += p->f[c];
+    return MS_OK;
+}
+
+enum { RHO = 2500 };
+static const double E = 1e7, NU = 0.3, R = 1e-3, MU = 0.5;
+
+static void materials(ms_material_def mats[2], ms_pair_def* pr)
+{
+    memset(mats, 0, 2 * sizeof *mats);
+    strcpy(mats[0].name, "glass");
+    mats[0].density = RHO; mats[0].youngs_modulus = E; mats[0].poisson_ratio = NU;
+    mats[0].restitution = 0.5; mats[0].friction = MU;
+    strcpy(mats[1].name, "shell");
+    mats[1].rigid = true; mats[1].poisson_ratio = 0.25; mats[1].restitution = 0.5; mats[1].friction = MU;
+    *pr = (ms_pair_def){0, 1, 0.5, MU, 0.0};
+}
+
+// Hertz overlap that carries the normal force N on a rigid wall (R* = r): N = 4/3 E* sqrt(r) dn^1.5.
+static double overlap_for(double N)
+{
+    double es = E / (1 - NU * NU);
+    return pow(3.0 * N / (4.0 * es * sqrt(R)), 2.0 / 3.0);
+}
+
+static double mass(void) { return RHO * 4.0 / 3.0 * M_PI * R * R * R; }
+
+// (1) A sphere on the top of a rotating drum shell (axis z through the origin, radius RD,
+// turning at OMD rad/s about its own axis), pressed down by N, gravity off.
+static void test_drum_sliding_then_rolling(void** state)
+{
+    (void)state;
+    const double RD = 0.5, OMD = 0.1, V = OMD * RD; // surface speed on the top: -V along x
+    const double m = mass(), N = 20.0 * m;
+    ms_material_def mats[2];
+    ms_pair_def pr;
+    materials(mats, &pr);
+    ms_wall_def drum;
+    memset(&drum, 0, sizeof drum);
+    drum.type = MS_WALL_DRUM; drum.material = 1; drum.axis[2] = 1.0; drum.radius = RD; drum.thickness = 0.01;
+    drum.angular_velocity = OMD;
+    ms_world_def def = ms_world_def_default();
+    for (int c = 0; c < 3; c++) { def.lo[c] = -0.01; def.hi[c] = 0.01; }
+    def.lo[1] = RD - 0.01; def.hi[1] = RD + 0.01;
+    def.gravity[0] = def.gravity[1] = def.gravity[2] = 0.0;
+    def.dt = 2e-6;
+    def.skin = 0.5 * R;
+    def.nmaterials = 2; def.materials = mats; def.npairs = 1; def.pairs = &pr;
+    def.nwalls = 1; def.walls = &drum;
+    ms_status st;
+    ms_world* w = ms_world_create(&def, &st);
+    assert_non_null(w);
+    press pz = {{0, -N, 0}};
+    ms_force_term term = {"press", press_apply, &pz};
+    assert_int_equal(ms_world_add_force_term(w, &term), MS_OK);
+    double x0[3] = {0, RD + R - overlap_for(N), 0}, v0[3] = {0, 0, 0};
+    assert_int_equal(ms_world_add_particle(w, x0, v0, NULL, R, 0, 0, NULL), MS_OK);
+    const double tstar = 2.0 * m * V / (7.0 * MU * N);
+    // sliding: the first steps and up to half of t*
+    int nslide = (int)(0.5 * tstar / def.dt);
+    for (int s = 0; s < nslide; s++) {
+        assert_int_equal(ms_world_step(w, 1), MS_OK);
+        ms_particle_view pv = ms_world_particles(w);
+        // the contact force (total minus the pressing force) split along the centre direction
+        double fc[3] = {pv.f[0] - pz.f[0], pv.f[1] - pz.f[1], pv.f[2] - pz.f[2]};
+        double l = sqrt(pv.x[0] * pv.x[0] + pv.x[1] * pv.x[1]);
+        double nh[3] = {pv.x[0] / l, pv.x[1] / l, 0};
+        double fn = fc[0] * nh[0] + fc[1] * nh[1];
+        double ft[3] = {fc[0] - fn * nh[0], fc[1] - fn * nh[1], fc[2]};
+        double ftm = sqrt(ft[0] * ft[0] + ft[1] * ft[1] + ft[2] * ft[2]);
+        // the surface velocity at the contact point: omega_d z x (RD nh)
+        double vs[3] = {-OMD * RD * nh[1], OMD * RD * nh[0], 0};
+        ASSERT_REL(ftm, MU * fn, 1e-9);                                   // gross sliding: |F_t| = mu F_n
+        ASSERT_REL((ft[0] * vs[0] + ft[1] * vs[1]) / (ftm * V), 1.0, 1e-9); // along the surface velocity
+    }
+    ms_particle_view pv = ms_world_particles(w);
+    double t = ms_world_time(w);
+    ASSERT_REL(-pv.v[0], MU * N * t / m, 0.02);
+    ASSERT_REL(-pv.w[2] * R, 2.5 * MU * N * t / m, 0.02);
+    // rolling, well after t*
+    assert_int_equal(ms_world_step(w, (int64_t)(2.5 * tstar / def.dt)), MS_OK);
+    pv = ms_world_particles(w);
+    ASSERT_REL(-pv.v[0], 2.0 / 7.0 * V, 0.02);
+    ASSERT_REL(-pv.w[2] * R, 5.0 / 7.0 * V, 0.02);
+    // no slip: the sphere's contact point moves with the shell
+    double vc = pv.v[0] + pv.w[2] * R; // v + omega x (-r y) along x
+    ASSERT_ABS(vc, -V, 0.01 * V);
+    ms_world_destroy(&w);
+}
+
+// (2) A sphere placed at rest on a conveyor belt (the plane z = 0 sliding at V along x), gravity -g z.
+static void test_conveyor_sliding_then_rolling(void** state)
+{
+    (void)state;
+    const double V = 0.1, g = 9.81;
+    const double m = mass();
+    ms_material_def mats[2];
+    ms_pair_def pr;
+    materials(mats, &pr);
+    ms_wall_def belt;
+    memset(&belt, 0, sizeof belt);
+    belt.type = MS_WALL_PLANE; belt.material = 1; belt.normal[2] = 1.0; belt.velocity[0] = V;
+    ms_world_def def = ms_world_def_default();
+    for (int c = 0; c < 3; c++) { def.lo[c] = -0.02; def.hi[c] = 0.02; }
+    def.lo[2] = -R;
+    def.gravity[0] = def.gravity[1] = 0.0; def.gravity[2] = -g;
+    def.fluid_density = 0.0;
+    def.dt = 5e-6;
+    def.skin = 0.5 * R;
+    def.nmaterials = 2; def.materials = mats; def.npairs = 1; def.pairs = &pr;
+    def.nwalls = 1; def.walls = &belt;
+    ms_status st;
+    ms_world* w = ms_world_create(&def, &st);
+    assert_non_null(w);
+    double x0[3] = {0, 0, R - overlap_for(m * g)}, v0[3] = {0, 0, 0};
+    assert_int_equal(ms_world_add_particle(w, x0, v0, NULL, R, 0, 0, NULL), MS_OK);
+    const double tstar = 2.0 * V / (7.0 * MU * g);
+    int nslide = (int)(0.5 * tstar / def.dt);
+    for (int s = 0; s < nslide; s++) {
+        assert_int_equal(ms_world_step(w, 1), MS_OK);
+        ms_particle_view pv = ms_world_particles(w);
+        double fn = pv.f[2] + m * g, ft = pv.f[0];
+        ASSERT_REL(ft, MU * fn, 1e-9); // sliding, along +x (the belt's velocity)
+        ASSERT_ABS(pv.f[1], 0.0, 1e-12 * fn);
+    }
+    ms_particle_view pv = ms_world_particles(w);
+    double t = ms_world_time(w);
+    ASSERT_REL(pv.v[0], MU * g * t, 0.02);
+    ASSERT_REL(-pv.w[1] * R, 2.5 * MU * g * t, 0.02);
+    assert_int_equal(ms_world_step(w, (int64_t)(2.5 * tstar / def.dt)), MS_OK);
+    pv = ms_world_particles(w);
+    ASSERT_REL(pv.v[0], 2.0 / 7.0 * V, 0.02);       // lags the belt by 5/7 V
+    ASSERT_REL(-pv.w[1] * R, 5.0 / 7.0 * V, 0.02);
+    ASSERT_ABS(pv.v[0] - pv.w[1] * R, V, 0.01 * V); // contact point v + omega x (-r z) moves with the belt
+    ms_world_destroy(&w);
+}
+
+// Motions that would carry a wall through space are refused when the world is created.
+static void test_motion_checks(void** state)
+{
+    (void)state;
+    ms_material_def mats[2];
+    ms_pair_def pr;
+    materials(mats, &pr);
+    ms_world_def def = ms_world_def_default();
+    for (int c = 0; c < 3; c++) { def.lo[c] = -0.02; def.hi[c] = 0.02; }
+    def.nmaterials = 2; def.materials = mats; def.npairs = 1; def.pairs = &pr;
+    def.dt = 1e-6;
+    ms_wall_def wl;
+    def.nwalls = 1; def.walls = &wl;
+    struct { ms_wall_type type; double v[3], om, ax[3]; bool ok; } c[] = {
+        {MS_WALL_PLANE, {1, 0, 0}, 0, {0, 0, 0}, true},   // belt
+        {MS_WALL_PLANE, {0, 0, 1}, 0, {0, 0, 0}, false},  // through its own normal
+        {MS_WALL_PLANE, {0, 0, 0}, 2, {0, 0, 0}, true},   // turntable about its normal
+        {MS_WALL_PLANE, {0, 0, 0}, 2, {1, 0, 0}, false},  // tilting
+        {MS_WALL_DRUM, {0, 0, 0}, 3, {0, 0, 0}, true},    // about its own axis
+        {MS_WALL_DRUM, {0, 0, 1}, 0, {0, 0, 0}, true},    // an infinite drum sliding along its axis
+        {MS_WALL_DRUM, {1, 0, 0}, 0, {0, 0, 0}, false},
+        {MS_WALL_DRUM, {0, 0, 0}, 3, {0, 1, 0}, false},
+        {MS_WALL_CYLINDER, {0, 0, 0}, 3, {0, 0, 2}, true},
+        {MS_WALL_BOX, {1, 0, 0}, 0, {0, 0, 0}, false},
+        {MS_WALL_BOX, {0, 0, 0}, 1, {0, 0, 0}, false},
+    };
+    for (size_t k = 0; k < sizeof c / sizeof c[0]; k++) {
+        memset(&wl, 0, sizeof wl);
+        wl.type = c[k].type; wl.material = 1;
+        wl.normal[2] = 1; wl.axis[2] = 1; wl.radius = 0.005;
+        wl.lo[0] = wl.lo[1] = wl.lo[2] = -0.01; wl.hi[0] = wl.hi[1] = wl.hi[2] = 0.01;
+        memcpy(wl.velocity, c[k].v, sizeof wl.velocity);
+        wl.angular_velocity = c[k].om;
+        memcpy(wl.rotation_axis, c[k].ax, sizeof wl.rotation_axis);
+        ms_status st;
+        ms_world* w = ms_world_create(&def, &st);
+        if (c[k].ok != (w != NULL)) fail_msg("case %zu: expected %s, got status %d (%s)", k, c[k].ok ? "accepted" : "refused", (int)st, ms_last_error());
+        ms_world_destroy(&w);
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_drum_sliding_then_rolling),
+        cmocka_unit_test(test_conveyor_sliding_then_rolling),
+        cmocka_unit_test(test_motion_checks),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
