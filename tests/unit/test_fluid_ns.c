@@ -185,6 +185,56 @@ static void test_immersed_plane(void** state)
     assert_true(err[0] / err[1] > 2.5); // at least ~1.3 order, second order expected
 }
 
+// Moving immersed walls: circular Couette flow between an inner cylinder (radius R1, turning at
+// Omega about its own axis) and a fixed outer pipe (R2), 2-D, against the closed form
+//   u_theta(r) = A r + B / r,  A = -Omega R1^2 / (R2^2 - R1^2),  B = Omega R1^2 R2^2 / (R2^2 - R1^2)
+// (the steady Navier-Stokes solution). The wall's surface velocity enters the reconstruction.
+static void test_immersed_couette(void** state)
+{
+    (void)state;
+    NEED_SOLVER();
+    const double R1 = 0.25, R2 = 0.5, Om = 1.0, nu = 1.0;
+    const double A = -Om * R1 * R1 / (R2 * R2 - R1 * R1), B = Om * R1 * R1 * R2 * R2 / (R2 * R2 - R1 * R1);
+    double err[2];
+    for (int r = 0; r < 2; r++) {
+        int n = r ? 48 : 24;
+        ms_wall_def w[2];
+        memset(w, 0, sizeof w);
+        w[0].type = MS_WALL_CYLINDER; w[0].axis[2] = 1; w[0].radius = R1; w[0].angular_velocity = Om;
+        w[1].type = MS_WALL_CYLINDER; w[1].axis[2] = 1; w[1].radius = R2; w[1].inside = true;
+        ms_fluid_def d = ms_fluid_def_default();
+        d.solver = MS_FLUID_NAVIER_STOKES;
+        d.density = 1.0;
+        d.viscosity = nu;
+        d.lo[0] = d.lo[1] = -0.55; d.hi[0] = d.hi[1] = 0.55;
+        d.lo[2] = -0.05; d.hi[2] = 0.05;
+        d.cells[0] = d.cells[1] = n; d.cells[2] = 1;
+        d.nwalls = 2;
+        d.walls = w;
+        ms_fluid* f = make(&d);
+        run_to(f, 0.5, 0.005); // 8 diffusion times (R2 - R1)^2 / nu
+        double h = 1.1 / n, e = 0;
+        for (int k = 0; k < 16; k++) {
+            double th = 2 * M_PI * (k + 0.3) / 16;
+            for (int q = 0; q <= 8; q++) {
+                double rr = R1 + h + q * (R2 - R1 - 2 * h) / 8;
+                double x[3] = {rr * cos(th), rr * sin(th), 0}, u[3];
+                ms_fluid_velocity(f, x, u);
+                double ut = (-x[1] * u[0] + x[0] * u[1]) / rr;
+                double ue = A * rr + B / rr;
+                if (fabs(ut - ue) > e) e = fabs(ut - ue);
+            }
+        }
+        err[r] = e / (Om * R1);
+        ms_fluid_destroy(&f);
+    }
+    print_message("rotating immersed cylinder (Couette): max error / (Omega R1) %.2e (24 cells), %.2e (48 cells), "
+                  "order %.2f\n", err[0], err[1], log2(err[0] / err[1]));
+    assert_true(err[0] < 0.1);
+    assert_true(err[1] < 0.04);
+    assert_true(err[0] / err[1] > 1.5);
+}
+
 // Restart: save after 20 steps, go on for 10; a fresh fluid loaded from the file and stepped
 // 10 steps gives the same field bit for bit. Snapshots are written.
 static void test_restart_and_output(void** state)
@@ -355,6 +405,7 @@ int main(void)
         cmocka_unit_test(test_poiseuille_exact),
         cmocka_unit_test(test_slip_channel),
         cmocka_unit_test(test_immersed_plane),
+        cmocka_unit_test(test_immersed_couette),
         cmocka_unit_test(test_cavity_coarse),
         cmocka_unit_test(test_restart_and_output),
         cmocka_unit_test(test_threads),
