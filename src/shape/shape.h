@@ -3,9 +3,10 @@
 // (src/dem/walls.c, contact.c), the capture analysis (src/analysis/analysis.c) and the fluid's
 // immersed boundary (src/fluid/ibm.c).
 //
-// Conventions: `distance` is the distance from a point x to the surface, negative when x lies
-// in the solid, and the unit normal points from x towards the nearest surface point (minus the
-// outward normal of the free side: the direction of the contact for a particle centred at x).
+// Conventions: `distance` d is the distance from a point x to the surface, negative when x lies
+// in the solid, and the unit normal is n = -grad d: outside the solid it points from x to the
+// nearest surface point (the direction of the contact for a particle centred at x); a centre
+// inside the solid is pushed out along -n.
 // A wall may move in place: its surface moves with the rigid-body velocity
 //   v_s(x) = v + omega x (x - x_r)   (translation v, angular velocity omega about an axis
 // through x_r), restricted to motions that leave the surface where it is (a plane sliding in its
@@ -58,8 +59,9 @@ struct shape_ops {
     /// Optional: split the definition into several shapes (a container box into its faces);
     /// returns their number (<= SHAPE_MAX_PARTS). NULL: one shape from init.
     int (*parts)(const ms_wall_def* d, shape out[SHAPE_MAX_PARTS]);
-    /// Distance from x to the surface (< 0 in the solid) and the unit normal from x towards the
-    /// surface; false where x sees no surface (beyond the open end of a finite pipe).
+    /// Distance from x to the surface (< 0 in the solid) and the unit normal -grad d (from x
+    /// towards the surface, outside the solid); false where x sees no surface (beyond the open
+    /// end of a finite pipe).
     bool (*distance)(const shape* s, const double x[3], double* dist, double nrm[3]);
     /// Axis-aligned bounds of the solid (+-INFINITY where it is unbounded), m.
     void (*bbox)(const shape* s, double lo[3], double hi[3]);

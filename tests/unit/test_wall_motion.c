@@ -17,6 +17,7 @@
 #include <string.h>
 
 #include "magsep/dem.h"
+#include "shape/shape.h"
 #include "test_util.h"
 
 typedef struct press { double f[3]; } press;
@@ -164,6 +165,43 @@ static void test_conveyor_sliding_then_rolling(void** state)
     ms_world_destroy(&w);
 }
 
+// The drum's geometry by hand: axis z through the origin, outer radius 1, shell 0.2 thick,
+// length 2. In the (rho, t) half-plane the shell is the rectangle [0.8, 1] x [-1, 1].
+static void test_drum_geometry(void** state)
+{
+    (void)state;
+    ms_wall_def d;
+    memset(&d, 0, sizeof d);
+    d.type = MS_WALL_DRUM; d.axis[2] = 2.0; d.radius = 1.0; d.thickness = 0.2; d.length = 2.0;
+    shape s;
+    shape_init(&s, &d);
+    const double h = sqrt(0.5);
+    struct { double x[3], d, n[3]; } c[] = {
+        {{1.5, 0, 0}, 0.5, {-1, 0, 0}},                    // outside, radially
+        {{0, -0.5, 0.2}, 0.3, {0, -1, 0}},                 // in the bore: towards the inner surface
+        {{0.9, 0, 1.5}, 0.5, {0, 0, -1}},                  // beyond the end of the shell
+        {{1.3, 0, 1.3}, sqrt(0.18), {-h, 0, -h}},          // beyond the outer rim
+        {{0.95, 0, 0.5}, -0.05, {-1, 0, 0}},               // in the shell, nearer the outer surface
+        {{0, 0.85, -0.5}, -0.05, {0, 1, 0}},               // in the shell, nearer the inner surface (-grad d)
+    };
+    for (size_t k = 0; k < sizeof c / sizeof c[0]; k++) {
+        double dist, n[3];
+        assert_true(shape_distance(&s, c[k].x, &dist, n));
+        ASSERT_ABS(dist, c[k].d, 1e-14);
+        for (int q = 0; q < 3; q++) ASSERT_ABS(n[q], c[k].n[q], 1e-14);
+        assert_int_equal(shape_inside(&s, c[k].x), c[k].d <= 0);
+    }
+    double lo[3], hi[3];
+    s.ops->bbox(&s, lo, hi);
+    for (int q = 0; q < 3; q++) { ASSERT_ABS(lo[q], -1, 1e-15); ASSERT_ABS(hi[q], 1, 1e-15); }
+    // turning about its own axis at 3 rad/s: v_s = omega z x x
+    d.angular_velocity = 3.0;
+    shape_init(&s, &d);
+    double v[3];
+    shape_velocity(&s, (double[3]){1, 0, 0.4}, v);
+    ASSERT_ABS(v[0], 0, 1e-15); ASSERT_ABS(v[1], 3, 1e-15); ASSERT_ABS(v[2], 0, 1e-15);
+}
+
 // Motions that would carry a wall through space are refused when the world is created.
 static void test_motion_checks(void** state)
 {
@@ -211,6 +249,7 @@ int main(void)
         cmocka_unit_test(test_drum_sliding_then_rolling),
         cmocka_unit_test(test_conveyor_sliding_then_rolling),
         cmocka_unit_test(test_motion_checks),
+        cmocka_unit_test(test_drum_geometry),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
