@@ -10,6 +10,8 @@
 //     side, over its full list in partner-id order, then its walls in wall order.
 // The contact law is a dem_contact_model; its force evaluation is inlined into both drivers, so
 // the law is chosen once per force call, not per pair.
+// Walls: v_rel = v_i + r_i omega_i x n - v_s(x_c), v_s the wall's surface velocity at the contact
+// point (a moving wall, src/shape/shape.h; zero for a fixed one).
 #include <math.h>
 #include <string.h>
 
@@ -194,7 +196,9 @@ DEM_INLINE void wall_contact(const contact_in* K, contact_eval eval, size_t i, c
     const double* o = &K->om[3 * i];
     double rw[3] = {r * o[0], r * o[1], r * o[2]}, wxn[3];
     cross3(rw, nv, wxn);
-    double vrel[3] = {K->v[3 * i] + wxn[0], K->v[3 * i + 1] + wxn[1], K->v[3 * i + 2] + wxn[2]};
+    double vw[3]; // the wall's surface velocity at the contact point (zero for a fixed wall)
+    dem_wall_velocity(wl, &K->x[3 * i], dist, nv, vw);
+    double vrel[3] = {K->v[3 * i] + wxn[0] - vw[0], K->v[3 * i + 1] + wxn[1] - vw[1], K->v[3 * i + 2] + wxn[2] - vw[2]};
     const dem_pair_coef* c = &K->coef[K->mat[i] * K->nmat + wl->material];
     double Fw[3], Uw[3], fn;
     eval(c, r, K->mass[i], dn, nv, vrel, K->dt, xi, Fw, Uw, &fn);
