@@ -5,7 +5,7 @@
 #   cli_bad_cases    tests/data/bad_cases/*.yaml: check and run exit 2 with the announced message
 #   cli_help         --version, help topics, usage errors, --print-default | check
 #   cli_output       output folder of a completed run of tests/data/cases/settle-small.yaml
-#   cli_determinism  same seed: byte-identical output; --threads 1 vs 2 within 1e-12
+#   cli_determinism  --threads 1, 2, 3 on tests/data/cases/threads.yaml: byte-identical output, every loop parallel
 #   cli_restart      run to T == run to T/2 + --restart, byte for byte
 #   cli_failure      a run that blows up: exit 1, summary "failed", snapshots still readable
 #   cli_sweep        magsep sweep: sweep.csv rows, case.yaml per run, bad value exit 2 up front, sweep.png

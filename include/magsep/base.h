@@ -81,6 +81,53 @@ MS_API int64_t ms_log_warning_count(void);
 /// Monotonic wall clock in seconds.
 MS_API double ms_wtime(void);
 
+/// Parallel regions (OpenMP loops) whose thread use is recorded, generated once from this list:
+/// X(enum suffix, name in summary.json). The record is diagnostic: it lets the determinism tests
+/// prove that each loop really ran on several threads (docs/parallel.md "Thread use record").
+#define MS_PAR_REGION_LIST(X)                                                               \
+    X(DEM_PAIR_FORCES, "dem_pair_forces")       /* src/dem/contact.c, half-list pair kernel */ \
+    X(DEM_GATHER, "dem_gather")                 /* src/dem/contact.c, per-particle sums, walls */ \
+    X(DEM_GRAVITY, "dem_gravity")               /* src/dem/contact.c, body forces */           \
+    X(DEM_ORDERED_CONTACTS, "dem_ordered_contacts") /* src/dem/contact.c, full list (MPI) */   \
+    X(DEM_ORDERED_LIST, "dem_ordered_list")     /* src/dem/ordered.c, full list build (MPI) */ \
+    X(DEM_GHOSTS, "dem_ghosts")                 /* src/dem/neighbour.c, periodic images */     \
+    X(DEM_HALF_LIST, "dem_half_list")           /* src/dem/neighbour.c, list build */          \
+    X(DEM_HISTORY, "dem_history")               /* src/dem/neighbour.c, contact history carry */ \
+    X(DEM_KICK, "dem_kick")                     /* src/dem/world.c, velocity half step */      \
+    X(DEM_KICK_DRIFT, "dem_kick_drift")         /* src/dem/world.c, velocity and position */   \
+    X(FLUID_COUPLING, "fluid_coupling")         /* src/coupling/couple.c, drag on particles */ \
+    X(MAG_CLEAR, "mag_clear")                   /* src/magnetic/mutual.c, field accumulators */ \
+    X(MAG_ROWS, "mag_rows")                     /* src/magnetic/mutual.c, dipole field rows */ \
+    X(MAG_REDUCE, "mag_reduce")                 /* src/magnetic/mutual.c, moments and residuals */ \
+    X(MAG_ANDERSON_DOTS, "mag_anderson_dots")   /* src/magnetic/mutual.c, mixing products */   \
+    X(MAG_ANDERSON_MIX, "mag_anderson_mix")     /* src/magnetic/mutual.c, mixing update */     \
+    X(MAG_GUESS, "mag_guess")                   /* src/magnetic/mutual.c, initial moments */   \
+    X(MAG_ORDERED_GEOMETRY, "mag_ordered_geometry") /* src/magnetic/ordered.c (MPI) */        \
+    X(MAG_ORDERED_CYCLE, "mag_ordered_cycle")   /* src/magnetic/ordered.c (MPI) */             \
+    X(MAG_ORDERED_FORCES, "mag_ordered_forces") /* src/magnetic/ordered.c (MPI) */             \
+    X(MAG_FIELD, "mag_field")                   /* src/magnetic/force.c, applied field pass */ \
+    X(MAG_FORCE_CLEAR, "mag_force_clear")       /* src/magnetic/force.c */                     \
+    X(MAG_FORCE_ROWS, "mag_force_rows")         /* src/magnetic/force.c, pair force rows */    \
+    X(MAG_FORCE_SUM, "mag_force_sum")           /* src/magnetic/force.c, per-particle sums */
+
+typedef enum ms_par_region {
+#define MS_PAR_ENUM_(id, name) MS_PAR_##id,
+    MS_PAR_REGION_LIST(MS_PAR_ENUM_)
+#undef MS_PAR_ENUM_
+    MS_PAR_NREGIONS
+} ms_par_region;
+
+/// Name of a parallel region ("dem_pair_forces", ...; "?" when out of range).
+MS_API const char* ms_par_region_name(ms_par_region r);
+/// Largest team of threads that has executed region r since the last ms_par_reset():
+/// 0 = the region has not run, 1 = it ran serially (below the threshold or one thread).
+MS_API int ms_par_threads_used(ms_par_region r);
+/// Forget the record (all regions back to 0).
+MS_API void ms_par_reset(void);
+/// Record that the calling thread runs region r inside its team (called once per execution
+/// of a region, by the thread that runs its first iteration; see src/core/par.h).
+MS_API void ms_par_note(ms_par_region r);
+
 #ifdef __cplusplus
 }
 #endif

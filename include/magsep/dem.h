@@ -113,6 +113,9 @@ typedef struct ms_world_def {
     bool particle_contacts;    ///< particle-particle contacts (default true; false: only walls touch particles)
     int sort_every;            ///< re-sort particles by cell every this many list builds (0 = never)
     uint64_t seed;             ///< random seed
+    size_t parallel_min_particles; ///< loops over at least this many items (particles, ghosts, blocks' particles)
+                                   ///< run on several threads; fewer run serially (default 4096; 0 = always
+                                   ///< parallel). Results do not depend on it (docs/parallel.md)
     int nmaterials; const ms_material_def* materials;
     int npairs; const ms_pair_def* pairs;
     int nwalls; const ms_wall_def* walls;

@@ -7,6 +7,9 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#ifdef MS_HAVE_OPENMP
+#include <omp.h>
+#endif
 
 const char* ms_version(void) { return MS_VERSION_STRING; }
 
@@ -113,4 +116,36 @@ double ms_wtime(void)
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+// ---- thread use record of the parallel regions (base.h MS_PAR_REGION_LIST) ------------------
+
+static const char* const par_names[MS_PAR_NREGIONS] = {
+#define MS_PAR_NAME_(id, name) name,
+    MS_PAR_REGION_LIST(MS_PAR_NAME_)
+#undef MS_PAR_NAME_
+};
+static int par_team[MS_PAR_NREGIONS];
+
+const char* ms_par_region_name(ms_par_region r) { return (r >= 0 && r < MS_PAR_NREGIONS) ? par_names[r] : "?"; }
+
+int ms_par_threads_used(ms_par_region r)
+{
+    return (r >= 0 && r < MS_PAR_NREGIONS) ? __atomic_load_n(&par_team[r], __ATOMIC_RELAXED) : 0;
+}
+
+void ms_par_reset(void)
+{
+    for (int r = 0; r < MS_PAR_NREGIONS; r++) __atomic_store_n(&par_team[r], 0, __ATOMIC_RELAXED);
+}
+
+void ms_par_note(ms_par_region r)
+{
+    if (r < 0 || r >= MS_PAR_NREGIONS) return;
+    int t = 1;
+#ifdef MS_HAVE_OPENMP
+    t = omp_get_num_threads();
+#endif
+    // one writer per region execution; regions do not nest, so a relaxed max is enough
+    if (t > __atomic_load_n(&par_team[r], __ATOMIC_RELAXED)) __atomic_store_n(&par_team[r], t, __ATOMIC_RELAXED);
 }

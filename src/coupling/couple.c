@@ -46,8 +46,9 @@ static ms_status force_term(void* ctx, ms_world* w, double* F, double* T)
     const double* x = p->x;
     const double* v = p->v;
     const double* rad = p->radius;
-#pragma omp parallel for schedule(static) if (n > DEM_PAR_MIN)
+#pragma omp parallel for schedule(static) if (DEM_PAR(w, n))
     for (size_t i = 0; i < n; i++) {
+        MS_PAR_NOTE(FLUID_COUPLING, i == 0);
         double uf[3], g[3] = {0, 0, 0};
         ms_fluid_velocity(f, &x[3 * i], uf);
         double eps = 1.0;

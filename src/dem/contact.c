@@ -93,8 +93,9 @@ void dem_contact_pair_kernel(ms_world* w)
     const bool pc = w->def.particle_contacts; // off: particles pass through each other (walls still act)
     size_t contacts = 0;
     double maxov = 0.0;
-#pragma omp parallel for schedule(dynamic, 512) reduction(+ : contacts) reduction(max : maxov) if (n > DEM_PAR_MIN)
+#pragma omp parallel for schedule(dynamic, 512) reduction(+ : contacts) reduction(max : maxov) if (DEM_PAR(w, n))
     for (size_t i = 0; i < n; i++) {
+        MS_PAR_NOTE(DEM_PAIR_FORCES, i == 0);
         // the forces on i as the first member of its pairs are summed here, in row order
         double Fi0 = 0, Fi1 = 0, Fi2 = 0, Ui0 = 0, Ui1 = 0, Ui2 = 0, Ri0 = 0, Ri1 = 0, Ri2 = 0;
         for (int64_t k = start[i]; k < start[i + 1]; k++) {
@@ -167,8 +168,9 @@ static void gather(ms_world* w, double* wall_maxov, size_t* wall_contacts)
     const double* restrict rj = P->rpair_j;
     double maxov = 0.0;
     size_t wc = 0;
-#pragma omp parallel for schedule(static) reduction(max : maxov) reduction(+ : wc) if (m > DEM_PAR_MIN)
+#pragma omp parallel for schedule(static) reduction(max : maxov) reduction(+ : wc) if (DEM_PAR(w, m))
     for (size_t i = 0; i < m; i++) {
+        MS_PAR_NOTE(DEM_GATHER, i == 0);
         double F[3] = {0, 0, 0}, U[3] = {0, 0, 0}, R[3] = {0, 0, 0};
         // (the first-member sums were added by the pair kernel)
         for (int64_t q = ts[i]; q < ts[i + 1]; q++) {
@@ -230,8 +232,9 @@ ms_status dem_forces(ms_world* w)
         double* restrict t = p->t;
         const double* restrict rad = p->radius;
         const double* restrict mass = p->mass;
-#pragma omp parallel for schedule(static) if (n > DEM_PAR_MIN)
+#pragma omp parallel for schedule(static) if (DEM_PAR(w, n))
         for (size_t i = 0; i < n; i++) {
+            MS_PAR_NOTE(DEM_GRAVITY, i == 0);
             double r = rad[i];
             double mapp = mass[i] - vf * r * r * r;
             f[3 * i] = mapp * g0; f[3 * i + 1] = mapp * g1; f[3 * i + 2] = mapp * g2;
@@ -282,8 +285,9 @@ static void ordered_contacts(ms_world* w, double* wall_maxov, size_t* pcontacts,
     double* restrict f = p->f; double* restrict t = p->t;
     size_t contacts = 0, wc = 0;
     double maxov = 0.0, wmax = 0.0;
-#pragma omp parallel for schedule(dynamic, 512) reduction(+ : contacts, wc) reduction(max : maxov, wmax) if (n > DEM_PAR_MIN)
+#pragma omp parallel for schedule(dynamic, 512) reduction(+ : contacts, wc) reduction(max : maxov, wmax) if (DEM_PAR(w, n))
     for (size_t i = 0; i < n; i++) {
+        MS_PAR_NOTE(DEM_ORDERED_CONTACTS, i == 0);
         double F[3] = {0, 0, 0}, U[3] = {0, 0, 0}, R[3] = {0, 0, 0};
         for (int64_t k = L->start[i]; k < L->start[i + 1]; k++) {
             size_t j = (size_t)L->j[k];

@@ -150,8 +150,9 @@ void dem_ghosts_update(ms_world* w)
 {
     dem_particles* p = &w->p;
     size_t n = p->n, ng = p->ng;
-#pragma omp parallel for schedule(static) if (ng > DEM_PAR_MIN)
+#pragma omp parallel for schedule(static) if (DEM_PAR(w, ng))
     for (size_t g = n; g < n + ng; g++) {
+        MS_PAR_NOTE(DEM_GHOSTS, g == n);
         size_t s = (size_t)p->ghost_src[g];
         for (int c = 0; c < 3; c++) {
             p->x[3 * g + c] = p->x[3 * s + c] + p->ghost_shift[3 * g + c];
@@ -252,8 +253,9 @@ static void half_list_pass(const ms_world* w, const dem_grid* g, double range, i
     const int64_t* restrict cidx = g->idx;
     const int* ncl = g->nc;
     const double rcut2 = (range + skin) * (range + skin);
-#pragma omp parallel for schedule(dynamic, 256) if (n > DEM_PAR_MIN)
+#pragma omp parallel for schedule(dynamic, 256) if (DEM_PAR(w, n))
     for (size_t i = 0; i < n; i++) {
+        MS_PAR_NOTE(DEM_HALF_LIST, i == 0);
         int64_t c = cof[i];
         int cx = (int)(c % ncl[0]), cy = (int)((c / ncl[0]) % ncl[1]), cz = (int)(c / ((int64_t)ncl[0] * ncl[1]));
         int64_t cnt = 0;
@@ -409,8 +411,9 @@ ms_status dem_neighbour_build(ms_world* w)
     {
         int64_t* jj = P->j;
         double* hist = P->hist;
-#pragma omp parallel for schedule(static) if (n > DEM_PAR_MIN)
+#pragma omp parallel for schedule(static) if (DEM_PAR(w, n))
         for (size_t i = 0; i < n; i++) {
+            MS_PAR_NOTE(DEM_HISTORY, i == 0);
             for (int64_t k = start[i]; k < start[i + 1]; k++) {
                 int64_t a = id[i], b = id[jj[k]];
                 const double* h = hist_get(&ht, a, b);

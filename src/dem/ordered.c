@@ -187,8 +187,9 @@ static void full_pass(const ms_world* w, const dem_grid* g, double range, int pa
     const double* rad = p->radius;
     const int64_t* id = p->id;
     const double rcut2 = (range + skin) * (range + skin);
-#pragma omp parallel for schedule(dynamic, 256) if (n > DEM_PAR_MIN)
+#pragma omp parallel for schedule(dynamic, 256) if (DEM_PAR(w, n))
     for (size_t i = 0; i < n; i++) {
+        MS_PAR_NOTE(DEM_ORDERED_LIST, i == 0);
         int64_t c = g->cof[i];
         int cx = (int)(c % g->nc[0]), cy = (int)((c / g->nc[0]) % g->nc[1]), cz = (int)(c / ((int64_t)g->nc[0] * g->nc[1]));
         int64_t cnt = 0, pos = pass ? start[i] : 0;

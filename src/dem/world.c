@@ -25,6 +25,7 @@ ms_world_def ms_world_def_default(void)
     d.particle_contacts = true;
     d.sort_every = 20;
     d.seed = 1;
+    d.parallel_min_particles = 4096;
     return d;
 }
 
@@ -259,8 +260,9 @@ static void kick(ms_world* w)
     const double* restrict t = p->t;
     const double* restrict im = p->inv_mass;
     const double* restrict ii = p->inv_inertia;
-#pragma omp parallel for schedule(static) if (n > DEM_PAR_MIN)
+#pragma omp parallel for schedule(static) if (DEM_PAR(w, n))
     for (size_t i = 0; i < n; i++) {
+        MS_PAR_NOTE(DEM_KICK, i == 0);
         double a = h * im[i], b = h * ii[i];
         v[3 * i] += a * f[3 * i]; v[3 * i + 1] += a * f[3 * i + 1]; v[3 * i + 2] += a * f[3 * i + 2];
         om[3 * i] += b * t[3 * i]; om[3 * i + 1] += b * t[3 * i + 1]; om[3 * i + 2] += b * t[3 * i + 2];
@@ -295,8 +297,9 @@ static size_t kick_drift(ms_world* w, bool* bad, double* max_disp2)
     size_t out = 0;
     int nan = 0;
     double md = 0.0;
-#pragma omp parallel for schedule(static) reduction(+ : out) reduction(| : nan) reduction(max : md) if (n > DEM_PAR_MIN)
+#pragma omp parallel for schedule(static) reduction(+ : out) reduction(| : nan) reduction(max : md) if (DEM_PAR(w, n))
     for (size_t i = 0; i < n; i++) {
+        MS_PAR_NOTE(DEM_KICK_DRIFT, i == 0);
         double a = h * im[i], b = h * ii[i];
         double v0 = v[3 * i] + a * f[3 * i], v1 = v[3 * i + 1] + a * f[3 * i + 1], v2 = v[3 * i + 2] + a * f[3 * i + 2];
         v[3 * i] = v0; v[3 * i + 1] = v1; v[3 * i + 2] = v2;

@@ -6,9 +6,13 @@
 
 #include "magsep/dem.h"
 
-/// Loops over fewer items than this run on one thread: thread start-up and barriers cost more
-/// than they save, and badly so on a machine whose cores are shared.
-#define DEM_PAR_MIN 4096
+#include "core/par.h"
+
+/// True when a loop over n items runs on several threads: n >= def.parallel_min_particles
+/// (numerics.parallel_min_particles, default 4096). Below it thread start-up and barriers cost
+/// more than they save, and badly so on a machine whose cores are shared. Results do not depend
+/// on it (the thread-determinism tests lower it to 1).
+#define DEM_PAR(w, n) ((size_t)(n) >= (w)->def.parallel_min_particles)
 
 typedef struct dem_hist_rec { int64_t a, b; double h[3]; } dem_hist_rec;
 

@@ -482,6 +482,9 @@ static ms_status parse(cfg_doc* d, ms_case* c)
     c->world.sort_every = (int)se;
     cfg_double(d, num, "max_overlap", 0.5, cfg_interval(0.0, true, 1.0, false), "", &c->world.max_overlap);
     cfg_bool(d, num, "particle_contacts", true, &c->world.particle_contacts);
+    long pmin = 4096;
+    cfg_int(d, num, "parallel_min_particles", 4096, 0, LONG_MAX, &pmin);
+    c->world.parallel_min_particles = (size_t)pmin;
     cfg_finish_map(d, num);
 
     const cfg_node* out = cfg_get_map(d, root, "output");

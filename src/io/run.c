@@ -250,6 +250,18 @@ static ms_status write_summary(const char* dir, const ms_case* c, ms_world* w, m
                 f->t_mesh + f->t_assembly + f->t_solve + f->t_sampling);
     }
     run_ana_summary(ana, fp);
+    { // the thread-use record of the parallel loops (docs/parallel.md "Thread use record"): the
+      // largest team each region ran on, 1 = serial; regions that did not run are left out
+        fprintf(fp, ",\n  \"parallel\": {\"min_particles\": %zu, \"region_threads_used\": {", c->world.parallel_min_particles);
+        const char* sep = "";
+        for (int r = 0; r < MS_PAR_NREGIONS; r++) {
+            int used = ms_par_threads_used((ms_par_region)r);
+            if (!used) continue;
+            fprintf(fp, "%s\"%s\": %d", sep, ms_par_region_name((ms_par_region)r), used);
+            sep = ", ";
+        }
+        fprintf(fp, "}}");
+    }
     { // the step's share by module; "dem" is the rest: contacts, walls, integration, neighbour lists
         double tmag = 0, tfl = 0, tfem = 0;
         if (mag) { ms_magnetic_stats m; ms_magnetic_stats_get(mag, &m); tmag = m.seconds; }
@@ -286,6 +298,7 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
     threads = omp_get_max_threads();
 #endif
     if (o->quiet) ms_log_set_level(MS_LOG_WARN);
+    ms_par_reset(); // summary.json "parallel" records this run only
     const char* dir = o->outdir;
     char path[4400];
     ms_status st;

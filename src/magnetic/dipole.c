@@ -18,8 +18,6 @@
 
 #include "magnetic/magnetic_internal.h"
 
-size_t mag_par_min = 4096;
-
 double ms_magnetic_chi_eff(double chi) { return 3.0 * chi / (3.0 + chi); }
 
 void mag_law_from_material(const ms_material_def* mat, double radius, mag_law* out)

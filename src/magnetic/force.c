@@ -163,8 +163,9 @@ ms_status mag_field_pass(ms_magnetic* M)
     double mmax = 0.0;
     size_t nout = 0;
     int bad = 0;
-#pragma omp parallel for schedule(static) if (n >= MAG_PAR_MIN) reduction(max : mmax) reduction(+ : nout) reduction(| : bad)
+#pragma omp parallel for schedule(static) if (MAG_PAR(M, n)) reduction(max : mmax) reduction(+ : nout) reduction(| : bad)
     for (size_t i = 0; i < n; i++) {
+        MS_PAR_NOTE(MAG_FIELD, i == 0);
         const double* Hi = &H0[3 * i];
         double* mi = &m0[3 * i];
         nout += outside[i];
@@ -244,16 +245,18 @@ static void force_pass(ms_magnetic* M, double* f, size_t* npairs, double* mmax_o
     const bool pairs = M->def.model != MS_INTERACT_NONE && M->nent > 0;
     double t0 = ms_wtime();
     if (M->nfar) memset(M->fslot, 0, sizeof(double) * 3 * M->nfar);
-#pragma omp parallel for schedule(static) if (n >= MAG_PAR_MIN)
+#pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
     for (size_t b = 0; b < nb; b++) {
+        MS_PAR_NOTE(MAG_FORCE_CLEAR, b == 0);
         size_t i0 = b * MAG_BLOCK_F, i1 = (b + 1) * MAG_BLOCK_F < n ? (b + 1) * MAG_BLOCK_F : n;
         memset(&acc[3 * i0], 0, sizeof(double) * 3 * (i1 - i0));
     }
-    if (pairs) MAG_CHUNK_PHASES(M, n, if (mg[i]) force_row(M, i, mom, acc, c3));
+    if (pairs) MAG_CHUNK_PHASES(M, n, MAG_FORCE_ROWS, if (mg[i]) force_row(M, i, mom, acc, c3));
     size_t np = 0;
     double mmax = 0.0;
-#pragma omp parallel for schedule(static) if (n >= MAG_PAR_MIN) reduction(+ : np) reduction(max : mmax)
+#pragma omp parallel for schedule(static) if (MAG_PAR(M, n)) reduction(+ : np) reduction(max : mmax)
     for (size_t b = 0; b < nb; b++) {
+        MS_PAR_NOTE(MAG_FORCE_SUM, b == 0);
         size_t i1 = (b + 1) * MAG_BLOCK_F < n ? (b + 1) * MAG_BLOCK_F : n;
         for (size_t i = b * MAG_BLOCK_F; i < i1; i++) {
             double* F = &fmag[3 * i];

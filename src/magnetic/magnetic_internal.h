@@ -117,19 +117,19 @@ static inline void mag_apply_law(const mag_law* L, const double h[3], double m[3
     m[0] = s * h[0]; m[1] = s * h[1]; m[2] = s * h[2];
 }
 
-/// Below this many particles the loops run on one thread: a parallel region costs more than it
-/// saves (and spinning threads on a busy machine cost far more). Results do not depend on it;
-/// the thread-independence test lowers it to 0. Default 4096 (dipole.c).
-extern size_t mag_par_min;
-#define MAG_PAR_MIN mag_par_min
+/// True when a loop over n particles runs on several threads: the world's threshold
+/// numerics.parallel_min_particles (DEM_PAR in src/dem/world.h). Results do not depend on it.
+#define MAG_PAR(M, n) DEM_PAR((M)->w, n)
 
 /// Run rows in the two chunk phases (see magnetic_internal.h): fixed order, no write conflicts.
-#define MAG_CHUNK_PHASES(M, n, BODY)                                                        \
+/// The pragma names M and n literally: the caller's ms_magnetic* M and particle count n.
+#define MAG_CHUNK_PHASES(M, n, REGION, BODY)                                                \
     do {                                                                                    \
         const size_t C_ = (M)->chunk, nchk_ = ((n) + C_ - 1) / C_;                          \
         for (size_t par_ = 0; par_ < 2; par_++) {                                           \
-            _Pragma("omp parallel for schedule(dynamic, 1) if ((n) >= MAG_PAR_MIN)")                                \
+            _Pragma("omp parallel for schedule(dynamic, 1) if (MAG_PAR(M, n))")             \
             for (size_t c_ = par_; c_ < nchk_; c_ += 2) {                                   \
+                MS_PAR_NOTE(REGION, c_ == par_);                                            \
                 const size_t i1_ = (c_ + 1) * C_ < (n) ? (c_ + 1) * C_ : (n);               \
                 for (size_t i = c_ * C_; i < i1_; i++) { BODY; }                            \
             }                                                                               \

@@ -277,13 +277,14 @@ static void pass(ms_magnetic* M, pass_kind kind, const double* restrict min, dou
     double* restrict acc = M->acc;
     if (field) {
         if (M->nfar) memset(M->fslot, 0, sizeof(double) * 3 * M->nfar);
-#pragma omp parallel for schedule(static) if (n >= MAG_PAR_MIN)
+#pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
         for (size_t b = 0; b < nb; b++) {
+            MS_PAR_NOTE(MAG_CLEAR, b == 0);
             size_t i0 = b * MAG_BLOCK, i1 = (b + 1) * MAG_BLOCK < n ? (b + 1) * MAG_BLOCK : n;
             memset(&acc[3 * i0], 0, sizeof(double) * 3 * (i1 - i0));
         }
     }
-    if (M->nent > 0) MAG_CHUNK_PHASES(M, n, if (mg[i]) row_pass(M, geom, field, i, min, acc));
+    if (M->nent > 0) MAG_CHUNK_PHASES(M, n, MAG_ROWS, if (mg[i]) row_pass(M, geom, field, i, min, acc));
     out[0] = out[1] = out[2] = out[3] = 0.0;
     if (!field) return;
     const double* restrict H0 = M->H0;
@@ -293,8 +294,9 @@ static void pass(ms_magnetic* M, pass_kind kind, const double* restrict min, dou
     const double* restrict fslot = M->fslot;
     const double floor = M->mom_floor;
     double* restrict blk = M->blk;
-#pragma omp parallel for schedule(static) if (n >= MAG_PAR_MIN)
+#pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
     for (size_t b = 0; b < nb; b++) {
+        MS_PAR_NOTE(MAG_REDUCE, b == 0);
         double q[MAG_NQ] = {0.0, 0.0, 0.0, 0.0};
         size_t i1 = (b + 1) * MAG_BLOCK < n ? (b + 1) * MAG_BLOCK : n;
         for (size_t i = b * MAG_BLOCK; i < i1; i++) {
@@ -438,8 +440,9 @@ static solve_result anderson(ms_magnetic* M, double q[MAG_NQ], int* cycles, ms_s
         double* restrict fp = M->fprev; double* restrict gp = M->gprev;
         const double* restrict xa = M->ma; const double* restrict gb = M->mb;
         const int hs = head;
-#pragma omp parallel for schedule(static) if (n >= MAG_PAR_MIN)
+#pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
         for (size_t b = 0; b < nb; b++) {
+            MS_PAR_NOTE(MAG_ANDERSON_DOTS, b == 0);
             double acc[16 * 17 / 2 + 16];
             for (int c = 0; c < nq; c++) acc[c] = 0.0;
             size_t i1 = (b + 1) * MAG_BLOCK < n ? (b + 1) * MAG_BLOCK : n;
@@ -481,8 +484,9 @@ static solve_result anderson(ms_magnetic* M, double q[MAG_NQ], int* cycles, ms_s
         // x_{k+1} = g_k - sum_c gamma_c dG_c  (into ma; mb still holds g_k)
         double* restrict xn = M->ma;
         const int mku = ok ? mk : 0;
-#pragma omp parallel for schedule(static) if (n >= MAG_PAR_MIN)
+#pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
         for (size_t b = 0; b < nb; b++) {
+            MS_PAR_NOTE(MAG_ANDERSON_MIX, b == 0);
             size_t i1 = (b + 1) * MAG_BLOCK < n ? (b + 1) * MAG_BLOCK : n;
             for (size_t i = b * MAG_BLOCK; i < i1; i++) {
                 if (!mg[i]) continue;
@@ -567,8 +571,9 @@ ms_status mag_solve(ms_magnetic* M)
         const double* restrict m0 = M->m0;
         double* restrict x0 = M->ma;
         const uint8_t* mg = M->magn;
-#pragma omp parallel for schedule(static) if (n >= MAG_PAR_MIN)
+#pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
         for (size_t i = 0; i < n; i++) {
+            MS_PAR_NOTE(MAG_GUESS, i == 0);
             const double* mi = &mom[3 * i];
             double* xi = &x0[3 * i];
             if (!mg[i] || (mi[0] == 0.0 && mi[1] == 0.0 && mi[2] == 0.0)) {

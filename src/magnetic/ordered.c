@@ -88,8 +88,9 @@ static void geometry(ms_magnetic* M)
     const double* rad = p->radius;
     const double cutoff = M->def.cutoff, taper = M->def.taper;
     const double cut0 = cutoff - taper, itaper = taper > 0.0 ? 1.0 / taper : 0.0;
-#pragma omp parallel for schedule(dynamic, 256) if (n >= MAG_PAR_MIN)
+#pragma omp parallel for schedule(dynamic, 256) if (MAG_PAR(M, n))
     for (size_t i = 0; i < n; i++) {
+        MS_PAR_NOTE(MAG_ORDERED_GEOMETRY, i == 0);
         const int64_t e0 = M->fstart[i];
         int64_t a = e0;
         for (int64_t e = e0; e < M->fstart[i + 1]; e++) {
@@ -126,8 +127,9 @@ static ms_status cycle(ms_magnetic* M, double* min, double* mout, double* hout, 
     double t0 = ms_wtime();
     const double floor = M->mom_floor;
     double q0 = 0.0, q1 = 0.0, q2 = 0.0, q3 = 0.0;
-#pragma omp parallel for schedule(dynamic, 256) reduction(max : q0, q2, q3) reduction(+ : q1) if (n >= MAG_PAR_MIN)
+#pragma omp parallel for schedule(dynamic, 256) reduction(max : q0, q2, q3) reduction(+ : q1) if (MAG_PAR(M, n))
     for (size_t i = 0; i < n; i++) {
+        MS_PAR_NOTE(MAG_ORDERED_CYCLE, i == 0);
         double* hi = &hout[3 * i];
         if (!M->magn[i]) {
             mout[3 * i] = mout[3 * i + 1] = mout[3 * i + 2] = 0.0;
@@ -261,8 +263,9 @@ static void forces(ms_magnetic* M, double* f, double* npairs, double* mmax_out)
     const bool pairs = M->def.model != MS_INTERACT_NONE;
     double np = 0.0, mmax = 0.0;
     double t0 = ms_wtime();
-#pragma omp parallel for schedule(dynamic, 256) reduction(+ : np) reduction(max : mmax) if (n >= MAG_PAR_MIN)
+#pragma omp parallel for schedule(dynamic, 256) reduction(+ : np) reduction(max : mmax) if (MAG_PAR(M, n))
     for (size_t i = 0; i < n; i++) {
+        MS_PAR_NOTE(MAG_ORDERED_FORCES, i == 0);
         double* F = &p->fmag[3 * i];
         if (!M->magn[i]) { F[0] = F[1] = F[2] = 0.0; continue; }
         const double mi0 = mom[3 * i], mi1 = mom[3 * i + 1], mi2 = mom[3 * i + 2];

@@ -300,25 +300,43 @@ static void test_rolling_friction(void** state)
     ms_world_destroy(&w);
 }
 
-// Same world stepped with 1 and 2 threads: bitwise identical (pair forces gathered in a fixed order).
+// Same world stepped with 1, 2 and 3 threads: bitwise identical positions, velocities and spins
+// (pair forces gathered in a fixed order). The threshold numerics.parallel_min_particles is lowered
+// to 1 and 1500 particles (3 chunks of the 512-particle dynamic schedule of the pair loop) make
+// every DEM loop run on the whole team; the thread-use record proves it.
 static void test_thread_determinism(void** state)
 {
     (void)state;
 #ifdef MS_HAVE_OPENMP
-    double* xs[2];
-    for (int t = 0; t < 2; t++) {
+    double* xs[3];
+    size_t n0 = 0;
+    for (int t = 0; t < 3; t++) {
         omp_set_num_threads(t + 1);
-        ms_world* w = insertion_world(MS_INSERT_COUNT, 800, true);
-        w->def.gravity[2] = -9.81; // falls onto the wire and the floor... (no floor: leaves through z)
+        ms_world* w = insertion_world(MS_INSERT_COUNT, 1500, true);
+        w->def.gravity[2] = -9.81; // falls onto the wire (no floor: leaves through z)
+        w->def.parallel_min_particles = 1;
+        ms_par_reset();
         assert_int_equal(ms_world_step(w, 1000), MS_OK);
+        static const ms_par_region regs[] = {MS_PAR_DEM_PAIR_FORCES, MS_PAR_DEM_GATHER, MS_PAR_DEM_GRAVITY, MS_PAR_DEM_GHOSTS,
+                                             MS_PAR_DEM_HALF_LIST, MS_PAR_DEM_HISTORY, MS_PAR_DEM_KICK, MS_PAR_DEM_KICK_DRIFT};
+        for (size_t r = 0; r < sizeof regs / sizeof regs[0]; r++) {
+            if (ms_par_threads_used(regs[r]) != t + 1) print_message("%s: %d threads\n", ms_par_region_name(regs[r]), ms_par_threads_used(regs[r]));
+            assert_int_equal(ms_par_threads_used(regs[r]), t + 1);
+        }
+        ms_world_stats st;
+        ms_world_stats_get(w, &st);
+        assert_true(st.contacts + st.wall_contacts > 0); // the contact law was evaluated
         ms_particle_view pv = ms_world_particles(w);
-        xs[t] = malloc(sizeof(double) * 6 * pv.n + 8);
+        if (t == 0) n0 = pv.n;
+        assert_int_equal(pv.n, n0);
+        xs[t] = malloc(sizeof(double) * 9 * pv.n + 8);
         memcpy(xs[t], pv.x, sizeof(double) * 3 * pv.n);
         memcpy(xs[t] + 3 * pv.n, pv.v, sizeof(double) * 3 * pv.n);
-        if (t == 1) assert_memory_equal(xs[0], xs[1], sizeof(double) * 6 * pv.n);
+        memcpy(xs[t] + 6 * pv.n, pv.w, sizeof(double) * 3 * pv.n);
+        if (t > 0) assert_memory_equal(xs[0], xs[t], sizeof(double) * 9 * pv.n);
         ms_world_destroy(&w);
     }
-    free(xs[0]); free(xs[1]);
+    for (int t = 0; t < 3; t++) free(xs[t]);
     omp_set_num_threads(2);
 #else
     skip();

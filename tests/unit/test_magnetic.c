@@ -734,8 +734,9 @@ static void test_periodic_images(void** state)
 
 // ---------------------------------------------------------------------------------------------
 // Thread-count independence: a periodic polydisperse suspension (several chunks, near and far
-// pairs, ghosts) stepped with 1 and 2 threads gives bitwise identical moments, fields, forces and
-// positions, for every model.
+// pairs, ghosts) stepped with 1, 2 and 3 threads gives bitwise identical moments, fields, forces
+// and positions, for every model. The threshold numerics.parallel_min_particles is lowered to 1
+// and the thread-use record (base.h ms_par_threads_used) proves that every loop ran on the team.
 static void run_threads(int threads, ms_interaction_model model, double* out, size_t* nout, double taper)
 {
 #ifdef MS_HAVE_OPENMP
@@ -750,6 +751,8 @@ static void run_threads(int threads, ms_interaction_model model, double* out, si
     md.taper = taper;
     cluster c;
     cluster_make(&c, 1500, 6e-3, per, 3e-3, md, H0, NULL, 21, 6.0);
+    c.w->def.parallel_min_particles = 1; // parallel regions even for this small system
+    ms_par_reset();
     ms_particle_view v = ms_world_particles(c.w);
     // gentle random velocities so that the particles move and the lists change
     gsl_rng* g = gsl_rng_alloc(gsl_rng_mt19937);
@@ -776,6 +779,29 @@ static void run_threads(int threads, ms_interaction_model model, double* out, si
         assert_true(st.pairs > 1000);
         assert_true(c.mag->nfar > 0 && c.w->p.n > 2 * c.mag->chunk); // far pairs and several chunks
     }
+    // Every loop that ran did so on the whole team (1500 particles: 6 blocks of 256, several
+    // chunks), and the loops of each model are among them.
+    for (int r = 0; r < MS_PAR_NREGIONS; r++) {
+        int used = ms_par_threads_used((ms_par_region)r);
+        if (used && used != threads) print_message("%s ran on %d of %d threads\n", ms_par_region_name((ms_par_region)r), used, threads);
+        assert_true(used == 0 || used == threads);
+    }
+    static const ms_par_region all[] = {MS_PAR_MAG_FIELD, MS_PAR_MAG_FORCE_CLEAR, MS_PAR_MAG_FORCE_SUM, MS_PAR_DEM_PAIR_FORCES,
+                                        MS_PAR_DEM_KICK_DRIFT, MS_PAR_DEM_HALF_LIST, MS_PAR_DEM_GHOSTS};
+    for (size_t r = 0; r < sizeof all / sizeof all[0]; r++) assert_int_equal(ms_par_threads_used(all[r]), threads);
+    if (model != MS_INTERACT_NONE) {
+        assert_int_equal(ms_par_threads_used(MS_PAR_MAG_ROWS), threads);
+        assert_int_equal(ms_par_threads_used(MS_PAR_MAG_FORCE_ROWS), threads);
+    }
+    if (model >= MS_INTERACT_MULTI) {
+        assert_int_equal(ms_par_threads_used(MS_PAR_MAG_CLEAR), threads);
+        assert_int_equal(ms_par_threads_used(MS_PAR_MAG_REDUCE), threads);
+    }
+    if (model >= MS_INTERACT_CYCLIC) assert_int_equal(ms_par_threads_used(MS_PAR_MAG_GUESS), threads);
+    if (model == MS_INTERACT_SELFCONSISTENT) {
+        assert_int_equal(ms_par_threads_used(MS_PAR_MAG_ANDERSON_DOTS), threads);
+        assert_int_equal(ms_par_threads_used(MS_PAR_MAG_ANDERSON_MIX), threads);
+    }
     cluster_free(&c);
 #ifdef MS_HAVE_OPENMP
     omp_set_num_threads(2);
@@ -785,19 +811,19 @@ static void run_threads(int threads, ms_interaction_model model, double* out, si
 static void test_thread_independence(void** state)
 {
     (void)state;
-    size_t par_min = mag_par_min;
-    mag_par_min = 0; // parallel regions even for this small system
     size_t cap = 1500 * 13 + 16;
     double* a = malloc(sizeof(double) * cap);
     double* b = malloc(sizeof(double) * cap);
     for (int model = MS_INTERACT_NONE; model <= MS_INTERACT_SELFCONSISTENT; model++) {
         size_t na, nb;
-        run_threads(1, (ms_interaction_model)model, a, &na, model == MS_INTERACT_CYCLIC ? 0.5 : 0.0);
-        run_threads(2, (ms_interaction_model)model, b, &nb, model == MS_INTERACT_CYCLIC ? 0.5 : 0.0);
-        assert_int_equal(na, nb);
-        assert_memory_equal(a, b, sizeof(double) * na);
+        const double taper = model == MS_INTERACT_CYCLIC ? 0.5 : 0.0;
+        run_threads(1, (ms_interaction_model)model, a, &na, taper);
+        for (int t = 2; t <= 3; t++) {
+            run_threads(t, (ms_interaction_model)model, b, &nb, taper);
+            assert_int_equal(na, nb);
+            assert_memory_equal(a, b, sizeof(double) * na);
+        }
     }
-    mag_par_min = par_min;
     free(a); free(b);
 }
 
