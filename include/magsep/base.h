@@ -23,6 +23,25 @@
 extern "C" {
 #endif
 
+/// Name tables of enums, generated once from an X-macro list LIST(X) of X(CONSTANT, "name", doc)
+/// entries in enum order (values 0, 1, ...): the enum, the NULL-terminated table
+/// `<prefix>_names[]` that the case parser accepts and `<prefix>_name()` that the outputs print
+/// come from the same list and cannot disagree.
+#define MS_ENUM_CONST_(id, name, doc) id,
+#define MS_ENUM_NAME_(id, name, doc) name,
+/// In a public header, after the enum: declares the table and the name function.
+#define MS_ENUM_NAMES_DECLARE(type, prefix)            \
+    MS_API extern const char* const prefix##_names[]; \
+    MS_API const char* prefix##_name(type value);
+/// In one .c file: defines them ("?" for a value outside the list).
+#define MS_ENUM_NAMES_DEFINE(type, prefix, LIST)                                                  \
+    const char* const prefix##_names[] = {LIST(MS_ENUM_NAME_) NULL};                             \
+    const char* prefix##_name(type value)                                                       \
+    {                                                                                            \
+        const int n_ = (int)(sizeof prefix##_names / sizeof prefix##_names[0]) - 1;              \
+        return ((int)value >= 0 && (int)value < n_) ? prefix##_names[(int)value] : "?";          \
+    }
+
 /// Status of a fallible call. MS_OK = 0; errors are negative.
 typedef enum ms_status {
     MS_OK = 0,

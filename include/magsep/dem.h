@@ -36,7 +36,13 @@ typedef struct ms_pair_def {
     double restitution, friction, rolling_friction;
 } ms_pair_def;
 
-typedef enum ms_wall_type { MS_WALL_PLANE = 0, MS_WALL_BOX = 1, MS_WALL_CYLINDER = 2 } ms_wall_type;
+/// Wall shapes; case key walls[i].type.
+#define MS_WALL_TYPE_LIST(X)                                        \
+    X(MS_WALL_PLANE, "plane", "point and normal")                   \
+    X(MS_WALL_BOX, "box", "lo/hi corners")                          \
+    X(MS_WALL_CYLINDER, "cylinder", "centre, axis, radius, length")
+typedef enum ms_wall_type { MS_WALL_TYPE_LIST(MS_ENUM_CONST_) } ms_wall_type;
+MS_ENUM_NAMES_DECLARE(ms_wall_type, ms_wall_type)
 
 /// A static wall. Plane: point + normal (particles live on the side the normal points to).
 /// Box: lo/hi corners; inside = particles contained in it, else a solid block.
@@ -57,7 +63,14 @@ typedef struct ms_wall_def {
     bool magnetic;         ///< this body is a magnetised wire (for capture statistics)
 } ms_wall_def;
 
-typedef enum ms_size_dist { MS_SIZE_MONO = 0, MS_SIZE_NORMAL, MS_SIZE_LOGNORMAL, MS_SIZE_ROSIN_RAMMLER } ms_size_dist;
+/// Size distributions; case key particles[i].size.distribution.
+#define MS_SIZE_DIST_LIST(X)                                      \
+    X(MS_SIZE_MONO, "mono", "one diameter")                       \
+    X(MS_SIZE_NORMAL, "normal", "mean and standard deviation")    \
+    X(MS_SIZE_LOGNORMAL, "lognormal", "median and sigma of ln d") \
+    X(MS_SIZE_ROSIN_RAMMLER, "rosin-rammler", "d63 and spread n")
+typedef enum ms_size_dist { MS_SIZE_DIST_LIST(MS_ENUM_CONST_) } ms_size_dist;
+MS_ENUM_NAMES_DECLARE(ms_size_dist, ms_size_dist)
 
 /// Particle DIAMETER distribution, m. Samples outside [min, max] are redrawn (clipping).
 typedef struct ms_size_def {
@@ -69,7 +82,12 @@ typedef struct ms_size_def {
     double min, max;   ///< clipping range, m (0 = none)
 } ms_size_def;
 
-typedef enum ms_region_type { MS_REGION_BOX = 0, MS_REGION_CYLINDER = 1 } ms_region_type;
+/// Insertion regions; case key particles[i].insert.region.type.
+#define MS_REGION_TYPE_LIST(X)                                        \
+    X(MS_REGION_BOX, "box", "lo/hi corners")                          \
+    X(MS_REGION_CYLINDER, "cylinder", "centre, axis, radius, length")
+typedef enum ms_region_type { MS_REGION_TYPE_LIST(MS_ENUM_CONST_) } ms_region_type;
+MS_ENUM_NAMES_DECLARE(ms_region_type, ms_region_type)
 typedef struct ms_region_def {
     ms_region_type type;
     double lo[3], hi[3];                       ///< box corners, m

@@ -37,20 +37,22 @@ extern "C" {
 
 #define MS_FLUID_DEF_COOKIE 0x6d73666cu
 
-/// Which model provides the liquid velocity.
-typedef enum ms_fluid_solver {
-    MS_FLUID_NONE = 0,          ///< no liquid motion (the DEM's apparent gravity only)
-    MS_FLUID_ANALYTIC = 1,      ///< a closed-form flow (ms_flow_def), steady
-    MS_FLUID_NAVIER_STOKES = 2  ///< the incompressible Navier-Stokes solver (needs PETSc)
-} ms_fluid_solver;
+/// Which model provides the liquid velocity; case key fluid.solver.
+#define MS_FLUID_SOLVER_LIST(X)                                                                         \
+    X(MS_FLUID_NONE, "none", "no liquid motion (the DEM's apparent gravity only)")                      \
+    X(MS_FLUID_ANALYTIC, "analytic", "a closed-form flow (ms_flow_def), steady")                        \
+    X(MS_FLUID_NAVIER_STOKES, "navier-stokes", "the incompressible Navier-Stokes solver (needs PETSc)")
+typedef enum ms_fluid_solver { MS_FLUID_SOLVER_LIST(MS_ENUM_CONST_) } ms_fluid_solver;
+MS_ENUM_NAMES_DECLARE(ms_fluid_solver, ms_fluid_solver)
 
-/// Closed-form flows.
-typedef enum ms_flow_type {
-    MS_FLOW_UNIFORM = 0,            ///< u = U everywhere
-    MS_FLOW_CYLINDER_POTENTIAL = 1, ///< inviscid potential flow around a cylinder (free stream U)
-    MS_FLOW_CYLINDER_OSEEN = 2,     ///< Lamb's (1911) solution of Oseen's equations near a cylinder
-    MS_FLOW_POISEUILLE = 3          ///< plane channel (between two walls) or circular pipe, fully developed
-} ms_flow_type;
+/// Closed-form flows; case key fluid.flow.type.
+#define MS_FLOW_TYPE_LIST(X)                                                                                         \
+    X(MS_FLOW_UNIFORM, "uniform", "u = U everywhere")                                                                \
+    X(MS_FLOW_CYLINDER_POTENTIAL, "cylinder-potential", "inviscid potential flow around a cylinder (free stream U)") \
+    X(MS_FLOW_CYLINDER_OSEEN, "cylinder-oseen", "Lamb's (1911) solution of Oseen's equations near a cylinder")       \
+    X(MS_FLOW_POISEUILLE, "poiseuille", "plane channel (between two walls) or circular pipe, fully developed")
+typedef enum ms_flow_type { MS_FLOW_TYPE_LIST(MS_ENUM_CONST_) } ms_flow_type;
+MS_ENUM_NAMES_DECLARE(ms_flow_type, ms_flow_type)
 
 /// A closed-form flow. Outside its fluid region (inside the cylinder, beyond the channel walls)
 /// the velocity is zero.
@@ -66,22 +68,25 @@ typedef struct ms_flow_def {
 } ms_flow_def;
 
 /// Boundary types of the six faces of the fluid box.
-typedef enum ms_fluid_bc_type {
-    MS_BC_WALL = 0,     ///< no slip (optionally a moving wall: tangential `velocity`)
-    MS_BC_SLIP = 1,     ///< free slip: no normal flow, no shear
-    MS_BC_INLET = 2,    ///< prescribed velocity (uniform or parabolic profile)
-    MS_BC_OUTLET = 3,   ///< pressure outlet: p = 0 (the reference level), zero normal gradient of u
-    MS_BC_PERIODIC = 4  ///< periodic (both faces of the axis; set through ms_fluid_def.periodic)
-} ms_fluid_bc_type;
+#define MS_FLUID_BC_TYPE_LIST(X)                                                                              \
+    X(MS_BC_WALL, "wall", "no slip (optionally a moving wall: tangential velocity)")                          \
+    X(MS_BC_SLIP, "slip", "free slip: no normal flow, no shear")                                              \
+    X(MS_BC_INLET, "inlet", "prescribed velocity (uniform or parabolic profile)")                             \
+    X(MS_BC_OUTLET, "outlet", "pressure outlet: p = 0 (the reference level), zero normal gradient of u")
+/// Face types a case gives (fluid.boundaries.<face>.type), then MS_BC_PERIODIC: both faces of a
+/// periodic axis, set through ms_fluid_def.periodic (domain.periodic), not a case-file name.
+typedef enum ms_fluid_bc_type { MS_FLUID_BC_TYPE_LIST(MS_ENUM_CONST_) MS_BC_PERIODIC } ms_fluid_bc_type;
+MS_ENUM_NAMES_DECLARE(ms_fluid_bc_type, ms_fluid_bc_type)
 
 /// Face indices of ms_fluid_def.bc.
 enum { MS_FACE_XMIN = 0, MS_FACE_XMAX, MS_FACE_YMIN, MS_FACE_YMAX, MS_FACE_ZMIN, MS_FACE_ZMAX };
 
-typedef enum ms_inlet_profile {
-    MS_PROFILE_UNIFORM = 0,   ///< the same velocity over the face
-    MS_PROFILE_PARABOLIC = 1  ///< product of parabolas over the non-periodic tangential directions,
-                              ///< `velocity` at the centre (2D channel: 4 U y (H - y) / H^2)
-} ms_inlet_profile;
+/// Inlet velocity profiles; case key fluid.boundaries.<face>.profile.
+#define MS_INLET_PROFILE_LIST(X)                                                                                                                                       \
+    X(MS_PROFILE_UNIFORM, "uniform", "the same velocity over the face")                                                                                                \
+    X(MS_PROFILE_PARABOLIC, "parabolic", "product of parabolas over the non-periodic tangential directions, velocity at the centre (2D channel: 4 U y (H - y) / H^2)")
+typedef enum ms_inlet_profile { MS_INLET_PROFILE_LIST(MS_ENUM_CONST_) } ms_inlet_profile;
+MS_ENUM_NAMES_DECLARE(ms_inlet_profile, ms_inlet_profile)
 
 /// One face of the fluid box.
 typedef struct ms_fluid_bc {
@@ -92,18 +97,20 @@ typedef struct ms_fluid_bc {
     double ramp_time;        ///< inlet, moving wall: velocity ramped up as sin^2(pi t / (2 T)) over T, s (0 = none)
 } ms_fluid_bc;
 
-/// Drag correlation of a single sphere.
-typedef enum ms_drag_law {
-    MS_DRAG_STOKES = 0,           ///< F = 3 pi mu d (u - v)
-    MS_DRAG_SCHILLER_NAUMANN = 1  ///< C_D = 24/Re (1 + 0.15 Re^0.687) for Re < 1000, 0.44 above
-} ms_drag_law;
+/// Drag correlation of a single sphere; case key fluid.coupling.drag.
+#define MS_DRAG_LAW_LIST(X)                                                                                      \
+    X(MS_DRAG_STOKES, "stokes", "F = 3 pi mu d (u - v)")                                                         \
+    X(MS_DRAG_SCHILLER_NAUMANN, "schiller-naumann", "C_D = 24/Re (1 + 0.15 Re^0.687) for Re < 1000, 0.44 above")
+typedef enum ms_drag_law { MS_DRAG_LAW_LIST(MS_ENUM_CONST_) } ms_drag_law;
+MS_ENUM_NAMES_DECLARE(ms_drag_law, ms_drag_law)
 
-/// Correction of the single-sphere drag for the neighbours (the local void fraction).
-typedef enum ms_voidage_model {
-    MS_VOIDAGE_NONE = 0,      ///< single-sphere drag whatever the void fraction
-    MS_VOIDAGE_DI_FELICE = 1  ///< Di Felice (1994): F = F_single(Re_s) eps^(1 - chi), Re_s = eps Re,
-                              ///< chi = 3.7 - 0.65 exp(-(1.5 - log10 Re_s)^2 / 2)
-} ms_voidage_model;
+/// Correction of the single-sphere drag for the neighbours (the local void fraction); case key
+/// fluid.coupling.voidage.
+#define MS_VOIDAGE_MODEL_LIST(X)                                                                                                                               \
+    X(MS_VOIDAGE_NONE, "none", "single-sphere drag whatever the void fraction")                                                                                \
+    X(MS_VOIDAGE_DI_FELICE, "di-felice", "Di Felice (1994): F = F_single(Re_s) eps^(1 - chi), Re_s = eps Re, chi = 3.7 - 0.65 exp(-(1.5 - log10 Re_s)^2 / 2)")
+typedef enum ms_voidage_model { MS_VOIDAGE_MODEL_LIST(MS_ENUM_CONST_) } ms_voidage_model;
+MS_ENUM_NAMES_DECLARE(ms_voidage_model, ms_voidage_model)
 
 /// Fluid-particle coupling settings (used by ms_fluid_attach()).
 typedef struct ms_coupling_def {
@@ -118,10 +125,12 @@ typedef struct ms_coupling_def {
                              ///< hydrostatic part, which the DEM's apparent gravity holds); default true
 } ms_coupling_def;
 
-typedef enum ms_turbulence_model {
-    MS_TURB_LAMINAR = 0,   ///< no turbulence model
-    MS_TURB_K_EPSILON = 1  ///< standard k-epsilon (Launder & Spalding 1974) with log-law wall functions
-} ms_turbulence_model;
+/// Turbulence models; case key fluid.turbulence.
+#define MS_TURBULENCE_MODEL_LIST(X)                                                                               \
+    X(MS_TURB_LAMINAR, "laminar", "no turbulence model")                                                          \
+    X(MS_TURB_K_EPSILON, "k-epsilon", "standard k-epsilon (Launder & Spalding 1974) with log-law wall functions")
+typedef enum ms_turbulence_model { MS_TURBULENCE_MODEL_LIST(MS_ENUM_CONST_) } ms_turbulence_model;
+MS_ENUM_NAMES_DECLARE(ms_turbulence_model, ms_turbulence_model)
 
 /// Everything the fluid needs. Build with ms_fluid_def_default(), then fill in.
 typedef struct ms_fluid_def {

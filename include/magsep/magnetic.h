@@ -39,22 +39,25 @@ typedef struct ms_field ms_field;
 #define MS_MU0 (4.0e-7 * 3.14159265358979323846)
 #endif
 
-/// Values of ms_material_def.magnetisation_law (V = 4/3 pi a^3, chi_eff = 3 chi/(3 + chi)).
-typedef enum ms_magnetisation_law {
-    MS_MAGNETISATION_LINEAR = 0,            ///< m = V chi_eff H
-    MS_MAGNETISATION_SATURATING = 1,        ///< m = V min(chi_eff |H|, Ms) H/|H| (Ms <= 0: linear)
-    MS_MAGNETISATION_FROEHLICH_KENNELLY = 2 ///< m = V chi_eff H / (1 + chi_eff |H|/Ms) (Ms <= 0: linear)
-} ms_magnetisation_law;
+/// Values of ms_material_def.magnetisation_law (V = 4/3 pi a^3, chi_eff = 3 chi/(3 + chi)); case key
+/// materials[i].magnetisation.
+#define MS_MAGNETISATION_LAW_LIST(X)                                                                                         \
+    X(MS_MAGNETISATION_LINEAR, "linear", "m = V chi_eff H")                                                                  \
+    X(MS_MAGNETISATION_SATURATING, "saturating", "m = V min(chi_eff |H|, Ms) H/|H| (Ms <= 0: linear)")                       \
+    X(MS_MAGNETISATION_FROEHLICH_KENNELLY, "froehlich-kennelly", "m = V chi_eff H / (1 + chi_eff |H|/Ms) (Ms <= 0: linear)")
+typedef enum ms_magnetisation_law { MS_MAGNETISATION_LAW_LIST(MS_ENUM_CONST_) } ms_magnetisation_law;
+MS_ENUM_NAMES_DECLARE(ms_magnetisation_law, ms_magnetisation_law)
 
-/// How the moments of neighbouring particles act on each other (PHYSICS.md section 4).
-typedef enum ms_interaction_model {
-    MS_INTERACT_NONE,           ///< m_n from H0 alone; applied-field force only, no pair forces
-    MS_INTERACT_FIXED,          ///< m_n = law(H0(x_n)), plus dipole pair forces (Pinto-Espinoza model)
-    MS_INTERACT_MULTI,          ///< one correction: m_n = law(H0 + sum_k H_k(x_n)) with the fixed m_k
-    MS_INTERACT_CYCLIC,         ///< the correction repeated until converged (dynamic cyclic multi-dipole
-                                ///< algorithm), warm-started from the previous step's moments
-    MS_INTERACT_SELFCONSISTENT  ///< the same fixed point solved by Anderson-accelerated cycling
-} ms_interaction_model;
+/// How the moments of neighbouring particles act on each other (PHYSICS.md section 4); case key
+/// magnetic.model.
+#define MS_INTERACTION_MODEL_LIST(X)                                                                                                                        \
+    X(MS_INTERACT_NONE, "none", "m_n from H0 alone; applied-field force only, no pair forces")                                                              \
+    X(MS_INTERACT_FIXED, "fixed", "m_n = law(H0(x_n)), plus dipole pair forces (Pinto-Espinoza model)")                                                     \
+    X(MS_INTERACT_MULTI, "multi", "one correction: m_n = law(H0 + sum_k H_k(x_n)) with the fixed m_k")                                                      \
+    X(MS_INTERACT_CYCLIC, "cyclic", "the correction repeated until converged (dynamic cyclic multi-dipole algorithm), warm-started from the previous step") \
+    X(MS_INTERACT_SELFCONSISTENT, "selfconsistent", "the same fixed point solved by Anderson-accelerated cycling")
+typedef enum ms_interaction_model { MS_INTERACTION_MODEL_LIST(MS_ENUM_CONST_) } ms_interaction_model;
+MS_ENUM_NAMES_DECLARE(ms_interaction_model, ms_interaction_model)
 
 #define MS_MAGNETIC_DEF_COOKIE 0x6d736d67u
 
@@ -136,8 +139,8 @@ MS_API ms_status ms_magnetic_evaluate(ms_magnetic* m);
 /// first evaluation. Valid until the next step.
 MS_API const uint8_t* ms_magnetic_outside_flags(const ms_magnetic* m);
 
-/// Name of a model ("none", "fixed", "multi", "cyclic", "selfconsistent"; "?" if unknown).
-MS_API const char* ms_interaction_model_name(ms_interaction_model model);
+// ms_interaction_model_name(), ms_magnetisation_law_name(): declared with the enums above
+// ("?" for a value outside the list).
 
 // ---- kernels (the formulas the module uses, for tests and tools) -----------------------------
 

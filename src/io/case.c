@@ -263,7 +263,6 @@ static void read_cylinder(cfg_doc* d, const cfg_node* m, bool length_required, d
 
 static void parse_walls(cfg_doc* d, const cfg_node* root, ms_case* c, const name_list* mats)
 {
-    static const char* types[] = {"plane", "box", "cylinder", NULL};
     const cfg_node* seq = cfg_get_seq(d, root, "walls");
     size_t n = cfg_seq_len(d, seq);
     c->walls = calloc(n + 1, sizeof(ms_wall_def));
@@ -271,7 +270,7 @@ static void parse_walls(cfg_doc* d, const cfg_node* root, ms_case* c, const name
         const cfg_node* m = cfg_seq_item(d, seq, k);
         ms_wall_def* wd = &c->walls[k];
         int type = 0;
-        bool type_ok = cfg_require(d, m, "type") && cfg_enum(d, m, "type", types, 0, &type);
+        bool type_ok = cfg_require(d, m, "type") && cfg_enum(d, m, "type", ms_wall_type_names, 0, &type);
         wd->type = (ms_wall_type)type;
         int wm = read_name_and_material(d, m, "wall", k, mats, wd->name);
         wd->material = wm < 0 ? 0 : wm;
@@ -299,9 +298,8 @@ static void parse_walls(cfg_doc* d, const cfg_node* root, ms_case* c, const name
 
 static void parse_region(cfg_doc* d, const cfg_node* m, ms_region_def* g)
 {
-    static const char* types[] = {"box", "cylinder", NULL};
     int type = 0;
-    bool type_ok = cfg_require(d, m, "type") && cfg_enum(d, m, "type", types, 0, &type);
+    bool type_ok = cfg_require(d, m, "type") && cfg_enum(d, m, "type", ms_region_type_names, 0, &type);
     g->type = (ms_region_type)type;
     if (!type_ok) return; // the type is wrong or missing: its keys cannot be judged
     if (type == MS_REGION_BOX) read_box(d, m, g->lo, g->hi);
@@ -311,7 +309,6 @@ static void parse_region(cfg_doc* d, const cfg_node* m, ms_region_def* g)
 
 static void parse_sets(cfg_doc* d, const cfg_node* root, ms_case* c, const name_list* mats)
 {
-    static const char* dists[] = {"mono", "normal", "lognormal", "rosin-rammler", NULL};
     const cfg_node* seq = cfg_get_seq(d, root, "particles");
     size_t n = cfg_seq_len(d, seq);
     c->sets = calloc(n + 1, sizeof(ms_particle_set_def));
@@ -324,7 +321,7 @@ static void parse_sets(cfg_doc* d, const cfg_node* root, ms_case* c, const name_
             cfg_errorf_key(d, m, "material", "material '%s' is rigid; particles need a deformable material", c->materials[mi].name);
         const cfg_node* sz = cfg_require_map(d, m, "size");
         int dist = 0;
-        bool dist_ok = !cfg_has(d, sz, "distribution") || cfg_enum(d, sz, "distribution", dists, 0, &dist);
+        bool dist_ok = !cfg_has(d, sz, "distribution") || cfg_enum(d, sz, "distribution", ms_size_dist_names, 0, &dist);
         s->size.dist = (ms_size_dist)dist;
         if (sz) cfg_require(d, sz, "diameter");
         cfg_double(d, sz, "diameter", 1e-3, CFG_POSITIVE, "m", &s->size.diameter);

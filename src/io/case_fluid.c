@@ -12,10 +12,9 @@ static double norm3(const double* a) { return sqrt(a[0] * a[0] + a[1] * a[1] + a
 
 static void parse_flow(cfg_doc* d, const cfg_node* m, ms_flow_def* fl)
 {
-    static const char* types[] = {"uniform", "cylinder-potential", "cylinder-oseen", "poiseuille", NULL};
     static const char* shapes[] = {"channel", "pipe", NULL};
     int type = 0;
-    bool ok = cfg_require(d, m, "type") && cfg_enum(d, m, "type", types, 0, &type);
+    bool ok = cfg_require(d, m, "type") && cfg_enum(d, m, "type", ms_flow_type_names, 0, &type);
     fl->type = (ms_flow_type)type;
     cfg_require(d, m, "velocity");
     double z[3] = {0, 0, 0};
@@ -59,8 +58,7 @@ static void parse_flow(cfg_doc* d, const cfg_node* m, ms_flow_def* fl)
 
 static void parse_face(cfg_doc* d, const cfg_node* bm, const char* key, ms_fluid_bc* b, bool* given)
 {
-    static const char* types[] = {"wall", "slip", "inlet", "outlet", NULL};
-    static const char* profiles[] = {"uniform", "parabolic", NULL};
+    const char* const* types = ms_fluid_bc_type_names; // wall, slip, inlet, outlet
     const cfg_node* n = cfg_get(d, bm, key);
     if (!n) return;
     *given = true;
@@ -82,7 +80,7 @@ static void parse_face(cfg_doc* d, const cfg_node* bm, const char* key, ms_fluid
     }
     if (ok && type == MS_BC_INLET) {
         int p = 0;
-        cfg_enum(d, n, "profile", profiles, 0, &p);
+        cfg_enum(d, n, "profile", ms_inlet_profile_names, 0, &p);
         b->profile = (ms_inlet_profile)p;
     }
     if (ok) cfg_finish_map(d, n);
@@ -93,10 +91,6 @@ ms_status case_parse_fluid(cfg_doc* d, const cfg_node* fm, const char* case_dir,
     (void)case_dir;
     *out = ms_fluid_def_default();
     if (!fm) return MS_OK;
-    static const char* solvers[] = {"none", "analytic", "navier-stokes", NULL};
-    static const char* drags[] = {"stokes", "schiller-naumann", NULL};
-    static const char* voids[] = {"none", "di-felice", NULL};
-    static const char* turbs[] = {"laminar", "k-epsilon", NULL};
     static const char* faces[6] = {"x_min", "x_max", "y_min", "y_max", "z_min", "z_max"};
     double rho = 0, mu = 1e-3;
     cfg_double(d, fm, "density", 0.0, CFG_NONNEG, "kg/m^3", &rho);
@@ -104,7 +98,7 @@ ms_status case_parse_fluid(cfg_doc* d, const cfg_node* fm, const char* case_dir,
     out->density = rho;
     out->viscosity = mu;
     int solver = 0;
-    bool solver_ok = cfg_enum(d, fm, "solver", solvers, 0, &solver) || !cfg_has(d, fm, "solver");
+    bool solver_ok = cfg_enum(d, fm, "solver", ms_fluid_solver_names, 0, &solver) || !cfg_has(d, fm, "solver");
     out->solver = (ms_fluid_solver)solver;
     if (solver != MS_FLUID_NONE && !(mu > 0)) cfg_errorf_key(d, fm, "viscosity", "the fluid models need a viscosity > 0");
     if (solver == MS_FLUID_NAVIER_STOKES && !(rho > 0))
@@ -193,8 +187,8 @@ ms_status case_parse_fluid(cfg_doc* d, const cfg_node* fm, const char* case_dir,
         cfg_int(d, cp, "interval", 10, 1, 1000000, &iv);
         c->interval = (int)iv;
         int dr = 1, vo = 0;
-        cfg_enum(d, cp, "drag", drags, 1, &dr);
-        cfg_enum(d, cp, "voidage", voids, 0, &vo);
+        cfg_enum(d, cp, "drag", ms_drag_law_names, 1, &dr);
+        cfg_enum(d, cp, "voidage", ms_voidage_model_names, 0, &vo);
         c->drag = (ms_drag_law)dr;
         c->voidage = (ms_voidage_model)vo;
         cfg_double(d, cp, "smoothing", 0.0, CFG_NONNEG, "m", &c->smoothing);
@@ -207,7 +201,7 @@ ms_status case_parse_fluid(cfg_doc* d, const cfg_node* fm, const char* case_dir,
 
     // turbulence
     int tb = 0;
-    cfg_enum(d, fm, "turbulence", turbs, 0, &tb);
+    cfg_enum(d, fm, "turbulence", ms_turbulence_model_names, 0, &tb);
     out->turbulence = (ms_turbulence_model)tb;
     if (tb == MS_TURB_K_EPSILON && solver != MS_FLUID_NAVIER_STOKES && solver_ok)
         cfg_errorf_key(d, fm, "turbulence", "k-epsilon needs solver: navier-stokes");

@@ -49,11 +49,10 @@ static void join_path(char* out, size_t cap, const char* dir, const char* file)
 
 static void parse_def(cfg_doc* d, const cfg_node* mg, ms_magnetic_def* def)
 {
-    static const char* models[] = {"none", "fixed", "multi", "cyclic", "selfconsistent", NULL};
     static const char* onnc[] = {"warn", "stop", NULL};
     *def = ms_magnetic_def_default();
     int model = (int)def->model;
-    cfg_enum(d, mg, "model", models, model, &model);
+    cfg_enum(d, mg, "model", ms_interaction_model_names, model, &model);
     def->model = (ms_interaction_model)model;
     cfg_double(d, mg, "cutoff", def->cutoff, cfg_interval(1.0, false, INFINITY, true), "particle diameters", &def->cutoff);
     cfg_double(d, mg, "taper", def->taper, cfg_interval(0.0, false, def->cutoff, true), "particle diameters", &def->taper);
@@ -275,15 +274,14 @@ ms_status case_parse_magnetic(cfg_doc* d, const cfg_node* root, const char* case
 
 void case_parse_material_magnetic(cfg_doc* d, const cfg_node* material_map, ms_material_def* m)
 {
-    static const char* laws[] = {"linear", "saturating", "froehlich-kennelly", NULL};
     // defaults: what *m holds (zero, or a material preset's values)
     cfg_double(d, material_map, "susceptibility", m->chi, CFG_NONNEG, "", &m->chi);
     cfg_double(d, material_map, "saturation_magnetisation", m->Ms, CFG_NONNEG, "A/m", &m->Ms);
     int law = m->magnetisation_law;
-    cfg_enum(d, material_map, "magnetisation", laws, m->magnetisation_law, &law);
+    cfg_enum(d, material_map, "magnetisation", ms_magnetisation_law_names, m->magnetisation_law, &law);
     m->magnetisation_law = law;
     if (law != MS_MAGNETISATION_LINEAR && !(m->Ms > 0.0))
-        cfg_errorf_key(d, material_map, "magnetisation", "the %s law needs saturation_magnetisation > 0 (A/m)", laws[law]);
+        cfg_errorf_key(d, material_map, "magnetisation", "the %s law needs saturation_magnetisation > 0 (A/m)", ms_magnetisation_law_name((ms_magnetisation_law)law));
     if (law == MS_MAGNETISATION_LINEAR && !cfg_has(d, material_map, "saturation_magnetisation")) m->Ms = 0.0; // a preset's
     if (law == MS_MAGNETISATION_LINEAR && m->Ms > 0.0)
         cfg_errorf_key(d, material_map, "saturation_magnetisation",

@@ -18,17 +18,9 @@
 
 #define MAG_BLOCK_F 256
 
-const char* ms_interaction_model_name(ms_interaction_model model)
-{
-    switch (model) {
-    case MS_INTERACT_NONE: return "none";
-    case MS_INTERACT_FIXED: return "fixed";
-    case MS_INTERACT_MULTI: return "multi";
-    case MS_INTERACT_CYCLIC: return "cyclic";
-    case MS_INTERACT_SELFCONSISTENT: return "selfconsistent";
-    }
-    return "?";
-}
+// Name tables of the enums of include/magsep/magnetic.h (ms_interaction_model_names[], ...).
+MS_ENUM_NAMES_DEFINE(ms_interaction_model, ms_interaction_model, MS_INTERACTION_MODEL_LIST)
+MS_ENUM_NAMES_DEFINE(ms_magnetisation_law, ms_magnetisation_law, MS_MAGNETISATION_LAW_LIST)
 
 ms_magnetic_def ms_magnetic_def_default(void)
 {
@@ -71,7 +63,6 @@ static ms_status check_def(const ms_magnetic_def* d)
 
 static ms_status check_materials(const ms_world* w)
 {
-    static const char* laws[] = {"linear", "saturating", "froehlich-kennelly"};
     for (int k = 0; k < w->nmat; k++) {
         const ms_material_def* m = &w->materials[k];
         if (!(m->chi >= 0.0) || !isfinite(m->chi))
@@ -82,7 +73,7 @@ static ms_status check_materials(const ms_world* w)
             return ms_error(MS_ERR_INPUT, "material '%s': unknown magnetisation law %d", m->name, m->magnetisation_law);
         if (m->magnetisation_law != MS_MAGNETISATION_LINEAR && !(m->Ms > 0.0))
             return ms_error(MS_ERR_INPUT, "material '%s': the %s magnetisation law needs a saturation magnetisation > 0",
-                            m->name, laws[m->magnetisation_law]);
+                            m->name, ms_magnetisation_law_name(m->magnetisation_law));
     }
     return MS_OK;
 }

@@ -9,7 +9,9 @@
 
 #include "field/field.h"
 #include "io/case_magnetic.h"
+#include "magsep/fluid.h"
 #include "magsep/io.h"
+#include "magsep/magnetic.h"
 #include "test_util.h"
 
 static cfg_doc* load(const char* text)
@@ -285,9 +287,76 @@ static void test_material_presets(void** state)
     free(buf);
 }
 
+// The name tables generated from the X-macro lists (include/magsep/*.h, base.h
+// MS_ENUM_NAMES_DEFINE): every name the parser accepts gives the enum value whose *_name() is
+// that name again, the tables hold one name per enum value, and an unknown name is answered with
+// the table's names in enum order.
+static void test_enum_names(void** state)
+{
+    (void)state;
+    int n = 0;
+    for (; ms_interaction_model_names[n]; n++) {
+        char text[256];
+        snprintf(text, sizeof text, "field:\n  - {type: uniform, H: [0, 0, 8.0e4]}\nmagnetic:\n  model: %s\n", ms_interaction_model_names[n]);
+        ms_case_magnetic out;
+        memset(&out, 0, sizeof out);
+        ms_status st;
+        assert_string_equal(parse(text, NULL, &out, &st), "");
+        assert_int_equal((int)out.def.model, n);
+        assert_string_equal(ms_interaction_model_name(out.def.model), ms_interaction_model_names[n]);
+        case_magnetic_free(&out);
+    }
+    assert_int_equal(n, MS_INTERACT_SELFCONSISTENT + 1);
+    assert_string_equal(ms_interaction_model_name((ms_interaction_model)n), "?");
+    for (n = 0; ms_magnetisation_law_names[n]; n++) {
+        char text[256];
+        snprintf(text, sizeof text, "materials:\n  - {name: a, susceptibility: 1, %smagnetisation: %s}\n",
+                 n == MS_MAGNETISATION_LINEAR ? "" : "saturation_magnetisation: 4.8e5, ", ms_magnetisation_law_names[n]);
+        ms_case_magnetic out;
+        memset(&out, 0, sizeof out);
+        ms_status st;
+        assert_string_equal(parse(text, NULL, &out, &st), "");
+        assert_int_equal((int)first_mat.magnetisation_law, n);
+        assert_string_equal(ms_magnetisation_law_name(first_mat.magnetisation_law), ms_magnetisation_law_names[n]);
+        case_magnetic_free(&out);
+    }
+    assert_int_equal(n, MS_MAGNETISATION_FROEHLICH_KENNELLY + 1);
+    { // the message names the allowed values from the same table
+        ms_case_magnetic out;
+        memset(&out, 0, sizeof out);
+        ms_status st;
+        const char* e = parse("field:\n  - {type: uniform, H: [0, 0, 8.0e4]}\nmagnetic:\n  model: cyclc\n", NULL, &out, &st);
+        print_message("%s", e);
+        assert_non_null(strstr(e, "none, fixed, multi, cyclic, selfconsistent"));
+        case_magnetic_free(&out);
+    }
+    // the other tables: one name per value, in enum order
+    assert_string_equal(ms_size_dist_name(MS_SIZE_ROSIN_RAMMLER), "rosin-rammler");
+    assert_null(ms_size_dist_names[MS_SIZE_ROSIN_RAMMLER + 1]);
+    assert_string_equal(ms_wall_type_name(MS_WALL_CYLINDER), "cylinder");
+    assert_null(ms_wall_type_names[MS_WALL_CYLINDER + 1]);
+    assert_string_equal(ms_region_type_name(MS_REGION_CYLINDER), "cylinder");
+    assert_null(ms_region_type_names[MS_REGION_CYLINDER + 1]);
+    assert_string_equal(ms_fluid_solver_name(MS_FLUID_NAVIER_STOKES), "navier-stokes");
+    assert_null(ms_fluid_solver_names[MS_FLUID_NAVIER_STOKES + 1]);
+    assert_string_equal(ms_flow_type_name(MS_FLOW_POISEUILLE), "poiseuille");
+    assert_null(ms_flow_type_names[MS_FLOW_POISEUILLE + 1]);
+    assert_string_equal(ms_fluid_bc_type_name(MS_BC_OUTLET), "outlet");
+    assert_string_equal(ms_fluid_bc_type_name(MS_BC_PERIODIC), "?"); // not a case-file name
+    assert_string_equal(ms_inlet_profile_name(MS_PROFILE_PARABOLIC), "parabolic");
+    assert_null(ms_inlet_profile_names[MS_PROFILE_PARABOLIC + 1]);
+    assert_string_equal(ms_drag_law_name(MS_DRAG_SCHILLER_NAUMANN), "schiller-naumann");
+    assert_null(ms_drag_law_names[MS_DRAG_SCHILLER_NAUMANN + 1]);
+    assert_string_equal(ms_voidage_model_name(MS_VOIDAGE_DI_FELICE), "di-felice");
+    assert_null(ms_voidage_model_names[MS_VOIDAGE_DI_FELICE + 1]);
+    assert_string_equal(ms_turbulence_model_name(MS_TURB_K_EPSILON), "k-epsilon");
+    assert_null(ms_turbulence_model_names[MS_TURB_K_EPSILON + 1]);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_enum_names),
         cmocka_unit_test(test_full_section),
         cmocka_unit_test(test_defaults_and_single_body),
         cmocka_unit_test(test_field_map_relative),
