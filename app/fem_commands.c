@@ -1,6 +1,6 @@
 // magsep CLI: FEM magnetostatics (`magsep field`, `magsep validate fem`, `magsep bench fem`).
 //
-// Validation problems (docs/fem.md, PHYSICS.md section 3):
+// Validation problems (docs/fem.md; docs/magnetics.md "Magnetostatics conventions"):
 //   sphere      mu_r = 10 sphere (radius a) in a uniform field, 3D, P1 and P2 on >= 3 meshes;
 //               relative L2 error of H in the slurry against the closed form
 //   cylinder    infinite wire in a transverse field, 2D cross-section, linear (mu_r = 100) and

@@ -1,5 +1,5 @@
 // `magsep validate capture`: capture radius Rc/a of a single saturated wire in the dilute limit
-// (PHYSICS.md section 6), computed from particle trajectories by ms_capture_radius
+// (docs/models.md "Capture theory (single-wire HGMS)"), computed from particle trajectories by ms_capture_radius
 // (src/verify/capture.c), next to the classic small- and large-Vm/V0 limits.
 #include <errno.h>
 #include <math.h>

@@ -1,6 +1,6 @@
 // `magsep validate two-sphere`: the force between two identical magnetisable spheres in a
-// uniform field, exact (multipole re-expansion, PHYSICS.md 5) against the dipole models of
-// PHYSICS.md 4. The fixed and multi-dipole columns are the closed forms; the cyclic column is
+// uniform field, exact (multipole re-expansion, docs/magnetics.md "Two-sphere multipole solution") against the
+// dipole models (docs/magnetics.md "Two-sphere closed forms of the dipole models"). The fixed and multi-dipole columns are the closed forms; the cyclic column is
 // computed by the DEM code path: a world with the two particles, the magnetic module attached
 // with model cyclic, one force evaluation, fmag read back (units a = H0 = mu_f = 1, so the force
 // comes out in mu_f H0^2 a^2). It must equal the self-consistent dipole closed form.
@@ -232,7 +232,7 @@ int validate_two_sphere(int argc, char** argv)
         }
     } else {
         printf("Two identical spheres in a uniform field: force along the line of centres, units mu_f H0^2 a^2,\n"
-               "+ = attraction. exact: multipole re-expansion (PHYSICS.md 5); fixed, multi: dipole closed forms;\n"
+               "+ = attraction. exact: multipole re-expansion (docs/magnetics.md); fixed, multi: dipole closed forms;\n"
                "cyclic: the DEM code path (model cyclic, tol 1e-12, cut-off 8 d). Errors relative to exact.\n");
         for (int c = 0; c < nchi; c++)
             for (int p = 0; p < 2; p++) {

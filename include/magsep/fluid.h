@@ -1,8 +1,8 @@
 /// @file fluid.h
 /// The liquid: analytic flows for fast studies, an incompressible Navier-Stokes solver on a
 /// Cartesian staggered (MAC) grid with immersed solids, and the unresolved CFD-DEM coupling
-/// (drag, pressure-gradient force, two-way momentum exchange, void fraction). PHYSICS.md
-/// section 2; docs/fluid.md has every equation, the case-file keys and the validation.
+/// (drag, pressure-gradient force, two-way momentum exchange, void fraction). docs/models.md
+/// "Drag"; docs/fluid.md has every equation, the case-file keys and the validation.
 /// SI units throughout: m, s, kg/m^3, Pa s, m/s, Pa, N.
 ///
 /// Stand-alone use (validation, studies of the flow alone):

@@ -1,7 +1,7 @@
 /// @file magnetic.h
 /// Magnetic forces on the particles of a DEM world: induced moments from a material law, the
 /// applied-field force mu_f (m . grad) H0 and the dipole-dipole interaction between particles
-/// (PHYSICS.md sections 3 and 4; docs/magnetics.md has the equations, the algorithm and the
+/// (docs/magnetics.md "Induced dipoles", "Point-dipole formulas"; docs/magnetics.md has the equations, the algorithm and the
 /// references). SI units throughout: positions in m, H in A/m, moments in A m^2, forces in N.
 ///
 /// Use:
@@ -48,7 +48,7 @@ typedef struct ms_field ms_field;
 typedef enum ms_magnetisation_law { MS_MAGNETISATION_LAW_LIST(MS_ENUM_CONST_) } ms_magnetisation_law;
 MS_ENUM_NAMES_DECLARE(ms_magnetisation_law, ms_magnetisation_law)
 
-/// How the moments of neighbouring particles act on each other (PHYSICS.md section 4); case key
+/// How the moments of neighbouring particles act on each other (docs/magnetics.md "Interaction models"); case key
 /// magnetic.model.
 #define MS_INTERACTION_MODEL_LIST(X)                                                                                                                        \
     X(MS_INTERACT_NONE, "none", "m_n from H0 alone; applied-field force only, no pair forces")                                                              \

@@ -42,14 +42,14 @@ typedef enum ms_capture_config {
     MS_CAPTURE_TRANSVERSE = 1    ///< flow across the applied field
 } ms_capture_config;
 
-/// The dimensionless single-wire capture problem of PHYSICS.md section 6: an infinite saturated
+/// The dimensionless single-wire capture problem of docs/models.md "Capture theory (single-wire HGMS)": an infinite saturated
 /// wire (radius a, axis z) in the applied field H0 along +x, inviscid potential flow of speed V0
 /// far upstream along +x (longitudinal) or +y (transverse), inertialess particles with Stokes
 /// drag, no interactions. Lengths in a, velocities in V0. Build with ms_capture_def_default().
 typedef struct ms_capture_def {
     ms_capture_config config;
     double K;          ///< Ms_wire / (2 H0) of the saturated wire, in (0, 1] (saturation needs H0 >= Ms/2)
-    double vm_over_v0; ///< Vm/V0 > 0, Vm = 2 mu_f chi_eff Ms H0 b^2 / (9 eta a) (PHYSICS.md 6)
+    double vm_over_v0; ///< Vm/V0 > 0, Vm = 2 mu_f chi_eff Ms H0 b^2 / (9 eta a) (docs/models.md "Capture theory (single-wire HGMS)")
     int law;           ///< particle moment law, ms_material_def.magnetisation_law: 0 linear (the classic
                        ///< theory), 1 hard saturation, 2 Froehlich-Kennelly
     double hs;         ///< laws 1, 2: particle Ms / (chi_eff H0) (> 0; INFINITY = linear); unused for law 0

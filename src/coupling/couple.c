@@ -1,5 +1,5 @@
 // Unresolved CFD-DEM coupling: the fluid force on each particle and its reaction on the liquid
-// (docs/fluid.md, "Coupling"; PHYSICS.md 2) [Zhou, Kuang, Chu & Yu, JFM 661 (2010) 482;
+// (docs/fluid.md, "Coupling"; docs/models.md "Drag") [Zhou, Kuang, Chu & Yu, JFM 661 (2010) 482;
 // Kloss et al., PCFD 12 (2012) 140]:
 //   F_i = F_drag(u_f(x_i), v_i, eps(x_i)) - V_i grad p_dyn(x_i)
 // u_f, eps and grad p interpolated (trilinear) at the particle. p_dyn excludes the hydrostatic

@@ -1,4 +1,4 @@
-// Drag on one sphere of diameter d in liquid (density rho_f, viscosity mu) [PHYSICS.md 2]:
+// Drag on one sphere of diameter d in liquid (density rho_f, viscosity mu) [docs/models.md "Drag"]:
 //   F = 3 pi mu d f(Re) (u - v),   Re = rho_f |u - v| d / mu,
 //   Stokes:           f = 1
 //   Schiller-Naumann: f = 1 + 0.15 Re^0.687 (Re < 1000),  f = 0.44 Re / 24 above  (C_D = 24 f / Re)

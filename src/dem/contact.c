@@ -1,4 +1,4 @@
-// Hertz-Mindlin (no-slip) contact forces, PHYSICS.md 1.1 [Chung & Ooi 2011; Thornton 2013]:
+// Hertz-Mindlin (no-slip) contact forces, docs/models.md "Hertz-Mindlin contact" [Chung & Ooi 2011; Thornton 2013]:
 //   F_n = (4/3) E* sqrt(R*) dn^(3/2) + 2 sqrt(5/6) |beta| sqrt(S_n m*) v_n,   S_n = 2 E* sqrt(R* dn)
 //   F_t = -S_t xi - 2 sqrt(5/6) |beta| sqrt(S_t m*) v_t,  S_t = 8 G* sqrt(R* dn),  |F_t| <= mu |F_n|
 //   beta = ln e / sqrt(ln^2 e + pi^2); xi = tangential spring, rotated into the tangent plane.

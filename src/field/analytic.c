@@ -1,6 +1,6 @@
 // Analytic applied fields: uniform, constant gradient, infinite wire and sphere in a uniform field.
 //
-// Magnetostatics without free currents (PHYSICS.md section 3): H = -grad psi, div B = 0.
+// Magnetostatics without free currents (docs/magnetics.md "Magnetostatics conventions"): H = -grad psi, div B = 0.
 //
 // Wire (infinite cylinder, radius a, axis e, permeability mu_r = mu_w/mu_f). Split the applied
 // field into its axial part H0a = (H0.e) e and its transverse part H0t = |H0 - H0a|, unit vector
@@ -16,7 +16,7 @@
 //   H = H0 + [2 (A.rho) rho - r^2 A] / r^4                         (a 2D line dipole)
 //   dH_i/dx_j = [2 (A_i rho_j + rho_i A_j) + 2 (A.rho) P_ij] / r^4 - 8 (A.rho) rho_i rho_j / r^6
 // with P = I - e e^T (the perturbation does not vary along the axis). This is symmetric and
-// traceless (curl H = 0, div H = 0). In polar form it is PHYSICS.md's
+// traceless (curl H = 0, div H = 0). In polar form it is (docs/magnetics.md "Field of a magnetised wire")
 //   H_r = H0t (1 + Kc a^2/r^2) cos t,  H_t = -H0t (1 - Kc a^2/r^2) sin t.
 // Inside, H = H0a + (1 - Kc) H0t u is uniform and grad H = 0.
 //

@@ -1,4 +1,4 @@
-// Assembly of the scalar-potential problem (docs/fem.md, PHYSICS.md section 3).
+// Assembly of the scalar-potential problem (docs/fem.md; docs/magnetics.md "Magnetostatics conventions").
 //
 // Unknown: the total potential psi, H = -grad psi. In units scaled by mu0 (b = B/mu0 in A/m,
 // mu_r = mu/mu0), with b(H) = mu_r(|H|) H + Mr:

@@ -1,6 +1,6 @@
 // FEM magnetostatics: default definition, checks, material laws, body geometry.
 //
-// Material laws (PHYSICS.md section 3), in the scaled form b = |B|/mu0 (A/m) of the soft part,
+// Material laws (docs/magnetics.md "Magnetostatics conventions"; docs/fem.md), in the scaled form b = |B|/mu0 (A/m) of the soft part,
 // for h = |H| (A/m):
 //   linear          b = mu_r h
 //   saturating      b = h + min((mu_r - 1) h, Ms)

@@ -7,7 +7,7 @@
 ///   - regular-grid field maps read from files or built from arrays            fieldmap.c
 ///   - superposition of fields                                                 field.c
 ///
-/// Conventions (PHYSICS.md section 3):
+/// Conventions (docs/magnetics.md "Magnetostatics conventions"):
 ///   - SI units: positions in m, H in A/m, G[9i + 3a + b] = dH_a/dx_b in A/m^2.
 ///   - H is the field in the fluid (mu_f); a field map given as B (tesla) is converted with
 ///     H = B / mu_f.
@@ -93,7 +93,7 @@ typedef struct ms_wire_def {
 /// (|H0t| = H0t, unit e), r the distance from the axis and n the in-plane radial unit vector:
 ///   wire magnetisation  M_w = min(2 H0t (mu_r-1)/(mu_r+1), Ms)   (sign kept for mu_r < 1),
 ///   Kc = M_w / (2 H0t)  [= (mu_r-1)/(mu_r+1) linear, Ms/(2 H0t) saturated],
-///   outside (r >= a):   H = H0 + Kc H0t (a/r)^2 (2 (e.n) n - e)   (PHYSICS.md polar form),
+///   outside (r >= a):   H = H0 + Kc H0t (a/r)^2 (2 (e.n) n - e)   (docs/magnetics.md "Field of a magnetised wire"),
 ///   inside  (r <  a):   H = H0 - M_w e / 2 = H0t (1 - Kc) e + H0_axial   (uniform).
 /// The transverse demagnetising factor of a cylinder is 1/2, so a linear wire has
 /// M_w = chi H_in with H_in = H0t - M_w/2; saturation is the piecewise-linear M = min(chi H, Ms).

@@ -1,4 +1,4 @@
-// Induced moments and the point-dipole formulas (PHYSICS.md sections 3 and 4).
+// Induced moments and the point-dipole formulas (docs/magnetics.md "Induced dipoles", "Point-dipole formulas").
 //
 // A sphere of radius a and volume susceptibility chi in the local field H (A/m), including its
 // own demagnetisation (demagnetising factor 1/3):

@@ -1,4 +1,4 @@
-// Magnetic forces on the particles and the module's life cycle (PHYSICS.md sections 3-4).
+// Magnetic forces on the particles and the module's life cycle (docs/magnetics.md "Point-dipole formulas").
 //
 // Per step (the force term registered with the world, called inside dem_forces after the
 // neighbour lists and the ghost positions are current):

@@ -1,4 +1,4 @@
-// Mutual induction of the particles' dipoles (PHYSICS.md section 4) [Keaveny & Maxey 2008;
+// Mutual induction of the particles' dipoles (docs/magnetics.md "Interaction models") [Keaveny & Maxey 2008;
 // Clercx & Bossis 1993; Jones 1995].
 //
 // The moment of particle n is its material law evaluated at the local field

@@ -1,5 +1,6 @@
 // Two identical magnetisable spheres in a uniform field: exact multipole re-expansion solution
-// and the closed forms of the dipole models (PHYSICS.md sections 4 and 5).
+// and the closed forms of the dipole models (docs/magnetics.md "Two-sphere multipole solution",
+// "Two-sphere closed forms of the dipole models").
 //
 // Units: a = H0 = mu_f = 1; L = centre distance / a; forces in mu_f H0^2 a^2, + = attraction.
 //

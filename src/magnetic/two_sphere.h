@@ -1,7 +1,7 @@
 /// @file two_sphere.h
 /// Exact reference for two identical linear magnetisable spheres in a uniform field
-/// (multipole re-expansion, PHYSICS.md section 5) and the closed forms of the dipole models
-/// (PHYSICS.md section 4).
+/// (multipole re-expansion, docs/magnetics.md "Two-sphere multipole solution") and the closed forms of the dipole models
+/// (docs/magnetics.md "Two-sphere closed forms of the dipole models").
 ///
 /// Reduced units throughout: sphere radius a = 1, applied field H0 = 1, fluid permeability
 /// mu_f = 1. Lengths are in units of a (so the centre distance L = 2 at contact and L/d = L/2),
@@ -69,7 +69,7 @@ MS_API ms_status ms_two_sphere_series(double chi, double L, int m, int N, double
 ///                of centres towards the field direction [mu_f H0^2 a^2]. Either may be NULL.
 MS_API void ms_two_sphere_angle(const ms_two_sphere* s, double L, double alpha, double* F_r, double* F_theta);
 
-/// Dipole moment models of PHYSICS.md section 4.
+/// Dipole moment models (docs/magnetics.md "Interaction models").
 typedef enum ms_dipole_model {
     MS_DIPOLE_FIXED,          ///< m = V chi_eff H0: A_1 = K
     MS_DIPOLE_MULTI,          ///< one correction (one Jacobi step from the fixed dipoles)

@@ -1,4 +1,4 @@
-// Capture radius of a single saturated wire in the dilute limit (PHYSICS.md section 6; the
+// Capture radius of a single saturated wire in the dilute limit (docs/models.md "Capture theory (single-wire HGMS)"; the
 // derivations and results are in docs/validation.md, "Single-wire capture radius").
 //
 // Model (Watson 1973): no contacts, no interactions between particles, no particle inertia,

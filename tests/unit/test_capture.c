@@ -2,7 +2,7 @@
 //   - the trajectory velocity equals, point by point, the DEM's applied-field force (a world with
 //     the magnetic module, model none, and the analytic saturated wire of src/field) divided by
 //     the Stokes drag 6 pi eta b, plus the potential flow, for the three moment laws;
-//   - ms_capture_from_physical: Vm of PHYSICS.md section 6 (with the DEM's chi_eff), K, hs;
+//   - ms_capture_from_physical: Vm of docs/models.md "Capture theory (single-wire HGMS)" (with the DEM's chi_eff), K, hs;
 //   - Rc/a against the classic limits: (Vm/V0) x slope(K) for Vm/V0 -> 0 (and where the limiting
 //     particle lands), (3 sqrt 3 / 4)(Vm/V0)^(1/3) for Vm/V0 -> inf, each converging;
 //   - the interception limit of a finite contact radius, the saturated-particle large-Vm law,
@@ -220,7 +220,7 @@ static void test_from_physical(void** state)
     ms_capture_scales s;
     assert_int_equal(ms_capture_from_physical(&p, &d, &s), MS_OK);
     const double chi_eff = 3 * 0.05 / 3.05;
-    // PHYSICS.md 6: Vm = 2 mu0 chi Ms H0 b^2 / (9 eta a), with the DEM's chi_eff for chi
+    // docs/models.md "Capture theory (single-wire HGMS)": Vm = 2 mu0 chi Ms H0 b^2 / (9 eta a), with the DEM's chi_eff for chi
     const double Vm = 2 * (4e-7 * PI) * chi_eff * 1.6e6 * 1.0e6 * 4e-12 / (9 * 1e-3 * 50e-6);
     ASSERT_REL(s.Vm, Vm, 1e-14);
     ASSERT_REL(d.vm_over_v0, Vm / 0.01, 1e-14);

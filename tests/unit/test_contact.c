@@ -40,7 +40,7 @@ static void test_hertz_impacts(void** state)
     }
 }
 
-// Independent integration of the normal force law (PHYSICS.md 1.1) for a sphere on a rigid wall:
+// Independent integration of the normal force law (docs/models.md "Hertz-Mindlin contact") for a sphere on a rigid wall:
 // m x'' = -(4/3) E* sqrt(R) x^1.5 - 2 sqrt(5/6) |beta| sqrt(2 E* sqrt(R x) m) x'
 typedef struct ode_par { double m, es, R, damp; } ode_par;
 static int rhs(double t, const double y[], double dy[], void* p)
@@ -94,7 +94,7 @@ static void test_restitution_vs_ode(void** state)
             double ref = ode_rebound(0.0025, 3.8e11, 0.23, 4000, es[a], vs[b]);
             print_message("e = %.2f v = %.1f: magsep %.6f  ODE %.6f\n", es[a], vs[b], r.restitution, ref);
             ASSERT_ABS(r.restitution, ref, 1e-3);
-            ASSERT_ABS(ref, es[a], 1e-3); // the damping form gives e itself (PHYSICS.md note)
+            ASSERT_ABS(ref, es[a], 1e-3); // the damping form gives e itself (docs/models.md "Analytic checks of the contact law")
         }
 }
 

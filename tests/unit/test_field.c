@@ -1,5 +1,5 @@
 // Tests of the applied-field providers (src/field): each against an independent value.
-//   - wire and sphere: PHYSICS.md polar closed forms for H and H^2 (rotated configurations),
+//   - wire and sphere: docs/magnetics.md "Field of a magnetised wire", "Field of a magnetisable sphere": polar closed forms for H and H^2 (rotated configurations),
 //     grad H against central differences of H, curl H = 0 and div H = 0 outside, the interface
 //     conditions (tangential H, normal B), grad(H^2) = 2 G^T H against the closed-form derivative;
 //   - field maps: exact reproduction of cubic fields, observed convergence orders of H and grad H
@@ -199,7 +199,7 @@ static const wire_case wire_cases[] = {
     {"diamagnetic", 1e-4, 0.5, INFINITY, 1e5, -1e4},
 };
 
-// Kc and the wire magnetisation computed here from PHYSICS.md, independently of the library.
+// Kc and the wire magnetisation computed here from docs/magnetics.md "Field of a magnetised wire", independently of the library.
 static double wire_kc(const wire_case* w, int* saturated)
 {
     double lin = (w->mu_r - 1) / (w->mu_r + 1);
@@ -245,7 +245,7 @@ static void test_wire_closed_form(void** state)
                 for (int i = 0; i < 3; i++) x[i] += c[i];
                 double H2ref;
                 if (r >= a) {
-                    // PHYSICS.md: H_r = H0 (1 + Kc a^2/r^2) cos t, H_t = -H0 (1 - Kc a^2/r^2) sin t.
+                    // docs/magnetics.md "Field of a magnetised wire": H_r = H0 (1 + Kc a^2/r^2) cos t, H_t = -H0 (1 - Kc a^2/r^2) sin t.
                     double q = Kc * a * a / (r * r);
                     double Hr = w->H0t * (1 + q) * ct, Ht = -w->H0t * (1 - q) * st;
                     Hl[0] = Hr * ct - Ht * st;
@@ -386,7 +386,7 @@ static void test_sphere(void** state)
             for (int i = 0; i < 3; i++) x[i] = c[i] + r * er[i];
             eval1(f, x, H, G);
             if (r >= a) {
-                // PHYSICS.md: H_r = H0 (1 + 2K a^3/r^3) cos t, H_t = -H0 (1 - K a^3/r^3) sin t.
+                // docs/magnetics.md "Field of a magnetisable sphere": H_r = H0 (1 + 2K a^3/r^3) cos t, H_t = -H0 (1 - K a^3/r^3) sin t.
                 double u = K * pow(a / r, 3);
                 double Hr = H0m * (1 + 2 * u) * ct, Ht = -H0m * (1 - u) * st;
                 for (int i = 0; i < 3; i++) Href[i] = Hr * er[i] + Ht * et[i];

@@ -609,7 +609,7 @@ static void test_divergence(void** state)
 }
 
 // ---------------------------------------------------------------------------------------------
-// Applied-field force next to an analytic wire vs the closed forms of PHYSICS.md 3:
+// Applied-field force next to an analytic wire vs the closed forms of docs/magnetics.md "Point-dipole formulas":
 // linear particle F = 2 pi mu_f a^3 K grad H^2, saturated particle F = mu_f V Ms grad |H|,
 // Froehlich-Kennelly F = mu_f V M(|H|) grad |H|; grad H^2 from the polar form
 // H^2 = H0^2 [1 + 2 Kc cos(2t) a^2/r^2 + Kc^2 a^4/r^4].

@@ -1,7 +1,7 @@
 // Tests of the exact two-sphere solution (src/magnetic/two_sphere.c) and of the dipole-model
 // closed forms, each against an independent value: the closed forms at N = 1, the virtual-work
 // derivative of the dipole coefficient, (3/2) zeta(3) for touching perfect conductors, a doubled
-// order, the analytic large-L correction, and the vector dipole formulas of PHYSICS.md section 4.
+// order, the analytic large-L correction, and the vector dipole formulas of docs/magnetics.md "Point-dipole formulas".
 #include <stdarg.h>
 #include <stddef.h>
 #include <setjmp.h>
@@ -32,7 +32,7 @@ static const double PI = 3.14159265358979323846;
 static double gamma2(double chi) { return 2.0 * chi / (5.0 + 2.0 * chi); }
 
 // ---------------------------------------------------------------------------------------------
-// Independent dipole formulas (PHYSICS.md section 4), in the units of the module: m = 4 pi A.
+// Independent dipole formulas (docs/magnetics.md "Point-dipole formulas"), in the units of the module: m = 4 pi A.
 
 typedef struct vec3 { double x, y, z; } vec3;
 static vec3 v_add(vec3 a, vec3 b) { return (vec3){a.x + b.x, a.y + b.y, a.z + b.z}; }

@@ -13,7 +13,7 @@ SRC=$(cd "$(dirname "$0")/../.." && pwd)
 W=$(mktemp -d)
 trap 'rm -rf "$W"' EXIT
 "$MAGSEP" run "$SRC/tests/data/cases/capture-dem.yaml" -o "$W/run" --quiet --threads "${MS_THREADS:-2}" || { echo "FAIL: the DEM run failed"; exit 1; }
-# Vm/V0 and K of the case (the mapping of PHYSICS.md section 6, as ms_capture_from_physical)
+# Vm/V0 and K of the case (the mapping of docs/models.md "Capture theory (single-wire HGMS)", as ms_capture_from_physical)
 read -r K VM CONTACT < <(/usr/bin/python3 -c "
 import math
 mu0 = 4e-7 * math.pi; chi = 3e-3; ce = 3 * chi / (3 + chi); Ms = 1.35e6; H0 = 8e5
