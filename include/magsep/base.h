@@ -23,6 +23,25 @@
 extern "C" {
 #endif
 
+/// Name tables of enums, generated once from an X-macro list LIST(X) of X(CONSTANT, "name", doc)
+/// entries in enum order (values 0, 1, ...): the enum, the NULL-terminated table
+/// `<prefix>_names[]` that the case parser accepts and `<prefix>_name()` that the outputs print
+/// come from the same list and cannot disagree.
+#define MS_ENUM_CONST_(id, name, doc) id,
+#define MS_ENUM_NAME_(id, name, doc) name,
+/// In a public header, after the enum: declares the table and the name function.
+#define MS_ENUM_NAMES_DECLARE(type, prefix)            \
+    MS_API extern const char* const prefix##_names[]; \
+    MS_API const char* prefix##_name(type value);
+/// In one .c file: defines them ("?" for a value outside the list).
+#define MS_ENUM_NAMES_DEFINE(type, prefix, LIST)                                                  \
+    const char* const prefix##_names[] = {LIST(MS_ENUM_NAME_) NULL};                             \
+    const char* prefix##_name(type value)                                                       \
+    {                                                                                            \
+        const int n_ = (int)(sizeof prefix##_names / sizeof prefix##_names[0]) - 1;              \
+        return ((int)value >= 0 && (int)value < n_) ? prefix##_names[(int)value] : "?";          \
+    }
+
 /// Status of a fallible call. MS_OK = 0; errors are negative.
 typedef enum ms_status {
     MS_OK = 0,
@@ -80,6 +99,48 @@ MS_API int64_t ms_log_warning_count(void);
 
 /// Monotonic wall clock in seconds.
 MS_API double ms_wtime(void);
+
+/// Parallel regions (OpenMP loops) whose thread use is recorded, generated once from this list:
+/// X(enum suffix, name in summary.json). The record is diagnostic: it lets the determinism tests
+/// prove that each loop really ran on several threads (docs/parallel.md "Thread use record").
+#define MS_PAR_REGION_LIST(X)                                                               \
+    X(DEM_PAIR_FORCES, "dem_pair_forces")       /* src/dem/contact_loops.h, half-list pair kernel */ \
+    X(DEM_GATHER, "dem_gather")                 /* src/dem/contact_loops.h, per-particle sums, walls */ \
+    X(DEM_GRAVITY, "dem_gravity")               /* src/dem/contact.c, body forces */           \
+    X(DEM_ORDERED_CONTACTS, "dem_ordered_contacts") /* src/dem/contact_loops.h, full list (MPI) */ \
+    X(DEM_GHOSTS, "dem_ghosts")                 /* src/dem/neighbour.c, periodic images */     \
+    X(DEM_LIST, "dem_list")                     /* src/dem/neighbour.c, half or full list build */ \
+    X(DEM_HISTORY, "dem_history")               /* src/dem/neighbour.c, contact history carry */ \
+    X(DEM_KICK, "dem_kick")                     /* src/dem/world.c, velocity half step */      \
+    X(DEM_KICK_DRIFT, "dem_kick_drift")         /* src/dem/world.c, velocity and position */   \
+    X(FLUID_COUPLING, "fluid_coupling")         /* src/coupling/couple.c, drag on particles */ \
+    X(MAG_CLEAR, "mag_clear")                   /* src/magnetic/pairs.c, field and force accumulators */ \
+    X(MAG_ROWS, "mag_rows")                     /* src/magnetic/pairs.c, dipole field rows */ \
+    X(MAG_REDUCE, "mag_reduce")                 /* src/magnetic/mutual.c, moments and residuals */ \
+    X(MAG_ANDERSON_DOTS, "mag_anderson_dots")   /* src/magnetic/mutual.c, mixing products */   \
+    X(MAG_ANDERSON_MIX, "mag_anderson_mix")     /* src/magnetic/mutual.c, mixing update */     \
+    X(MAG_GUESS, "mag_guess")                   /* src/magnetic/mutual.c, initial moments */   \
+    X(MAG_FIELD, "mag_field")                   /* src/magnetic/force.c, applied field pass */ \
+    X(MAG_FORCE_ROWS, "mag_force_rows")         /* src/magnetic/pairs.c, pair force rows */    \
+    X(MAG_FORCE_SUM, "mag_force_sum")           /* src/magnetic/force.c, per-particle sums */
+
+typedef enum ms_par_region {
+#define MS_PAR_ENUM_(id, name) MS_PAR_##id,
+    MS_PAR_REGION_LIST(MS_PAR_ENUM_)
+#undef MS_PAR_ENUM_
+    MS_PAR_NREGIONS
+} ms_par_region;
+
+/// Name of a parallel region ("dem_pair_forces", ...; "?" when out of range).
+MS_API const char* ms_par_region_name(ms_par_region r);
+/// Largest team of threads that has executed region r since the last ms_par_reset():
+/// 0 = the region has not run, 1 = it ran serially (below the threshold or one thread).
+MS_API int ms_par_threads_used(ms_par_region r);
+/// Forget the record (all regions back to 0).
+MS_API void ms_par_reset(void);
+/// Record that the calling thread runs region r inside its team (called once per execution
+/// of a region, by the thread that runs its first iteration; see src/core/par.h).
+MS_API void ms_par_note(ms_par_region r);
 
 #ifdef __cplusplus
 }

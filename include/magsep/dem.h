@@ -47,6 +47,7 @@ typedef enum ms_wall_type {
 #undef MS_WALL_ENUM_
     MS_WALL_NTYPES
 } ms_wall_type;
+MS_ENUM_NAMES_DECLARE(ms_wall_type, ms_wall_type)
 
 /// A wall. Plane: point + normal (particles live on the side the normal points to).
 /// Box: lo/hi corners; inside = particles contained in it, else a solid block.
@@ -77,7 +78,14 @@ typedef struct ms_wall_def {
     double rotation_point[3];  ///< a point on the rotation axis, m
 } ms_wall_def;
 
-typedef enum ms_size_dist { MS_SIZE_MONO = 0, MS_SIZE_NORMAL, MS_SIZE_LOGNORMAL, MS_SIZE_ROSIN_RAMMLER } ms_size_dist;
+/// Size distributions; case key particles[i].size.distribution.
+#define MS_SIZE_DIST_LIST(X)                                      \
+    X(MS_SIZE_MONO, "mono", "one diameter")                       \
+    X(MS_SIZE_NORMAL, "normal", "mean and standard deviation")    \
+    X(MS_SIZE_LOGNORMAL, "lognormal", "median and sigma of ln d") \
+    X(MS_SIZE_ROSIN_RAMMLER, "rosin-rammler", "d63 and spread n")
+typedef enum ms_size_dist { MS_SIZE_DIST_LIST(MS_ENUM_CONST_) } ms_size_dist;
+MS_ENUM_NAMES_DECLARE(ms_size_dist, ms_size_dist)
 
 /// Particle DIAMETER distribution, m. Samples outside [min, max] are redrawn (clipping).
 typedef struct ms_size_def {
@@ -89,7 +97,12 @@ typedef struct ms_size_def {
     double min, max;   ///< clipping range, m (0 = none)
 } ms_size_def;
 
-typedef enum ms_region_type { MS_REGION_BOX = 0, MS_REGION_CYLINDER = 1 } ms_region_type;
+/// Insertion regions; case key particles[i].insert.region.type.
+#define MS_REGION_TYPE_LIST(X)                                        \
+    X(MS_REGION_BOX, "box", "lo/hi corners")                          \
+    X(MS_REGION_CYLINDER, "cylinder", "centre, axis, radius, length")
+typedef enum ms_region_type { MS_REGION_TYPE_LIST(MS_ENUM_CONST_) } ms_region_type;
+MS_ENUM_NAMES_DECLARE(ms_region_type, ms_region_type)
 typedef struct ms_region_def {
     ms_region_type type;
     double lo[3], hi[3];                       ///< box corners, m
@@ -133,6 +146,9 @@ typedef struct ms_world_def {
     bool particle_contacts;    ///< particle-particle contacts (default true; false: only walls touch particles)
     int sort_every;            ///< re-sort particles by cell every this many list builds (0 = never)
     uint64_t seed;             ///< random seed
+    size_t parallel_min_particles; ///< loops over at least this many items (particles, ghosts, blocks' particles)
+                                   ///< run on several threads; fewer run serially (default 4096; 0 = always
+                                   ///< parallel). Results do not depend on it (docs/parallel.md)
     int nmaterials; const ms_material_def* materials;
     int npairs; const ms_pair_def* pairs;
     int nwalls; const ms_wall_def* walls;

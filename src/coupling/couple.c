@@ -1,5 +1,5 @@
 // Unresolved CFD-DEM coupling: the fluid force on each particle and its reaction on the liquid
-// (docs/fluid.md, "Coupling"; PHYSICS.md 2) [Zhou, Kuang, Chu & Yu, JFM 661 (2010) 482;
+// (docs/fluid.md, "Coupling"; docs/models.md "Drag") [Zhou, Kuang, Chu & Yu, JFM 661 (2010) 482;
 // Kloss et al., PCFD 12 (2012) 140]:
 //   F_i = F_drag(u_f(x_i), v_i, eps(x_i)) - V_i grad p_dyn(x_i)
 // u_f, eps and grad p interpolated (trilinear) at the particle. p_dyn excludes the hydrostatic
@@ -46,8 +46,9 @@ static ms_status force_term(void* ctx, ms_world* w, double* F, double* T)
     const double* x = p->x;
     const double* v = p->v;
     const double* rad = p->radius;
-#pragma omp parallel for schedule(static) if (n > DEM_PAR_MIN)
+#pragma omp parallel for schedule(static) if (DEM_PAR(w, n))
     for (size_t i = 0; i < n; i++) {
+        MS_PAR_NOTE(FLUID_COUPLING, i == 0);
         double uf[3], g[3] = {0, 0, 0};
         ms_fluid_velocity(f, &x[3 * i], uf);
         double eps = 1.0;

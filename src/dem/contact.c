@@ -247,8 +247,9 @@ ms_status dem_forces(ms_world* w)
         double* restrict t = p->t;
         const double* restrict rad = p->radius;
         const double* restrict mass = p->mass;
-#pragma omp parallel for schedule(static) if (n > DEM_PAR_MIN)
+#pragma omp parallel for schedule(static) if (DEM_PAR(w, n))
         for (size_t i = 0; i < n; i++) {
+            MS_PAR_NOTE(DEM_GRAVITY, i == 0);
             double r = rad[i];
             double mapp = mass[i] - vf * r * r * r;
             f[3 * i] = mapp * g0; f[3 * i + 1] = mapp * g1; f[3 * i + 2] = mapp * g2;

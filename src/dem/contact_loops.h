@@ -24,8 +24,9 @@ static void CONTACT_LOOP(half_pairs)(ms_world* w, dem_contact_sums* s)
     const bool pc = w->def.particle_contacts; // off: particles pass through each other (walls still act)
     size_t contacts = 0;
     double maxov = 0.0;
-#pragma omp parallel for schedule(dynamic, 512) reduction(+ : contacts) reduction(max : maxov) if (n > DEM_PAR_MIN)
+#pragma omp parallel for schedule(dynamic, 512) reduction(+ : contacts) reduction(max : maxov) if (DEM_PAR(w, n))
     for (size_t i = 0; i < n; i++) {
+        MS_PAR_NOTE(DEM_PAIR_FORCES, i == 0);
         double Fi0 = 0, Fi1 = 0, Fi2 = 0, Ui0 = 0, Ui1 = 0, Ui2 = 0, Ri0 = 0, Ri1 = 0, Ri2 = 0;
         for (int64_t k = start[i]; k < start[i + 1]; k++) {
             size_t j = (size_t)jj[k];
@@ -78,8 +79,9 @@ static void CONTACT_LOOP(half_gather)(ms_world* w, dem_contact_sums* s)
     const double* restrict rj = P->rpair_j;
     double maxov = 0.0;
     size_t wc = 0;
-#pragma omp parallel for schedule(static) reduction(max : maxov) reduction(+ : wc) if (m > DEM_PAR_MIN)
+#pragma omp parallel for schedule(static) reduction(max : maxov) reduction(+ : wc) if (DEM_PAR(w, m))
     for (size_t i = 0; i < m; i++) {
+        MS_PAR_NOTE(DEM_GATHER, i == 0);
         double F[3] = {0, 0, 0}, U[3] = {0, 0, 0}, R[3] = {0, 0, 0};
         // (the first-member sums were added by the pair loop)
         for (int64_t q = ts[i]; q < ts[i + 1]; q++) {
@@ -118,8 +120,9 @@ static void CONTACT_LOOP(full)(ms_world* w, dem_contact_sums* s)
     double* restrict f = w->p.f; double* restrict t = w->p.t;
     size_t contacts = 0, wc = 0;
     double maxov = 0.0, wmax = 0.0;
-#pragma omp parallel for schedule(dynamic, 512) reduction(+ : contacts, wc) reduction(max : maxov, wmax) if (n > DEM_PAR_MIN)
+#pragma omp parallel for schedule(dynamic, 512) reduction(+ : contacts, wc) reduction(max : maxov, wmax) if (DEM_PAR(w, n))
     for (size_t i = 0; i < n; i++) {
+        MS_PAR_NOTE(DEM_ORDERED_CONTACTS, i == 0);
         double F[3] = {0, 0, 0}, U[3] = {0, 0, 0}, R[3] = {0, 0, 0};
         for (int64_t k = L->start[i]; k < L->start[i + 1]; k++) {
             size_t j = (size_t)L->j[k];

@@ -1,4 +1,4 @@
-// Induced moments and the point-dipole formulas (PHYSICS.md sections 3 and 4).
+// Induced moments and the point-dipole formulas (docs/magnetics.md "Induced dipoles", "Point-dipole formulas").
 //
 // A sphere of radius a and volume susceptibility chi in the local field H (A/m), including its
 // own demagnetisation (demagnetising factor 1/3):
@@ -17,8 +17,6 @@
 #include <math.h>
 
 #include "magnetic/magnetic_internal.h"
-
-size_t mag_par_min = 4096;
 
 double ms_magnetic_chi_eff(double chi) { return 3.0 * chi / (3.0 + chi); }
 

@@ -18,17 +18,9 @@
 
 #include "magnetic/magnetic_internal.h"
 
-const char* ms_interaction_model_name(ms_interaction_model model)
-{
-    switch (model) {
-    case MS_INTERACT_NONE: return "none";
-    case MS_INTERACT_FIXED: return "fixed";
-    case MS_INTERACT_MULTI: return "multi";
-    case MS_INTERACT_CYCLIC: return "cyclic";
-    case MS_INTERACT_SELFCONSISTENT: return "selfconsistent";
-    }
-    return "?";
-}
+// Name tables of the enums of include/magsep/magnetic.h (ms_interaction_model_names[], ...).
+MS_ENUM_NAMES_DEFINE(ms_interaction_model, ms_interaction_model, MS_INTERACTION_MODEL_LIST)
+MS_ENUM_NAMES_DEFINE(ms_magnetisation_law, ms_magnetisation_law, MS_MAGNETISATION_LAW_LIST)
 
 ms_magnetic_def ms_magnetic_def_default(void)
 {
@@ -71,7 +63,6 @@ static ms_status check_def(const ms_magnetic_def* d)
 
 static ms_status check_materials(const ms_world* w)
 {
-    static const char* laws[] = {"linear", "saturating", "froehlich-kennelly"};
     for (int k = 0; k < w->nmat; k++) {
         const ms_material_def* m = &w->materials[k];
         if (!(m->chi >= 0.0) || !isfinite(m->chi))
@@ -82,7 +73,7 @@ static ms_status check_materials(const ms_world* w)
             return ms_error(MS_ERR_INPUT, "material '%s': unknown magnetisation law %d", m->name, m->magnetisation_law);
         if (m->magnetisation_law != MS_MAGNETISATION_LINEAR && !(m->Ms > 0.0))
             return ms_error(MS_ERR_INPUT, "material '%s': the %s magnetisation law needs a saturation magnetisation > 0",
-                            m->name, laws[m->magnetisation_law]);
+                            m->name, ms_magnetisation_law_name(m->magnetisation_law));
     }
     return MS_OK;
 }
@@ -162,8 +153,9 @@ ms_status mag_field_pass(ms_magnetic* M)
     double mmax = 0.0;
     size_t nout = 0;
     int bad = 0;
-#pragma omp parallel for schedule(static) if (n >= MAG_PAR_MIN) reduction(max : mmax) reduction(+ : nout) reduction(| : bad)
+#pragma omp parallel for schedule(static) if (MAG_PAR(M, n)) reduction(max : mmax) reduction(+ : nout) reduction(| : bad)
     for (size_t i = 0; i < n; i++) {
+        MS_PAR_NOTE(MAG_FIELD, i == 0);
         const double* Hi = &H0[3 * i];
         double* mi = &m0[3 * i];
         nout += outside[i];
@@ -207,8 +199,9 @@ void mag_force_finish(ms_magnetic* M, double* f, size_t* npairs, double* mmax_ou
     double t0 = ms_wtime();
     size_t np = 0;
     double mmax = 0.0;
-#pragma omp parallel for schedule(static) if (n >= MAG_PAR_MIN) reduction(+ : np) reduction(max : mmax)
+#pragma omp parallel for schedule(static) if (MAG_PAR(M, n)) reduction(+ : np) reduction(max : mmax)
     for (size_t b = 0; b < nb; b++) {
+        MS_PAR_NOTE(MAG_FORCE_SUM, b == 0);
         size_t i1 = (b + 1) * MAG_BLOCK < n ? (b + 1) * MAG_BLOCK : n;
         for (size_t i = b * MAG_BLOCK; i < i1; i++) {
             double* F = &fmag[3 * i];

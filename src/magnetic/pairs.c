@@ -262,8 +262,9 @@ static void clear_sums(ms_magnetic* M)
     const size_t nb = (n + MAG_BLOCK - 1) / MAG_BLOCK;
     double* restrict acc = M->acc;
     if (M->nfar) memset(M->fslot, 0, sizeof(double) * 3 * M->nfar);
-#pragma omp parallel for schedule(static) if (n >= MAG_PAR_MIN)
+#pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
     for (size_t b = 0; b < nb; b++) {
+        MS_PAR_NOTE(MAG_CLEAR, b == 0);
         size_t i0 = b * MAG_BLOCK, i1 = (b + 1) * MAG_BLOCK < n ? (b + 1) * MAG_BLOCK : n;
         memset(&acc[3 * i0], 0, sizeof(double) * 3 * (i1 - i0));
     }
@@ -276,8 +277,8 @@ void mag_field_sweep(ms_magnetic* M, bool geom, bool field, const double* min)
     double* restrict acc = M->acc;
     if (field) clear_sums(M);
     if (M->nent == 0) return;
-    if (M->be->half) MAG_CHUNK_PHASES(M, n, if (mg[i]) row_pass(M, true, geom, field, i, min, acc));
-    else MAG_CHUNK_PHASES(M, n, if (mg[i]) row_pass(M, false, geom, field, i, min, acc));
+    if (M->be->half) MAG_CHUNK_PHASES(M, n, MAG_ROWS, if (mg[i]) row_pass(M, true, geom, field, i, min, acc));
+    else MAG_CHUNK_PHASES(M, n, MAG_ROWS, if (mg[i]) row_pass(M, false, geom, field, i, min, acc));
 }
 
 /// Row i of the force sweep: for each stored pair the force on j from i, subtracted from i (in
@@ -323,6 +324,6 @@ void mag_force_sweep(ms_magnetic* M, const double* mom)
     const double c3 = 3.0 * M->def.mu_f;
     clear_sums(M);
     if (M->def.model == MS_INTERACT_NONE || M->nent == 0) return;
-    if (M->be->half) MAG_CHUNK_PHASES(M, n, if (mg[i]) force_row(M, true, i, mom, acc, c3));
-    else MAG_CHUNK_PHASES(M, n, if (mg[i]) force_row(M, false, i, mom, acc, c3));
+    if (M->be->half) MAG_CHUNK_PHASES(M, n, MAG_FORCE_ROWS, if (mg[i]) force_row(M, true, i, mom, acc, c3));
+    else MAG_CHUNK_PHASES(M, n, MAG_FORCE_ROWS, if (mg[i]) force_row(M, false, i, mom, acc, c3));
 }

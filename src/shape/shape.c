@@ -18,18 +18,23 @@ static const shape_ops* const registry[MS_WALL_NTYPES] = {
 #undef SHAPE_ENTRY_
 };
 
-static const char* const names[MS_WALL_NTYPES + 1] = {
+const char* const ms_wall_type_names[MS_WALL_NTYPES + 1] = {
 #define SHAPE_NAME_(id, name) [id] = #name,
     MS_WALL_SHAPES(SHAPE_NAME_)
 #undef SHAPE_NAME_
 };
+
+const char* ms_wall_type_name(ms_wall_type value)
+{
+    return (int)value >= 0 && value < MS_WALL_NTYPES ? ms_wall_type_names[value] : "?";
+}
 
 const shape_ops* shape_of(ms_wall_type type)
 {
     return (int)type >= 0 && type < MS_WALL_NTYPES ? registry[type] : NULL;
 }
 
-const char* const* shape_names(void) { return names; }
+const char* const* shape_names(void) { return ms_wall_type_names; }
 
 static inline double dot3(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
