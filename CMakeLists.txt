@@ -17,6 +17,8 @@ option(MS_WARNINGS_AS_ERRORS "Treat warnings as errors" OFF)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(YAML REQUIRED IMPORTED_TARGET yaml-0.1)
 pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
+# summary.json read back by magsep report and magsep sweep (app/json_read.c)
+pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 find_library(MATH_LIB m)
 
 # Common compile settings for every target of the project. No -ffast-math anywhere:
@@ -55,9 +57,9 @@ add_library(magsep STATIC ${MS_ALL_OBJECTS})
 target_link_libraries(magsep PUBLIC ms_flags)
 
 add_executable(magsep_cli app/main.c app/commands.c app/validate_magnetic.c app/validate_fluid.c app/fem_commands.c app/validate_capture.c app/sweep.c
-  app/report.c)
+  app/report.c app/gnuplot.c app/json_read.c)
 set_target_properties(magsep_cli PROPERTIES OUTPUT_NAME magsep RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
-target_link_libraries(magsep_cli PRIVATE magsep)
+target_link_libraries(magsep_cli PRIVATE magsep PkgConfig::JANSSON)
 
 if(MS_TESTS)
   enable_testing()

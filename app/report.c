@@ -19,7 +19,14 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "core/fileio.h"
+#include "gnuplot.h"
+#include "json_read.h"
+#include "magsep/magsep.h"
 #include "report.h"
+
+// Largest run-folder file read (particles_final.csv of a large run is some hundred MB).
+#define REPORT_MAX_FILE ((size_t)1 << 30)
 
 const char* APP_HELP_REPORT =
     "magsep report DIR [-o FILE.html]\n"
@@ -33,125 +40,26 @@ const char* APP_HELP_REPORT =
     "  Exit status 0; 1 if a plot or file could not be written; 2 usage or DIR is not a run folder.\n";
 
 // ---------------------------------------------------------------------------------------------
-// A minimal JSON reader: every scalar of the document as (path, text), e.g. "capture.wires[0].radius".
-typedef struct jkv { char path[512]; char val[256]; } jkv;
-typedef struct jdoc { jkv* kv; size_t n, cap; const char* p; bool bad; } jdoc;
+// summary.json through jansson (app/json_read.c): a scalar at a dotted path as text, or a number.
+typedef json_t jdoc;
 
-static void js_ws(jdoc* j) { while (*j->p == ' ' || *j->p == '\n' || *j->p == '\r' || *j->p == '\t') j->p++; }
-
-static bool js_string(jdoc* j, char* out, size_t len)
+// The text of the scalar at `path` (NULL if absent or not a scalar; "null" for a JSON null, the
+// run's way of writing a non-finite number). buf holds it.
+static const char* jget(const jdoc* j, const char* path, char* buf, size_t cap)
 {
-    if (*j->p != '"') return false;
-    j->p++;
-    size_t k = 0;
-    while (*j->p && *j->p != '"') {
-        char c = *j->p++;
-        if (c == '\\' && *j->p) {
-            char e = *j->p++;
-            c = e == 'n' ? '\n' : e == 't' ? '\t' : e;
-            if (e == 'u') { c = '?'; for (int q = 0; q < 4 && *j->p; q++) j->p++; }
-        }
-        if (k + 1 < len) out[k++] = c;
-    }
-    out[k] = '\0';
-    if (*j->p != '"') return false;
-    j->p++;
-    return true;
+    json_t* v = app_json_at((json_t*)j, path);
+    if (json_is_null(v)) { snprintf(buf, cap, "null"); return buf; }
+    return app_json_text(v, buf, cap) ? buf : NULL;
 }
 
-static void js_add(jdoc* j, const char* path, const char* val)
-{
-    if (j->n == j->cap) {
-        size_t nc = j->cap ? 2 * j->cap : 64;
-        jkv* q = realloc(j->kv, nc * sizeof *q);
-        if (!q) { j->bad = true; return; }
-        j->kv = q;
-        j->cap = nc;
-    }
-    snprintf(j->kv[j->n].path, sizeof j->kv[j->n].path, "%s", path);
-    snprintf(j->kv[j->n].val, sizeof j->kv[j->n].val, "%s", val);
-    j->n++;
-}
-
-static void js_value(jdoc* j, const char* path, int depth)
-{
-    js_ws(j);
-    char sub[512], s[256];
-    if (depth > 20) { j->bad = true; return; }
-    if (*j->p == '{') {
-        j->p++;
-        js_ws(j);
-        if (*j->p == '}') { j->p++; return; }
-        for (;;) {
-            js_ws(j);
-            if (!js_string(j, s, sizeof s)) { j->bad = true; return; }
-            js_ws(j);
-            if (*j->p != ':') { j->bad = true; return; }
-            j->p++;
-            snprintf(sub, sizeof sub, "%s%s%s", path, path[0] ? "." : "", s);
-            js_value(j, sub, depth + 1);
-            if (j->bad) return;
-            js_ws(j);
-            if (*j->p == ',') { j->p++; continue; }
-            if (*j->p == '}') { j->p++; return; }
-            j->bad = true;
-            return;
-        }
-    } else if (*j->p == '[') {
-        j->p++;
-        js_ws(j);
-        if (*j->p == ']') { j->p++; return; }
-        for (int k = 0;; k++) {
-            snprintf(sub, sizeof sub, "%s[%d]", path, k);
-            js_value(j, sub, depth + 1);
-            if (j->bad) return;
-            js_ws(j);
-            if (*j->p == ',') { j->p++; continue; }
-            if (*j->p == ']') { j->p++; return; }
-            j->bad = true;
-            return;
-        }
-    } else if (*j->p == '"') {
-        if (!js_string(j, s, sizeof s)) { j->bad = true; return; }
-        js_add(j, path, s);
-    } else {
-        size_t k = 0;
-        while (*j->p && !strchr(",]} \n\r\t", *j->p)) { if (k + 1 < sizeof s) s[k++] = *j->p; j->p++; }
-        s[k] = '\0';
-        if (!k) { j->bad = true; return; }
-        js_add(j, path, s);
-    }
-}
-
-static const char* jget(const jdoc* j, const char* path)
-{
-    for (size_t k = 0; k < j->n; k++) if (!strcmp(j->kv[k].path, path)) return j->kv[k].val;
-    return NULL;
-}
-
-static double jnum(const jdoc* j, const char* path)
-{
-    const char* v = jget(j, path);
-    if (!v) return NAN;
-    char* end;
-    double x = strtod(v, &end);
-    return end == v ? NAN : x;
-}
+static double jnum(const jdoc* j, const char* path) { return app_json_num(app_json_at((json_t*)j, path)); }
 
 // ---------------------------------------------------------------------------------------------
+// A run folder's file (regular files only: a FIFO or a device in a folder someone sent is refused).
 static char* read_all(const char* path)
 {
-    FILE* fp = fopen(path, "rb");
-    if (!fp) return NULL;
-    size_t cap = 1 << 16, n = 0;
-    char* b = malloc(cap);
-    for (size_t k; b && (k = fread(b + n, 1, cap - n - 1, fp)) > 0;) {
-        n += k;
-        if (n + 1 == cap) { char* q = realloc(b, cap *= 2); if (!q) { free(b); b = NULL; } else b = q; }
-    }
-    fclose(fp);
-    if (b) b[n] = '\0';
-    return b;
+    char* text = NULL;
+    return core_read_file_limit(path, REPORT_MAX_FILE, &text, NULL) == MS_OK ? text : NULL;
 }
 
 // A CSV table: header names, cells as text (pointers into the file's buffer).
@@ -222,13 +130,6 @@ static void note(rep* r, const char* fmt, const char* a)
 
 static void add_img(rep* r, const char* png, const char* cap) { r->img[r->nimg] = png; r->caption[r->nimg++] = cap; }
 
-// A gnuplot single-quoted string ('' stands for ').
-static void gp_q(FILE* gp, const char* s)
-{
-    fputc('\'', gp);
-    for (; *s; s++) { if (*s == '\'') fputc('\'', gp); fputc(*s, gp); }
-    fputc('\'', gp);
-}
 
 static FILE* dat_open(rep* r, const char* name)
 {
@@ -237,20 +138,25 @@ static FILE* dat_open(rep* r, const char* name)
     return fopen(p, "w");
 }
 
+// gnuplot runs in the page's folder (run_gnuplot), so that the script names its files by fixed
+// relative names and no folder name (-o, DIR) ever enters it (docs/reliability.md).
 static void gp_png(rep* r, const char* png, int w, int h)
 {
     fprintf(r->gp, "\nreset\nset terminal pngcairo size %d,%d enhanced font 'Sans,10'\nset output ", w, h);
-    char p[4400];
-    snprintf(p, sizeof p, "%s/%s", r->out, png);
-    gp_q(r->gp, p);
+    app_gp_string(r->gp, png);
     fprintf(r->gp, "\nset grid\nset key top left box opaque\n");
 }
 
-static void gp_dat(rep* r, const char* name)
+static void gp_dat(rep* r, const char* name) { app_gp_string(r->gp, name); }
+
+// A number of a CSV cell as an integer: false where it is not finite or beyond +-2^53 (a crafted
+// or corrupted file; the conversion would be undefined).
+static bool tint(const table* t, size_t row, int c, long long* out)
 {
-    char p[4400];
-    snprintf(p, sizeof p, "%s/%s", r->out, name);
-    gp_q(r->gp, p);
+    double x = tnum(t, row, c);
+    if (!(fabs(x) <= 9007199254740992.0)) return false;
+    *out = (long long)x;
+    return true;
 }
 
 static void plot_capture(rep* r)
@@ -270,6 +176,8 @@ static void plot_capture(rep* r)
                 tnum(&t, i, cw), tnum(&t, i, cd));
     fclose(f);
     gp_png(r, "capture.png", 900, 560);
+    // five curves rise from the lower left corner: the legend goes below the frame, never over them
+    fprintf(r->gp, "set key outside below center horizontal maxcols 3 box noopaque\nset bmargin 7\n");
     fprintf(r->gp, "set title 'Capture against time'\nset xlabel 'time (ms)'\nset ylabel 'capture efficiency'\n"
                    "set y2label 'captured particles'\nset ytics nomirror\nset y2tics\nset yrange [0:*]\nset y2range [0:*]\nplot ");
     gp_dat(r, "capture.dat");
@@ -286,8 +194,9 @@ static void plot_capture(rep* r)
 // The wire frame of the analysis: e the axis, u upstream, s = e x u (docs/analysis.md).
 static bool wire_frame(const jdoc* j, double c[3], double e[3], double u[3], double s[3], double* a, char* name, size_t nlen)
 {
-    const char* nm = jget(j, "capture.wires[0].name");
-    const char* ty = jget(j, "capture.wires[0].type");
+    char nb[256], tb[64];
+    const char* nm = jget(j, "capture.wires[0].name", nb, sizeof nb);
+    const char* ty = jget(j, "capture.wires[0].type", tb, sizeof tb);
     if (!nm || !ty || strcmp(ty, "cylinder")) return false;
     snprintf(name, nlen, "%s", nm);
     char k[64];
@@ -345,8 +254,8 @@ static void plot_buildup(rep* r, const jdoc* j)
     size_t ns = 0;
     for (size_t i = 0; steps && i < t.nrow; i++)
         if (!strcmp(tstr(&t, i, cw), wname)) {
-            long long st = (long long)tnum(&t, i, cs);
-            if (!ns || steps[ns - 1] != st) steps[ns++] = st;
+            long long st;
+            if (tint(&t, i, cs, &st) && (!ns || steps[ns - 1] != st)) steps[ns++] = st;
         }
     if (!ns) { note(r, "buildup.csv has no rows of the first wire: no buildup plot%s", ""); free(steps); table_free(&t); return; }
     qsort(steps, ns, sizeof *steps, cmp_i64);
@@ -356,26 +265,30 @@ static void plot_buildup(rep* r, const jdoc* j)
     FILE* fp = dat_open(r, "buildup_profile.dat");
     if (!fc || !fp) { if (fc) fclose(fc); if (fp) fclose(fp); free(steps); table_free(&t); return; }
     fprintf(fc, "# X/a Y/a (flow along +X) of r_b(theta) at step %lld\n", last);
-    double rbmax = 1, first[2] = {NAN, NAN};
+    double rbmax = 1, rball = 1, first[2] = {NAN, NAN};
     int pick[5], np = ns < 5 ? (int)ns : 5;
     for (int k = 0; k < np; k++) pick[k] = np == 1 ? (int)ns - 1 : (int)((double)k * (double)(ns - 1) / (np - 1) + 0.5);
     int64_t up = 0, down = 0;
-    double ptime[5];
+    double ptime[5] = {0};
     for (int k = 0; k < np; k++) {
         long long st = steps[pick[k]];
         bool hdr = false;
         for (size_t i = 0; i < t.nrow; i++) {
-            if ((long long)tnum(&t, i, cs) != st || strcmp(tstr(&t, i, cw), wname)) continue;
+            long long sti, cnt;
+            if (!tint(&t, i, cs, &sti) || sti != st || strcmp(tstr(&t, i, cw), wname)) continue;
             double th = tnum(&t, i, ch), rb = tnum(&t, i, cr);
+            if (!isfinite(th) || !isfinite(rb)) continue; // a corrupted row: not drawn
             if (!hdr) { ptime[k] = 1e3 * tnum(&t, i, ct); fprintf(fp, "%s# t = %.4g ms\n", k ? "\n\n" : "", ptime[k]); hdr = true; }
             fprintf(fp, "%.6g %.9g %.9g\n", th, rb, tnum(&t, i, cn));
+            if (rb > rball) rball = rb;
             if (st == last) {
                 double tr = th * M_PI / 180, X = -rb * cos(tr), Y = -rb * sin(tr);
                 fprintf(fc, "%.9g %.9g\n", X, Y);
                 if (first[0] != first[0]) { first[0] = X; first[1] = Y; }
                 if (rb > rbmax) rbmax = rb;
-                if (fabs(th) < 90) up += (int64_t)tnum(&t, i, cn);
-                else down += (int64_t)tnum(&t, i, cn);
+                if (!tint(&t, i, cn, &cnt) || cnt < 0 || cnt > (1LL << 31)) cnt = 0;
+                if (fabs(th) < 90) up += cnt;
+                else down += cnt;
             }
         }
     }
@@ -391,7 +304,10 @@ static void plot_buildup(rep* r, const jdoc* j)
         int ci = tcol(&td, "id"), co = tcol(&td, "on_wire");
         dep = malloc((td.nrow + 1) * sizeof *dep);
         // ids times 2 plus the on-wire flag, sorted: one array to search
-        for (size_t i = 0; dep && ci >= 0 && i < td.nrow; i++) dep[nd++] = 2 * (long long)tnum(&td, i, ci) + (tnum(&td, i, co) != 0);
+        for (size_t i = 0; dep && ci >= 0 && i < td.nrow; i++) {
+            long long id;
+            if (tint(&td, i, ci, &id)) dep[nd++] = 2 * id + (tnum(&td, i, co) != 0);
+        }
         table_free(&td);
         if (dep) qsort(dep, nd, sizeof *dep, cmp_i64);
     } else note(r, "deposit.csv is missing: the particles are not coloured by capture%s", "");
@@ -406,7 +322,8 @@ static void plot_buildup(rep* r, const jdoc* j)
             double d[3] = {tnum(&tp, i, cx) - c[0], tnum(&tp, i, cy) - c[1], tnum(&tp, i, cz) - c[2]};
             double X = -(d[0] * u[0] + d[1] * u[1] + d[2] * u[2]) / a, Y = -(d[0] * s[0] + d[1] * s[1] + d[2] * s[2]) / a;
             if (fabs(X) > win || fabs(Y) > win) continue;
-            long long id = (long long)tnum(&tp, i, ci);
+            long long id;
+            if (!tint(&tp, i, ci, &id) || !isfinite(X) || !isfinite(Y)) continue;
             int cls = 0;
             size_t lo = 0, hi = nd; // binary search for 2 id or 2 id + 1
             while (lo < hi) { size_t m = (lo + hi) / 2; if (dep[m] < 2 * id) lo = m + 1; else hi = m; }
@@ -420,8 +337,13 @@ static void plot_buildup(rep* r, const jdoc* j)
     free(dep);
     // polar contour over the particles
     gp_png(r, "buildup.png", 760, 760);
-    fprintf(r->gp, "set title \"Deposit on '%s': r_b({/Symbol q})/a at t = %.4g ms (%lld upstream, %lld downstream)\"\n", wname,
-            1e3 * tnum(&t, t.nrow - 1, ct), (long long)up, (long long)down);
+    char title[512];
+    double tlast = 1e3 * tnum(&t, t.nrow - 1, ct);
+    snprintf(title, sizeof title, "Deposit on '%s': r_b({/Symbol q})/a at t = %.4g ms (%lld upstream, %lld downstream)", wname,
+             isfinite(tlast) ? tlast : 0.0, (long long)up, (long long)down);
+    fputs("set title ", r->gp);
+    app_gp_string(r->gp, title); // the wire's name comes from the case file
+    fputc('\n', r->gp);
     fprintf(r->gp, "set size ratio -1\nset xrange [%.4g:%.4g]\nset yrange [%.4g:%.4g]\nset xlabel 'X / a (flow from left to right)'\n"
                    "set ylabel 'Y / a'\nset key top right box opaque\nset style fill transparent solid 0.5 noborder\n"
                    "set object 1 circle at 0,0 size 1 fc rgb '#808080' fs solid 0.6 border lc rgb 'black' back\n"
@@ -445,11 +367,12 @@ static void plot_buildup(rep* r, const jdoc* j)
                               "held in the deposit, red touching the wire; the wire in grey.");
     gp_png(r, "buildup_profile.png", 900, 520);
     fprintf(r->gp, "set title 'Buildup profile around the wire'\nset xlabel '{/Symbol q} from upstream (degrees)'\n"
-                   "set ylabel 'r_b / a'\nset xrange [-180:180]\nset xtics 45\nset yrange [0.9:*]\nset key top right box opaque\nplot ");
+                   "set ylabel 'r_b / a'\nset xrange [-180:180]\nset xtics 45\nset yrange [0.9:%.4g]\nset key top right box opaque\nplot ",
+            fmax(1.1, 1.05 * rball));
     for (int k = 0; k < np; k++) {
         if (k == 0) gp_dat(r, "buildup_profile.dat");
         else fprintf(r->gp, "''");
-        fprintf(r->gp, " index %d u 1:2 w histeps lw 2 t 't = %.4g ms'%s", k, ptime[k], k + 1 < np ? ", " : "\n");
+        fprintf(r->gp, " index %d u 1:2 w histeps lw 2 t 't = %.4g ms'%s", k, isfinite(ptime[k]) ? ptime[k] : 0.0, k + 1 < np ? ", " : "\n");
     }
     add_img(r, "buildup_profile.png", "r_b(theta)/a at up to five snapshot times (steps over the bins; 1 = the bare wire). "
                                       "Upstream is theta = 0, downstream +-180 degrees.");
@@ -498,14 +421,23 @@ static void plot_aggregates(rep* r)
     double last = tnum(&t, t.nrow - 1, cs), tl = tnum(&t, t.nrow - 1, ct);
     f = dat_open(r, "sizes.dat");
     if (!f) { table_free(&t); return; }
-    for (size_t i = 0; i < t.nrow; i++)
-        if (tnum(&t, i, cs) == last) fprintf(f, "%.9g %.9g %.9g\n", tnum(&t, i, cz), tnum(&t, i, cn), tnum(&t, i, cz) * tnum(&t, i, cn));
+    double zmax = 1;
+    for (size_t i = 0; i < t.nrow; i++) {
+        double z = tnum(&t, i, cz), n = tnum(&t, i, cn);
+        if (tnum(&t, i, cs) != last || !(z >= 1) || !(n >= 0) || !isfinite(z * n)) continue;
+        fprintf(f, "%.9g %.9g %.9g\n", z, n, z * n);
+        if (z > zmax) zmax = z;
+    }
     fclose(f);
     gp_png(r, "sizes.png", 900, 480);
+    if (!isfinite(tl)) tl = 0;
     fprintf(r->gp, "set title 'Component sizes at t = %.4g ms'\nset xlabel 'component size (particles)'\nset ylabel 'count'\n"
-                   "set logscale y\nset yrange [0.8:*]\nset xrange [0.5:*]\nset boxwidth 0.8\nset style fill solid 0.7\nplot ", 1e3 * tl);
+                   "set logscale xy\nset xtics (1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000, 10000, 100000, 1000000)\n"
+                   "set yrange [0.8:*]\nset xrange [0.7:%.4g]\nset style fill solid 0.7\nplot ", 1e3 * tl,
+            1.4 * fmax(zmax, 1.0));
+    // boxes 0.3 size wide at small sizes (the same width on the log axis), at most 0.8 (spacing 1)
     gp_dat(r, "sizes.dat");
-    fprintf(r->gp, " u 1:2 w boxes lc rgb '#1f5fbf' t 'components', '' u 1:3 w p pt 7 lc rgb '#c03020' t 'particles in them'\n");
+    fprintf(r->gp, " u 1:2:($1 * 0.3 < 0.8 ? $1 * 0.3 : 0.8) w boxes lc rgb '#1f5fbf' t 'components', '' u 1:3 w p pt 7 lc rgb '#c03020' t 'particles in them'\n");
     add_img(r, "sizes.png", "Size distribution of the connected components at the last snapshot (singlets are size 1), "
                             "with the number of particles they hold.");
     table_free(&t);
@@ -521,12 +453,26 @@ static void plot_magnetic(rep* r)
     if (cc < 0 || t.nrow == 0) { note(r, "no magnetic statistics in timeseries.csv (%s)", "a run without a field"); table_free(&t); return; }
     FILE* f = dat_open(r, "magnetic.dat");
     if (!f) { table_free(&t); return; }
-    for (size_t i = 0; i < t.nrow; i++)
-        fprintf(f, "%.9g %.9g %.9g %.9g\n", 1e3 * tnum(&t, i, ct), tnum(&t, i, cc), fmax(tnum(&t, i, cr), 1e-300), tnum(&t, i, cp));
+    // Residuals of 0 (a step without pairs) are not drawn ("NaN" in the data: a gap), and the log
+    // axis spans the positive residuals only: a floor of 1e-300 squashed the curve (issue 16).
+    double rlo = INFINITY, rhi = 0;
+    for (size_t i = 0; i < t.nrow; i++) {
+        double res = tnum(&t, i, cr);
+        bool pos = res > 0 && isfinite(res);
+        if (pos) { rlo = fmin(rlo, res); rhi = fmax(rhi, res); }
+        fprintf(f, "%.9g %.9g ", 1e3 * tnum(&t, i, ct), tnum(&t, i, cc));
+        if (pos) fprintf(f, "%.9g", res);
+        else fputs("NaN", f);
+        fprintf(f, " %.9g\n", tnum(&t, i, cp));
+    }
     fclose(f);
+    if (!(rhi > 0)) { rlo = 1e-12; rhi = 1; }
+    double lo = pow(10, floor(log10(rlo))), hi = pow(10, ceil(log10(rhi)));
+    if (hi <= lo) hi = 10 * lo;
     gp_png(r, "magnetic.png", 900, 640);
     fprintf(r->gp, "set multiplot layout 2,1\nset title 'Dipole solve'\nset xlabel 'time (ms)'\nset ylabel 'cycles'\n"
-                   "set y2label 'residual'\nset ytics nomirror\nset y2tics\nset logscale y2\nset format y2 '10^{%%L}'\nplot ");
+                   "set y2label 'residual'\nset ytics nomirror\nset y2tics\nset logscale y2\nset y2range [%.3g:%.3g]\n"
+                   "set format y2 '10^{%%L}'\nplot ", lo, hi);
     gp_dat(r, "magnetic.dat");
     fprintf(r->gp, " u 1:2 w steps lw 2 lc rgb '#1f5fbf' t 'cycles', '' u 1:3 axes x1y2 w l lw 1.5 lc rgb '#c03020' t 'residual (right)'\n"
                    "set title 'Magnetic pairs'\nunset y2label\nunset y2tics\nunset logscale y2\nset ytics mirror\nset ylabel 'pairs'\nplot ");
@@ -551,7 +497,8 @@ static void html_esc(FILE* fp, const char* s)
 
 static void row(FILE* fp, const jdoc* j, const char* label, const char* key, const char* unit)
 {
-    const char* v = jget(j, key);
+    char buf[512];
+    const char* v = jget(j, key, buf, sizeof buf);
     if (!v) return;
     fprintf(fp, "<tr><th>");
     html_esc(fp, label);
@@ -566,7 +513,8 @@ static int write_page(rep* r, const jdoc* j, bool plots_ok)
     snprintf(tmp, sizeof tmp, "%s.tmp", r->page);
     FILE* fp = fopen(tmp, "w");
     if (!fp) { fprintf(stderr, "magsep report: cannot write %s: %s\n", tmp, strerror(errno)); return 1; }
-    const char* name = jget(j, "case");
+    char nbuf[512], vbuf[64];
+    const char* name = jget(j, "case", nbuf, sizeof nbuf);
     fprintf(fp, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>magsep report: ");
     html_esc(fp, name ? name : "run");
     fprintf(fp, "</title>\n<style>body{font-family:sans-serif;max-width:1000px;margin:2em auto;color:#222}"
@@ -577,7 +525,10 @@ static int write_page(rep* r, const jdoc* j, bool plots_ok)
     html_esc(fp, name ? name : "run");
     fprintf(fp, "</h1>\n<p>Run folder <code>");
     html_esc(fp, r->dir);
-    fprintf(fp, "</code>, magsep %s.</p>\n<h2>Key numbers</h2>\n<table>\n", jget(j, "magsep_version") ? jget(j, "magsep_version") : "?");
+    const char* ver = jget(j, "magsep_version", vbuf, sizeof vbuf);
+    fprintf(fp, "</code>, magsep ");
+    html_esc(fp, ver ? ver : "?");
+    fprintf(fp, ".</p>\n<h2>Key numbers</h2>\n<table>\n");
     row(fp, j, "status", "status", "");
     row(fp, j, "message", "message", "");
     row(fp, j, "case file", "source", "");
@@ -595,8 +546,8 @@ static int write_page(rep* r, const jdoc* j, bool plots_ok)
     row(fp, j, "capture efficiency (captured / inserted)", "capture.efficiency", "");
     row(fp, j, "capture efficiency (captured / (captured + escaped))", "capture.efficiency_resolved", "");
     row(fp, j, "deposit mass", "capture.deposit_mass_kg", "kg");
-    row(fp, j, "deposit upstream (|theta| &lt; 90)", "capture.upstream", "");
-    row(fp, j, "deposit downstream (|theta| &gt; 90)", "capture.downstream", "");
+    row(fp, j, "deposit upstream (|theta| < 90)", "capture.upstream", "");
+    row(fp, j, "deposit downstream (|theta| > 90)", "capture.downstream", "");
     row(fp, j, "aggregates", "aggregates.aggregates", "");
     row(fp, j, "mean aggregate size", "aggregates.mean_size", "");
     row(fp, j, "largest component", "aggregates.max_size", "");
@@ -643,14 +594,16 @@ static int mkdir_p(const char* d)
     return mkdir(p, 0777) != 0 && errno != EEXIST ? -1 : 0;
 }
 
-static bool run_gnuplot(const char* script, const char* log)
+// gnuplot report.gp in the folder `dir` (the script names its files relative to it).
+static bool run_gnuplot(const char* dir, const char* log)
 {
     pid_t pid = fork();
     if (pid < 0) return false;
     if (pid == 0) {
         FILE* l = freopen(log, "w", stderr);
         (void)l;
-        execlp("gnuplot", "gnuplot", script, (char*)NULL);
+        if (chdir(dir) != 0) _exit(127);
+        execlp("gnuplot", "gnuplot", "report.gp", (char*)NULL);
         _exit(127);
     }
     int status = 0;
@@ -677,16 +630,19 @@ int cmd_report(int argc, char** argv)
     if (stat(dir, &sb) != 0 || !S_ISDIR(sb.st_mode)) { fprintf(stderr, "magsep report: %s is not a folder\n", dir); return 2; }
     char path[4400];
     snprintf(path, sizeof path, "%s/summary.json", dir);
-    char* js = read_all(path);
-    if (!js) { fprintf(stderr, "magsep report: %s is not a run folder (no summary.json; run `magsep run CASE -o %s` first)\n", dir, dir); return 2; }
-    jdoc j = {0};
-    j.p = js;
-    js_value(&j, "", 0);
-    if (j.bad || !jget(&j, "magsep_version")) {
-        fprintf(stderr, "magsep report: %s is not a run folder (%s is not a magsep summary)\n", dir, path);
-        free(js); free(j.kv);
+    if (access(path, F_OK) != 0) {
+        fprintf(stderr, "magsep report: %s is not a run folder (no summary.json; run `magsep run CASE -o %s` first)\n", dir, dir);
         return 2;
     }
+    char err[4600], vb[64];
+    json_t* js = app_json_load(path, err, sizeof err);
+    if (!js) { fprintf(stderr, "magsep report: %s\n", err); return 2; }
+    if (!json_is_object(js) || !jget(js, "magsep_version", vb, sizeof vb)) {
+        fprintf(stderr, "magsep report: %s is not a run folder (%s is not a magsep summary)\n", dir, path);
+        json_decref(js);
+        return 2;
+    }
+    const jdoc* jp = js;
     rep r;
     memset(&r, 0, sizeof r);
     r.dir = dir;
@@ -707,22 +663,21 @@ int cmd_report(int argc, char** argv)
     snprintf(log, sizeof log, "%s/report.gp.log", r.out);
     r.gp = fopen(script, "w");
     if (!r.gp) { fprintf(stderr, "magsep report: cannot write %s\n", script); rc = 1; goto done; }
-    fprintf(r.gp, "# magsep report: gnuplot script of the plots of %s (run again with: gnuplot report.gp)\n", dir);
+    fprintf(r.gp, "# magsep report: gnuplot script of the plots of a run (run again in this folder: gnuplot report.gp)\n");
     plot_capture(&r);
-    plot_buildup(&r, &j);
+    plot_buildup(&r, jp);
     plot_aggregates(&r);
     plot_magnetic(&r);
     fclose(r.gp);
-    bool ok = r.nimg == 0 || run_gnuplot(script, log);
+    bool ok = r.nimg == 0 || run_gnuplot(r.out, log);
     if (!ok) { fprintf(stderr, "magsep report: gnuplot failed (see %s)\n", log); rc = 1; }
     for (int k = 0; ok && k < r.nimg; k++) {
         snprintf(path, sizeof path, "%s/%s", r.out, r.img[k]);
         if (stat(path, &sb) != 0 || sb.st_size == 0) { fprintf(stderr, "magsep report: gnuplot did not write %s\n", path); rc = 1; }
     }
-    if (write_page(&r, &j, ok) != 0) rc = 1;
+    if (write_page(&r, jp, ok) != 0) rc = 1;
     if (rc == 0) fprintf(stderr, "magsep report: %s (%d plots%s)\n", r.page, r.nimg, r.nnotes ? ", notes on the page" : "");
 done:
-    free(js);
-    free(j.kv);
+    json_decref(js);
     return rc;
 }

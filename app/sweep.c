@@ -37,6 +37,8 @@
 
 #include "commands.h"
 #include "core/fileio.h"
+#include "gnuplot.h"
+#include "json_read.h"
 #include "io/yaml_edit.h"
 #include "magsep/magsep.h"
 #include "sweep.h"
@@ -104,79 +106,6 @@ typedef struct sweep {
 
 static volatile sig_atomic_t stop_signal;
 static void on_stop(int sig) { stop_signal = sig; }
-
-// ---- small JSON reader for summary.json (flat values of one object, nested objects skipped) ----
-
-static const char* js_ws(const char* s)
-{
-    while (s && (*s == ' ' || *s == '\t' || *s == '\n' || *s == '\r')) s++;
-    return s;
-}
-
-static const char* js_skip(const char* s) // past one value, or NULL
-{
-    s = js_ws(s);
-    if (!s || !*s) return NULL;
-    if (*s == '"') {
-        for (s++; *s && *s != '"'; s++)
-            if (*s == '\\' && s[1]) s++;
-        return *s ? s + 1 : NULL;
-    }
-    if (*s == '{' || *s == '[') {
-        int depth = 0;
-        for (; *s; s++) {
-            if (*s == '"') { s = js_skip(s); if (!s) return NULL; s--; continue; }
-            if (*s == '{' || *s == '[') depth++;
-            else if ((*s == '}' || *s == ']') && --depth == 0) return s + 1;
-        }
-        return NULL;
-    }
-    while (*s && *s != ',' && *s != '}' && *s != ']' && *s != ' ' && *s != '\n') s++;
-    return s;
-}
-
-// The value of `key` in the object starting at `obj` ('{'), or NULL.
-static const char* js_member(const char* obj, const char* key)
-{
-    const char* s = js_ws(obj);
-    if (!s || *s != '{') return NULL;
-    s++;
-    size_t kl = strlen(key);
-    for (;;) {
-        s = js_ws(s);
-        if (!s || *s != '"') return NULL;
-        const char* k = s + 1;
-        const char* e = js_skip(s);
-        if (!e) return NULL;
-        bool match = (size_t)(e - 1 - k) == kl && !memcmp(k, key, kl);
-        s = js_ws(e);
-        if (*s != ':') return NULL;
-        s = js_ws(s + 1);
-        if (match) return s;
-        s = js_ws(js_skip(s));
-        if (!s || *s != ',') return NULL;
-        s++;
-    }
-}
-
-// A scalar value as text ("" for null or absent); strings unescaped (\" \\ \n, others kept).
-static void js_text(const char* v, char* out, size_t cap)
-{
-    out[0] = 0;
-    v = js_ws(v);
-    if (!v || !*v || !strncmp(v, "null", 4)) return;
-    size_t k = 0;
-    if (*v == '"') {
-        for (v++; *v && *v != '"' && k + 1 < cap; v++) {
-            if (*v == '\\' && v[1]) { v++; out[k++] = *v == 'n' ? ' ' : *v; }
-            else out[k++] = *v;
-        }
-    } else if (*v != '{' && *v != '[') {
-        const char* e = js_skip(v);
-        while (v < e && k + 1 < cap) out[k++] = *v++;
-    }
-    out[k] = 0;
-}
 
 // ---- variants ----------------------------------------------------------------------------------
 
@@ -263,10 +192,17 @@ static void collect_one(const sweep* s, size_t i, int wstatus, bool ran)
     variant* v = &s->v[i];
     char path[4400];
     snprintf(path, sizeof path, "%s/run_%03zu/summary.json", s->out, i + 1);
-    char* js = NULL;
     v->capture = false;
     v->eff[0] = v->eff_res[0] = v->captured[0] = v->inserted[0] = v->escaped[0] = v->wall[0] = 0;
-    if (core_read_file(path, &js, NULL) != MS_OK) {
+    char err[4600];
+    json_t* js = access(path, F_OK) == 0 ? app_json_load(path, err, sizeof err) : NULL;
+    if (js && !json_is_object(js)) { snprintf(err, sizeof err, "%s: not a JSON object", path); json_decref(js); js = NULL; }
+    if (!js && access(path, F_OK) == 0) { // present but unreadable or not JSON
+        snprintf(v->status, sizeof v->status, "failed");
+        snprintf(v->message, sizeof v->message, "%.500s", err);
+        return;
+    }
+    if (!js) {
         if (!ran) {
             snprintf(v->status, sizeof v->status, "missing");
             snprintf(v->message, sizeof v->message, "no summary.json in run_%03zu", i + 1);
@@ -281,25 +217,25 @@ static void collect_one(const sweep* s, size_t i, int wstatus, bool ran)
                      WIFEXITED(wstatus) ? WEXITSTATUS(wstatus) : -1);
         return;
     }
-    js_text(js_member(js, "status"), v->status, sizeof v->status);
-    js_text(js_member(js, "message"), v->message, sizeof v->message);
-    js_text(js_member(js, "wall_time_s"), v->wall, sizeof v->wall);
+    app_json_text(json_object_get(js, "status"), v->status, sizeof v->status); // null: ""
+    app_json_text(json_object_get(js, "message"), v->message, sizeof v->message);
+    app_json_text(json_object_get(js, "wall_time_s"), v->wall, sizeof v->wall);
     if (!v->status[0]) snprintf(v->status, sizeof v->status, "failed");
     if (ran && !strcmp(v->status, "completed") && !(WIFEXITED(wstatus) && WEXITSTATUS(wstatus) == 0)) {
         snprintf(v->status, sizeof v->status, "failed");
         snprintf(v->message, sizeof v->message, "the run exited with status %d after completing (see run.log)",
                  WIFEXITED(wstatus) ? WEXITSTATUS(wstatus) : -1);
     }
-    const char* cap = js_member(js, "capture");
-    if (cap && *cap == '{') {
+    json_t* cap = json_object_get(js, "capture");
+    if (json_is_object(cap)) {
         v->capture = true;
-        js_text(js_member(cap, "efficiency"), v->eff, sizeof v->eff);
-        js_text(js_member(cap, "efficiency_resolved"), v->eff_res, sizeof v->eff_res);
-        js_text(js_member(cap, "captured"), v->captured, sizeof v->captured);
-        js_text(js_member(cap, "inserted"), v->inserted, sizeof v->inserted);
-        js_text(js_member(cap, "escaped"), v->escaped, sizeof v->escaped);
+        app_json_text(json_object_get(cap, "efficiency"), v->eff, sizeof v->eff);
+        app_json_text(json_object_get(cap, "efficiency_resolved"), v->eff_res, sizeof v->eff_res);
+        app_json_text(json_object_get(cap, "captured"), v->captured, sizeof v->captured);
+        app_json_text(json_object_get(cap, "inserted"), v->inserted, sizeof v->inserted);
+        app_json_text(json_object_get(cap, "escaped"), v->escaped, sizeof v->escaped);
     }
-    free(js);
+    json_decref(js);
 }
 
 static void csv_field(FILE* fp, const char* s)
@@ -327,8 +263,9 @@ static ms_status write_csv(const sweep* s)
         const variant* v = &s->v[i];
         fprintf(fp, "%zu", i + 1);
         for (int k = 0; k < s->nkeys; k++) { fputc(',', fp); csv_field(fp, s->keys[k].vals[v->idx[k]]); }
-        fprintf(fp, ",%s,%s,%s,%s,%s,%s,%s,run_%03zu,", v->status, v->eff, v->eff_res, v->captured, v->inserted, v->escaped,
-                v->wall, i + 1);
+        const char* cols[] = {v->status, v->eff, v->eff_res, v->captured, v->inserted, v->escaped, v->wall};
+        for (size_t c = 0; c < sizeof cols / sizeof cols[0]; c++) { fputc(',', fp); csv_field(fp, cols[c]); } // text from summary.json
+        fprintf(fp, ",run_%03zu,", i + 1);
         csv_field(fp, strcmp(v->status, "completed") ? v->message : ""); // why it failed (or was not run)
         fputc('\n', fp);
     }
@@ -367,15 +304,9 @@ static bool value_x(const char* s, bool* is_vec, double* x)
     return n > 0;
 }
 
-static void gp_string(FILE* fp, const char* s) // a gnuplot single-quoted string
-{
-    fputc('\'', fp);
-    for (; *s; s++) {
-        if (*s == '\'') fputc('\'', fp);
-        fputc(*s, fp);
-    }
-    fputc('\'', fp);
-}
+// Every string of the plot script (file and folder names, keys, values) goes through
+// app_gp_string (app/gnuplot.c): never code for gnuplot (docs/reliability.md).
+#define gp_string app_gp_string
 
 typedef struct plot_pt { double x; size_t cat, group; double y; } plot_pt;
 

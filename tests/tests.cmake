@@ -31,7 +31,7 @@ endfunction()
 set(MS_PETSC_ASAN_ENV "ASAN_OPTIONS=fast_unwind_on_malloc=0"
     "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/lsan.supp:print_suppressions=0:fast_unwind_on_malloc=0")
 
-foreach(frag core cfg vtk exact field dem io cli magnetic fluid fem capture analysis validate sweep)
+foreach(frag core cfg vtk exact field dem io cli magnetic fluid fem capture analysis validate sweep security)
   if(EXISTS ${PROJECT_SOURCE_DIR}/tests/${frag}.cmake)
     include(${PROJECT_SOURCE_DIR}/tests/${frag}.cmake)
   endif()

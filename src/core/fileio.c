@@ -1,6 +1,8 @@
 #include "fileio.h"
 
 #include <errno.h>
+#include <fcntl.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -66,24 +68,67 @@ ms_status core_mkdir_p(const char* dir)
     return MS_OK;
 }
 
-ms_status core_read_file(const char* path, char** out, size_t* len)
+ms_status core_read_file(const char* path, char** out, size_t* len) { return core_read_file_limit(path, SIZE_MAX, out, len); }
+
+static const char* file_kind(mode_t m)
+{
+    if (S_ISDIR(m)) return "is a folder, not a file";
+    if (S_ISFIFO(m)) return "is a pipe (FIFO), not a regular file";
+    if (S_ISCHR(m)) return "is a character device (like /dev/zero), not a regular file";
+    if (S_ISBLK(m)) return "is a block device, not a regular file";
+    if (S_ISSOCK(m)) return "is a socket, not a regular file";
+    return "is not a regular file";
+}
+
+static void mib(size_t n, char* buf, size_t cap)
+{
+    snprintf(buf, cap, "%.4g MiB", (double)n / (1024.0 * 1024.0));
+}
+
+// Opened without blocking (a FIFO without a writer would block in open), then fstat: only a
+// regular file is read, and never more than max bytes (checked again while reading: the file
+// may grow). docs/reliability.md, "Refused input".
+ms_status core_read_file_limit(const char* path, size_t max, char** out, size_t* len)
 {
     *out = NULL;
+    if (len) *len = 0;
     struct stat sb;
     if (stat(path, &sb) == 0 && S_ISDIR(sb.st_mode)) return ms_error(MS_ERR_IO, "%s: is a folder, not a file", path);
-    FILE* fp = fopen(path, "rb");
-    if (!fp) return ms_error(MS_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    int fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) return ms_error(MS_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    char lim[32];
+    mib(max, lim, sizeof lim);
+    if (fstat(fd, &sb) != 0 || !S_ISREG(sb.st_mode)) {
+        close(fd);
+        return ms_error(MS_ERR_IO, "%s: %s", path, file_kind(sb.st_mode));
+    }
+    if (max != SIZE_MAX && (uintmax_t)sb.st_size > (uintmax_t)max) {
+        char got[32];
+        mib((size_t)sb.st_size, got, sizeof got);
+        close(fd);
+        return ms_error(MS_ERR_IO, "%s: the file is %s, larger than the limit of %s", path, got, lim);
+    }
+    int fl = fcntl(fd, F_GETFL);
+    if (fl >= 0) fcntl(fd, F_SETFL, fl & ~O_NONBLOCK);
+    FILE* fp = fdopen(fd, "rb");
+    if (!fp) { close(fd); return ms_error(MS_ERR_IO, "%s: cannot open: %s", path, strerror(errno)); }
     size_t cap = 65536, n = 0;
     char* buf = malloc(cap);
     if (!buf) { fclose(fp); return ms_error(MS_ERR_NOMEM, "out of memory reading %s", path); }
     for (;;) {
         if (n + 1 >= cap) {
+            if (cap > SIZE_MAX / 2) { free(buf); fclose(fp); return ms_error(MS_ERR_NOMEM, "out of memory reading %s", path); }
             char* nb = realloc(buf, cap * 2);
             if (!nb) { free(buf); fclose(fp); return ms_error(MS_ERR_NOMEM, "out of memory reading %s", path); }
             buf = nb; cap *= 2;
         }
         size_t got = fread(buf + n, 1, cap - n - 1, fp);
         n += got;
+        if (n > max) {
+            free(buf);
+            fclose(fp);
+            return ms_error(MS_ERR_IO, "%s: the file is larger than the limit of %s", path, lim);
+        }
         if (got == 0) break;
     }
     int err = ferror(fp);

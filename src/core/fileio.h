@@ -2,6 +2,7 @@
 // A failed or interrupted run never leaves a half-written file under the final name.
 #ifndef MS_CORE_FILEIO_H
 #define MS_CORE_FILEIO_H
+#include <stddef.h>
 #include <stdio.h>
 #include "magsep/base.h"
 
@@ -21,5 +22,13 @@ void core_afile_abort(core_afile* af);
 /// Create a directory and its parents (like mkdir -p). OK if it exists.
 ms_status core_mkdir_p(const char* dir);
 /// Read a whole file into a malloc'ed NUL-terminated buffer (free with free()).
+/// Only a regular file is read: folders, FIFOs and devices (/dev/zero) are refused by name.
 ms_status core_read_file(const char* path, char** out, size_t* len);
+/// core_read_file, refusing a file of more than max bytes (SIZE_MAX: no limit).
+ms_status core_read_file_limit(const char* path, size_t max, char** out, size_t* len);
+
+/// Largest case file read (docs/reliability.md, "Refused input"); real ones are a few kB.
+#define CORE_CASE_MAX_BYTES ((size_t)64 << 20)
+/// Largest field-map file read: a text grid of 2 GiB holds about 10^8 samples.
+#define CORE_MAP_MAX_BYTES ((size_t)2 << 30)
 #endif

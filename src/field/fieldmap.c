@@ -821,8 +821,26 @@ static ms_status map_read(const ms_fieldmap_def* d, const char* path, const char
                           a == 2 ? " (for a planar map use dims = 2)" : "");
         }
     }
+    // The grid's size from the distinct coordinate values: the product and the byte counts are
+    // checked for overflow (2^21 x 2^21 x 2^22 distinct values wrap size_t to 0 and the reader
+    // wrote past a 1-byte buffer, issue 17), and a grid far larger than the file's lines (each
+    // point has one line) is refused before it is allocated.
     if (st == MS_OK) {
-        total = n[0] * n[1] * n[2];
+        int wrap = n[1] > SIZE_MAX / n[0] || n[2] > SIZE_MAX / (n[0] * n[1]) ||
+                    n[0] * n[1] * n[2] > SIZE_MAX / (3 * sizeof *Hs);
+        total = wrap ? 0 : n[0] * n[1] * n[2];
+        if (wrap || total / 8 > np) {
+            char pts_txt[32];
+            if (wrap) snprintf(pts_txt, sizeof pts_txt, "more than %zu", SIZE_MAX / (3 * sizeof *Hs));
+            else snprintf(pts_txt, sizeof pts_txt, "%zu", total);
+            st = ms_error(MS_ERR_INPUT,
+                          "%s: the distinct coordinate values make a %zu x %zu x %zu grid of %s points, but "
+                          "the file has %zu data lines (a field map is a regular grid, one line per point)",
+                          path, n[0], n[1], n[2], pts_txt, np);
+            total = 0;
+        }
+    }
+    if (st == MS_OK) {
         owner = ms_calloc(total, sizeof *owner);
         Hs = ms_alloc(3 * total * sizeof *Hs);
         if (!owner || !Hs) st = ms_error(MS_ERR_NOMEM, "%s: out of memory", path);
@@ -880,7 +898,7 @@ ms_status ms_field_map_load(const ms_fieldmap_def* d, ms_field** out)
         return ms_error(MS_ERR_INPUT, "%s: dims must be 0 (auto), 2 or 3 (got %d)", path, d->dims);
     char* buf = NULL;
     size_t len = 0;
-    MS_TRY(core_read_file(path, &buf, &len));
+    MS_TRY(core_read_file_limit(path, CORE_MAP_MAX_BYTES, &buf, &len));
     ms_status st = map_read(d, path, buf, len, out);
     free(buf);
     return st;

@@ -545,14 +545,15 @@ static ms_status finish_load(cfg_doc* d, ms_status st, const char* source, const
 ms_status ms_case_load(const char* path, FILE* errors, ms_case** out)
 {
     char* text = NULL;
-    ms_status st = core_read_file(path, &text, NULL);
+    size_t len = 0;
+    ms_status st = core_read_file_limit(path, CORE_CASE_MAX_BYTES, &text, &len);
     if (st != MS_OK) {
         if (errors) fprintf(errors, "magsep: error: %s\n", ms_last_error());
         *out = NULL;
         return st;
     }
     cfg_doc* d = NULL;
-    st = cfg_load_string(path, text, &d);
+    st = cfg_load_buffer(path, text, len, &d); // the length: a NUL byte is refused, not an end
     if (!d) { free(text); *out = NULL; return st; }
     st = finish_load(d, st, path, text, errors, out);
     free(text);

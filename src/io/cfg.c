@@ -705,11 +705,81 @@ static ms_status set_empty_root(cfg_doc* d, ms_status st)
     return st;
 }
 
+/// Nesting depth of mappings and lists a case file may have (docs/reliability.md); real case
+/// files nest 4 deep. libyaml's time grows with the square of the depth.
+#define CFG_MAX_DEPTH 64
+
+/// A tag as written: libyaml resolves the "!!" shorthand to "tag:yaml.org,2002:".
+static void tag_text(const unsigned char* tag, char* buf, size_t size)
+{
+    const char* t = (const char*)tag;
+    const char* std = "tag:yaml.org,2002:";
+    char full[512];
+    if (!strncmp(t, std, strlen(std))) snprintf(full, sizeof full, "!!%s", t + strlen(std));
+    else snprintf(full, sizeof full, "%s%s", t[0] == '!' ? "" : "!", t);
+    show_text(full, strlen(full), buf, size);
+}
+
+/// Before the document is built: refuse NUL bytes, nesting deeper than CFG_MAX_DEPTH and explicit
+/// tags (magsep would ignore them silently), each at its FILE:LINE:COL. Syntax errors are left to
+/// the load, which reports them. MS_OK or MS_ERR_INPUT.
+static ms_status prescan(cfg_doc* d, const char* text, size_t len)
+{
+    const char* nul = memchr(text, '\0', len);
+    if (nul) {
+        int line, col;
+        offset_linecol(text, len, (size_t)(nul - text), &line, &col);
+        report(d, line, col, NULL, "a NUL byte (0x00): a case file is text (is this a binary file?)");
+        ms_error(MS_ERR_INPUT, "%s", d->errs[d->nerr - 1].msg);
+        return MS_ERR_INPUT;
+    }
+    yaml_parser_t p;
+    if (!yaml_parser_initialize(&p)) return MS_OK; // the load reports it
+    yaml_parser_set_input_string(&p, (const unsigned char*)text, len);
+    int depth = 0;
+    ms_status st = MS_OK;
+    for (bool done = false; !done && st == MS_OK;) {
+        yaml_event_t ev;
+        if (!yaml_parser_parse(&p, &ev)) break;
+        const unsigned char* tag = NULL;
+        switch (ev.type) {
+        case YAML_STREAM_END_EVENT: done = true; break;
+        case YAML_MAPPING_START_EVENT:
+        case YAML_SEQUENCE_START_EVENT:
+            tag = ev.type == YAML_MAPPING_START_EVENT ? ev.data.mapping_start.tag : ev.data.sequence_start.tag;
+            if (++depth > CFG_MAX_DEPTH) {
+                report(d, (int)ev.start_mark.line + 1, (int)ev.start_mark.column + 1, NULL,
+                       "lists and mappings nested more than %d deep (allowed: at most %d levels)", CFG_MAX_DEPTH, CFG_MAX_DEPTH);
+                st = MS_ERR_INPUT;
+            }
+            break;
+        case YAML_MAPPING_END_EVENT:
+        case YAML_SEQUENCE_END_EVENT: depth--; break;
+        case YAML_SCALAR_EVENT: tag = ev.data.scalar.tag; break;
+        default: break;
+        }
+        if (tag && st == MS_OK) {
+            char t[96];
+            tag_text(tag, t, sizeof t);
+            report(d, (int)ev.start_mark.line + 1, (int)ev.start_mark.column + 1, NULL,
+                   "YAML tag '%s': tags are not allowed in a case file (remove it; values are plain numbers, strings, "
+                   "lists and mappings)", t);
+            st = MS_ERR_INPUT;
+        }
+        yaml_event_delete(&ev);
+    }
+    yaml_parser_delete(&p);
+    if (st != MS_OK) ms_error(MS_ERR_INPUT, "%s", d->errs[d->nerr - 1].msg);
+    return st;
+}
+
 ms_status cfg_load_buffer(const char* name, const char* text, size_t len, cfg_doc** out)
 {
     cfg_doc* d = doc_new(name);
     *out = d;
     if (!d) return ms_error(MS_ERR_NOMEM, "%s: out of memory", name ? name : "<string>");
+    ms_status pst = prescan(d, text, len);
+    if (pst != MS_OK) return set_empty_root(d, pst);
     yaml_parser_t p;
     if (!yaml_parser_initialize(&p)) {
         d->nomem = true;
@@ -764,7 +834,7 @@ ms_status cfg_load_file(const char* path, cfg_doc** out)
 {
     char* buf = NULL;
     size_t len = 0;
-    ms_status st = core_read_file(path, &buf, &len);
+    ms_status st = core_read_file_limit(path, CORE_CASE_MAX_BYTES, &buf, &len);
     if (st != MS_OK) {
         cfg_doc* d = doc_new(path);
         *out = d;

@@ -53,6 +53,13 @@ check_one "$WORK" does_not_exist.yaml "magsep: error: does_not_exist.yaml: canno
 # A file of zero bytes: every required top-level key is reported missing.
 : >"$WORK/zero_bytes.yaml"
 check_one "$WORK" zero_bytes.yaml "zero_bytes.yaml:1:1: the case file is empty"
+# Special files (docs/reliability.md, "Refused input"): read until memory ran out before.
+check_one / dev/zero "magsep: error: dev/zero: is a character device (like /dev/zero), not a regular file"
+mkfifo "$WORK/a_fifo.yaml"
+check_one "$WORK" a_fifo.yaml "magsep: error: a_fifo.yaml: is a pipe (FIFO), not a regular file"
+# Lists nested 100 000 deep (32 s in the parser before the limit of 64 levels).
+{ printf 'x: '; head -c 100000 /dev/zero | tr '\0' '['; head -c 100000 /dev/zero | tr '\0' ']'; echo; } >"$WORK/deep.yaml"
+check_one "$WORK" deep.yaml "deep.yaml:1:67: lists and mappings nested more than 64 deep (allowed: at most 64 levels)"
 # A folder given as the case file.
 mkdir -p "$WORK/a_folder.yaml"
 (cd "$WORK" && "$MAGSEP" check a_folder.yaml >/dev/null 2>"$WORK/folder.err")
