@@ -702,7 +702,7 @@ ms_status ms_analysis_load(ms_analysis* a, const char* path)
     int64_t h[4];
     ms_status st = MS_OK;
     if (fread(m, 1, 8, fp) != 8 || memcmp(m, ANA_MAGIC, 8) != 0 || fread(h, sizeof h, 1, fp) != 1 || h[1] < 0 || h[2] < 0 ||
-        h[3] < 0 || h[1] >= INT32_MAX || h[2] > h[1])
+        h[3] < 0 || h[1] >= INT32_MAX || h[2] > h[1] || (uint64_t)h[3] > SIZE_MAX / 16) // no wrap of the byte count
         st = ms_error(MS_ERR_INPUT, "%s: not an analysis state file of this version", path);
     a->have_prev = false;
     if (st == MS_OK && h[0]) {

@@ -21,6 +21,7 @@ given --seed (the mutations, not the time budget: --seconds stops the campaign e
 Exit status: 0 no failure, 1 failures, 2 usage or setup error.
 """
 import argparse
+import concurrent.futures
 import os
 import random
 import re
@@ -160,10 +161,12 @@ def main():
     ap.add_argument("--seconds", type=float, default=120.0, help="total time budget (default 120)")
     ap.add_argument("--count", type=int, default=1000, help="most mutations (default 1000)")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--jobs", type=int, default=4, help="runs at a time (default 4)")
     ap.add_argument("--timeout", type=float, default=30.0, help="per run (default 30 s)")
     ap.add_argument("--maps", type=float, default=0.25, help="share of map mutations (default 0.25)")
     ap.add_argument("--work", default=None, help="work folder (default: a fresh one in $TMPDIR)")
     a = ap.parse_args()
+    a.magsep = os.path.abspath(a.magsep)
     if not os.access(a.magsep, os.X_OK):
         print("mutate.py: no magsep binary at %s (build the ASan tree first, see --help)" % a.magsep, file=sys.stderr)
         return 2
@@ -179,9 +182,9 @@ def main():
     stats = {"accepted": 0, "refused": 0}
     failures = []
     done = 0
-    for k in range(a.count):
-        if time.monotonic() - t0 > a.seconds:
-            break
+
+    def make(k):
+        """Mutation k (in order, so that a seed gives the same mutations): (folder, file, what)."""
         sub = os.path.join(work, "m%05d" % k)
         os.makedirs(sub)
         if maps and rng.random() < a.maps:
@@ -191,33 +194,47 @@ def main():
             open(os.path.join(sub, mname), "wb").write(data)
             name = "case_map.yaml"
             open(os.path.join(sub, name), "w").write(MAP_CASE % mname)
-            what = "map %s (%s)" % (os.path.relpath(src, ROOT), kind)
-        else:
-            src = rng.choice(cases)
-            data, kind = mutate_text(open(src, "rb").read(), rng)
-            name = os.path.basename(src)
-            open(os.path.join(sub, name), "wb").write(data)
-            # files the case names next to it (meshes, maps) stay reachable
-            for f in os.listdir(os.path.dirname(src)):
-                if f != name and not f.endswith((".yaml", ".yml", ".md")):
-                    p = os.path.join(os.path.dirname(src), f)
-                    if os.path.isfile(p):
-                        os.symlink(p, os.path.join(sub, f))
-            what = "case %s (%s)" % (os.path.relpath(src, ROOT), kind)
-        rc, out = run_check(a.magsep, os.path.join(sub, name), a.timeout)
-        done += 1
-        bad = verdict(rc, out, name)
-        if bad:
-            failures.append((what, bad, sub))
-            keep = os.path.join(work, "failures", "m%05d" % k)
-            shutil.copytree(sub, keep, symlinks=True)
-            open(os.path.join(keep, "output.txt"), "w").write(out)
-            print("FAIL %s: %s (kept in %s)" % (what, bad, keep), file=sys.stderr)
-            for line in out.splitlines()[:6]:
-                print("    | " + line, file=sys.stderr)
-        else:
-            stats["accepted" if rc == 0 else "refused"] += 1
-            shutil.rmtree(sub)
+            return sub, name, "map %s (%s)" % (os.path.relpath(src, ROOT), kind)
+        src = rng.choice(cases)
+        data, kind = mutate_text(open(src, "rb").read(), rng)
+        name = os.path.basename(src)
+        open(os.path.join(sub, name), "wb").write(data)
+        # files the case names next to it (meshes, maps) stay reachable
+        for f in os.listdir(os.path.dirname(src)):
+            if f != name and not f.endswith((".yaml", ".yml", ".md")):
+                p = os.path.join(os.path.dirname(src), f)
+                if os.path.isfile(p):
+                    os.symlink(p, os.path.join(sub, f))
+        return sub, name, "case %s (%s)" % (os.path.relpath(src, ROOT), kind)
+
+    # Runs in parallel (--jobs): most of a run's time is process start-up (the shared libraries).
+    with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as pool:
+        pending = {}
+        k = 0
+        while pending or (k < a.count and time.monotonic() - t0 <= a.seconds):
+            while len(pending) < 2 * a.jobs and k < a.count and time.monotonic() - t0 <= a.seconds:
+                sub, name, what = make(k)
+                pending[pool.submit(run_check, a.magsep, os.path.join(sub, name), a.timeout)] = (k, sub, name, what)
+                k += 1
+            if not pending:
+                break
+            fin, _ = concurrent.futures.wait(pending, return_when=concurrent.futures.FIRST_COMPLETED)
+            for fu in fin:
+                kk, sub, name, what = pending.pop(fu)
+                rc, out = fu.result()
+                done += 1
+                bad = verdict(rc, out, name)
+                if bad:
+                    failures.append((what, bad, sub))
+                    keep = os.path.join(work, "failures", "m%05d" % kk)
+                    shutil.copytree(sub, keep, symlinks=True)
+                    open(os.path.join(keep, "output.txt"), "w").write(out)
+                    print("FAIL %s: %s (kept in %s)" % (what, bad, keep), file=sys.stderr)
+                    for line in out.splitlines()[:6]:
+                        print("    | " + line, file=sys.stderr)
+                else:
+                    stats["accepted" if rc == 0 else "refused"] += 1
+                shutil.rmtree(sub)
     dt = time.monotonic() - t0
     print("mutate.py: %d mutations of %d case files and %d maps in %.1f s (seed %d, %s): %d refused, %d accepted, "
           "%d failures" % (done, len(cases), len(maps), dt, a.seed, os.path.basename(a.magsep) + " at " +
