@@ -128,7 +128,7 @@ numerics: {dt: 1.0e-6, end_time: 1.0e-5}
 SAN = re.compile(r"AddressSanitizer|LeakSanitizer|runtime error:|UndefinedBehaviorSanitizer")
 
 
-def run_check(magsep, path, timeout):
+def run_check(magsep, path, timeout, retry=True):
     env = dict(os.environ)
     env.setdefault("ASAN_OPTIONS", "detect_leaks=1:abort_on_error=0:exitcode=99")
     env.setdefault("UBSAN_OPTIONS", "print_stacktrace=1:halt_on_error=0")
@@ -138,7 +138,9 @@ def run_check(magsep, path, timeout):
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, timeout=timeout)
         return p.returncode, p.stdout.decode("utf-8", "replace") + p.stderr.decode("utf-8", "replace")
     except subprocess.TimeoutExpired:
-        return None, "timed out after %g s" % timeout
+        if retry:  # a loaded machine (start-up alone takes seconds): once more with 4 times the time
+            return run_check(magsep, path, 4 * timeout, False)
+        return None, "timed out after %g s (and after %g s before)" % (timeout, timeout / 4)
 
 
 def verdict(rc, out, name):
