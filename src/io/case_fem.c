@@ -25,10 +25,13 @@
 #include <errno.h>
 #include <limits.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
+#include "core/fileio.h"
 #include "field/fem_internal.h"
 
 #define FEM_MU0_CASE (4.0e-7 * 3.14159265358979323846)
@@ -81,6 +84,11 @@ static bool join_path(char* buf, size_t n, const char* dir, const char* file)
 // or tabs; '#' starts a comment; a first line without numbers is a header.
 static bool read_bh_file(cfg_doc* d, const cfg_node* at, const char* path, double** H, double** B, int* n)
 {
+    struct stat sb; // a FIFO would block in fopen, /dev/zero never end (docs/reliability.md)
+    if (stat(path, &sb) == 0 && (!S_ISREG(sb.st_mode) || (uintmax_t)sb.st_size > (uintmax_t)CORE_CASE_MAX_BYTES)) {
+        cfg_errorf(d, at, "B-H table file '%s' is %s", path, S_ISREG(sb.st_mode) ? "larger than 64 MiB" : "not a regular file");
+        return false;
+    }
     FILE* f = fopen(path, "r");
     if (!f) { cfg_errorf(d, at, "cannot open B-H table file '%s': %s", path, strerror(errno)); return false; }
     size_t cap = 64, k = 0;
@@ -112,6 +120,11 @@ static bool read_bh_file(cfg_doc* d, const cfg_node* at, const char* path, doubl
         while (*e2 == ' ' || *e2 == '\n' || *e2 == '\r') e2++;
         if (e2 == e1 || *e2 || !isfinite(x) || !isfinite(y)) {
             cfg_errorf(d, at, "%s:%d: expected two numbers (H in A/m, B in T)", path, ln);
+            ok = false;
+            break;
+        }
+        if (k == 1000000) {
+            cfg_errorf(d, at, "%s:%d: more than 1000000 rows in a B-H table", path, ln);
             ok = false;
             break;
         }
