@@ -140,3 +140,17 @@ ms_field* ms_field_sum(ms_field** parts, int n)
     }
     return &s->base;
 }
+
+int ms_field_part_count(const ms_field* f)
+{
+    if (!f) return 0;
+    return f->ops == &sum_ops ? ((const sum_field*)f)->n : 1;
+}
+
+const ms_field* ms_field_part(const ms_field* f, int k)
+{
+    if (!f) return NULL;
+    if (f->ops != &sum_ops) return k == 0 ? f : NULL;
+    const sum_field* s = (const sum_field*)f;
+    return k >= 0 && k < s->n ? s->parts[k] : NULL;
+}

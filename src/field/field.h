@@ -145,6 +145,22 @@ enum {
     MS_FIELDMAP_FORMAT_COMSOL = 2  ///< COMSOL spreadsheet export: '%' header, blank separated
 };
 
+/// What a map holds at grid points inside bodies (and where the file has NaN).
+typedef enum ms_fieldmap_inside {
+    MS_FIELDMAP_INSIDE_SLURRY = 0, ///< the slurry field continued into the bodies from outside
+                                   ///< (docs/magnetics.md, "Field maps from COMSOL"): NaN points
+                                   ///< and points inside the bodies are replaced
+    MS_FIELDMAP_INSIDE_BODY        ///< the file's values as they are (NaN is then an error)
+} ms_fieldmap_inside;
+
+/// A body whose interior a field map does not describe the slurry in: a circular cylinder.
+typedef struct ms_fieldmap_body {
+    double center[3]; ///< a point on the axis (the middle of a finite cylinder), m
+    double axis[3];   ///< axis direction (any length > 0); along z for a planar (2-D) map
+    double radius;    ///< radius, m, > 0
+    double length;    ///< length, m; 0 = infinite
+} ms_fieldmap_body;
+
 /// How to read a field-map file. All zero is a valid default (everything automatic, outside
 /// points give zero field); ms_fieldmap_def_default() returns that.
 ///
@@ -170,7 +186,34 @@ typedef struct ms_fieldmap_def {
     int dims;                       ///< 0 auto (3 if the file has z), 2 = (x,y) map extruded
                                     ///< along z (a file with z must then have a single z value),
                                     ///< 3
+    ms_fieldmap_inside inside;      ///< grid points inside bodies and NaN points (default slurry)
+    const ms_fieldmap_body* bodies; ///< bodies whose grid points are replaced (inside = slurry);
+                                    ///< bodies that miss the map are ignored
+    int nbodies;                    ///< number of bodies
 } ms_fieldmap_def;
+
+/// What a field map holds (for `magsep check` and reports).
+typedef struct ms_fieldmap_info {
+    char path[512];                 ///< the file read ("" for a map built from arrays)
+    int dims;                       ///< 2 or 3
+    size_t n[3];                    ///< grid points per axis (n[2] = 1 for 2-D)
+    double lo[3], hi[3];            ///< extent, m (2-D: z is -INFINITY .. INFINITY)
+    double h[3];                    ///< spacing, m (2-D: h[2] = 0)
+    ms_fieldmap_quantity quantity;  ///< what the file's columns held: MS_FIELDMAP_H or _B
+    char unit[16];                  ///< the field unit of the file ("A/m" or "T" when none given)
+    double length_scale;            ///< the file's coordinates times this are metres
+    size_t nan_points;              ///< grid points with a NaN component in the file
+    size_t filled_points;           ///< grid points replaced by the continued slurry field
+    int bodies_filled;              ///< bodies (named or found from NaN regions) filled
+    ms_fieldmap_outside outside;    ///< outside policy
+} ms_fieldmap_info;
+
+/// What map f holds. MS_ERR_INPUT if f is not a field map.
+MS_API ms_status ms_field_map_info(const ms_field* f, ms_fieldmap_info* info);
+
+/// Number of parts of a sum (1 for any other field) and part k of it (f itself if not a sum).
+MS_API int ms_field_part_count(const ms_field* f);
+MS_API const ms_field* ms_field_part(const ms_field* f, int k);
 
 /// The default definition (all automatic; outside = MS_FIELDMAP_ZERO).
 MS_API ms_fieldmap_def ms_fieldmap_def_default(void);
@@ -226,6 +269,13 @@ struct ms_field {
 
 /// Initialise the common header.
 void field_init(ms_field* f, const field_ops* ops);
+
+/// Replace NaN grid points, and grid points inside d->bodies when d->inside is slurry, by the
+/// slurry field continued from outside (fieldmap_fill.c). H[3 (i + n0 (j + n1 k))] in A/m on the
+/// grid lo + i h; counts the NaN and the replaced points. Errors name `path`.
+ms_status fieldmap_fill(const char* path, const ms_fieldmap_def* d, int dims, const size_t n[3],
+                        const double lo[3], const double h[3], double* H, size_t* nan_points,
+                        size_t* filled_points, int* bodies_filled);
 
 #ifdef __cplusplus
 }

@@ -42,6 +42,7 @@ typedef struct map_field {
     double lo[3], hi[3], h[3], inv_h[3];
     double* coef;                // 3 m0 m1 m2 doubles, [3 (i + m0 (j + m1 k)) + component]
     size_t coef_bytes;
+    ms_fieldmap_info info;       // what it holds (ms_field_map_info)
 } map_field;
 
 // ---- evaluation --------------------------------------------------------------------------------
@@ -148,6 +149,13 @@ ms_status ms_field_map_extent(const ms_field* f, double lo[3], double hi[3])
         lo[d] = mp->lo[d];
         hi[d] = mp->hi[d];
     }
+    return MS_OK;
+}
+
+ms_status ms_field_map_info(const ms_field* f, ms_fieldmap_info* info)
+{
+    if (!f || f->ops != &map_ops || !info) return ms_error(MS_ERR_INPUT, "ms_field_map_info: not a field map");
+    *info = ((const map_field*)f)->info;
     return MS_OK;
 }
 
@@ -302,6 +310,18 @@ ms_status ms_field_map_from_grid(int dims, const size_t n[3], const double origi
     if (st != MS_OK) {
         map_destroy(&mp->base);
         return st;
+    }
+    ms_fieldmap_info* in = &mp->info;
+    in->dims = dims;
+    in->quantity = MS_FIELDMAP_H;
+    snprintf(in->unit, sizeof in->unit, "A/m");
+    in->length_scale = 1.0;
+    in->outside = outside;
+    for (int d = 0; d < 3; d++) {
+        in->n[d] = nn[d];
+        in->lo[d] = mp->lo[d];
+        in->hi[d] = mp->hi[d];
+        in->h[d] = d < dims ? mp->h[d] : 0.0;
     }
     *out = &mp->base;
     return MS_OK;
@@ -770,12 +790,15 @@ static ms_status map_read(const ms_fieldmap_def* d, const char* path, const char
                               path, ln, c + 1, cols[c].name, (int)tt[c].len, tt[c].s);
                 break;
             }
-            if (!isfinite(v)) {
+            // NaN field values (COMSOL's mark for points outside the exported domains) are
+            // filled by fieldmap_fill; NaN coordinates and infinities are errors.
+            if (!isfinite(v) && (r <= COL_Z || !isnan(v))) {
                 st = ms_error(MS_ERR_INPUT,
-                              "%s:%u: column %d ('%s') is %s; a field map needs finite values at every "
-                              "grid point (COMSOL writes NaN outside the geometry: export the fluid "
-                              "domain only)",
-                              path, ln, c + 1, cols[c].name, isnan(v) ? "NaN" : "infinite");
+                              "%s:%u: column %d ('%s') is %s; %s", path, ln, c + 1, cols[c].name,
+                              isnan(v) ? "NaN" : "infinite",
+                              r <= COL_Z ? "grid coordinates must be finite"
+                                         : "field values must be finite, or NaN where the map does not describe "
+                                           "the slurry (filled, docs/magnetics.md)");
                 break;
             }
             v *= scale[r];
@@ -849,10 +872,23 @@ static ms_status map_read(const ms_fieldmap_def* d, const char* path, const char
                           dims == 3 ? lo[2] + (double)k * h[2] : (has_z ? lo[2] : 0.0), n[0], n[1],
                           n[2], total, np);
         }
+    size_t n_nan = 0, n_filled = 0;
+    int n_bodies = 0;
+    if (st == MS_OK) st = fieldmap_fill(path, d, dims, n, lo, h, Hs, &n_nan, &n_filled, &n_bodies);
     if (st == MS_OK) st = ms_field_map_from_grid(dims, n, lo, h, Hs, d->outside, out);
-    if (st == MS_OK)
-        ms_log(MS_LOG_DEBUG, "field map %s: %zu x %zu x %zu points, %s, spacing %g x %g x %g m", path,
-               n[0], n[1], n[2], q == MS_FIELDMAP_B ? "B" : "H", h[0], h[1], h[2]);
+    if (st == MS_OK) {
+        ms_fieldmap_info* in = &((map_field*)*out)->info;
+        snprintf(in->path, sizeof in->path, "%s", path);
+        in->quantity = q == MS_FIELDMAP_B ? MS_FIELDMAP_B : MS_FIELDMAP_H;
+        const char* fu = idx[COL_FX] >= 0 ? cols[idx[COL_FX]].unit : "";
+        snprintf(in->unit, sizeof in->unit, "%s", fu[0] ? fu : q == MS_FIELDMAP_B ? "T" : "A/m");
+        in->length_scale = scale[COL_X];
+        in->nan_points = n_nan;
+        in->filled_points = n_filled;
+        in->bodies_filled = n_bodies;
+        ms_log(MS_LOG_DEBUG, "field map %s: %zu x %zu x %zu points, %s, spacing %g x %g x %g m, %zu NaN, %zu filled",
+               path, n[0], n[1], n[2], q == MS_FIELDMAP_B ? "B" : "H", h[0], h[1], h[2], n_nan, n_filled);
+    }
     ms_free(Hs, 3 * total * sizeof *Hs);
     ms_free(owner, total * sizeof *owner);
     ms_free(work, wbytes);
@@ -878,6 +914,10 @@ ms_status ms_field_map_load(const ms_fieldmap_def* d, ms_field** out)
         return ms_error(MS_ERR_INPUT, "%s: bad outside policy %d", path, (int)d->outside);
     if (d->dims != 0 && d->dims != 2 && d->dims != 3)
         return ms_error(MS_ERR_INPUT, "%s: dims must be 0 (auto), 2 or 3 (got %d)", path, d->dims);
+    if (d->inside != MS_FIELDMAP_INSIDE_SLURRY && d->inside != MS_FIELDMAP_INSIDE_BODY)
+        return ms_error(MS_ERR_INPUT, "%s: bad inside policy %d", path, (int)d->inside);
+    if (d->nbodies < 0 || (d->nbodies > 0 && !d->bodies))
+        return ms_error(MS_ERR_INPUT, "%s: %d bodies but no body list", path, d->nbodies);
     char* buf = NULL;
     size_t len = 0;
     MS_TRY(core_read_file(path, &buf, &len));

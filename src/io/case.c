@@ -496,7 +496,8 @@ static ms_status parse(cfg_doc* d, ms_case* c)
     // field-map files are relative to the case file's folder
     c->magnetic = calloc(1, sizeof *c->magnetic);
     if (!c->magnetic) return ms_error(MS_ERR_NOMEM, "out of memory");
-    ms_status ms = case_parse_magnetic(d, root, cdir[0] ? cdir : NULL, c->magnetic);
+    const case_magnetic_ctx mctx = {c->walls, c->world.nwalls, c->world.lo, c->world.hi};
+    ms_status ms = case_parse_magnetic_ctx(d, root, cdir[0] ? cdir : NULL, &mctx, c->magnetic);
     if (ms == MS_ERR_NOMEM) return ms;
     // `fem:` solves the applied field before the run; its map is the TOTAL field, so it
     // replaces a `field:` list instead of adding to it

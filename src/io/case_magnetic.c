@@ -102,7 +102,86 @@ static bool parse_gradient(cfg_doc* d, const cfg_node* m, double G[9])
 typedef struct body { int type; const cfg_node* node; double H0[3]; bool has_H0; ms_wire_def wire;
                       double center[3], radius, mu_r; } body;
 
-static ms_status parse_field(cfg_doc* d, const cfg_node* fnode, const char* case_dir, double mu_f, ms_field** out)
+/// The bodies of a map: its own `bodies:` list, then the magnetic solid cylinders among the walls
+/// (every solid cylinder if no wall is marked magnetic, as the capture analysis takes them).
+/// Returns the number written to out (at most cap), -1 after an error (recorded).
+static int map_bodies(cfg_doc* d, const cfg_node* m, const case_magnetic_ctx* ctx, ms_fieldmap_body* out, int cap)
+{
+    int nb = 0;
+    bool ok = true;
+    const cfg_node* seq = cfg_get_seq(d, m, "bodies");
+    static const char* btypes[] = {"cylinder", NULL};
+    for (size_t k = 0; k < cfg_seq_len(d, seq); k++) {
+        const cfg_node* b = cfg_seq_item(d, seq, k);
+        if (!cfg_is_map(b)) { cfg_errorf(d, b, "expected a mapping {type: cylinder, center, axis, radius[, length]}"); ok = false; continue; }
+        if (nb >= cap) { cfg_errorf(d, b, "at most %d bodies per map", cap); ok = false; break; }
+        ms_fieldmap_body* o = &out[nb];
+        memset(o, 0, sizeof *o);
+        int t = 0;
+        cfg_enum(d, b, "type", btypes, 0, &t);
+        cfg_require(d, b, "center");
+        cfg_require(d, b, "axis");
+        cfg_require(d, b, "radius");
+        bool okb = cfg_vec(d, b, "center", 3, NULL, CFG_ANY, "m", o->center);
+        if (cfg_vec(d, b, "axis", 3, NULL, CFG_ANY, "", o->axis) && !vec_nonzero(o->axis)) {
+            cfg_errorf_key(d, b, "axis", "the axis must not be zero");
+            okb = false;
+        }
+        okb &= cfg_double(d, b, "radius", 1.0, CFG_POSITIVE, "m", &o->radius);
+        okb &= cfg_double(d, b, "length", 0.0, CFG_NONNEG, "m", &o->length);
+        cfg_finish_map(d, b);
+        if (okb) nb++;
+        else ok = false;
+    }
+    if (ctx && ctx->walls) {
+        bool any = false;
+        for (int w = 0; w < ctx->nwalls; w++) any |= ctx->walls[w].magnetic;
+        for (int w = 0; w < ctx->nwalls && nb < cap; w++) {
+            const ms_wall_def* wd = &ctx->walls[w];
+            if (wd->type != MS_WALL_CYLINDER || wd->inside || (any && !wd->magnetic)) continue;
+            ms_fieldmap_body* o = &out[nb++];
+            memcpy(o->center, wd->center, sizeof o->center);
+            memcpy(o->axis, wd->axis, sizeof o->axis);
+            o->radius = wd->radius;
+            o->length = wd->length;
+        }
+    }
+    return ok ? nb : -1;
+}
+
+/// Warn (or, with `outside: flag`, fail) when map f does not cover the DEM domain.
+static void map_coverage(cfg_doc* d, const cfg_node* m, const ms_field* f, const char* file, int outside,
+                         const case_magnetic_ctx* ctx)
+{
+    if (!ctx || !ctx->domain_lo || !ctx->domain_hi) return;
+    double lo[3], hi[3];
+    if (ms_field_map_extent(f, lo, hi) != MS_OK) return;
+    static const char axn[] = "xyz";
+    char miss[256] = "";
+    size_t k = 0;
+    for (int a = 0; a < 3; a++) {
+        double tol = 1e-9 * fmax(fabs(ctx->domain_hi[a] - ctx->domain_lo[a]), 1e-300);
+        if (ctx->domain_lo[a] < lo[a] - tol || ctx->domain_hi[a] > hi[a] + tol)
+            k += (size_t)snprintf(miss + k, sizeof miss - k, "%s%c: map [%g, %g] m, domain [%g, %g] m", k ? "; " : "", axn[a],
+                                  lo[a], hi[a], ctx->domain_lo[a], ctx->domain_hi[a]);
+        if (k >= sizeof miss) break;
+    }
+    if (!miss[0]) return;
+    static const char* what[] = {"get H = 0 there (outside: zero)", "get the field of the nearest map point (outside: clamp)",
+                                 "are flagged"};
+    if (outside == MS_FIELDMAP_FLAG)
+        cfg_errorf_key(d, m, "outside", "the field map '%s' does not cover the DEM domain (%s); with outside: flag every "
+                                        "particle must stay in the map: enlarge the export or shrink the domain", file, miss);
+    else
+        ms_log(MS_LOG_WARN, "%s:%d: the field map '%s' does not cover the DEM domain (%s): particles outside it %s; "
+                            "summary.json counts them (magnetic.outside_total)",
+               cfg_file(d), cfg_line(m), file, miss, what[outside]);
+}
+
+#define MAP_MAX_BODIES 256
+
+static ms_status parse_field(cfg_doc* d, const cfg_node* fnode, const char* case_dir, double mu_f,
+                             const case_magnetic_ctx* ctx, ms_field** out)
 {
     *out = NULL;
     const size_t nerr0 = cfg_error_count(d);
@@ -170,6 +249,17 @@ static ms_status parse_field(cfg_doc* d, const cfg_node* fnode, const char* case
             cfg_enum(d, m, "quantity", quantities, 0, &qty);
             cfg_enum(d, m, "length_unit", units, 0, &unit);
             cfg_enum(d, m, "outside", outsides, 0, &outp);
+            static const char* insides[] = {"slurry", "body", NULL};
+            int insp = 0;
+            cfg_enum(d, m, "inside", insides, 0, &insp);
+            ms_fieldmap_body mbodies[MAP_MAX_BODIES];
+            int nmb = map_bodies(d, m, ctx, mbodies, MAP_MAX_BODIES);
+            if (insp == MS_FIELDMAP_INSIDE_BODY && cfg_has(d, m, "bodies"))
+                cfg_errorf_key(d, m, "bodies", "a body list needs inside: slurry (the bodies' grid points are replaced by the "
+                                               "continued slurry field); with inside: body the file's values are kept");
+            fd.inside = (ms_fieldmap_inside)insp;
+            fd.bodies = mbodies;
+            fd.nbodies = nmb > 0 ? nmb : 0;
             double scale = 1.0;
             cfg_double(d, m, "scale", 1.0, CFG_ANY, "", &scale);
             fd.format = fmt;
@@ -187,7 +277,10 @@ static ms_status parse_field(cfg_doc* d, const cfg_node* fnode, const char* case
                 ms_status ls = ms_field_map_load(&fd, &f);
                 if (ls == MS_ERR_NOMEM) st = ls;
                 else if (ls != MS_OK) cfg_errorf_key(d, m, "file", "%s", ms_last_error());
-                else parts[nparts++] = f;
+                else {
+                    map_coverage(d, m, f, file, outp, ctx);
+                    parts[nparts++] = f;
+                }
             }
         }
         cfg_finish_map(d, m);
@@ -252,6 +345,12 @@ static ms_status parse_field(cfg_doc* d, const cfg_node* fnode, const char* case
 
 ms_status case_parse_magnetic(cfg_doc* d, const cfg_node* root, const char* case_dir, ms_case_magnetic* out)
 {
+    return case_parse_magnetic_ctx(d, root, case_dir, NULL, out);
+}
+
+ms_status case_parse_magnetic_ctx(cfg_doc* d, const cfg_node* root, const char* case_dir, const case_magnetic_ctx* ctx,
+                                  ms_case_magnetic* out)
+{
     memset(out, 0, sizeof *out);
     const size_t nerr0 = cfg_error_count(d);
     const cfg_node* mg = cfg_get_map(d, root, "magnetic");
@@ -260,7 +359,7 @@ ms_status case_parse_magnetic(cfg_doc* d, const cfg_node* root, const char* case
     ms_status st = MS_OK;
     if (fnode) {
         out->enabled = true;
-        st = parse_field(d, fnode, case_dir, out->def.mu_f, &out->field);
+        st = parse_field(d, fnode, case_dir, out->def.mu_f, ctx, &out->field);
     } else if (mg && !cfg_get(d, root, "fem")) { // a `fem:` section gives the field (src/io/case.c)
         cfg_errorf_key(d, root, "magnetic", "the magnetic section needs an applied field: add a 'field:' section "
                                             "(e.g. '- {type: uniform, H: [0, 0, 8.0e4]}') or a 'fem:' section");

@@ -7,6 +7,7 @@
 #define MS_IO_CASE_MAGNETIC_H
 
 #include "io/cfg.h"
+#include "magsep/dem.h"
 #include "magsep/magnetic.h"
 
 /// The magnetic part of a case.
@@ -24,6 +25,20 @@ typedef struct ms_case_magnetic {
 /// @param out       filled in every case; out->field is built only when no error was found
 /// @return MS_OK; MS_ERR_INPUT if these sections had errors (collected in d); MS_ERR_NOMEM.
 ms_status case_parse_magnetic(cfg_doc* d, const cfg_node* root, const char* case_dir, ms_case_magnetic* out);
+
+/// What the rest of the case tells the field maps: the walls (magnetic solid cylinders are
+/// bodies whose interior a map's `inside: slurry` replaces) and the DEM domain (a map that does
+/// not cover it is reported). Any member may be NULL / 0.
+typedef struct case_magnetic_ctx {
+    const ms_wall_def* walls;
+    int nwalls;
+    const double* domain_lo; ///< 3 numbers, m
+    const double* domain_hi;
+} case_magnetic_ctx;
+
+/// case_parse_magnetic() with the context of the rest of the case (ctx may be NULL).
+ms_status case_parse_magnetic_ctx(cfg_doc* d, const cfg_node* root, const char* case_dir, const case_magnetic_ctx* ctx,
+                                  ms_case_magnetic* out);
 
 /// Read the magnetic keys of one entry of `materials:` into m (chi, Ms, magnetisation_law):
 /// susceptibility (-, >= 0, default 0 = non-magnetic), saturation_magnetisation (A/m, >= 0,
