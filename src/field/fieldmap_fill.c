@@ -47,12 +47,14 @@
 #define FILL_RHO_MIN 0.5      // the series is evaluated down to this fraction of the radius
 #define FILL_SURF_TOL 1e-6    // grid points within R (1 + this) of the axis count as inside
 #define FILL_MAX_FIT 3000     // at most this many fit points per slab (even stride)
+#define FILL_REGULAR_CELLS 2.0 // regions of a smaller radius (in grid spacings) get no negative powers
 
 typedef struct fill_body {
     double c[3], e1[3], e2[3], e3[3]; // centre and orthonormal frame (e3 the axis)
     double R;                         // radius, m
     double half;                      // half length, m (INFINITY: infinite)
     double s;                         // length scale of zeta, m
+    double hmin;                      // smallest grid spacing, m
 } fill_body;
 
 typedef struct fill_pt {
@@ -199,6 +201,15 @@ static int fit_and_fill(const fill_body* b, const fill_pt* fit, size_t nf, const
         bt[2 * r] = dot3(Hp, b->e1);
         bt[2 * r + 1] = -dot3(Hp, b->e2);
         ba[r] = dot3(Hp, b->e3);
+    }
+    if (b->R < FILL_REGULAR_CELLS * b->hmin) {
+        // a region of a cell or two is no resolved body: its multipoles cannot be told from the
+        // samples' noise, so fit the regular part only (zero columns are dropped by lsq)
+        for (int k = -K; k < 0; k++) {
+            memset(At + (size_t)(2 * (k + K)) * 2 * m, 0, 2 * 2 * m * sizeof *At);
+            memset(Aa + (size_t)(2 + 2 * (k + K)) * m, 0, 2 * m * sizeof *Aa);
+        }
+        memset(Aa + m, 0, m * sizeof *Aa); // ln |zeta|
     }
     double ct[2 * (2 * FILL_KMAX + 1)], ca[4 * FILL_KMAX + 2];
     lsq(At, 2 * m, nt, bt, ct);
@@ -420,8 +431,8 @@ ms_status fieldmap_fill(const char* path, const ms_fieldmap_def* d, int dims, co
     // named bodies first, then the NaN regions outside them, one connected region at a time
     for (int k = 0; k < d->nbodies && st == MS_OK; k++) {
         fill_body* b = &bodies[k];
-        double hmin = fmin(h[0], h[1]);
-        b->s = fmax(b->R, hmin);
+        b->hmin = dims == 3 ? fmin(fmin(h[0], h[1]), h[2]) : fmin(h[0], h[1]);
+        b->s = fmax(b->R, b->hmin);
         size_t nfill = 0;
         for (size_t g = 0; g < total; g++)
             if (owner[g] == k + 1) {
@@ -458,8 +469,8 @@ ms_status fieldmap_fill(const char* path, const ms_fieldmap_def* d, int dims, co
         }
         fill_body b;
         region_body(dims, n, lo, h, queue, tail, &b);
-        double hmin = fmin(h[0], h[1]);
-        b.s = fmax(b.R, hmin);
+        b.hmin = dims == 3 ? fmin(fmin(h[0], h[1]), h[2]) : fmin(h[0], h[1]);
+        b.s = fmax(b.R, b.hmin);
         for (size_t q = 0; q < tail; q++) {
             double x[3];
             grid_x(dims, n, lo, h, queue[q], x);

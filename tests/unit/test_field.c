@@ -1003,7 +1003,6 @@ static void test_map_malformed(void** state)
         {"nonuniform.csv", MS_ERR_INPUT, {"nonuniform.csv:3:", "x = 1 m is not on a regular grid", "spacing"}},
         {"missing.csv", MS_ERR_INPUT, {"missing.csv:", "(2, 1, 0) m is missing", "4 x 4 x 1 grid has 16 points, the file 15"}},
         {"duplicate.csv", MS_ERR_INPUT, {"duplicate.csv:12:", "duplicate grid point (1, 2, 0)", "also on line 11"}},
-        {"nan.txt", MS_ERR_INPUT, {"nan.txt:9:", "column 3 ('mf.Hx') is NaN", NULL}},
         {"columns.csv", MS_ERR_INPUT, {"columns.csv:8:", "expected 4 columns", "found 3"}},
         {"badnumber.csv", MS_ERR_INPUT, {"badnumber.csv:6:", "cannot read '1003.0abc' as a number", NULL}},
         {"badunit.txt", MS_ERR_INPUT, {"badunit.txt:1:", "unknown length unit 'furlong'", NULL}},
@@ -1024,9 +1023,31 @@ static void test_map_malformed(void** state)
             if (!strstr(ms_last_error(), cases[c].what[k]))
                 fail_msg("%s: message '%s' lacks '%s'", cases[c].name, ms_last_error(), cases[c].what[k]);
     }
-    // Bad definitions.
+    // NaN (COMSOL's mark outside the exported domains): refused with inside = body, filled by
+    // default (tests/unit/test_fieldmap_fill.c checks the fill against the analytic wire).
     ms_fieldmap_def d = ms_fieldmap_def_default();
     ms_field* m = NULL;
+    d.path = data_path("nan.txt");
+    d.inside = MS_FIELDMAP_INSIDE_BODY;
+    assert_int_equal(ms_field_map_load(&d, &m), MS_ERR_INPUT);
+    printf("  nan.txt (inside: body) -> %s\n", ms_last_error());
+    assert_non_null(strstr(ms_last_error(), "1 grid points hold NaN (the first at (0.002, 0.001, 0) m)"));
+    d.inside = MS_FIELDMAP_INSIDE_SLURRY;
+    if (ms_field_map_load(&d, &m) != MS_OK) fail_msg("%s", ms_last_error());
+    ms_fieldmap_info info;
+    assert_int_equal(ms_field_map_info(m, &info), MS_OK);
+    assert_int_equal(info.nan_points, 1);
+    assert_int_equal(info.filled_points, 1);
+    double xq[3] = {2e-3, 1e-3, 0}, Hq[3];
+    assert_int_equal(ms_field_eval(m, 1, xq, Hq, NULL, NULL), MS_OK);
+    printf("  nan.txt (inside: slurry): H at the NaN point (%g, %g) A/m\n", Hq[0], Hq[1]);
+    // near its neighbours (Hx 1013 .. 1033, Hy -500 .. -492); the file's field is not harmonic
+    // (div H != 0), so the harmonic fit of the fill can only approximate it
+    CHECK_NEAR(Hq[0], 1023.0, 5.0);
+    CHECK_NEAR(Hq[1], -496.0, 5.0);
+    ms_field_destroy(&m);
+    // Bad definitions.
+    d = ms_fieldmap_def_default();
     assert_int_equal(ms_field_map_load(&d, &m), MS_ERR_INPUT);
     d.path = data_path("comsol_linear.txt");
     d.dims = 4;
