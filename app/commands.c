@@ -182,6 +182,7 @@ int cmd_check(int argc, char** argv)
     if (ms_case_load(argv[0], stderr, &c) != MS_OK) return 2;
     printf("%s: ok (case '%s': %d materials, %d walls, %d particle sets, dt = %g s, end_time = %g s)\n", argv[0], c->name,
            c->world.nmaterials, c->world.nwalls, c->world.nsets, c->world.dt, c->end_time);
+    ms_case_describe_fields(c, stdout);
     ms_case_free(&c);
     return 0;
 }

@@ -52,6 +52,10 @@ MS_API ms_status ms_case_load(const char* path, FILE* errors, ms_case** out);
 /// The same from text in memory; `name` stands for the file name in messages.
 MS_API ms_status ms_case_load_string(const char* name, const char* text, FILE* errors, ms_case** out);
 MS_API void ms_case_free(ms_case** c);
+/// Print what each field map of the case's `field:` section holds (file, grid size, extent,
+/// spacing, H or B and units, NaN and filled points) to `out`, one block per map; nothing if the
+/// case has none. Used by `magsep check`.
+MS_API void ms_case_describe_fields(const ms_case* c, FILE* out);
 /// The built-in default case, as case-file text.
 MS_API const char* ms_case_default_text(void);
 

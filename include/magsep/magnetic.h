@@ -116,7 +116,11 @@ typedef struct ms_magnetic_stats {
     int64_t total_cycles;       ///< field evaluations since attach
     int64_t steps;              ///< evaluations since attach
     size_t pairs;               ///< interacting pairs (r < cutoff (r_i + r_j), both magnetic), each once
-    size_t outside;             ///< particles outside a field map's extent (flagged by the map)
+    size_t outside;             ///< particles outside a field map's extent at the last step (whatever the
+                                ///< map's outside policy; with `zero` they got H = 0)
+    int64_t outside_total;      ///< particle-steps outside a field map's extent since attach
+    size_t outside_max;         ///< most particles outside a map's extent in one step since attach
+    int64_t outside_steps;      ///< steps with at least one particle outside a map's extent
     double max_moment;          ///< largest |m_n|, A m^2
     double seconds;             ///< wall time spent in the module since attach, s
 } ms_magnetic_stats;

@@ -16,6 +16,7 @@
 
 #include "field/field.h"
 #include "io/case_magnetic.h"
+#include "magsep/io.h"
 
 static const char* FIELD_TYPES[] = {"uniform", "gradient", "wire", "sphere", "map", NULL};
 enum { F_UNIFORM, F_GRADIENT, F_WIRE, F_SPHERE, F_MAP };
@@ -396,4 +397,36 @@ void case_magnetic_free(ms_case_magnetic* c)
     ms_field_destroy(&c->field);
     memset(c, 0, sizeof *c);
     c->def = ms_magnetic_def_default();
+}
+
+void ms_case_describe_fields(const ms_case* c, FILE* out)
+{
+    if (!c || !c->magnetic || !c->magnetic->field) return;
+    const ms_field* f = c->magnetic->field;
+    static const struct { double s; const char* name; } lu[] = {{1.0, "m"}, {0.1, "dm"}, {1e-2, "cm"}, {1e-3, "mm"},
+                                                                {1e-6, "um"}, {1e-9, "nm"}, {0.0254, "in"}};
+    for (int k = 0; k < ms_field_part_count(f); k++) {
+        ms_fieldmap_info in;
+        if (ms_field_map_info(ms_field_part(f, k), &in) != MS_OK) continue;
+        const char* lname = "";
+        for (size_t u = 0; u < sizeof lu / sizeof *lu; u++)
+            if (fabs(in.length_scale - lu[u].s) <= 1e-12 * lu[u].s) lname = lu[u].name;
+        static const char* pol[] = {"zero (H = 0)", "clamp (nearest map point)", "flag"};
+        fprintf(out, "field map %s:\n", in.path);
+        if (in.dims == 3)
+            fprintf(out, "  3-D grid %zu x %zu x %zu = %zu points, spacing %g x %g x %g m\n", in.n[0], in.n[1], in.n[2],
+                    in.n[0] * in.n[1] * in.n[2], in.h[0], in.h[1], in.h[2]);
+        else
+            fprintf(out, "  2-D grid %zu x %zu = %zu points (extruded along z), spacing %g x %g m\n", in.n[0], in.n[1],
+                    in.n[0] * in.n[1], in.h[0], in.h[1]);
+        fprintf(out, "  extent x [%g, %g] m, y [%g, %g] m", in.lo[0], in.hi[0], in.lo[1], in.hi[1]);
+        if (in.dims == 3) fprintf(out, ", z [%g, %g] m", in.lo[2], in.hi[2]);
+        fprintf(out, "\n  %s in %s%s; coordinates in %s%s; outside: %s\n", in.quantity == MS_FIELDMAP_B ? "B" : "H", in.unit,
+                in.quantity == MS_FIELDMAP_B ? " (converted with H = B / mu_f)" : "", lname[0] ? lname : "m",
+                lname[0] ? "" : " (scaled)", pol[in.outside]);
+        fprintf(out, "  NaN points %zu, filled %zu", in.nan_points, in.filled_points);
+        if (in.bodies_filled)
+            fprintf(out, " (slurry field continued into %d bod%s)", in.bodies_filled, in.bodies_filled == 1 ? "y" : "ies");
+        fprintf(out, "\n");
+    }
 }

@@ -152,22 +152,23 @@ ms_status mag_field_pass(ms_magnetic* M)
     const dem_particles* p = &M->w->p;
     const size_t n = p->n;
     double t0 = ms_wtime();
+    // particles outside a map's extent, whatever its policy (the field's own counter: the
+    // outside[] flags are set for the `flag` policy only)
+    const size_t out0 = ms_field_outside_count(M->field);
     MS_TRY(ms_field_eval(M->field, n, p->x, M->H0, M->def.applied_force ? M->G0 : NULL, M->outside));
+    const size_t nout = ms_field_outside_count(M->field) - out0;
     const double* restrict H0 = M->H0;
     const double* restrict G0 = M->G0;
     const uint8_t* restrict mg = M->magn;
     const mag_law* restrict law = M->law;
-    const uint8_t* restrict outside = M->outside;
     const bool grad = M->def.applied_force;
     double* restrict m0 = M->m0;
     double mmax = 0.0;
-    size_t nout = 0;
     int bad = 0;
-#pragma omp parallel for schedule(static) if (n >= MAG_PAR_MIN) reduction(max : mmax) reduction(+ : nout) reduction(| : bad)
+#pragma omp parallel for schedule(static) if (n >= MAG_PAR_MIN) reduction(max : mmax) reduction(| : bad)
     for (size_t i = 0; i < n; i++) {
         const double* Hi = &H0[3 * i];
         double* mi = &m0[3 * i];
-        nout += outside[i];
         double chk = Hi[0] + Hi[1] + Hi[2];
         if (grad) for (int c = 0; c < 9; c++) chk += G0[9 * i + c];
         bad |= !isfinite(chk);
@@ -281,6 +282,25 @@ static void force_pass(ms_magnetic* M, double* f, size_t* npairs, double* mmax_o
     *mmax_out = mmax;
 }
 
+// Totals of the particles outside a field map (st.outside: this step's, all ranks), and the
+// run's one warning about them.
+void mag_outside_account(ms_magnetic* M)
+{
+    ms_world* w = M->w;
+    if (!M->st.outside) return;
+    {
+        M->st.outside_total += (int64_t)M->st.outside;
+        M->st.outside_steps++;
+        if (M->st.outside > M->st.outside_max) M->st.outside_max = M->st.outside;
+        if (!M->outside_warned && w->rank == 0)
+            ms_log(MS_LOG_WARN, "magnetic: %zu particle%s outside the field map's extent at step %lld (the map's outside "
+                                "policy gives %s there); summary.json counts them (magnetic.outside_total, outside_max)",
+                   M->st.outside, M->st.outside == 1 ? " is" : "s are", (long long)ms_world_step_count(w),
+                   "H = 0 for 'zero', the nearest map point's H for 'clamp'");
+        M->outside_warned = true;
+    }
+}
+
 ms_status mag_evaluate(ms_magnetic* M, double* f)
 {
     if (M->w->ordered) return mag_evaluate_ordered(M, f); // distributed (ordered.c)
@@ -305,6 +325,7 @@ ms_status mag_evaluate(ms_magnetic* M, double* f)
     }
     if (M->builds_seen != w->builds || M->n_topo != p->n || M->ng_topo != p->ng) MS_TRY(mag_topology(M));
     MS_TRY(mag_field_pass(M));
+    mag_outside_account(M);
     MS_TRY(mag_solve(M));
     size_t np;
     double mmax;

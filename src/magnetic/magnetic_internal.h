@@ -93,6 +93,7 @@ struct ms_magnetic {
     double mom_floor;          // 1e-12 x largest fixed moment of this step
     int64_t warned_nc;         // warning thresholds already logged
     bool range_warned;
+    bool outside_warned;   // the run was told once that particles left a field map
 
     // ---- ordered (distributed) mode: moments of owned + ghost particles ----
     double* oma; double* omb; size_t ocap; // 3 (n + ng)
@@ -144,6 +145,8 @@ ms_status mag_reserve_particles(ms_magnetic* m, size_t n);
 // force.c
 ms_status mag_evaluate(ms_magnetic* m, double* f);
 /// H0, grad H0 and the fixed moments law(H0) of the owned particles.
+/// Add this step's particles outside a field map (st.outside) to the totals; warn once.
+void mag_outside_account(ms_magnetic* M);
 ms_status mag_field_pass(ms_magnetic* m);
 // ordered.c: the same step for a distributed world (full lists in id order, ghost moments
 // exchanged every cycle, convergence decided over all ranks)

@@ -328,6 +328,7 @@ ms_status mag_evaluate_ordered(ms_magnetic* M, double* f)
     double outside = (double)M->st.outside;
     MS_TRY(w->par_ops->reduce(w, &outside, 1, 0));
     M->st.outside = (size_t)outside;
+    mag_outside_account(M);
     double tg = ms_wtime();
     geometry(M);
     M->t.tensor += ms_wtime() - tg;
