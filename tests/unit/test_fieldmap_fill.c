@@ -277,11 +277,41 @@ static void test_uniform_hole(void** state)
     ms_field_destroy(&m);
 }
 
+// examples/fieldmaps/wire-comsol.txt (tools/make_wire_comsol.py: B0 = 0.5 T along y, wire of
+// radius 0.5 mm at (1.5, 1.5) mm, mu_r 1000, Ms 1.35e6 A/m, 7 significant digits) read as the
+// example case reads it (the wire named as a body) against the analytic wire.
+static void test_example_export(void** state)
+{
+    (void)state;
+    char path[4096];
+    const char* src = getenv("MS_SOURCE_DIR");
+    snprintf(path, sizeof path, "%s/examples/fieldmaps/wire-comsol.txt", src && *src ? src : ".");
+    const wire_case w = {0.5e-3, 1.5e-3, 1.5e-3, {0.0, 0.5 / MS_MU0, 0.0}, 1000.0, 1.35e6};
+    ms_wire_def wd = wire_def(&w);
+    ms_field* exact = ms_field_wire(&wd);
+    assert_non_null(exact);
+    ms_fieldmap_body body = {{w.xc, w.yc, 1e-4}, {0, 0, 1}, w.a, 0.0};
+    ms_fieldmap_def d = ms_fieldmap_def_default();
+    d.path = path;
+    d.bodies = &body;
+    d.nbodies = 1;
+    ms_field* m = NULL;
+    if (ms_field_map_load(&d, &m) != MS_OK) fail_msg("%s", ms_last_error());
+    double eH, eF;
+    wire_errors(m, exact, &w, 0.0, &eH, &eF);
+    printf("  examples/fieldmaps/wire-comsol.txt: H %.2e  force %.2e\n", eH, eF);
+    assert_true(eH < 1e-3);
+    assert_true(eF < 1e-2);
+    ms_field_destroy(&m);
+    ms_field_destroy(&exact);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_wire_exports),
         cmocka_unit_test(test_uniform_hole),
+        cmocka_unit_test(test_example_export),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
