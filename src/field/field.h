@@ -170,8 +170,12 @@ typedef struct ms_fieldmap_body {
 /// COMSOL "% Length unit: mm" sets the coordinate unit. Columns with other names (e.g.
 /// mf.normB) are ignored. Without recognisable names the columns are positional:
 /// 6 = x y z F F F, 5 = x y F F F (2D), 4 = x y F F (2D).
-/// The points of the regular grid may come in any order. Errors (MS_ERR_INPUT, message
-/// "file:line: what") for: non-uniform spacing, missing or duplicate points, NaN/Inf, wrong
+/// The points of the regular grid may come in any order. NaN field values (COMSOL's mark for
+/// points outside the exported domains) and points inside `bodies` are replaced by the slurry
+/// field continued from outside when `inside` is MS_FIELDMAP_INSIDE_SLURRY (fieldmap_fill.c).
+/// Errors (MS_ERR_INPUT, message
+/// "file:line: what") for: non-uniform spacing, missing or duplicate points, Inf, NaN
+/// coordinates, NaN values with MS_FIELDMAP_INSIDE_BODY, wrong
 /// column count, unparsable numbers, unknown units, fewer than 4 points along an axis;
 /// MS_ERR_IO if the file cannot be read.
 typedef struct ms_fieldmap_def {

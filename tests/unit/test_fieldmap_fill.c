@@ -299,9 +299,16 @@ static void test_example_export(void** state)
     if (ms_field_map_load(&d, &m) != MS_OK) fail_msg("%s", ms_last_error());
     double eH, eF;
     wire_errors(m, exact, &w, 0.0, &eH, &eF);
-    printf("  examples/fieldmaps/wire-comsol.txt: H %.2e  force %.2e\n", eH, eF);
+    ms_field* m0 = NULL;
+    d.inside = MS_FIELDMAP_INSIDE_BODY;
+    if (ms_field_map_load(&d, &m0) != MS_OK) fail_msg("%s", ms_last_error());
+    double e0H, e0F;
+    wire_errors(m0, exact, &w, 0.0, &e0H, &e0F);
+    printf("  examples/fieldmaps/wire-comsol.txt: H %.2e  force %.2e   (inside: body: H %.2e  force %.2e)\n", eH, eF, e0H,
+           e0F);
     assert_true(eH < 1e-3);
     assert_true(eF < 1e-2);
+    ms_field_destroy(&m0);
     ms_field_destroy(&m);
     ms_field_destroy(&exact);
 }
