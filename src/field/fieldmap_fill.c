@@ -241,7 +241,7 @@ static int fit_and_fill(const fill_body* b, const fill_pt* fit, size_t nf, const
 // Continue the field into the points fill[0..nfill) of body b (their mask is 1), slab by slab.
 static ms_status fill_body_points(const char* path, const fill_body* b, int dims, const size_t n[3], const double lo[3],
                                   const double h[3], const uint8_t* mask, double* H, fill_pt* fill, size_t nfill,
-                                  fill_pt* fit, double* work)
+                                  double* work)
 {
     const size_t total = n[0] * n[1] * n[2];
     double hmin = fmin(h[0], h[1]);
@@ -255,16 +255,27 @@ static ms_status fill_body_points(const char* path, const fill_body* b, int dims
     double wmin = INFINITY, wmax = -INFINITY;
     for (size_t q = 0; q < nfill; q++) wmin = fmin(wmin, fill[q].w), wmax = fmax(wmax, fill[q].w);
     // the ring: valid grid points (mask 0) at r_in < r <= r_out within the slabs' range
-    size_t nf = 0;
-    for (size_t g = 0; g < total; g++) {
-        if (mask[g]) continue;
-        double x[3], u, v, w;
-        grid_x(dims, n, lo, h, g, x);
-        to_body(b, x, &u, &v, &w);
-        double r = sqrt(u * u + v * v);
-        if (r <= r_in || r > r_out) continue;
-        if (dims == 3 && (w < wmin - 3.0 * hb || w > wmax + 3.0 * hb)) continue;
-        fit[nf++] = (fill_pt){u, v, w, g};
+    // (counted, then stored)
+    size_t nf = 0, cap = 0;
+    fill_pt* fit = NULL;
+    for (int pass = 0; pass < 2; pass++) {
+        if (pass) {
+            cap = nf ? nf : 1;
+            nf = 0;
+            fit = ms_alloc(cap * sizeof *fit);
+            if (!fit) return ms_error(MS_ERR_NOMEM, "%s: out of memory filling the map's bodies", path);
+        }
+        for (size_t g = 0; g < total; g++) {
+            if (mask[g]) continue;
+            double x[3], u, v, w;
+            grid_x(dims, n, lo, h, g, x);
+            to_body(b, x, &u, &v, &w);
+            double r = sqrt(u * u + v * v);
+            if (r <= r_in || r > r_out) continue;
+            if (dims == 3 && (w < wmin - 3.0 * hb || w > wmax + 3.0 * hb)) continue;
+            if (pass) fit[nf] = (fill_pt){u, v, w, g};
+            nf++;
+        }
     }
     size_t nslab = dims == 2 ? 1 : (size_t)llround((wmax - wmin) / hb) + 1;
     size_t done = 0;
@@ -292,14 +303,17 @@ static ms_status fill_body_points(const char* path, const fill_body* b, int dims
                 }
             K = fit_and_fill(b, fit, m, fill + done, k0 - done, H, work);
         }
-        if (!K)
+        if (!K) {
+            ms_free(fit, cap * sizeof *fit);
             return ms_error(MS_ERR_INPUT,
                             "%s: cannot continue the slurry field into the body at (%g, %g, %g) m (radius %g m, "
                             "axis (%g, %g, %g)): only %zu valid grid points lie within %g m outside its surface "
                             "(at least %d needed); refine the export grid or enlarge it around the body",
                             path, b->c[0], b->c[1], b->c[2], b->R, b->e3[0], b->e3[1], b->e3[2], m, W, 12);
+        }
         done = k0;
     }
+    ms_free(fit, cap * sizeof *fit);
     return MS_OK;
 }
 
@@ -386,14 +400,14 @@ ms_status fieldmap_fill(const char* path, const ms_fieldmap_def* d, int dims, co
     // mask: 0 valid, 1 to fill; owner: the body (named: its index + 1) or 0
     uint8_t* mask = ms_calloc(total, 1);
     int32_t* owner = ms_calloc(total, sizeof *owner);
-    size_t* queue = ms_alloc(total * sizeof *queue);
-    fill_pt* fill = ms_alloc(total * sizeof *fill);
-    fill_pt* fit = ms_alloc(total * sizeof *fit);
+    size_t* queue = NULL; // nmask entries each, once the bodies are marked
+    fill_pt* fill = NULL;
+    size_t nmask = 0;
     const size_t wbytes = (size_t)(3 * FILL_MAX_FIT + 3) * (size_t)(2 * (2 * FILL_KMAX + 1) + 4 * FILL_KMAX + 4) * sizeof(double);
     double* work = ms_alloc(wbytes);
     fill_body* bodies = ms_alloc(((size_t)d->nbodies + 1) * sizeof *bodies);
     ms_status st = MS_OK;
-    if (!mask || !owner || !queue || !fill || !fit || !work || !bodies)
+    if (!mask || !owner || !work || !bodies)
         st = ms_error(MS_ERR_NOMEM, "%s: out of memory filling the map's bodies", path);
     for (size_t g = 0; g < total && st == MS_OK; g++)
         if (isnan(H[3 * g]) || isnan(H[3 * g + 1]) || isnan(H[3 * g + 2])) mask[g] = 1;
@@ -428,6 +442,12 @@ ms_status fieldmap_fill(const char* path, const ms_fieldmap_def* d, int dims, co
             }
         }
     }
+    for (size_t g = 0; g < total && st == MS_OK; g++) nmask += mask[g];
+    if (st == MS_OK && nmask) {
+        queue = ms_alloc(nmask * sizeof *queue);
+        fill = ms_alloc(nmask * sizeof *fill);
+        if (!queue || !fill) st = ms_error(MS_ERR_NOMEM, "%s: out of memory filling the map's bodies", path);
+    }
     // named bodies first, then the NaN regions outside them, one connected region at a time
     for (int k = 0; k < d->nbodies && st == MS_OK; k++) {
         fill_body* b = &bodies[k];
@@ -443,7 +463,7 @@ ms_status fieldmap_fill(const char* path, const ms_fieldmap_def* d, int dims, co
                 p->g = g;
             }
         if (!nfill) continue; // the body misses the map
-        st = fill_body_points(path, b, dims, n, lo, h, mask, H, fill, nfill, fit, work);
+        st = fill_body_points(path, b, dims, n, lo, h, mask, H, fill, nfill, work);
         *filled_points += nfill;
         (*bodies_filled)++;
     }
@@ -478,15 +498,14 @@ ms_status fieldmap_fill(const char* path, const ms_fieldmap_def* d, int dims, co
             to_body(&b, x, &p->u, &p->v, &p->w);
             p->g = queue[q];
         }
-        st = fill_body_points(path, &b, dims, n, lo, h, mask, H, fill, tail, fit, work);
+        st = fill_body_points(path, &b, dims, n, lo, h, mask, H, fill, tail, work);
         *filled_points += tail;
         (*bodies_filled)++;
     }
     ms_free(mask, total);
     ms_free(owner, total * sizeof *owner);
-    ms_free(queue, total * sizeof *queue);
-    ms_free(fill, total * sizeof *fill);
-    ms_free(fit, total * sizeof *fit);
+    ms_free(queue, nmask * sizeof *queue);
+    ms_free(fill, nmask * sizeof *fill);
     ms_free(work, wbytes);
     ms_free(bodies, ((size_t)d->nbodies + 1) * sizeof *bodies);
     return st;
