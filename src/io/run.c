@@ -55,7 +55,7 @@ static const char* TS_HEADER =
     "step,time,particles,inserted,removed,kinetic_energy,rotational_energy,elastic_energy,contacts,"
     "wall_contacts,max_overlap,momentum_x,momentum_y,momentum_z,list_builds\n";
 
-static const char* TS_HEADER_MAG = ",magnetic_pairs,magnetic_cycles,magnetic_residual,magnetic_nonconverged_steps,max_moment\n";
+static const char* TS_HEADER_MAG = ",magnetic_pairs,magnetic_cycles,magnetic_residual,magnetic_nonconverged_steps,max_moment,magnetic_outside\n";
 
 // The columns: the DEM's, then the magnetic module's and the fluid's when they are on.
 static ms_status ts_header(ts_rows* t, const ms_magnetic* mag, const ms_fluid* fl)
@@ -80,8 +80,8 @@ static ms_status ts_row(ts_rows* t, ms_world* w, const ms_magnetic* mag, const m
     if (mag) {
         ms_magnetic_stats ms;
         ms_magnetic_stats_get(mag, &ms);
-        k += snprintf(line + k, sizeof line - (size_t)k, ",%zu,%d,%.3e,%lld,%.6e", ms.pairs, ms.cycles, ms.residual,
-                      (long long)ms.nonconverged_steps, ms.max_moment);
+        k += snprintf(line + k, sizeof line - (size_t)k, ",%zu,%d,%.3e,%lld,%.6e,%zu", ms.pairs, ms.cycles, ms.residual,
+                      (long long)ms.nonconverged_steps, ms.max_moment, ms.outside);
     }
     if (fl && k < (int)sizeof line) k += ms_fluid_stats_row(fl, line + k, sizeof line - (size_t)k);
     return ts_append(t, strcat(line, "\n"));

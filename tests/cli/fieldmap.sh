@@ -82,6 +82,11 @@ check "summary outside ($o) = particles outside the map at the end ($o_final)" t
 check "outside_total ($ot) > 0 and >= outside_max ($om) >= outside ($o)" test "$ot" -gt 0 -a "$ot" -ge "$om" -a "$om" -ge "$o"
 check "outside_steps ($os) <= steps ($steps)" test "$os" -gt 0 -a "$os" -le "$steps"
 check "warnings counted" test "$(json_get out/summary.json warnings)" -ge 1
+# per step: the time series' magnetic_outside column, last row = summary's outside
+col=$(head -1 out/timeseries.csv | tr ',' '\n' | grep -n '^magnetic_outside$' | cut -d: -f1)
+check "timeseries.csv has magnetic_outside" test -n "$col"
+last_ts=$(tail -1 out/timeseries.csv | cut -d, -f"${col:-1}")
+check "last magnetic_outside ($last_ts) = summary outside ($o)" test "$last_ts" = "$o"
 
 # 5. bad values of the new keys
 printf '%s\n' '    bodies:' '      - {type: cylinder, center: [1.5e-3, 1.5e-3, 0], axis: [0, 0, 1], radius: -1}' > body.txt
