@@ -100,4 +100,14 @@ run_cli badi check bad_inside.yaml
 expect_rc 2 "bad inside value"
 contains badi.err "bad_inside.yaml:" "inside: file name"
 contains badi.err "slurry, body" "inside: allowed values listed"
+sed -e 's/    inside: slurry .*/    inside: body\n    bodies: [{center: [0, 0, 0], axis: [0, 0, 1], radius: 1.0e-4}]/' "$EX/single-wire-comsol.yaml" |
+    sed "s#fieldmaps/#$EX/fieldmaps/#" > bad_bodies.yaml
+run_cli badb check bad_bodies.yaml
+expect_rc 2 "bodies with inside: body"
+contains badb.err "bad_bodies.yaml:42:13: key 'field[0].bodies': a body list needs inside: slurry" "bodies need inside: slurry"
+sed -e 's/axis: \[0, 0, 1\],/axis: [1, 0, 0],/' "$EX/single-wire-comsol.yaml" | sed "s#fieldmaps/#$EX/fieldmaps/#" > bad_axis.yaml
+run_cli bada check bad_axis.yaml
+expect_rc 2 "a wall across a planar map"
+contains bada.err "bad_axis.yaml:39:" "axis: FILE:LINE"
+contains bada.err "a planar (2-D) map is extruded along z, so its bodies must be along z (axis (1, 0, 0))" "axis: message"
 finish
