@@ -18,6 +18,8 @@
 // derivative of the interpolant (one 4x4x4 stencil gives H and all nine derivatives).
 //
 // Units: coordinates in m, H in A/m; B maps are converted with H = B / mu_f.
+// A file's NaN points and its points inside bodies are replaced by the slurry field continued
+// from outside before the prefilter (fieldmap_fill.c, docs/magnetics.md section 5.1).
 #include "field.h"
 
 #include <ctype.h>
