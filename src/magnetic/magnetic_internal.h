@@ -132,6 +132,7 @@ struct ms_magnetic {
     double mom_floor;          // 1e-12 x largest fixed moment of this step
     int64_t warned_nc;         // warning thresholds already logged
     bool range_warned;
+    bool outside_warned;       // the run was told once that particles left a field map
 };
 
 // dipole.c
@@ -197,6 +198,8 @@ static inline void mag_gather(const ms_magnetic* M, size_t i, double s[3])
 
 // force.c
 /// H0, grad H0 and the fixed moments law(H0) of the owned particles.
+/// Add this step's particles outside a field map (st.outside) to the totals; warn once.
+void mag_outside_account(ms_magnetic* M);
 ms_status mag_field_pass(ms_magnetic* m);
 /// fmag = applied-field force + pair sum (after mag_force_sweep), added into f when f != NULL;
 /// the interacting pairs counted by the owned particles and the largest moment.

@@ -475,6 +475,7 @@ ms_status mag_evaluate(ms_magnetic* M, double* f)
     M->mom_floor = chk[1];
     MS_TRY(B->reduce(w, &chk[2], 1, 0));
     M->st.outside = (size_t)chk[2];
+    mag_outside_account(M);
     MS_TRY(solve(M));
     MS_TRY(B->ghost_moments(w, p->moment)); // final moments of the ghosts, for the forces
     mag_force_sweep(M, p->moment);
