@@ -49,6 +49,7 @@ static const char* HELP_MAIN =
     "  magsep bench NAME [...]     benchmarks (magsep help bench)\n"
     "  magsep help [TOPIC]         topics: run, check, field, sweep, report, validate, bench, case, output\n"
     "  magsep --version\n"
+    "  magsep COMMAND --help       that command's usage (also -h)\n"
     "\n"
     "Exit status: 0 success, 1 the run failed, 2 bad input or usage.\n"
     "Documentation: docs/case-format.md (every key), docs/models.md (equations), docs/validation.md.\n";
@@ -58,12 +59,17 @@ static const char* HELP_RUN =
     "  Runs CASE.yaml (or the built-in default case) to numerics.end_time.\n"
     "  -o, --output DIR   output folder (default: out/<case name>)\n"
     "  --threads N        OpenMP threads (default: OMP_NUM_THREADS or all cores)\n"
-    "  --quiet            no progress line, warnings and errors only\n"
+    "  --quiet            no progress report, warnings and errors only\n"
+    "  -h, --help         this text\n"
     "  --restart DIR      continue from DIR/checkpoint.bin (same case file; end_time may be later);\n"
     "                     output goes to DIR unless -o is given\n"
     "  --print-default    print the built-in default case and exit\n"
     "  The case is checked completely before anything is written. Results are deterministic for\n"
-    "  a given seed (and independent of the thread count).\n";
+    "  a given seed (and independent of the thread count).\n"
+    "  Progress: on a terminal one line that updates in place; when stderr is a file or a pipe\n"
+    "  (batch jobs, SLURM logs) a line every 10 s or 5 % of the steps, whichever comes first:\n"
+    "    magsep: step S/N (P%)  t = T s  particles M  R steps/s  elapsed HH:MM:SS  ETA HH:MM:SS\n"
+    "  timeseries.csv grows row by row as the run goes (whole rows only, even if it is killed).\n";
 
 static const char* HELP_OUTPUT =
     "Output folder of `magsep run`:\n"

@@ -34,10 +34,26 @@ static bool under_mpi_launcher(void)
     return getenv("OMPI_COMM_WORLD_SIZE") || getenv("PMI_SIZE") || getenv("PMIX_RANK") || getenv("PMI_RANK");
 }
 
+// `magsep CMD ... --help` (or -h) anywhere after a known command: that command's usage, exit 0.
+static int wants_help(int argc, char** argv)
+{
+    static const char* cmds[] = {"run", "check", "validate", "bench", "field", "sweep", "report", "help"};
+    bool known = false;
+    for (size_t k = 0; k < sizeof cmds / sizeof cmds[0]; k++) known = known || !strcmp(argv[1], cmds[k]);
+    if (!known) return 0;
+    for (int i = 2; i < argc; i++)
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) return 1;
+    return 0;
+}
+
 int main(int argc, char** argv)
 {
     app_argv = argv;
     const char* cmd = argc > 1 ? argv[1] : "";
+    if (argc > 2 && wants_help(argc, argv)) {
+        char* topic[1] = {argv[1]};
+        return cmd_help(strcmp(argv[1], "help") ? 1 : 0, topic);
+    }
     bool light = !strcmp(cmd, "check") || !strcmp(cmd, "help") || !strcmp(cmd, "--help") || !strcmp(cmd, "-h") ||
                  !strcmp(cmd, "--version") || !strcmp(cmd, "version") || argc < 2;
     // `run` restarts itself once its case file has been read (cmd_run); under an MPI launcher it

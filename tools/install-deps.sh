@@ -2,7 +2,7 @@
 # Install the Debian packages magsep needs, only those that are missing.
 # Non-interactive; needs root (or sudo) when something must be installed.
 set -euo pipefail
-PKGS=(build-essential cmake pkg-config libyaml-dev libgsl-dev libcmocka-dev
+PKGS=(build-essential cmake pkg-config libyaml-dev libgsl-dev libcmocka-dev zlib1g-dev
       libopenblas0-pthread gnuplot-nox python3 petsc-dev libgmsh-dev libopenmpi-dev openmpi-bin)
 missing=()
 for p in "${PKGS[@]}"; do

@@ -19,6 +19,7 @@ typedef struct ms_output_def {
     double stats_interval;    ///< time-series rows every this many seconds (0 = 100 rows over the run)
     int64_t checkpoint_every; ///< checkpoint every this many steps (0 = only at the end)
     bool vtk;                 ///< write .vtp snapshots and the .pvd series
+    bool compress;            ///< zlib-compress the appended data of the VTK files (default false)
 } ms_output_def;
 
 /// The `analysis:` section (docs/analysis.md): capture, buildup and aggregate output of a run.

@@ -102,13 +102,21 @@ static void copy_name(char* dst, const char* src)
 }
 
 // Material names as a NULL-terminated choices list for cfg_node_enum (did-you-mean for free).
-typedef struct name_list { const char* v[257]; int idx[257]; int n; } name_list;
+// `bad`: the material list itself has an error, so a name missing from it is a consequence of
+// that error and not reported again (one fault, one message).
+typedef struct name_list { const char* v[257]; int idx[257]; int n; bool bad; } name_list;
 
 static int material_ref(cfg_doc* d, const cfg_node* map, const char* key, const name_list* mats, bool required)
 {
     const cfg_node* node = required ? cfg_require(d, map, key) : cfg_get(d, map, key);
     if (!node) return required ? -1 : 0;
     int idx = -1;
+    if (mats->bad) {
+        const char* s = NULL;
+        if (!cfg_node_string(d, node, "", &s)) return -1;
+        for (int q = 0; q < mats->n; q++) if (!strcmp(mats->v[q], s)) return mats->idx[q];
+        return -1;
+    }
     cfg_node_enum(d, node, mats->v, -1, &idx);
     return idx < 0 ? -1 : mats->idx[idx];
 }
@@ -151,6 +159,7 @@ enum { NPRESETS = (int)(sizeof PRESETS / sizeof PRESETS[0]) };
 
 static void parse_materials(cfg_doc* d, const cfg_node* root, ms_case* c, name_list* names)
 {
+    const size_t errors_before = cfg_error_count(d);
     const cfg_node* seq = cfg_require_seq(d, root, "materials");
     size_t n = cfg_seq_len(d, seq);
     if (seq && n == 0) cfg_errorf_key(d, root, "materials", "at least one material is needed");
@@ -189,6 +198,7 @@ static void parse_materials(cfg_doc* d, const cfg_node* root, ms_case* c, name_l
         cfg_finish_map(d, m);
     }
     names->v[names->n] = NULL;
+    names->bad = cfg_error_count(d) > errors_before;
     c->world.nmaterials = (int)n;
     c->world.materials = c->materials;
 }
@@ -397,6 +407,9 @@ static void check_regions(cfg_doc* d, const cfg_node* root, ms_case* c)
         const cfg_node* in = cfg_get(d, m, "insert");
         const cfg_node* reg = cfg_get(d, in, "region");
         if (!reg || (g->type == MS_REGION_BOX && !(g->hi[0] > g->lo[0]))) continue;
+        bool dom_ok = true; // a bad domain is its own error, not a second one for every region
+        for (int q = 0; q < 3; q++) dom_ok = dom_ok && c->world.hi[q] > c->world.lo[q];
+        if (!dom_ok) continue;
         double lo[3], hi[3], vol;
         region_bounds(g, lo, hi, &vol);
         for (int q = 0; q < 3; q++)
@@ -491,6 +504,7 @@ static ms_status parse(cfg_doc* d, ms_case* c)
     cfg_int(d, out, "checkpoint_every", 0, 0, LONG_MAX, &ck);
     c->output.checkpoint_every = ck;
     cfg_bool(d, out, "vtk", true, &c->output.vtk);
+    cfg_bool(d, out, "compress", false, &c->output.compress);
     cfg_finish_map(d, out);
 
     // field-map files are relative to the case file's folder

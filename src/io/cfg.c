@@ -1096,6 +1096,29 @@ int cfg_col(const cfg_node* n) { return n ? n->col : 0; }
 
 // ---- errors --------------------------------------------------------------------------------------
 
+// A required key reported missing from map m that turns out to be misspelt (an unknown key of m
+// whose did-you-mean is that key): the unknown-key message says it all, so drop the other one.
+static void drop_missing(cfg_doc* d, const cfg_node* m, const char* key)
+{
+    int line, col;
+    map_loc(m, &line, &col);
+    sbuf b = {0};
+    if (line > 0) sb_addf(&b, "%s:%d:%d: ", d->name, line, col);
+    else sb_addf(&b, "%s: ", d->name);
+    if (m->path && *m->path) sb_addf(&b, "key '%s': ", m->path);
+    sb_addf(&b, "missing required key '%s'", key);
+    char* want = sb_take(&b);
+    if (!want) return;
+    for (size_t i = 0; i < d->nerr; i++)
+        if (!strcmp(d->errs[i].msg, want)) {
+            free(d->errs[i].msg);
+            memmove(d->errs + i, d->errs + i + 1, (d->nerr - i - 1) * sizeof *d->errs);
+            d->nerr--;
+            break;
+        }
+    free(want);
+}
+
 void cfg_finish_map(cfg_doc* d, const cfg_node* cmap)
 {
     cfg_node* m = (cfg_node*)cmap;
@@ -1119,6 +1142,7 @@ void cfg_finish_map(cfg_doc* d, const cfg_node* cmap)
             const char* sug = strlen(s) == len ? suggest(s, (const char* const*)m->known, m->nknown) : NULL;
             sb_addf(&b, "unknown key (");
             if (sug) sb_addf(&b, "did you mean '%s'?; ", sug);
+            if (sug) drop_missing(d, m, sug);
             sb_addf(&b, "allowed: ");
             add_list(&b, (const char* const*)m->known, m->nknown);
             sb_addf(&b, ")");

@@ -7,8 +7,14 @@
 //   fluid/fluid_NNNNNN.vti + fluid.pvd, fluid_state.bin (with a fluid solver)
 //   field/fem.vtu, field/field_map.vti               (with a `fem:` section)
 //   capture.csv, aggregates.csv, buildup.csv, aggregate_sizes.csv, deposit.csv (src/io/run_analysis.c)
-// Every file is written atomically (temporary file, then rename).
+// Every file is written atomically (temporary file, then rename), except timeseries.csv, which
+// grows as the run goes (docs/case-format.md, "Output"): its start (the header, or after a
+// restart the earlier rows up to the checkpoint) is written atomically, then each row is
+// appended with one write(2) of the complete line and the file is synced at every checkpoint,
+// so a run killed at any moment leaves whole rows only. A restart keeps the rows up to its
+// checkpoint's step and drops any written after it (ts_load_until).
 #include <errno.h>
+#include <fcntl.h>
 #include <math.h>
 #include <signal.h>
 #include <stdlib.h>
@@ -23,6 +29,7 @@
 #include "field/field.h"
 #include "io/case_magnetic.h"
 #include "io/run_analysis.h"
+#include "io/run_output.h"
 #include "io/run_par.h"
 #include "magsep/parallel.h"
 #include "io/vtk.h"
@@ -34,12 +41,18 @@ static volatile sig_atomic_t interrupted;
 void ms_run_interrupt(void) { interrupted = 1; }
 
 // ---------------------------------------------------------------------------------------------
-// Time series rows kept in memory and rewritten atomically at each output event.
-typedef struct ts_rows { char* buf; size_t len, cap; } ts_rows;
+// The time series: rows collected in memory until the output folder exists (the header, or the
+// rows of the run a restart continues), then the live file, appended to row by row.
+typedef struct ts_rows { char* buf; size_t len, cap; int fd; } ts_rows;
 
 static ms_status ts_append(ts_rows* t, const char* line)
 {
     size_t l = strlen(line);
+    if (t->fd >= 0) { // one write of the whole line: a killed run never leaves half a row
+        ssize_t n = write(t->fd, line, l);
+        if (n != (ssize_t)l) return ms_error(MS_ERR_IO, "appending to timeseries.csv failed: %s", n < 0 ? strerror(errno) : "short write");
+        return MS_OK;
+    }
     if (t->len + l + 1 > t->cap) {
         size_t nc = (t->cap ? 2 * t->cap : 65536) + l;
         char* nb = ms_realloc(t->buf, t->cap, nc);
@@ -95,6 +108,32 @@ static ms_status write_text(const char* path, const char* text, size_t len)
     return core_afile_commit(&af);
 }
 
+// Write the rows collected so far to DIR/timeseries.csv (atomically) and append from then on.
+static ms_status ts_open(ts_rows* t, const char* dir)
+{
+    char path[4400];
+    snprintf(path, sizeof path, "%s/timeseries.csv", dir);
+    MS_TRY(write_text(path, t->buf ? t->buf : "", t->len));
+    t->fd = open(path, O_WRONLY | O_APPEND | O_CLOEXEC);
+    if (t->fd < 0) return ms_error(MS_ERR_IO, "cannot open %s for appending: %s", path, strerror(errno));
+    return MS_OK;
+}
+
+// Push the appended rows to the disk (at checkpoints and at the end).
+static ms_status ts_sync(ts_rows* t)
+{
+    if (t->fd >= 0 && fsync(t->fd) != 0 && errno != EINVAL) return ms_error(MS_ERR_IO, "syncing timeseries.csv failed: %s", strerror(errno));
+    return MS_OK;
+}
+
+static ms_status ts_close(ts_rows* t)
+{
+    ms_status st = ts_sync(t);
+    if (t->fd >= 0 && close(t->fd) != 0 && st == MS_OK) st = ms_error(MS_ERR_IO, "closing timeseries.csv failed: %s", strerror(errno));
+    t->fd = -1;
+    return st;
+}
+
 // Keep the rows of an earlier time series up to (and including) step `last`.
 static ms_status ts_load_until(ts_rows* t, const char* path, int64_t last, const ms_magnetic* mag, const ms_fluid* fl)
 {
@@ -142,16 +181,29 @@ ms_status run_series_append(vtk_series* series, double t, const char* rel, const
     return vtk_series_write(series, path);
 }
 
-static ms_status write_snapshot(ms_world* w, const char* dir, int index, vtk_series* series, bool magnetic)
+// A snapshot; serial runs add the `capture` state of the analysis (when it is on) and, as field
+// data, the names that the `material` and `set` arrays index (docs/case-format.md, "Output").
+static ms_status write_snapshot(ms_world* w, const ms_case* c, const run_ana* ana, const char* dir, int index,
+                                vtk_series* series, bool magnetic)
 {
     if (run_par_pieces(w)) return run_par_snapshot(w, index, series, dir, magnetic); // one piece per rank
     ms_particle_view v = ms_world_particles(w);
     char rel[256], path[4400];
     snprintf(rel, sizeof rel, "particles/particles_%06d.vtp", index);
     snprintf(path, sizeof path, "%s/%s", dir, rel);
-    vtk_array a[RUN_NARRAYS];
+    vtk_array a[RUN_NARRAYS + 1];
     int na = run_snapshot_arrays(&v, magnetic, a);
-    MS_TRY(vtk_write_points(path, v.n, v.x, a, na));
+    const int8_t* cap = run_ana_particle_state(ana);
+    if (cap) a[na++] = (vtk_array){"capture", VTK_U8, 1, cap};
+    const int nm = c->world.nmaterials, ns = c->world.nsets;
+    const char** names = ms_alloc(((size_t)nm + (size_t)ns + 1) * sizeof *names);
+    if (!names) return ms_error(MS_ERR_NOMEM, "out of memory (snapshot)");
+    for (int i = 0; i < nm; i++) names[i] = c->world.materials[i].name;
+    for (int i = 0; i < ns; i++) names[nm + i] = c->world.sets[i].name;
+    const vtk_strings fd[2] = {{"material_names", nm, names}, {"set_names", ns, names + nm}};
+    ms_status st = vtk_write_points_fd(path, v.n, v.x, a, na, fd, 2);
+    ms_free(names, ((size_t)nm + (size_t)ns + 1) * sizeof *names);
+    MS_TRY(st);
     return run_series_append(series, ms_world_time(w), rel, dir);
 }
 
@@ -278,6 +330,31 @@ static void progress_line(ms_world* w, int64_t total, double t0, int64_t step0, 
     fflush(stderr);
 }
 
+static void hms(char* b, size_t n, double sec)
+{
+    long t = (long)(sec + 0.5);
+    snprintf(b, n, "%02ld:%02ld:%02ld", t / 3600, t / 60 % 60, t % 60);
+}
+
+// Progress for a log file (stderr not a terminal: batch jobs, SLURM logs): whole lines, one
+// every RUN_LOG_SECONDS of wall time or RUN_LOG_PERCENT of the steps, whichever comes first.
+enum { RUN_LOG_SECONDS = 10, RUN_LOG_PERCENT = 5 };
+
+static void progress_log(ms_world* w, int64_t total, double t0, int64_t step0)
+{
+    double el = ms_wtime() - t0;
+    int64_t st = ms_world_step_count(w);
+    double rate = el > 0 ? (double)(st - step0) / el : 0;
+    double eta = rate > 0 ? (double)(total - st) / rate : 0;
+    char e1[32], e2[32];
+    hms(e1, sizeof e1, el);
+    hms(e2, sizeof e2, eta);
+    fprintf(stderr, "magsep: step %lld/%lld (%.0f%%)  t = %.6g s  particles %zu  %.0f steps/s  elapsed %s  ETA %s\n",
+            (long long)st, (long long)total, total > 0 ? 100.0 * (double)st / (double)total : 100.0, ms_world_time(w),
+            ms_world_particles(w).n, rate, e1, e2);
+    fflush(stderr);
+}
+
 ms_status ms_run(const ms_case* c, const ms_run_opts* o)
 {
     int threads = 1;
@@ -299,7 +376,7 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
     ms_fem_result* fem = NULL;
     ms_field* fem_map = NULL;
     vtk_series* series = NULL;
-    ts_rows rows = {0};
+    ts_rows rows = {NULL, 0, 0, -1};
     run_ana* ana = NULL;
     if (c->fem) { // the applied field, solved before anything is written
         ms_log(MS_LOG_INFO, "solving the FEM field (%s) ...", c->fem->dim == 2 ? "2-D cross-section" : "3-D");
@@ -357,6 +434,12 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
     st = core_mkdir_p(dir);
     snprintf(path, sizeof path, "%s/particles", dir);
     if (st == MS_OK && c->output.vtk) st = core_mkdir_p(path);
+    if (st == MS_OK) st = ts_open(&rows, dir);
+    vtk_set_compression(c->output.compress); // every VTK file of this run (`output.compress`)
+    if (st == MS_OK && c->output.vtk && c->world.nwalls > 0) {
+        snprintf(path, sizeof path, "%s/walls.vtu", dir);
+        st = run_walls_write(c, path);
+    }
     if (st == MS_OK && c->text) {
         snprintf(path, sizeof path, "%s/case.yaml", dir);
         st = write_text(path, c->text, strlen(c->text));
@@ -387,15 +470,17 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
     void (*old_term)(int) = signal(SIGTERM, on_signal);
     interrupted = 0;
     bool tty = o->progress && !o->quiet && isatty(2);
+    bool logp = o->progress && !o->quiet && !tty; // progress lines for a log file
     double t0 = ms_wtime(), last_prog = t0;
     run_timing tm = {0, 0, 0};
     int64_t step0 = ms_world_step_count(w);
+    int64_t log_bucket = 0; // RUN_LOG_PERCENT slices of the steps of this run already reported
     const char* msg = NULL;
 
     if (!o->restart_dir) { // initial state
         st = ts_row(&rows, w, mag, fl);
         if (st == MS_OK) st = run_ana_row(ana, w, true);
-        if (st == MS_OK && c->output.vtk) st = write_snapshot(w, dir, snap_index++, series, mag != NULL);
+        if (st == MS_OK && c->output.vtk) st = write_snapshot(w, c, ana, dir, snap_index++, series, mag != NULL);
         if (st == MS_OK && c->output.vtk) st = ms_fluid_write(fl, dir, ms_world_time(w), true);
     }
     while (st == MS_OK && ms_world_step_count(w) < total) {
@@ -405,7 +490,7 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
         int64_t cand[3] = {(now / stats_every + 1) * stats_every, (now / snap_every + 1) * snap_every,
                            ckpt_every ? (now / ckpt_every + 1) * ckpt_every : total};
         for (int k = 0; k < 3; k++) if (cand[k] < next) next = cand[k];
-        if (tty && next - now > 50) next = now + 50;
+        if ((tty || logp) && next - now > 50) next = now + 50; // (chunks do not change the results)
         double ta = ms_wtime();
         st = ms_fluid_world_step(fl, w, next - now); // ms_world_step() without a fluid solver
         double tb = ms_wtime();
@@ -419,7 +504,7 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
         double tc = ms_wtime();
         tm.analysis += tc - tb;
         if (st == MS_OK && c->output.vtk && (now % snap_every == 0 || last)) {
-            st = write_snapshot(w, dir, snap_index++, series, mag != NULL);
+            st = write_snapshot(w, c, ana, dir, snap_index++, series, mag != NULL);
             if (st == MS_OK) st = ms_fluid_write(fl, dir, ms_world_time(w), last);
         }
         if (st == MS_OK && ((ckpt_every && now % ckpt_every == 0) || last)) {
@@ -428,22 +513,26 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
             ms_world_request_rebuild(w); // the restarted run rebuilds here too: identical results
             snprintf(path, sizeof path, "%s/fluid_state.bin", dir);
             if (st == MS_OK) st = ms_fluid_save(fl, path); // no-op without a fluid solver
-            if (st == MS_OK) {
-                snprintf(path, sizeof path, "%s/timeseries.csv", dir);
-                st = write_text(path, rows.buf, rows.len);
-            }
+            if (st == MS_OK) st = ts_sync(&rows);
             if (st == MS_OK) st = run_ana_write(ana, dir);
         }
         tm.output += ms_wtime() - tc;
         if (tty && (ms_wtime() - last_prog > 0.5 || last)) { progress_line(w, total, t0, step0, last); last_prog = ms_wtime(); }
+        if (logp) {
+            int64_t b = total > step0 ? (now - step0) * (100 / RUN_LOG_PERCENT) / (total - step0) : 0;
+            if (b > log_bucket || ms_wtime() - last_prog >= RUN_LOG_SECONDS || last) {
+                progress_log(w, total, t0, step0);
+                last_prog = ms_wtime();
+                log_bucket = b;
+            }
+        }
     }
     if (st != MS_OK) msg = ms_last_error();
     {
         char saved[2048];
         snprintf(saved, sizeof saved, "%s", msg ? msg : "");
         if (tty) fputc('\n', stderr);
-        snprintf(path, sizeof path, "%s/timeseries.csv", dir);
-        ms_status s2 = write_text(path, rows.buf, rows.len);
+        ms_status s2 = ts_close(&rows);
         ms_status s5 = run_ana_final(ana, w, dir);
         ms_status s3 = write_summary(dir, c, w, st, saved, ms_wtime() - t0, ms_world_step_count(w) - step0, threads, t_r, mag,
                                      fl, fem, ana, &tm);
@@ -454,6 +543,8 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
     signal(SIGINT, old_int);
     signal(SIGTERM, old_term);
 out:
+    vtk_set_compression(false);
+    if (rows.fd >= 0) close(rows.fd);
     ms_free(rows.buf, rows.cap);
     run_ana_free(&ana);
     vtk_series_destroy(&series);

@@ -302,3 +302,9 @@ void run_ana_free(run_ana** pr)
     ms_free(r, sizeof *r);
     *pr = NULL;
 }
+
+const int8_t* run_ana_particle_state(const run_ana* r)
+{
+    if (!r || !r->have || ms_parallel_active()) return NULL; // (under MPI: rank 0's gathered order)
+    return ms_analysis_particle_state(r->a, NULL);
+}

@@ -19,6 +19,16 @@
 // The XML header is small and written with fprintf; bulk data goes out with one fwrite per
 // array (generated index arrays in 32 KiB blocks). Everything goes through core_afile, so the
 // final name only ever holds a complete file.
+//
+// Compressed files (vtk_set_compression(true); VTKFile compressor="vtkZLibDataCompressor"): each
+// block is the array's bytes cut into VTK_ZBLOCK-byte pieces, each compressed with zlib, and
+// written as the UInt64 header [number of pieces, VTK_ZBLOCK, size of the last piece (0: full),
+// compressed size of each piece] followed by the compressed pieces - the layout VTK's
+// vtkXMLDataParser reads (VTK "XML file formats", compressed appended data). The compressed
+// blocks are made as the tags are written, since each tag's offset depends on the ones before.
+//
+// Field data (vtk_strings): named String arrays of the whole dataset, appended like the others
+// as NUL-terminated strings one after the other (VTK's own layout for vtkStringArray).
 #include "io/vtk.h"
 
 #include <errno.h>
@@ -29,8 +39,16 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <zlib.h>
 
 #include "core/fileio.h"
+
+enum { VTK_ZBLOCK = 1 << 15 }; // uncompressed bytes per compressed piece (VTK's default)
+
+static bool compress_on; // vtk_set_compression(); the writers run on one thread at a time
+
+void vtk_set_compression(bool on) { compress_on = on; }
+bool vtk_compression(void) { return compress_on; }
 
 // ---------------------------------------------------------------------------------------------
 // Small helpers
@@ -161,6 +179,8 @@ typedef struct vtk_block {
     const void* data;
     uint64_t nbytes;
     uint64_t nvalues;
+    uint8_t* z;       // compressed: header and pieces, zbytes in all (owned)
+    size_t zbytes;
 } vtk_block;
 
 typedef struct vtk_writer {
@@ -170,7 +190,53 @@ typedef struct vtk_writer {
     int nblocks, cap;
     uint64_t offset;  // next appended offset
     bool overflow;    // more DataArray tags than blocks (a bug)
+    bool compress;    // zlib-compressed blocks
+    bool nomem;       // a compressed block could not be made
+    char* strings;    // field-data string buffers (owned), strings_bytes in all
+    size_t strings_bytes, strings_used;
 } vtk_writer;
+
+// The bytes of block b (generated for the index arrays) into buf, which holds b->nbytes.
+static void block_bytes(const vtk_block* b, uint8_t* buf)
+{
+    if (b->kind == BLOCK_DATA) { if (b->nbytes) memcpy(buf, b->data, (size_t)b->nbytes); return; }
+    int64_t first = b->kind == BLOCK_IOTA1;
+    for (uint64_t i = 0; i < b->nvalues; i++) {
+        int64_t v = first + (int64_t)i;
+        memcpy(buf + 8 * i, &v, 8);
+    }
+}
+
+// Compress block b into b->z (see the file comment); false when out of memory.
+static bool block_compress(vtk_block* b)
+{
+    const uint64_t n = b->nbytes;
+    const uint64_t npieces = n ? (n + VTK_ZBLOCK - 1) / VTK_ZBLOCK : 0;
+    const uint64_t last = n % VTK_ZBLOCK;
+    uint8_t* raw = ms_alloc(n ? (size_t)n : 1);
+    size_t cap = (size_t)(3 + npieces) * 8 + (size_t)npieces * (size_t)compressBound(VTK_ZBLOCK);
+    uint8_t* z = ms_alloc(cap);
+    if (!raw || !z) { ms_free(raw, 0); ms_free(z, 0); return false; }
+    block_bytes(b, raw);
+    uint64_t head[3] = {npieces, VTK_ZBLOCK, last};
+    memcpy(z, head, sizeof head);
+    size_t pos = (size_t)(3 + npieces) * 8;
+    for (uint64_t k = 0; k < npieces; k++) {
+        uLong in = (uLong)(k + 1 < npieces || last == 0 ? VTK_ZBLOCK : last);
+        uLongf out = (uLongf)(cap - pos);
+        if (compress2(z + pos, &out, raw + k * VTK_ZBLOCK, in, Z_DEFAULT_COMPRESSION) != Z_OK) {
+            ms_free(raw, 0); ms_free(z, 0);
+            return false;
+        }
+        uint64_t o64 = out;
+        memcpy(z + 24 + 8 * k, &o64, 8);
+        pos += out;
+    }
+    ms_free(raw, 0);
+    b->z = z;
+    b->zbytes = pos;
+    return true;
+}
 
 static ms_status writer_open(vtk_writer* w, const char* path, const char* file_type, int nblocks_max)
 {
@@ -186,17 +252,21 @@ static ms_status writer_open(vtk_writer* w, const char* path, const char* file_t
         return s;
     }
     w->fp = w->af.fp;
+    w->compress = compress_on;
     fprintf(w->fp,
             "<?xml version=\"1.0\"?>\n"
-            "<VTKFile type=\"%s\" version=\"1.0\" byte_order=\"%s\" header_type=\"UInt64\">\n",
-            file_type, host_byte_order());
+            "<VTKFile type=\"%s\" version=\"1.0\" byte_order=\"%s\" header_type=\"UInt64\"%s>\n",
+            file_type, host_byte_order(), w->compress ? " compressor=\"vtkZLibDataCompressor\"" : "");
     return MS_OK;
 }
 
 static void writer_release(vtk_writer* w)
 {
+    for (int i = 0; w->blocks && i < w->nblocks; i++) ms_free(w->blocks[i].z, 0);
     if (w->blocks) ms_free(w->blocks, (size_t)w->cap * sizeof *w->blocks);
     w->blocks = NULL;
+    ms_free(w->strings, w->strings_bytes);
+    w->strings = NULL;
 }
 
 static void writer_abort(vtk_writer* w)
@@ -225,8 +295,59 @@ static void writer_array(vtk_writer* w, const char* indent, const char* name, vt
     }
     if (ncomp != 1) fprintf(w->fp, " NumberOfComponents=\"%d\"", ncomp);
     fprintf(w->fp, " format=\"appended\" offset=\"%" PRIu64 "\"/>\n", w->offset);
-    w->blocks[w->nblocks++] = (vtk_block){kind, data, nbytes, ntuples * (uint64_t)ncomp};
-    w->offset += sizeof(uint64_t) + nbytes;
+    vtk_block* b = &w->blocks[w->nblocks++];
+    *b = (vtk_block){kind, data, nbytes, ntuples * (uint64_t)ncomp, NULL, 0};
+    if (w->compress) {
+        if (!block_compress(b)) { w->nomem = true; b->zbytes = 0; }
+        w->offset += b->zbytes;
+    } else w->offset += sizeof(uint64_t) + nbytes;
+}
+
+// <FieldData> with one String array per entry (nothing when nfd = 0).
+static void writer_fields(vtk_writer* w, const vtk_strings* fd, int nfd)
+{
+    if (nfd <= 0) return;
+    size_t total = 0;
+    for (int a = 0; a < nfd; a++)
+        for (int i = 0; i < fd[a].n; i++) total += strlen(fd[a].s[i]) + 1;
+    w->strings = ms_alloc(total ? total : 1);
+    w->strings_bytes = total ? total : 1;
+    if (!w->strings) { w->nomem = true; return; }
+    fputs("    <FieldData>\n", w->fp);
+    for (int a = 0; a < nfd; a++) {
+        char* start = w->strings + w->strings_used;
+        for (int i = 0; i < fd[a].n; i++) {
+            size_t l = strlen(fd[a].s[i]) + 1;
+            memcpy(w->strings + w->strings_used, fd[a].s[i], l);
+            w->strings_used += l;
+        }
+        if (w->nblocks >= w->cap) { w->overflow = true; return; }
+        fputs("      <Array type=\"String\" Name=\"", w->fp);
+        put_escaped(w->fp, fd[a].name);
+        fprintf(w->fp, "\" NumberOfTuples=\"%d\" format=\"appended\" offset=\"%" PRIu64 "\"/>\n", fd[a].n, w->offset);
+        uint64_t nb = (uint64_t)(w->strings + w->strings_used - start);
+        vtk_block* b = &w->blocks[w->nblocks++];
+        *b = (vtk_block){BLOCK_DATA, start, nb, nb, NULL, 0};
+        if (w->compress) {
+            if (!block_compress(b)) { w->nomem = true; b->zbytes = 0; }
+            w->offset += b->zbytes;
+        } else w->offset += sizeof(uint64_t) + nb;
+    }
+    fputs("    </FieldData>\n", w->fp);
+}
+
+static ms_status check_fields(const vtk_strings* fd, int nfd)
+{
+    if (nfd < 0 || (nfd > 0 && !fd)) return ms_error(MS_ERR_INPUT, "vtk: bad field-data list");
+    for (int a = 0; a < nfd; a++) {
+        MS_TRY(check_text("name of a field-data array", fd[a].name));
+        if (fd[a].n < 0 || (fd[a].n > 0 && !fd[a].s)) return ms_error(MS_ERR_INPUT, "vtk: field-data array '%s' has no strings", fd[a].name);
+        for (int i = 0; i < fd[a].n; i++) {
+            if (!fd[a].s[i]) return ms_error(MS_ERR_INPUT, "vtk: field-data array '%s': string %d is NULL", fd[a].name, i);
+            if (fd[a].s[i][0]) MS_TRY(check_text("a field-data string", fd[a].s[i]));
+        }
+    }
+    return MS_OK;
 }
 
 static void writer_arrays(vtk_writer* w, const char* tag, const vtk_array* a, int na,
@@ -264,11 +385,19 @@ static ms_status writer_finish(vtk_writer* w, const char* closing)
         writer_abort(w);
         return ms_error(MS_ERR_INTERNAL, "vtk: block list overflow writing %s", w->af.path);
     }
+    if (w->nomem) {
+        writer_abort(w);
+        return ms_error(MS_ERR_NOMEM, "vtk: out of memory (or a zlib failure) writing %s", w->af.path);
+    }
     fputs(closing, fp);
     fputs("  <AppendedData encoding=\"raw\">\n   _", fp);
     bool ok = !ferror(fp);
     for (int i = 0; ok && i < w->nblocks; i++) {
         const vtk_block* b = &w->blocks[i];
+        if (w->compress) {
+            ok = fwrite(b->z, 1, b->zbytes, fp) == b->zbytes;
+            continue;
+        }
         uint64_t nb = b->nbytes;
         ok = fwrite(&nb, sizeof nb, 1, fp) == 1;
         if (!ok) break;
@@ -309,18 +438,26 @@ static ms_status check_blocks(int na, int nb, int extra, int* total)
 ms_status vtk_write_points(const char* path, size_t n, const double* xyz, const vtk_array* arrays,
                            int narrays)
 {
+    return vtk_write_points_fd(path, n, xyz, arrays, narrays, NULL, 0);
+}
+
+ms_status vtk_write_points_fd(const char* path, size_t n, const double* xyz, const vtk_array* arrays,
+                              int narrays, const vtk_strings* fields, int nfields)
+{
     uint64_t nb;
     if (!array_bytes(n, 3, sizeof(double), &nb) || !array_bytes(n, 1, sizeof(int64_t), &nb))
         return ms_error(MS_ERR_RANGE, "vtk: %zu points is too many", n);
     if (n > 0 && !xyz) return ms_error(MS_ERR_INPUT, "vtk: %zu points but no coordinates", n);
     MS_TRY(check_arrays("point", arrays, narrays, n));
+    MS_TRY(check_fields(fields, nfields));
     int nblk = 0;
-    MS_TRY(check_blocks(narrays, 0, 3, &nblk));
+    MS_TRY(check_blocks(narrays, nfields, 3, &nblk));
 
     vtk_writer w;
     MS_TRY(writer_open(&w, path, "PolyData", nblk));
+    fputs("  <PolyData>\n", w.fp);
+    writer_fields(&w, fields, nfields);
     fprintf(w.fp,
-            "  <PolyData>\n"
             "    <Piece NumberOfPoints=\"%zu\" NumberOfVerts=\"%zu\" NumberOfLines=\"0\""
             " NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n",
             n, n);
@@ -470,6 +607,17 @@ ms_status vtk_write_unstructured(const char* path, size_t npoints, const double*
                                  const vtk_array* point_arrays, int npa,
                                  const vtk_array* cell_arrays, int nca)
 {
+    return vtk_write_unstructured_fd(path, npoints, xyz, ncells, connectivity, offsets, types, point_arrays, npa,
+                                     cell_arrays, nca, NULL, 0);
+}
+
+ms_status vtk_write_unstructured_fd(const char* path, size_t npoints, const double* xyz,
+                                    size_t ncells, const int64_t* connectivity,
+                                    const int64_t* offsets, const uint8_t* types,
+                                    const vtk_array* point_arrays, int npa,
+                                    const vtk_array* cell_arrays, int nca,
+                                    const vtk_strings* fields, int nfields)
+{
     uint64_t nb, nconn;
     if (!array_bytes(npoints, 3, sizeof(double), &nb) || !array_bytes(ncells, 1, sizeof(int64_t), &nb))
         return ms_error(MS_ERR_RANGE, "vtk: mesh is too large");
@@ -477,12 +625,16 @@ ms_status vtk_write_unstructured(const char* path, size_t npoints, const double*
     MS_TRY(check_cells(npoints, ncells, connectivity, offsets, types, &nconn));
     MS_TRY(check_arrays("point", point_arrays, npa, npoints));
     MS_TRY(check_arrays("cell", cell_arrays, nca, ncells));
+    MS_TRY(check_fields(fields, nfields));
+    if (nfields > INT32_MAX / 4) return ms_error(MS_ERR_INPUT, "vtk: bad number of field-data arrays");
     int nblk = 0;
-    MS_TRY(check_blocks(npa, nca, 4, &nblk));
+    MS_TRY(check_blocks(npa, nca, 4 + nfields, &nblk));
 
     vtk_writer w;
     MS_TRY(writer_open(&w, path, "UnstructuredGrid", nblk));
-    fprintf(w.fp, "  <UnstructuredGrid>\n    <Piece NumberOfPoints=\"%zu\" NumberOfCells=\"%zu\">\n",
+    fputs("  <UnstructuredGrid>\n", w.fp);
+    writer_fields(&w, fields, nfields);
+    fprintf(w.fp, "    <Piece NumberOfPoints=\"%zu\" NumberOfCells=\"%zu\">\n",
             npoints, ncells);
     writer_arrays(&w, "PointData", point_arrays, npa, npoints);
     writer_arrays(&w, "CellData", cell_arrays, nca, ncells);

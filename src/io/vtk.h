@@ -5,7 +5,8 @@
 ///
 /// Format: VTK XML version="1.0", header_type="UInt64", byte_order of the host (LittleEndian on
 /// x86/ARM), all bulk data raw in one <AppendedData encoding="raw"> section; each block is a
-/// UInt64 byte count followed by the raw values. Points are Float64. Every file is written
+/// UInt64 byte count followed by the raw values (or, with vtk_set_compression(true), zlib
+/// pieces in VTK's compressed layout, src/io/vtk.c). Points are Float64. Every file is written
 /// through core_afile (temporary file, fsync, rename): a failed write leaves the previous file,
 /// if any, untouched and no temporary behind.
 ///
@@ -15,6 +16,7 @@
 #ifndef MS_IO_VTK_H
 #define MS_IO_VTK_H
 
+#include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -32,6 +34,20 @@ typedef struct vtk_array {
     const void* data;  ///< ntuples*ncomp values (may be NULL only when ntuples = 0)
 } vtk_array;
 
+/// A named list of strings stored as field data of the whole dataset (a VTK String array),
+/// e.g. the names that the integer `material` and `set` arrays index.
+typedef struct vtk_strings {
+    const char* name;       ///< array name (non-empty)
+    int n;                  ///< number of strings, >= 0
+    const char* const* s;   ///< n NUL-terminated strings (may be empty strings)
+} vtk_strings;
+
+/// zlib-compress the appended data of the files written from now on (VTK's
+/// vtkZLibDataCompressor layout, read by VTK and ParaView); false (the default): raw. A
+/// process-wide setting: the run driver sets it from the case's `output.compress`.
+void vtk_set_compression(bool on);
+bool vtk_compression(void);
+
 /// Write a particle cloud as PolyData (.vtp): n points, one Vertex cell per point (connectivity
 /// 0..n-1, offsets 1..n, Int64) so that ParaView renders them, and point-data arrays of n tuples.
 /// @param path     output file (its directory must exist)
@@ -40,6 +56,10 @@ typedef struct vtk_array {
 /// @param arrays   narrays point-data arrays (may be NULL when narrays = 0)
 ms_status vtk_write_points(const char* path, size_t n, const double* xyz, const vtk_array* arrays,
                            int narrays);
+
+/// vtk_write_points with nfields field-data string arrays.
+ms_status vtk_write_points_fd(const char* path, size_t n, const double* xyz, const vtk_array* arrays,
+                              int narrays, const vtk_strings* fields, int nfields);
 
 /// Write a regular grid as ImageData (.vti).
 /// @param origin   position of the grid's min corner (the first point) [m]
@@ -67,6 +87,14 @@ ms_status vtk_write_unstructured(const char* path, size_t npoints, const double*
                                  const int64_t* offsets, const uint8_t* types,
                                  const vtk_array* point_arrays, int npa,
                                  const vtk_array* cell_arrays, int nca);
+
+/// vtk_write_unstructured with nfields field-data string arrays.
+ms_status vtk_write_unstructured_fd(const char* path, size_t npoints, const double* xyz,
+                                    size_t ncells, const int64_t* connectivity,
+                                    const int64_t* offsets, const uint8_t* types,
+                                    const vtk_array* point_arrays, int npa,
+                                    const vtk_array* cell_arrays, int nca,
+                                    const vtk_strings* fields, int nfields);
 
 /// A time-series collection (.pvd): an ordered list of (time, relative file name, part) that
 /// ParaView opens as one animated dataset. File names are relative to the .pvd's directory.

@@ -1,7 +1,8 @@
 #!/bin/bash
 # Every broken case file of tests/data/bad_cases/ is rejected as a user would see it:
 #   magsep check FILE      -> exit 2, stderr holds the line announced by the file's first line
-#                             "# expect: FILE:LINE:COL: ...", nothing on stdout
+#                             "# expect: FILE:LINE:COL: ...", and only that one (one fault, one
+#                             message), nothing on stdout
 #   magsep run FILE -o DIR -> exit 2, the same message, and DIR is not created
 # run from the cases folder so that FILE is just the basename. Plus two files that cannot be
 # kept there: one that does not exist and one of zero bytes.
@@ -44,6 +45,9 @@ for path in "$BAD_CASES"/*.yaml; do
         *) fail "$f: the expected message must start with '$f:LINE:COL: '" ;;
     esac
     check_one "$BAD_CASES" "$f" "$expect"
+    # each file has one fault: one message, not a second one built from the bad value
+    lines=$(wc -l <"$WORK/$(basename "$f" .yaml).check.err")
+    if [ "$lines" -eq 1 ]; then ok; else fail "check $f: $lines messages for one fault:"; sed 's/^/    | /' "$WORK/$(basename "$f" .yaml).check.err" >&2; fi
     n=$((n + 1))
 done
 if [ "$n" -ge 25 ]; then ok; else fail "only $n bad cases in $BAD_CASES (want >= 25)"; fi

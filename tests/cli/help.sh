@@ -33,6 +33,32 @@ for t in $topics; do
     expect_rc 0 "help $t (listed in the main help)"
 done
 
+# `magsep COMMAND --help` / `-h` (also after other arguments): that command's usage on stdout,
+# exit 0, nothing on stderr, and nothing run or created.
+for c in run check validate bench field sweep report help; do
+    for h in --help -h; do
+        run_cli "ch-$c$h" "$c" "$h"
+        expect_rc 0 "magsep $c $h"
+        if [ -s "ch-$c$h.err" ]; then fail "magsep $c $h wrote on stderr: $(cat "ch-$c$h.err")"; else ok; fi
+    done
+    if [ "$c" = help ]; then want="usage:"; else want="magsep $c"; fi
+    contains "ch-$c--help.out" "$want" "magsep $c --help"
+    check "magsep $c -h and --help agree" cmp -s "ch-$c--help.out" "ch-$c-h.out"
+    if [ "$c" != help ]; then
+        "$MAGSEP" help "$c" >"ch-$c-topic.out" 2>/dev/null
+        check "magsep $c --help is 'magsep help $c'" cmp -s "ch-$c--help.out" "ch-$c-topic.out"
+    fi
+done
+run_cli ch-run-late run "$SETTLE" --threads 2 --help
+expect_rc 0 "magsep run CASE --threads 2 --help"
+contains ch-run-late.out "--restart DIR" "magsep run CASE --help"
+run_cli ch-val-late validate impact -h
+expect_rc 0 "magsep validate impact -h"
+contains ch-val-late.out "magsep validate NAME" "magsep validate impact -h"
+run_cli ch-sweep-late sweep "$SETTLE" --set numerics.dt=1e-6,2e-6 --help
+expect_rc 0 "magsep sweep CASE --set ... --help"
+if [ -e out ]; then fail "--help ran something: ./out exists"; else ok; fi
+
 # ---- exit 2 with the allowed values ------------------------------------------------------------
 # usage: expect_usage NAME SUBSTRING ARGS...
 expect_usage() {
