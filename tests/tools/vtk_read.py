@@ -3,7 +3,8 @@
 
 Standard library only, so that it checks the C writer against the file format rather than
 against shared code: the XML header (everything before <AppendedData) is parsed with
-xml.etree, the raw appended blocks with struct. It validates the structure (block byte counts,
+xml.etree, the raw appended blocks with struct (zlib-compressed blocks, compressor=
+"vtkZLibDataCompressor", with zlib). Field data: String arrays. It validates the structure (block byte counts,
 blocks tiling the appended section exactly, tuple counts, cell offsets/connectivity) and prints
 a JSON summary: number of points/cells, and for each array its name, type, number of
 components, number of tuples, first/last tuple, min/max and the CRC-32 of its raw bytes.
@@ -62,14 +63,44 @@ def float_list(elem, name, n):
 class Appended:
     """The raw appended section: blocks addressed by offset from just after the '_'."""
 
-    def __init__(self, raw, start, endian, header_type):
+    def __init__(self, raw, start, endian, header_type, compressed=False):
         self.raw = raw
         self.start = start
         self.endian = endian
         self.hcode, self.hsize = {"UInt64": ("Q", 8), "UInt32": ("I", 4)}[header_type]
+        self.compressed = compressed
         self.spans = []
 
+    def header_words(self, pos, n, offset):
+        end = pos + n * self.hsize
+        need(pos >= 0 and end <= len(self.raw), "compressed header at offset %d runs past the end" % offset)
+        return struct.unpack("%s%d%s" % (self.endian, n, self.hcode), self.raw[pos:end])
+
+    def zblock(self, offset):
+        """vtkZLibDataCompressor layout: [npieces, blocksize, lastsize, csize_1..n], pieces."""
+        pos = self.start + offset
+        nb, bs, last = self.header_words(pos, 3, offset)
+        need(nb < 1 << 32 and (nb == 0 or bs > 0), "bad compressed header at offset %d" % offset)
+        sizes = self.header_words(pos + 3 * self.hsize, nb, offset) if nb else ()
+        at = pos + (3 + nb) * self.hsize
+        out = []
+        for k, cs in enumerate(sizes):
+            need(at + cs <= len(self.raw), "compressed piece %d at offset %d runs past the end" % (k, offset))
+            try:
+                piece = zlib.decompress(self.raw[at:at + cs])
+            except zlib.error as e:
+                raise ReadError("compressed piece %d of the block at offset %d: %s" % (k, offset, e))
+            want = last if (k == nb - 1 and last) else bs
+            need(len(piece) == want, "compressed piece %d at offset %d: %d bytes, expected %d"
+                 % (k, offset, len(piece), want))
+            out.append(piece)
+            at += cs
+        self.spans.append((offset, at - self.start))
+        return b"".join(out)
+
     def block(self, offset):
+        if self.compressed:
+            return self.zblock(offset)
         pos = self.start + offset
         need(offset >= 0 and pos + self.hsize <= len(self.raw),
              "appended offset %d is outside the file" % offset)
@@ -138,6 +169,26 @@ def attribute_arrays(piece, tag, app, endian, ntuples, where):
     for i, da in enumerate(elem):
         s, _ = summarize(da, app, endian, ntuples, "%s %s[%d]" % (where, tag, i))
         out.append(s)
+    return out
+
+
+def field_arrays(dset, app, where):
+    """<FieldData> of the dataset: String arrays (NUL-terminated strings, one after the other)."""
+    out = []
+    fd = dset.find("FieldData")
+    if fd is None:
+        return out
+    for i, a in enumerate(fd):
+        w = "%s FieldData[%d]" % (where, i)
+        need(a.tag in ("Array", "DataArray"), "%s: unexpected <%s>" % (w, a.tag))
+        need(a.get("type") == "String", "%s: only String field data is written, got %r" % (w, a.get("type")))
+        need(a.get("format") == "appended" and app is not None, "%s: must be appended" % w)
+        n = int_attr(a, "NumberOfTuples")
+        data = app.block(int_attr(a, "offset"))
+        need(n == 0 and data == b"" or data.endswith(b"\0"), "%s: strings must end with NUL" % w)
+        vals = [v.decode("utf-8") for v in data.split(b"\0")[:-1]] if data else []
+        need(len(vals) == n, "%s %r: %d strings, NumberOfTuples=%d" % (w, a.get("Name"), len(vals), n))
+        out.append({"name": a.get("Name"), "type": "String", "ntuples": n, "values": vals})
     return out
 
 
@@ -213,13 +264,15 @@ def read_dataset(path):
     endian = "<" if order == "LittleEndian" else ">"
     htype = root.get("header_type", "UInt32")
     need(htype in ("UInt32", "UInt64"), "bad header_type %r" % htype)
-    need(root.get("compressor") is None, "compressed files are not supported")
+    comp = root.get("compressor")
+    need(comp in (None, "vtkZLibDataCompressor"), "unsupported compressor %r" % comp)
     out = {
         "file": os.path.basename(path),
         "type": ftype,
         "version": root.get("version"),
         "byte_order": order,
         "header_type": htype,
+        "compressed": comp is not None,
     }
 
     if ftype == "Collection":
@@ -243,7 +296,7 @@ def read_dataset(path):
         out["datasets"] = ds
         return out
 
-    app = Appended(raw, app_start, endian, htype) if app_start is not None else None
+    app = Appended(raw, app_start, endian, htype, comp is not None) if app_start is not None else None
     need(len(root) == 1, "<VTKFile> must hold exactly one dataset element")
     dset = root[0]
     need(dset.tag == ftype, "VTKFile type=%r but dataset element is <%s>" % (ftype, dset.tag))
@@ -292,6 +345,7 @@ def read_dataset(path):
     else:
         raise ReadError("unsupported VTKFile type %r" % ftype)
 
+    out["field_data"] = field_arrays(dset, app, ftype)
     out["point_data"] = attribute_arrays(piece, "PointData", app, endian, npoints, ftype)
     out["cell_data"] = attribute_arrays(piece, "CellData", app, endian, ncells, ftype)
     if app is not None:
