@@ -72,18 +72,34 @@ static const char* HELP_RUN =
     "  timeseries.csv grows row by row as the run goes (whole rows only, even if it is killed).\n";
 
 static const char* HELP_OUTPUT =
-    "Output folder of `magsep run`:\n"
+    "Output folder of `magsep run` (docs/case-format.md, \"The output folder\"):\n"
     "  particles.pvd                 ParaView series of the particle snapshots (open this one)\n"
-    "  particles/particles_NNNNNN.vtp  id, radius, velocity, angular_velocity, force, set, material\n"
+    "  particles/particles_NNNNNN.vtp  one point per particle:\n"
+    "      id [-], radius [m], velocity [m/s], angular_velocity [rad/s], force [N],\n"
+    "      set [-, index into particles[]], material [-, index into materials[]],\n"
+    "      with magnetic:   moment [A m^2], field [H at the particle, A/m], magnetic_force [N],\n"
+    "      with analysis:   capture [0 free, 1 in a deposit, 2 on a collector wire];\n"
+    "      field data:      material_names, set_names\n"
+    "  walls.vtu                     the walls as surfaces: cell data wall [-], magnetic [0/1];\n"
+    "                                field data wall_names\n"
+    "  fluid.pvd, fluid/*.vti        with a fluid solver, cell data: velocity [m/s], pressure [Pa],\n"
+    "      void_fraction [-], particle_force [N/m^3], solid [0/1], vorticity [1/s],\n"
+    "      divergence [1/s], k [m^2/s^2], epsilon [m^2/s^3], nu_t [m^2/s]\n"
+    "  field/fem.vtu                 with fem:, point data psi [A], H [A/m], B [T], B_magnitude [T],\n"
+    "      grad_H2 [A^2/m^3], region [-]; cell data region [-], mu_r [-], H_cell [A/m]\n"
+    "                                (`magsep field` also writes field_map.vti: H [A/m],\n"
+    "                                H_magnitude [A/m], grad_H2 [A^2/m^3])\n"
     "  timeseries.csv                step, time, particles, inserted, removed, energies, contacts, ...\n"
+    "                                (appended row by row as the run goes)\n"
     "  summary.json                  status, steps, wall time, throughput, final counts\n"
     "  checkpoint.bin                restart point (magsep run CASE --restart DIR)\n"
     "  case.yaml                     the case that was run\n"
     "  capture.csv, aggregates.csv   capture and aggregate statistics per time-series row\n"
     "  buildup.csv, aggregate_sizes.csv  r_b(theta) per wire and component sizes per snapshot\n"
     "  deposit.csv                   the captured particles at the end (docs/analysis.md)\n"
-    "Every file is written to a temporary name and renamed, so an interrupted run never leaves a\n"
-    "half-written file.\n";
+    "output.compress: true zlib-compresses the VTK files (ParaView reads them).\n"
+    "Every file but timeseries.csv is written to a temporary name and renamed, so an interrupted\n"
+    "run never leaves a half-written file; timeseries.csv only ever holds complete rows.\n";
 
 static const char* HELP_VALIDATE =
     "magsep validate NAME [--csv]\n"

@@ -21,3 +21,15 @@ foreach(t bad_cases help output determinism restart failure magnetic coupled exa
   set_tests_properties(cli_${t} PROPERTIES LABELS cli TIMEOUT 300
     ENVIRONMENT "MS_SOURCE_DIR=${PROJECT_SOURCE_DIR};MS_BINARY_DIR=${PROJECT_BINARY_DIR};MAGSEP=$<TARGET_FILE:magsep_cli>")
 endforeach()
+
+# Output for ParaView and batch systems (docs/case-format.md, "The output folder"):
+#   cli_vtk_files   every VTK file read with VTK's own readers (python3-vtk9): arrays documented,
+#                   walls.vtu against closed forms, capture flags, compressed == uncompressed
+#   cli_batch       progress lines when stderr is a file; timeseries.csv grows row by row and a
+#                   run killed with SIGKILL leaves whole rows (and restarts from them)
+foreach(t vtk_files batch)
+  add_test(NAME cli_${t} COMMAND ${MS_BASH} ${PROJECT_SOURCE_DIR}/tests/cli/${t}.sh
+           WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+  set_tests_properties(cli_${t} PROPERTIES LABELS cli TIMEOUT 600 SKIP_RETURN_CODE 77
+    ENVIRONMENT "MS_SOURCE_DIR=${PROJECT_SOURCE_DIR};MS_BINARY_DIR=${PROJECT_BINARY_DIR};MAGSEP=$<TARGET_FILE:magsep_cli>")
+endforeach()

@@ -51,6 +51,7 @@ struct run_ana {
     const char* flow_from;
     int64_t inserted, removed; // of the last analysed state
     bool have;                 // a state was analysed (rank 0)
+    bool world_order;          // ... in the world's own particle order (no gather: serial runs)
     tbuf deposit;
 };
 
@@ -162,6 +163,7 @@ static ms_status analyse(run_ana* r, ms_world* w, unsigned what, bool deposit)
         r->inserted = s.inserted;
         r->removed = s.removed;
         r->have = st == MS_OK;
+        r->world_order = g == NULL;
     }
     if (st == MS_OK && ms_parallel_rank() == 0 && deposit) { // the final deposit, kept for deposit.csv
         r->deposit.len = 0;
@@ -305,6 +307,6 @@ void run_ana_free(run_ana** pr)
 
 const int8_t* run_ana_particle_state(const run_ana* r)
 {
-    if (!r || !r->have || ms_parallel_active()) return NULL; // (under MPI: rank 0's gathered order)
+    if (!r || !r->have || !r->world_order) return NULL; // (a distributed run: rank 0's gathered order)
     return ms_analysis_particle_state(r->a, NULL);
 }

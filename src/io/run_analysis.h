@@ -31,7 +31,7 @@ void run_ana_summary(const run_ana* r, FILE* fp);
 void run_ana_free(run_ana** r);
 /// Serial runs: per particle of the world's current view (as analysed by the last
 /// run_ana_row/run_ana_final): 0 free, 1 captured in a deposit, 2 captured touching a collector.
-/// NULL without analysis or under MPI.
+/// NULL without analysis or when the world is distributed over MPI ranks.
 const int8_t* run_ana_particle_state(const run_ana* r);
 
 #endif
