@@ -65,3 +65,5 @@ if(MS_TESTS)
   include(tests/tests.cmake)
   include(tests/mpi.cmake)
 endif()
+
+include(cmake/install.cmake)

@@ -36,3 +36,6 @@ foreach(frag core cfg vtk exact field dem io cli magnetic fluid fem capture anal
     include(${PROJECT_SOURCE_DIR}/tests/${frag}.cmake)
   endif()
 endforeach()
+
+# The Python package and the installed library (after cli.cmake: uses MS_BASH).
+include(${PROJECT_SOURCE_DIR}/tests/python.cmake)

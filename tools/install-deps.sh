@@ -3,7 +3,8 @@
 # Non-interactive; needs root (or sudo) when something must be installed.
 set -euo pipefail
 PKGS=(build-essential cmake pkg-config libyaml-dev libgsl-dev libcmocka-dev zlib1g-dev
-      libopenblas0-pthread gnuplot-nox python3 petsc-dev libgmsh-dev libopenmpi-dev openmpi-bin)
+      libopenblas0-pthread gnuplot-nox python3 python3-numpy python3-pandas python3-yaml python3-vtk9
+      python3-setuptools python3-pip python3-wheel petsc-dev libgmsh-dev libopenmpi-dev openmpi-bin)
 missing=()
 for p in "${PKGS[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
