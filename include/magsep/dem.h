@@ -69,6 +69,10 @@ typedef struct ms_size_def {
     double min, max;   ///< clipping range, m (0 = none)
 } ms_size_def;
 
+/// Mean cube of the diameter, E[d^3] in m^3, of the particles a size definition gives (clipping
+/// included): the mean particle volume is pi/6 E[d^3]. NaN for an empty clipping range.
+MS_API double ms_size_mean_cube(const ms_size_def* s);
+
 typedef enum ms_region_type { MS_REGION_BOX = 0, MS_REGION_CYLINDER = 1 } ms_region_type;
 typedef struct ms_region_def {
     ms_region_type type;

@@ -25,6 +25,46 @@ double dem_size_sample(const ms_size_def* s, gsl_rng* r)
     return NAN;
 }
 
+// Probability density (unnormalised) of the diameter distribution at d > 0.
+static double size_pdf(const ms_size_def* s, double d)
+{
+    switch (s->dist) {
+    case MS_SIZE_NORMAL: { double z = (d - s->diameter) / s->std; return exp(-0.5 * z * z); }
+    case MS_SIZE_LOGNORMAL: { double z = log(d / s->diameter) / s->sigma; return exp(-0.5 * z * z) / d; }
+    case MS_SIZE_ROSIN_RAMMLER: { double x = d / s->diameter; return pow(x, s->spread - 1) * exp(-pow(x, s->spread)); }
+    default: return 0;
+    }
+}
+
+// E[d^3] of the sampled diameters: the distribution restricted to d > 0 and to [min, max] when
+// clipped (dem_size_sample redraws outside), by composite Simpson quadrature of d^3 f(d) / f(d)
+// over the support, which covers every part of it that matters: 6 std / 6 sigma / to
+// P(D > d) = 1e-9 (dem_size_max). Mono and zero-width distributions: d^3.
+double ms_size_mean_cube(const ms_size_def* s)
+{
+    const double d0 = s->diameter;
+    if (s->dist == MS_SIZE_MONO || (s->dist == MS_SIZE_NORMAL && s->std <= 0) ||
+        (s->dist == MS_SIZE_LOGNORMAL && s->sigma <= 0))
+        return d0 * d0 * d0;
+    double lo = 0, hi = dem_size_max(s);
+    if (s->dist == MS_SIZE_NORMAL) lo = fmax(0.0, d0 - 6 * s->std);
+    if (s->dist == MS_SIZE_LOGNORMAL) lo = d0 * exp(-6 * s->sigma);
+    if (s->min > 0 && s->min > lo) lo = s->min;
+    if (s->max > 0 && s->max < hi) hi = s->max;
+    if (!(hi > lo)) return NAN;
+    enum { N = 20000 }; // even
+    const double h = (hi - lo) / N;
+    double m0 = 0, m3 = 0;
+    for (int i = 0; i <= N; i++) {
+        double d = lo + i * h;
+        double wgt = (i == 0 || i == N) ? 1 : (i % 2 ? 4 : 2);
+        double f = d > 0 ? size_pdf(s, d) : 0;
+        m0 += wgt * f;
+        m3 += wgt * f * d * d * d;
+    }
+    return m0 > 0 ? m3 / m0 : NAN;
+}
+
 // A small diameter of the distribution (for the Rayleigh time): the clip or a low percentile.
 double dem_size_min_estimate(const ms_size_def* s)
 {

@@ -319,6 +319,74 @@ static void parse_region(cfg_doc* d, const cfg_node* m, ms_region_def* g)
     cfg_finish_map(d, m);
 }
 
+// The slurry's volume flow through the inlet, m^3/s, from the fluid section: a Navier-Stokes
+// inlet face with a uniform profile (|u.n| x face area), or a uniform analytic flow along an axis
+// (|U| x the domain's cross-section). Returns NaN (and says why in why[]) when it cannot.
+static double inlet_flow(const ms_case* c, char* why, size_t nwhy)
+{
+    const ms_fluid_def* f = &c->fluid;
+    const double* lo = c->world.lo;
+    const double* hi = c->world.hi;
+    if (f->solver == MS_FLUID_NAVIER_STOKES) {
+        int face = -1, n = 0;
+        for (int k = 0; k < 6; k++) if (f->bc[k].type == MS_BC_INLET) { face = k; n++; }
+        if (n != 1) { snprintf(why, nwhy, "the Navier-Stokes fluid has %d inlets, not one", n); return NAN; }
+        if (f->bc[face].profile != MS_PROFILE_UNIFORM) { snprintf(why, nwhy, "the inlet's profile is not uniform"); return NAN; }
+        int ax = face / 2, a1 = (ax + 1) % 3, a2 = (ax + 2) % 3;
+        return fabs(f->bc[face].velocity[ax]) * (hi[a1] - lo[a1]) * (hi[a2] - lo[a2]);
+    }
+    if (f->solver == MS_FLUID_ANALYTIC && f->flow.type == MS_FLOW_UNIFORM) {
+        const double* u = f->flow.velocity;
+        int ax = -1, nz = 0;
+        for (int k = 0; k < 3; k++) if (u[k] != 0) { ax = k; nz++; }
+        if (nz != 1) { snprintf(why, nwhy, "the uniform flow does not run along a coordinate axis"); return NAN; }
+        int a1 = (ax + 1) % 3, a2 = (ax + 2) % 3;
+        return fabs(u[ax]) * (hi[a1] - lo[a1]) * (hi[a2] - lo[a2]);
+    }
+    snprintf(why, nwhy, "the fluid section has neither a single uniform Navier-Stokes inlet nor a uniform analytic flow");
+    return NAN;
+}
+
+// Feed given as plants give it (docs/case-format.md, `insert`), converted to particles per second
+// with the mean particle mass m_p = rho_p pi/6 E[d^3] of the set's size distribution:
+//   mass_flow M [kg/s]:             rate = M / m_p
+//   solids_volume_percent C_v [%]:  rate = (C_v / 100) Q / (pi/6 E[d^3])
+//   solids_mass_percent C_w [%]:    the same with C_v = (C_w/rho_p) / (C_w/rho_p + (100 - C_w)/rho_l)
+// Q [m^3/s] is the slurry volume flow through the inlet: `slurry_flow`, else inlet_flow().
+static void feed_rate(cfg_doc* d, const cfg_node* in, const ms_case* c, ms_particle_set_def* s, int mi, bool mass,
+                      bool mass_percent)
+{
+    double mdot = 0, pct = 0, q = 0;
+    if (mass) cfg_double(d, in, "mass_flow", 0.0, CFG_POSITIVE, "kg/s", &mdot);
+    const char* pkey = mass_percent ? "solids_mass_percent" : "solids_volume_percent";
+    if (!mass) {
+        cfg_double(d, in, pkey, 0.0, cfg_interval(0.0, true, 100.0, true), "%", &pct);
+        cfg_double(d, in, "slurry_flow", NAN, CFG_POSITIVE, "m^3/s", &q);
+    } else if (cfg_has(d, in, "slurry_flow"))
+        cfg_errorf_key(d, in, "slurry_flow", "slurry_flow goes with solids_mass_percent or solids_volume_percent, not mass_flow");
+    if (mi < 0 || !(s->size.diameter > 0)) return; // (the material or size is its own error)
+    const double rho = c->materials[mi].density;
+    const double vp = M_PI / 6 * ms_size_mean_cube(&s->size);
+    if (!(vp > 0) || !(rho > 0)) return;
+    if (mass) { s->insert.rate = mdot / (rho * vp); return; }
+    if (!(pct > 0 && pct < 100)) return;
+    if (isnan(q)) {
+        char why[160];
+        q = inlet_flow(c, why, sizeof why);
+        if (isnan(q)) {
+            cfg_errorf_key(d, in, pkey, "a concentration needs the slurry flow: give slurry_flow (m^3/s) (%s)", why);
+            return;
+        }
+    }
+    double cv = pct / 100;
+    if (mass_percent) {
+        const double rl = c->world.fluid_density;
+        if (!(rl > 0)) { cfg_errorf_key(d, in, pkey, "solids_mass_percent needs the liquid's density: set fluid.density"); return; }
+        cv = (pct / rho) / (pct / rho + (100 - pct) / rl);
+    }
+    s->insert.rate = cv * q / vp;
+}
+
 static void parse_sets(cfg_doc* d, const cfg_node* root, ms_case* c, const name_list* mats)
 {
     static const char* dists[] = {"mono", "normal", "lognormal", "rosin-rammler", NULL};
@@ -356,13 +424,20 @@ static void parse_sets(cfg_doc* d, const cfg_node* root, ms_case* c, const name_
         const cfg_node* reg = cfg_require_map(d, in, "region");
         if (reg) parse_region(d, reg, &ins->region);
         bool hc = cfg_has(d, in, "count"), hf = cfg_has(d, in, "volume_fraction"), hr = cfg_has(d, in, "rate");
-        if (in && hc + hf + hr != 1)
-            cfg_errorf(d, in, "give exactly one of count, volume_fraction or rate (got %d)", hc + hf + hr);
+        bool hm = cfg_has(d, in, "mass_flow"), hpm = cfg_has(d, in, "solids_mass_percent"),
+             hpv = cfg_has(d, in, "solids_volume_percent");
+        int nmodes = hc + hf + hr + hm + hpm + hpv;
+        if (in && nmodes != 1)
+            cfg_errorf(d, in, "give exactly one of count, volume_fraction, rate, mass_flow, solids_mass_percent or "
+                              "solids_volume_percent (got %d)", nmodes);
         long cnt = 0;
         cfg_int(d, in, "count", 0, 0, LONG_MAX, &cnt);
         ins->count = cnt;
         cfg_double(d, in, "volume_fraction", 0.0, cfg_interval(0.0, true, 0.35, false), "", &ins->fraction);
         cfg_double(d, in, "rate", 0.0, CFG_POSITIVE, "1/s", &ins->rate);
+        if (nmodes == 1 && (hm || hpm || hpv)) feed_rate(d, in, c, s, mi, hm, hpm);
+        else if (cfg_has(d, in, "slurry_flow"))
+            cfg_errorf_key(d, in, "slurry_flow", "slurry_flow goes with solids_mass_percent or solids_volume_percent");
         ins->mode = hc ? MS_INSERT_COUNT : (hf ? MS_INSERT_FRACTION : MS_INSERT_RATE);
         cfg_double(d, in, "start", 0.0, CFG_NONNEG, "s", &ins->t_start);
         cfg_double(d, in, "stop", 0.0, CFG_NONNEG, "s", &ins->t_stop);
