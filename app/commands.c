@@ -82,6 +82,8 @@ static const char* HELP_OUTPUT =
     "      field data:      material_names, set_names\n"
     "  walls.vtu                     the walls as surfaces: cell data wall [-], magnetic [0/1];\n"
     "                                field data wall_names\n"
+    "  view.py                       ParaView script: pvbatch view.py picture.png (spheres of the\n"
+    "                                particles' radius coloured by magnetic_force, with the walls)\n"
     "  fluid.pvd, fluid/*.vti        with a fluid solver, cell data: velocity [m/s], pressure [Pa],\n"
     "      void_fraction [-], particle_force [N/m^3], solid [0/1], vorticity [1/s],\n"
     "      divergence [1/s], k [m^2/s^2], epsilon [m^2/s^3], nu_t [m^2/s]\n"

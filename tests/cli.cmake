@@ -27,7 +27,8 @@ endforeach()
 #                   walls.vtu against closed forms, capture flags, compressed == uncompressed
 #   cli_batch       progress lines when stderr is a file; timeseries.csv grows row by row and a
 #                   run killed with SIGKILL leaves whole rows (and restarts from them)
-foreach(t vtk_files batch)
+#   cli_paraview    view.py is valid Python naming files of the run; rendered with pvbatch if installed
+foreach(t vtk_files batch paraview)
   add_test(NAME cli_${t} COMMAND ${MS_BASH} ${PROJECT_SOURCE_DIR}/tests/cli/${t}.sh
            WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
   set_tests_properties(cli_${t} PROPERTIES LABELS cli TIMEOUT 600 SKIP_RETURN_CODE 77

@@ -440,6 +440,10 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
         snprintf(path, sizeof path, "%s/walls.vtu", dir);
         st = run_walls_write(c, path);
     }
+    if (st == MS_OK && c->output.vtk) {
+        snprintf(path, sizeof path, "%s/view.py", dir);
+        st = run_view_script(c, path, mag != NULL, ana != NULL && !run_par_pieces(w));
+    }
     if (st == MS_OK && c->text) {
         snprintf(path, sizeof path, "%s/case.yaml", dir);
         st = write_text(path, c->text, strlen(c->text));

@@ -4,11 +4,14 @@
 // are their six faces, cylinders a ring of WALL_SEGMENTS quads (infinite ones cut where their
 // axis leaves the domain) with flat polygon caps on finite solid rods. Cell data: `wall` (index
 // into walls[]) and `magnetic` (0/1); field data `wall_names`.
+// view.py: a ParaView (paraview.simple) script that shows the particle series as spheres of their
+// radius coloured by a magnetic quantity, with the walls, looking along the first wire.
 #include <math.h>
 #include <stdbool.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/fileio.h"
 #include "io/run_output.h"
 #include "io/vtk.h"
 
@@ -228,4 +231,74 @@ ms_status run_walls_write(const ms_case* c, const char* path)
     free(names);
     free(g.x); free(g.conn); free(g.off); free(g.type); free(g.wall); free(g.mag);
     return st;
+}
+
+ms_status run_view_script(const ms_case* c, const char* path, bool magnetic, bool analysis)
+{
+    const ms_world_def* d = &c->world;
+    double axis[3] = {0, 0, 1};
+    for (int w = 0; w < d->nwalls; w++) // look along the first wire (a magnetic one first)
+        if (d->walls[w].type == MS_WALL_CYLINDER && !d->walls[w].inside) {
+            memcpy(axis, d->walls[w].axis, sizeof axis);
+            if (d->walls[w].magnetic) break;
+        }
+    unit3(axis);
+    core_afile af;
+    MS_TRY(core_afile_open(&af, path));
+    FILE* f = af.fp;
+    const char* colour = magnetic ? "magnetic_force" : (analysis ? "capture" : "radius");
+    fprintf(f,
+            "# ParaView script written by magsep for this run (docs/case-format.md, \"The output folder\").\n"
+            "#   pvbatch view.py [picture.png]   (or pvpython; in the GUI: View > Python Shell > Run Script)\n"
+            "# The particles as spheres of their radius at the last snapshot, coloured by %s,\n"
+            "# with the walls; the camera looks along the wire.\n"
+            "import os\n"
+            "import sys\n"
+            "\n"
+            "from paraview.simple import *  # noqa: F401,F403\n"
+            "\n"
+            "HERE = os.path.dirname(os.path.abspath(__file__))\n"
+            "PARTICLES = os.path.join(HERE, \"particles.pvd\")\n"
+            "WALLS = os.path.join(HERE, \"walls.vtu\")\n"
+            "COLOUR = \"%s\"  # a point array of the snapshots (docs/case-format.md, \"Arrays of the VTK files\")\n"
+            "VIEW_AXIS = [%.17g, %.17g, %.17g]\n"
+            "\n"
+            "view = GetActiveViewOrCreate(\"RenderView\")\n"
+            "view.Background = [1, 1, 1]\n"
+            "view.OrientationAxesVisibility = 0\n"
+            "parts = PVDReader(FileName=PARTICLES)\n"
+            "times = parts.TimestepValues\n"
+            "if isinstance(times, (list, tuple)) and times:\n"
+            "    view.ViewTime = times[-1]\n"
+            "if COLOUR not in parts.PointData.keys():\n"
+            "    COLOUR = \"radius\"\n"
+            "spheres = Glyph(Input=parts, GlyphType=\"Sphere\")\n"
+            "spheres.OrientationArray = [\"POINTS\", \"No orientation array\"]\n"
+            "spheres.ScaleArray = [\"POINTS\", \"radius\"]\n"
+            "spheres.ScaleFactor = 2.0  # the glyph sphere has diameter 1: radius x 2 = diameter\n"
+            "spheres.GlyphMode = \"All Points\"\n"
+            "spheres.GlyphType.ThetaResolution = 16\n"
+            "spheres.GlyphType.PhiResolution = 12\n"
+            "shown = Show(spheres, view)\n"
+            "ColorBy(shown, (\"POINTS\", COLOUR, \"Magnitude\"))\n"
+            "shown.RescaleTransferFunctionToDataRange(True, False)\n"
+            "shown.SetScalarBarVisibility(view, True)\n"
+            "if os.path.isfile(WALLS):\n"
+            "    walls = XMLUnstructuredGridReader(FileName=[WALLS])\n"
+            "    wshown = Show(walls, view)\n"
+            "    ColorBy(wshown, None)\n"
+            "    wshown.DiffuseColor = [0.55, 0.55, 0.6]\n"
+            "    wshown.Opacity = 0.35\n"
+            "view.ResetCamera()\n"
+            "cam = view.GetActiveCamera()\n"
+            "fp = cam.GetFocalPoint()\n"
+            "dist = cam.GetDistance()\n"
+            "cam.SetPosition([fp[k] + dist * VIEW_AXIS[k] for k in range(3)])\n"
+            "cam.SetViewUp([0, 1, 0] if abs(VIEW_AXIS[1]) < 0.9 else [0, 0, 1])\n"
+            "view.ResetCamera()\n"
+            "Render(view)\n"
+            "if len(sys.argv) > 1:\n"
+            "    SaveScreenshot(sys.argv[1], view, ImageResolution=[1200, 900])\n",
+            colour, colour, axis[0], axis[1], axis[2]);
+    return core_afile_commit(&af);
 }
