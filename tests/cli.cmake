@@ -34,3 +34,6 @@ foreach(t vtk_files batch paraview)
   set_tests_properties(cli_${t} PROPERTIES LABELS cli TIMEOUT 600 SKIP_RETURN_CODE 77
     ENVIRONMENT "MS_SOURCE_DIR=${PROJECT_SOURCE_DIR};MS_BINARY_DIR=${PROJECT_BINARY_DIR};MAGSEP=$<TARGET_FILE:magsep_cli>")
 endforeach()
+# These two start magsep 60-100 times each; on a loaded machine (every start loads PETSc and
+# gmsh) that takes longer than 300 s.
+set_tests_properties(cli_help cli_bad_cases PROPERTIES TIMEOUT 900)

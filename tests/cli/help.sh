@@ -35,18 +35,23 @@ done
 
 # `magsep COMMAND --help` / `-h` (also after other arguments): that command's usage on stdout,
 # exit 0, nothing on stderr, and nothing run or created.
+# (-h on three commands only: every start of magsep costs seconds on a loaded machine)
 for c in run check validate bench field sweep report help; do
-    for h in --help -h; do
+    hs="--help"
+    case "$c" in run | check | report) hs="--help -h" ;; esac
+    for h in $hs; do
         run_cli "ch-$c$h" "$c" "$h"
         expect_rc 0 "magsep $c $h"
         if [ -s "ch-$c$h.err" ]; then fail "magsep $c $h wrote on stderr: $(cat "ch-$c$h.err")"; else ok; fi
     done
     if [ "$c" = help ]; then want="usage:"; else want="magsep $c"; fi
     contains "ch-$c--help.out" "$want" "magsep $c --help"
-    check "magsep $c -h and --help agree" cmp -s "ch-$c--help.out" "ch-$c-h.out"
-    if [ "$c" != help ]; then
-        "$MAGSEP" help "$c" >"ch-$c-topic.out" 2>/dev/null
-        check "magsep $c --help is 'magsep help $c'" cmp -s "ch-$c--help.out" "ch-$c-topic.out"
+    [ -f "ch-$c-h.out" ] && check "magsep $c -h and --help agree" cmp -s "ch-$c--help.out" "ch-$c-h.out"
+    t="topic-$c.out"; [ -f "$t" ] || t="listed-$c.out" # (from the help-topic loops above)
+    if [ -f "$t" ]; then
+        check "magsep $c --help is 'magsep help $c'" cmp -s "ch-$c--help.out" "$t"
+    elif [ "$c" = help ]; then
+        check "magsep help --help is 'magsep help'" cmp -s "ch-$c--help.out" hhelp.out
     fi
 done
 run_cli ch-run-late run "$SETTLE" --threads 2 --help

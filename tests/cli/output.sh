@@ -2,7 +2,8 @@
 # The output folder of a completed `magsep run` of settle-small, read as a user (or ParaView)
 # would: particles.pvd lists every particles/*.vtp in time order and nothing else; each .vtp
 # reads back with the independent tests/tools/vtk_read.py, with the arrays id, radius, velocity,
-# angular_velocity, force, set, material and one vertex per particle; the last snapshot holds
+# angular_velocity, force, set, material, capture, the field data material_names and set_names
+# and one vertex per particle; the last snapshot holds
 # summary.json's "particles"; summary.json says "completed" at end_time; timeseries.csv has the
 # documented header and one row per stats interval; case.yaml is the case text and passes
 # `magsep check`. No temporary files are left behind.
@@ -72,7 +73,7 @@ assert s["type"] == "PolyData", s["type"]
 assert s["points"]["ncomp"] == 3 and s["points"]["type"] == "Float64", s["points"]
 want = [("id", "Int64", 1), ("radius", "Float64", 1), ("velocity", "Float64", 3),
         ("angular_velocity", "Float64", 3), ("force", "Float64", 3), ("set", "Int32", 1),
-        ("material", "Int32", 1)]
+        ("material", "Int32", 1), ("capture", "UInt8", 1)]
 got = [(a["name"], a["type"], a["ncomp"]) for a in s["point_data"]]
 assert got == want, "point data %s, expected %s" % (got, want)
 assert all(a["ntuples"] == n for a in s["point_data"]), "tuple counts differ from npoints"
@@ -83,6 +84,9 @@ if n:
     assert pd["set"]["min"] == 0 and pd["set"]["max"] == 0, "set index"
     assert pd["material"]["min"] == 0 and pd["material"]["max"] == 0, "material index (glass = 0)"
     assert pd["id"]["min"] >= 0, "negative id"
+    assert pd["capture"]["min"] >= 0 and pd["capture"]["max"] <= 2, "capture state"
+assert [f["name"] for f in s["field_data"]] == ["material_names", "set_names"], s["field_data"]
+assert s["field_data"][0]["values"] == ["glass", "steel"] and s["field_data"][1]["values"] == ["beads"], s["field_data"]
 print(n)
 PYEOF
     cnt=$(cat "$b.check")

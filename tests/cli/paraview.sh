@@ -1,8 +1,9 @@
 #!/bin/bash
 # view.py, the ParaView script of a run (docs/case-format.md, "The output folder"): it is valid
 # Python, names the run's own files, which exist, and colours by an array the snapshots hold;
-# where ParaView's pvbatch is installed (Debian package paraview) it renders a picture of the
-# run - a PNG of the requested size that is not one flat colour.
+# where ParaView's pvbatch is installed (Debian packages paraview, python3-paraview; xvfb without
+# a display) it renders a picture of the run - a PNG of the requested size that shows the
+# particles (not one flat colour).
 . "$(dirname "$0")/lib.sh"
 cd "$WORK" || exit 1
 run_case "$SETTLE" s --threads 1
@@ -35,8 +36,15 @@ if [ -z "$PVBATCH" ]; then
     echo "paraview: pvbatch not installed (Debian package paraview): the picture is not rendered"
     finish
 fi
+if ! "$PVBATCH" --version >/dev/null 2>&1 || ! "$PY" -c "import paraview" 2>/dev/null; then
+    echo "paraview: pvbatch lacks its Python module (Debian package python3-paraview): the picture is not rendered"
+    finish
+fi
 XV=""
-if [ -z "${DISPLAY:-}" ] && command -v xvfb-run >/dev/null; then XV="xvfb-run -a"; fi
+if [ -z "${DISPLAY:-}" ]; then
+    if command -v xvfb-run >/dev/null; then XV="xvfb-run -a"
+    else echo "paraview: no X display and no xvfb-run (Debian package xvfb): the picture is not rendered"; finish; fi
+fi
 timeout 240 $XV "$PVBATCH" s/view.py pic.png >pv.out 2>&1
 RC=$?
 expect_rc 0 "pvbatch view.py pic.png"
