@@ -97,6 +97,10 @@ typedef struct ms_size_def {
     double min, max;   ///< clipping range, m (0 = none)
 } ms_size_def;
 
+/// Mean cube of the diameter, E[d^3] in m^3, of the particles a size definition gives (clipping
+/// included): the mean particle volume is pi/6 E[d^3]. NaN for an empty clipping range.
+MS_API double ms_size_mean_cube(const ms_size_def* s);
+
 /// Insertion regions; case key particles[i].insert.region.type.
 #define MS_REGION_TYPE_LIST(X)                                        \
     X(MS_REGION_BOX, "box", "lo/hi corners")                          \

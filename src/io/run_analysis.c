@@ -52,6 +52,7 @@ struct run_ana {
     const char* flow_from;
     int64_t inserted, removed; // of the last analysed state
     bool have;                 // a state was analysed (rank 0)
+    bool world_order;          // ... in the world's own particle order (no gather: serial runs)
     tbuf deposit;
 };
 
@@ -163,6 +164,7 @@ static ms_status analyse(run_ana* r, ms_world* w, unsigned what, bool deposit)
         r->inserted = s.inserted;
         r->removed = s.removed;
         r->have = st == MS_OK;
+        r->world_order = g == NULL;
     }
     if (st == MS_OK && ms_parallel_rank() == 0 && deposit) { // the final deposit, kept for deposit.csv
         r->deposit.len = 0;
@@ -302,4 +304,10 @@ void run_ana_free(run_ana** pr)
     ms_free(r->deposit.p, r->deposit.cap);
     ms_free(r, sizeof *r);
     *pr = NULL;
+}
+
+const int8_t* run_ana_particle_state(const run_ana* r)
+{
+    if (!r || !r->have || !r->world_order) return NULL; // (a distributed run: rank 0's gathered order)
+    return ms_analysis_particle_state(r->a, NULL);
 }
