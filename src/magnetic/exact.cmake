@@ -1,1 +1,7 @@
-ms_module(ms_exact src/magnetic/two_sphere.c)
+ms_module(ms_exact src/magnetic/two_sphere.c src/magnetic/multipole.c)
+# LAPACK (Debian: OpenBLAS's) for the dense solves of the multipole references; GSL's LU otherwise.
+find_package(LAPACK QUIET)
+if(LAPACK_FOUND)
+  target_compile_definitions(ms_exact PRIVATE MS_HAVE_LAPACK=1)
+  target_link_libraries(ms_flags INTERFACE LAPACK::LAPACK)
+endif()
