@@ -64,47 +64,15 @@ static int parse_int(const char* opt, const char* val, long lo, long hi, long* o
 }
 
 /// Force on sphere 1 towards sphere 2 (+ = attraction) through the DEM code path, in units of
-/// mu_f H0^2 a^2: a = 1 m, H0 = 1 A/m, mu_f = 1 H/m.
+/// mu_f H0^2 a^2: a = 1 m, H0 = 1 A/m, mu_f = 1 H/m; model cyclic (the default), cut-off 8 d so
+/// that every L/d of the table interacts.
 static ms_status dem_two_sphere(double chi, double L, int perpendicular, double* F)
 {
-    ms_material_def m;
-    memset(&m, 0, sizeof m);
-    snprintf(m.name, sizeof m.name, "sphere");
-    m.density = 1000; m.youngs_modulus = 1e7; m.poisson_ratio = 0.3; m.restitution = 0.5; m.friction = 0.5;
-    m.chi = chi;
-    ms_world_def def = ms_world_def_default();
-    for (int c = 0; c < 3; c++) { def.lo[c] = -20.0; def.hi[c] = 20.0; def.gravity[c] = 0.0; }
-    def.dt = 1e-3;
-    def.nmaterials = 1; def.materials = &m;
-    ms_status st;
-    ms_world* w = ms_world_create(&def, &st);
-    if (!w) return st;
-    const double x1[3] = {0, 0, -0.5 * L}, x2[3] = {0, 0, 0.5 * L};
-    int64_t id1 = -1;
-    st = ms_world_add_particle(w, x1, NULL, NULL, 1.0, 0, 0, &id1);
-    if (st == MS_OK) st = ms_world_add_particle(w, x2, NULL, NULL, 1.0, 0, 0, NULL);
-    const double H0[3] = {perpendicular ? 1.0 : 0.0, 0.0, perpendicular ? 0.0 : 1.0};
-    ms_field* f = ms_field_uniform(H0);
-    ms_magnetic* mag = NULL;
-    if (st == MS_OK && !f) st = ms_error(MS_ERR_NOMEM, "out of memory");
-    if (st == MS_OK) {
-        ms_magnetic_def md = ms_magnetic_def_default();
-        md.model = MS_INTERACT_CYCLIC;
-        md.mu_f = 1.0;
-        md.tol = 1e-12;
-        md.cutoff = 8.0; // every L/d of the table interacts
-        st = ms_magnetic_attach(w, &md, f, &mag);
-    }
-    if (st == MS_OK) st = ms_world_step(w, 0); // one force evaluation
-    if (st == MS_OK) {
-        ms_particle_view v = ms_world_particles(w);
-        size_t i = v.id[0] == id1 ? 0 : 1;
-        *F = v.fmag[3 * i + 2]; // sphere 1 is below sphere 2: +z is towards it
-    }
-    ms_world_destroy(&w);
-    ms_magnetic_destroy(&mag);
-    ms_field_destroy(&f);
-    return st;
+    const double z[2] = {-0.5 * L, 0.5 * L};
+    double Fz[2];
+    MS_TRY(app_dem_line(2, z, chi, perpendicular, 8.0, Fz, NULL));
+    *F = Fz[0]; // sphere 1 is below sphere 2: +z is towards it
+    return MS_OK;
 }
 
 typedef struct row { double chi, ld; int perp; double exact, fixed, multi, cyclic, sc; } row;

@@ -10,8 +10,19 @@ int validate_two_sphere(int argc, char** argv);
 /// [--model M] [--steps S] [--repeats R] [--verbose]`; argv[0] is the first option.
 int bench_dipole(int argc, char** argv);
 
+/// `magsep validate chain [--n N] [--chi X] [--csv]` (app/validate_nearfield.c).
+int validate_chain(int argc, char** argv);
+
+/// n spheres of radius 1 at (0, 0, z[i]) in a uniform field H0 = 1 along z (or x when
+/// perpendicular), mu_f = 1, magsep's default interaction model with tol 1e-12 and the given
+/// cut-off (diameters), one force evaluation through the DEM code path: the magnetic force along
+/// z on each (Fz, may be NULL) and the moment along the field / (4 pi) (A1, may be NULL).
+#include "magsep/base.h"
+ms_status app_dem_line(int n, const double* z, double chi, int perpendicular, double cutoff, double* Fz, double* A1);
+
 /// Help texts for `magsep help validate` / `magsep help bench` (one entry each).
 extern const char* const VALIDATE_TWO_SPHERE_HELP;
+extern const char* const VALIDATE_CHAIN_HELP;
 extern const char* const BENCH_DIPOLE_HELP;
 
 #endif

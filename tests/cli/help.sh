@@ -54,7 +54,7 @@ expect_usage restart-none "--restart needs a folder" run "$SETTLE" --restart
 expect_usage two-files "more than one case file given" run "$SETTLE" "$SETTLE"
 expect_usage check-none "usage: magsep check CASE.yaml" check
 expect_usage check-two "usage: magsep check CASE.yaml" check "$SETTLE" "$SETTLE"
-expect_usage bad-validate "unknown problem 'nothing' (allowed: impact, two-sphere, cavity, cylinder, fem" validate nothing
+expect_usage bad-validate "unknown problem 'nothing' (allowed: impact, two-sphere, chain, cavity, cylinder, fem" validate nothing
 expect_usage bad-validate-opt "unknown option '--json' (allowed: --csv)" validate impact --json
 expect_usage bad-bench "unknown benchmark 'speed' (allowed: dem-settle, dipole, fluid, fem)" bench speed
 expect_usage bad-bench-opt "unknown option '--size' (allowed: --n, --steps, --settle, --threads)" bench dem-settle --size 3

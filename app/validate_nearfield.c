@@ -1,0 +1,181 @@
+// `magsep validate chain`: N equal magnetisable spheres in a straight line in a uniform field
+// along or across the line, the exact multipole solution (src/magnetic/multipole.c;
+// docs/magnetics.md, "Exact references") against magsep's default interaction model computed
+// through the DEM code path: a world with the N particles, the magnetic module attached with the
+// default model, one force evaluation, fmag and the moments read back. Units a = H0 = mu_f = 1,
+// so forces come out in mu_f H0^2 a^2 and moments / (4 pi) in 4 pi a^3 H0.
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "field/field.h"
+#include "magnetic/multipole.h"
+#include "magsep/magnetic.h"
+#include "magsep/magsep.h"
+#include "validate_magnetic.h"
+
+const char* const VALIDATE_CHAIN_HELP =
+    "  chain [--n N] [--chi X] [--csv]\n"
+    "            N equal spheres in a straight line (N = 2..5; all unless --n) in a uniform field along and\n"
+    "            across the line, L/d = 1, 1.05, 1.1, 1.25, 1.5, 2, 3; chi 1, 3 and 10 unless --chi: the\n"
+    "            exact multipole solution vs magsep's default model (through the DEM code path).\n"
+    "            F_end: force on an end sphere along the line, mu_f H0^2 a^2, + = towards the chain's centre;\n"
+    "            M_total: the chain's total moment / (4 pi a^3 H0).\n"
+    "            --csv: N,chi,L_over_d,field,F_end_exact,F_end_model,M_total_exact,M_total_model.\n";
+
+static const double CHAIN_LD[] = {1.0, 1.05, 1.1, 1.25, 1.5, 2.0, 3.0};
+#define CHAIN_NLD ((int)(sizeof CHAIN_LD / sizeof CHAIN_LD[0]))
+
+ms_status app_dem_line(int n, const double* z, double chi, int perpendicular, double cutoff, double* Fz, double* A1)
+{
+    ms_material_def m;
+    memset(&m, 0, sizeof m);
+    snprintf(m.name, sizeof m.name, "sphere");
+    m.density = 1000; m.youngs_modulus = 1e7; m.poisson_ratio = 0.3; m.restitution = 0.5; m.friction = 0.5;
+    m.chi = chi;
+    double zmax = 0.0;
+    for (int i = 0; i < n; i++) zmax = fmax(zmax, fabs(z[i]));
+    ms_world_def def = ms_world_def_default();
+    for (int c = 0; c < 3; c++) { def.lo[c] = -20.0 - zmax; def.hi[c] = 20.0 + zmax; def.gravity[c] = 0.0; }
+    def.dt = 1e-3;
+    def.nmaterials = 1; def.materials = &m;
+    ms_status st;
+    ms_world* w = ms_world_create(&def, &st);
+    if (!w) return st;
+    int64_t ids[MS_COAXIAL_MAX];
+    for (int i = 0; i < n && st == MS_OK; i++) {
+        const double x[3] = {0, 0, z[i]};
+        st = ms_world_add_particle(w, x, NULL, NULL, 1.0, 0, 0, &ids[i]);
+    }
+    const double H0[3] = {perpendicular ? 1.0 : 0.0, 0.0, perpendicular ? 0.0 : 1.0};
+    ms_field* f = ms_field_uniform(H0);
+    ms_magnetic* mag = NULL;
+    if (st == MS_OK && !f) st = ms_error(MS_ERR_NOMEM, "out of memory");
+    if (st == MS_OK) {
+        ms_magnetic_def md = ms_magnetic_def_default();
+        md.mu_f = 1.0;
+        md.tol = 1e-12;
+        md.cutoff = cutoff;
+        st = ms_magnetic_attach(w, &md, f, &mag);
+    }
+    if (st == MS_OK) st = ms_world_step(w, 0); // one force evaluation
+    if (st == MS_OK) {
+        ms_particle_view v = ms_world_particles(w);
+        for (int i = 0; i < n; i++)
+            for (size_t k = 0; k < v.n; k++)
+                if (v.id[k] == ids[i]) {
+                    if (Fz) Fz[i] = v.fmag[3 * k + 2];
+                    if (A1) A1[i] = v.moment[3 * k + (perpendicular ? 0 : 2)] / (4.0 * 3.14159265358979323846);
+                }
+    }
+    ms_world_destroy(&w);
+    ms_magnetic_destroy(&mag);
+    ms_field_destroy(&f);
+    return st;
+}
+
+static int parse_num(const char* opt, const char* val, double lo, double hi, double* out)
+{
+    if (!val) { fprintf(stderr, "magsep validate chain: option %s needs a value\n", opt); return 0; }
+    char* end;
+    errno = 0;
+    double x = strtod(val, &end);
+    if (errno || *end || end == val || !(x >= lo && x <= hi)) {
+        fprintf(stderr, "magsep validate chain: option %s: bad value '%s' (allowed: a number in [%g, %g])\n", opt, val,
+                lo, hi);
+        return 0;
+    }
+    *out = x;
+    return 1;
+}
+
+typedef struct chain_row { int n; double chi, ld; int perp; double F_ex, F_mod, M_ex, M_mod; } chain_row;
+
+int validate_chain(int argc, char** argv)
+{
+    double chis[3] = {1.0, 3.0, 10.0};
+    int nchi = 3, n_lo = 2, n_hi = 5, csv = 0;
+    for (int i = 0; i < argc; i++) {
+        const char* a = argv[i];
+        const char* v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(a, "--chi")) {
+            if (!parse_num(a, v, 1e-6, 1e4, &chis[0])) return 2;
+            nchi = 1;
+            i++;
+        } else if (!strcmp(a, "--n")) {
+            double x;
+            if (!parse_num(a, v, 2, 5, &x)) return 2;
+            if (x != floor(x)) { fprintf(stderr, "magsep validate chain: option --n: '%s' is not an integer (allowed: 2 to 5)\n", v); return 2; }
+            n_lo = n_hi = (int)x;
+            i++;
+        } else if (!strcmp(a, "--csv")) csv = 1;
+        else if (!strcmp(a, "--help") || !strcmp(a, "-h")) { fputs("magsep validate\n", stdout); fputs(VALIDATE_CHAIN_HELP, stdout); return 0; }
+        else {
+            fprintf(stderr, "magsep validate chain: unknown option '%s' (allowed: --n N, --chi X, --csv)\n", a);
+            return 2;
+        }
+    }
+    chain_row rows[4 * 3 * CHAIN_NLD * 2];
+    int nrows = 0;
+    for (int n = n_lo; n <= n_hi; n++)
+        for (int c = 0; c < nchi; c++)
+            for (int k = 0; k < CHAIN_NLD; k++)
+                for (int p = 0; p < 2; p++) {
+                    const double L = 2.0 * CHAIN_LD[k];
+                    ms_coaxial_def d = ms_coaxial_chain(n, L, chis[c], p);
+                    ms_coaxial_result ex;
+                    // Touching spheres: the series converges algebraically; 1e-6 is ample for a
+                    // comparison at the percent level.
+                    ms_status st = ms_coaxial_exact(&d, CHAIN_LD[k] < 1.01 ? 1e-6 : 1e-9, 0, &ex);
+                    if (st != MS_OK) {
+                        fprintf(stderr, "magsep: validate chain: exact solution N = %d, chi = %g, L/d = %g: %s\n", n,
+                                chis[c], CHAIN_LD[k], ms_last_error());
+                        return 1;
+                    }
+                    double F[MS_COAXIAL_MAX], A[MS_COAXIAL_MAX];
+                    st = app_dem_line(n, d.z, chis[c], p, (n - 1) * CHAIN_LD[k] + 1.0, F, A);
+                    if (st != MS_OK) {
+                        fprintf(stderr, "magsep: validate chain: DEM run failed: %s\n", ms_last_error());
+                        return 1;
+                    }
+                    chain_row* r = &rows[nrows++];
+                    r->n = n; r->chi = chis[c]; r->ld = CHAIN_LD[k]; r->perp = p;
+                    r->F_ex = ex.Fz[0]; // sphere 0 is the lowest: +z is towards the centre
+                    r->F_mod = F[0];
+                    r->M_ex = ex.A1_total;
+                    r->M_mod = 0.0;
+                    for (int i = 0; i < n; i++) r->M_mod += A[i];
+                }
+    if (csv) {
+        printf("N,chi,L_over_d,field,F_end_exact,F_end_model,M_total_exact,M_total_model\n");
+        for (int k = 0; k < nrows; k++) {
+            const chain_row* r = &rows[k];
+            printf("%d,%g,%g,%s,%.10g,%.10g,%.10g,%.10g\n", r->n, r->chi, r->ld, r->perp ? "perpendicular" : "parallel",
+                   r->F_ex, r->F_mod, r->M_ex, r->M_mod);
+        }
+        return 0;
+    }
+    printf("Chains of N equal spheres in a uniform field. F_end: force on an end sphere along the line, units\n"
+           "mu_f H0^2 a^2, + = towards the centre; M_total: total moment / (4 pi a^3 H0). exact: multipole\n"
+           "re-expansion (docs/magnetics.md); model: magsep's default interaction model through the DEM code path.\n");
+    double worst_F = 0.0, worst_M = 0.0;
+    for (int n = n_lo; n <= n_hi; n++)
+        for (int c = 0; c < nchi; c++)
+            for (int p = 0; p < 2; p++) {
+                printf("\nN = %d, chi = %g, field %s the line\n", n, chis[c], p ? "across" : "along");
+                printf("  L/d    F_end_exact  F_end_model    err%%   M_total_exact  M_total_model    err%%\n");
+                for (int k = 0; k < nrows; k++) {
+                    const chain_row* r = &rows[k];
+                    if (r->n != n || r->chi != chis[c] || r->perp != p) continue;
+                    const double eF = r->F_mod / r->F_ex - 1.0, eM = r->M_mod / r->M_ex - 1.0;
+                    worst_F = fmax(worst_F, fabs(eF));
+                    worst_M = fmax(worst_M, fabs(eM));
+                    printf("  %-5g %12.6g %12.6g %8.2f %14.6g %14.6g %8.2f\n", r->ld, r->F_ex, r->F_mod, 100 * eF, r->M_ex,
+                           r->M_mod, 100 * eM);
+                }
+            }
+    printf("\nlargest relative error of the model: end force %.3g, total moment %.3g\n", worst_F, worst_M);
+    return 0;
+}
