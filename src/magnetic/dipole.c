@@ -5,7 +5,13 @@
 //   chi_eff = 3 chi / (3 + chi) = 3 K,  K = (mu_r - 1)/(mu_r + 2),  V = 4/3 pi a^3,
 //   linear               m = V chi_eff H                      (Clausius-Mossotti: m = 4 pi a^3 K H)
 //   hard saturation      m = V min(chi_eff |H|, Ms) H/|H|
-//   Froehlich-Kennelly   m = V chi_eff H / (1 + chi_eff |H| / Ms)   (-> V Ms H/|H| for |H| -> inf)
+//   Froehlich-Kennelly   M = chi H_in / (1 + chi |H_in| / Ms) of the internal field
+//                        H_in = H - M/3 (the law is the material's, the demagnetisation the
+//                        sphere's), solved in closed form: with x = |H_in|,
+//                        (chi/Ms) x^2 + (1 + chi/3 - chi |H|/Ms) x - |H| = 0, m = V M H/|H|;
+//                        -> V chi_eff H for small H and V Ms H/|H| for |H| -> inf.
+// The hard-saturation law needs no such solve: below saturation M = chi_eff H, and M reaches Ms
+// exactly where chi_eff |H| = Ms, whether the law is written for H_in or for H.
 // [Jones 1995, ch. 2; Froehlich-Kennelly: e.g. Jiles, Introduction to Magnetism and Magnetic
 // Materials]. The moment is always parallel to H, so the magnetic torque m x mu_f H vanishes.
 //
@@ -28,6 +34,9 @@ void mag_law_from_material(const ms_material_def* mat, double radius, mag_law* o
     out->vchi = V * ms_magnetic_chi_eff(mat->chi);
     out->law = mat->magnetisation_law;
     out->vms = mat->Ms > 0 && isfinite(mat->Ms) ? V * mat->Ms : INFINITY;
+    out->vchi_in = V * mat->chi;
+    out->chi_ms = out->vms < INFINITY ? mat->chi / mat->Ms : 0.0;
+    out->b0 = 1.0 + mat->chi / 3.0;
     // Without a finite saturation magnetisation both nonlinear laws reduce to the linear one.
     if (!(out->vms < INFINITY)) out->law = MS_MAGNETISATION_LINEAR;
 }

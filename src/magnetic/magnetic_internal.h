@@ -36,7 +36,9 @@
 typedef struct mag_rec { double n[3]; double c; double q; } mag_rec;
 
 /// Material law parameters of one particle.
-typedef struct mag_law { double vchi; double vms; int law; } mag_law;
+/// A particle's moment law: V chi_eff, V Ms and, for Froehlich-Kennelly, V chi, chi/Ms and
+/// 1 + chi/3 (the law acts on the internal field; dipole.c).
+typedef struct mag_law { double vchi; double vms; int law; double vchi_in, chi_ms, b0; } mag_law;
 
 struct ms_magnetic {
     ms_world* w;
@@ -112,8 +114,15 @@ static inline void mag_apply_law(const mag_law* L, const double h[3], double m[3
     double s;
     if (L->law == MS_MAGNETISATION_SATURATING)
         s = (v * hh > L->vms) ? L->vms / hh : v;
-    else
-        s = v / (1.0 + v * hh / L->vms);
+    else if (hh > 0.0) {
+        // Froehlich-Kennelly M = chi x/(1 + chi x/Ms) of the internal field x = |H| - M/3:
+        // (chi/Ms) x^2 + b x - |H| = 0 with b = 1 + chi/3 - chi |H|/Ms; the positive root in the
+        // form without cancellation for either sign of b (dipole.c).
+        const double c = L->chi_ms, b = L->b0 - c * hh, q = __builtin_sqrt(b * b + 4.0 * c * hh);
+        const double x = b >= 0.0 ? 2.0 * hh / (b + q) : (q - b) / (2.0 * c);
+        s = L->vchi_in * x / (hh * (1.0 + c * x));
+    } else
+        s = v;
     m[0] = s * h[0]; m[1] = s * h[1]; m[2] = s * h[2];
 }
 

@@ -55,6 +55,20 @@ static size_t by_id(const ms_world* w, int64_t id)
 
 // ---------------------------------------------------------------------------------------------
 // Moment laws vs closed forms.
+// Froehlich-Kennelly sphere in an outer field H (A/m): the material law M = chi Hi/(1 + chi Hi/Ms)
+// of the internal field Hi = H - M/3, solved here by bisection on Hi in [0, H] (independent of the
+// closed form in the library).
+static double fk_sphere(double chi, double Ms, double H)
+{
+    double lo = 0.0, hi = H;
+    for (int it = 0; it < 200; it++) {
+        double x = 0.5 * (lo + hi), M = chi * x / (1.0 + chi * x / Ms);
+        if (x + M / 3.0 > H) hi = x; else lo = x;
+    }
+    double x = 0.5 * (lo + hi);
+    return chi * x / (1.0 + chi * x / Ms);
+}
+
 static void test_moment_laws(void** state)
 {
     (void)state;
@@ -78,9 +92,11 @@ static void test_moment_laws(void** state)
         double mag = V * fmin(ce * H0, Ms);
         for (int c = 0; c < 3; c++) ASSERT_ABS(mm[c], mag * dir[c], 1e-14 * mag);
         ms_magnetic_moment(&fk, a, H, mm);
-        double Mfk = ce * H0 / (1.0 + ce * H0 / Ms);
-        for (int c = 0; c < 3; c++) ASSERT_ABS(mm[c], V * Mfk * dir[c], 1e-14 * V * Mfk);
+        double Mfk = fk_sphere(chi, Ms, H0);
+        for (int c = 0; c < 3; c++) ASSERT_ABS(mm[c], V * Mfk * dir[c], 1e-12 * V * Mfk);
         assert_true(V * Mfk < V * Ms);
+        // more moment than the same law applied with chi_eff to the outer field
+        assert_true(Mfk > ce * H0 / (1.0 + ce * H0 / Ms));
     }
     // FK tends to saturation; no field gives no moment
     double H[3] = {0, 0, 1e12}, mm[3];
@@ -662,7 +678,8 @@ static void test_wire_applied_force(void** state)
                     if (law == 0) Fx[c] = 2 * M_PI * MS_MU0 * ap * ap * ap * K * g[c];
                     else {
                         double ce = 3 * K;
-                        double M = law == 1 ? Ms : ce * hh / (1 + ce * hh / Ms);
+                        double M = law == 1 ? Ms : fk_sphere(chi, Ms, hh);
+                        (void)ce;
                         Fx[c] = MS_MU0 * V * M * g[c] / (2 * hh);
                     }
                 }
