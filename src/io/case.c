@@ -513,6 +513,18 @@ static ms_status parse(cfg_doc* d, ms_case* c)
         if (c->fem->map.cells[0] <= 0)
             cfg_errorf_key(d, fem, "map", "a run needs the FEM field on a map grid for the particles: give fem.map "
                                           "(origin, cells, spacing)");
+        // One slurry permeability: fem.mu_f is relative, magnetic.mu_f absolute (H/m). Without
+        // magnetic.mu_f the FEM's value is taken; with both they must agree.
+        const double mu_fem = MS_MU0 * c->fem->mu_f;
+        if (c->magnetic->mu_f_given) {
+            const cfg_node* mg = cfg_get(d, root, "magnetic");
+            const double mu_mag = c->magnetic->def.mu_f;
+            if (fabs(mu_mag - mu_fem) > 1e-9 * mu_fem)
+                cfg_errorf_key(d, mg, "mu_f", "magnetic.mu_f = %g H/m disagrees with fem.mu_f = %g (relative, i.e. "
+                                              "%g H/m): give the slurry permeability once (fem.mu_f) or make them agree",
+                               mu_mag, c->fem->mu_f, mu_fem);
+        } else
+            c->magnetic->def.mu_f = mu_fem;
         c->magnetic->enabled = true;
     }
     MS_TRY(case_parse_analysis(d, root, &c->analysis));

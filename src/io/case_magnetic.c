@@ -47,7 +47,7 @@ static void join_path(char* out, size_t cap, const char* dir, const char* file)
     else snprintf(out, cap, "%s/%s", dir, file);
 }
 
-static void parse_def(cfg_doc* d, const cfg_node* mg, ms_magnetic_def* def)
+static void parse_def(cfg_doc* d, const cfg_node* mg, ms_magnetic_def* def, bool* mu_f_given)
 {
     static const char* models[] = {"none", "fixed", "multi", "cyclic", "selfconsistent", NULL};
     static const char* onnc[] = {"warn", "stop", NULL};
@@ -63,6 +63,7 @@ static void parse_def(cfg_doc* d, const cfg_node* mg, ms_magnetic_def* def)
     def->max_cycles = (int)mc;
     cfg_enum(d, mg, "on_nonconvergence", onnc, def->on_nonconvergence, &def->on_nonconvergence);
     cfg_bool(d, mg, "applied_force", def->applied_force, &def->applied_force);
+    *mu_f_given = mg && cfg_has(d, mg, "mu_f");
     cfg_double(d, mg, "mu_f", def->mu_f, CFG_POSITIVE, "H/m", &def->mu_f);
     long ad = def->anderson_depth;
     cfg_int(d, mg, "anderson_depth", ad, 1, 16, &ad);
@@ -255,7 +256,7 @@ ms_status case_parse_magnetic(cfg_doc* d, const cfg_node* root, const char* case
     memset(out, 0, sizeof *out);
     const size_t nerr0 = cfg_error_count(d);
     const cfg_node* mg = cfg_get_map(d, root, "magnetic");
-    parse_def(d, mg, &out->def);
+    parse_def(d, mg, &out->def, &out->mu_f_given);
     const cfg_node* fnode = cfg_get(d, root, "field");
     ms_status st = MS_OK;
     if (fnode) {

@@ -14,6 +14,7 @@ typedef struct ms_case_magnetic {
     bool enabled;          ///< a `field:` section was given: attach the magnetic module
     ms_magnetic_def def;   ///< from `magnetic:` (ms_magnetic_def_default() where absent)
     ms_field* field;       ///< the applied field built from `field:` (owned; NULL if disabled or bad)
+    bool mu_f_given;       ///< magnetic.mu_f was in the file (else a `fem:` section sets it)
 } ms_case_magnetic;
 
 /// Parse the top-level sections `field:` and `magnetic:` of a case file.
