@@ -200,7 +200,7 @@ static ms_status insert_batch(ms_world* w, int si, int64_t count, double target_
             if (!w->def.periodic[c] && (xi[c] < blo[c] - 2 * cs || xi[c] > bhi[c] + 2 * cs)) near = false;
         if (near) st = pg_add(&g, xi, w->p.radius[i]);
     }
-    // under MPI: the other ranks' particles (dem_ordered_insert)
+    // under MPI: the other ranks' particles (ordered_insert, src/dem/ordered.c)
     for (size_t i = 0; i < w->ins_n && st == MS_OK; i++) {
         const double* xi = &w->ins_x[3 * i];
         bool near = true;
