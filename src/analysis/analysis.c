@@ -672,38 +672,48 @@ bool ms_analysis_particle_polar(const ms_analysis* a, size_t i, double* theta_de
 }
 
 // ---------------------------------------------------------------------------------------------
-// Saved event state: "MSANA001", pn, npl, pne (int64), pid[pn], plab[pn] (int32), psize[npl],
-// pecnt[npl] (int64), pedge[pne] (uint64), little-endian as in memory.
-static const char ANA_MAGIC[8] = {'M', 'S', 'A', 'N', 'A', '0', '0', '1'};
+// Saved event state: "MSANA002", have, pn, npl, pne (int64), pid[pn], plab[pn] (int32), psize[npl],
+// pecnt[npl] (int64), pedge[pne] (uint64), little-endian as in memory, then the CRC-32 trailer of
+// core_afile_commit_checked (src/core/fileio.h).
+static const char ANA_MAGIC[8] = {'M', 'S', 'A', 'N', 'A', '0', '0', '2'};
 
 ms_status ms_analysis_save(const ms_analysis* a, const char* path)
 {
     core_afile af;
     MS_TRY(core_afile_open(&af, path));
     int64_t h[4] = {a->have_prev ? 1 : 0, (int64_t)a->pn, a->npl, (int64_t)a->pne};
-    bool ok = fwrite(ANA_MAGIC, 1, 8, af.fp) == 8 && fwrite(h, sizeof h, 1, af.fp) == 1;
+    bool ok = core_afile_write(&af, ANA_MAGIC, 8) && core_afile_write(&af, h, sizeof h);
     if (ok && a->have_prev) {
         size_t pn = a->pn, npl = (size_t)a->npl, pne = a->pne;
-        ok = fwrite(BUF(a, B_PID, int64_t), sizeof(int64_t), pn, af.fp) == pn &&
-             fwrite(BUF(a, B_PLAB, int32_t), sizeof(int32_t), pn, af.fp) == pn &&
-             fwrite(BUF(a, B_PSIZE, int64_t), sizeof(int64_t), npl, af.fp) == npl &&
-             fwrite(BUF(a, B_PECNT, int64_t), sizeof(int64_t), npl, af.fp) == npl &&
-             fwrite(BUF(a, B_PEDGE, uint64_t), sizeof(uint64_t), pne, af.fp) == pne;
+        ok = core_afile_write(&af, BUF(a, B_PID, int64_t), sizeof(int64_t) * pn) &&
+             core_afile_write(&af, BUF(a, B_PLAB, int32_t), sizeof(int32_t) * pn) &&
+             core_afile_write(&af, BUF(a, B_PSIZE, int64_t), sizeof(int64_t) * npl) &&
+             core_afile_write(&af, BUF(a, B_PECNT, int64_t), sizeof(int64_t) * npl) &&
+             core_afile_write(&af, BUF(a, B_PEDGE, uint64_t), sizeof(uint64_t) * pne);
     }
-    if (!ok) { core_afile_abort(&af); return ms_error(MS_ERR_IO, "writing %s failed", path); }
-    return core_afile_commit(&af);
+    (void)ok; // a failed write is reported by the commit, with its reason
+    return core_afile_commit_checked(&af);
 }
 
 ms_status ms_analysis_load(ms_analysis* a, const char* path)
 {
-    FILE* fp = fopen(path, "rb");
-    if (!fp) return ms_error(MS_ERR_IO, "cannot open %s", path);
-    char m[8];
-    int64_t h[4];
+    unsigned char* buf = NULL;
+    size_t len = 0;
+    MS_TRY(core_read_checked(path, "analysis state", (size_t)1 << 40, &buf, &len, NULL));
+    int64_t h[4] = {0, 0, 0, 0};
     ms_status st = MS_OK;
-    if (fread(m, 1, 8, fp) != 8 || memcmp(m, ANA_MAGIC, 8) != 0 || fread(h, sizeof h, 1, fp) != 1 || h[1] < 0 || h[2] < 0 ||
-        h[3] < 0 || h[1] >= INT32_MAX || h[2] > h[1])
-        st = ms_error(MS_ERR_INPUT, "%s: not an analysis state file of this version", path);
+    const size_t hb = 8 + sizeof h;
+    if (len < hb || memcmp(buf, ANA_MAGIC, 8) != 0) st = ms_error(MS_ERR_INPUT, "%s: not an analysis state file of this version", path);
+    else memcpy(h, buf + 8, sizeof h);
+    // the counts against their ranges and the file's size (no product can wrap: each is bounded first)
+    const size_t rest = len >= hb ? len - hb : 0;
+    if (st == MS_OK && (h[0] != 0 && h[0] != 1)) st = ms_error(MS_ERR_INPUT, "%s: corrupt analysis state: flag %lld", path, (long long)h[0]);
+    if (st == MS_OK && (h[1] < 0 || h[2] < 0 || h[3] < 0 || h[1] >= INT32_MAX || h[2] > h[1] ||
+                        (h[0] ? (size_t)h[1] > rest / 12 || (size_t)h[2] > rest / 16 || (size_t)h[3] > rest / 8 ||
+                                    (size_t)h[1] * 12 + (size_t)h[2] * 16 + (size_t)h[3] * 8 != rest
+                              : rest != 0)))
+        st = ms_error(MS_ERR_INPUT, "%s: corrupt analysis state: counts %lld, %lld, %lld do not fit its %zu bytes", path,
+                      (long long)h[1], (long long)h[2], (long long)h[3], len);
     a->have_prev = false;
     if (st == MS_OK && h[0]) {
         size_t pn = (size_t)h[1], npl = (size_t)h[2], pne = (size_t)h[3];
@@ -713,14 +723,20 @@ ms_status ms_analysis_load(ms_analysis* a, const char* path)
         int64_t* pecnt = need(&a->b[B_PECNT], (npl ? npl : 1) * sizeof(int64_t));
         uint64_t* pedge = need(&a->b[B_PEDGE], (pne ? pne : 1) * sizeof(uint64_t));
         if (!pid || !plab || !psize || !pecnt || !pedge) st = ms_error(MS_ERR_NOMEM, "out of memory (analysis state)");
-        else if (fread(pid, sizeof *pid, pn, fp) != pn || fread(plab, sizeof *plab, pn, fp) != pn ||
-                 fread(psize, sizeof *psize, npl, fp) != npl || fread(pecnt, sizeof *pecnt, npl, fp) != npl ||
-                 fread(pedge, sizeof *pedge, pne, fp) != pne)
-            st = ms_error(MS_ERR_INPUT, "%s: truncated analysis state file", path);
+        else {
+            const unsigned char* q = buf + hb;
+            memcpy(pid, q, pn * 8); q += pn * 8;
+            memcpy(plab, q, pn * 4); q += pn * 4;
+            memcpy(psize, q, npl * 8); q += npl * 8;
+            memcpy(pecnt, q, npl * 8); q += npl * 8;
+            memcpy(pedge, q, pne * 8);
+        }
         for (size_t k = 0; st == MS_OK && k < pn; k++)
-            if (plab[k] < 0 || (size_t)plab[k] >= npl) st = ms_error(MS_ERR_INPUT, "%s: corrupt analysis state file", path);
+            if (plab[k] < 0 || (size_t)plab[k] >= npl) st = ms_error(MS_ERR_INPUT, "%s: corrupt analysis state: label %d of %zu", path, plab[k], npl);
+        for (size_t k = 0; st == MS_OK && k < npl; k++)
+            if (psize[k] < 0 || pecnt[k] < 0) st = ms_error(MS_ERR_INPUT, "%s: corrupt analysis state: negative size or count", path);
         if (st == MS_OK) { a->pn = pn; a->npl = (int64_t)npl; a->pne = pne; a->have_prev = true; }
     }
-    fclose(fp);
+    free(buf);
     return st;
 }

@@ -1,6 +1,7 @@
 #include "fileio.h"
 
 #include <errno.h>
+#include <signal.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -35,6 +36,112 @@ ms_status core_afile_commit(core_afile* af)
         remove(af->tmp);
         return ms_error(MS_ERR_IO, "cannot rename %s to %s: %s", af->tmp, af->path, strerror(e));
     }
+    core_rename_hook();
+    return MS_OK;
+}
+
+void core_rename_hook(void)
+{
+    static long renames, kill_at = -1;
+    if (kill_at < 0) {
+        const char* e = getenv("MAGSEP_TEST_KILL_AFTER_RENAME");
+        kill_at = e ? atol(e) : 0;
+    }
+    if (kill_at > 0 && ++renames == kill_at) raise(SIGKILL);
+}
+
+uint32_t core_crc32(uint32_t crc, const void* data, size_t n)
+{
+    static uint32_t table[256];
+    static int ready;
+    if (!ready) { // (benign race: every thread writes the same values)
+        for (uint32_t k = 0; k < 256; k++) {
+            uint32_t c = k;
+            for (int b = 0; b < 8; b++) c = c & 1u ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+            table[k] = c;
+        }
+        ready = 1;
+    }
+    const unsigned char* p = data;
+    crc = ~crc;
+    for (size_t k = 0; k < n; k++) crc = table[(crc ^ p[k]) & 0xffu] ^ (crc >> 8);
+    return ~crc;
+}
+
+bool core_afile_write(core_afile* af, const void* data, size_t n)
+{
+    if (n == 0) return af->err == 0;
+    if (af->err) return false;
+    if (fwrite(data, 1, n, af->fp) != n) { af->err = errno ? errno : EIO; return false; }
+    af->crc = core_crc32(af->crc, data, n);
+    af->nbytes += n;
+    return true;
+}
+
+static const char TRAILER_TAG[8] = {'M', 'S', 'C', 'R', 'C', '3', '2', '\0'};
+
+ms_status core_afile_commit_checked(core_afile* af)
+{
+    unsigned char t[CORE_TRAILER_BYTES];
+    memset(t, 0, sizeof t);
+    memcpy(t, TRAILER_TAG, 8);
+    uint64_t nb = af->nbytes;
+    uint32_t crc = af->crc;
+    memcpy(t + 8, &nb, 8);
+    memcpy(t + 16, &crc, 4);
+    if (af->err == 0 && fwrite(t, 1, sizeof t, af->fp) != sizeof t) af->err = errno ? errno : EIO;
+    if (af->err) {
+        int e = af->err;
+        core_afile_abort(af);
+        return ms_error(MS_ERR_IO, "writing %s failed: %s", af->path, strerror(e));
+    }
+    return core_afile_commit(af);
+}
+
+ms_status core_read_checked(const char* path, const char* what, size_t max_bytes, unsigned char** out, size_t* len,
+                            uint32_t* crc_out)
+{
+    *out = NULL;
+    *len = 0;
+    FILE* fp = fopen(path, "rb");
+    if (!fp) return ms_error(MS_ERR_INPUT, "cannot open %s %s: %s", what, path, strerror(errno));
+    struct stat sb;
+    if (fstat(fileno(fp), &sb) != 0 || !S_ISREG(sb.st_mode)) {
+        fclose(fp);
+        return ms_error(MS_ERR_INPUT, "%s: a %s must be a regular file", path, what);
+    }
+    size_t size = (size_t)sb.st_size;
+    if (sb.st_size < (off_t)CORE_TRAILER_BYTES || size - CORE_TRAILER_BYTES > max_bytes) {
+        fclose(fp);
+        return ms_error(MS_ERR_INPUT, "%s: corrupt %s: %lld bytes (allowed: %u to %zu)", path, what, (long long)sb.st_size,
+                        CORE_TRAILER_BYTES, max_bytes + CORE_TRAILER_BYTES);
+    }
+    unsigned char* buf = malloc(size);
+    if (!buf) { fclose(fp); return ms_error(MS_ERR_NOMEM, "out of memory reading %s (%zu bytes)", path, size); }
+    size_t got = fread(buf, 1, size, fp);
+    int e = errno;
+    fclose(fp);
+    if (got != size) {
+        free(buf);
+        return ms_error(MS_ERR_INPUT, "%s: reading the %s failed after %zu of %zu bytes: %s", path, what, got, size,
+                        strerror(e));
+    }
+    const unsigned char* t = buf + size - CORE_TRAILER_BYTES;
+    uint64_t nb;
+    uint32_t crc;
+    memcpy(&nb, t + 8, 8);
+    memcpy(&crc, t + 16, 4);
+    const char* bad = NULL;
+    if (memcmp(t, TRAILER_TAG, 8) != 0) bad = "no checksum trailer (truncated, or written by another version)";
+    else if (nb != size - CORE_TRAILER_BYTES) bad = "its length differs from the length in its trailer (truncated or extended)";
+    else if (core_crc32(0, buf, (size_t)nb) != crc) bad = "its CRC-32 checksum does not match its content";
+    if (bad) {
+        free(buf);
+        return ms_error(MS_ERR_INPUT, "%s: corrupt %s: %s", path, what, bad);
+    }
+    *out = buf;
+    *len = (size_t)nb;
+    if (crc_out) *crc_out = crc;
     return MS_OK;
 }
 

@@ -2,6 +2,7 @@
 // A failed or interrupted run never leaves a half-written file under the final name.
 #ifndef MS_CORE_FILEIO_H
 #define MS_CORE_FILEIO_H
+#include <stdint.h>
 #include <stdio.h>
 #include "magsep/base.h"
 
@@ -9,6 +10,9 @@ typedef struct core_afile {
     FILE* fp;            ///< write through this
     char path[4096];     ///< final name
     char tmp[4200];      ///< temporary name
+    uint32_t crc;        ///< CRC-32 of the bytes written with core_afile_write
+    uint64_t nbytes;     ///< bytes written with core_afile_write
+    int err;             ///< errno of the first failed core_afile_write (0: none)
 } core_afile;
 
 /// Open a temporary file next to path for writing ("wb").
@@ -17,6 +21,25 @@ ms_status core_afile_open(core_afile* af, const char* path);
 ms_status core_afile_commit(core_afile* af);
 /// Close and delete the temporary file (the final path is left untouched).
 void core_afile_abort(core_afile* af);
+
+/// Write n bytes and add them to the file's CRC-32 (for core_afile_commit_checked). Returns
+/// false on a failed write (errno kept in af->err for the message).
+bool core_afile_write(core_afile* af, const void* data, size_t n);
+/// Append the checksum trailer (CORE_TRAILER_BYTES: "MSCRC32", the content length and the CRC-32
+/// of everything written with core_afile_write), then commit. Files read back with core_read_checked.
+ms_status core_afile_commit_checked(core_afile* af);
+#define CORE_TRAILER_BYTES 24u
+/// Read a file written by core_afile_commit_checked into a malloc'ed buffer (free with free()).
+/// Refuses (MS_ERR_INPUT, a message naming the file and the defect) a special file, a file
+/// larger than max_bytes, a missing or corrupt trailer, and a content whose CRC-32 differs.
+/// *len is the content length (the trailer excluded); *crc (may be NULL) its CRC-32.
+ms_status core_read_checked(const char* path, const char* what, size_t max_bytes, unsigned char** out, size_t* len,
+                            uint32_t* crc);
+/// CRC-32 (IEEE 802.3, reflected polynomial 0xEDB88320, as zlib's crc32()) of n bytes, continuing crc.
+uint32_t core_crc32(uint32_t crc, const void* data, size_t n);
+/// Test hook for the atomicity tests (docs/reliability.md): with MAGSEP_TEST_KILL_AFTER_RENAME=k in
+/// the environment the process kills itself (SIGKILL) right after its k-th atomic rename.
+void core_rename_hook(void);
 
 /// Create a directory and its parents (like mkdir -p). OK if it exists.
 ms_status core_mkdir_p(const char* dir);

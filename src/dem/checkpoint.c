@@ -1,6 +1,7 @@
 // Checkpoints: the complete dynamic state in a versioned binary file, written atomically.
 // A run restarted from a checkpoint continues bit for bit as the uninterrupted run, because the
 // driver forces a neighbour-list rebuild right after every checkpoint in both cases.
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -8,7 +9,7 @@
 #include "dem/world.h"
 
 #define CK_MAGIC "MAGSEPCK"
-#define CK_VERSION 2u
+#define CK_VERSION 3u // 3: CRC-32 trailer (core_afile_commit_checked), bounds on every count
 
 typedef struct ck_header {
     char magic[8];
@@ -47,8 +48,7 @@ static uint64_t case_fingerprint(const ms_world* w)
     return h;
 }
 
-#define W_ARR(ptr, bytes) do { if ((bytes) > 0 && fwrite((ptr), 1, (bytes), fp) != (bytes)) goto fail; } while (0)
-#define R_ARR(ptr, bytes) do { if ((bytes) > 0 && fread((ptr), 1, (bytes), fp) != (bytes)) goto fail; } while (0)
+#define W_ARR(ptr, bytes) do { if (!core_afile_write(&af, (ptr), (bytes))) goto fail; } while (0)
 
 static int nz3(const double* h) { return h[0] != 0.0 || h[1] != 0.0 || h[2] != 0.0; }
 
@@ -86,11 +86,10 @@ ms_status dem_checkpoint_write(const ms_world* w, const dem_particles* p, const 
 
     core_afile af;
     MS_TRY(core_afile_open(&af, path));
-    FILE* fp = af.fp;
     size_t n = p->n;
     W_ARR(&h, sizeof h);
     W_ARR(w->set_state, sizeof(dem_set_state) * (size_t)w->nsets);
-    if (gsl_rng_fwrite(fp, w->rng) != 0) goto fail;
+    W_ARR(gsl_rng_state(w->rng), gsl_rng_size(w->rng)); // the bytes gsl_rng_fwrite writes
     W_ARR(p->x, 24 * n); W_ARR(p->v, 24 * n); W_ARR(p->w, 24 * n); W_ARR(p->f, 24 * n); W_ARR(p->t, 24 * n);
     W_ARR(p->radius, 8 * n); W_ARR(p->mass, 8 * n); W_ARR(p->inv_mass, 8 * n); W_ARR(p->inv_inertia, 8 * n);
     W_ARR(p->material, 4 * n); W_ARR(p->set, 4 * n); W_ARR(p->id, 8 * n); W_ARR(p->flags, n);
@@ -113,56 +112,139 @@ ms_status dem_checkpoint_write(const ms_world* w, const dem_particles* p, const 
                     W_ARR(&r, sizeof r);
                 }
     }
-    return core_afile_commit(&af);
+    return core_afile_commit_checked(&af);
 fail:
-    core_afile_abort(&af);
-    return ms_error(MS_ERR_IO, "writing checkpoint %s failed", path);
+    {
+        int e = af.err;
+        core_afile_abort(&af);
+        return ms_error(MS_ERR_IO, "writing checkpoint %s failed: %s", path, strerror(e));
+    }
 }
 
+// A cursor over the checked content of a checkpoint: every read is bounded by what is left.
+typedef struct ck_cur { const unsigned char* p; size_t len, pos; } ck_cur;
+
+static bool ck_get(ck_cur* c, void* dst, size_t n)
+{
+    if (n > c->len - c->pos) return false;
+    if (n) memcpy(dst, c->p + c->pos, n);
+    c->pos += n;
+    return true;
+}
+
+static bool fin_ge0(double x) { return isfinite(x) && x >= 0.0; }
+
+// Largest checkpoint read (a guard against special files; a real one of 1e9 particles is ~250 GB).
+#define CK_MAX_BYTES ((size_t)1 << 42)
+// Bytes per particle in the file (the R_ARR list below).
+#define CK_PARTICLE_BYTES (24u * 5 + 8u * 4 + 4u * 2 + 8u + 1u + 24u * 3)
+
+/// Read a checkpoint. Every defect (a checksum that differs, a count that does not fit the file,
+/// a value out of its range) is refused with MS_ERR_INPUT and a message naming the file and
+/// the defect (docs/reliability.md); a world whose load failed must not be stepped.
 ms_status ms_world_load(ms_world* w, const char* path)
 {
-    FILE* fp = fopen(path, "rb");
-    if (!fp) return ms_error(MS_ERR_IO, "cannot open checkpoint %s", path);
+    unsigned char* buf = NULL;
+    size_t len = 0;
+    MS_TRY(core_read_checked(path, "checkpoint", CK_MAX_BYTES, &buf, &len, NULL));
+    ck_cur c = {buf, len, 0};
     ck_header h;
     dem_particles* p = &w->p;
-    if (fread(&h, sizeof h, 1, fp) != 1 || memcmp(h.magic, CK_MAGIC, 8) != 0) {
-        fclose(fp);
-        return ms_error(MS_ERR_IO, "%s is not a magsep checkpoint", path);
+    const char* bad = NULL;
+    ms_status st = MS_OK;
+#define BAD(...) do { st = ms_error(MS_ERR_INPUT, __VA_ARGS__); goto out; } while (0)
+    if (!ck_get(&c, &h, sizeof h) || memcmp(h.magic, CK_MAGIC, 8) != 0) BAD("%s is not a magsep checkpoint", path);
+    if (h.version != CK_VERSION)
+        BAD("%s: checkpoint version %u, this magsep reads version %u", path, h.version, CK_VERSION);
+    if (h.nmat != w->nmat || h.nsets != w->nsets || h.nuser_walls != w->nuser_walls)
+        BAD("%s: the checkpoint was written for a case with %d materials, %d particle sets and %d walls; "
+            "this case has %d, %d and %d", path, h.nmat, h.nsets, h.nuser_walls, w->nmat, w->nsets, w->nuser_walls);
+    if (h.fingerprint != case_fingerprint(w))
+        BAD("%s was written for a case with another domain, other walls or other particle sets; "
+            "a restart may change numerics, output and material properties only", path);
+    // the counts and scalars of the header, each against its range and the file's size
+    const size_t rng_bytes = gsl_rng_size(w->rng);
+    const size_t fixed = sizeof(dem_set_state) * (size_t)w->nsets + rng_bytes;
+    const size_t left = len - c.pos;
+    if (left < fixed || h.n > (left - fixed) / CK_PARTICLE_BYTES)
+        BAD("%s: corrupt checkpoint: particle count %llu does not fit its %zu bytes", path, (unsigned long long)h.n, len);
+    const size_t n = (size_t)h.n;
+    const size_t hleft = left - fixed - n * CK_PARTICLE_BYTES;
+    if (h.npairs_hist > hleft / sizeof(dem_hist_rec) || h.nwall_hist > hleft / sizeof(dem_hist_rec) - h.npairs_hist ||
+        (h.npairs_hist + h.nwall_hist) * sizeof(dem_hist_rec) != hleft)
+        BAD("%s: corrupt checkpoint: %llu pair and %llu wall history records do not fit its %zu bytes", path,
+            (unsigned long long)h.npairs_hist, (unsigned long long)h.nwall_hist, len);
+    if (!fin_ge0(h.time)) BAD("%s: corrupt checkpoint: time %g s (allowed: finite, >= 0)", path, h.time);
+    if (!fin_ge0(h.skin) || !fin_ge0(h.rmax)) BAD("%s: corrupt checkpoint: skin %g m or largest radius %g m (allowed: finite, >= 0)", path, h.skin, h.rmax);
+    if (h.step < 0 || h.next_id < 0 || h.removed < 0 || h.inserted < 0 || h.builds < 0 || (uint64_t)h.next_id < h.n)
+        BAD("%s: corrupt checkpoint: step %lld, next id %lld, removed %lld, inserted %lld, list builds %lld "
+            "(allowed: >= 0, next id >= the %llu particles)", path, (long long)h.step, (long long)h.next_id,
+            (long long)h.removed, (long long)h.inserted, (long long)h.builds, (unsigned long long)h.n);
+    // read into scratch first: a refused checkpoint leaves the world as it was
+    dem_set_state* ss = ms_alloc(sizeof(dem_set_state) * ((size_t)w->nsets + 1));
+    unsigned char* rs = ms_alloc(rng_bytes + 1);
+    if (!ss || !rs) { ms_free(ss, 0); ms_free(rs, 0); BAD("out of memory reading %s", path); }
+    ck_get(&c, ss, sizeof(dem_set_state) * (size_t)w->nsets);
+    ck_get(&c, rs, rng_bytes);
+    for (int k = 0; k < w->nsets && !bad; k++)
+        if (ss[k].inserted < 0 || !isfinite(ss[k].accum) || isnan(ss[k].next_time)) bad = "particle set state";
+    if (!bad && w->rng->type == gsl_rng_mt19937) {
+        // GSL's mt19937 state: unsigned long mt[624], then int mti in [0, 624] (gsl/rng/mt.c)
+        int mti = -1;
+        if (rng_bytes >= 624 * sizeof(unsigned long) + sizeof mti) memcpy(&mti, rs + 624 * sizeof(unsigned long), sizeof mti);
+        if (mti < 0 || mti > 624) bad = "random-number generator state index";
     }
-    if (h.version != CK_VERSION) {
-        fclose(fp);
-        return ms_error(MS_ERR_IO, "%s: checkpoint version %u, this magsep reads version %u", path, h.version, CK_VERSION);
+    if (!bad) {
+        memcpy(w->set_state, ss, sizeof(dem_set_state) * (size_t)w->nsets);
+        memcpy(gsl_rng_state(w->rng), rs, rng_bytes);
     }
-    if (h.nmat != w->nmat || h.nsets != w->nsets || h.nuser_walls != w->nuser_walls) {
-        fclose(fp);
-        return ms_error(MS_ERR_INPUT, "%s: the checkpoint was written for a case with %d materials, %d particle sets and %d walls; "
-                        "this case has %d, %d and %d", path, h.nmat, h.nsets, h.nuser_walls, w->nmat, w->nsets, w->nuser_walls);
-    }
-    if (h.fingerprint != case_fingerprint(w)) {
-        fclose(fp);
-        return ms_error(MS_ERR_INPUT, "%s was written for a case with another domain, other walls or other particle sets; "
-                        "a restart may change numerics, output and material properties only", path);
-    }
-    size_t n = (size_t)h.n;
-    ms_status st = dem_particles_reserve(p, n + 1);
-    if (st != MS_OK) { fclose(fp); return st; }
+    ms_free(ss, 0);
+    ms_free(rs, 0);
+    if (bad) BAD("%s: corrupt checkpoint: %s out of range", path, bad);
+    st = dem_particles_reserve(p, n + 1);
+    if (st != MS_OK) goto out;
     p->n = n; p->ng = 0;
-    R_ARR(w->set_state, sizeof(dem_set_state) * (size_t)w->nsets);
-    if (gsl_rng_fread(fp, w->rng) != 0) goto fail;
+#define R_ARR(ptr, bytes) ck_get(&c, (ptr), (bytes))
     R_ARR(p->x, 24 * n); R_ARR(p->v, 24 * n); R_ARR(p->w, 24 * n); R_ARR(p->f, 24 * n); R_ARR(p->t, 24 * n);
     R_ARR(p->radius, 8 * n); R_ARR(p->mass, 8 * n); R_ARR(p->inv_mass, 8 * n); R_ARR(p->inv_inertia, 8 * n);
     R_ARR(p->material, 4 * n); R_ARR(p->set, 4 * n); R_ARR(p->id, 8 * n); R_ARR(p->flags, n);
     R_ARR(p->moment, 24 * n); R_ARR(p->hloc, 24 * n); R_ARR(p->fmag, 24 * n);
+#undef R_ARR
+    for (size_t i = 0; i < n && !bad; i++) {
+        if (p->material[i] < 0 || p->material[i] >= w->nmat) bad = "material index";
+        else if (p->set[i] < 0 || p->set[i] >= w->nsets) bad = "particle-set index";
+        else if (p->id[i] < 0 || p->id[i] >= h.next_id) bad = "particle id";
+        else if (!(p->radius[i] > 0.0) || !isfinite(p->radius[i]) || !(p->mass[i] > 0.0) || !isfinite(p->mass[i]) ||
+                 !fin_ge0(p->inv_mass[i]) || !fin_ge0(p->inv_inertia[i]))
+            bad = "radius, mass or inverse mass";
+        for (int d = 0; d < 3 && !bad; d++)
+            if (!isfinite(p->x[3 * i + d]) || !isfinite(p->v[3 * i + d]) || !isfinite(p->w[3 * i + d])) bad = "position or velocity";
+        if (bad) {
+            p->n = 0;
+            BAD("%s: corrupt checkpoint: particle %zu: %s out of range", path, i, bad);
+        }
+    }
     {
         size_t nh = (size_t)(h.npairs_hist + h.nwall_hist);
+        dem_hist_rec* hr = ms_alloc(sizeof(dem_hist_rec) * (nh + 1));
+        if (!hr) { p->n = 0; BAD("out of memory reading %s", path); }
+        ck_get(&c, hr, sizeof(dem_hist_rec) * nh);
+        for (size_t k = 0; k < nh && !bad; k++) {
+            bool wall = k >= (size_t)h.npairs_hist;
+            if (hr[k].a < 0 || hr[k].a >= h.next_id || hr[k].b < 0 || hr[k].b >= (wall ? w->nwalls : h.next_id) ||
+                !isfinite(hr[k].h[0]) || !isfinite(hr[k].h[1]) || !isfinite(hr[k].h[2]))
+                bad = wall ? "wall contact history record" : "contact history record";
+        }
+        if (bad) {
+            ms_free(hr, 0);
+            p->n = 0;
+            BAD("%s: corrupt checkpoint: %s out of range", path, bad);
+        }
         ms_free(w->pending_hist, 0);
-        w->pending_hist = ms_alloc(sizeof(dem_hist_rec) * (nh + 1));
-        if (!w->pending_hist) { fclose(fp); return ms_error(MS_ERR_NOMEM, "out of memory reading %s", path); }
-        R_ARR(w->pending_hist, sizeof(dem_hist_rec) * nh);
+        w->pending_hist = hr;
         w->npending_hist = (size_t)h.npairs_hist;
         w->npending_whist = (size_t)h.nwall_hist;
     }
-    fclose(fp);
     w->time = h.time; w->skin = h.skin; w->rmax = h.rmax; w->step = h.step;
     w->next_id = h.next_id; w->removed = h.removed; w->inserted = h.inserted; w->builds = h.builds;
     w->n_built = 0;
@@ -170,15 +252,13 @@ ms_status ms_world_load(ms_world* w, const char* path)
     w->wpairs.npairs = 0;
     w->need_rebuild = true;
     w->lists_valid = false;
-    for (size_t i = 0; i < n; i++)
-        if (p->material[i] < 0 || p->material[i] >= w->nmat) return ms_error(MS_ERR_IO, "%s: corrupt particle data", path);
     if (w->ordered && w->rank != 0) { // distributed: rank 0 holds the particles until the first rebuild
         p->n = 0;
         w->npending_hist = w->npending_whist = 0;
         w->removed = 0; // a total over the ranks
     }
-    return MS_OK;
-fail:
-    fclose(fp);
-    return ms_error(MS_ERR_IO, "%s: truncated or unreadable checkpoint", path);
+#undef BAD
+out:
+    free(buf);
+    return st;
 }

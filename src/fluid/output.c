@@ -2,6 +2,7 @@
 // binary state for restarts.
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "core/fileio.h"
@@ -155,7 +156,7 @@ ms_status ms_fluid_series_restore(ms_fluid* f, const char* pvd_path)
 
 // ---- restart state ---------------------------------------------------------------------------
 
-static const char MAGIC[8] = {'M', 'S', 'F', 'L', 'U', 'I', 'D', '1'};
+static const char MAGIC[8] = {'M', 'S', 'F', 'L', 'U', 'I', 'D', '2'}; // 2: CRC-32 trailer (core_afile_commit_checked)
 
 typedef struct fl_header {
     char magic[8];
@@ -200,34 +201,40 @@ ms_status ms_fluid_save(const ms_fluid* f, const char* path)
     h.step = f->step;
     h.out_index = f->out_index;
     h.next_output = f->next_output;
-    bool ok = fwrite(&h, sizeof h, 1, af.fp) == 1;
+    bool ok = core_afile_write(&af, &h, sizeof h);
     const size_t N = f->g.size;
     double* arr[STATE_MAX];
     int na = state_arrays((ms_fluid*)f, arr);
-    for (int k = 0; k < na && ok; k++) ok = fwrite(arr[k], sizeof(double), N, af.fp) == N;
-    if (!ok) { core_afile_abort(&af); return ms_error(MS_ERR_IO, "writing %s failed", path); }
-    return core_afile_commit(&af);
+    for (int k = 0; k < na && ok; k++) ok = core_afile_write(&af, arr[k], sizeof(double) * N);
+    return core_afile_commit_checked(&af); // (reports a failed write with its reason)
 }
 
 ms_status ms_fluid_load(ms_fluid* f, const char* path)
 {
     if (!f) return MS_OK;
-    FILE* fp = fopen(path, "rb");
-    if (!fp) return ms_error(MS_ERR_IO, "cannot open %s", path);
+    unsigned char* buf = NULL;
+    size_t len = 0;
+    MS_TRY(core_read_checked(path, "fluid state", (size_t)1 << 42, &buf, &len, NULL));
     fl_header h;
     ms_status st = MS_OK;
-    if (fread(&h, sizeof h, 1, fp) != 1 || memcmp(h.magic, MAGIC, 8) != 0) st = ms_error(MS_ERR_INPUT, "%s is not a magsep fluid state", path);
+    const size_t N = f->g.size;
+    double* arr[STATE_MAX];
+    int na = state_arrays(f, arr);
+    if (len < sizeof h || (memcpy(&h, buf, sizeof h), memcmp(h.magic, MAGIC, 8) != 0))
+        st = ms_error(MS_ERR_INPUT, "%s is not a magsep fluid state of this version", path);
     else if (h.n[0] != f->g.n[0] || h.n[1] != f->g.n[1] || h.n[2] != f->g.n[2] || h.solver != (int)f->def.solver ||
              h.turb != (f->turb != NULL))
         st = ms_error(MS_ERR_INPUT, "%s: the fluid state is of another grid or model (%d x %d x %d cells)", path, h.n[0], h.n[1], h.n[2]);
-    if (st == MS_OK) {
-        const size_t N = f->g.size;
-        double* arr[STATE_MAX];
-        int na = state_arrays(f, arr);
-        for (int k = 0; k < na && st == MS_OK; k++)
-            if (fread(arr[k], sizeof(double), N, fp) != N) st = ms_error(MS_ERR_IO, "%s: truncated fluid state", path);
-    }
-    fclose(fp);
+    else if (len - sizeof h != (size_t)na * N * sizeof(double))
+        st = ms_error(MS_ERR_INPUT, "%s: corrupt fluid state: %zu bytes of arrays, expected %zu", path, len - sizeof h,
+                      (size_t)na * N * sizeof(double));
+    else if (!(isfinite(h.t) && h.t >= 0) || !(isfinite(h.dt_prev) && h.dt_prev >= 0) ||
+             !(isfinite(h.acc_time) && h.acc_time >= 0) || h.step < 0 || h.out_index < 0 || h.out_index > INT32_MAX ||
+             isnan(h.next_output) || (h.have_prev != 0 && h.have_prev != 1))
+        st = ms_error(MS_ERR_INPUT, "%s: corrupt fluid state: time %g s, previous dt %g s, step %lld or output index %lld "
+                      "out of range", path, h.t, h.dt_prev, (long long)h.step, (long long)h.out_index);
+    for (int k = 0; k < na && st == MS_OK; k++) memcpy(arr[k], buf + sizeof h + (size_t)k * N * sizeof(double), N * sizeof(double));
+    free(buf);
     if (st != MS_OK) return st;
     f->t = h.t;
     f->dt_prev = h.dt_prev;

@@ -14,6 +14,10 @@
 #include "io/cfg.h"
 #include "magsep/io.h"
 
+// The largest step count a case may ask for (end_time / dt): the step counter is an int64 and a
+// run of 1e12 steps is years of computing (docs/case-format.md, numerics).
+#define MS_CASE_MAX_STEPS 1e12
+
 static const char* DEFAULT_CASE =
     "# magsep built-in default case: a small single-wire HGMS cell in the longitudinal (\"parallel\")\n"
     "# configuration. Water flows along x past a saturating stainless-steel wire (axis z) in a 0.3 T\n"
@@ -476,6 +480,9 @@ static ms_status parse(cfg_doc* d, ms_case* c)
     cfg_double(d, num, "dt", 1e-5, CFG_POSITIVE, "s", &c->world.dt);
     cfg_double(d, num, "end_time", 0.0, CFG_POSITIVE, "s", &c->end_time);
     if (c->end_time > 0 && c->world.dt > c->end_time) cfg_errorf_key(d, num, "dt", "dt (%g s) exceeds end_time (%g s)", c->world.dt, c->end_time);
+    else if (c->end_time > 0 && c->world.dt > 0 && !(c->end_time / c->world.dt <= MS_CASE_MAX_STEPS)) // the step count is an int64
+        cfg_errorf_key(d, num, "end_time", "end_time / dt = %g s / %g s = %.3g steps (allowed: at most %.0e steps)", c->end_time,
+                       c->world.dt, c->end_time / c->world.dt, MS_CASE_MAX_STEPS);
     cfg_double(d, num, "skin", 0.0, CFG_NONNEG, "m", &c->world.skin);
     long se = 20;
     cfg_int(d, num, "sort_every", 20, 0, INT_MAX, &se);

@@ -8,6 +8,7 @@
 //   field/fem.vtu, field/field_map.vti               (with a `fem:` section)
 //   capture.csv, aggregates.csv, buildup.csv, aggregate_sizes.csv, deposit.csv (src/io/run_analysis.c)
 // Every file is written atomically (temporary file, then rename).
+#include <ctype.h>
 #include <errno.h>
 #include <math.h>
 #include <signal.h>
@@ -195,15 +196,44 @@ typedef struct run_timing {
     double output;   // snapshots, time series, checkpoints
 } run_timing;
 
+// JSON has no inf or nan: printf's "inf", "-inf", "nan", "-nan" outside strings become null
+// (a blown-up run's summary stays valid JSON). out holds at least 2 strlen(s) + 1 bytes.
+static void json_finite(const char* s, char* out)
+{
+    bool str = false;
+    char* o = out;
+    for (const char* p = s; *p;) {
+        if (str) {
+            if (*p == '\\' && p[1]) { *o++ = *p++; *o++ = *p++; continue; }
+            if (*p == '"') str = false;
+            *o++ = *p++;
+            continue;
+        }
+        if (*p == '"') { str = true; *o++ = *p++; continue; }
+        const char* q = p + (*p == '-' || *p == '+');
+        if ((!strncmp(q, "inf", 3) || !strncmp(q, "nan", 3)) && (p == s || !isalnum((unsigned char)p[-1]))) {
+            q += 3;
+            while (isalnum((unsigned char)*q)) q++; // "infinity"
+            memcpy(o, "null", 4);
+            o += 4;
+            p = q;
+            continue;
+        }
+        *o++ = *p++;
+    }
+    *o = '\0';
+}
+
 static ms_status write_summary(const char* dir, const ms_case* c, ms_world* w, ms_status status, const char* msg,
                                double wall, int64_t steps_run, int threads, double t_rayleigh, const ms_magnetic* mag,
                                const ms_fluid* fl, const ms_fem_result* fem, const run_ana* ana, const run_timing* tm)
 {
     char path[4400];
     snprintf(path, sizeof path, "%s/summary.json", dir);
-    core_afile af;
-    MS_TRY(core_afile_open(&af, path));
-    FILE* fp = af.fp;
+    char* text = NULL;
+    size_t tlen = 0;
+    FILE* fp = open_memstream(&text, &tlen); // written in memory, then made valid JSON (json_finite)
+    if (!fp) return ms_error(MS_ERR_NOMEM, "out of memory (summary.json)");
     ms_world_stats s;
     memset(&s, 0, sizeof s);
     if (w) ms_world_stats_get(w, &s);
@@ -260,7 +290,14 @@ static ms_status write_summary(const char* dir, const ms_case* c, ms_world* w, m
                 wall, fmax(0.0, tm->step - tmag - tfl), tmag, tfl, tfem, tm->analysis, tm->output);
     }
     fprintf(fp, "\n}\n");
-    return core_afile_commit(&af);
+    if (fclose(fp) != 0 || !text) { free(text); return ms_error(MS_ERR_NOMEM, "out of memory (summary.json)"); }
+    char* clean = malloc(2 * strlen(text) + 1);
+    if (!clean) { free(text); return ms_error(MS_ERR_NOMEM, "out of memory (summary.json)"); }
+    json_finite(text, clean);
+    free(text);
+    ms_status st = write_text(path, clean, strlen(clean));
+    free(clean);
+    return st;
 }
 
 static void on_signal(int sig) { (void)sig; interrupted = 1; }
