@@ -19,7 +19,7 @@ build: deps $(BUILD)/CMakeCache.txt
 	cmake --build $(BUILD) -j $(JOBS)
 
 run: build
-	./$(BUILD)/magsep run $(CASE) -o $(OUT)
+	./$(BUILD)/magsep run $(CASE) -o $(OUT) --overwrite
 	./$(BUILD)/magsep report $(OUT)
 
 # Whole suite (Release), then the unit tests again under AddressSanitizer + UBSan.

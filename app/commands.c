@@ -34,7 +34,7 @@ static const char* HELP_MAIN =
     "magsep %s - simulator of magnetic separation (FEM fields, CFD, DEM, dipole interactions)\n"
     "\n"
     "usage:\n"
-    "  magsep run [CASE.yaml] [-o DIR] [--threads N] [--quiet] [--restart DIR]\n"
+    "  magsep run [CASE.yaml] [-o DIR] [--threads N] [--quiet] [--restart DIR | --overwrite]\n"
     "                              run a case (no file: the built-in default case)\n"
     "  magsep run --print-default  print the built-in default case as a case file\n"
     "  magsep check CASE.yaml      validate a case file, run nothing\n"
@@ -59,8 +59,11 @@ static const char* HELP_RUN =
     "  -o, --output DIR   output folder (default: out/<case name>)\n"
     "  --threads N        OpenMP threads (default: OMP_NUM_THREADS or all cores)\n"
     "  --quiet            no progress line, warnings and errors only\n"
-    "  --restart DIR      continue from DIR/checkpoint.bin (same case file; end_time may be later);\n"
-    "                     output goes to DIR unless -o is given\n"
+    "  --restart DIR      continue from the last complete checkpoint set in DIR (checkpoint.manifest;\n"
+    "                     same case file; end_time may be later); output goes to DIR\n"
+    "  --overwrite        the output folder may hold an earlier run: remove the files magsep wrote\n"
+    "                     there first (only magsep's file names; anything else is kept). Without it\n"
+    "                     a run refuses an output folder that is not empty.\n"
     "  --print-default    print the built-in default case and exit\n"
     "  The case is checked completely before anything is written. Results are deterministic for\n"
     "  a given seed (and independent of the thread count).\n";
@@ -72,6 +75,9 @@ static const char* HELP_OUTPUT =
     "  timeseries.csv                step, time, particles, inserted, removed, energies, contacts, ...\n"
     "  summary.json                  status, steps, wall time, throughput, final counts\n"
     "  checkpoint.bin                restart point (magsep run CASE --restart DIR)\n"
+    "  fluid_state.bin, analysis_state.bin  the fluid's and the analysis' part of the checkpoint\n"
+    "  checkpoint.manifest           written last: the step and checksum of every file of the set;\n"
+    "  *.prev                        the previous complete set, kept until the next one is complete\n"
     "  case.yaml                     the case that was run\n"
     "  capture.csv, aggregates.csv   capture and aggregate statistics per time-series row\n"
     "  buildup.csv, aggregate_sizes.csv  r_b(theta) per wire and component sizes per snapshot\n"
@@ -124,7 +130,7 @@ int cmd_run(int argc, char** argv)
     const char* out = NULL;
     const char* restart = NULL;
     long threads = 0;
-    bool quiet = false;
+    bool quiet = false, overwrite = false;
     for (int i = 0; i < argc; i++) {
         const char* a = argv[i];
         if (!strcmp(a, "-o") || !strcmp(a, "--output")) {
@@ -134,6 +140,7 @@ int cmd_run(int argc, char** argv)
             if (!app_parse_long(a, i + 1 < argc ? argv[i + 1] : NULL, 1, 4096, &threads)) return 2;
             i++;
         } else if (!strcmp(a, "--quiet") || !strcmp(a, "-q")) quiet = true;
+        else if (!strcmp(a, "--overwrite")) overwrite = true;
         else if (!strcmp(a, "--restart")) {
             if (i + 1 >= argc) { fprintf(stderr, "magsep run: --restart needs a folder\n"); return 2; }
             restart = argv[++i];
@@ -141,7 +148,7 @@ int cmd_run(int argc, char** argv)
             fputs(ms_case_default_text(), stdout);
             return 0;
         } else if (a[0] == '-') {
-            fprintf(stderr, "magsep run: unknown option '%s' (allowed: -o DIR, --threads N, --quiet, --restart DIR, --print-default)\n", a);
+            fprintf(stderr, "magsep run: unknown option '%s' (allowed: -o DIR, --threads N, --quiet, --restart DIR, --overwrite, --print-default)\n", a);
             return 2;
         } else if (!file) file = a;
         else { fprintf(stderr, "magsep run: more than one case file given ('%s' and '%s')\n", file, a); return 2; }
@@ -159,7 +166,12 @@ int cmd_run(int argc, char** argv)
     if (!out) { snprintf(dflt, sizeof dflt, "out/%s", c->name); out = dflt; }
     if (!ms_parallel_active()) app_passive_wait(); // the case is good: from here it computes
     if (!quiet) fprintf(stderr, "magsep: running '%s' (%s) -> %s/\n", c->name, c->source, out);
-    ms_run_opts o = {out, restart, (int)threads, quiet, true};
+    if (restart && overwrite) {
+        fprintf(stderr, "magsep run: --overwrite and --restart exclude each other (a restart continues the run in its folder)\n");
+        ms_case_free(&c);
+        return 2;
+    }
+    ms_run_opts o = {out, restart, (int)threads, quiet, true, true, overwrite};
     ms_status st = ms_run(c, &o);
     ms_case_free(&c);
     if (st != MS_OK) {

@@ -625,7 +625,7 @@ static int variant_run(int argc, char** argv)
     ms_status st = ms_case_load_string(name, text, stderr, &c);
     free(text);
     if (st != MS_OK) return 2;
-    ms_run_opts o = {dir, NULL, (int)threads, true, false};
+    ms_run_opts o = {dir, NULL, (int)threads, true, false, false, false}; // (the sweep owns the folder)
     st = ms_run(c, &o);
     ms_case_free(&c);
     if (st != MS_OK) { fprintf(stderr, "magsep: error: %s\n", ms_last_error()); return st == MS_ERR_INPUT ? 2 : 1; }

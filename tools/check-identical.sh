@@ -21,7 +21,7 @@ for a in "$@"; do
   esac
 done
 work=$(mktemp -d "${TMPDIR:-/tmp}/magsep-ident.XXXXXX")
-trap 'git -C "$top" worktree remove --force "$work/base-src" >/dev/null 2>&1 || true; rm -rf "$work"' EXIT
+[ -n "${KEEP:-}" ] || trap 'git -C "$top" worktree remove --force "$work/base-src" >/dev/null 2>&1 || true; rm -rf "$work"' EXIT
 jobs=$(nproc 2>/dev/null || echo 2)
 
 echo "check-identical: baseline $rev ($(git rev-parse --short "$rev")) against the working tree"
@@ -37,8 +37,8 @@ new_bin=$work/new-build/magsep
 
 # Cases, cut short: NAME FILE END_TIME (the file's end_time is replaced; output.interval kept).
 mkdir -p "$work/cases"
-"$new_bin" run --print-default > "$work/cases/default.yaml"
-cases=("default $work/cases/default.yaml 0.002")
+"$new_bin" run --print-default > "$work/cases/default-full.yaml"
+cases=("default $work/cases/default-full.yaml 0.002")
 for f in examples/*.yaml; do cases+=("$(basename "$f" .yaml) $f 4e-4"); done
 for f in tests/data/cases/{settle-small,chains-small,hgms-small,mpi-mixed,capture-small}.yaml; do
   [ -f "$f" ] && cases+=("$(basename "$f" .yaml) $f 0")
@@ -101,6 +101,7 @@ for c in "${cases[@]}"; do
   # Relative paths in the case (field maps) resolve against the case's folder: run from there.
   cp "$work/cases/$name.yaml" "$(dirname "$file")/.ident-$name.yaml" 2>/dev/null || true
   cf="$(dirname "$file")/.ident-$name.yaml"
+  mkdir -p "$work/out/base" "$work/out/new"
   for t in 1 2 3; do
     [ "$quick" = 1 ] && [ "$t" = 3 ] && continue
     for side in base new; do

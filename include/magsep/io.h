@@ -61,6 +61,8 @@ typedef struct ms_run_opts {
     int threads;              ///< OpenMP threads (0 = default)
     bool quiet;               ///< no progress line and no info messages
     bool progress;            ///< progress line on stderr (only on a terminal)
+    bool check_dir;           ///< fresh run: refuse an output folder that holds anything (false: write into it as it is)
+    bool overwrite;           ///< with check_dir: first remove what an earlier magsep run wrote there (only magsep's file names)
 } ms_run_opts;
 
 /// Run a case to its end time, writing the output folder. Returns the status of the run;

@@ -132,7 +132,9 @@ ms_status core_read_checked(const char* path, const char* what, size_t max_bytes
     memcpy(&nb, t + 8, 8);
     memcpy(&crc, t + 16, 4);
     const char* bad = NULL;
-    if (memcmp(t, TRAILER_TAG, 8) != 0) bad = "no checksum trailer (truncated, or written by another version)";
+    static const unsigned char zero[4] = {0, 0, 0, 0};
+    if (memcmp(t, TRAILER_TAG, 8) != 0 || memcmp(t + 20, zero, 4) != 0)
+        bad = "no checksum trailer (truncated, or written by another version)";
     else if (nb != size - CORE_TRAILER_BYTES) bad = "its length differs from the length in its trailer (truncated or extended)";
     else if (core_crc32(0, buf, (size_t)nb) != crc) bad = "its CRC-32 checksum does not match its content";
     if (bad) {

@@ -24,6 +24,7 @@
 #include "field/field.h"
 #include "io/case_magnetic.h"
 #include "io/run_analysis.h"
+#include "io/run_ckpt.h"
 #include "io/run_par.h"
 #include "magsep/parallel.h"
 #include "io/vtk.h"
@@ -300,6 +301,35 @@ static ms_status write_summary(const char* dir, const ms_case* c, ms_world* w, m
     return st;
 }
 
+// One checkpoint set (src/io/run_ckpt.h): keep the current complete set as the previous one,
+// write the members, then the manifest that makes them one unit.
+static ms_status write_checkpoint_set(ms_world* w, ms_fluid* fl, run_ana* ana, const ts_rows* rows, const char* dir,
+                                      bool* current)
+{
+    char path[4400];
+    const bool root = ms_parallel_rank() == 0; // under MPI rank 0 writes the folder
+    ms_status st = root ? run_ckpt_rotate(dir, *current) : MS_OK;
+    st = ms_parallel_agree(st, false);
+    snprintf(path, sizeof path, "%s/checkpoint.bin", dir);
+    if (st == MS_OK) st = ms_world_save(w, path); // collective under MPI
+    snprintf(path, sizeof path, "%s/fluid_state.bin", dir);
+    if (st == MS_OK && root) st = ms_fluid_save(fl, path); // no-op without a fluid solver
+    snprintf(path, sizeof path, "%s/timeseries.csv", dir);
+    if (st == MS_OK) st = write_text(path, rows->buf, rows->len);
+    if (st == MS_OK) st = run_ana_write(ana, dir, true);
+    if (st == MS_OK && root) {
+        run_ckpt_set set = {0, 0, {"checkpoint.bin"}, {"timeseries.csv"}, {rows->buf}, {rows->len}};
+        set.nbin = 1;
+        set.ntext = 1;
+        if (fl) set.bin[set.nbin++] = "fluid_state.bin";
+        if (ana) set.bin[set.nbin++] = "analysis_state.bin";
+        set.ntext += run_ana_texts(ana, set.text + 1, set.tbuf + 1, set.tlen + 1);
+        st = run_ckpt_commit(dir, ms_world_step_count(w), ms_world_time(w), &set);
+    }
+    *current = st == MS_OK;
+    return st;
+}
+
 static void on_signal(int sig) { (void)sig; interrupted = 1; }
 
 static void progress_line(ms_world* w, int64_t total, double t0, int64_t step0, bool final)
@@ -330,7 +360,12 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
     ms_world* w = ms_world_create(&c->world, &st);
     if (!w) return st;
     st = run_par_begin(w, c, o->outdir, &dir); // under mpirun: distributed; rank 0 writes the folder
-    if (st != MS_OK) { ms_world_destroy(&w); return st; }
+    if (st == MS_OK && ms_parallel_rank() == 0) { // the output folder: this run's alone (src/io/run_ckpt.h)
+        if (o->restart_dir) run_ckpt_clean_tmp(o->outdir);
+        else if (o->check_dir) st = run_dir_prepare(o->outdir, o->overwrite);
+    }
+    st = ms_parallel_agree(st, true);
+    if (st != MS_OK) { ms_world_destroy(&w); run_par_end(); return st; }
     ms_magnetic* mag = NULL;
     ms_fluid* fl = NULL;
     ms_fem_result* fem = NULL;
@@ -357,13 +392,22 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
     series = vtk_series_create();
     int snap_index = 0;
     const double dt = c->world.dt;
+    char ck_fluid[4400] = "", ck_ana[4400] = "";
+    bool ck_current = false; // the folder's current checkpoint set is complete (src/io/run_ckpt.h)
     if (o->restart_dir) {
         snprintf(path, sizeof path, "%s/checkpoint.bin", o->restart_dir);
-        if (access(path, R_OK) != 0) {
+        char mpath[4400];
+        snprintf(mpath, sizeof mpath, "%s/checkpoint.manifest", o->restart_dir);
+        if (access(path, F_OK) != 0 && access(mpath, F_OK) != 0) {
             st = ms_error(MS_ERR_INPUT, "cannot restart: %s does not exist (run the case with output.checkpoint_every, or to its end, first)", path);
             goto out;
         }
-        st = ms_world_load(w, path);
+        int64_t ck_step = 0;
+        st = run_ckpt_select(o->restart_dir, path, ck_fluid, ck_ana, &ck_step, &ck_current);
+        if (st == MS_OK) st = ms_world_load(w, path);
+        if (st == MS_OK && ms_world_step_count(w) != ck_step)
+            st = ms_error(MS_ERR_INPUT, "cannot restart: %s is at step %lld, its checkpoint manifest at step %lld", path,
+                          (long long)ms_world_step_count(w), (long long)ck_step);
         if (st != MS_OK) goto out;
         if (ms_world_time(w) > c->end_time * (1 + 1e-12)) {
             st = ms_error(MS_ERR_INPUT, "cannot restart: the checkpoint is at t = %.9g s, after numerics.end_time = %.9g s of the case", ms_world_time(w), c->end_time);
@@ -373,21 +417,21 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
         snprintf(path, sizeof path, "%s/timeseries.csv", o->restart_dir);
         st = ts_load_until(&rows, path, at, mag, fl);
         if (st == MS_OK && fl) {
-            snprintf(path, sizeof path, "%s/fluid_state.bin", o->restart_dir);
-            st = ms_fluid_load(fl, path);
+            if (!ck_fluid[0]) st = ms_error(MS_ERR_INPUT, "cannot restart from %s with a fluid solver: its checkpoint set has no fluid state", o->restart_dir);
+            else st = ms_fluid_load(fl, ck_fluid);
             snprintf(path, sizeof path, "%s/fluid.pvd", o->restart_dir);
             if (st == MS_OK) st = ms_fluid_series_restore(fl, path);
         }
         if (st != MS_OK) goto out;
         snprintf(path, sizeof path, "%s/particles.pvd", o->restart_dir);
         vtk_series_load_until(series, path, ms_world_time(w), &snap_index);
-        ms_log(MS_LOG_INFO, "restarting from %s/checkpoint.bin at step %lld (t = %.6g s)", o->restart_dir, (long long)at, ms_world_time(w));
+        ms_log(MS_LOG_INFO, "restarting from %s at step %lld (t = %.6g s)", path, (long long)at, ms_world_time(w));
     } else {
         st = ts_header(&rows, mag, fl);
         if (st == MS_OK) st = ms_world_step(w, 0); // insertion at t = 0 and the first force evaluation
         if (st != MS_OK) goto out;
     }
-    st = run_ana_begin(c, w, o->restart_dir, &ana); // capture, buildup, aggregates (NULL: off)
+    st = run_ana_begin(c, w, o->restart_dir, ck_ana, &ana); // capture, buildup, aggregates (NULL: off)
     if (st != MS_OK) goto out;
     // Steps left, counted in time so that a restart with another dt ends at end_time.
     const int64_t total = ms_world_step_count(w) + (int64_t)ceil((c->end_time - ms_world_time(w)) / dt - 1e-6); // (time is a sum of steps: allow its rounding)
@@ -460,16 +504,8 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
             if (st == MS_OK) st = ms_fluid_write(fl, dir, ms_world_time(w), last);
         }
         if (st == MS_OK && ((ckpt_every && now % ckpt_every == 0) || last)) {
-            snprintf(path, sizeof path, "%s/checkpoint.bin", dir);
-            st = ms_world_save(w, path);
+            st = write_checkpoint_set(w, fl, ana, &rows, dir, &ck_current);
             ms_world_request_rebuild(w); // the restarted run rebuilds here too: identical results
-            snprintf(path, sizeof path, "%s/fluid_state.bin", dir);
-            if (st == MS_OK) st = ms_fluid_save(fl, path); // no-op without a fluid solver
-            if (st == MS_OK) {
-                snprintf(path, sizeof path, "%s/timeseries.csv", dir);
-                st = write_text(path, rows.buf, rows.len);
-            }
-            if (st == MS_OK) st = run_ana_write(ana, dir);
         }
         tm.output += ms_wtime() - tc;
         if (tty && (ms_wtime() - last_prog > 0.5 || last)) { progress_line(w, total, t0, step0, last); last_prog = ms_wtime(); }

@@ -95,7 +95,7 @@ static ms_status load_until(tbuf* t, const char* path, int64_t last, const char*
     return st;
 }
 
-ms_status run_ana_begin(const ms_case* c, ms_world* w, const char* restart_dir, run_ana** out)
+ms_status run_ana_begin(const ms_case* c, ms_world* w, const char* restart_dir, const char* state_path, run_ana** out)
 {
     *out = NULL;
     if (!c->analysis.enabled) return MS_OK;
@@ -121,9 +121,8 @@ ms_status run_ana_begin(const ms_case* c, ms_world* w, const char* restart_dir, 
         } else st = tb_printf(&r->rows[k], "%s", HEADERS[k]);
     }
     if (st == MS_OK && restart_dir) {
-        snprintf(path, sizeof path, "%s/analysis_state.bin", restart_dir);
-        FILE* fp = fopen(path, "rb");
-        if (fp) { fclose(fp); st = ms_analysis_load(r->a, path); }
+        // (no state: the run was made with the analysis off; its events are counted from here)
+        if (state_path && state_path[0]) st = ms_analysis_load(r->a, state_path);
     }
     if (st != MS_OK) { run_ana_free(&r); return st; }
     if (ms_parallel_rank() == 0)
@@ -233,7 +232,7 @@ static ms_status write_buf(const char* path, const tbuf* t)
     return core_afile_commit(&af);
 }
 
-ms_status run_ana_write(run_ana* r, const char* dir)
+ms_status run_ana_write(run_ana* r, const char* dir, bool state)
 {
     if (!r) return MS_OK;
     char path[4400];
@@ -241,8 +240,16 @@ ms_status run_ana_write(run_ana* r, const char* dir)
         snprintf(path, sizeof path, "%s/%s", dir, FILES[k]);
         MS_TRY(write_buf(path, &r->rows[k]));
     }
+    if (!state) return MS_OK;
     snprintf(path, sizeof path, "%s/analysis_state.bin", dir);
     return ms_analysis_save(r->a, path);
+}
+
+int run_ana_texts(const run_ana* r, const char* name[], const char* buf[], size_t len[])
+{
+    if (!r) return 0;
+    for (int k = 0; k < F_COUNT; k++) { name[k] = FILES[k]; buf[k] = r->rows[k].p; len[k] = r->rows[k].len; }
+    return F_COUNT;
 }
 
 ms_status run_ana_final(run_ana* r, ms_world* w, const char* dir)
@@ -253,7 +260,8 @@ ms_status run_ana_final(run_ana* r, ms_world* w, const char* dir)
     char path[4400];
     snprintf(path, sizeof path, "%s/deposit.csv", dir);
     if (st == MS_OK) st = write_buf(path, &r->deposit);
-    if (st == MS_OK) st = run_ana_write(r, dir);
+    // the event state stays that of the last checkpoint: a restart from it repeats the same events
+    if (st == MS_OK) st = run_ana_write(r, dir, false);
     return st;
 }
 

@@ -17,14 +17,19 @@
 typedef struct run_ana run_ana;
 
 /// Set up the analysis of case c (*out = NULL when `analysis.enabled: false`). With restart_dir,
-/// keep the rows of its CSV files up to the world's current step and load its event state.
-ms_status run_ana_begin(const ms_case* c, ms_world* w, const char* restart_dir, run_ana** out);
+/// keep the rows of its CSV files up to the world's current step and load the event state
+/// state_path (the checkpoint set's analysis_state.bin, src/io/run_ckpt.h).
+ms_status run_ana_begin(const ms_case* c, ms_world* w, const char* restart_dir, const char* state_path, run_ana** out);
 /// Analyse the current state (collective): a capture and aggregates row; with `snapshot` also
 /// the buildup profile and the size distribution.
 ms_status run_ana_row(run_ana* r, ms_world* w, bool snapshot);
-/// Write the CSV files into dir (atomically) and the event state analysis_state.bin.
-ms_status run_ana_write(run_ana* r, const char* dir);
-/// At the end (collective): analyse the final state, write deposit.csv and the CSV files.
+/// Write the CSV files into dir (atomically) and, with `state` (at a checkpoint), the event
+/// state analysis_state.bin.
+ms_status run_ana_write(run_ana* r, const char* dir, bool state);
+/// The CSV files and their rows so far (for the checkpoint manifest); returns their number.
+int run_ana_texts(const run_ana* r, const char* name[], const char* buf[], size_t len[]);
+/// At the end (collective): analyse the final state, write deposit.csv and the CSV files (not
+/// the event state: it stays the last checkpoint's, so that a restart is exact).
 ms_status run_ana_final(run_ana* r, ms_world* w, const char* dir);
 /// The summary.json section: ",\n  \"capture\": {...}" (nothing for NULL).
 void run_ana_summary(const run_ana* r, FILE* fp);

@@ -43,7 +43,7 @@ expect_usage() {
 }
 expect_usage bad-cmd "unknown command 'frobnicate' (allowed: run, check, field, sweep, report, validate, bench, help, --version)" frobnicate
 expect_usage bad-topic "no help topic 'nonsense' (allowed: run, check, field, sweep, report, validate, bench, case, output)" help nonsense
-expect_usage bad-run-opt "unknown option '--fast' (allowed: -o DIR, --threads N, --quiet, --restart DIR, --print-default)" run --fast
+expect_usage bad-run-opt "unknown option '--fast' (allowed: -o DIR, --threads N, --quiet, --restart DIR, --overwrite, --print-default)" run --fast
 expect_usage bad-run-opt2 "unknown option '-x' (allowed:" run "$SETTLE" -x
 expect_usage threads-0 "option --threads: bad value '0' (allowed: an integer 1 .. 4096)" run "$SETTLE" --threads 0
 expect_usage threads-frac "option --threads: bad value '1.5' (allowed: an integer 1 .. 4096)" run "$SETTLE" --threads 1.5

@@ -385,7 +385,24 @@ static void test_save_load(void** st)
     ev e2 = step_events(b, s, 1);
     ASSERT_EV(e1, 0, 0, 1, 0);
     ASSERT_EV(e2, 0, 0, 1, 0);
-    FILE* fp = fopen(path, "wb");
+    FILE* fp = fopen(path, "rb");
+    unsigned char good[4096], bad[4096];
+    size_t len = fread(good, 1, sizeof good, fp);
+    fclose(fp);
+    assert_true(len > 40 && len < sizeof good);
+    // every byte flipped, every truncation, extra bytes: refused, the file named (docs/reliability.md)
+    for (size_t k = 0; k <= 2 * len; k++) {
+        size_t n = k < len ? len : k - len; // flips, then truncations to n bytes
+        memcpy(bad, good, len);
+        if (k < len) bad[k] ^= 0x21;
+        if (k == 2 * len) { memset(bad + len, 0, 8); n = len + 8; }
+        fp = fopen(path, "wb");
+        fwrite(bad, 1, n, fp);
+        fclose(fp);
+        ms_status r = ms_analysis_load(b, path);
+        if (r != MS_ERR_INPUT || !strstr(ms_last_error(), path)) fail_msg("analysis state, case %zu: %d %s", k, r, ms_last_error());
+    }
+    fp = fopen(path, "wb");
     fputs("garbage", fp);
     fclose(fp);
     assert_int_equal(ms_analysis_load(b, path), MS_ERR_INPUT);
