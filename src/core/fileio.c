@@ -36,18 +36,22 @@ ms_status core_afile_commit(core_afile* af)
         remove(af->tmp);
         return ms_error(MS_ERR_IO, "cannot rename %s to %s: %s", af->tmp, af->path, strerror(e));
     }
-    core_rename_hook();
+    core_rename_hook(af->path);
     return MS_OK;
 }
 
-void core_rename_hook(void)
+void core_rename_hook(const char* path)
 {
     static long renames, kill_at = -1;
+    static bool log;
     if (kill_at < 0) {
         const char* e = getenv("MAGSEP_TEST_KILL_AFTER_RENAME");
         kill_at = e ? atol(e) : 0;
+        log = getenv("MAGSEP_TEST_LOG_RENAMES") != NULL;
     }
-    if (kill_at > 0 && ++renames == kill_at) raise(SIGKILL);
+    renames++;
+    if (log) fprintf(stderr, "magsep-test: rename %ld %s\n", renames, path);
+    if (kill_at > 0 && renames == kill_at) raise(SIGKILL);
 }
 
 uint32_t core_crc32(uint32_t crc, const void* data, size_t n)

@@ -37,9 +37,10 @@ ms_status core_read_checked(const char* path, const char* what, size_t max_bytes
                             uint32_t* crc);
 /// CRC-32 (IEEE 802.3, reflected polynomial 0xEDB88320, as zlib's crc32()) of n bytes, continuing crc.
 uint32_t core_crc32(uint32_t crc, const void* data, size_t n);
-/// Test hook for the atomicity tests (docs/reliability.md): with MAGSEP_TEST_KILL_AFTER_RENAME=k in
-/// the environment the process kills itself (SIGKILL) right after its k-th atomic rename.
-void core_rename_hook(void);
+/// Test hook for the atomicity tests (docs/reliability.md), called after each atomic rename: with
+/// MAGSEP_TEST_KILL_AFTER_RENAME=k in the environment the process kills itself (SIGKILL) right
+/// after its k-th rename; with MAGSEP_TEST_LOG_RENAMES set it prints "magsep-test: rename K PATH".
+void core_rename_hook(const char* path);
 
 /// Create a directory and its parents (like mkdir -p). OK if it exists.
 ms_status core_mkdir_p(const char* dir);

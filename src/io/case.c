@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "core/fileio.h"
+#include "dem/world.h"
 #include "io/case_fem.h"
 #include "io/case_analysis.h"
 #include "io/case_fluid.h"
@@ -430,6 +431,8 @@ static void case_dir_of(const char* source, char* dir, size_t len)
     else dir[0] = '\0';
 }
 
+static void check_neighbour_range(cfg_doc* d, const cfg_node* root, const cfg_node* dom, const ms_case* c);
+
 static ms_status parse(cfg_doc* d, ms_case* c)
 {
     const cfg_node* root = cfg_root(d);
@@ -523,8 +526,48 @@ static ms_status parse(cfg_doc* d, ms_case* c)
         c->magnetic->enabled = true;
     }
     MS_TRY(case_parse_analysis(d, root, &c->analysis));
+    if (cfg_error_count(d) == 0) check_neighbour_range(d, root, dom, c);
     cfg_finish_map(d, root);
     return cfg_check(d);
+}
+
+// The neighbour range the run will use (src/dem/neighbour.c, pair_cut_max: the largest diameter
+// or the magnetic interaction range cutoff x largest diameter, plus the skin, 0.2 x the largest
+// radius by default), checked here so that a case `check` accepts also runs: it must be finite
+// and, along each periodic axis, less than half the domain (a periodic image may not be a
+// neighbour twice). Without this the run stops at its first neighbour-list build, after the FEM
+// solve, without a location (docs/reliability.md, "Runs that lie").
+static void check_neighbour_range(cfg_doc* d, const cfg_node* root, const cfg_node* dom, const ms_case* c)
+{
+    double rmax = 0.0;
+    for (int k = 0; k < c->world.nsets; k++) rmax = fmax(rmax, 0.5 * dem_size_max(&c->sets[k].size));
+    if (!(rmax > 0.0)) return;
+    const ms_case_magnetic* m = c->magnetic;
+    double range = fmax(2.0 * rmax, c->world.interaction_range);
+    bool mag = m && m->enabled && m->def.model != MS_INTERACT_NONE && m->def.cutoff * 2.0 * rmax > range;
+    if (mag) range = m->def.cutoff * 2.0 * rmax;
+    const double skin = c->world.skin > 0 ? c->world.skin : 0.2 * rmax;
+    const double rc = range + skin;
+    const cfg_node* mg = cfg_get_map(d, root, "magnetic");
+    if (!isfinite(rc)) {
+        if (mg) cfg_errorf_key(d, mg, "cutoff", "cutoff x largest particle diameter = %g x %g m is not a finite length "
+                               "(allowed: a cutoff that keeps it finite and below half of each periodic length)", m->def.cutoff, 2.0 * rmax);
+        else cfg_errorf_key(d, root, "domain", "the neighbour range %g m is not finite", rc);
+        return;
+    }
+    for (int a = 0; a < 3; a++) {
+        const double L = c->world.hi[a] - c->world.lo[a];
+        if (!c->world.periodic[a] || L > 2.0 * rc) continue;
+        if (mag && mg && cfg_get(d, mg, "cutoff"))
+            cfg_errorf_key(d, mg, "cutoff", "the neighbour range (cutoff %g x largest diameter %g m + skin %g m = %g m) "
+                           "is not below half the periodic length %g m along %c (allowed: cutoff < %.4g)", m->def.cutoff,
+                           2.0 * rmax, skin, rc, L, "xyz"[a], (0.5 * L - skin) / (2.0 * rmax));
+        else
+            cfg_errorf_key(d, dom, "periodic", "the periodic length %g m along %c is not more than twice the neighbour range "
+                           "%g m (%s %g m + skin %g m): make the domain longer along %c or the particles smaller", L, "xyz"[a],
+                           rc, mag ? "magnetic cutoff x largest diameter" : "largest diameter", range, skin, "xyz"[a]);
+        return;
+    }
 }
 
 static ms_status finish_load(cfg_doc* d, ms_status st, const char* source, const char* text, FILE* errors, ms_case** out)

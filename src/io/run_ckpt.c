@@ -168,9 +168,21 @@ static const char* verify(const char* dir, const char* mname, const char* suffix
         const mf_entry* e = &m->e[i];
         uint64_t size = 0;
         uint32_t c = 0;
-        if (e->bin) {
+        if (e->bin) { // the whole file: a member that is damaged makes the set incomplete (the previous one is taken)
             snprintf(path, sizeof path, "%s/%s%s", dir, e->name, suffix);
+            unsigned char* b = NULL;
+            size_t len = 0;
             if (!trailer_of(path, &size, &c) || size != e->size || c != e->crc) {
+                snprintf(why, wlen, "%s is not the file of the checkpoint at step %lld (missing, or of another step)", path,
+                         (long long)m->step);
+                return why;
+            }
+            if (core_read_checked(path, "checkpoint member", (size_t)1 << 42, &b, &len, &c) != MS_OK) {
+                snprintf(why, wlen, "%s", ms_last_error());
+                return why;
+            }
+            free(b);
+            if (c != e->crc) {
                 snprintf(why, wlen, "%s is not the file of the checkpoint at step %lld (missing, or of another step)", path,
                          (long long)m->step);
                 return why;
