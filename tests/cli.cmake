@@ -8,6 +8,7 @@
 #   cli_determinism  same seed: byte-identical output; --threads 1 vs 2 within 1e-12
 #   cli_restart      run to T == run to T/2 + --restart, byte for byte
 #   cli_failure      a run that blows up: exit 1, summary "failed", snapshots still readable
+#   cli_checkpoint   kills between renames, SIGTERM, damaged sets, --overwrite, disk full: exact restarts
 #   cli_sweep        magsep sweep: sweep.csv rows, case.yaml per run, bad value exit 2 up front, sweep.png
 find_program(MS_BASH bash)
 if(NOT MS_BASH)
@@ -21,3 +22,7 @@ foreach(t bad_cases help output determinism restart failure magnetic coupled exa
   set_tests_properties(cli_${t} PROPERTIES LABELS cli TIMEOUT 300
     ENVIRONMENT "MS_SOURCE_DIR=${PROJECT_SOURCE_DIR};MS_BINARY_DIR=${PROJECT_BINARY_DIR};MAGSEP=$<TARGET_FILE:magsep_cli>")
 endforeach()
+# checkpoints, restarts, output folders (docs/reliability.md): ~60 short runs
+add_test(NAME cli_checkpoint COMMAND ${MS_BASH} ${PROJECT_SOURCE_DIR}/tests/cli/checkpoint.sh WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+set_tests_properties(cli_checkpoint PROPERTIES LABELS cli TIMEOUT 900
+  ENVIRONMENT "MS_SOURCE_DIR=${PROJECT_SOURCE_DIR};MS_BINARY_DIR=${PROJECT_BINARY_DIR};MAGSEP=$<TARGET_FILE:magsep_cli>")

@@ -21,18 +21,18 @@ ms_status core_afile_open(core_afile* af, const char* path)
 ms_status core_afile_commit(core_afile* af)
 {
     if (!af->fp) return ms_error(MS_ERR_IO, "%s: file not open", af->path);
-    int bad = ferror(af->fp);
-    if (fflush(af->fp) != 0) bad = 1;
-    if (!bad && fsync(fileno(af->fp)) != 0 && errno != EINVAL) bad = 1;
-    if (fclose(af->fp) != 0) bad = 1;
+    int e = af->err; // the reason for the message (strerror), e.g. ENOSPC: the disk is full
+    int bad = ferror(af->fp) || e;
+    if (fflush(af->fp) != 0) { if (!e) e = errno; bad = 1; }
+    if (!bad && fsync(fileno(af->fp)) != 0 && errno != EINVAL) { e = errno; bad = 1; }
+    if (fclose(af->fp) != 0) { if (!e) e = errno; bad = 1; }
     af->fp = NULL;
     if (bad) {
-        int e = errno;
         remove(af->tmp);
-        return ms_error(MS_ERR_IO, "writing %s failed: %s", af->path, strerror(e));
+        return ms_error(MS_ERR_IO, "writing %s failed: %s", af->path, strerror(e ? e : EIO));
     }
     if (rename(af->tmp, af->path) != 0) {
-        int e = errno;
+        e = errno;
         remove(af->tmp);
         return ms_error(MS_ERR_IO, "cannot rename %s to %s: %s", af->tmp, af->path, strerror(e));
     }

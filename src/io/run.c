@@ -93,7 +93,11 @@ static ms_status write_text(const char* path, const char* text, size_t len)
 {
     core_afile af;
     MS_TRY(core_afile_open(&af, path));
-    if (len && fwrite(text, 1, len, af.fp) != len) { core_afile_abort(&af); return ms_error(MS_ERR_IO, "writing %s failed", path); }
+    if (!core_afile_write(&af, text, len)) {
+        int e = af.err;
+        core_afile_abort(&af);
+        return ms_error(MS_ERR_IO, "writing %s failed: %s", path, strerror(e)); // e.g. ENOSPC: the disk is full
+    }
     return core_afile_commit(&af);
 }
 

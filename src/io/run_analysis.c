@@ -228,7 +228,11 @@ static ms_status write_buf(const char* path, const tbuf* t)
 {
     core_afile af;
     MS_TRY(core_afile_open(&af, path));
-    if (t->len && fwrite(t->p, 1, t->len, af.fp) != t->len) { core_afile_abort(&af); return ms_error(MS_ERR_IO, "writing %s failed", path); }
+    if (!core_afile_write(&af, t->p, t->len)) {
+        int e = af.err;
+        core_afile_abort(&af);
+        return ms_error(MS_ERR_IO, "writing %s failed: %s", path, strerror(e)); // e.g. ENOSPC: the disk is full
+    }
     return core_afile_commit(&af);
 }
 

@@ -603,8 +603,9 @@ ms_status vtk_series_write(const vtk_series* s, const char* pvd_path)
     }
     fputs("  </Collection>\n</VTKFile>\n", fp);
     if (ferror(fp)) {
+        int e = errno;
         core_afile_abort(&af);
-        return ms_error(MS_ERR_IO, "vtk: writing %s failed", pvd_path);
+        return ms_error(MS_ERR_IO, "vtk: writing %s failed: %s", pvd_path, e ? strerror(e) : "stream error");
     }
     return core_afile_commit(&af);
 }
