@@ -95,6 +95,8 @@ check "SIGTERM: stopped between step 1000 and the end ($steps)" [ "$steps" -ge 1
 "$MAGSEP" run long.yaml --restart term --quiet >term.restart.out 2>term.restart.err
 RC=$?
 expect_rc 0 "SIGTERM: restart"
+# the interrupted run left its last checkpoint set complete (it does not rewrite a member of it)
+if grep -q "restarting from the previous one" term.restart.err; then fail "SIGTERM: the last checkpoint set was damaged by the stop: $(cat term.restart.err)"; else ok; fi
 same_output longref term "SIGTERM at step $steps, restarted"
 fi
 
