@@ -39,6 +39,7 @@ typedef struct ms_case {
     ms_wall_def* walls;
     ms_particle_set_def* sets;
     double end_time;            ///< s
+    double watchdog;            ///< numerics.watchdog, s: an MPI job whose ranks complete no step for this long is ended (0: off)
     ms_output_def output;
     struct ms_case_magnetic* magnetic; ///< the `field:` and `magnetic:` sections (internal)
     ms_fluid_def fluid;         ///< the `fluid:` section beyond density and viscosity (solver none by default)

@@ -492,6 +492,7 @@ static ms_status parse(cfg_doc* d, ms_case* c)
     c->world.sort_every = (int)se;
     cfg_double(d, num, "max_overlap", 0.5, cfg_interval(0.0, true, 1.0, false), "", &c->world.max_overlap);
     cfg_bool(d, num, "particle_contacts", true, &c->world.particle_contacts);
+    cfg_double(d, num, "watchdog", 600.0, cfg_interval(0.0, false, 1e8, false), "s", &c->watchdog);
     cfg_finish_map(d, num);
 
     const cfg_node* out = cfg_get_map(d, root, "output");

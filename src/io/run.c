@@ -477,6 +477,7 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
     int64_t step0 = ms_world_step_count(w);
     const char* msg = NULL;
 
+    run_par_watchdog(c->watchdog); // under MPI with > 1 rank: end the job if no step completes for this long
     if (!o->restart_dir) { // initial state
         st = ts_row(&rows, w, mag, fl);
         if (st == MS_OK) st = run_ana_row(ana, w, true);
@@ -484,19 +485,23 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
         if (st == MS_OK && c->output.vtk) st = ms_fluid_write(fl, dir, ms_world_time(w), true);
     }
     while (st == MS_OK && ms_world_step_count(w) < total) {
-        if (interrupted) { st = ms_error(MS_ERR_INTERRUPTED, "interrupted by a signal at step %lld", (long long)ms_world_step_count(w)); break; }
+        st = run_par_agree(MS_OK, interrupted, ms_world_step_count(w)); // under MPI: a signal on any rank stops all
+        if (st != MS_OK) break;
         int64_t now = ms_world_step_count(w);
         int64_t next = total;
         int64_t cand[3] = {(now / stats_every + 1) * stats_every, (now / snap_every + 1) * snap_every,
                            ckpt_every ? (now / ckpt_every + 1) * ckpt_every : total};
         for (int k = 0; k < 3; k++) if (cand[k] < next) next = cand[k];
         if (tty && next - now > 50) next = now + 50;
+        if (ms_parallel_active() && next - now > RUN_PAR_AGREE_STEPS) next = now + RUN_PAR_AGREE_STEPS;
         double ta = ms_wtime();
         st = ms_fluid_world_step(fl, w, next - now); // ms_world_step() without a fluid solver
         double tb = ms_wtime();
         tm.step += tb - ta;
-        if (st != MS_OK) break;
         now = ms_world_step_count(w);
+        st = run_par_agree(st, false, now); // an error on one rank ends every rank's loop here
+        if (st != MS_OK) break;
+        run_par_watchdog(c->watchdog); // steps completed: re-arm
         bool last = now >= total;
         if (now % stats_every == 0 || last) st = ts_row(&rows, w, mag, fl);
         if (st == MS_OK && (now % stats_every == 0 || now % snap_every == 0 || last))
@@ -511,6 +516,8 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
             st = write_checkpoint_set(w, fl, ana, &rows, dir, &ck_current);
             ms_world_request_rebuild(w); // the restarted run rebuilds here too: identical results
         }
+        st = run_par_agree(st, false, now); // (an output error on rank 0, e.g. a full disk, ends all ranks)
+        run_par_watchdog(c->watchdog);
         tm.output += ms_wtime() - tc;
         if (tty && (ms_wtime() - last_prog > 0.5 || last)) { progress_line(w, total, t0, step0, last); last_prog = ms_wtime(); }
     }
@@ -528,6 +535,7 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
         if (st == MS_OK) st = s2 != MS_OK ? s2 : (s3 != MS_OK ? s3 : (s4 != MS_OK ? s4 : s5));
         if (saved[0]) ms_error(st, "%s", saved);
     }
+    run_par_watchdog(0);
     signal(SIGINT, old_int);
     signal(SIGTERM, old_term);
 out:

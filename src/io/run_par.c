@@ -8,6 +8,7 @@
 // real folder, rank 0 the master particles/particles_NNNNNN.pvtp and the .pvd series that
 // lists it. particles_final.csv and checkpoints are gathered on rank 0 in id order.
 #include <ftw.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -83,4 +84,47 @@ ms_status run_par_snapshot(ms_world* w, int index, vtk_series* series, const cha
     char rel[256];
     snprintf(rel, sizeof rel, "particles/particles_%06d.pvtp", index);
     return run_series_append(series, ms_world_time(w), rel, series_dir);
+}
+
+ms_status run_par_agree(ms_status st, bool interrupted, int64_t step)
+{
+    ms_status code = st != MS_OK ? st : (interrupted ? MS_ERR_INTERRUPTED : MS_OK);
+    if (!ms_parallel_active()) {
+        if (st == MS_OK && interrupted) return ms_error(MS_ERR_INTERRUPTED, "interrupted by a signal at step %lld", (long long)step);
+        return st;
+    }
+    // the most negative code wins; MS_ERR_INTERRUPTED (-10) is the most negative status, so a
+    // stop request is seen by every rank even when another rank failed at the same step
+    int mine = (int)code, all = mine;
+    ms_status r = ms_parallel_agree(code, true);
+    all = (int)r;
+    if (all == MS_ERR_INTERRUPTED)
+        return ms_error(MS_ERR_INTERRUPTED, "interrupted by a signal %sat step %lld", mine == all ? "" : "on another rank ", (long long)step);
+    if (all == mine && st != MS_OK) return st; // this rank's own error (and message)
+    return r;
+}
+
+static char wd_msg[256];
+static size_t wd_len;
+
+static void on_watchdog(int sig)
+{
+    (void)sig;
+    ssize_t k = write(2, wd_msg, wd_len); // (async-signal-safe: write and _exit only)
+    (void)k;
+    _exit(3); // the launcher ends the other ranks of a job whose rank exits without MPI_Finalize
+}
+
+void run_par_watchdog(double seconds)
+{
+    if (ms_parallel_size() < 2) return;
+    if (!(seconds > 0)) { alarm(0); return; }
+    if (!wd_len) {
+        snprintf(wd_msg, sizeof wd_msg, "magsep: error: rank %d: no step completed for %.0f s (numerics.watchdog): a rank "
+                 "is stopped, hung or far slower than the others; ending the job\n", ms_parallel_rank(), seconds);
+        wd_len = strlen(wd_msg);
+        signal(SIGALRM, on_watchdog);
+    }
+    unsigned s = seconds < 1 ? 1u : (seconds > 1e8 ? 100000000u : (unsigned)(seconds + 0.5));
+    alarm(s);
 }

@@ -5,7 +5,7 @@
 # every run); the distributed dipole solve equals the serial one; a checkpoint written on 2
 # ranks restarts on 1 and on 4 ranks and continues as the uninterrupted run.
 # Environment (CTest): TEST_MPI (the driver), MPIEXEC, MS_SOURCE_DIR, MS_BINARY_DIR.
-# Argument: traj | dipole | checkpoint
+# Argument: traj | dipole | checkpoint | cli | fluid | fem | faults
 set -u
 : "${TEST_MPI:?}" "${MPIEXEC:?}" "${MS_SOURCE_DIR:?}" "${MS_BINARY_DIR:?}"
 export OMP_NUM_THREADS=1 OMP_WAIT_POLICY=passive
@@ -71,8 +71,8 @@ dv = max(abs(float(pa[k][c]) - float(pb[k][c])) for k in pa for c in ("vx", "vy"
 fa, fb = open(a + "/fluid_state.bin", "rb").read(), open(b + "/fluid_state.bin", "rb").read()
 if len(fa) != len(fb):
     print(f"FAIL: {b}: fluid states of different size"); sys.exit(1)
-n = (len(fa) - 80) // 8  # the arrays after the 80-byte header (src/fluid/output.c fl_header)
-xa, xb = struct.unpack_from(f"{n}d", fa, len(fa) - 8 * n), struct.unpack_from(f"{n}d", fb, len(fb) - 8 * n)
+n = (len(fa) - 80 - 24) // 8  # the arrays after the 80-byte header (src/fluid/output.c fl_header), before the 24-byte CRC trailer
+xa, xb = struct.unpack_from(f"{n}d", fa, 80), struct.unpack_from(f"{n}d", fb, 80)
 scale = max(abs(v) for v in xa) or 1.0
 df = max(abs(p - q) for p, q in zip(xa, xb)) / scale
 print(f"{b}: max |dx| {dx:.2e} m, |dv| {dv:.2e} m/s, fluid state {df:.2e} of its largest value")
@@ -105,7 +105,74 @@ sys.exit(0 if d / s < 1e-8 else 1)
 PY
     done
     ;;
-  *) echo "usage: mpi.sh traj|dipole|checkpoint|cli|fluid|fem"; exit 2 ;;
+  faults)
+    # docs/reliability.md "MPI faults", `mpirun -np 2 magsep run` of ckpt-small (6000 steps):
+    #  - SIGTERM to one rank: both ranks stop at the same step (agreed collectively), exit 1,
+    #    summary.json "interrupted", no MPI error; the restart from the last checkpoint completes
+    #    with the uninterrupted run's particles (ids) and insertion count;
+    #  - SIGSTOP to one rank with numerics.watchdog: 3: the job ends within seconds with the
+    #    watchdog's message (not a hang);
+    #  - a full disk (a 256 KiB tmpfs, when it can be mounted) under rank 0's output: every rank
+    #    ends with the error, no hang.
+    : "${MAGSEP:?}"
+    C="$MS_SOURCE_DIR/tests/data/cases/ckpt-small.yaml"
+    sed 's/^  end_time: .*/  end_time: 1.2e-3/' "$C" >"$WORK/s.yaml"
+    sed 's/^  end_time: .*/&\n  watchdog: 3/' "$WORK/s.yaml" >"$WORK/wd.yaml"
+    bad() { echo "FAIL: $*"; FAILS=$((FAILS + 1)); }
+    # wait_step DIR STEP PID: until DIR's checkpoint set at STEP is complete (or the run ended)
+    wait_step() { for _ in $(seq 1 12000); do grep -qx "step $2" "$1/checkpoint.manifest" 2>/dev/null && return 0; kill -0 "$3" 2>/dev/null || return 1; sleep 0.01; done; return 1; }
+    "${MPI[@]}" -np 2 "$MAGSEP" run "$WORK/s.yaml" -o "$WORK/ref" --quiet --threads 1 >"$WORK/ref.log" 2>&1 || bad "uninterrupted run"
+    timeout 300 "${MPI[@]}" -np 2 "$MAGSEP" run "$WORK/s.yaml" -o "$WORK/term" --quiet --threads 1 >"$WORK/term.log" 2>&1 &
+    mp=$!
+    wait_step "$WORK/term" 1000 "$mp" || bad "SIGTERM: the run ended before its checkpoint at step 1000"
+    launcher=$(ps -o pid= --ppid "$mp" | head -n 1) # timeout -> mpirun -> ranks
+    rank=$(ps -o pid= --ppid "$launcher" | tail -n 1)
+    [ -n "$rank" ] && kill -TERM "$rank"
+    wait "$mp"; rc=$?
+    [ "$rc" = 1 ] || bad "SIGTERM to one rank: exit status $rc (expected 1; 124: a hang)"
+    grep -q '"status": "interrupted"' "$WORK/term/summary.json" 2>/dev/null || bad "SIGTERM: summary.json does not say interrupted"
+    n=$(grep -c "interrupted by a signal" "$WORK/term.log")
+    [ "$n" = 2 ] || bad "SIGTERM: $n ranks report the stop (expected 2)"
+    grep -q "MPI_ERR\|MPI_Abort" "$WORK/term.log" && bad "SIGTERM: an MPI error: $(grep MPI_ "$WORK/term.log" | head -n 2)"
+    "${MPI[@]}" -np 2 "$MAGSEP" run "$WORK/s.yaml" --restart "$WORK/term" --quiet --threads 1 >"$WORK/restart.log" 2>&1 || bad "restart after SIGTERM"
+    grep -q '"status": "completed"' "$WORK/term/summary.json" || bad "restart: summary.json does not say completed"
+    /usr/bin/python3 - "$WORK/ref" "$WORK/term" <<'PY' || FAILS=$((FAILS + 1))
+import csv, json, sys
+a, b = sys.argv[1], sys.argv[2]
+ia = sorted(r["id"] for r in csv.DictReader(open(a + "/particles_final.csv")))
+ib = sorted(r["id"] for r in csv.DictReader(open(b + "/particles_final.csv")))
+sa, sb = json.load(open(a + "/summary.json")), json.load(open(b + "/summary.json"))
+steps = [int(l.split(",")[0]) for l in open(b + "/timeseries.csv").read().split("\n")[1:] if l]
+ok = ia == ib and sa["inserted"] == sb["inserted"] and sb["steps"] == 6000 and len(steps) == len(set(steps))
+print(f"restart after SIGTERM: {len(ib)} particles (uninterrupted {len(ia)}), {sb['steps']} steps, {len(steps)} time-series rows")
+if not ok: print("FAIL: the restarted run differs from the uninterrupted one")
+sys.exit(0 if ok else 1)
+PY
+    timeout 300 "${MPI[@]}" -np 2 "$MAGSEP" run "$WORK/wd.yaml" -o "$WORK/wd" --quiet --threads 1 >"$WORK/wd.log" 2>&1 &
+    mp=$!
+    wait_step "$WORK/wd" 500 "$mp" || bad "watchdog: the run ended before its checkpoint at step 500"
+    launcher=$(ps -o pid= --ppid "$mp" | head -n 1)
+    rank=$(ps -o pid= --ppid "$launcher" | tail -n 1)
+    [ -n "$rank" ] && kill -STOP "$rank"
+    t0=$(date +%s)
+    wait "$mp"; rc=$?
+    dt=$(( $(date +%s) - t0 ))
+    [ -n "$rank" ] && kill -KILL "$rank" 2>/dev/null
+    [ "$rc" != 0 ] && [ "$rc" != 124 ] || bad "SIGSTOP to one rank: exit status $rc (124: the job hung)"
+    [ "$dt" -lt 120 ] || bad "SIGSTOP to one rank: the job took $dt s to end"
+    grep -q "numerics.watchdog" "$WORK/wd.log" || bad "SIGSTOP: no watchdog message"
+    mkdir -p "$WORK/small"
+    if mount -t tmpfs -o size=256k tmpfs "$WORK/small" 2>/dev/null; then
+        timeout 300 "${MPI[@]}" -np 2 "$MAGSEP" run "$WORK/s.yaml" -o "$WORK/small/run" --quiet --threads 1 >"$WORK/full.log" 2>&1
+        rc=$?
+        umount "$WORK/small"
+        [ "$rc" != 0 ] && [ "$rc" != 124 ] || bad "full disk under MPI: exit status $rc (124: a hang)"
+        grep -q "No space left on device" "$WORK/full.log" || bad "full disk under MPI: the reason is not named"
+    else
+        echo "mpi faults: SKIP the full-disk check (cannot mount a tmpfs here)"
+    fi
+    ;;
+  *) echo "usage: mpi.sh traj|dipole|checkpoint|cli|fluid|fem|faults"; exit 2 ;;
 esac
 if [ "$FAILS" -eq 0 ]; then rm -rf "$WORK"; echo "mpi $1: passed"; else echo "mpi $1: $FAILS failure(s); files kept in $WORK"; fi
 [ "$FAILS" -eq 0 ]
