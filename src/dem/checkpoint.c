@@ -212,7 +212,7 @@ ms_status ms_world_load(ms_world* w, const char* path)
 #undef R_ARR
     for (size_t i = 0; i < n && !bad; i++) {
         if (p->material[i] < 0 || p->material[i] >= w->nmat) bad = "material index";
-        else if (p->set[i] < 0 || p->set[i] >= w->nsets) bad = "particle-set index";
+        // (the set is a label: particles added through the API may carry any value)
         else if (p->id[i] < 0 || p->id[i] >= h.next_id) bad = "particle id";
         else if (!(p->radius[i] > 0.0) || !isfinite(p->radius[i]) || !(p->mass[i] > 0.0) || !isfinite(p->mass[i]) ||
                  !fin_ge0(p->inv_mass[i]) || !fin_ge0(p->inv_inertia[i]))

@@ -120,14 +120,25 @@ PY
     sed 's/^  end_time: .*/&\n  watchdog: 3/' "$WORK/s.yaml" >"$WORK/wd.yaml"
     bad() { echo "FAIL: $*"; FAILS=$((FAILS + 1)); }
     # wait_step DIR STEP PID: until DIR's checkpoint set at STEP is complete (or the run ended)
-    wait_step() { for _ in $(seq 1 12000); do grep -qx "step $2" "$1/checkpoint.manifest" 2>/dev/null && return 0; kill -0 "$3" 2>/dev/null || return 1; sleep 0.01; done; return 1; }
+    wait_step() {
+        local t_end=$(( $(date +%s) + 280 ))
+        while [ "$(date +%s)" -lt "$t_end" ]; do
+            grep -qx "step $2" "$1/checkpoint.manifest" 2>/dev/null && return 0
+            kill -0 "$3" 2>/dev/null || return 1
+            sleep 0.01
+        done
+        return 1
+    }
+    # rank_pid CASEFILE: the pid of the last rank running CASEFILE (the launcher's arguments do
+    # not start with the magsep binary, the ranks' do)
+    rank_pid() { ps -eo pid=,args= | awk -v c="$1" 'index($0, c) && $2 ~ /magsep$/ {p = $1} END {print p}'; }
     "${MPI[@]}" -np 2 "$MAGSEP" run "$WORK/s.yaml" -o "$WORK/ref" --quiet --threads 1 >"$WORK/ref.log" 2>&1 || bad "uninterrupted run"
     timeout 300 "${MPI[@]}" -np 2 "$MAGSEP" run "$WORK/s.yaml" -o "$WORK/term" --quiet --threads 1 >"$WORK/term.log" 2>&1 &
     mp=$!
     wait_step "$WORK/term" 1000 "$mp" || bad "SIGTERM: the run ended before its checkpoint at step 1000"
-    launcher=$(ps -o pid= --ppid "$mp" | head -n 1) # timeout -> mpirun -> ranks
-    rank=$(ps -o pid= --ppid "$launcher" | tail -n 1)
-    [ -n "$rank" ] && kill -TERM "$rank"
+    rank=$(rank_pid "$WORK/s.yaml")
+    echo "mpi faults: SIGTERM to rank process $rank"
+    [ -n "$rank" ] && kill -TERM "$rank" || bad "SIGTERM: no rank process found"
     wait "$mp"; rc=$?
     [ "$rc" = 1 ] || bad "SIGTERM to one rank: exit status $rc (expected 1; 124: a hang)"
     grep -q '"status": "interrupted"' "$WORK/term/summary.json" 2>/dev/null || bad "SIGTERM: summary.json does not say interrupted"
@@ -151,9 +162,9 @@ PY
     timeout 300 "${MPI[@]}" -np 2 "$MAGSEP" run "$WORK/wd.yaml" -o "$WORK/wd" --quiet --threads 1 >"$WORK/wd.log" 2>&1 &
     mp=$!
     wait_step "$WORK/wd" 500 "$mp" || bad "watchdog: the run ended before its checkpoint at step 500"
-    launcher=$(ps -o pid= --ppid "$mp" | head -n 1)
-    rank=$(ps -o pid= --ppid "$launcher" | tail -n 1)
-    [ -n "$rank" ] && kill -STOP "$rank"
+    rank=$(rank_pid "$WORK/wd.yaml")
+    echo "mpi faults: SIGSTOP to rank process $rank"
+    [ -n "$rank" ] && kill -STOP "$rank" || bad "SIGSTOP: no rank process found"
     t0=$(date +%s)
     wait "$mp"; rc=$?
     dt=$(( $(date +%s) - t0 ))
