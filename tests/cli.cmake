@@ -8,6 +8,7 @@
 #   cli_determinism  --threads 1, 2, 3 on tests/data/cases/threads.yaml: byte-identical output, every loop parallel
 #   cli_restart      run to T == run to T/2 + --restart, byte for byte
 #   cli_failure      a run that blows up: exit 1, summary "failed", snapshots still readable
+#   cli_checkpoint   kills between renames, SIGTERM, damaged sets, --overwrite, disk full: exact restarts
 #   cli_sweep        magsep sweep: sweep.csv rows, case.yaml per run, bad value exit 2 up front, sweep.png
 find_program(MS_BASH bash)
 if(NOT MS_BASH)
@@ -37,3 +38,7 @@ endforeach()
 # These two start magsep 60-100 times each; on a loaded machine (every start loads PETSc and
 # gmsh) that takes longer than 300 s.
 set_tests_properties(cli_help cli_bad_cases PROPERTIES TIMEOUT 900)
+# checkpoints, restarts, output folders (docs/reliability.md): ~60 short runs
+add_test(NAME cli_checkpoint COMMAND ${MS_BASH} ${PROJECT_SOURCE_DIR}/tests/cli/checkpoint.sh WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+set_tests_properties(cli_checkpoint PROPERTIES LABELS cli TIMEOUT 900
+  ENVIRONMENT "MS_SOURCE_DIR=${PROJECT_SOURCE_DIR};MS_BINARY_DIR=${PROJECT_BINARY_DIR};MAGSEP=$<TARGET_FILE:magsep_cli>")

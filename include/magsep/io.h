@@ -40,6 +40,7 @@ typedef struct ms_case {
     ms_wall_def* walls;
     ms_particle_set_def* sets;
     double end_time;            ///< s
+    double watchdog;            ///< numerics.watchdog, s: an MPI job whose ranks complete no step for this long is ended (0: off)
     ms_output_def output;
     struct ms_case_magnetic* magnetic; ///< the `field:` and `magnetic:` sections (internal)
     ms_fluid_def fluid;         ///< the `fluid:` section beyond density and viscosity (solver none by default)
@@ -66,6 +67,8 @@ typedef struct ms_run_opts {
     int threads;              ///< OpenMP threads (0 = default)
     bool quiet;               ///< no progress line and no info messages
     bool progress;            ///< progress line on stderr (only on a terminal)
+    bool check_dir;           ///< fresh run: refuse an output folder that holds anything (false: write into it as it is)
+    bool overwrite;           ///< with check_dir: first remove what an earlier magsep run wrote there (only magsep's file names)
 } ms_run_opts;
 
 /// Run a case to its end time, writing the output folder. Returns the status of the run;

@@ -13,6 +13,7 @@
 // appended with one write(2) of the complete line and the file is synced at every checkpoint,
 // so a run killed at any moment leaves whole rows only. A restart keeps the rows up to its
 // checkpoint's step and drops any written after it (ts_load_until).
+#include <ctype.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
@@ -30,6 +31,7 @@
 #include "io/case_magnetic.h"
 #include "io/run_analysis.h"
 #include "io/run_output.h"
+#include "io/run_ckpt.h"
 #include "io/run_par.h"
 #include "magsep/parallel.h"
 #include "io/vtk.h"
@@ -42,7 +44,8 @@ void ms_run_interrupt(void) { interrupted = 1; }
 
 // ---------------------------------------------------------------------------------------------
 // The time series: rows collected in memory until the output folder exists (the header, or the
-// rows of the run a restart continues), then the live file, appended to row by row.
+// rows of the run a restart continues), then the live file, appended to row by row (and still
+// kept in memory for the checkpoint manifest).
 typedef struct ts_rows { char* buf; size_t len, cap; int fd; } ts_rows;
 
 static ms_status ts_append(ts_rows* t, const char* line)
@@ -51,8 +54,9 @@ static ms_status ts_append(ts_rows* t, const char* line)
     if (t->fd >= 0) { // one write of the whole line: a killed run never leaves half a row
         ssize_t n = write(t->fd, line, l);
         if (n != (ssize_t)l) return ms_error(MS_ERR_IO, "appending to timeseries.csv failed: %s", n < 0 ? strerror(errno) : "short write");
-        return MS_OK;
     }
+    // the rows are also kept: a checkpoint set records the length and checksum of the file's
+    // rows up to it (checkpoint.manifest; the live file only grows past them)
     if (t->len + l + 1 > t->cap) {
         size_t nc = (t->cap ? 2 * t->cap : 65536) + l;
         char* nb = ms_realloc(t->buf, t->cap, nc);
@@ -104,7 +108,11 @@ static ms_status write_text(const char* path, const char* text, size_t len)
 {
     core_afile af;
     MS_TRY(core_afile_open(&af, path));
-    if (len && fwrite(text, 1, len, af.fp) != len) { core_afile_abort(&af); return ms_error(MS_ERR_IO, "writing %s failed", path); }
+    if (!core_afile_write(&af, text, len)) {
+        int e = af.err;
+        core_afile_abort(&af);
+        return ms_error(MS_ERR_IO, "writing %s failed: %s", path, strerror(e)); // e.g. ENOSPC: the disk is full
+    }
     return core_afile_commit(&af);
 }
 
@@ -247,15 +255,44 @@ typedef struct run_timing {
     double output;   // snapshots, time series, checkpoints
 } run_timing;
 
+// JSON has no inf or nan: printf's "inf", "-inf", "nan", "-nan" outside strings become null
+// (a blown-up run's summary stays valid JSON). out holds at least 2 strlen(s) + 1 bytes.
+static void json_finite(const char* s, char* out)
+{
+    bool str = false;
+    char* o = out;
+    for (const char* p = s; *p;) {
+        if (str) {
+            if (*p == '\\' && p[1]) { *o++ = *p++; *o++ = *p++; continue; }
+            if (*p == '"') str = false;
+            *o++ = *p++;
+            continue;
+        }
+        if (*p == '"') { str = true; *o++ = *p++; continue; }
+        const char* q = p + (*p == '-' || *p == '+');
+        if ((!strncmp(q, "inf", 3) || !strncmp(q, "nan", 3)) && (p == s || !isalnum((unsigned char)p[-1]))) {
+            q += 3;
+            while (isalnum((unsigned char)*q)) q++; // "infinity"
+            memcpy(o, "null", 4);
+            o += 4;
+            p = q;
+            continue;
+        }
+        *o++ = *p++;
+    }
+    *o = '\0';
+}
+
 static ms_status write_summary(const char* dir, const ms_case* c, ms_world* w, ms_status status, const char* msg,
                                double wall, int64_t steps_run, int threads, double t_rayleigh, const ms_magnetic* mag,
                                const ms_fluid* fl, const ms_fem_result* fem, const run_ana* ana, const run_timing* tm)
 {
     char path[4400];
     snprintf(path, sizeof path, "%s/summary.json", dir);
-    core_afile af;
-    MS_TRY(core_afile_open(&af, path));
-    FILE* fp = af.fp;
+    char* text = NULL;
+    size_t tlen = 0;
+    FILE* fp = open_memstream(&text, &tlen); // written in memory, then made valid JSON (json_finite)
+    if (!fp) return ms_error(MS_ERR_NOMEM, "out of memory (summary.json)");
     ms_world_stats s;
     memset(&s, 0, sizeof s);
     if (w) ms_world_stats_get(w, &s);
@@ -325,7 +362,43 @@ static ms_status write_summary(const char* dir, const ms_case* c, ms_world* w, m
                 wall, fmax(0.0, tm->step - tmag - tfl), tmag, tfl, tfem, tm->analysis, tm->output);
     }
     fprintf(fp, "\n}\n");
-    return core_afile_commit(&af);
+    if (fclose(fp) != 0 || !text) { free(text); return ms_error(MS_ERR_NOMEM, "out of memory (summary.json)"); }
+    char* clean = malloc(2 * strlen(text) + 1);
+    if (!clean) { free(text); return ms_error(MS_ERR_NOMEM, "out of memory (summary.json)"); }
+    json_finite(text, clean);
+    free(text);
+    ms_status st = write_text(path, clean, strlen(clean));
+    free(clean);
+    return st;
+}
+
+// One checkpoint set (src/io/run_ckpt.h): keep the current complete set as the previous one,
+// write the members, then the manifest that makes them one unit.
+
+static ms_status write_checkpoint_set(ms_world* w, ms_fluid* fl, run_ana* ana, ts_rows* rows, const char* dir,
+                                      bool* current)
+{
+    char path[4400];
+    const bool root = ms_parallel_rank() == 0; // under MPI rank 0 writes the folder
+    ms_status st = root ? run_ckpt_rotate(dir, *current) : MS_OK;
+    st = ms_parallel_agree(st, false);
+    snprintf(path, sizeof path, "%s/checkpoint.bin", dir);
+    if (st == MS_OK) st = ms_world_save(w, path); // collective under MPI
+    snprintf(path, sizeof path, "%s/fluid_state.bin", dir);
+    if (st == MS_OK && root) st = ms_fluid_save(fl, path); // no-op without a fluid solver
+    if (st == MS_OK) st = ts_sync(rows); // the live file holds exactly rows->buf now
+    if (st == MS_OK) st = run_ana_write(ana, dir, true);
+    if (st == MS_OK && root) {
+        run_ckpt_set set = {0, 0, {"checkpoint.bin"}, {"timeseries.csv"}, {rows->buf}, {rows->len}};
+        set.nbin = 1;
+        set.ntext = 1;
+        if (fl) set.bin[set.nbin++] = "fluid_state.bin";
+        if (ana) set.bin[set.nbin++] = "analysis_state.bin";
+        set.ntext += run_ana_texts(ana, set.text + 1, set.tbuf + 1, set.tlen + 1);
+        st = run_ckpt_commit(dir, ms_world_step_count(w), ms_world_time(w), &set);
+    }
+    *current = st == MS_OK;
+    return st;
 }
 
 static void on_signal(int sig) { (void)sig; interrupted = 1; }
@@ -384,7 +457,12 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
     ms_world* w = ms_world_create(&c->world, &st);
     if (!w) return st;
     st = run_par_begin(w, c, o->outdir, &dir); // under mpirun: distributed; rank 0 writes the folder
-    if (st != MS_OK) { ms_world_destroy(&w); return st; }
+    if (st == MS_OK && ms_parallel_rank() == 0) { // the output folder: this run's alone (src/io/run_ckpt.h)
+        if (o->restart_dir) run_ckpt_clean_tmp(o->outdir);
+        else if (o->check_dir) st = run_dir_prepare(o->outdir, o->overwrite);
+    }
+    st = ms_parallel_agree(st, true);
+    if (st != MS_OK) { ms_world_destroy(&w); run_par_end(); return st; }
     ms_magnetic* mag = NULL;
     ms_fluid* fl = NULL;
     ms_fem_result* fem = NULL;
@@ -411,13 +489,22 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
     series = vtk_series_create();
     int snap_index = 0;
     const double dt = c->world.dt;
+    char ck_fluid[4400] = "", ck_ana[4400] = "";
+    bool ck_current = false; // the folder's current checkpoint set is complete (src/io/run_ckpt.h)
     if (o->restart_dir) {
         snprintf(path, sizeof path, "%s/checkpoint.bin", o->restart_dir);
-        if (access(path, R_OK) != 0) {
+        char mpath[4400];
+        snprintf(mpath, sizeof mpath, "%s/checkpoint.manifest", o->restart_dir);
+        if (access(path, F_OK) != 0 && access(mpath, F_OK) != 0) {
             st = ms_error(MS_ERR_INPUT, "cannot restart: %s does not exist (run the case with output.checkpoint_every, or to its end, first)", path);
             goto out;
         }
-        st = ms_world_load(w, path);
+        int64_t ck_step = 0;
+        st = run_ckpt_select(o->restart_dir, path, ck_fluid, ck_ana, &ck_step, &ck_current);
+        if (st == MS_OK) st = ms_world_load(w, path);
+        if (st == MS_OK && ms_world_step_count(w) != ck_step)
+            st = ms_error(MS_ERR_INPUT, "cannot restart: %s is at step %lld, its checkpoint manifest at step %lld", path,
+                          (long long)ms_world_step_count(w), (long long)ck_step);
         if (st != MS_OK) goto out;
         if (ms_world_time(w) > c->end_time * (1 + 1e-12)) {
             st = ms_error(MS_ERR_INPUT, "cannot restart: the checkpoint is at t = %.9g s, after numerics.end_time = %.9g s of the case", ms_world_time(w), c->end_time);
@@ -427,21 +514,21 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
         snprintf(path, sizeof path, "%s/timeseries.csv", o->restart_dir);
         st = ts_load_until(&rows, path, at, mag, fl);
         if (st == MS_OK && fl) {
-            snprintf(path, sizeof path, "%s/fluid_state.bin", o->restart_dir);
-            st = ms_fluid_load(fl, path);
+            if (!ck_fluid[0]) st = ms_error(MS_ERR_INPUT, "cannot restart from %s with a fluid solver: its checkpoint set has no fluid state", o->restart_dir);
+            else st = ms_fluid_load(fl, ck_fluid);
             snprintf(path, sizeof path, "%s/fluid.pvd", o->restart_dir);
             if (st == MS_OK) st = ms_fluid_series_restore(fl, path);
         }
         if (st != MS_OK) goto out;
         snprintf(path, sizeof path, "%s/particles.pvd", o->restart_dir);
         vtk_series_load_until(series, path, ms_world_time(w), &snap_index);
-        ms_log(MS_LOG_INFO, "restarting from %s/checkpoint.bin at step %lld (t = %.6g s)", o->restart_dir, (long long)at, ms_world_time(w));
+        ms_log(MS_LOG_INFO, "restarting from %s at step %lld (t = %.6g s)", path, (long long)at, ms_world_time(w));
     } else {
         st = ts_header(&rows, mag, fl);
         if (st == MS_OK) st = ms_world_step(w, 0); // insertion at t = 0 and the first force evaluation
         if (st != MS_OK) goto out;
     }
-    st = run_ana_begin(c, w, o->restart_dir, &ana); // capture, buildup, aggregates (NULL: off)
+    st = run_ana_begin(c, w, o->restart_dir, ck_ana, &ana); // capture, buildup, aggregates (NULL: off)
     if (st != MS_OK) goto out;
     // Steps left, counted in time so that a restart with another dt ends at end_time.
     const int64_t total = ms_world_step_count(w) + (int64_t)ceil((c->end_time - ms_world_time(w)) / dt - 1e-6); // (time is a sum of steps: allow its rounding)
@@ -495,6 +582,7 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
     int64_t log_bucket = 0; // RUN_LOG_PERCENT slices of the steps of this run already reported
     const char* msg = NULL;
 
+    run_par_watchdog(c->watchdog); // under MPI with > 1 rank: end the job if no step completes for this long
     if (!o->restart_dir) { // initial state
         st = ts_row(&rows, w, mag, fl);
         if (st == MS_OK) st = run_ana_row(ana, w, true);
@@ -502,19 +590,23 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
         if (st == MS_OK && c->output.vtk) st = ms_fluid_write(fl, dir, ms_world_time(w), true);
     }
     while (st == MS_OK && ms_world_step_count(w) < total) {
-        if (interrupted) { st = ms_error(MS_ERR_INTERRUPTED, "interrupted by a signal at step %lld", (long long)ms_world_step_count(w)); break; }
+        st = run_par_agree(MS_OK, interrupted, ms_world_step_count(w)); // under MPI: a signal on any rank stops all
+        if (st != MS_OK) break;
         int64_t now = ms_world_step_count(w);
         int64_t next = total;
         int64_t cand[3] = {(now / stats_every + 1) * stats_every, (now / snap_every + 1) * snap_every,
                            ckpt_every ? (now / ckpt_every + 1) * ckpt_every : total};
         for (int k = 0; k < 3; k++) if (cand[k] < next) next = cand[k];
         if ((tty || logp) && next - now > 50) next = now + 50; // (chunks do not change the results)
+        if (ms_parallel_active() && next - now > RUN_PAR_AGREE_STEPS) next = now + RUN_PAR_AGREE_STEPS;
         double ta = ms_wtime();
         st = ms_fluid_world_step(fl, w, next - now); // ms_world_step() without a fluid solver
         double tb = ms_wtime();
         tm.step += tb - ta;
-        if (st != MS_OK) break;
         now = ms_world_step_count(w);
+        st = run_par_agree(st, false, now); // an error on one rank ends every rank's loop here
+        if (st != MS_OK) break;
+        run_par_watchdog(c->watchdog); // steps completed: re-arm
         bool last = now >= total;
         if (now % stats_every == 0 || last) st = ts_row(&rows, w, mag, fl);
         if (st == MS_OK && (now % stats_every == 0 || now % snap_every == 0 || last))
@@ -526,14 +618,11 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
             if (st == MS_OK) st = ms_fluid_write(fl, dir, ms_world_time(w), last);
         }
         if (st == MS_OK && ((ckpt_every && now % ckpt_every == 0) || last)) {
-            snprintf(path, sizeof path, "%s/checkpoint.bin", dir);
-            st = ms_world_save(w, path);
+            st = write_checkpoint_set(w, fl, ana, &rows, dir, &ck_current);
             ms_world_request_rebuild(w); // the restarted run rebuilds here too: identical results
-            snprintf(path, sizeof path, "%s/fluid_state.bin", dir);
-            if (st == MS_OK) st = ms_fluid_save(fl, path); // no-op without a fluid solver
-            if (st == MS_OK) st = ts_sync(&rows);
-            if (st == MS_OK) st = run_ana_write(ana, dir);
         }
+        st = run_par_agree(st, false, now); // (an output error on rank 0, e.g. a full disk, ends all ranks)
+        run_par_watchdog(c->watchdog);
         tm.output += ms_wtime() - tc;
         if (tty && (ms_wtime() - last_prog > 0.5 || last)) { progress_line(w, total, t0, step0, last); last_prog = ms_wtime(); }
         if (logp) {
@@ -558,6 +647,7 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
         if (st == MS_OK) st = s2 != MS_OK ? s2 : (s3 != MS_OK ? s3 : (s4 != MS_OK ? s4 : s5));
         if (saved[0]) ms_error(st, "%s", saved);
     }
+    run_par_watchdog(0);
     signal(SIGINT, old_int);
     signal(SIGTERM, old_term);
 out:
