@@ -53,6 +53,8 @@ typedef struct ms_capture_def {
     int law;           ///< particle moment law, ms_material_def.magnetisation_law: 0 linear (the classic
                        ///< theory), 1 hard saturation, 2 Froehlich-Kennelly
     double hs;         ///< laws 1, 2: particle Ms / (chi_eff H0) (> 0; INFINITY = linear); unused for law 0
+    double chi;        ///< law 2: the particle's own susceptibility chi > 0 (the Froehlich-Kennelly law acts
+                       ///< on its internal field, docs/magnetics.md section 1); unused for laws 0 and 1
     double contact;    ///< capture when the particle centre reaches r = contact a (>= 1; default 1, the
                        ///< point particles of the classic theory; (a + b)/a for touching spheres)
     double start;      ///< start distance upstream, in a (0 = automatic: >= 50 and far beyond Rc)

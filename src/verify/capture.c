@@ -11,8 +11,10 @@
 //   field   (src/field/analytic.c, Kc = K = Ms/(2 H0))   h = H/H0:   g = h_x - i h_y = 1 + K/z^2
 //   flow    (src/fluid/analytic.c, cylinder-potential)              u_x - i u_y = conj(e) - e/z^2
 //   force   (src/magnetic/force.c)  F = mu_f (m . grad) H,  m = V chi_eff H0 s(|h|) h, with
-//           s = 1 (linear), min(1, hs/|h|) (hard saturation), 1/(1 + |h|/hs) (Froehlich-Kennelly),
-//           hs = Ms_particle/(chi_eff H0), V = 4/3 pi b^3
+//           s = 1 (linear), min(1, hs/|h|) (hard saturation), or for Froehlich-Kennelly (the law
+//           of the internal field x = |h| - M/3, src/magnetic/dipole.c) s = M/(chi_eff |h|) with
+//           M = chi x/(1 + c x), c x^2 + (1 + chi/3 - c |h|) x - |h| = 0, c = chi/(hs chi_eff)
+//           (all in units of H0), hs = Ms_particle/(chi_eff H0), V = 4/3 pi b^3
 //   drag    F_d = 6 pi eta b (u - v)  ->  v = u + F/(6 pi eta b)
 // For a curl- and divergence-free plane field, (h . grad) h has the complex form conj(g) g', so
 //   F/(6 pi eta b) = [mu_f V chi_eff H0^2 / (6 pi eta b a)] s (h . grad') h
@@ -66,14 +68,19 @@ ms_capture_def ms_capture_def_default(void)
 
 typedef struct cap_sys {
     double complex e; // flow direction
-    double vm, K, hs;
+    double vm, K, hs, chi, chi_eff;
     int law;
 } cap_sys;
 
 static double sat_factor(const cap_sys* c, double h)
 {
     if (c->law == 1) return h > c->hs ? c->hs / h : 1.0;
-    if (c->law == 2) return 1.0 / (1.0 + h / c->hs);
+    if (c->law == 2) {
+        if (!(h > 0.0)) return 1.0;
+        const double cc = c->chi / (c->hs * c->chi_eff), b = 1.0 + c->chi / 3.0 - cc * h, q = sqrt(b * b + 4.0 * cc * h);
+        const double x = b >= 0.0 ? 2.0 * h / (b + q) : (q - b) / (2.0 * cc);
+        return c->chi * x / (1.0 + cc * x) / (c->chi_eff * h);
+    }
     return 1.0;
 }
 
@@ -104,6 +111,8 @@ static cap_sys make_sys(const ms_capture_def* d)
     c.K = d->K;
     c.law = d->law;
     c.hs = d->hs > 0 ? d->hs : INFINITY;
+    c.chi = d->chi;
+    c.chi_eff = 3.0 * d->chi / (3.0 + d->chi);
     if (!(c.hs < INFINITY)) c.law = 0;
     return c;
 }
@@ -290,6 +299,9 @@ static ms_status check_def(const ms_capture_def* d)
         return ms_error(MS_ERR_INPUT, "capture: law must be 0 (linear), 1 (saturating) or 2 (Froehlich-Kennelly), got %d", d->law);
     if (d->law != 0 && !(d->hs > 0))
         return ms_error(MS_ERR_INPUT, "capture: hs = Ms/(chi_eff H0) must be > 0 for a saturating law, got %g", d->hs);
+    if (d->law == 2 && d->hs < INFINITY && !(d->chi > 0 && isfinite(d->chi)))
+        return ms_error(MS_ERR_INPUT, "capture: the Froehlich-Kennelly law needs the particle's susceptibility chi > 0, got %g",
+                        d->chi);
     if (!(d->contact >= 1.0) || !isfinite(d->contact))
         return ms_error(MS_ERR_INPUT, "capture: contact must be >= 1 (wire radii), got %g", d->contact);
     if (!(d->start >= 0) || !isfinite(d->start))
@@ -425,6 +437,7 @@ ms_status ms_capture_from_physical(const ms_capture_physical* p, ms_capture_def*
     d->K = K;
     d->vm_over_v0 = Vm / p->U0;
     d->law = p->law;
+    d->chi = p->chi;
     d->hs = (p->law != 0 && p->particle_Ms > 0 && isfinite(p->particle_Ms)) ? p->particle_Ms / (chi_eff * p->H0) : INFINITY;
     if (!(d->hs < INFINITY)) d->law = 0;
     if (s) {

@@ -123,7 +123,7 @@ def run_case(ref, magsep, work, tag, factor=None, dt_factor=None):
     case = os.path.join(work, tag + ".yaml")
     open(case, "w").write(text)
     out = os.path.join(work, tag)
-    cmd = [magsep, "run", case, "-o", out, "--quiet", "--threads", str(ref.get("threads", 1))]
+    cmd = [magsep, "run", case, "-o", out, "--quiet", "--overwrite", "--threads", str(ref.get("threads", 1))]
     env = dict(os.environ)
     env.setdefault("OMP_WAIT_POLICY", "passive")
     r = subprocess.run(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
