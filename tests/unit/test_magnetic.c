@@ -828,6 +828,9 @@ static void run_threads(int threads, ms_interaction_model model, double* out, si
 static void test_thread_independence(void** state)
 {
     (void)state;
+#ifndef MS_HAVE_OPENMP
+    skip(); // one thread only: nothing to compare (the sanitizer build has no OpenMP)
+#endif
     size_t cap = 1500 * 13 + 16;
     double* a = malloc(sizeof(double) * cap);
     double* b = malloc(sizeof(double) * cap);
