@@ -40,7 +40,7 @@ const char* const BENCH_DIPOLE_HELP =
 static const double LD[] = {1.0, 1.05, 1.1, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0};
 #define NLD ((int)(sizeof LD / sizeof LD[0]))
 
-static int parse_double(const char* opt, const char* val, double lo, double hi, double* out)
+int app_parse_double(const char* opt, const char* val, double lo, double hi, double* out)
 {
     if (!val) { fprintf(stderr, "magsep: option %s needs a value\n", opt); return 0; }
     char* end;
@@ -57,7 +57,7 @@ static int parse_double(const char* opt, const char* val, double lo, double hi, 
 static int parse_int(const char* opt, const char* val, long lo, long hi, long* out)
 {
     double x;
-    if (!parse_double(opt, val, (double)lo, (double)hi, &x)) return 0;
+    if (!app_parse_double(opt, val, (double)lo, (double)hi, &x)) return 0;
     if (x != floor(x)) { fprintf(stderr, "magsep: option %s: '%s' is not an integer\n", opt, val); return 0; }
     *out = (long)x;
     return 1;
@@ -147,7 +147,7 @@ int validate_two_sphere(int argc, char** argv)
     for (int i = 0; i < argc; i++) {
         const char* a = argv[i];
         if (!strcmp(a, "--chi")) {
-            if (!parse_double(a, i + 1 < argc ? argv[i + 1] : NULL, 1e-6, 1e9, &chis[0])) return 2;
+            if (!app_parse_double(a, i + 1 < argc ? argv[i + 1] : NULL, 1e-6, 1e9, &chis[0])) return 2;
             nchi = 1;
             i++;
         } else if (!strcmp(a, "--csv")) csv = 1;
@@ -239,11 +239,11 @@ int bench_dipole(int argc, char** argv)
         const char* v = i + 1 < argc ? argv[i + 1] : NULL;
         long l;
         if (!strcmp(a, "--n")) { if (!parse_int(a, v, 2, 100000000, &l)) return 2; d.n = l; i++; }
-        else if (!strcmp(a, "--phi")) { if (!parse_double(a, v, 1e-6, 0.4, &d.phi)) return 2; i++; }
-        else if (!strcmp(a, "--cutoff")) { if (!parse_double(a, v, 1.0, 100.0, &d.cutoff)) return 2; i++; }
-        else if (!strcmp(a, "--chi")) { if (!parse_double(a, v, 1e-9, 1e9, &d.chi)) return 2; i++; }
+        else if (!strcmp(a, "--phi")) { if (!app_parse_double(a, v, 1e-6, 0.4, &d.phi)) return 2; i++; }
+        else if (!strcmp(a, "--cutoff")) { if (!app_parse_double(a, v, 1.0, 100.0, &d.cutoff)) return 2; i++; }
+        else if (!strcmp(a, "--chi")) { if (!app_parse_double(a, v, 1e-9, 1e9, &d.chi)) return 2; i++; }
         else if (!strcmp(a, "--threads")) { if (!parse_int(a, v, 1, 4096, &l)) return 2; d.threads = (int)l; i++; }
-        else if (!strcmp(a, "--taper")) { if (!parse_double(a, v, 0.0, 10.0, &d.taper)) return 2; i++; }
+        else if (!strcmp(a, "--taper")) { if (!app_parse_double(a, v, 0.0, 10.0, &d.taper)) return 2; i++; }
         else if (!strcmp(a, "--steps")) { if (!parse_int(a, v, 1, 1000000, &l)) return 2; d.steps = (int)l; i++; }
         else if (!strcmp(a, "--repeats")) { if (!parse_int(a, v, 1, 1000, &l)) return 2; d.repeats = (int)l; i++; }
         else if (!strcmp(a, "--model")) {

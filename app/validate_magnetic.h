@@ -20,6 +20,9 @@ int validate_chain(int argc, char** argv);
 #include "magsep/base.h"
 ms_status app_dem_line(int n, const double* z, double chi, int perpendicular, double cutoff, double* Fz, double* A1);
 
+/// Parse the value of option opt as a number in [lo, hi]; prints the error and returns 0 if not.
+int app_parse_double(const char* opt, const char* val, double lo, double hi, double* out);
+
 /// Help texts for `magsep help validate` / `magsep help bench` (one entry each).
 extern const char* const VALIDATE_TWO_SPHERE_HELP;
 extern const char* const VALIDATE_CHAIN_HELP;

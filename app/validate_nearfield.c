@@ -76,21 +76,6 @@ ms_status app_dem_line(int n, const double* z, double chi, int perpendicular, do
     return st;
 }
 
-static int parse_num(const char* opt, const char* val, double lo, double hi, double* out)
-{
-    if (!val) { fprintf(stderr, "magsep validate chain: option %s needs a value\n", opt); return 0; }
-    char* end;
-    errno = 0;
-    double x = strtod(val, &end);
-    if (errno || *end || end == val || !(x >= lo && x <= hi)) {
-        fprintf(stderr, "magsep validate chain: option %s: bad value '%s' (allowed: a number in [%g, %g])\n", opt, val,
-                lo, hi);
-        return 0;
-    }
-    *out = x;
-    return 1;
-}
-
 typedef struct chain_row { int n; double chi, ld; int perp; double F_ex, F_mod, M_ex, M_mod; } chain_row;
 
 int validate_chain(int argc, char** argv)
@@ -101,12 +86,12 @@ int validate_chain(int argc, char** argv)
         const char* a = argv[i];
         const char* v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--chi")) {
-            if (!parse_num(a, v, 1e-6, 1e4, &chis[0])) return 2;
+            if (!app_parse_double(a, v, 1e-6, 1e4, &chis[0])) return 2;
             nchi = 1;
             i++;
         } else if (!strcmp(a, "--n")) {
             double x;
-            if (!parse_num(a, v, 2, 5, &x)) return 2;
+            if (!app_parse_double(a, v, 2, 5, &x)) return 2;
             if (x != floor(x)) { fprintf(stderr, "magsep validate chain: option --n: '%s' is not an integer (allowed: 2 to 5)\n", v); return 2; }
             n_lo = n_hi = (int)x;
             i++;

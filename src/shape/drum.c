@@ -78,14 +78,7 @@ static bool check(const ms_wall_def* d, char* msg, size_t len, const char** key)
     return shape_check_motion(d, d->length > 0 ? NULL : d->axis, false, d->center, d->axis, msg, len, key);
 }
 
-static bool own_axis(const ms_wall_def* d, double point[3], double axis[3])
-{
-    memcpy(point, d->center, 3 * sizeof(double));
-    memcpy(axis, d->axis, 3 * sizeof(double));
-    return true;
-}
-
 const shape_ops shape_drum = {
     .name = "drum", .keys = keys, .init = init, .distance = distance, .bbox = bbox, .check = check,
-    .own_axis = own_axis,
+    .own_axis = shape_center_axis,
 };

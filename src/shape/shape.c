@@ -196,3 +196,10 @@ bool shape_check_motion(const ms_wall_def* d, const double* slide, bool slide_pl
     }
     return true;
 }
+
+bool shape_center_axis(const ms_wall_def* d, double point[3], double axis[3])
+{
+    memcpy(point, d->center, 3 * sizeof(double));
+    memcpy(axis, d->axis, 3 * sizeof(double));
+    return true;
+}

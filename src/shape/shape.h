@@ -81,6 +81,8 @@ struct shape_ops {
 /// The ops table of a wall type; NULL for an unknown one.
 const shape_ops* shape_of(ms_wall_type type);
 /// The type names in enum order, ended by NULL (the case file's `type` choices).
+/// own_axis of the shapes with a centre and an axis (cylinder, drum): the centre and the axis.
+bool shape_center_axis(const ms_wall_def* d, double point[3], double axis[3]);
 const char* const* shape_names(void);
 
 /// The shapes of one definition (with its motion); returns their number.
