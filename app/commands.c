@@ -128,7 +128,7 @@ int cmd_help(int argc, char** argv)
     else if (!strcmp(t, "run")) fputs(HELP_RUN, stdout);
     else if (!strcmp(t, "output")) fputs(HELP_OUTPUT, stdout);
     else if (!strcmp(t, "validate")) {
-        fputs(HELP_VALIDATE, stdout); fputs(VALIDATE_TWO_SPHERE_HELP, stdout); fputs(VALIDATE_CHAIN_HELP, stdout); fputs(APP_HELP_VALIDATE_CAPTURE, stdout);
+        fputs(HELP_VALIDATE, stdout); fputs(VALIDATE_TWO_SPHERE_HELP, stdout); fputs(VALIDATE_CHAIN_HELP, stdout); fputs(VALIDATE_WALL_IMAGE_HELP, stdout); fputs(APP_HELP_VALIDATE_CAPTURE, stdout);
         fputs(APP_HELP_VALIDATE_FLUID, stdout); fputs(FEM_HELP_VALIDATE, stdout);
     } else if (!strcmp(t, "bench")) {
         fputs(HELP_BENCH, stdout); fputs(BENCH_DIPOLE_HELP, stdout);
@@ -300,6 +300,7 @@ int cmd_validate(int argc, char** argv)
     if (argc < 1) { fputs(HELP_VALIDATE, stderr); fputs(VALIDATE_TWO_SPHERE_HELP, stderr); return 2; }
     if (!strcmp(argv[0], "two-sphere")) return validate_two_sphere(argc - 1, argv + 1);
     if (!strcmp(argv[0], "chain")) return validate_chain(argc - 1, argv + 1);
+    if (!strcmp(argv[0], "wall-image")) return validate_wall_image(argc - 1, argv + 1);
     if (!strcmp(argv[0], "capture")) return app_validate_capture(argc - 1, argv + 1);
     if (!strcmp(argv[0], "cavity")) return app_validate_cavity(argc - 1, argv + 1);
     if (!strcmp(argv[0], "cylinder")) return app_validate_cylinder(argc - 1, argv + 1);

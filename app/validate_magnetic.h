@@ -20,9 +20,18 @@ int validate_chain(int argc, char** argv);
 #include "magsep/base.h"
 ms_status app_dem_line(int n, const double* z, double chi, int perpendicular, double cutoff, double* Fz, double* A1);
 
+/// `magsep validate wall-image [--chi X] [--mu-wall M] [--csv]` (app/validate_nearfield.c).
+int validate_wall_image(int argc, char** argv);
+
+/// One sphere of radius 1 at the origin, a plane z = h of relative permeability mu_wall (INFINITY
+/// allowed) with the image term on, field H0 = 1 normal (z) or tangential (x), mu_f = 1: the
+/// magnetic force along z (towards the plane) and the moment along the field / (4 pi).
+ms_status app_dem_wall(double h, double chi, double mu_wall, int tangential, double* Fn, double* A1);
+
 /// Help texts for `magsep help validate` / `magsep help bench` (one entry each).
 extern const char* const VALIDATE_TWO_SPHERE_HELP;
 extern const char* const VALIDATE_CHAIN_HELP;
+extern const char* const VALIDATE_WALL_IMAGE_HELP;
 extern const char* const BENCH_DIPOLE_HELP;
 
 #endif

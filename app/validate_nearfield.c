@@ -179,3 +179,121 @@ int validate_chain(int argc, char** argv)
     printf("\nlargest relative error of the model: end force %.3g, total moment %.3g\n", worst_F, worst_M);
     return 0;
 }
+
+// ---------------------------------------------------------------------------------------------
+// `magsep validate wall-image`: one sphere next to a magnetisable plane (docs/magnetics.md
+// section 6b).
+
+const char* const VALIDATE_WALL_IMAGE_HELP =
+    "  wall-image [--chi X] [--mu-wall M] [--csv]\n"
+    "            a sphere of susceptibility X (default 3) at gaps h/a - 1 = 0, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2\n"
+    "            from a plane of relative permeability M (mu_w/mu_f, default inf: image factor 1), field\n"
+    "            normal and tangential to the plane: the exact multipole solution vs magsep's image term\n"
+    "            (magnetic.wall_image, through the DEM code path). Force in mu_f H0^2 a^2, + = towards the plane.\n"
+    "            --csv: chi,mu_wall,h_over_a,field,F_exact,F_model.\n";
+
+static const double WALL_GAP[] = {0.0, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.0};
+#define WALL_NGAP ((int)(sizeof WALL_GAP / sizeof WALL_GAP[0]))
+
+ms_status app_dem_wall(double h, double chi, double mu_wall, int tangential, double* Fn, double* A1)
+{
+    ms_material_def m;
+    memset(&m, 0, sizeof m);
+    snprintf(m.name, sizeof m.name, "sphere");
+    m.density = 1000; m.youngs_modulus = 1e7; m.poisson_ratio = 0.3; m.restitution = 0.5; m.friction = 0.5;
+    m.chi = chi;
+    ms_wall_def wd;
+    memset(&wd, 0, sizeof wd);
+    snprintf(wd.name, sizeof wd.name, "mirror");
+    wd.type = MS_WALL_PLANE;
+    wd.material = 0;
+    wd.point[2] = h;
+    wd.normal[2] = -1.0; // the free side, where the sphere is, is below the plane z = h
+    wd.image_mu_r = mu_wall;
+    ms_world_def def = ms_world_def_default();
+    for (int c = 0; c < 3; c++) { def.lo[c] = -20.0; def.hi[c] = 20.0; def.gravity[c] = 0.0; }
+    def.dt = 1e-3;
+    def.nmaterials = 1; def.materials = &m;
+    def.nwalls = 1; def.walls = &wd;
+    ms_status st;
+    ms_world* w = ms_world_create(&def, &st);
+    if (!w) return st;
+    int64_t id = -1;
+    const double x[3] = {0, 0, 0};
+    st = ms_world_add_particle(w, x, NULL, NULL, 1.0, 0, 0, &id);
+    const double H0[3] = {tangential ? 1.0 : 0.0, 0.0, tangential ? 0.0 : 1.0};
+    ms_field* f = ms_field_uniform(H0);
+    ms_magnetic* mag = NULL;
+    if (st == MS_OK && !f) st = ms_error(MS_ERR_NOMEM, "out of memory");
+    if (st == MS_OK) {
+        ms_magnetic_def md = ms_magnetic_def_default();
+        md.mu_f = 1.0;
+        md.tol = 1e-14;
+        md.cutoff = h + 1.0; // the image (at 2h) within the cut-off
+        md.wall_image = true;
+        st = ms_magnetic_attach(w, &md, f, &mag);
+    }
+    if (st == MS_OK) st = ms_world_step(w, 0); // one force evaluation
+    if (st == MS_OK) {
+        ms_particle_view v = ms_world_particles(w);
+        for (size_t k = 0; k < v.n; k++)
+            if (v.id[k] == id) {
+                if (Fn) *Fn = v.fmag[3 * k + 2];
+                if (A1) *A1 = v.moment[3 * k + (tangential ? 0 : 2)] / (4.0 * 3.14159265358979323846);
+            }
+    }
+    ms_world_destroy(&w);
+    ms_magnetic_destroy(&mag);
+    ms_field_destroy(&f);
+    return st;
+}
+
+int validate_wall_image(int argc, char** argv)
+{
+    double chi = 3.0, mu_wall = INFINITY;
+    int csv = 0;
+    for (int i = 0; i < argc; i++) {
+        const char* a = argv[i];
+        const char* v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(a, "--chi")) {
+            if (!parse_num(a, v, 1e-6, 1e4, &chi)) return 2;
+            i++;
+        } else if (!strcmp(a, "--mu-wall")) {
+            if (v && (!strcmp(v, "inf") || !strcmp(v, "infinity"))) mu_wall = INFINITY;
+            else if (!parse_num(a, v, 1e-6, 1e12, &mu_wall)) return 2;
+            i++;
+        } else if (!strcmp(a, "--csv")) csv = 1;
+        else if (!strcmp(a, "--help") || !strcmp(a, "-h")) { fputs("magsep validate\n", stdout); fputs(VALIDATE_WALL_IMAGE_HELP, stdout); return 0; }
+        else {
+            fprintf(stderr, "magsep validate wall-image: unknown option '%s' (allowed: --chi X, --mu-wall M, --csv)\n", a);
+            return 2;
+        }
+    }
+    const double beta = isinf(mu_wall) ? 1.0 : (mu_wall - 1.0) / (mu_wall + 1.0);
+    if (csv) printf("chi,mu_wall,h_over_a,field,F_exact,F_model\n");
+    else
+        printf("A sphere (chi = %g) next to a plane of relative permeability %g (image factor beta = %.6g).\n"
+               "Force towards the plane in mu_f H0^2 a^2; exact: multipole series with the plane's images\n"
+               "(docs/magnetics.md section 6a); model: magsep's point-dipole image term through the DEM code path.\n\n"
+               "  h/a     field        F_exact      F_model    err%%\n", chi, mu_wall, beta);
+    for (int t = 0; t < 2; t++)
+        for (int k = 0; k < WALL_NGAP; k++) {
+            const double h = 1.0 + WALL_GAP[k];
+            ms_coaxial_def d;
+            memset(&d, 0, sizeof d);
+            d.n = 1; d.z[0] = 0.0; d.chi = chi; d.m = t; d.plane = true; d.plane_z = h; d.beta = beta;
+            ms_coaxial_result ex;
+            ms_status st = ms_coaxial_exact(&d, WALL_GAP[k] < 0.01 ? 1e-6 : 1e-9, 0, &ex);
+            if (st != MS_OK) {
+                fprintf(stderr, "magsep: validate wall-image: exact solution chi = %g, h/a = %g: %s\n", chi, h, ms_last_error());
+                return 1;
+            }
+            double F = 0.0;
+            st = app_dem_wall(h, chi, mu_wall, t, &F, NULL);
+            if (st != MS_OK) { fprintf(stderr, "magsep: validate wall-image: DEM run failed: %s\n", ms_last_error()); return 1; }
+            const char* fld = t ? "tangential" : "normal";
+            if (csv) printf("%g,%g,%g,%s,%.10g,%.10g\n", chi, mu_wall, h, fld, ex.Fz[0], F);
+            else printf("  %-6g  %-10s %12.6g %12.6g %7.2f\n", h, fld, ex.Fz[0], F, 100.0 * (F / ex.Fz[0] - 1.0));
+        }
+    return 0;
+}

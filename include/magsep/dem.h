@@ -71,6 +71,9 @@ typedef struct ms_wall_def {
     double thickness;      ///< drum shell thickness, m (0 = a thin shell)
     bool inside;           ///< box/cylinder: particles inside
     bool magnetic;         ///< this body is a magnetised wire (for capture statistics)
+    double image_mu_r;     ///< permeability of the wall relative to the fluid's, mu_w/mu_f, for its
+                           ///< magnetic image (ms_magnetic_def.wall_image): 0 = no image (default),
+                           ///< INFINITY = infinitely permeable (image factor 1), 1 = no image either
     double velocity[3];        ///< translation velocity of the surface, m/s (default 0)
     double angular_velocity;   ///< rotation rate about rotation_axis (right-hand rule), rad/s (default 0)
     double rotation_axis[3];   ///< direction of the rotation axis; zero = the wall's own axis (cylinder,

@@ -86,6 +86,9 @@ typedef struct ms_magnetic_def {
                                   ///< force are scaled by S = 1 - 3x^2 + 2x^3, x = (r - r_c + w)/w > 0;
                                   ///< default 0 (hard cut-off). A taper removes the jumps of pairs
                                   ///< crossing the cut-off, so warm-started solves need fewer cycles
+    bool wall_image;              ///< the image dipoles of magnetisable walls (ms_wall_def.image_mu_r > 0):
+                                  ///< their field in every cycle and their force (docs/magnetics.md,
+                                  ///< section 6b); default false
 } ms_magnetic_def;
 
 /// The defaults listed in ms_magnetic_def.

@@ -313,6 +313,9 @@ static void parse_walls(cfg_doc* d, const cfg_node* root, ms_case* c, const name
             }
         }
         cfg_bool(d, m, "magnetic", false, &wd->magnetic);
+        // the wall's permeability relative to the fluid for its magnetic image (docs/magnetics.md
+        // section 6b): absent = no image; inf = infinitely permeable
+        cfg_double(d, m, "image_permeability", 0.0, cfg_interval(0.0, true, INFINITY, false), "mu_w/mu_f", &wd->image_mu_r);
         cfg_vec(d, m, "velocity", 3, NULL, CFG_ANY, "m/s", wd->velocity);
         cfg_double(d, m, "angular_velocity", 0.0, CFG_ANY, "rad/s", &wd->angular_velocity);
         if (cfg_vec(d, m, "rotation_axis", 3, NULL, CFG_ANY, "", wd->rotation_axis) && norm3(wd->rotation_axis) == 0)

@@ -57,6 +57,7 @@ static void parse_def(cfg_doc* d, const cfg_node* mg, ms_magnetic_def* def, bool
     def->model = (ms_interaction_model)model;
     cfg_double(d, mg, "cutoff", def->cutoff, cfg_interval(1.0, false, INFINITY, true), "particle diameters", &def->cutoff);
     cfg_double(d, mg, "taper", def->taper, cfg_interval(0.0, false, def->cutoff, true), "particle diameters", &def->taper);
+    cfg_bool(d, mg, "wall_image", def->wall_image, &def->wall_image);
     cfg_double(d, mg, "tol", def->tol, cfg_interval(0.0, true, 1.0, true), "", &def->tol);
     long mc = def->max_cycles;
     cfg_int(d, mg, "max_cycles", mc, 1, 1000000, &mc);

@@ -38,6 +38,7 @@ ms_magnetic_def ms_magnetic_def_default(void)
     d.rescue = true;
     d.extrapolate = true;
     d.taper = 0.0;
+    d.wall_image = false;
     return d;
 }
 
@@ -120,7 +121,7 @@ void ms_magnetic_destroy(ms_magnetic** pm)
     ms_free(M->acnt, 0); ms_free(M->aj, 0); ms_free(M->rec, 0);
     ms_free(M->H0, 0); ms_free(M->G0, 0); ms_free(M->outside, 0); ms_free(M->magn, 0); ms_free(M->law, 0);
     ms_free(M->m0, 0); ms_free(M->ma, 0); ms_free(M->mb, 0); ms_free(M->h, 0); ms_free(M->mprev, 0);
-    ms_free(M->acc, 0);
+    ms_free(M->acc, 0); ms_free(M->img, 0);
     ms_free(M->dF, 0); ms_free(M->dG, 0); ms_free(M->fprev, 0); ms_free(M->gprev, 0);
     ms_free(M->blk, 0);
     ms_free(M, sizeof *M);
@@ -137,6 +138,45 @@ const uint8_t* ms_magnetic_outside_flags(const ms_magnetic* m) { return m && m->
 
 // ---------------------------------------------------------------------------------------------
 // 1. Applied field and fixed moments.
+// The image of a magnetisable wall (docs/magnetics.md section 6b): for each magnetic owned
+// particle the closest wall with an image permeability mu_w/mu_f whose surface lies within
+// cutoff x r_i of the centre (the image sits at twice that distance, the pair rule r < cutoff
+// (r_i + r_j) with r_j = r_i) is replaced by its tangent plane at the closest surface point;
+// the image of the dipole m is then beta (2 (m.n) n - m) at the mirror point, beta =
+// (mu_w - mu_f)/(mu_w + mu_f) [Jackson, Classical Electrodynamics, 3rd ed., section 5.7]. The
+// particle's positions are fixed during a step, so the geometry is found once per step: img
+// holds beta and d = x_image - x_i per particle (beta = 0: no image). The walls are known to
+// every rank and the image is per particle: no communication.
+static void image_pass(ms_magnetic* M)
+{
+    const ms_world* w = M->w;
+    const dem_particles* p = &w->p;
+    const size_t n = p->n;
+    double* restrict img = M->img;
+    const uint8_t* restrict mg = M->magn;
+    const double cut = M->def.cutoff;
+    for (size_t i = 0; i < n; i++) {
+        double* g = &img[4 * i];
+        g[0] = g[1] = g[2] = g[3] = 0.0;
+        if (!mg[i]) continue;
+        const double* x = &p->x[3 * i];
+        double best = cut * p->radius[i], beta = 0.0, nb[3] = {0.0, 0.0, 0.0};
+        for (int k = 0; k < w->nwalls; k++) {
+            const dem_wall* wl = &w->walls[k];
+            const double mu = w->user_walls[wl->user_index].image_mu_r;
+            if (!(mu > 0.0) || mu == 1.0) continue;
+            double dist, nrm[3];
+            if (!dem_wall_distance(wl, x, &dist, nrm) || !(dist > 0.0) || !(dist < best)) continue;
+            best = dist;
+            beta = isinf(mu) ? 1.0 : (mu - 1.0) / (mu + 1.0);
+            nb[0] = nrm[0]; nb[1] = nrm[1]; nb[2] = nrm[2];
+        }
+        if (beta == 0.0) continue;
+        g[0] = beta;
+        for (int c = 0; c < 3; c++) g[1 + c] = 2.0 * best * nb[c];
+    }
+}
+
 ms_status mag_field_pass(ms_magnetic* M)
 {
     const dem_particles* p = &M->w->p;
@@ -178,6 +218,7 @@ ms_status mag_field_pass(ms_magnetic* M)
                                 ms_field_kind(M->field), (long long)p->id[i], p->x[3 * i], p->x[3 * i + 1], p->x[3 * i + 2]);
         }
     }
+    if (M->def.wall_image) image_pass(M);
     M->st.outside = nout;
     M->mom_floor = 1e-12 * mmax > DBL_MIN ? 1e-12 * mmax : DBL_MIN;
     return MS_OK;
@@ -197,6 +238,7 @@ void mag_force_finish(ms_magnetic* M, double* f, size_t* npairs, double* mmax_ou
     const double mu = M->def.mu_f;
     const bool grad = M->def.applied_force;
     const bool pairs = M->def.model != MS_INTERACT_NONE && M->nent > 0;
+    const double* restrict img = M->def.wall_image ? M->img : NULL;
     double t0 = ms_wtime();
     size_t np = 0;
     double mmax = 0.0;
@@ -218,6 +260,11 @@ void mag_force_finish(ms_magnetic* M, double* f, size_t* npairs, double* mmax_ou
             double s[3];
             mag_gather(M, i, s);
             if (pairs) np += (size_t)acnt[i];
+            if (img && img[4 * i] != 0.0) { // the force of the wall's image on the particle
+                double fi[3];
+                mag_image_force(&img[4 * i], mu, &mom[3 * i], fi);
+                s[0] += fi[0]; s[1] += fi[1]; s[2] += fi[2];
+            }
             F[0] = fa[0] + s[0]; F[1] = fa[1] + s[1]; F[2] = fa[2] + s[2];
             if (f) { f[3 * i] += F[0]; f[3 * i + 1] += F[1]; f[3 * i + 2] += F[2]; }
         }

@@ -117,6 +117,7 @@ struct ms_magnetic {
     double* h;       // 3n local field of the last cycle
     double* mprev;   // 3n moments of the evaluation before the last (extrapolation)
     double* acc;     // 3n scatter accumulator of a pass (fields or forces)
+    double* img;     // 4n wall image (def.wall_image): beta and d = x_image - x_i (beta = 0: none)
     // Anderson history (allocated on first use): depth columns of dF and dG, plus f, g of last
     int and_cap_depth;
     size_t and_cap_n;
@@ -203,6 +204,27 @@ static inline void mag_gather(const ms_magnetic* M, size_t i, double s[3])
         s0 += f[0]; s1 += f[1]; s2 += f[2];
     }
     s[0] = s0; s[1] = s1; s[2] = s2;
+}
+
+/// The wall image's field at particle i of moment m (g = its img record: beta, d = x_image - x_i,
+/// |d| = 2h): H = beta ((m.n) n + m)/(4 pi |d|^3), i.e. 2 beta m_n/(4 pi (2h)^3) along the normal and
+/// beta m_t/(4 pi (2h)^3) along the plane (docs/magnetics.md section 6b), added into H.
+static inline void mag_image_field(const double g[4], const double m[3], double H[3])
+{
+    const double d2 = g[1] * g[1] + g[2] * g[2] + g[3] * g[3];
+    const double c = g[0] * MAG_INV_4PI / (d2 * __builtin_sqrt(d2));
+    const double mn = (m[0] * g[1] + m[1] * g[2] + m[2] * g[3]) / d2; // (m.n) / |d|
+    for (int k = 0; k < 3; k++) H[k] += c * (mn * g[1 + k] + m[k]);
+}
+/// The force on the particle of moment m from its wall image beta (2 (m.n) n - m) (record g),
+/// r from the image to the particle (ms_dipole_pair_force).
+static inline void mag_image_force(const double g[4], double mu_f, const double m[3], double F[3])
+{
+    const double d2 = g[1] * g[1] + g[2] * g[2] + g[3] * g[3];
+    const double mn = (m[0] * g[1] + m[1] * g[2] + m[2] * g[3]) / d2;
+    const double mi[3] = {g[0] * (2.0 * mn * g[1] - m[0]), g[0] * (2.0 * mn * g[2] - m[1]), g[0] * (2.0 * mn * g[3] - m[2])};
+    const double r[3] = {-g[1], -g[2], -g[3]};
+    ms_dipole_pair_force(mu_f, m, mi, r, F);
 }
 
 // force.c

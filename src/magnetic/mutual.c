@@ -73,6 +73,7 @@ static ms_status pass(ms_magnetic* M, pass_kind kind, double* restrict min, doub
         const double* restrict H0 = M->H0;
         const mag_law* restrict law = M->law;
         const double floor = M->mom_floor;
+        const double* restrict img = M->def.wall_image ? M->img : NULL;
         double* restrict blk = M->blk;
 #pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
         for (size_t b = 0; b < nb; b++) {
@@ -88,6 +89,7 @@ static ms_status pass(ms_magnetic* M, pass_kind kind, double* restrict min, doub
                 }
                 double s[3];
                 mag_gather(M, i, s);
+                if (img && img[4 * i] != 0.0) mag_image_field(&img[4 * i], &min[3 * i], s);
                 hi[0] = H0[3 * i] + s[0]; hi[1] = H0[3 * i + 1] + s[1]; hi[2] = H0[3 * i + 2] + s[2];
                 mag_finish_particle(&law[i], hi, &min[3 * i], &mout[3 * i], floor, q);
             }
