@@ -76,19 +76,24 @@ ms_status app_dem_line(int n, const double* z, double chi, int perpendicular, do
     return st;
 }
 
-static int parse_num(const char* opt, const char* val, double lo, double hi, double* out)
+static int parse_num_cmd(const char* cmd, const char* opt, const char* val, double lo, double hi, double* out)
 {
-    if (!val) { fprintf(stderr, "magsep validate chain: option %s needs a value\n", opt); return 0; }
+    if (!val) { fprintf(stderr, "magsep validate %s: option %s needs a value\n", cmd, opt); return 0; }
     char* end;
     errno = 0;
     double x = strtod(val, &end);
     if (errno || *end || end == val || !(x >= lo && x <= hi)) {
-        fprintf(stderr, "magsep validate chain: option %s: bad value '%s' (allowed: a number in [%g, %g])\n", opt, val,
+        fprintf(stderr, "magsep validate %s: option %s: bad value '%s' (allowed: a number in [%g, %g])\n", cmd, opt, val,
                 lo, hi);
         return 0;
     }
     *out = x;
     return 1;
+}
+
+static int parse_num(const char* opt, const char* val, double lo, double hi, double* out)
+{
+    return parse_num_cmd("chain", opt, val, lo, hi, out);
 }
 
 typedef struct chain_row { int n; double chi, ld; int perp; double F_ex, F_mod, M_ex, M_mod; } chain_row;
@@ -256,11 +261,16 @@ int validate_wall_image(int argc, char** argv)
         const char* a = argv[i];
         const char* v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--chi")) {
-            if (!parse_num(a, v, 1e-6, 1e4, &chi)) return 2;
+            if (!parse_num_cmd("wall-image", a, v, 1e-6, 1e4, &chi)) return 2;
             i++;
         } else if (!strcmp(a, "--mu-wall")) {
-            if (v && (!strcmp(v, "inf") || !strcmp(v, "infinity"))) mu_wall = INFINITY;
-            else if (!parse_num(a, v, 1e-6, 1e12, &mu_wall)) return 2;
+            char* end = NULL;
+            if (v) { errno = 0; mu_wall = strtod(v, &end); }
+            if (!v || errno || end == v || *end || !(mu_wall > 0.0)) {
+                fprintf(stderr, "magsep validate wall-image: option --mu-wall: bad value '%s' (allowed: a relative "
+                                "permeability mu_w/mu_f > 0, or inf)\n", v ? v : "");
+                return 2;
+            }
             i++;
         } else if (!strcmp(a, "--csv")) csv = 1;
         else if (!strcmp(a, "--help") || !strcmp(a, "-h")) { fputs("magsep validate\n", stdout); fputs(VALIDATE_WALL_IMAGE_HELP, stdout); return 0; }
@@ -292,7 +302,7 @@ int validate_wall_image(int argc, char** argv)
             st = app_dem_wall(h, chi, mu_wall, t, &F, NULL);
             if (st != MS_OK) { fprintf(stderr, "magsep: validate wall-image: DEM run failed: %s\n", ms_last_error()); return 1; }
             const char* fld = t ? "tangential" : "normal";
-            if (csv) printf("%g,%g,%g,%s,%.10g,%.10g\n", chi, mu_wall, h, fld, ex.Fz[0], F);
+            if (csv) printf("%g,%g,%g,%s,%.15g,%.15g\n", chi, mu_wall, h, fld, ex.Fz[0], F);
             else printf("  %-6g  %-10s %12.6g %12.6g %7.2f\n", h, fld, ex.Fz[0], F, 100.0 * (F / ex.Fz[0] - 1.0));
         }
     return 0;

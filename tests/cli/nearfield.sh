@@ -32,7 +32,8 @@ for key, c in chain.items():
 print(n, worst_ex, worst_mod)
 sys.exit(0 if n == 14 and worst_ex < 1e-5 and worst_mod < 1e-12 else 1)
 PY
-check "N = 2 chain equals the two-sphere solution ($(cat cmp.txt))" test $? -eq 0
+rc=$?
+check "N = 2 chain equals the two-sphere solution ($(cat cmp.txt))" test $rc -eq 0
 
 "$PY" - chain3.out > far.txt 2>&1 <<'PY'
 import csv, sys
