@@ -647,6 +647,21 @@ static ms_status parse(cfg_doc* d, ms_case* c)
             c->magnetic->def.mu_f = mu_fem;
         c->magnetic->enabled = true;
     }
+    // The wall images (docs/magnetics.md section 6b): magnetic.wall_image needs a wall with an
+    // image_permeability; a wall's image_permeability without magnetic.wall_image has no effect.
+    if (cfg_error_count(d) == 0) {
+        int nimg = 0;
+        for (int k = 0; k < c->world.nwalls; k++) nimg += c->walls[k].image_mu_r > 0.0;
+        const bool on = c->magnetic->def.wall_image;
+        const cfg_node* mg = cfg_get(d, root, "magnetic");
+        if (on && nimg == 0)
+            cfg_errorf_key(d, mg ? mg : root, mg ? "wall_image" : "magnetic",
+                           "magnetic.wall_image is true but no wall has an image_permeability (walls[i].image_permeability: "
+                           "mu_w/mu_f > 0, or .inf)");
+        else if (!on && nimg > 0)
+            ms_log(MS_LOG_WARN, "%s: %d wall%s an image_permeability but magnetic.wall_image is false: no image forces "
+                                "(set magnetic.wall_image: true to include them)", cfg_file(d), nimg, nimg == 1 ? " has" : "s have");
+    }
     MS_TRY(case_parse_analysis(d, root, &c->analysis));
     if (cfg_error_count(d) == 0) check_neighbour_range(d, root, dom, c);
     cfg_finish_map(d, root);
