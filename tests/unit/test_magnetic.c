@@ -938,6 +938,82 @@ static void test_warm_start(void** state)
 
 // ---------------------------------------------------------------------------------------------
 // Bad input is rejected with a message.
+// The image of a magnetisable wall (docs/magnetics.md section 6b) through the public AM_PI: one
+// sphere (a = 1, chi) outside a solid cylinder of radius R = 1000 (its tangent plane is the
+// mirror) at gap h - a, field normal (along the radius) or tangential (along the axis), mu_f =
+// H0 = 1. Against the closed form of a point dipole and its point image: the image field at the
+// sphere is c beta m/(4 pi (2h)^3) (c = 2 normal, 1 tangential), so A = K/(1 - c beta K (a/2h)^3)
+// (K = chi/(chi + 3); the fixed model: A = K), and the force F = 3 c pi beta A^2/(4 h^4) towards
+// the axis. Off (wall_image false), beyond the cut-off, or a wall without image permeability: no force.
+static double image_run(double h, double mu_w, int tangential, ms_interaction_model model, bool on, double cutoff,
+                        double* A1)
+{
+    const double R = 1000.0;
+    ms_material_def m;
+    memset(&m, 0, sizeof m);
+    snprintf(m.name, sizeof m.name, "sphere");
+    m.density = 1000; m.youngs_modulus = 1e7; m.poisson_ratio = 0.3; m.restitution = 0.5; m.friction = 0.5;
+    m.chi = 3.0;
+    ms_wall_def wd;
+    memset(&wd, 0, sizeof wd);
+    wd.type = MS_WALL_CYLINDER;
+    wd.axis[2] = 1.0;
+    wd.radius = R;
+    wd.image_mu_r = mu_w;
+    ms_world_def def = ms_world_def_default();
+    for (int c = 0; c < 3; c++) { def.lo[c] = -R - 20.0; def.hi[c] = R + 20.0; def.gravity[c] = 0.0; }
+    def.dt = 1e-3;
+    def.nmaterials = 1; def.materials = &m;
+    def.nwalls = 1; def.walls = &wd;
+    ms_status st;
+    ms_world* w = ms_world_create(&def, &st);
+    if (!w) fail_msg("%s", ms_last_error());
+    const double x[3] = {R + h, 0, 0};
+    int64_t id;
+    assert_int_equal(ms_world_add_particle(w, x, NULL, NULL, 1.0, 0, 0, &id), MS_OK);
+    const double H0[3] = {tangential ? 0.0 : 1.0, 0.0, tangential ? 1.0 : 0.0};
+    ms_field* f = ms_field_uniform(H0);
+    ms_magnetic_def md = ms_magnetic_def_default();
+    md.model = model; md.mu_f = 1.0; md.tol = 1e-14; md.cutoff = cutoff; md.wall_image = on;
+    ms_magnetic* mag = NULL;
+    assert_int_equal(ms_magnetic_attach(w, &md, f, &mag), MS_OK);
+    assert_int_equal(ms_world_step(w, 0), MS_OK);
+    ms_particle_view v = ms_world_particles(w);
+    assert_true(fabs(v.fmag[1]) < 1e-14 && fabs(v.fmag[2]) < 1e-14); // along the radius only
+    const double F = -v.fmag[0]; // towards the axis
+    *A1 = v.moment[tangential ? 2 : 0] / (4.0 * M_PI);
+    ms_world_destroy(&w);
+    ms_magnetic_destroy(&mag);
+    ms_field_destroy(&f);
+    return F;
+}
+
+static void test_wall_image(void** state)
+{
+    (void)state;
+    const double K = 3.0 / 6.0;
+    const double hs[] = {1.0, 1.1, 2.0};
+    const double mus[] = {INFINITY, 3.0};
+    for (int k = 0; k < 3; k++)
+        for (int u = 0; u < 2; u++)
+            for (int t = 0; t < 2; t++)
+                for (int fx = 0; fx < 2; fx++) {
+                    const double h = hs[k], beta = isinf(mus[u]) ? 1.0 : (mus[u] - 1.0) / (mus[u] + 1.0);
+                    const double c = t ? 1.0 : 2.0;
+                    const double A = fx ? K : K / (1.0 - c * beta * K / (8.0 * h * h * h));
+                    const double Fc = 3.0 * c * M_PI * beta * A * A / (4.0 * h * h * h * h);
+                    double A1;
+                    const double F = image_run(h, mus[u], t, fx ? MS_INTERACT_FIXED : MS_INTERACT_CYCLIC, true, 4.0, &A1);
+                    ASSERT_REL(F / Fc, 1.0, 1e-9);
+                    ASSERT_REL(A1 / A, 1.0, 1e-12);
+                }
+    double A1;
+    assert_true(image_run(1.1, INFINITY, 0, MS_INTERACT_CYCLIC, false, 4.0, &A1) == 0.0); // off
+    ASSERT_REL(A1 / K, 1.0, 1e-14);
+    assert_true(image_run(2.5, INFINITY, 0, MS_INTERACT_CYCLIC, true, 2.0, &A1) == 0.0);  // beyond cutoff x a
+    assert_true(image_run(1.1, 0.0, 0, MS_INTERACT_CYCLIC, true, 4.0, &A1) == 0.0);       // no image permeability
+}
+
 static void test_bad_input(void** state)
 {
     (void)state;
@@ -1043,6 +1119,7 @@ int main(void)
         cmocka_unit_test(test_warm_start),
         cmocka_unit_test(test_bad_input),
         cmocka_unit_test(test_insertion),
+        cmocka_unit_test(test_wall_image),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
