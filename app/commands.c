@@ -118,7 +118,16 @@ static const char* HELP_BENCH =
     "magsep bench NAME [options]\n"
     "  dem-settle [--n N] [--steps S] [--settle S0] [--threads T]\n"
     "      N spheres (default 20000) settled in a 44 mm x 44 mm box, then S (default 2000) timed steps.\n"
-    "      Prints: dem-settle n=N steps=S threads=T neighbours_per_particle=X particle_steps_per_s=Y digest=H\n";
+    "      Prints: dem-settle n=N steps=S threads=T neighbours_per_particle=X particle_steps_per_s=Y digest=H\n"
+    "  case FILE [--steps S] [--threads T] [--start T0] [--parallel-min N]\n"
+    "      The case FILE (or `default`: the built-in case) set up as by `magsep run` (FEM field, fluid,\n"
+    "      insertion), stepped untimed to T0 s (default 0), then S (default 20) timed steps; no output files.\n"
+    "      --parallel-min N overrides numerics.parallel_min_particles. Prints one line:\n"
+    "      case name=NAME particles=N steps=S pairs_per_particle=X cycles_per_step=C ns_per_pair_step=Y particle_steps_per_s=Z\n"
+    "      N: particles after the last step; X: interacting magnetic pairs (each once) / particles, summed\n"
+    "      over the steps; C: dipole cycles per step; Y: magnetic-module wall time per interacting pair per\n"
+    "      step, ns; Z: particle-steps per second of the whole coupled step. Details (set-up time, magnetic\n"
+    "      share, candidate pairs per interacting pair, list builds) go to stderr.\n";
 
 int cmd_help(int argc, char** argv)
 {
@@ -314,12 +323,64 @@ int cmd_validate(int argc, char** argv)
     return 2;
 }
 
+/// magsep bench case FILE [--steps S] [--threads T] [--start T0] [--parallel-min N]
+static int bench_case(int argc, char** argv)
+{
+    const char* file = NULL;
+    long steps = 20, threads = 0, pmin = -1;
+    double start = 0.0;
+    for (int i = 0; i < argc; i++) {
+        const char* a = argv[i];
+        const char* v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(a, "--steps")) { if (!app_parse_long(a, v, 1, 1000000000, &steps)) return 2; i++; }
+        else if (!strcmp(a, "--threads")) { if (!app_parse_long(a, v, 1, 4096, &threads)) return 2; i++; }
+        else if (!strcmp(a, "--parallel-min")) { if (!app_parse_long(a, v, 0, 2000000000, &pmin)) return 2; i++; }
+        else if (!strcmp(a, "--start")) {
+            char* end = NULL;
+            start = v ? strtod(v, &end) : NAN;
+            if (!v || end == v || *end || !(start >= 0.0) || !isfinite(start)) {
+                fprintf(stderr, "magsep bench case: --start needs a time in s >= 0 (got '%s')\n", v ? v : "");
+                return 2;
+            }
+            i++;
+        } else if (a[0] == '-') {
+            fprintf(stderr, "magsep bench case: unknown option '%s' (allowed: --steps, --threads, --start, --parallel-min)\n", a);
+            return 2;
+        } else if (!file) file = a;
+        else { fprintf(stderr, "magsep bench case: more than one case file given ('%s' and '%s')\n", file, a); return 2; }
+    }
+    if (!file) { fprintf(stderr, "usage: magsep bench case FILE [--steps S] [--threads T] [--start T0] [--parallel-min N]\n"); return 2; }
+    ms_case* c = NULL;
+    if (load_case(strcmp(file, "default") ? file : NULL, &c) != MS_OK) return 2;
+    if (!ms_parallel_active()) app_passive_wait();
+    ms_log_set_level(MS_LOG_WARN);
+    ms_bench_case_def d = {steps, start, (int)threads, pmin};
+    ms_bench_case_result r;
+    ms_status st = ms_bench_case(c, &d, &r);
+    if (st != MS_OK) {
+        fprintf(stderr, "magsep: error: %s\n", ms_last_error());
+        ms_case_free(&c);
+        return st == MS_ERR_INPUT ? 2 : 1;
+    }
+    if (ms_parallel_rank() == 0) {
+        printf("case name=%s particles=%zu steps=%lld pairs_per_particle=%.4f cycles_per_step=%.3f ns_per_pair_step=%.4g "
+               "particle_steps_per_s=%.4g\n", c->name, r.particles, (long long)r.steps, r.pairs_per_particle, r.cycles_per_step,
+               r.ns_per_pair_step, r.particle_steps_per_s);
+        fprintf(stderr, "  (threads %d; set-up %.2f s; timed steps %.3f s, of which magnetic %.3f s; %.1f particles on average; "
+                        "%.2f magnetic candidates per interacting pair; %lld list builds)\n", r.threads, r.setup_seconds, r.seconds,
+                r.magnetic_seconds, r.mean_particles, r.candidates_per_pair, (long long)r.list_builds);
+    }
+    ms_case_free(&c);
+    return 0;
+}
+
 int cmd_bench(int argc, char** argv)
 {
     if (argc < 1) { fputs(HELP_BENCH, stderr); fputs(BENCH_DIPOLE_HELP, stderr); return 2; }
     if (!strcmp(argv[0], "dipole")) return bench_dipole(argc - 1, argv + 1);
     if (!strcmp(argv[0], "fluid")) return app_bench_fluid(argc - 1, argv + 1);
     if (!strcmp(argv[0], "fem")) return bench_fem(argc - 1, argv + 1);
+    if (!strcmp(argv[0], "case")) return bench_case(argc - 1, argv + 1);
     if (!strcmp(argv[0], "dem-settle")) {
         long n = 20000, steps = 2000, settle = 40000, threads = 0;
         for (int i = 1; i < argc; i++) {
@@ -345,6 +406,6 @@ int cmd_bench(int argc, char** argv)
                 r.contacts_per_particle, (long long)r.list_builds);
         return 0;
     }
-    fprintf(stderr, "magsep bench: unknown benchmark '%s' (allowed: dem-settle, dipole, fluid, fem)\n", argv[0]);
+    fprintf(stderr, "magsep bench: unknown benchmark '%s' (allowed: dem-settle, dipole, fluid, fem, case)\n", argv[0]);
     return 2;
 }

@@ -75,6 +75,35 @@ typedef struct ms_run_opts {
 /// a failed run still leaves every file written before it intact and a summary.json saying why.
 MS_API ms_status ms_run(const ms_case* c, const ms_run_opts* o);
 
+/// `magsep bench case`: what to time.
+typedef struct ms_bench_case_def {
+    int64_t steps;                  ///< timed steps, >= 1
+    double start;                   ///< s: the case is stepped untimed to this time first (0: from the insertion at t = 0)
+    int threads;                    ///< OpenMP threads (0 = default)
+    int64_t parallel_min_particles; ///< overrides numerics.parallel_min_particles (< 0: the case's value)
+} ms_bench_case_def;
+
+/// Results of ms_bench_case(): sums over the timed steps (each pair once).
+typedef struct ms_bench_case_result {
+    int64_t steps;
+    int threads;
+    size_t particles;               ///< owned particles after the last timed step
+    double mean_particles;          ///< particles averaged over the timed steps
+    double pairs_per_particle;      ///< sum of interacting magnetic pairs / sum of particles
+    double candidates_per_pair;     ///< sum of magnetic candidate pairs (the list) / sum of interacting pairs
+    double cycles_per_step;         ///< field evaluations per step
+    double ns_per_pair_step;        ///< magnetic module wall time per interacting pair per step, ns
+    double particle_steps_per_s;    ///< sum of particles / wall time of the whole coupled steps
+    double seconds;                 ///< wall time of the timed steps, s
+    double magnetic_seconds;        ///< of which in the magnetic module, s
+    double setup_seconds;           ///< FEM, attach, insertion and the untimed steps, s
+    int64_t list_builds;            ///< neighbour-list builds during the timed steps
+} ms_bench_case_result;
+
+/// Set a case up as ms_run() does (FEM field, magnetic module, fluid, insertion), step it untimed
+/// to d->start, then time d->steps steps one by one. Writes no output.
+MS_API ms_status ms_bench_case(const ms_case* c, const ms_bench_case_def* d, ms_bench_case_result* r);
+
 /// Request a clean stop of a running ms_run (signal-safe).
 MS_API void ms_run_interrupt(void);
 

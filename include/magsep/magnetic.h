@@ -126,6 +126,8 @@ typedef struct ms_magnetic_stats {
     int64_t outside_steps;      ///< steps with at least one particle outside a map's extent
     double max_moment;          ///< largest |m_n|, A m^2
     double seconds;             ///< wall time spent in the module since attach, s
+    size_t candidates;          ///< magnetic candidate pairs of the current list (both magnetic, within the
+                                ///< list's range; `pairs` of them interact), each once with the half list
 } ms_magnetic_stats;
 
 /// Fill *s (zeros for m == NULL).

@@ -167,6 +167,7 @@ ms_status mag_topology(ms_magnetic* M)
         for (size_t t = 0; t < nfar; t++) M->ftp[cur[M->farown[t]]++] = (int32_t)t;
         M->nent = E;
     }
+    M->st.candidates = M->nent;
     memset(M->acnt, 0, sizeof *M->acnt * (n + 1));
     M->builds_seen = w->builds;
     M->n_topo = n;
