@@ -1,6 +1,8 @@
 ms_add_test(test_contact SOURCES tests/unit/test_contact.c)
 ms_add_test(test_dem SOURCES tests/unit/test_dem.c)
 ms_add_test(test_wall_motion SOURCES tests/unit/test_wall_motion.c)
+# the world owns its force terms (magnetic module, fluid): destroy in either order
+ms_add_test(test_ownership SOURCES tests/unit/test_ownership.c)
 ms_add_test(test_energy SOURCES tests/verify/test_energy.c LABELS "verify")
 # corrupted checkpoints refused (docs/reliability.md): a real checkpoint of settle-small, mutated
 ms_add_test(test_checkpoint SOURCES tests/unit/test_checkpoint.c ARGS ${PROJECT_SOURCE_DIR}/tests/data/cases/settle-small.yaml)

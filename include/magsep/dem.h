@@ -184,10 +184,14 @@ typedef struct ms_particle_view {
 
 /// A pluggable per-particle body force (drag, magnetic force, ...). `apply` adds into f[3n]
 /// and t[3n] for the owned particles; it must be deterministic and write only its own rows.
+/// Ownership: with `destroy` set the world owns ctx and ms_world_destroy() calls destroy(ctx)
+/// once (terms in reverse order of registration, before the world's own memory is freed);
+/// with destroy == NULL the ctx is borrowed and must outlive the world's last step.
 typedef struct ms_force_term {
     const char* name;
     ms_status (*apply)(void* ctx, ms_world* w, double* f, double* t);
     void* ctx;
+    void (*destroy)(void* ctx); ///< frees ctx at ms_world_destroy(); NULL: ctx not owned
 } ms_force_term;
 
 /// Global statistics of the current state.
@@ -222,6 +226,8 @@ MS_API ms_status ms_world_set_interaction_range(ms_world* w, double range);
 /// Largest particle radius present or expected from the particle sets, m.
 MS_API double ms_world_max_radius(const ms_world* w);
 /// Register a body-force term (called every step after contacts are zeroed, before integration).
+/// With term->destroy set the world takes ownership of term->ctx (see ms_force_term); if the
+/// registration fails (MS_ERR_NOMEM) ownership stays with the caller.
 MS_API ms_status ms_world_add_force_term(ms_world* w, const ms_force_term* term);
 MS_API ms_particle_view ms_world_particles(const ms_world* w);
 MS_API void ms_world_stats_get(ms_world* w, ms_world_stats* s);

@@ -21,7 +21,7 @@
 ///     MS_TRY(ms_fluid_attach(world, &fd, &f));       // before the first ms_world_step()
 ///     MS_TRY(ms_fluid_world_step(f, world, n));      // instead of ms_world_step(world, n)
 ///     MS_TRY(ms_fluid_write(f, outdir, t, false));   // with each particle snapshot
-///     ms_world_destroy(&world); ms_fluid_destroy(&f);
+///     ms_world_destroy(&world);                      // frees the fluid too (it owns it)
 ///
 /// The Navier-Stokes solver needs PETSc (pressure Poisson equation); a build without it has
 /// the analytic flows and the coupling, and ms_fluid_create() of a Navier-Stokes def returns
@@ -177,7 +177,9 @@ MS_API bool ms_fluid_have_solver(void);
 /// Create a stand-alone fluid. On error returns NULL with *status set (MS_ERR_INPUT for a bad
 /// def, MS_ERR_UNSUPPORTED for Navier-Stokes without PETSc) and ms_last_error() filled.
 MS_API ms_fluid* ms_fluid_create(const ms_fluid_def* def, ms_status* status);
-/// Free the fluid and set *f = NULL (NULL and *f == NULL are fine).
+/// Set *f = NULL and free a fluid from ms_fluid_create(). A fluid from ms_fluid_attach() is
+/// owned and freed by its world: for it this only clears the handle, never touching the fluid,
+/// so it is safe before or after ms_world_destroy(). NULL and *f == NULL are fine.
 MS_API void ms_fluid_destroy(ms_fluid** f);
 
 /// The largest stable time step now (Courant limit cfl h / |u| over the cells, dt_max), s;
@@ -253,7 +255,8 @@ MS_API ms_status ms_fluid_series_restore(ms_fluid* f, const char* pvd_path);
 /// The def's box, periodicity, density and viscosity are replaced by the world's (domain,
 /// domain.periodic, fluid.density, fluid.viscosity); with immersed_walls the world's walls
 /// become immersed solids. A face given in def->bc_given on a periodic axis is an error.
-/// Call before the first ms_world_step(). Destroy the world first (it calls the fluid).
+/// Call before the first ms_world_step(). The world owns the fluid: ms_world_destroy() frees
+/// it and *out stays valid until then (ms_fluid_destroy() on it only clears the handle).
 /// MS_FLUID_NONE: *out = NULL and MS_OK (nothing to do).
 MS_API ms_status ms_fluid_attach(ms_world* w, const ms_fluid_def* def, ms_fluid** out);
 /// Advance the world nsteps DEM steps, advancing the fluid by interval x dt at every coupling

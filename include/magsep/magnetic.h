@@ -12,7 +12,7 @@
 ///     MS_TRY(ms_magnetic_attach(world, &md, field, &mag));   // before the first step
 ///     MS_TRY(ms_world_step(world, 1000));                     // moments, hloc, fmag every step
 ///     ms_magnetic_stats st; ms_magnetic_stats_get(mag, &st);
-///     ms_world_destroy(&world);  ms_magnetic_destroy(&mag);   // world first (see attach)
+///     ms_world_destroy(&world);   // frees the module too; ms_magnetic_destroy(&mag) only clears mag
 ///
 /// Per step the module evaluates H0 and grad H0 at every particle (one ms_field_eval call),
 /// solves for the moments with the chosen interaction model, and adds the magnetic force of
@@ -97,15 +97,18 @@ typedef struct ms_magnetic ms_magnetic;
 /// Attach the magnetic module to a world: registers a force term and sets the world's
 /// interaction range to cutoff x 2 x ms_world_max_radius(w) (kept if already larger; not for
 /// MS_INTERACT_NONE). Call before the first ms_world_step(). The field is borrowed: it must
-/// outlive the module. The world keeps a pointer to the module, so destroy the world first (or
-/// never step it again) before ms_magnetic_destroy().
+/// outlive the world's last step. The world owns the module: ms_world_destroy() frees it, and
+/// *out stays valid until then.
 /// Materials are validated here: chi >= 0, finite Ms, a known magnetisation_law, and Ms > 0 for
 /// the saturating and Froehlich-Kennelly laws.
 /// @return MS_OK; MS_ERR_INPUT for a bad def, field or material; MS_ERR_NOMEM.
 MS_API ms_status ms_magnetic_attach(ms_world* w, const ms_magnetic_def* d, const ms_field* applied,
                                     ms_magnetic** out);
 
-/// Free the module and set *m = NULL (NULL and *m == NULL are fine).
+/// Set *m = NULL. The module is owned and freed by the world it is attached to (see
+/// ms_magnetic_attach()), so this never touches the module: it is safe before or after
+/// ms_world_destroy(), and the module keeps acting until the world is destroyed.
+/// NULL and *m == NULL are fine.
 MS_API void ms_magnetic_destroy(ms_magnetic** m);
 
 /// Statistics of the last evaluation and totals since attach.

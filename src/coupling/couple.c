@@ -143,9 +143,10 @@ ms_status ms_fluid_attach(ms_world* w, const ms_fluid_def* def, ms_fluid** out)
     if (!f) return st;
     f->world_dt = w->def.dt;
     f->attached = true;
-    ms_force_term term = {"fluid", force_term, f};
+    ms_force_term term = {"fluid", force_term, f, fl_fluid_free};
     st = ms_world_add_force_term(w, &term);
     if (st != MS_OK) { ms_fluid_destroy(&f); return st; }
+    fl_fluid_disown(f); // the world owns the fluid from here: ms_fluid_destroy only clears handles
     *out = f;
     return MS_OK;
 }

@@ -161,6 +161,9 @@ void ms_world_destroy(ms_world** pw)
 {
     if (!pw || !*pw) return;
     ms_world* w = *pw;
+    // owned modules first (magnetic, fluid: they may read the world while freeing), newest first
+    for (int k = w->nterms - 1; k >= 0; k--)
+        if (w->terms[k].destroy) w->terms[k].destroy(w->terms[k].ctx);
     dem_particles_free(&w->p);
     dem_pairs* P = &w->pairs;
     ms_free(P->start, 0); ms_free(P->j, 0); ms_free(P->jid, 0); ms_free(P->touch, 0); ms_free(P->hist, 0); ms_free(P->fpair, 0); ms_free(P->upair, 0);

@@ -193,6 +193,8 @@ static ms_status setup(ms_fluid* f)
     return MS_OK;
 }
 
+static ms_status standalone_add(ms_fluid* f);
+
 ms_fluid* ms_fluid_create(const ms_fluid_def* def, ms_status* status)
 {
     ms_status st = check_def(def);
@@ -204,9 +206,14 @@ ms_fluid* ms_fluid_create(const ms_fluid_def* def, ms_status* status)
     if (st != MS_OK) {
         char msg[2048];
         snprintf(msg, sizeof msg, "%s", ms_last_error());
-        ms_fluid_destroy(&f);
+        fl_fluid_free(f);
         ms_error(st, "%s", msg);
         if (status) *status = st;
+        return NULL;
+    }
+    if (standalone_add(f) != MS_OK) {
+        fl_fluid_free(f);
+        if (status) *status = MS_ERR_NOMEM;
         return NULL;
     }
     if (status) *status = MS_OK;
@@ -215,10 +222,62 @@ ms_fluid* ms_fluid_create(const ms_fluid_def* def, ms_status* status)
 
 void fl_output_destroy(ms_fluid* f); // output.c
 
+// A fluid from ms_fluid_attach() is owned by its world (fl_fluid_free is the force term's
+// destroy hook), one from ms_fluid_create() by the caller. ms_fluid_destroy() tells them apart
+// by this list of stand-alone fluids without dereferencing the handle, so that a handle whose
+// world has already freed the fluid is only cleared.
+static ms_fluid** standalone;
+static size_t nstandalone, capstandalone;
+static int standalone_lock;
+
+static void lock_standalone(void) { while (__atomic_exchange_n(&standalone_lock, 1, __ATOMIC_ACQUIRE)) {} }
+static void unlock_standalone(void) { __atomic_store_n(&standalone_lock, 0, __ATOMIC_RELEASE); }
+
+static ms_status standalone_add(ms_fluid* f)
+{
+    lock_standalone();
+    if (nstandalone == capstandalone) {
+        size_t nc = capstandalone ? 2 * capstandalone : 8;
+        ms_fluid** q = ms_realloc(standalone, capstandalone * sizeof *q, nc * sizeof *q);
+        if (!q) { unlock_standalone(); return ms_error(MS_ERR_NOMEM, "out of memory"); }
+        standalone = q;
+        capstandalone = nc;
+    }
+    standalone[nstandalone++] = f;
+    unlock_standalone();
+    return MS_OK;
+}
+
+// Remove f from the stand-alone list; true when it was there.
+static bool standalone_take(const ms_fluid* f)
+{
+    bool found = false;
+    lock_standalone();
+    for (size_t k = 0; k < nstandalone; k++)
+        if (standalone[k] == f) { standalone[k] = standalone[--nstandalone]; found = true; break; }
+    if (nstandalone == 0 && standalone) { // the byte counter returns to its start once all are gone
+        ms_free(standalone, capstandalone * sizeof *standalone);
+        standalone = NULL;
+        capstandalone = 0;
+    }
+    unlock_standalone();
+    return found;
+}
+
+void fl_fluid_disown(ms_fluid* f) { standalone_take(f); }
+
 void ms_fluid_destroy(ms_fluid** pf)
 {
     if (!pf || !*pf) return;
     ms_fluid* f = *pf;
+    *pf = NULL;
+    if (standalone_take(f)) fl_fluid_free(f);
+}
+
+void fl_fluid_free(void* ctx)
+{
+    ms_fluid* f = ctx;
+    if (!f) return;
     fl_poisson_destroy(&f->ps);
     fl_turb_destroy(&f->turb);
     for (int c = 0; c < 3; c++) {
@@ -245,7 +304,6 @@ void ms_fluid_destroy(ms_fluid** pf)
     if (f->shapes) ms_free(f->shapes, 0);
     if (f->pforce) ms_free(f->pforce, f->pforce_cap * sizeof(double));
     ms_free(f, sizeof *f);
-    *pf = NULL;
 }
 
 // ---------------------------------------------------------------------------------------------

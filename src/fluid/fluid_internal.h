@@ -152,6 +152,10 @@ struct ms_fluid {
 ms_status fl_grid_init(fl_grid* G, const ms_fluid_def* d);
 double* fl_alloc(const fl_grid* G);
 void fl_free(double** a);
+// Free a fluid and everything it holds (the attached fluid's force-term destroy hook).
+void fl_fluid_free(void* ctx);
+// Hand a fluid from ms_fluid_create() over to a world (ms_fluid_destroy then only clears handles).
+void fl_fluid_disown(ms_fluid* f);
 /// Position of node (i, j, k) of a field: comp 0..2 = velocity component, 3 = cell centre.
 void fl_node_pos(const fl_grid* G, int comp, int i, int j, int k, double x[3]);
 /// Trilinear interpolation of a field (comp as in fl_node_pos) at x; ghosts must be filled.

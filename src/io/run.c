@@ -656,7 +656,7 @@ out:
     ms_free(rows.buf, rows.cap);
     run_ana_free(&ana);
     vtk_series_destroy(&series);
-    ms_world_destroy(&w); // first: the world calls the fluid and the magnetic module
+    ms_world_destroy(&w); // frees the attached fluid and magnetic module too (it owns them)
     ms_fluid_destroy(&fl);
     ms_magnetic_destroy(&mag);
     ms_field_destroy(&fem_map);

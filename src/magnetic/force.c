@@ -79,6 +79,7 @@ static ms_status check_materials(const ms_world* w)
 }
 
 static ms_status term_apply(void* ctx, ms_world* w, double* f, double* t);
+static void mag_free(void* ctx);
 
 ms_status ms_magnetic_attach(ms_world* w, const ms_magnetic_def* d, const ms_field* applied, ms_magnetic** out)
 {
@@ -104,17 +105,24 @@ ms_status ms_magnetic_attach(ms_world* w, const ms_magnetic_def* d, const ms_fie
     M->t_last = M->t_prev = -INFINITY;
     ms_status st = MS_OK;
     if (need > w->range) st = ms_world_set_interaction_range(w, need);
-    ms_force_term term = {"magnetic", term_apply, M};
+    ms_force_term term = {"magnetic", term_apply, M, mag_free}; // the world owns the module from here
     if (st == MS_OK) st = ms_world_add_force_term(w, &term);
-    if (st != MS_OK) { ms_magnetic_destroy(&M); return st; }
+    if (st != MS_OK) { mag_free(M); return st; }
     *out = M;
     return MS_OK;
 }
 
+// The module belongs to its world (attach registers mag_free as the term's destroy hook), so
+// the caller's handle is only cleared: never dereferenced, safe before or after ms_world_destroy.
 void ms_magnetic_destroy(ms_magnetic** pm)
 {
-    if (!pm || !*pm) return;
-    ms_magnetic* M = *pm;
+    if (pm) *pm = NULL;
+}
+
+static void mag_free(void* ctx)
+{
+    ms_magnetic* M = ctx;
+    if (!M) return;
     ms_free(M->fstart, 0); ms_free(M->cj, 0); ms_free(M->farpos, 0); ms_free(M->farown, 0);
     ms_free(M->fts, 0); ms_free(M->ftp, 0); ms_free(M->fslot, 0);
     ms_free(M->acnt, 0); ms_free(M->aj, 0); ms_free(M->rec, 0);
@@ -124,7 +132,6 @@ void ms_magnetic_destroy(ms_magnetic** pm)
     ms_free(M->dF, 0); ms_free(M->dG, 0); ms_free(M->fprev, 0); ms_free(M->gprev, 0);
     ms_free(M->blk, 0);
     ms_free(M, sizeof *M);
-    *pm = NULL;
 }
 
 void ms_magnetic_stats_get(const ms_magnetic* m, ms_magnetic_stats* s)

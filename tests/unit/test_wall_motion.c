@@ -81,7 +81,7 @@ static void test_drum_sliding_then_rolling(void** state)
     ms_world* w = ms_world_create(&def, &st);
     assert_non_null(w);
     press pz = {{0, -N, 0}};
-    ms_force_term term = {"press", press_apply, &pz};
+    ms_force_term term = {"press", press_apply, &pz, NULL};
     assert_int_equal(ms_world_add_force_term(w, &term), MS_OK);
     double x0[3] = {0, RD + R - overlap_for(N), 0}, v0[3] = {0, 0, 0};
     assert_int_equal(ms_world_add_particle(w, x0, v0, NULL, R, 0, 0, NULL), MS_OK);

@@ -86,7 +86,7 @@ static void test_chain_formation(void** state)
     ms_magnetic* mag = NULL;
     assert_int_equal(ms_magnetic_attach(w, &md, f, &mag), MS_OK);
     drag dr = {3.0 * M_PI * 1e-3 * d};
-    ms_force_term term = {"drag", drag_apply, &dr};
+    ms_force_term term = {"drag", drag_apply, &dr, NULL};
     assert_int_equal(ms_world_add_force_term(w, &term), MS_OK);
     size_t nb0;
     double c0 = bond_alignment(w, L, &nb0);
