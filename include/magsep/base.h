@@ -82,7 +82,9 @@ MS_API void* ms_alloc(size_t bytes);
 MS_API void* ms_calloc(size_t count, size_t size);
 MS_API void* ms_realloc(void* p, size_t old_bytes, size_t new_bytes);
 MS_API void ms_free(void* p, size_t bytes);
-/// Bytes currently allocated through ms_alloc (approximate when callers pass bytes = 0 to ms_free).
+/// Bytes currently allocated through the hooks: the block sizes the C library reports
+/// (malloc_usable_size) where it does, so exact whatever bytes callers pass to ms_free;
+/// elsewhere the bytes callers pass (approximate when they pass 0).
 MS_API int64_t ms_bytes_allocated(void);
 /// Peak of ms_bytes_allocated() so far.
 MS_API int64_t ms_bytes_peak(void);

@@ -7,6 +7,12 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#if defined(__GLIBC__) || defined(__linux__)
+#include <malloc.h> // malloc_usable_size
+#define MS_BLOCK_SIZE(p, asked) malloc_usable_size(p)
+#else
+#define MS_BLOCK_SIZE(p, asked) (asked)
+#endif
 #ifdef MS_HAVE_OPENMP
 #include <omp.h>
 #endif
@@ -56,11 +62,14 @@ static void count_bytes(int64_t delta)
     }
 }
 
+// The counter counts the size of each block as the C library reports it (malloc_usable_size,
+// where there is one), so it is exact whatever size the caller passes to ms_free/ms_realloc:
+// the bytes arguments are only used where the library cannot tell.
 void* ms_alloc(size_t bytes)
 {
     if (bytes == 0) bytes = 1;
     void* p = malloc(bytes);
-    if (p) count_bytes((int64_t)bytes);
+    if (p) count_bytes((int64_t)MS_BLOCK_SIZE(p, bytes));
     return p;
 }
 
@@ -68,23 +77,25 @@ void* ms_calloc(size_t count, size_t size)
 {
     if (count == 0 || size == 0) count = size = 1;
     void* p = calloc(count, size);
-    if (p) count_bytes((int64_t)(count * size));
+    if (p) count_bytes((int64_t)MS_BLOCK_SIZE(p, count * size));
     return p;
 }
 
 void* ms_realloc(void* p, size_t old_bytes, size_t new_bytes)
 {
     if (new_bytes == 0) new_bytes = 1;
+    int64_t old = p ? (int64_t)MS_BLOCK_SIZE(p, old_bytes) : 0;
     void* q = realloc(p, new_bytes);
-    if (q) count_bytes((int64_t)new_bytes - (int64_t)old_bytes);
+    if (q) count_bytes((int64_t)MS_BLOCK_SIZE(q, new_bytes) - old);
     return q;
 }
 
 void ms_free(void* p, size_t bytes)
 {
     if (!p) return;
+    int64_t n = (int64_t)MS_BLOCK_SIZE(p, bytes);
     free(p);
-    count_bytes(-(int64_t)bytes);
+    count_bytes(-n);
 }
 
 int64_t ms_bytes_allocated(void) { return __atomic_load_n(&bytes_now, __ATOMIC_RELAXED); }

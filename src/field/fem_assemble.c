@@ -81,18 +81,18 @@ ms_status fem_system_build(const ms_fem_def* d, const fem_mesh* m, fem_bc_fn bc,
     s->nnodes = nn;
     s->dof = ms_alloc(sizeof(int32_t) * (size_t)nn);
     s->psi = ms_alloc(sizeof(double) * (size_t)nn);
-    int64_t* estart = calloc((size_t)nn + 1, sizeof(int64_t));
-    int32_t* elist = malloc(sizeof(int32_t) * (size_t)npe * (size_t)m->nelem);
-    int32_t* mark = malloc(sizeof(int32_t) * (size_t)nn);
+    int64_t* estart = ms_calloc((size_t)nn + 1, sizeof(int64_t));
+    int32_t* elist = ms_alloc(sizeof(int32_t) * (size_t)npe * (size_t)m->nelem);
+    int32_t* mark = ms_alloc(sizeof(int32_t) * (size_t)nn);
     if (!s->dof || !s->psi || !estart || !elist || !mark) {
-        free(estart); free(elist); free(mark);
+        ms_free(estart, 0); ms_free(elist, 0); ms_free(mark, 0);
         fem_system_free(s);
         return ms_error(MS_ERR_NOMEM, "fem: out of memory (dof map)");
     }
     for (int64_t i = 0; i < nn; i++) s->dof[i] = 0;
     s->nbface = m->nbface;
     if (fem_face_kinds(d, m, &s->fkind) != MS_OK) {
-        free(estart); free(elist); free(mark);
+        ms_free(estart, 0); ms_free(elist, 0); ms_free(mark, 0);
         fem_system_free(s);
         return MS_ERR_NOMEM;
     }
@@ -118,16 +118,16 @@ ms_status fem_system_build(const ms_fem_def* d, const fem_mesh* m, fem_bc_fn bc,
         for (int k = 0; k < npe; k++) estart[m->conn[e * npe + k] + 1]++;
     for (int64_t i = 0; i < nn; i++) estart[i + 1] += estart[i];
     {
-        int64_t* fill = malloc(sizeof(int64_t) * (size_t)nn);
-        if (!fill) { free(estart); free(elist); free(mark); fem_system_free(s); return ms_error(MS_ERR_NOMEM, "fem: out of memory"); }
+        int64_t* fill = ms_alloc(sizeof(int64_t) * (size_t)nn);
+        if (!fill) { ms_free(estart, 0); ms_free(elist, 0); ms_free(mark, 0); fem_system_free(s); return ms_error(MS_ERR_NOMEM, "fem: out of memory"); }
         memcpy(fill, estart, sizeof(int64_t) * (size_t)nn);
         for (int64_t e = 0; e < m->nelem; e++)
             for (int k = 0; k < npe; k++) elist[fill[m->conn[e * npe + k]]++] = (int32_t)e;
-        free(fill);
+        ms_free(fill, 0);
     }
     // rows of free nodes: count, then fill
     s->rowptr = ms_alloc(sizeof(int32_t) * ((size_t)n + 1));
-    if (!s->rowptr) { free(estart); free(elist); free(mark); fem_system_free(s); return ms_error(MS_ERR_NOMEM, "fem: out of memory (matrix)"); }
+    if (!s->rowptr) { ms_free(estart, 0); ms_free(elist, 0); ms_free(mark, 0); fem_system_free(s); return ms_error(MS_ERR_NOMEM, "fem: out of memory (matrix)"); }
     for (int64_t i = 0; i < nn; i++) mark[i] = -1;
     int64_t nnz = 0;
     s->rowptr[0] = 0;
@@ -142,13 +142,13 @@ ms_status fem_system_build(const ms_fem_def* d, const fem_mesh* m, fem_bc_fn bc,
             }
         }
         nnz += cnt;
-        if (nnz > INT32_MAX) { free(estart); free(elist); free(mark); fem_system_free(s); return ms_error(MS_ERR_RANGE, "fem: matrix too large for 32-bit indices"); }
+        if (nnz > INT32_MAX) { ms_free(estart, 0); ms_free(elist, 0); ms_free(mark, 0); fem_system_free(s); return ms_error(MS_ERR_RANGE, "fem: matrix too large for 32-bit indices"); }
         s->rowptr[s->dof[i] + 1] = (int32_t)nnz;
     }
     s->nnz = nnz;
     s->col = ms_alloc(sizeof(int32_t) * (size_t)(nnz ? nnz : 1));
     s->val = ms_calloc((size_t)(nnz ? nnz : 1), sizeof(double));
-    if (!s->col || !s->val) { free(estart); free(elist); free(mark); fem_system_free(s); return ms_error(MS_ERR_NOMEM, "fem: out of memory (matrix, %lld nonzeros)", (long long)nnz); }
+    if (!s->col || !s->val) { ms_free(estart, 0); ms_free(elist, 0); ms_free(mark, 0); fem_system_free(s); return ms_error(MS_ERR_NOMEM, "fem: out of memory (matrix, %lld nonzeros)", (long long)nnz); }
     for (int64_t i = 0; i < nn; i++) mark[i] = -1;
     for (int64_t i = 0; i < nn; i++) {
         int32_t r = s->dof[i];
@@ -163,9 +163,9 @@ ms_status fem_system_build(const ms_fem_def* d, const fem_mesh* m, fem_bc_fn bc,
         }
         qsort(s->col + s->rowptr[r], (size_t)(p - s->rowptr[r]), sizeof(int32_t), cmp_i32);
     }
-    free(estart);
-    free(elist);
-    free(mark);
+    ms_free(estart, 0);
+    ms_free(elist, 0);
+    ms_free(mark, 0);
     s->bytes = sizeof(int32_t) * (size_t)nn + sizeof(double) * (size_t)nn + sizeof(int32_t) * ((size_t)n + 1) +
                (sizeof(int32_t) + sizeof(double)) * (size_t)nnz;
     return MS_OK;

@@ -115,7 +115,7 @@ static bool ivec_push(ivec* a, int x)
 {
     if (a->n == a->cap) {
         size_t nc = a->cap ? 2 * a->cap : 64;
-        int* q = realloc(a->v, nc * sizeof(int));
+        int* q = ms_realloc(a->v, 0, nc * sizeof(int));
         if (!q) return false;
         a->v = q;
         a->cap = nc;
@@ -256,7 +256,7 @@ static ms_status elevate_p2(fem_mesh* m, const ms_fem_def* d, const fem_prim* P,
     const int dim = m->dim, nv = dim + 1, ne = dim == 3 ? 6 : 3;
     const uint64_t NN = (uint64_t)m->nnodes;
     size_t nk = (size_t)ne * (size_t)m->nelem;
-    uint64_t* keys = malloc(sizeof(uint64_t) * nk);
+    uint64_t* keys = ms_alloc(sizeof(uint64_t) * nk);
     if (!keys) return ms_error(MS_ERR_NOMEM, "fem: out of memory (second order)");
     for (int64_t e = 0; e < m->nelem; e++)
         for (int k = 0; k < ne; k++) {
@@ -269,13 +269,13 @@ static ms_status elevate_p2(fem_mesh* m, const ms_fem_def* d, const fem_prim* P,
     for (size_t i = 0; i < nk; i++)
         if (i == 0 || keys[i] != keys[i - 1]) keys[nu++] = keys[i];
     int64_t nn2 = m->nnodes + nu;
-    if (nn2 > INT32_MAX) { free(keys); return ms_error(MS_ERR_RANGE, "fem: too many nodes for 32-bit indices"); }
+    if (nn2 > INT32_MAX) { ms_free(keys, 0); return ms_error(MS_ERR_RANGE, "fem: too many nodes for 32-bit indices"); }
     double* x2 = ms_alloc(sizeof(double) * 3 * (size_t)nn2);
     int npe2 = dim == 3 ? 10 : 6, npf2 = dim == 3 ? 6 : 3;
     int32_t* c2 = ms_alloc(sizeof(int32_t) * (size_t)npe2 * (size_t)m->nelem);
     int32_t* b2 = ms_alloc(sizeof(int32_t) * (size_t)npf2 * (size_t)(m->nbface ? m->nbface : 1));
     if (!x2 || !c2 || !b2) {
-        free(keys);
+        ms_free(keys, 0);
         ms_free(x2, sizeof(double) * 3 * (size_t)nn2);
         ms_free(c2, sizeof(int32_t) * (size_t)npe2 * (size_t)m->nelem);
         ms_free(b2, sizeof(int32_t) * (size_t)npf2 * (size_t)(m->nbface ? m->nbface : 1));
@@ -305,11 +305,11 @@ static ms_status elevate_p2(fem_mesh* m, const ms_fem_def* d, const fem_prim* P,
         for (int k = 0; k < fe; k++) {
             uint64_t a = (uint64_t)c[RE[k][0]], b = (uint64_t)c[dim == 3 ? RE[k][1] : 1];
             int64_t id = find_edge(keys, nu, a < b ? a * NN + b : b * NN + a);
-            if (id < 0) { free(keys); ms_free(x2, 0); ms_free(c2, 0); ms_free(b2, 0); return ms_error(MS_ERR_INTERNAL, "fem: boundary edge not in the mesh"); }
+            if (id < 0) { ms_free(keys, 0); ms_free(x2, 0); ms_free(c2, 0); ms_free(b2, 0); return ms_error(MS_ERR_INTERNAL, "fem: boundary edge not in the mesh"); }
             o[fv + k] = (int32_t)(m->nnodes + id);
         }
     }
-    free(keys);
+    ms_free(keys, 0);
     ms_free(m->x, sizeof(double) * 3 * (size_t)m->nnodes);
     ms_free(m->conn, sizeof(int32_t) * (size_t)nv * (size_t)m->nelem);
     ms_free(m->bconn, sizeof(int32_t) * (size_t)fv * (size_t)(m->nbface ? m->nbface : 1));
@@ -431,12 +431,12 @@ ms_status fem_mesh_build(const ms_fem_def* d, const fem_prim* P, int np, fem_mes
 
     if (tools.n > 0) {
         int obj[2] = {dim, dom};
-        int* tl = malloc(2 * tools.n * sizeof(int));
+        int* tl = ms_alloc(2 * tools.n * sizeof(int));
         if (!tl) { st = ms_error(MS_ERR_NOMEM, "fem: out of memory"); goto done; }
         for (size_t k = 0; k < tools.n; k++) { tl[2 * k] = dim; tl[2 * k + 1] = tools.v[k]; }
         ierr = 0;
         gmshModelOccFragment(obj, 2, tl, 2 * tools.n, &out_dt, &out_n, &map, &map_n, &map_nn, -1, 1, 1, &ierr);
-        free(tl);
+        ms_free(tl, 0);
         if (ierr) { st = gmsh_err("boolean fragment"); goto done; }
         if (map_nn != 1 + tools.n) { st = ms_error(MS_ERR_INTERNAL, "fem: gmsh fragment returned %zu maps for %zu inputs", map_nn, 1 + tools.n); goto done; }
         for (size_t k = 0; k + 1 < out_n; k += 2)
@@ -447,10 +447,10 @@ ms_status fem_mesh_build(const ms_fem_def* d, const fem_prim* P, int np, fem_mes
     } else {
         max_tag = dom;
     }
-    piece_region = calloc((size_t)max_tag + 1, sizeof(int));
-    piece_owner = malloc(((size_t)max_tag + 1) * sizeof(int));
-    char* in_dom = calloc((size_t)max_tag + 1, 1);
-    if (!piece_region || !piece_owner || !in_dom) { free(in_dom); st = ms_error(MS_ERR_NOMEM, "fem: out of memory"); goto done; }
+    piece_region = ms_calloc((size_t)max_tag + 1, sizeof(int));
+    piece_owner = ms_alloc(((size_t)max_tag + 1) * sizeof(int));
+    char* in_dom = ms_calloc((size_t)max_tag + 1, 1);
+    if (!piece_region || !piece_owner || !in_dom) { ms_free(in_dom, 0); st = ms_error(MS_ERR_NOMEM, "fem: out of memory"); goto done; }
     for (int k = 0; k <= max_tag; k++) piece_owner[k] = -1;
     if (tools.n > 0) {
         for (size_t k = 0; k + 1 < map_n[0]; k += 2)
@@ -478,7 +478,7 @@ ms_status fem_mesh_build(const ms_fem_def* d, const fem_prim* P, int np, fem_mes
             }
         }
     }
-    free(in_dom);
+    ms_free(in_dom, 0);
     if (st != MS_OK) goto done;
     GCHK(gmshModelOccSynchronize(&ierr), "synchronize");
 
@@ -513,7 +513,7 @@ ms_status fem_mesh_build(const ms_fem_def* d, const fem_prim* P, int np, fem_mes
         for (size_t k = 0; k < ntags_n; k++)
             if (ntags[k] > mt) mt = ntags[k];
         tag2idx_n = mt + 1;
-        tag2idx = malloc(tag2idx_n * sizeof(int32_t));
+        tag2idx = ms_alloc(tag2idx_n * sizeof(int32_t));
         out->x = ms_alloc(sizeof(double) * 3 * ntags_n);
         if (out->x) out->nnodes = (int64_t)ntags_n;
         if (!tag2idx || !out->x || ntags_n > INT32_MAX) { st = ms_error(MS_ERR_NOMEM, "fem: out of memory (nodes)"); goto done; }
@@ -612,10 +612,10 @@ done:
         int e2 = 0;
         gmshModelRemove(&e2);
     }
-    free(tools.v);
-    free(owner.v);
-    free(piece_region);
-    free(piece_owner);
+    ms_free(tools.v, 0);
+    ms_free(owner.v, 0);
+    ms_free(piece_region, 0);
+    ms_free(piece_owner, 0);
     if (out_dt) gmshFree(out_dt);
     if (map) {
         for (size_t q = 0; q < map_nn; q++) gmshFree(map[q]);
@@ -627,7 +627,7 @@ done:
     if (pcoord) gmshFree(pcoord);
     if (ents) gmshFree(ents);
     if (bnd) gmshFree(bnd);
-    free(tag2idx);
+    ms_free(tag2idx, 0);
     if (st != MS_OK) fem_mesh_free(out);
     return st;
 }

@@ -286,22 +286,22 @@ ms_status fem_post_recover(ms_fem_result* r)
     const int npe = m->npe;
     const int64_t nn = m->nnodes;
     // regions around each node (incidence counting)
-    int64_t* inc_start = calloc((size_t)nn + 1, sizeof(int64_t));
-    int32_t* inc_reg = malloc(sizeof(int32_t) * (size_t)npe * (size_t)m->nelem);
-    if (!inc_start || !inc_reg) { free(inc_start); free(inc_reg); return ms_error(MS_ERR_NOMEM, "fem: out of memory (recovery)"); }
+    int64_t* inc_start = ms_calloc((size_t)nn + 1, sizeof(int64_t));
+    int32_t* inc_reg = ms_alloc(sizeof(int32_t) * (size_t)npe * (size_t)m->nelem);
+    if (!inc_start || !inc_reg) { ms_free(inc_start, 0); ms_free(inc_reg, 0); return ms_error(MS_ERR_NOMEM, "fem: out of memory (recovery)"); }
     for (int64_t e = 0; e < m->nelem; e++)
         for (int k = 0; k < npe; k++) inc_start[m->conn[e * npe + k] + 1]++;
     for (int64_t i = 0; i < nn; i++) inc_start[i + 1] += inc_start[i];
     {
-        int64_t* fill = malloc(sizeof(int64_t) * (size_t)nn);
-        if (!fill) { free(inc_start); free(inc_reg); return ms_error(MS_ERR_NOMEM, "fem: out of memory (recovery)"); }
+        int64_t* fill = ms_alloc(sizeof(int64_t) * (size_t)nn);
+        if (!fill) { ms_free(inc_start, 0); ms_free(inc_reg, 0); return ms_error(MS_ERR_NOMEM, "fem: out of memory (recovery)"); }
         memcpy(fill, inc_start, sizeof(int64_t) * (size_t)nn);
         for (int64_t e = 0; e < m->nelem; e++)
             for (int k = 0; k < npe; k++) inc_reg[fill[m->conn[e * npe + k]]++] = m->region[e];
-        free(fill);
+        ms_free(fill, 0);
     }
     r->slot_start = ms_alloc(sizeof(int64_t) * ((size_t)nn + 1));
-    if (!r->slot_start) { free(inc_start); free(inc_reg); return ms_error(MS_ERR_NOMEM, "fem: out of memory (recovery)"); }
+    if (!r->slot_start) { ms_free(inc_start, 0); ms_free(inc_reg, 0); return ms_error(MS_ERR_NOMEM, "fem: out of memory (recovery)"); }
     // distinct regions per node: compact in place at the start of each node's incidence range
     int64_t ns = 0;
     r->slot_start[0] = 0;
@@ -322,9 +322,9 @@ ms_status fem_post_recover(ms_fem_result* r)
     r->slot_node = ms_alloc(sizeof(int32_t) * (size_t)ns);
     r->eslot = ms_alloc(sizeof(int32_t) * (size_t)npe * (size_t)m->nelem);
     r->Hrec = ms_calloc(3 * (size_t)ns, sizeof(double));
-    double* wsum = calloc((size_t)ns, sizeof(double));
+    double* wsum = ms_calloc((size_t)ns, sizeof(double));
     if (!r->slot_region || !r->slot_node || !r->eslot || !r->Hrec || !wsum) {
-        free(inc_start); free(inc_reg); free(wsum);
+        ms_free(inc_start, 0); ms_free(inc_reg, 0); ms_free(wsum, 0);
         return ms_error(MS_ERR_NOMEM, "fem: out of memory (recovery)");
     }
     for (int64_t i = 0; i < nn; i++) {
@@ -334,8 +334,8 @@ ms_status fem_post_recover(ms_fem_result* r)
             r->slot_node[s] = (int32_t)i;
         }
     }
-    free(inc_start);
-    free(inc_reg);
+    ms_free(inc_start, 0);
+    ms_free(inc_reg, 0);
     for (int64_t e = 0; e < m->nelem; e++)
         for (int k = 0; k < npe; k++) {
             int32_t nd = m->conn[e * npe + k];
@@ -356,7 +356,7 @@ ms_status fem_post_recover(ms_fem_result* r)
     }
     for (int64_t s = 0; s < ns; s++)
         for (int a = 0; a < 3; a++) r->Hrec[3 * s + a] /= wsum[s] > 0 ? wsum[s] : 1.0;
-    free(wsum);
+    ms_free(wsum, 0);
     // curved (isoparametric) elements: an edge node off the midpoint of its edge
     if (m->order == 2) {
         static const int TE[6][2] = {{0, 1}, {1, 2}, {2, 0}, {3, 0}, {3, 2}, {3, 1}};
@@ -532,19 +532,19 @@ ms_status ms_fem_write_vtu(const ms_fem_result* r, const char* path)
     const fem_mesh* m = &r->mesh;
     const int npe = m->npe;
     const size_t ns = (size_t)r->nslots, ne = (size_t)m->nelem;
-    double* xyz = malloc(sizeof(double) * 3 * ns);
-    double* psi = malloc(sizeof(double) * ns);
-    double* B = malloc(sizeof(double) * 3 * ns);
-    double* Bm = malloc(sizeof(double) * ns);
-    double* g2 = calloc(3 * ns, sizeof(double));
-    double* gw = calloc(ns, sizeof(double));
-    int32_t* sreg = malloc(sizeof(int32_t) * ns);
-    int64_t* conn = malloc(sizeof(int64_t) * (size_t)npe * ne);
-    int64_t* off = malloc(sizeof(int64_t) * ne);
-    uint8_t* types = malloc(ne);
-    int32_t* creg = malloc(sizeof(int32_t) * ne);
-    double* cmu = malloc(sizeof(double) * ne);
-    double* cH = malloc(sizeof(double) * 3 * ne);
+    double* xyz = ms_alloc(sizeof(double) * 3 * ns);
+    double* psi = ms_alloc(sizeof(double) * ns);
+    double* B = ms_alloc(sizeof(double) * 3 * ns);
+    double* Bm = ms_alloc(sizeof(double) * ns);
+    double* g2 = ms_calloc(3 * ns, sizeof(double));
+    double* gw = ms_calloc(ns, sizeof(double));
+    int32_t* sreg = ms_alloc(sizeof(int32_t) * ns);
+    int64_t* conn = ms_alloc(sizeof(int64_t) * (size_t)npe * ne);
+    int64_t* off = ms_alloc(sizeof(int64_t) * ne);
+    uint8_t* types = ms_alloc(ne);
+    int32_t* creg = ms_alloc(sizeof(int32_t) * ne);
+    double* cmu = ms_alloc(sizeof(double) * ne);
+    double* cH = ms_alloc(sizeof(double) * 3 * ne);
     ms_status st = MS_OK;
     if (!xyz || !psi || !B || !Bm || !g2 || !gw || !sreg || !conn || !off || !types || !creg || !cmu || !cH) {
         st = ms_error(MS_ERR_NOMEM, "fem: out of memory (vtu output)");
@@ -598,8 +598,8 @@ ms_status ms_fem_write_vtu(const ms_fem_result* r, const char* path)
         st = vtk_write_unstructured(path, ns, xyz, ne, conn, off, types, pa, 6, ca, 3);
     }
 done:
-    free(xyz); free(psi); free(B); free(Bm); free(g2); free(gw); free(sreg);
-    free(conn); free(off); free(types); free(creg); free(cmu); free(cH);
+    ms_free(xyz, 0); ms_free(psi, 0); ms_free(B, 0); ms_free(Bm, 0); ms_free(g2, 0); ms_free(gw, 0); ms_free(sreg, 0);
+    ms_free(conn, 0); ms_free(off, 0); ms_free(types, 0); ms_free(creg, 0); ms_free(cmu, 0); ms_free(cH, 0);
     return st;
 }
 
@@ -693,7 +693,7 @@ ms_status fem_force_maxwell_delta(const ms_fem_result* r, int body, double delta
     // nodes; then T(H_h) : grad xi_h is a polynomial on straight elements (exact quadrature), a
     // uniform field gives exactly zero force, and the result is the virtual-work force of the
     // discrete solution for the displacement field xi_h (Coulomb 1983).
-    double* xi = malloc(sizeof(double) * (size_t)m->nnodes);
+    double* xi = ms_alloc(sizeof(double) * (size_t)m->nnodes);
     if (!xi) return ms_error(MS_ERR_NOMEM, "fem: out of memory (Maxwell force)");
     for (int64_t i = 0; i < m->nnodes; i++) {
         double s = body_distance(r, body, m->x + 3 * i) / delta;
@@ -743,19 +743,19 @@ ms_status fem_force_maxwell_delta(const ms_fem_result* r, int body, double delta
                 if (xi[m->bconn[f * npf + k]] != 0) { nf++; break; }
         if (nf > 0) {
             // node -> elements for the vertices of the faces concerned
-            int64_t* es = calloc((size_t)m->nnodes + 1, sizeof(int64_t));
+            int64_t* es = ms_calloc((size_t)m->nnodes + 1, sizeof(int64_t));
             int32_t* el = NULL;
-            if (!es) { free(xi); return ms_error(MS_ERR_NOMEM, "fem: out of memory (Maxwell force)"); }
+            if (!es) { ms_free(xi, 0); return ms_error(MS_ERR_NOMEM, "fem: out of memory (Maxwell force)"); }
             for (int64_t e = 0; e < m->nelem; e++)
                 for (int k = 0; k <= dim; k++) es[m->conn[e * npe + k] + 1]++;
             for (int64_t i = 0; i < m->nnodes; i++) es[i + 1] += es[i];
-            el = malloc(sizeof(int32_t) * (size_t)(es[m->nnodes] ? es[m->nnodes] : 1));
-            int64_t* fill = malloc(sizeof(int64_t) * (size_t)m->nnodes);
-            if (!el || !fill) { free(es); free(el); free(fill); free(xi); return ms_error(MS_ERR_NOMEM, "fem: out of memory (Maxwell force)"); }
+            el = ms_alloc(sizeof(int32_t) * (size_t)(es[m->nnodes] ? es[m->nnodes] : 1));
+            int64_t* fill = ms_alloc(sizeof(int64_t) * (size_t)m->nnodes);
+            if (!el || !fill) { ms_free(es, 0); ms_free(el, 0); ms_free(fill, 0); ms_free(xi, 0); return ms_error(MS_ERR_NOMEM, "fem: out of memory (Maxwell force)"); }
             memcpy(fill, es, sizeof(int64_t) * (size_t)m->nnodes);
             for (int64_t e = 0; e < m->nelem; e++)
                 for (int k = 0; k <= dim; k++) el[fill[m->conn[e * npe + k]]++] = (int32_t)e;
-            free(fill);
+            ms_free(fill, 0);
             const fem_quad* fq = fem_quad_face(dim, 5);
             double lo[3], hi[3];
             fem_mesh_box(&r->def, lo, hi);
@@ -802,11 +802,11 @@ ms_status fem_force_maxwell_delta(const ms_fem_result* r, int body, double delta
                     for (int i = 0; i < 3; i++) acc[i] += w * muf * (H[i] * Hn - 0.5 * H2 * nv[i]);
                 }
             }
-            free(es);
-            free(el);
+            ms_free(es, 0);
+            ms_free(el, 0);
         }
     }
-    free(xi);
+    ms_free(xi, 0);
     F[0] = acc[0];
     F[1] = acc[1];
     F[2] = dim == 3 ? acc[2] : 0.0;

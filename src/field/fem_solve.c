@@ -122,10 +122,10 @@ ms_status fem_solve_ex(const ms_fem_def* d, fem_bc_fn bc, void* bcctx, ms_fem_re
     const PetscInt nloc = (PetscInt)(row1 - row0);
     const int64_t off = S.rowptr[row0];
     if (dist) {
-        counts = malloc(sizeof(int) * (size_t)nranks);
-        displs = malloc(sizeof(int) * (size_t)nranks);
-        rp = malloc(sizeof(PetscInt) * ((size_t)nloc + 1));
-        cp = malloc(sizeof(PetscInt) * (size_t)(S.rowptr[row1] - off + 1));
+        counts = ms_alloc(sizeof(int) * (size_t)nranks);
+        displs = ms_alloc(sizeof(int) * (size_t)nranks);
+        rp = ms_alloc(sizeof(PetscInt) * ((size_t)nloc + 1));
+        cp = ms_alloc(sizeof(PetscInt) * (size_t)(S.rowptr[row1] - off + 1));
         if (!counts || !displs || !rp || !cp) { st = ms_error(MS_ERR_NOMEM, "fem: out of memory"); goto done; }
         for (int q = 0; q < nranks; q++) {
             displs[q] = (int)(n * q / nranks);
@@ -137,8 +137,8 @@ ms_status fem_solve_ex(const ms_fem_def* d, fem_bc_fn bc, void* bcctx, ms_fem_re
     } else if (sizeof(PetscInt) == sizeof(int32_t)) {
         PCHK(MatCreateSeqAIJWithArrays(PETSC_COMM_SELF, (PetscInt)n, (PetscInt)n, (PetscInt*)S.rowptr, (PetscInt*)S.col, S.val, &A));
     } else {
-        rp = malloc(sizeof(PetscInt) * ((size_t)n + 1));
-        cp = malloc(sizeof(PetscInt) * (size_t)S.nnz);
+        rp = ms_alloc(sizeof(PetscInt) * ((size_t)n + 1));
+        cp = ms_alloc(sizeof(PetscInt) * (size_t)S.nnz);
         if (!rp || !cp) { st = ms_error(MS_ERR_NOMEM, "fem: out of memory"); goto done; }
         for (int64_t i = 0; i <= n; i++) rp[i] = S.rowptr[i];
         for (int64_t i = 0; i < S.nnz; i++) cp[i] = S.col[i];
@@ -318,10 +318,10 @@ done:
     if (A) MatDestroy(&A);
     if (vb) VecDestroy(&vb);
     if (vx) VecDestroy(&vx);
-    free(rp);
-    free(cp);
-    free(counts);
-    free(displs);
+    ms_free(rp, 0);
+    ms_free(cp, 0);
+    ms_free(counts, 0);
+    ms_free(displs, 0);
     ms_free(Rv, sizeof(double) * (size_t)S.n);
     ms_free(dpsi, sizeof(double) * (size_t)S.n);
     ms_free(psi_save, sizeof(double) * (size_t)r->mesh.nnodes);

@@ -95,10 +95,10 @@ ms_status ms_parallel_gather(const ms_world* w, ms_gathered** g, ms_particle_vie
 {
     *g = NULL;
     if (!w->par) { *view = ms_world_particles(w); return MS_OK; } // not attached: the world holds them all
-    ms_gathered* G = calloc(1, sizeof *G);
+    ms_gathered* G = ms_calloc(1, sizeof *G);
     if (!G) return ms_error(MS_ERR_NOMEM, "out of memory (gather)");
     ms_status st = par_gather_particles((ms_par*)w->par, w, &G->p);
-    if (st != MS_OK) { free(G); return st; }
+    if (st != MS_OK) { ms_free(G, 0); return st; }
     const dem_particles* p = &G->p;
     ms_particle_view v = {p->n, p->x, p->v, p->w, p->f, p->t, p->radius, p->mass, p->material, p->set, p->id,
                           p->moment, p->hloc, p->fmag};
@@ -111,6 +111,6 @@ void ms_parallel_gather_free(ms_gathered** g)
 {
     if (!g || !*g) return;
     dem_particles_free(&(*g)->p);
-    free(*g);
+    ms_free(*g, 0);
     *g = NULL;
 }

@@ -78,7 +78,7 @@ static void* xgrow(void* p, size_t* cap, size_t need, size_t elem)
 {
     if (need <= *cap) return p;
     size_t nc = need + need / 2 + 16;
-    void* q = realloc(p, nc * elem);
+    void* q = ms_realloc(p, 0, nc * elem);
     if (!q) return NULL;
     *cap = nc;
     return q;
@@ -103,13 +103,13 @@ static ms_status rcb(ms_par* P, ms_world* w)
     P->nnode = 1;
     P->node[0] = (par_node){-1, 0.0, -1, -1, 0, R, {0}, {0}};
     for (int c = 0; c < 3; c++) { P->node[0].lo[c] = w->def.lo[c]; P->node[0].hi[c] = w->def.hi[c]; }
-    int* pn = calloc(n + 1, sizeof *pn); // node of each particle
-    int* act = malloc(sizeof(int) * (size_t)(2 * R + 1));
-    double* cnt = malloc(sizeof(double) * (size_t)(4 * R + 4));
-    double* blo = malloc(sizeof(double) * (size_t)(2 * R + 1));
-    double* bhi = malloc(sizeof(double) * (size_t)(2 * R + 1));
+    int* pn = ms_calloc(n + 1, sizeof *pn); // node of each particle
+    int* act = ms_alloc(sizeof(int) * (size_t)(2 * R + 1));
+    double* cnt = ms_alloc(sizeof(double) * (size_t)(4 * R + 4));
+    double* blo = ms_alloc(sizeof(double) * (size_t)(2 * R + 1));
+    double* bhi = ms_alloc(sizeof(double) * (size_t)(2 * R + 1));
     if (!pn || !act || !cnt || !blo || !bhi) {
-        free(pn); free(act); free(cnt); free(blo); free(bhi);
+        ms_free(pn, 0); ms_free(act, 0); ms_free(cnt, 0); ms_free(blo, 0); ms_free(bhi, 0);
         return ms_error(MS_ERR_NOMEM, "out of memory (decomposition)");
     }
     ms_status st = MS_OK;
@@ -126,16 +126,16 @@ static ms_status rcb(ms_par* P, ms_world* w)
             blo[a] = q->lo[ax]; bhi[a] = q->hi[ax];
         }
         // total per node
-        int* slot = malloc(sizeof(int) * (size_t)P->nnode);
+        int* slot = ms_alloc(sizeof(int) * (size_t)P->nnode);
         if (!slot) { st = ms_error(MS_ERR_NOMEM, "out of memory (decomposition)"); break; }
         for (int k = 0; k < P->nnode; k++) slot[k] = -1;
         for (int a = 0; a < na; a++) slot[act[a]] = a;
         for (int a = 0; a < 2 * na; a++) cnt[a] = 0.0;
         for (size_t i = 0; i < n; i++) if (slot[pn[i]] >= 0) cnt[na + slot[pn[i]]] += 1.0;
         if (MPI_Allreduce(MPI_IN_PLACE, cnt + na, na, MPI_DOUBLE, MPI_SUM, P->comm) != MPI_SUCCESS) {
-            free(slot); st = ms_error(MS_ERR_IO, "MPI_Allreduce failed (decomposition)"); break;
+            ms_free(slot, 0); st = ms_error(MS_ERR_IO, "MPI_Allreduce failed (decomposition)"); break;
         }
-        double* total = malloc(sizeof(double) * (size_t)na);
+        double* total = ms_alloc(sizeof(double) * (size_t)na);
         for (int a = 0; a < na; a++) total[a] = cnt[na + a];
         for (int it = 0; it < RCB_ITER; it++) {
             for (int a = 0; a < na; a++) cnt[a] = 0.0;
@@ -172,9 +172,9 @@ static ms_status rcb(ms_par* P, ms_world* w)
             if (slot[k] < 0) continue;
             pn[i] = p->x[3 * i + P->node[k].axis] < P->node[k].cut ? P->node[k].left : P->node[k].right;
         }
-        free(slot); free(total);
+        ms_free(slot, 0); ms_free(total, 0);
     }
-    free(pn); free(act); free(cnt); free(blo); free(bhi);
+    ms_free(pn, 0); ms_free(act, 0); ms_free(cnt, 0); ms_free(blo, 0); ms_free(bhi, 0);
     if (st != MS_OK) return st;
     // boxes of the leaves, the outermost faces infinite in non-periodic directions
     for (int k = 0; k < P->nnode; k++) {
@@ -213,7 +213,7 @@ static ms_status alltoallv_bytes(ms_par* P, const void* sbuf, const int* scnt, v
         sd[r] = (int)(stot * elem); sc[r] = (int)((size_t)scnt[r] * elem); stot += (size_t)scnt[r];
         rd[r] = (int)(tot * elem); rc[r] = (int)((size_t)rcnt[r] * elem); tot += (size_t)rcnt[r];
     }
-    *rbuf = malloc(tot * elem + 1);
+    *rbuf = ms_alloc(tot * elem + 1);
     if (!*rbuf) return ms_error(MS_ERR_NOMEM, "out of memory (particle exchange)");
     MPI_TRY(MPI_Alltoallv(sbuf, sc, sd, MPI_BYTE, *rbuf, rc, rd, MPI_BYTE, P->comm), "MPI_Alltoallv");
     for (int r = 0; r < R; r++) if (r != P->rank) P->bytes_rebuild += (double)sc[r];
@@ -226,19 +226,19 @@ static ms_status migrate(ms_par* P, ms_world* w)
     dem_particles* p = &w->p;
     const int R = P->size;
     const size_t n = p->n;
-    int* dest = malloc(sizeof(int) * (n + 1));
-    int* scnt = calloc((size_t)R, sizeof(int));
-    int* rcnt = calloc((size_t)R, sizeof(int));
-    if (!dest || !scnt || !rcnt) { free(dest); free(scnt); free(rcnt); return ms_error(MS_ERR_NOMEM, "out of memory (migration)"); }
+    int* dest = ms_alloc(sizeof(int) * (n + 1));
+    int* scnt = ms_calloc((size_t)R, sizeof(int));
+    int* rcnt = ms_calloc((size_t)R, sizeof(int));
+    if (!dest || !scnt || !rcnt) { ms_free(dest, 0); ms_free(scnt, 0); ms_free(rcnt, 0); return ms_error(MS_ERR_NOMEM, "out of memory (migration)"); }
     size_t nleave = 0;
     for (size_t i = 0; i < n; i++) {
         dest[i] = par_owner(P, &p->x[3 * i]);
         if (dest[i] != P->rank) { scnt[dest[i]]++; nleave++; }
     }
     // particles, grouped by destination
-    int* off = calloc((size_t)R + 1, sizeof(int));
-    prec* sb = malloc(sizeof(prec) * (nleave + 1));
-    int64_t* leave = malloc(sizeof(int64_t) * 2 * (nleave + 1)); // (id, dest) sorted by id
+    int* off = ms_calloc((size_t)R + 1, sizeof(int));
+    prec* sb = ms_alloc(sizeof(prec) * (nleave + 1));
+    int64_t* leave = ms_alloc(sizeof(int64_t) * 2 * (nleave + 1)); // (id, dest) sorted by id
     ms_status st = MS_OK;
     if (!off || !sb || !leave) { st = ms_error(MS_ERR_NOMEM, "out of memory (migration)"); goto out; }
     for (int r = 0; r < R; r++) off[r + 1] = off[r] + scnt[r];
@@ -260,18 +260,18 @@ static ms_status migrate(ms_par* P, ms_world* w)
     st = alltoallv_bytes(P, sb, scnt, &rb, rcnt, sizeof(prec), &nr);
     if (st != MS_OK) goto out;
     st = dem_particles_reserve(p, p->n + nr + 1);
-    if (st != MS_OK) { free(rb); goto out; }
+    if (st != MS_OK) { ms_free(rb, 0); goto out; }
     for (size_t k = 0; k < nr; k++) unpack(p, p->n + k, &((prec*)rb)[k]);
     p->n += nr;
-    free(rb);
+    ms_free(rb, 0);
     // history records follow their owner (particle records first, then wall records)
     {
         const size_t nh = w->nohist + w->nowhist;
         memset(scnt, 0, sizeof(int) * (size_t)R);
-        int* hd = malloc(sizeof(int) * (nh + 1));
-        hrec* hb = malloc(sizeof(hrec) * (nh + 1));
-        hrec* keep = malloc(sizeof(hrec) * (nh + 1));
-        if (!hd || !hb || !keep) { free(hd); free(hb); free(keep); st = ms_error(MS_ERR_NOMEM, "out of memory (migration)"); goto out; }
+        int* hd = ms_alloc(sizeof(int) * (nh + 1));
+        hrec* hb = ms_alloc(sizeof(hrec) * (nh + 1));
+        hrec* keep = ms_alloc(sizeof(hrec) * (nh + 1));
+        if (!hd || !hb || !keep) { ms_free(hd, 0); ms_free(hb, 0); ms_free(keep, 0); st = ms_error(MS_ERR_NOMEM, "out of memory (migration)"); goto out; }
         for (size_t k = 0; k < nh; k++) {
             int64_t key[2] = {w->ohist[k].a, 0};
             const int64_t* f = nleave ? bsearch(key, leave, nleave, 2 * sizeof(int64_t), cmp_i64pair) : NULL;
@@ -306,10 +306,10 @@ static ms_status migrate(ms_par* P, ms_world* w)
             }
             w->nowhist = c - w->nohist;
         }
-        free(hr); free(hd); free(hb); free(keep);
+        ms_free(hr, 0); ms_free(hd, 0); ms_free(hb, 0); ms_free(keep, 0);
     }
 out:
-    free(dest); free(scnt); free(rcnt); free(off); free(sb); free(leave);
+    ms_free(dest, 0); ms_free(scnt, 0); ms_free(rcnt, 0); ms_free(off, 0); ms_free(sb, 0); ms_free(leave, 0);
     return st;
 }
 
@@ -391,13 +391,13 @@ static ms_status build_ghosts(ms_par* P, ms_world* w, double halo)
     for (int r = 0; r < R; r++)
         if (r != P->rank && (P->scount[r] || P->rcount[r])) P->nb[P->nnb++] = r;
     // full records to the neighbours
-    prec* sb = malloc(sizeof(prec) * (P->ns + 1));
+    prec* sb = ms_alloc(sizeof(prec) * (P->ns + 1));
     if (!sb) return ms_error(MS_ERR_NOMEM, "out of memory (ghosts)");
     for (size_t q = 0; q < P->ns; q++) pack(p, (size_t)P->sidx[q], &P->sshift[3 * q], &sb[q]);
     void* rb = NULL;
     size_t nr = 0;
     ms_status st = alltoallv_bytes(P, sb, P->scount, &rb, P->rcount, sizeof(prec), &nr);
-    free(sb);
+    ms_free(sb, 0);
     if (st != MS_OK) return st;
     st = dem_particles_reserve(p, n + ng + 1);
     if (st == MS_OK) {
@@ -408,7 +408,7 @@ static ms_status build_ghosts(ms_par* P, ms_world* w, double halo)
         }
         p->ng = ng;
     }
-    free(rb);
+    ms_free(rb, 0);
     return st;
 }
 
@@ -526,9 +526,9 @@ static ms_status op_gather_xr(ms_world* w, size_t* nout, double** xo, double** r
     MPI_TRY(MPI_Allgather(&mine, 1, MPI_INT, cnt, 1, MPI_INT, P->comm), "MPI_Allgather");
     size_t tot = 0;
     for (int r = 0; r < R; r++) tot += (size_t)cnt[r];
-    double* buf = malloc(sizeof(double) * 4 * (tot + 1));
-    double* sb = malloc(sizeof(double) * 4 * (p->n + 1));
-    if (!buf || !sb) { free(buf); free(sb); return ms_error(MS_ERR_NOMEM, "out of memory (insertion)"); }
+    double* buf = ms_alloc(sizeof(double) * 4 * (tot + 1));
+    double* sb = ms_alloc(sizeof(double) * 4 * (p->n + 1));
+    if (!buf || !sb) { ms_free(buf, 0); ms_free(sb, 0); return ms_error(MS_ERR_NOMEM, "out of memory (insertion)"); }
     for (size_t i = 0; i < p->n; i++) {
         sb[4 * i] = p->x[3 * i]; sb[4 * i + 1] = p->x[3 * i + 1]; sb[4 * i + 2] = p->x[3 * i + 2]; sb[4 * i + 3] = p->radius[i];
     }
@@ -537,12 +537,12 @@ static ms_status op_gather_xr(ms_world* w, size_t* nout, double** xo, double** r
     size_t o = 0;
     for (int r = 0; r < R; r++) { c4[r] = 4 * cnt[r]; d4[r] = (int)(4 * o); dsp[r] = (int)o; o += (size_t)cnt[r]; }
     int rc = MPI_Allgatherv(sb, 4 * mine, MPI_DOUBLE, buf, c4, d4, MPI_DOUBLE, P->comm);
-    free(sb);
-    if (rc != MPI_SUCCESS) { free(buf); return mpi_fail(rc, "MPI_Allgatherv"); }
+    ms_free(sb, 0);
+    if (rc != MPI_SUCCESS) { ms_free(buf, 0); return mpi_fail(rc, "MPI_Allgatherv"); }
     size_t no = tot - p->n;
-    double* x = malloc(sizeof(double) * 3 * (no + 1));
-    double* r = malloc(sizeof(double) * (no + 1));
-    if (!x || !r) { free(x); free(r); free(buf); return ms_error(MS_ERR_NOMEM, "out of memory (insertion)"); }
+    double* x = ms_alloc(sizeof(double) * 3 * (no + 1));
+    double* r = ms_alloc(sizeof(double) * (no + 1));
+    if (!x || !r) { ms_free(x, 0); ms_free(r, 0); ms_free(buf, 0); return ms_error(MS_ERR_NOMEM, "out of memory (insertion)"); }
     size_t k = 0;
     for (int q = 0; q < R; q++) {
         if (q == P->rank) continue;
@@ -552,7 +552,7 @@ static ms_status op_gather_xr(ms_world* w, size_t* nout, double** xo, double** r
             k++;
         }
     }
-    free(buf);
+    ms_free(buf, 0);
     *nout = no; *xo = x; *ro = r;
     return MS_OK;
 }
@@ -581,7 +581,7 @@ static ms_status gatherv_bytes(ms_par* P, const void* sb, size_t ns, size_t elem
     size_t tot = 0;
     if (P->rank == 0)
         for (int r = 0; r < R; r++) { P->i_a[r] = (int)((size_t)cnt[r] * elem); P->i_b[r] = (int)(tot * elem); tot += (size_t)cnt[r]; }
-    *rb = malloc(tot * elem + 1);
+    *rb = ms_alloc(tot * elem + 1);
     if (!*rb) return ms_error(MS_ERR_NOMEM, "out of memory (gather)");
     MPI_TRY(MPI_Gatherv(sb, (int)(ns * elem), MPI_BYTE, *rb, P->i_a, P->i_b, MPI_BYTE, 0, P->comm), "MPI_Gatherv");
     *nr = tot;
@@ -591,13 +591,13 @@ static ms_status gatherv_bytes(ms_par* P, const void* sb, size_t ns, size_t elem
 ms_status par_gather_particles(ms_par* P, const ms_world* w, dem_particles* out)
 {
     const dem_particles* p = &w->p;
-    prec* sb = malloc(sizeof(prec) * (p->n + 1));
+    prec* sb = ms_alloc(sizeof(prec) * (p->n + 1));
     if (!sb) return ms_error(MS_ERR_NOMEM, "out of memory (gather)");
     for (size_t i = 0; i < p->n; i++) pack(p, i, NULL, &sb[i]);
     void* rb = NULL;
     size_t nr = 0;
     ms_status st = gatherv_bytes(P, sb, p->n, sizeof(prec), &rb, &nr);
-    free(sb);
+    ms_free(sb, 0);
     if (st != MS_OK) return st;
     memset(out, 0, sizeof *out);
     if (P->rank == 0) {
@@ -608,7 +608,7 @@ ms_status par_gather_particles(ms_par* P, const ms_world* w, dem_particles* out)
             out->n = nr;
         }
     }
-    free(rb);
+    ms_free(rb, 0);
     return st;
 }
 
@@ -624,16 +624,16 @@ static ms_status op_save(const ms_world* w, const char* path)
     MPI_Allreduce(MPI_IN_PLACE, &removed, 1, MPI_DOUBLE, MPI_SUM, P->comm);
     if (st == MS_OK) {
         // particle records, then wall records, each gathered and sorted
-        hrec* hb = malloc(sizeof(hrec) * (np + nw + 1));
+        hrec* hb = ms_alloc(sizeof(hrec) * (np + nw + 1));
         if (!hb) st = ms_error(MS_ERR_NOMEM, "out of memory (checkpoint)");
         else {
             for (size_t k = 0; k < np + nw; k++) hb[k] = (hrec){rec[k], k >= np};
             void* rb = NULL;
             size_t nr = 0;
             st = gatherv_bytes(P, hb, np + nw, sizeof(hrec), &rb, &nr);
-            free(hb);
+            ms_free(hb, 0);
             if (st == MS_OK && P->rank == 0) {
-                dem_hist_rec* all_rec = malloc(sizeof(dem_hist_rec) * (nr + 1));
+                dem_hist_rec* all_rec = ms_alloc(sizeof(dem_hist_rec) * (nr + 1));
                 size_t cp = 0;
                 for (size_t k = 0; k < nr; k++) if (((hrec*)rb)[k].wall == 0) all_rec[cp++] = ((hrec*)rb)[k].r;
                 size_t c = cp;
@@ -643,9 +643,9 @@ static ms_status op_save(const ms_world* w, const char* path)
                 ms_world tmp = *w;
                 tmp.removed = (int64_t)removed;
                 st = dem_checkpoint_write(&tmp, &all, all_rec, cp, c - cp, path);
-                free(all_rec);
+                ms_free(all_rec, 0);
             }
-            free(rb);
+            ms_free(rb, 0);
         }
     }
     ms_free(rec, 0);
@@ -662,21 +662,21 @@ static const dem_par_ops OPS = {op_exchange, op_update, op_ghost_vec3, op_reduce
 ms_status par_attach(ms_world* w, MPI_Comm comm, double threshold)
 {
     if (w->step >= 0) return ms_error(MS_ERR_INPUT, "ms_parallel_attach: attach before the first step");
-    ms_par* P = calloc(1, sizeof *P);
+    ms_par* P = ms_calloc(1, sizeof *P);
     if (!P) return ms_error(MS_ERR_NOMEM, "out of memory");
     P->comm = comm;
     MPI_Comm_rank(comm, &P->rank);
     MPI_Comm_size(comm, &P->size);
     const size_t R = (size_t)P->size;
     P->threshold = threshold > 1.0 ? threshold : 1.2;
-    P->node = calloc(2 * R + 1, sizeof *P->node);
-    P->boxes = calloc(6 * R, sizeof(double));
-    P->scount = calloc(R, sizeof(int)); P->rcount = calloc(R, sizeof(int));
-    P->sdispl = calloc(R + 1, sizeof(int)); P->rdispl = calloc(R + 1, sizeof(int));
-    P->i_a = calloc(R + 1, sizeof(int)); P->i_b = calloc(R + 1, sizeof(int));
-    P->i_c = calloc(R + 1, sizeof(int)); P->i_d = calloc(R + 1, sizeof(int));
-    P->nb = calloc(R, sizeof(int));
-    P->req = calloc(2 * R + 2, sizeof(MPI_Request));
+    P->node = ms_calloc(2 * R + 1, sizeof *P->node);
+    P->boxes = ms_calloc(6 * R, sizeof(double));
+    P->scount = ms_calloc(R, sizeof(int)); P->rcount = ms_calloc(R, sizeof(int));
+    P->sdispl = ms_calloc(R + 1, sizeof(int)); P->rdispl = ms_calloc(R + 1, sizeof(int));
+    P->i_a = ms_calloc(R + 1, sizeof(int)); P->i_b = ms_calloc(R + 1, sizeof(int));
+    P->i_c = ms_calloc(R + 1, sizeof(int)); P->i_d = ms_calloc(R + 1, sizeof(int));
+    P->nb = ms_calloc(R, sizeof(int));
+    P->req = ms_calloc(2 * R + 2, sizeof(MPI_Request));
     if (!P->node || !P->boxes || !P->scount || !P->rcount || !P->sdispl || !P->rdispl || !P->i_a || !P->i_b || !P->i_c ||
         !P->i_d || !P->nb || !P->req) {
         par_free(P);
@@ -694,10 +694,10 @@ ms_status par_attach(ms_world* w, MPI_Comm comm, double threshold)
 void par_free(ms_par* P)
 {
     if (!P) return;
-    free(P->node); free(P->boxes); free(P->scount); free(P->rcount); free(P->sdispl); free(P->rdispl);
-    free(P->i_a); free(P->i_b); free(P->i_c); free(P->i_d); free(P->nb); free(P->req);
-    free(P->sidx); free(P->sshift); free(P->sbuf); free(P->rbuf);
-    free(P);
+    ms_free(P->node, 0); ms_free(P->boxes, 0); ms_free(P->scount, 0); ms_free(P->rcount, 0); ms_free(P->sdispl, 0); ms_free(P->rdispl, 0);
+    ms_free(P->i_a, 0); ms_free(P->i_b, 0); ms_free(P->i_c, 0); ms_free(P->i_d, 0); ms_free(P->nb, 0); ms_free(P->req, 0);
+    ms_free(P->sidx, 0); ms_free(P->sshift, 0); ms_free(P->sbuf, 0); ms_free(P->rbuf, 0);
+    ms_free(P, 0);
 }
 void par_free_void(void* p) { par_free((ms_par*)p); }
 

@@ -148,6 +148,54 @@ static void test_standalone_fluid(void** state)
     assert_null(a); assert_null(b);
 }
 
+// ---------------------------------------------------------------------------------------------
+// The byte counter of the allocation hooks (include/magsep/base.h): back to its start once a
+// world with a magnetic module in a field map read from a file and an attached fluid is gone.
+static void test_counter_returns(void** state)
+{
+    (void)state;
+    char path[1024];
+    const char* src = getenv("MS_SOURCE_DIR");
+    snprintf(path, sizeof path, "%s/tests/data/field/comsol_linear.txt", src && *src ? src : ".");
+    const int64_t start = ms_bytes_allocated();
+    ms_fieldmap_def fd = ms_fieldmap_def_default();
+    fd.path = path;
+    fd.outside = MS_FIELDMAP_CLAMP;
+    ms_field* map = NULL;
+    assert_int_equal(ms_field_map_load(&fd, &map), MS_OK);
+    ms_world* w = world_new();
+    ms_magnetic* mag = NULL;
+    ms_fluid* fl = NULL;
+    attach_all(w, map, &mag, &fl);
+    assert_true(ms_bytes_allocated() > start);
+    ms_world_destroy(&w);
+    ms_field_destroy(&map);
+    assert_int_equal(ms_bytes_allocated() - start, 0);
+}
+
+// The peak grows with the particles by their columns (struct-of-arrays, include/magsep/dem.h
+// ms_particle_view plus the internal ones): per particle 9 vectors of 3 doubles (x, v, omega,
+// force, torque, moment, hloc, fmag, ghost shift), 4 doubles (radius, mass, 1/mass, 1/inertia),
+// 2 int32 (material, set), 2 int64 (id, ghost source) and 1 byte of flags = 273 bytes.
+static void test_peak_particles(void** state)
+{
+    (void)state;
+    ms_world* w = world_new(); // 2 particles: capacity 64
+    const int64_t before = ms_bytes_allocated();
+    const size_t n = 64 * 1024; // a power of two x 64: the capacity after doubling is n
+    for (size_t i = 2; i < n; i++) {
+        double x[3] = {-9e-4 + 1.8e-3 * (double)(i % 64) / 64, -9e-4 + 1.8e-3 * (double)(i / 64 % 64) / 64,
+                       -9e-4 + 1.8e-3 * (double)(i / 4096) / 16};
+        assert_int_equal(ms_world_add_particle(w, x, NULL, NULL, 5e-6, 0, 0, NULL), MS_OK);
+    }
+    const double expect = 273.0 * (double)n;
+    const double grown = (double)(ms_bytes_allocated() - before);
+    const double peak = (double)(ms_bytes_peak() - before);
+    assert_true(grown > 0.8 * expect && grown < 1.2 * expect);
+    assert_true(peak >= grown && peak < 1.2 * expect);
+    ms_world_destroy(&w);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -155,6 +203,8 @@ int main(void)
         cmocka_unit_test(test_world_first),
         cmocka_unit_test(test_modules_first),
         cmocka_unit_test(test_standalone_fluid),
+        cmocka_unit_test(test_counter_returns),
+        cmocka_unit_test(test_peak_particles),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
