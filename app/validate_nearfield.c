@@ -28,6 +28,22 @@ const char* const VALIDATE_CHAIN_HELP =
 static const double CHAIN_LD[] = {1.0, 1.05, 1.1, 1.25, 1.5, 2.0, 3.0};
 #define CHAIN_NLD ((int)(sizeof CHAIN_LD / sizeof CHAIN_LD[0]))
 
+// H0 = 1 along x (along_x) or z, mu_f = 1, the default interaction model with tol and cut-off
+// (diameters), the wall image on or off: the field and the attached module of the runs below.
+static ms_status attach_unit_field(ms_world* w, int along_x, double cutoff, double tol, bool image, ms_field** f,
+                                   ms_magnetic** mag)
+{
+    const double H0[3] = {along_x ? 1.0 : 0.0, 0.0, along_x ? 0.0 : 1.0};
+    *f = ms_field_uniform(H0);
+    if (!*f) return ms_error(MS_ERR_NOMEM, "out of memory");
+    ms_magnetic_def md = ms_magnetic_def_default();
+    md.mu_f = 1.0;
+    md.tol = tol;
+    md.cutoff = cutoff;
+    md.wall_image = image;
+    return ms_magnetic_attach(w, &md, *f, mag);
+}
+
 ms_status app_dem_line(int n, const double* z, double chi, int perpendicular, double cutoff, double* Fz, double* A1)
 {
     ms_material_def m;
@@ -49,17 +65,9 @@ ms_status app_dem_line(int n, const double* z, double chi, int perpendicular, do
         const double x[3] = {0, 0, z[i]};
         st = ms_world_add_particle(w, x, NULL, NULL, 1.0, 0, 0, &ids[i]);
     }
-    const double H0[3] = {perpendicular ? 1.0 : 0.0, 0.0, perpendicular ? 0.0 : 1.0};
-    ms_field* f = ms_field_uniform(H0);
+    ms_field* f = NULL;
     ms_magnetic* mag = NULL;
-    if (st == MS_OK && !f) st = ms_error(MS_ERR_NOMEM, "out of memory");
-    if (st == MS_OK) {
-        ms_magnetic_def md = ms_magnetic_def_default();
-        md.mu_f = 1.0;
-        md.tol = 1e-12;
-        md.cutoff = cutoff;
-        st = ms_magnetic_attach(w, &md, f, &mag);
-    }
+    if (st == MS_OK) st = attach_unit_field(w, perpendicular, cutoff, 1e-12, false, &f, &mag);
     if (st == MS_OK) st = ms_world_step(w, 0); // one force evaluation
     if (st == MS_OK) {
         ms_particle_view v = ms_world_particles(w);
@@ -206,18 +214,9 @@ ms_status app_dem_wall(double h, double chi, double mu_wall, int tangential, dou
     int64_t id = -1;
     const double x[3] = {0, 0, 0};
     st = ms_world_add_particle(w, x, NULL, NULL, 1.0, 0, 0, &id);
-    const double H0[3] = {tangential ? 1.0 : 0.0, 0.0, tangential ? 0.0 : 1.0};
-    ms_field* f = ms_field_uniform(H0);
+    ms_field* f = NULL;
     ms_magnetic* mag = NULL;
-    if (st == MS_OK && !f) st = ms_error(MS_ERR_NOMEM, "out of memory");
-    if (st == MS_OK) {
-        ms_magnetic_def md = ms_magnetic_def_default();
-        md.mu_f = 1.0;
-        md.tol = 1e-14;
-        md.cutoff = h + 1.0; // the image (at 2h) within the cut-off
-        md.wall_image = true;
-        st = ms_magnetic_attach(w, &md, f, &mag);
-    }
+    if (st == MS_OK) st = attach_unit_field(w, tangential, h + 1.0 /* the image at 2h within the cut-off */, 1e-14, true, &f, &mag);
     if (st == MS_OK) st = ms_world_step(w, 0); // one force evaluation
     if (st == MS_OK) {
         ms_particle_view v = ms_world_particles(w);
