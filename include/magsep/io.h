@@ -43,6 +43,7 @@ typedef struct ms_case {
     ms_particle_set_def* sets;
     double end_time;            ///< s
     double watchdog;            ///< numerics.watchdog, s: an MPI job whose ranks complete no step for this long is ended (0: off)
+    bool local_field_map;       ///< numerics.local_field_map: under MPI each rank keeps only its part of a field map (default true)
     ms_output_def output;
     struct ms_case_magnetic* magnetic; ///< the `field:` and `magnetic:` sections (internal)
     ms_fluid_def fluid;         ///< the `fluid:` section beyond density and viscosity (solver none by default)

@@ -10,6 +10,7 @@
 #define MAGSEP_PARALLEL_H
 
 #include "magsep/dem.h"
+#include "magsep/field.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -41,6 +42,16 @@ MS_API ms_status ms_parallel_agree(ms_status st, bool any);
 ///                   (> 1; 0 = default 1.2)
 MS_API ms_status ms_parallel_attach(ms_world* w, double imbalance);
 
+/// Keep on each rank only the part of the field maps of f (f a map, or a sum with maps) that the
+/// particles of its sub-domain read (its box and the skin's halo), instead of the whole map on
+/// every rank; the part moves with the box when the decomposition is recomputed
+/// (docs/parallel.md "The field map under MPI"). The same values as the whole map, bitwise; a
+/// point outside the part is an error (MS_ERR_RANGE from ms_field_eval), never a silent value.
+/// Call after ms_parallel_attach() and before the first step, on every rank; f is changed and must
+/// not be evaluated elsewhere than at this world's owned particles afterwards. A no-op for a
+/// world that is not attached.
+MS_API ms_status ms_parallel_local_field(ms_world* w, ms_field* f);
+
 /// Communication and balance statistics of an attached world (zeros otherwise).
 typedef struct ms_parallel_stats {
     int ranks;
@@ -53,6 +64,8 @@ typedef struct ms_parallel_stats {
     int64_t moment_exchanges; ///< ghost-moment exchanges so far
     size_t owned, ghosts;     ///< this rank now
     double imbalance;         ///< max owned / mean owned at the last rebuild
+    int64_t map_moves;        ///< times the field maps' parts moved (ms_parallel_local_field)
+    double bytes_map;         ///< bytes of map coefficients sent by this rank so far
 } ms_parallel_stats;
 MS_API void ms_parallel_stats_get(const ms_world* w, ms_parallel_stats* s);
 

@@ -31,15 +31,26 @@ ms_status ms_field_eval(const ms_field* f, size_t n, const double* x, double* H,
     if (!x || !H) return ms_error(MS_ERR_INPUT, "ms_field_eval: x or H is NULL");
     int (*eval1)(const ms_field*, const double*, double*, double*) = f->ops->eval1;
     size_t n_out = 0;
+    int local = 0;
 #ifdef MS_HAVE_OPENMP
     // Do not open a nested team when the caller already runs us inside a parallel region.
     int par = n >= FIELD_PARALLEL_MIN && !omp_in_parallel();
-#pragma omp parallel for schedule(static) reduction(+ : n_out) if (par)
+#pragma omp parallel for schedule(static) reduction(+ : n_out) reduction(| : local) if (par)
 #endif
     for (size_t i = 0; i < n; i++) {
         int r = eval1(f, x + 3 * i, H + 3 * i, G ? G + 9 * i : NULL);
         if (outside) outside[i] = (r & FIELD_OUT_FLAG) ? 1 : 0;
         n_out += (r & FIELD_OUT_EXTENT) ? 1 : 0;
+        local |= r & FIELD_OUT_LOCAL;
+    }
+    if (local) { // a distributed map's point outside this rank's part (docs/parallel.md): never a silent value
+        double h[3], g[9];
+        for (size_t i = 0; i < n; i++)
+            if (eval1(f, x + 3 * i, h, g) & FIELD_OUT_LOCAL)
+                return ms_error(MS_ERR_RANGE, "field map: the point (%.9g, %.9g, %.9g) m lies outside the part of the map "
+                                "this rank keeps (its sub-domain and halo, docs/parallel.md \"The field map under MPI\"); "
+                                "set numerics.local_field_map: false to keep the whole map on every rank",
+                                x[3 * i], x[3 * i + 1], x[3 * i + 2]);
     }
     if (n_out) {
         // The counter is bookkeeping, not part of the field's value: a const field may count.

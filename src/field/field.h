@@ -16,7 +16,8 @@
 /// Bits returned by field_ops.eval1.
 enum {
     FIELD_OUT_EXTENT = 1, ///< the point is outside a map's extent (counted)
-    FIELD_OUT_FLAG = 2    ///< ... and the caller must see outside[i] = 1
+    FIELD_OUT_FLAG = 2,   ///< ... and the caller must see outside[i] = 1
+    FIELD_OUT_LOCAL = 4   ///< the point needs map coefficients this rank does not keep (an error)
 };
 
 /// Operations of one kind of field.
@@ -48,5 +49,24 @@ bool field_check_body(const char* who, double radius, double mu_r);
 ms_status fieldmap_fill(const char* path, const ms_fieldmap_def* d, int dims, const size_t n[3],
                         const double lo[3], const double h[3], double* H, size_t* nan_points,
                         size_t* filled_points, int* bodies_filled);
+
+// ---- the part of a field map that a rank keeps (docs/parallel.md "The field map under MPI") ----
+// A map's B-spline coefficients are indexed 0 .. m[d] - 1 along each axis (m = n + 2); a map
+// keeps the block [a[d], b[d]) of them (all of them when built). Evaluating at a point whose
+// 4 x 4 (x 4) coefficients are not all in the block is an error (FIELD_OUT_LOCAL, and
+// ms_field_eval returns MS_ERR_RANGE naming the point), never a silent value.
+
+/// True if f is a field map (not a sum containing one: see ms_field_part).
+bool field_is_map(const ms_field* f);
+/// The coefficient block [a, b) that evaluations at every point of the box [lo, hi] (m; faces may
+/// be infinite) read, the outside policy's clamping included. f must be a map.
+void field_map_range(const ms_field* f, const double lo[3], const double hi[3], size_t a[3], size_t b[3]);
+/// The block kept now, its coefficients (3 per index, x fastest within the block) and, if m is
+/// not NULL, the full coefficient counts per axis.
+const double* field_map_block(const ms_field* f, size_t a[3], size_t b[3], size_t m[3]);
+/// Replace the block by [a, b) with the coefficients coef (ms_alloc'ed, `bytes` long; taken over).
+void field_map_set_block(ms_field* f, const size_t a[3], const size_t b[3], double* coef, size_t bytes);
+/// Bytes of coefficients kept by the maps of f (f itself or the parts of a sum).
+size_t field_map_bytes(const ms_field* f);
 
 #endif

@@ -42,7 +42,12 @@ typedef struct map_field {
     size_t n[3];                 // samples per axis (n[2] = 1 for 2D)
     size_t m[3];                 // coefficients per axis, n + 2 (m[2] = 1 for 2D)
     double lo[3], hi[3], h[3], inv_h[3];
-    double* coef;                // 3 m0 m1 m2 doubles, [3 (i + m0 (j + m1 k)) + component]
+    // The coefficients kept: the block [a, b) of coefficient indices along each axis (all of
+    // them, [0, m), unless a distributed run keeps only its rank's part, docs/parallel.md "The
+    // field map under MPI"); 3 (b0 - a0)(b1 - a1)(b2 - a2) doubles,
+    // [3 ((i - a0) + w0 ((j - a1) + w1 (k - a2))) + component], w = b - a.
+    size_t a[3], b[3];
+    double* coef;
     size_t coef_bytes;
     ms_fieldmap_info info;       // what it holds (ms_field_map_info)
 } map_field;
@@ -97,8 +102,15 @@ static int map_eval1(const ms_field* f, const double x[3], double H[3], double G
         w[2][0] = 1.0;
         dw[2][0] = 0.0;
     }
-    const size_t m0 = mp->m[0], m1 = mp->m[1];
-    const double* c0 = mp->coef + 3 * (cell[0] + m0 * (cell[1] + m1 * cell[2]));
+    // the 4 x 4 (x 4) coefficients cell .. cell + 3 must be in the block this rank keeps
+    for (int d = 0; d < mp->dims; d++)
+        if (cell[d] < mp->a[d] || cell[d] + 4 > mp->b[d]) {
+            memset(H, 0, 3 * sizeof *H);
+            if (G) memset(G, 0, 9 * sizeof *G);
+            return out | FIELD_OUT_LOCAL;
+        }
+    const size_t m0 = mp->b[0] - mp->a[0], m1 = mp->b[1] - mp->a[1];
+    const double* c0 = mp->coef + 3 * ((cell[0] - mp->a[0]) + m0 * ((cell[1] - mp->a[1]) + m1 * (cell[2] - mp->a[2])));
     double v[3] = {0, 0, 0}, gx[3] = {0, 0, 0}, gy[3] = {0, 0, 0}, gz[3] = {0, 0, 0};
     for (int kk = 0; kk < nk; kk++) {
         double vy[3] = {0, 0, 0}, vyx[3] = {0, 0, 0}, vyy[3] = {0, 0, 0};
@@ -159,6 +171,67 @@ ms_status ms_field_map_info(const ms_field* f, ms_fieldmap_info* info)
     if (!f || f->ops != &map_ops || !info) return ms_error(MS_ERR_INPUT, "ms_field_map_info: not a field map");
     *info = ((const map_field*)f)->info;
     return MS_OK;
+}
+
+// ---- the block of coefficients a rank keeps (field.h) --------------------------------------------
+
+bool field_is_map(const ms_field* f) { return f && f->ops == &map_ops; }
+
+// The cell of coordinate x along axis d, as map_eval1 finds it (clamped into the grid, so that
+// the clamp policy's points outside the extent read the boundary cells). Monotone in x.
+static size_t map_cell(const map_field* mp, int d, double x)
+{
+    double s = (x - mp->lo[d]) * mp->inv_h[d];
+    double smax = (double)(mp->n[d] - 1);
+    s = fmin(fmax(s, 0.0), smax);
+    size_t i = (size_t)floor(s);
+    return i > mp->n[d] - 2 ? mp->n[d] - 2 : i;
+}
+
+void field_map_range(const ms_field* f, const double lo[3], const double hi[3], size_t a[3], size_t b[3])
+{
+    const map_field* mp = (const map_field*)f;
+    for (int d = 0; d < 3; d++) {
+        a[d] = 0;
+        b[d] = mp->m[d];
+        if (d >= mp->dims || isnan(lo[d]) || isnan(hi[d])) continue;
+        a[d] = map_cell(mp, d, lo[d]);
+        b[d] = map_cell(mp, d, hi[d]) + 4; // the 4 coefficients of the cell: cell .. cell + 3
+        if (b[d] < a[d] + 4) b[d] = a[d] + 4;
+    }
+}
+
+const double* field_map_block(const ms_field* f, size_t a[3], size_t b[3], size_t m[3])
+{
+    const map_field* mp = (const map_field*)f;
+    for (int d = 0; d < 3; d++) {
+        a[d] = mp->a[d];
+        b[d] = mp->b[d];
+        if (m) m[d] = mp->m[d];
+    }
+    return mp->coef;
+}
+
+void field_map_set_block(ms_field* f, const size_t a[3], const size_t b[3], double* coef, size_t bytes)
+{
+    map_field* mp = (map_field*)f;
+    ms_free(mp->coef, mp->coef_bytes);
+    for (int d = 0; d < 3; d++) {
+        mp->a[d] = a[d];
+        mp->b[d] = b[d];
+    }
+    mp->coef = coef;
+    mp->coef_bytes = bytes;
+}
+
+size_t field_map_bytes(const ms_field* f)
+{
+    size_t s = 0;
+    for (int k = 0; f && k < ms_field_part_count(f); k++) {
+        const ms_field* q = ms_field_part(f, k);
+        if (q && q->ops == &map_ops) s += ((const map_field*)q)->coef_bytes;
+    }
+    return s;
 }
 
 // ---- construction: the spline prefilter --------------------------------------------------------
@@ -284,6 +357,8 @@ ms_status ms_field_map_from_grid(int dims, const size_t n[3], const double origi
     for (int d = 0; d < 3; d++) {
         mp->n[d] = nn[d];
         mp->m[d] = mm[d];
+        mp->a[d] = 0;
+        mp->b[d] = mm[d];
         if (d < dims) {
             mp->lo[d] = origin[d];
             mp->h[d] = spacing[d];

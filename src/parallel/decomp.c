@@ -477,6 +477,7 @@ static ms_status op_exchange(ms_world* w, double halo)
     double imb = mean > 0 ? q[0] / mean : 1.0;
     if (!P->have_decomp || imb > P->threshold) MS_TRY(rcb(P, w));
     MS_TRY(migrate(P, w));
+    MS_TRY(par_maps_localise(P, w)); // the part of the field maps this box reads (localmap.c)
     if (w->def.sort_every > 0 && w->builds % w->def.sort_every == 0) MS_TRY(dem_sort_by_cell(w, halo));
     double q2[2] = {(double)w->p.n, (double)w->p.n};
     MPI_Allreduce(MPI_IN_PLACE, q2, 1, MPI_DOUBLE, MPI_MAX, P->comm);
@@ -685,6 +686,7 @@ void par_free(ms_par* P)
     ms_free(P->node, 0); ms_free(P->boxes, 0); ms_free(P->scount, 0); ms_free(P->rcount, 0); ms_free(P->sdispl, 0); ms_free(P->rdispl, 0);
     ms_free(P->i_a, 0); ms_free(P->i_b, 0); ms_free(P->i_c, 0); ms_free(P->i_d, 0); ms_free(P->nb, 0); ms_free(P->req, 0);
     ms_free(P->sidx, 0); ms_free(P->sshift, 0); ms_free(P->sbuf, 0); ms_free(P->rbuf, 0);
+    ms_free(P->maps, 0);
     ms_free(P, 0);
 }
 void par_free_void(void* p) { par_free((ms_par*)p); }
@@ -705,4 +707,6 @@ void par_stats(const ms_world* w, ms_parallel_stats* s)
     s->owned = w->p.n;
     s->ghosts = w->p.ng;
     s->imbalance = P->imbalance;
+    s->map_moves = P->map_moves;
+    s->bytes_map = P->bytes_map;
 }

@@ -5,6 +5,7 @@
 #include <mpi.h>
 
 #include "dem/world.h"
+#include "magsep/field.h"
 #include "magsep/parallel.h"
 
 /// A node of the RCB tree: ranks [r0, r1) own the box [lo, hi]; inner nodes split it at `cut`
@@ -28,8 +29,11 @@ typedef struct ms_par {
     double* sbuf; size_t sbuf_cap;
     double* rbuf; size_t rbuf_cap;
     int *i_a, *i_b, *i_c, *i_d; // scratch per rank
+    // field maps kept per rank (localmap.c)
+    ms_field** maps; int nmaps;
     // statistics
-    int64_t rebalances, migrated, ghost_updates, moment_exchanges;
+    int64_t rebalances, migrated, ghost_updates, moment_exchanges, map_moves;
+    double bytes_map;
     double bytes_step, bytes_moments, bytes_rebuild, imbalance;
 } ms_par;
 
@@ -41,5 +45,9 @@ void par_stats(const ms_world* w, ms_parallel_stats* s);
 /// Owned particles of every rank into *out on rank 0, sorted by id (collective; out is
 /// zeroed on the other ranks). Free with dem_particles_free on rank 0.
 ms_status par_gather_particles(ms_par* P, const ms_world* w, dem_particles* out);
+/// Keep each field map of ms_parallel_local_field on the block of coefficients that this rank's
+/// box (after migration) reads until the next rebuild; moves the blocks between ranks when the
+/// box has moved (collective; localmap.c).
+ms_status par_maps_localise(ms_par* P, ms_world* w);
 
 #endif

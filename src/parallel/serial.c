@@ -33,3 +33,4 @@ ms_status ms_parallel_gather(const ms_world* w, ms_gathered** g, ms_particle_vie
     return MS_OK;
 }
 void ms_parallel_gather_free(ms_gathered** g) { if (g) *g = NULL; }
+ms_status ms_parallel_local_field(ms_world* w, ms_field* f) { (void)w; (void)f; return MS_OK; }

@@ -20,6 +20,7 @@
 #include <signal.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #ifdef MS_HAVE_OPENMP
@@ -323,9 +324,63 @@ static void summary_warnings(FILE* fp)
     fputs(sep[0] == ',' ? "\n  ]" : "]", fp);
 }
 
+// What the run's modules keep (bytes through the allocation hooks, docs/architecture.md "Memory"),
+// measured around their creation in run_attach.
+typedef struct run_memory {
+    int64_t fem;         // the FEM result (mesh, solution, sampled map grid)
+    int64_t fluid;       // the fluid module (its grid arrays)
+    const ms_field* map; // the applied field, whose map coefficients are counted at the end
+} run_memory;
+
+// Peak and current resident memory of this process, bytes (/proc/self/status VmHWM, VmRSS;
+// getrusage's ru_maxrss where there is no /proc).
+static void process_rss(double* peak, double* now)
+{
+    *peak = *now = 0;
+    FILE* f = fopen("/proc/self/status", "r");
+    if (f) {
+        char line[256];
+        while (fgets(line, sizeof line, f)) {
+            long long kb;
+            if (sscanf(line, "VmHWM: %lld kB", &kb) == 1) *peak = 1024.0 * (double)kb;
+            else if (sscanf(line, "VmRSS: %lld kB", &kb) == 1) *now = 1024.0 * (double)kb;
+        }
+        fclose(f);
+    }
+    if (*peak == 0) {
+        struct rusage ru;
+        if (getrusage(RUSAGE_SELF, &ru) == 0) *peak = 1024.0 * (double)ru.ru_maxrss;
+    }
+}
+
+// summary.json "memory": per rank, rank 0's value and the largest over the ranks (collective:
+// every rank writes its summary, docs/parallel.md "Memory per rank").
+static void summary_memory(FILE* fp, const ms_world* w, const run_memory* mem)
+{
+    enum { NQ = 7 };
+    static const char* name[NQ] = {"peak_rss_bytes", "rss_bytes", "peak_allocated_bytes", "field_map_bytes", "fem_bytes", "fluid_bytes",
+                                   "field_map_bytes_sent"};
+    double v[NQ], mx[NQ];
+    process_rss(&v[0], &v[1]);
+    v[2] = (double)ms_bytes_peak();
+    v[3] = mem ? (double)field_map_bytes(mem->map) : 0;
+    v[4] = mem ? (double)mem->fem : 0;
+    v[5] = mem ? (double)mem->fluid : 0;
+    ms_parallel_stats ps;
+    if (w) ms_parallel_stats_get(w, &ps);
+    else memset(&ps, 0, sizeof ps);
+    v[6] = ps.bytes_map;
+    memcpy(mx, v, sizeof v);
+    ms_parallel_reduce(mx, NQ, 1);
+    fprintf(fp, ",\n  \"memory\": {\"ranks\": %d, \"field_map_moves\": %lld", ms_parallel_size(), (long long)ps.map_moves);
+    for (int q = 0; q < NQ; q++) fprintf(fp, ", \"%s\": {\"rank0\": %.0f, \"max\": %.0f}", name[q], v[q], mx[q]);
+    fputs("}", fp);
+}
+
 static ms_status write_summary(const char* dir, const ms_case* c, ms_world* w, ms_status status, const char* msg,
                                double wall, int64_t steps_run, int threads, double t_rayleigh, const ms_magnetic* mag,
-                               const ms_fluid* fl, const ms_fem_result* fem, const run_ana* ana, const run_timing* tm)
+                               const ms_fluid* fl, const ms_fem_result* fem, const run_ana* ana, const run_timing* tm,
+                               const run_memory* mem)
 {
     char path[4400];
     snprintf(path, sizeof path, "%s/summary.json", dir);
@@ -384,6 +439,7 @@ static ms_status write_summary(const char* dir, const ms_case* c, ms_world* w, m
                 f->t_mesh + f->t_assembly + f->t_solve + f->t_sampling);
     }
     run_ana_summary(ana, fp);
+    summary_memory(fp, w, mem);
     { // the thread-use record of the parallel loops (docs/parallel.md "Thread use record"): the
       // largest team each region ran on, 1 = serial; regions that did not run are left out
         fprintf(fp, ",\n  \"parallel\": {\"min_particles\": %zu, \"region_threads_used\": {", c->world.parallel_min_particles);
@@ -519,6 +575,7 @@ typedef struct run_state {
     bool tty, logp;  // progress on a terminal, or as lines for a log file
     double t0, last_prog;
     run_timing tm;
+    run_memory mem;
     int64_t step0;
     int64_t log_bucket; // RUN_LOG_PERCENT slices of the steps of this run already reported
 } run_state;
@@ -547,7 +604,9 @@ static ms_status run_attach(run_state* s)
     const ms_case* c = s->c;
     if (c->fem) {
         ms_log(MS_LOG_INFO, "solving the FEM field (%s) ...", c->fem->dim == 2 ? "2-D cross-section" : "3-D");
+        int64_t b0 = ms_bytes_allocated();
         ms_status st = ms_fem_solve(c->fem, &s->fem);
+        s->mem.fem = ms_bytes_allocated() - b0;
         if (st == MS_OK) st = ms_fem_result_field(s->fem, &s->fem_map);
         if (st != MS_OK) return st;
         const ms_fem_stats* fs = ms_fem_result_stats(s->fem);
@@ -555,9 +614,17 @@ static ms_status run_attach(run_state* s)
                (long long)fs->dofs, fs->linear_iterations, fs->nonlinear_iterations,
                fs->t_mesh + fs->t_assembly + fs->t_solve + fs->t_sampling);
     }
-    if (c->magnetic && c->magnetic->enabled)
-        MS_TRY(ms_magnetic_attach(s->w, &c->magnetic->def, s->fem_map ? s->fem_map : c->magnetic->field, &s->mag));
-    return ms_fluid_attach(s->w, &c->fluid, &s->fl); // NULL for `fluid.solver: none`
+    if (c->magnetic && c->magnetic->enabled) {
+        ms_field* f = s->fem_map ? s->fem_map : c->magnetic->field;
+        s->mem.map = f;
+        MS_TRY(ms_magnetic_attach(s->w, &c->magnetic->def, f, &s->mag));
+        // under MPI each rank keeps the part of a field map its particles read (docs/parallel.md)
+        if (c->local_field_map) MS_TRY(ms_parallel_local_field(s->w, f));
+    }
+    int64_t b0 = ms_bytes_allocated();
+    ms_status st = ms_fluid_attach(s->w, &c->fluid, &s->fl); // NULL for `fluid.solver: none`
+    s->mem.fluid = ms_bytes_allocated() - b0;
+    return st;
 }
 
 // A restart: world, time series, fluid state and snapshot list from the checkpoint set in
@@ -776,7 +843,7 @@ static ms_status run_finish(run_state* s, ms_status st)
     ms_status s2 = ts_close(&s->rows);
     ms_status s5 = run_ana_final(s->ana, w, s->dir);
     ms_status s3 = write_summary(s->dir, s->c, w, st, saved, ms_wtime() - s->t0, ms_world_step_count(w) - s->step0, s->threads, s->t_r,
-                                 s->mag, s->fl, s->fem, s->ana, &s->tm);
+                                 s->mag, s->fl, s->fem, s->ana, &s->tm, &s->mem);
     ms_status s4 = write_particles_csv(w, s->dir);
     if (st == MS_OK) st = s2 != MS_OK ? s2 : (s3 != MS_OK ? s3 : (s4 != MS_OK ? s4 : s5));
     if (saved[0]) ms_error(st, "%s", saved);

@@ -6,7 +6,7 @@
 # multi model and with a wall image); a checkpoint written on 2 ranks restarts on 1 and on 4 ranks and continues as
 # the uninterrupted run.
 # Environment (CTest): TEST_MPI (the driver), MPIEXEC, MS_SOURCE_DIR, MS_BINARY_DIR.
-# Argument: traj | dipole | columns | checkpoint | cli | fluid | fem | faults
+# Argument: traj | dipole | columns | checkpoint | cli | fluid | fem | localmap | faults
 set -u
 : "${TEST_MPI:?}" "${MPIEXEC:?}" "${MS_SOURCE_DIR:?}" "${MS_BINARY_DIR:?}"
 export OMP_NUM_THREADS=1 OMP_WAIT_POLICY=passive
@@ -132,6 +132,52 @@ print(f"{sys.argv[2]}: max |H - H_serial| = {d / s:.2e} of max |H|")
 sys.exit(0 if d / s < 1e-8 else 1)
 PY
     done
+    ;;
+  localmap)
+    # docs/parallel.md "The field map under MPI": a 3-D field map kept per rank (the part of each
+    # rank's box and halo, moved between the ranks when the decomposition is recomputed) gives
+    # bitwise the trajectories of the whole map on every rank, and the 1-rank ones; each rank
+    # keeps less than the whole map, and a point outside its part is an error (test_mpi checks)
+    run 1 localmap "$CASE" 150 1 "$WORK/local_np1.txt"
+    for np in 2 4; do
+      run "$np" localmap "$CASE" 150 1 "$WORK/local_np$np.txt"
+      run "$np" localmap "$CASE" 150 0 "$WORK/whole_np$np.txt"
+      cmp "$WORK/local_np$np.txt" "$WORK/whole_np$np.txt" || { echo "FAIL: -np $np: the local map changed the trajectories"; FAILS=$((FAILS + 1)); }
+    done
+    for np in 2 4; do
+      cmp "$WORK/local_np1.txt" "$WORK/local_np$np.txt" || { echo "FAIL: local map: -np $np differs from -np 1"; FAILS=$((FAILS + 1)); }
+    done
+    # `mpirun -np P magsep run` of a FEM-map case (hgms-small without its fluid): numerics.local_field_map
+    # on and off give the same checkpoint bytes; summary.json "memory" shows the smaller part
+    : "${MAGSEP:?}"
+    /usr/bin/python3 - "$MS_SOURCE_DIR/tests/data/cases/hgms-small.yaml" "$WORK/h.yaml" "$WORK/hoff.yaml" <<'PY'
+import sys
+s = open(sys.argv[1]).read()
+s = s[:s.index("fluid:")] + s[s.index("materials:"):]  # no fluid: the particles fly with their feed velocity
+s = s.replace("  end_time: 2.0e-3", "  end_time: 3.0e-4")
+open(sys.argv[2], "w").write(s)
+open(sys.argv[3], "w").write(s.replace("  end_time: 3.0e-4", "  end_time: 3.0e-4\n  local_field_map: false"))
+PY
+    grep -q "local_field_map: false" "$WORK/hoff.yaml" || { echo "FAIL: hgms-small.yaml changed: update this test"; FAILS=$((FAILS + 1)); }
+    for np in 1 2; do
+      for v in h hoff; do
+        "${MPI[@]}" -np "$np" "$MAGSEP" run "$WORK/$v.yaml" -o "$WORK/${v}_np$np" --quiet --threads 1 2>/dev/null \
+          || { echo "FAIL: magsep run $v -np $np"; FAILS=$((FAILS + 1)); }
+      done
+      cmp "$WORK/h_np$np/checkpoint.bin" "$WORK/hoff_np$np/checkpoint.bin" || { echo "FAIL: -np $np: local_field_map changed the run"; FAILS=$((FAILS + 1)); }
+    done
+    /usr/bin/python3 - "$WORK/h_np2/summary.json" "$WORK/hoff_np2/summary.json" <<'PY' || FAILS=$((FAILS + 1))
+import json, sys
+on, off = (json.load(open(p))["memory"] for p in sys.argv[1:3])
+a, b = on["field_map_bytes"], off["field_map_bytes"]
+print(f"field map bytes per rank, np 2: local rank0 {a['rank0']:.0f} max {a['max']:.0f}, whole {b['max']:.0f}; "
+      f"peak RSS max {on['peak_rss_bytes']['max']:.3g} B; parts moved {on['field_map_moves']} times, "
+      f"{on['field_map_bytes_sent']['max']:.0f} bytes sent")
+ok = (on["ranks"] == 2 and a["max"] < b["max"] and a["rank0"] < 0.5 * b["rank0"] and on["field_map_moves"] >= 2
+      and on["field_map_bytes_sent"]["max"] > 0 and on["peak_rss_bytes"]["max"] > 1e6)
+if not ok: print("FAIL: summary.json memory: the local map is not smaller, or the record is missing")
+sys.exit(0 if ok else 1)
+PY
     ;;
   faults)
     # docs/reliability.md "MPI faults", `mpirun -np 2 magsep run` of ckpt-small (6000 steps):

@@ -6,6 +6,12 @@
 //   ckpt-write CASE STEPS DIR        run STEPS, checkpoint DIR/checkpoint.bin, run STEPS more,
 //                                    write DIR/ref.txt
 //   ckpt-read CASE STEPS DIR OUT     restart from DIR/checkpoint.bin, run STEPS, write OUT
+//   localmap CASE STEPS LOCAL OUT    the case's field sampled on a 3-D map (plus a gradient, so that
+//                                    the map is not uniform), kept per rank (LOCAL 1,
+//                                    ms_parallel_local_field) or whole (0); run STEPS, write OUT.
+//                                    With LOCAL and more than one rank: each rank keeps less than
+//                                    the whole map, the parts moved, and a point outside a rank's
+//                                    part is an error (MS_ERR_RANGE), never a value
 // Every mode checks that no particle is lost or duplicated (ids unique, count = inserted -
 // removed) and that the momentum of the gathered particles equals the reduced statistics.
 #include <math.h>
@@ -14,6 +20,7 @@
 #include <string.h>
 
 #include "dem/world.h"
+#include "field/field.h"
 #include "case/case_magnetic.h"
 #include "magsep/magsep.h"
 #include "magsep/parallel.h"
@@ -114,6 +121,33 @@ static void col_check(sim* s, int k, double idmax, const char* when)
     }
     ms_parallel_reduce(&nset, 1, 0);
     CHECK(nset > 0, "%s: no particle carries the column", when);
+}
+
+
+// The `localmap` mode's field: H of the case's field plus a gradient, sampled on a 3-D grid over
+// the domain and a cell beyond it.
+static ms_field* sampled_map(const sim* s)
+{
+    const size_t n[3] = {24, 22, 20};
+    double o[3], h[3];
+    for (int d = 0; d < 3; d++) {
+        h[d] = (s->c->world.hi[d] - s->c->world.lo[d]) / (double)(n[d] - 3);
+        o[d] = s->c->world.lo[d] - h[d];
+    }
+    double* H = malloc(sizeof(double) * 3 * n[0] * n[1] * n[2]);
+    if (!H) exit(1);
+    for (size_t k = 0; k < n[2]; k++)
+        for (size_t j = 0; j < n[1]; j++)
+            for (size_t i = 0; i < n[0]; i++) {
+                double x[3] = {o[0] + (double)i * h[0], o[1] + (double)j * h[1], o[2] + (double)k * h[2]};
+                double* q = H + 3 * (i + n[0] * (j + n[1] * k));
+                TRY(ms_field_eval(s->c->magnetic->field, 1, x, q, NULL, NULL));
+                q[0] += 5e9 * x[2] * x[2]; q[1] += 2e3 * sin(1e4 * x[0]); q[2] += 5e9 * x[0] * x[1];
+            }
+    ms_field* m = NULL;
+    TRY(ms_field_map_from_grid(3, n, o, h, H, MS_FIELDMAP_CLAMP, &m));
+    free(H);
+    return m;
 }
 
 int main(int argc, char** argv)
@@ -231,6 +265,42 @@ int main(int argc, char** argv)
         TRY(ms_world_step(s.w, 1));
         col_check(&s, k, idmax, "after a checkpoint round trip");
         sim_close(&s);
+    } else if (!strcmp(mode, "localmap") && argc == 6) {
+        ms_log_set_level(MS_LOG_WARN);
+        TRY(ms_case_load(cs, stderr, &s.c));
+        ms_status st;
+        s.w = ms_world_create(&s.c->world, &st);
+        if (!s.w) { fprintf(stderr, "world: %s\n", ms_last_error()); exit(1); }
+        TRY(ms_parallel_attach(s.w, 0));
+        ms_field* map = sampled_map(&s);
+        const size_t whole = field_map_bytes(map);
+        TRY(ms_magnetic_attach(s.w, &s.c->magnetic->def, map, &s.mag));
+        const bool local = atoi(argv[4]) != 0;
+        if (local) TRY(ms_parallel_local_field(s.w, map));
+        run_steps(&s, atol(argv[3]));
+        ms_parallel_stats ps;
+        ms_parallel_stats_get(s.w, &ps);
+        if (local && ps.ranks > 1) {
+            size_t a[3], b[3], m[3];
+            field_map_block(map, a, b, m);
+            CHECK(field_map_bytes(map) < whole, "keeps %zu bytes of the map's %zu", field_map_bytes(map), whole);
+            CHECK(ps.map_moves >= 1, "the map's part never moved");
+            // a point of the map outside this rank's part: the map corner farthest from the part
+            double x[3], H[3], lo[3], hi[3];
+            TRY(ms_field_map_extent(map, lo, hi));
+            for (int d = 0; d < 3; d++) x[d] = a[d] > m[d] - b[d] ? lo[d] : hi[d];
+            ms_status e = ms_field_eval(map, 1, x, H, NULL, NULL);
+            CHECK(e == MS_ERR_RANGE, "a point outside the rank's part (%g, %g, %g) m gave status %d, H = (%g, %g, %g)", x[0], x[1],
+                  x[2], (int)e, H[0], H[1], H[2]);
+            double moved[2] = {(double)ps.map_moves, ps.bytes_map};
+            ms_parallel_reduce(moved, 2, 0);
+            if (ms_parallel_rank() == 0)
+                printf("ranks %d: the map's parts moved %.0f times, %.3g bytes sent; rank 0 keeps %zu of %zu bytes\n", ps.ranks,
+                       moved[0] / ps.ranks, moved[1], field_map_bytes(map), whole);
+        }
+        write_state(&s, argv[5]);
+        sim_close(&s);
+        ms_field_destroy(&map);
     } else {
         fprintf(stderr, "test_mpi: bad mode or arguments\n");
         return 2;

@@ -1102,6 +1102,79 @@ static void test_determinism(void** state)
 #endif
 }
 
+
+// ---- field maps: the block of coefficients a rank keeps (docs/parallel.md) --------------------
+
+static void wavy_field(const double x[3], double H[3], double G[9])
+{
+    H[0] = sin(3 * x[0]) * cos(2 * x[1]) + x[2];
+    H[1] = cos(x[0] + x[2]) * sin(2.5 * x[1]);
+    H[2] = exp(0.3 * x[0]) * cos(x[1] * x[2]);
+    if (G) memset(G, 0, 9 * sizeof *G);
+}
+
+// A map cut to the block of a box evaluates bitwise as the whole map at every point the box
+// reads (inside, and outside the extent under clamp), and is an error (never a value) elsewhere.
+static void test_map_block(void** state)
+{
+    (void)state;
+    for (int dims = 2; dims <= 3; dims++) {
+        const size_t n[3] = {14, 11, dims == 3 ? 9 : 1};
+        const double o[3] = {-0.4, 0.2, -0.5}, h[3] = {0.1, 0.12, 0.15};
+        double* Hs = sample_grid(NULL, wavy_field, dims, n, o, h);
+        ms_field *whole = NULL, *part = NULL;
+        assert_int_equal(ms_field_map_from_grid(dims, n, o, h, Hs, MS_FIELDMAP_CLAMP, &whole), MS_OK);
+        assert_int_equal(ms_field_map_from_grid(dims, n, o, h, Hs, MS_FIELDMAP_CLAMP, &part), MS_OK);
+        assert_true(field_is_map(part));
+        // the box: a middle slab along x, reaching out of the extent along y (clamped points)
+        const double blo[3] = {0.15, -INFINITY, -0.2}, bhi[3] = {0.45, 0.7, 0.4};
+        size_t a[3], b[3], ca[3], cb[3], m[3];
+        field_map_range(part, blo, bhi, a, b);
+        const double* c = field_map_block(part, ca, cb, m);
+        for (int d = 0; d < 3; d++) { assert_int_equal(ca[d], 0); assert_int_equal(cb[d], m[d]); }
+        assert_true(b[0] - a[0] < m[0]); // a real cut
+        size_t vol = (b[0] - a[0]) * (b[1] - a[1]) * (b[2] - a[2]);
+        double* kc = malloc(3 * vol * sizeof(double));
+        assert_non_null(kc);
+        size_t q = 0;
+        for (size_t k = a[2]; k < b[2]; k++)
+            for (size_t j = a[1]; j < b[1]; j++)
+                for (size_t i = a[0]; i < b[0]; i++, q++)
+                    for (int e = 0; e < 3; e++) kc[3 * q + e] = c[3 * (i + m[0] * (j + m[1] * k)) + e];
+        double* mc = ms_alloc(3 * vol * sizeof(double));
+        memcpy(mc, kc, 3 * vol * sizeof(double));
+        field_map_set_block(part, a, b, mc, 3 * vol * sizeof(double));
+        assert_int_equal(field_map_bytes(part), 3 * vol * sizeof(double));
+        enum { NP = 400 };
+        double x[3 * NP], Hw[3 * NP], Hp[3 * NP], Gw[9 * NP], Gp[9 * NP];
+        for (int i = 0; i < NP; i++) {
+            x[3 * i] = urange(blo[0], bhi[0]);
+            x[3 * i + 1] = urange(o[1] - 0.5, bhi[1]); // below the extent: clamped onto its face
+            x[3 * i + 2] = urange(blo[2], bhi[2]);
+        }
+        x[0] = blo[0]; x[3] = bhi[0]; // the box's faces
+        assert_int_equal(ms_field_eval(whole, NP, x, Hw, Gw, NULL), MS_OK);
+        assert_int_equal(ms_field_eval(part, NP, x, Hp, Gp, NULL), MS_OK);
+        assert_memory_equal(Hw, Hp, sizeof Hw);
+        assert_memory_equal(Gw, Gp, sizeof Gw);
+        // a point outside the box's cells but inside the map (and one inside a sum): an error
+        double xo[6] = {x[6], x[7], x[8], bhi[0] + 2 * h[0], 0.5 * (o[1] + bhi[1]), 0.0};
+        assert_int_equal(ms_field_eval(part, 2, xo, Hp, Gp, NULL), MS_ERR_RANGE);
+        assert_non_null(strstr(ms_last_error(), "outside the part of the map"));
+        const double Hb[3] = {1, 2, 3};
+        ms_field* parts[2] = {ms_field_uniform(Hb), part};
+        ms_field* sum = ms_field_sum(parts, 2);
+        assert_non_null(sum);
+        assert_int_equal(field_map_bytes(sum), 3 * vol * sizeof(double));
+        assert_int_equal(ms_field_eval(sum, 2, xo, Hp, NULL, NULL), MS_ERR_RANGE);
+        assert_int_equal(ms_field_eval(sum, 1, xo, Hp, NULL, NULL), MS_OK);
+        ms_field_destroy(&sum);
+        ms_field_destroy(&whole);
+        free(kc);
+        free(Hs);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1119,6 +1192,7 @@ int main(void)
         cmocka_unit_test_setup(test_map_comsol_file, reseed),
         cmocka_unit_test_setup(test_map_malformed, reseed),
         cmocka_unit_test_setup(test_determinism, reseed),
+        cmocka_unit_test_setup(test_map_block, reseed),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,0 +1,212 @@
+// The field maps of a distributed run, kept per rank (docs/parallel.md "The field map under MPI").
+//
+// A field map's tricubic B-spline coefficients (src/field/fieldmap.c) are read at a point x
+// through the 4 x 4 (x 4) coefficients of the grid cell of x. Under MPI the magnetic step
+// evaluates the map at the owned particles only, and an owned particle stays, until the next
+// neighbour-list rebuild, within skin/2 of where it was at the rebuild (the rebuild criterion,
+// src/dem/world.c), when it was inside its rank's RCB box (migration). So each rank needs the
+// coefficients of the cells that meet its box widened by skin/2: field_map_range gives that
+// block of coefficient indices (with the clamp policy's clamping into the grid).
+//
+// At every rebuild (exchange, after migration) each rank checks that its block covers its box
+// widened by skin/2 (the box moves when the decomposition is recomputed; the adaptive skin can
+// grow) and is at most 5/4 of the block of its box widened by one skin (the whole map before the
+// first decomposition; a box that shrank). If any rank's is not, every rank takes the block of
+// its box widened by one skin (twice the need, so that small changes do not move it again) from
+// the ranks that hold it:
+//   - a rank whose old block holds its whole new block copies it from itself (the first
+//     localisation, from the whole map every rank built, is of this kind: no message);
+//   - otherwise every rank whose old block meets the new one sends the intersection
+//     (MPI_Alltoallv); overlaps are sent more than once, and the copies are equal.
+// The old blocks of all ranks cover the whole coefficient grid (the boxes tile space), so the
+// new block is always complete; the receiver checks that it is. The coefficients are copied,
+// never recomputed, so a distributed run evaluates bitwise the same field as one rank.
+#include <limits.h>
+#include <mpi.h>
+#include <string.h>
+
+#include "field/field.h"
+#include "parallel/parallel_internal.h"
+
+typedef struct blk { size_t a[3], b[3]; } blk;
+
+static size_t blk_vol(const blk* k)
+{
+    size_t v = 1;
+    for (int d = 0; d < 3; d++) v *= k->b[d] > k->a[d] ? k->b[d] - k->a[d] : 0;
+    return v;
+}
+
+static bool blk_contains(const blk* out, const blk* in)
+{
+    for (int d = 0; d < 3; d++)
+        if (in->a[d] < out->a[d] || in->b[d] > out->b[d]) return false;
+    return true;
+}
+
+static blk blk_meet(const blk* p, const blk* q)
+{
+    blk r;
+    for (int d = 0; d < 3; d++) {
+        r.a[d] = p->a[d] > q->a[d] ? p->a[d] : q->a[d];
+        r.b[d] = p->b[d] < q->b[d] ? p->b[d] : q->b[d];
+        if (r.b[d] < r.a[d]) r.b[d] = r.a[d];
+    }
+    return r;
+}
+
+// Offset (in doubles) of index (i, j, k) in the coefficients of block k.
+static size_t blk_at(const blk* k, size_t i, size_t j, size_t l)
+{
+    return 3 * ((i - k->a[0]) + (k->b[0] - k->a[0]) * ((j - k->a[1]) + (k->b[1] - k->a[1]) * (l - k->a[2])));
+}
+
+// Copy the part `in` of block src (coefficients s) into block dst (coefficients t), or, with
+// dst NULL, into the buffer t (i fastest); with src NULL, from the buffer s. Marks what it wrote.
+static void blk_copy(const blk* src, const double* s, const blk* dst, double* t, const blk* in, uint8_t* mark)
+{
+    size_t q = 0;
+    for (size_t l = in->a[2]; l < in->b[2]; l++)
+        for (size_t j = in->a[1]; j < in->b[1]; j++)
+            for (size_t i = in->a[0]; i < in->b[0]; i++, q += 3) {
+                const double* from = src ? s + blk_at(src, i, j, l) : s + q;
+                double* to = dst ? t + blk_at(dst, i, j, l) : t + q;
+                to[0] = from[0]; to[1] = from[1]; to[2] = from[2];
+                if (mark) mark[blk_at(dst, i, j, l) / 3] = 1;
+            }
+}
+
+static ms_status map_fail(int rc, const char* what)
+{
+    char s[MPI_MAX_ERROR_STRING];
+    int l = 0;
+    MPI_Error_string(rc, s, &l);
+    return ms_error(MS_ERR_IO, "MPI: %s failed (field map): %s", what, s);
+}
+#define MAP_TRY(call, what) do { int rc_ = (call); if (rc_ != MPI_SUCCESS) return map_fail(rc_, what); } while (0)
+
+// The block of this rank's box widened by `margin` (m).
+static blk box_block(const ms_par* P, const ms_field* f, double margin)
+{
+    const double* bx = P->boxes + 6 * P->rank;
+    double lo[3], hi[3];
+    for (int d = 0; d < 3; d++) { lo[d] = bx[d] - margin; hi[d] = bx[3 + d] + margin; }
+    blk k;
+    field_map_range(f, lo, hi, k.a, k.b);
+    return k;
+}
+
+// Move map f to the blocks nw (this rank's new block; every rank calls it).
+static ms_status map_move(ms_par* P, ms_field* f, const blk* nw)
+{
+    const int R = P->size, me = P->rank;
+    blk old;
+    const double* oc = field_map_block(f, old.a, old.b, NULL);
+    // every rank's old and new block
+    int64_t mine[12];
+    for (int d = 0; d < 3; d++) {
+        mine[d] = (int64_t)old.a[d]; mine[3 + d] = (int64_t)old.b[d];
+        mine[6 + d] = (int64_t)nw->a[d]; mine[9 + d] = (int64_t)nw->b[d];
+    }
+    int64_t* all = ms_alloc(sizeof(int64_t) * 12 * (size_t)R);
+    blk* ob = ms_alloc(sizeof(blk) * (size_t)R);
+    blk* nb = ms_alloc(sizeof(blk) * (size_t)R);
+    int* cnt = ms_calloc(4 * (size_t)R + 2, sizeof(int));
+    if (!all || !ob || !nb || !cnt) {
+        ms_free(all, 0); ms_free(ob, 0); ms_free(nb, 0); ms_free(cnt, 0);
+        return ms_error(MS_ERR_NOMEM, "out of memory (field map blocks)");
+    }
+    ms_status st = MS_OK;
+    int rc = MPI_Allgather(mine, 12, MPI_INT64_T, all, 12, MPI_INT64_T, P->comm);
+    if (rc != MPI_SUCCESS) st = map_fail(rc, "MPI_Allgather");
+    for (int r = 0; r < R && st == MS_OK; r++)
+        for (int d = 0; d < 3; d++) {
+            ob[r].a[d] = (size_t)all[12 * r + d]; ob[r].b[d] = (size_t)all[12 * r + 3 + d];
+            nb[r].a[d] = (size_t)all[12 * r + 6 + d]; nb[r].b[d] = (size_t)all[12 * r + 9 + d];
+        }
+    // who sends to whom: a receiver whose old block holds its new one serves itself
+    int *sc = cnt, *sd = cnt + R, *rcn = cnt + 2 * R, *rd = cnt + 3 * R;
+    size_t stot = 0, rtot = 0;
+    for (int r = 0; r < R && st == MS_OK; r++) {
+        size_t s = 0, q = 0;
+        if (r != me && !blk_contains(&ob[r], &nb[r])) { blk I = blk_meet(&old, &nb[r]); s = 3 * blk_vol(&I); }
+        if (r != me && !blk_contains(&old, nw)) { blk I = blk_meet(&ob[r], nw); q = 3 * blk_vol(&I); }
+        if (s > INT_MAX || q > INT_MAX || stot + s > INT_MAX || rtot + q > INT_MAX)
+            st = ms_error(MS_ERR_RANGE, "field map: a block of more than %d coefficients to exchange between ranks "
+                          "(use more ranks, or numerics.local_field_map: false)", INT_MAX);
+        sc[r] = (int)s; sd[r] = (int)stot; stot += s;
+        rcn[r] = (int)q; rd[r] = (int)rtot; rtot += q;
+    }
+    const size_t nvol = blk_vol(nw), nbytes = sizeof(double) * 3 * nvol;
+    double* nc = st == MS_OK ? ms_alloc(nbytes + sizeof(double)) : NULL;
+    uint8_t* mark = st == MS_OK ? ms_calloc(nvol + 1, 1) : NULL;
+    double* sbuf = st == MS_OK ? ms_alloc(sizeof(double) * (stot + 1)) : NULL;
+    double* rbuf = st == MS_OK ? ms_alloc(sizeof(double) * (rtot + 1)) : NULL;
+    if (st == MS_OK && (!nc || !mark || !sbuf || !rbuf)) st = ms_error(MS_ERR_NOMEM, "out of memory (field map blocks)");
+    // a rank that failed still takes part in the collective below (with nothing), then all agree
+    st = ms_parallel_agree(st, true); // all ranks go on to the exchange, or none
+    if (st != MS_OK) {
+        ms_free(all, 0); ms_free(ob, 0); ms_free(nb, 0); ms_free(cnt, 0);
+        ms_free(nc, 0); ms_free(mark, 0); ms_free(sbuf, 0); ms_free(rbuf, 0);
+        return st;
+    }
+    for (int r = 0; r < R; r++)
+        if (sc[r]) { blk I = blk_meet(&old, &nb[r]); blk_copy(&old, oc, NULL, sbuf + sd[r], &I, NULL); }
+    rc = MPI_Alltoallv(sbuf, sc, sd, MPI_DOUBLE, rbuf, rcn, rd, MPI_DOUBLE, P->comm);
+    if (rc != MPI_SUCCESS) st = map_fail(rc, "MPI_Alltoallv");
+    if (st == MS_OK) {
+        blk I = blk_meet(&old, nw); // from this rank's own old block
+        blk_copy(&old, oc, nw, nc, &I, mark);
+        for (int r = 0; r < R; r++)
+            if (rcn[r]) { blk J = blk_meet(&ob[r], nw); blk_copy(NULL, rbuf + rd[r], nw, nc, &J, mark); }
+        for (size_t q = 0; q < nvol; q++)
+            if (!mark[q]) {
+                st = ms_error(MS_ERR_INTERNAL, "field map: rank %d's new block misses coefficient %zu (no rank held it)", me, q);
+                break;
+            }
+    }
+    for (int r = 0; r < R; r++) if (r != me) P->bytes_map += sizeof(double) * (double)sc[r];
+    ms_free(all, 0); ms_free(ob, 0); ms_free(nb, 0); ms_free(cnt, 0);
+    ms_free(mark, 0); ms_free(sbuf, 0); ms_free(rbuf, 0);
+    st = ms_parallel_agree(st, true);
+    if (st != MS_OK) { ms_free(nc, 0); return st; }
+    field_map_set_block(f, nw->a, nw->b, nc, nbytes + sizeof(double));
+    return MS_OK;
+}
+
+ms_status par_maps_localise(ms_par* P, ms_world* w)
+{
+    if (!P->nmaps) return MS_OK;
+    // the owned particles stay within skin/2 of their position at this rebuild (1e-6 of it and
+    // a cell's round-off to spare: the criterion is d^2 > skin^2/4)
+    const double need = 0.5 * w->skin * (1.0 + 1e-6), keep = w->skin;
+    for (int k = 0; k < P->nmaps; k++) {
+        ms_field* f = P->maps[k];
+        blk cur, nd = box_block(P, f, need), nw = box_block(P, f, keep);
+        field_map_block(f, cur.a, cur.b, NULL);
+        // move when the block misses what the box needs, or is more than 5/4 of what it keeps
+        // (the whole map before the first decomposition; a box that shrank)
+        int moves = !blk_contains(&cur, &nd) || 4 * blk_vol(&cur) > 5 * blk_vol(&nw);
+        MAP_TRY(MPI_Allreduce(MPI_IN_PLACE, &moves, 1, MPI_INT, MPI_MAX, P->comm), "MPI_Allreduce");
+        if (!moves) continue;
+        MS_TRY(map_move(P, f, &nw));
+        P->map_moves++;
+    }
+    return MS_OK;
+}
+
+ms_status ms_parallel_local_field(ms_world* w, ms_field* f)
+{
+    ms_par* P = (ms_par*)w->par;
+    if (!P || !f) return MS_OK; // not distributed: the world keeps the whole map
+    if (w->step >= 0) return ms_error(MS_ERR_INPUT, "ms_parallel_local_field: call before the first step");
+    for (int k = 0; k < ms_field_part_count(f); k++) {
+        ms_field* q = (ms_field*)ms_field_part(f, k); // the parts belong to f, which the caller lets us change
+        if (!field_is_map(q)) continue;
+        ms_field** m = ms_realloc(P->maps, sizeof *m * (size_t)P->nmaps, sizeof *m * (size_t)(P->nmaps + 1));
+        if (!m) return ms_error(MS_ERR_NOMEM, "out of memory");
+        P->maps = m;
+        P->maps[P->nmaps++] = q;
+    }
+    return MS_OK;
+}
