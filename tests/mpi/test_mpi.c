@@ -125,10 +125,12 @@ static void col_check(sim* s, int k, double idmax, const char* when)
 
 
 // The `localmap` mode's field: H of the case's field plus a gradient, sampled on a 3-D grid over
-// the domain and a cell beyond it.
+// the domain and a cell beyond it; its cells across (x, y: where the boxes are cut) are about the
+// skin wide (mpi-mixed.yaml: skin = 0.2 x the largest radius = 4.8 um), so that a rank's part
+// must include the skin's halo.
 static ms_field* sampled_map(const sim* s)
 {
-    const size_t n[3] = {24, 22, 20};
+    const size_t n[3] = {240, 230, 6};
     double o[3], h[3];
     for (int d = 0; d < 3; d++) {
         h[d] = (s->c->world.hi[d] - s->c->world.lo[d]) / (double)(n[d] - 3);
