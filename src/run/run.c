@@ -379,7 +379,7 @@ static void summary_memory(FILE* fp, const ms_world* w, const run_memory* mem)
 
 static ms_status write_summary(const char* dir, const ms_case* c, ms_world* w, ms_status status, const char* msg,
                                double wall, int64_t steps_run, int threads, double t_rayleigh, const ms_magnetic* mag,
-                               const ms_fluid* fl, const ms_fem_result* fem, const run_ana* ana, const run_timing* tm,
+                               const ms_fluid* fl, const ms_fem_stats* fem, const run_ana* ana, const run_timing* tm,
                                const run_memory* mem)
 {
     char path[4400];
@@ -432,7 +432,7 @@ static ms_status write_summary(const char* dir, const ms_case* c, ms_world* w, m
                 f.coupling_force[0], f.coupling_force[1], f.coupling_force[2]);
     }
     if (fem) {
-        const ms_fem_stats* f = ms_fem_result_stats(fem);
+        const ms_fem_stats* f = fem;
         fprintf(fp, ",\n  \"fem\": {\"dofs\": %lld, \"elements\": %lld, \"linear_iterations\": %d, "
                     "\"nonlinear_iterations\": %d, \"residual_final\": %.3e, \"seconds\": %.3f}",
                 (long long)f->dofs, (long long)f->elements, f->linear_iterations, f->nonlinear_iterations, f->residual_final,
@@ -456,7 +456,7 @@ static ms_status write_summary(const char* dir, const ms_case* c, ms_world* w, m
         double tmag = 0, tfl = 0, tfem = 0;
         if (mag) { ms_magnetic_stats m; ms_magnetic_stats_get(mag, &m); tmag = m.seconds; }
         if (fl) { ms_fluid_stats f; ms_fluid_stats_get(fl, &f); tfl = f.step_seconds; }
-        if (fem) { const ms_fem_stats* f = ms_fem_result_stats(fem); tfem = f->t_mesh + f->t_assembly + f->t_solve + f->t_sampling; }
+        if (fem) tfem = fem->t_mesh + fem->t_assembly + fem->t_solve + fem->t_sampling;
         fprintf(fp, ",\n  \"timing\": {\"wall_s\": %.3f, \"dem_s\": %.3f, \"magnetics_s\": %.3f, \"fluid_s\": %.3f, "
                     "\"field_s\": %.3f, \"analysis_s\": %.3f, \"output_s\": %.3f}",
                 wall, fmax(0.0, tm->step - tmag - tfl), tmag, tfl, tfem, tm->analysis, tm->output);
@@ -561,7 +561,9 @@ typedef struct run_state {
     ms_world* w;
     ms_magnetic* mag;
     ms_fluid* fl;
-    ms_fem_result* fem;
+    ms_fem_result* fem; // the FEM solution: released once the inputs are written (fem_stats kept)
+    ms_fem_stats fem_stats;
+    bool have_fem;
     ms_field* fem_map;
     vtk_series* series;
     ts_rows rows;
@@ -610,6 +612,8 @@ static ms_status run_attach(run_state* s)
         if (st == MS_OK) st = ms_fem_result_field(s->fem, &s->fem_map);
         if (st != MS_OK) return st;
         const ms_fem_stats* fs = ms_fem_result_stats(s->fem);
+        s->fem_stats = *fs;
+        s->have_fem = true;
         ms_log(MS_LOG_INFO, "FEM field: %lld unknowns, %d linear iterations, %d nonlinear iterations, %.2f s",
                (long long)fs->dofs, fs->linear_iterations, fs->nonlinear_iterations,
                fs->t_mesh + fs->t_assembly + fs->t_solve + fs->t_sampling);
@@ -843,7 +847,7 @@ static ms_status run_finish(run_state* s, ms_status st)
     ms_status s2 = ts_close(&s->rows);
     ms_status s5 = run_ana_final(s->ana, w, s->dir);
     ms_status s3 = write_summary(s->dir, s->c, w, st, saved, ms_wtime() - s->t0, ms_world_step_count(w) - s->step0, s->threads, s->t_r,
-                                 s->mag, s->fl, s->fem, s->ana, &s->tm, &s->mem);
+                                 s->mag, s->fl, s->have_fem ? &s->fem_stats : NULL, s->ana, &s->tm, &s->mem);
     ms_status s4 = write_particles_csv(w, s->dir);
     if (st == MS_OK) st = s2 != MS_OK ? s2 : (s3 != MS_OK ? s3 : (s4 != MS_OK ? s4 : s5));
     if (saved[0]) ms_error(st, "%s", saved);
@@ -898,6 +902,9 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
         st = run_start(&s);
     }
     if (st == MS_OK) st = run_write_inputs(&s);
+    // the FEM mesh and solution were needed for field/fem.vtu and field_map.csv only (the run
+    // reads its map): not kept on every rank through the run (docs/parallel.md "Memory per rank")
+    ms_fem_result_destroy(&s.fem);
     if (st == MS_OK) st = run_steps(&s);
     run_free(&s);
     return st;
