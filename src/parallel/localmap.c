@@ -24,6 +24,9 @@
 #include <limits.h>
 #include <mpi.h>
 #include <string.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #include "field/field.h"
 #include "parallel/parallel_internal.h"
@@ -191,6 +194,9 @@ ms_status par_maps_localise(ms_par* P, ms_world* w)
         if (!moves) continue;
         MS_TRY(map_move(P, f, &nw));
         P->map_moves++;
+#ifdef __GLIBC__
+        malloc_trim(0); // give the freed whole map back to the system (glibc keeps freed heap otherwise)
+#endif
     }
     return MS_OK;
 }
