@@ -17,7 +17,7 @@ const char* APP_HELP_VALIDATE_FLUID =
     "            lid-driven cavity (unit square, lid speed 1) on N x N cells (default 128), run to\n"
     "            steady state; u on the vertical and v on the horizontal centreline against Ghia,\n"
     "            Ghia & Shin (1982). CSV: re,line,coordinate,computed,reference\n"
-    "  cylinder --case 2D-1|2D-2 [--cells-per-diameter N] [--csv]\n"
+    "  cylinder --case 2D-1|2D-2 [--cells-per-diameter N] [--ibm direct_forcing|ghost_cell] [--csv]\n"
     "            Schaefer & Turek (1996) channel flow around a cylinder (immersed boundary);\n"
     "            2D-1 (Re 20): cd, cl, dp, la; 2D-2 (Re 100): st, cd_max, cl_max. N a multiple of 10\n"
     "            (defaults 50 and 20). CSV: case,quantity,computed,reference_low,reference_high\n";
@@ -71,12 +71,18 @@ int app_validate_cavity(int argc, char** argv)
 int app_validate_cylinder(int argc, char** argv)
 {
     int cs = 0, csv = 0;
+    ms_ibm_method im = MS_IBM_DIRECT_FORCING;
     long n = 0;
     for (int i = 0; i < argc; i++) {
         const char* a = argv[i];
         const char* v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--csv")) csv = 1;
-        else if (!strcmp(a, "--case")) {
+        else if (!strcmp(a, "--ibm")) {
+            if (v && !strcmp(v, "direct_forcing")) im = MS_IBM_DIRECT_FORCING;
+            else if (v && !strcmp(v, "ghost_cell")) im = MS_IBM_GHOST_CELL;
+            else { fprintf(stderr, "magsep validate cylinder: --ibm: bad value '%s' (allowed: direct_forcing, ghost_cell)\n", v ? v : ""); return 2; }
+            i++;
+        } else if (!strcmp(a, "--case")) {
             if (!v) { fprintf(stderr, "magsep validate cylinder: --case needs 2D-1 or 2D-2\n"); return 2; }
             if (!strcmp(v, "2D-1")) cs = 1;
             else if (!strcmp(v, "2D-2")) cs = 2;
@@ -87,27 +93,35 @@ int app_validate_cylinder(int argc, char** argv)
             if (n % 10) { fprintf(stderr, "magsep validate cylinder: --cells-per-diameter must be a multiple of 10\n"); return 2; }
             i++;
         } else {
-            fprintf(stderr, "magsep validate cylinder: unknown option '%s' (allowed: --case 2D-1|2D-2, --cells-per-diameter N, --csv)\n", a);
+            fprintf(stderr, "magsep validate cylinder: unknown option '%s' (allowed: --case 2D-1|2D-2, --cells-per-diameter N, --ibm direct_forcing|ghost_cell, --csv)\n", a);
             return 2;
         }
     }
     if (!cs) { fprintf(stderr, "magsep validate cylinder: give --case 2D-1 or 2D-2\n"); return 2; }
     if (!need_solver()) return 1;
     ms_cylinder_result r;
-    if (ms_fluid_cylinder(cs, (int)n, &r) != MS_OK) { fprintf(stderr, "magsep: error: %s\n", ms_last_error()); return 1; }
+    if (ms_fluid_cylinder(cs, (int)n, im, &r) != MS_OK) { fprintf(stderr, "magsep: error: %s\n", ms_last_error()); return 1; }
     const char* name = cs == 1 ? "2D-1" : "2D-2";
     if (csv) {
-        printf("case,quantity,computed,reference_low,reference_high\n");
-        for (int k = 0; k < r.nq; k++) printf("%s,%s,%.6f,%.4f,%.4f\n", name, r.name[k], r.value[k], r.ref_low[k], r.ref_high[k]);
+        printf("case,ibm,cells_per_diameter,quantity,computed,reference_low,reference_high,other_force_evaluation\n");
+        for (int k = 0; k < r.nq; k++)
+            printf("%s,%s,%d,%s,%.6f,%.4f,%.4f,%.6f\n", name, ms_ibm_method_names[im], r.cells_per_diameter, r.name[k], r.value[k], r.ref_low[k],
+                   r.ref_high[k], r.alt_value[k]);
         return 0;
     }
+    const bool surf = im == MS_IBM_GHOST_CELL;
     printf("Schaefer & Turek (1996) benchmark %s (Re %d): channel 2.2 x 0.41, cylinder D = 0.1 as an immersed\n"
-           "boundary, %d cells per diameter; t = %.2f s, %lld steps, %.1f s\n",
-           name, cs == 1 ? 20 : 100, r.cells_per_diameter, r.time, (long long)r.steps, r.wall_seconds);
-    printf("  quantity      computed    reference range   inside\n");
-    for (int k = 0; k < r.nq; k++)
-        printf("  %-10s %10.5f    [%.4f, %.4f]   %s\n", r.name[k], r.value[k], r.ref_low[k], r.ref_high[k],
+           "boundary (%s), %d cells per diameter; t = %.2f s, %lld steps, %.1f s (%.2f ms per step)\n"
+           "forces from the %s (the %s in the last column)\n",
+           name, cs == 1 ? 20 : 100, ms_ibm_method_names[im], r.cells_per_diameter, r.time, (long long)r.steps, r.wall_seconds,
+           1e3 * r.seconds_per_step, surf ? "surface stress" : "control-volume momentum balance", surf ? "control volume" : "surface stress");
+    printf("  quantity      computed    reference range   inside   other force evaluation\n");
+    for (int k = 0; k < r.nq; k++) {
+        printf("  %-10s %10.5f    [%.4f, %.4f]   %-6s", r.name[k], r.value[k], r.ref_low[k], r.ref_high[k],
                r.value[k] >= r.ref_low[k] && r.value[k] <= r.ref_high[k] ? "yes" : "no");
+        if (r.alt_value[k] == r.alt_value[k]) printf("   %10.5f", r.alt_value[k]);
+        printf("\n");
+    }
     return 0;
 }
 

@@ -172,6 +172,13 @@ typedef struct ms_coupling_def {
 typedef enum ms_turbulence_model { MS_TURBULENCE_MODEL_LIST(MS_ENUM_CONST_) } ms_turbulence_model;
 MS_ENUM_NAMES_DECLARE(ms_turbulence_model, ms_turbulence_model)
 
+/// How immersed solids impose their surface velocity (docs/fluid.md section 4).
+#define MS_IBM_METHOD_LIST(X)                                                                                     \
+    X(MS_IBM_DIRECT_FORCING, "direct_forcing", "the first liquid nodes are reconstructed along the normal (Fadlun et al. 2000)") \
+    X(MS_IBM_GHOST_CELL, "ghost_cell", "the first solid nodes are ghosts extrapolated along the normal (Tseng & Ferziger 2003)")
+typedef enum ms_ibm_method { MS_IBM_METHOD_LIST(MS_ENUM_CONST_) } ms_ibm_method;
+MS_ENUM_NAMES_DECLARE(ms_ibm_method, ms_ibm_method)
+
 /// Everything the fluid needs. Build with ms_fluid_def_default(), then fill in.
 typedef struct ms_fluid_def {
     uint32_t cookie;
@@ -197,6 +204,7 @@ typedef struct ms_fluid_def {
     double turbulence_length;     ///< k-epsilon inlet/initial length scale l (eps = C_mu^0.75 k^1.5 / l), m;
                                   ///< 0 = 0.07 x the smallest box edge
     bool immersed_walls;          ///< attach: the world's walls become immersed solids; default true
+    ms_ibm_method ibm_method;     ///< immersed-boundary treatment; default MS_IBM_DIRECT_FORCING
     int nwalls;                   ///< immersed solids (create: read and copied)
     const ms_wall_def* walls;
     double pressure_tol;          ///< relative residual of the pressure solve; default 1e-8

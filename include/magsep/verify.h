@@ -231,18 +231,23 @@ typedef struct ms_cavity_result {
 MS_API ms_status ms_fluid_cavity(int re, int n, ms_cavity_result* r);
 
 /// Schaefer & Turek (1996) laminar flow around a cylinder, cases 2D-1 (steady, Re 20) and
-/// 2D-2 (periodic, Re 100).
+/// 2D-2 (periodic, Re 100). The forces come from the surface stress (-p n + mu du/dn integrated
+/// over the cylinder) with ghost_cell and from a control-volume momentum balance with
+/// direct_forcing (docs/fluid.md section 9); the other evaluation is kept in alt_value.
 typedef struct ms_cylinder_result {
     int case_id;              ///< 1 or 2
     int cells_per_diameter;
+    ms_ibm_method method;     ///< the immersed-boundary treatment used
     int nq;                   ///< quantities filled
-    char name[4][16];         ///< 2D-1: cd, cl, dp, la; 2D-2: st, cd_max, cl_max
+    char name[4][16];         ///< 2D-1: cd, cl, dp, la; 2D-2: st, cd_max, cl_max, dp
     double value[4], ref_low[4], ref_high[4];
+    double alt_value[4];      ///< cd, cl (2D-1), cd_max, cl_max (2D-2) from the other force evaluation; NaN otherwise
     double time, wall_seconds;
+    double seconds_per_step;  ///< wall time of the fluid steps alone, s
     int64_t steps;
 } ms_cylinder_result;
-/// case_id 1 or 2; cells_per_diameter 0 = default.
-MS_API ms_status ms_fluid_cylinder(int case_id, int cells_per_diameter, ms_cylinder_result* r);
+/// case_id 1 or 2; cells_per_diameter 0 = default (50 for 2D-1, 20 for 2D-2).
+MS_API ms_status ms_fluid_cylinder(int case_id, int cells_per_diameter, ms_ibm_method method, ms_cylinder_result* r);
 
 /// Circular Couette flow: a rotating inner body (radius R1 = 0.25 m, Omega = 1 rad/s about z)
 /// inside a fixed pipe (R2 = 0.5 m), nu = 1 m^2/s, 2-D on n x n cells over [-0.55, 0.55]^2, run

@@ -226,6 +226,13 @@ ms_status case_parse_fluid(cfg_doc* d, const cfg_node* fm, const char* case_dir,
 
     // numerics and output
     cfg_bool(d, fm, "immersed_walls", true, &out->immersed_walls);
+    const cfg_node* ibm = cfg_get_map(d, fm, "ibm");
+    if (ibm) {
+        int im = MS_IBM_DIRECT_FORCING;
+        cfg_enum(d, ibm, "method", ms_ibm_method_names, MS_IBM_DIRECT_FORCING, &im);
+        out->ibm_method = (ms_ibm_method)im;
+        cfg_finish_map(d, ibm);
+    }
     cfg_double(d, fm, "pressure_tol", 1e-8, cfg_interval(0.0, true, 1.0, true), "", &out->pressure_tol);
     long pit = 500;
     cfg_int(d, fm, "pressure_max_iter", 500, 1, 100000, &pit);
@@ -239,7 +246,7 @@ ms_status case_parse_fluid(cfg_doc* d, const cfg_node* fm, const char* case_dir,
     cfg_double(d, fm, "output_interval", 0.0, CFG_NONNEG, "s", &out->output_interval);
     if (solver == MS_FLUID_NONE && solver_ok) {
         // keys that would have no effect
-        static const char* need[] = {"grid", "coupling", "turbulence", "initial_velocity", "body_force", NULL};
+        static const char* need[] = {"grid", "coupling", "turbulence", "initial_velocity", "body_force", "ibm", NULL};
         for (int k = 0; need[k]; k++)
             if (cfg_has(d, fm, need[k])) cfg_errorf_key(d, fm, need[k], "has no effect with solver: none (allowed: solver: analytic or navier-stokes)");
     }

@@ -66,6 +66,10 @@ static ms_status check_def(const ms_fluid_def* d)
     if (!(d->pressure_tol > 0 && d->pressure_tol < 1)) return ms_error(MS_ERR_INPUT, "fluid: pressure_tol must be in (0, 1)");
     if (d->pressure_max_iter < 1) return ms_error(MS_ERR_INPUT, "fluid: pressure_max_iter must be >= 1");
     if (d->nwalls < 0 || (d->nwalls > 0 && !d->walls)) return ms_error(MS_ERR_INPUT, "fluid: bad wall list");
+    if (d->ibm_method != MS_IBM_DIRECT_FORCING && d->ibm_method != MS_IBM_GHOST_CELL)
+        return ms_error(MS_ERR_INPUT, "fluid.ibm.method: unknown method %d (allowed: direct_forcing, ghost_cell)", (int)d->ibm_method);
+    if (d->ibm_method == MS_IBM_GHOST_CELL && d->turbulence != MS_TURB_LAMINAR)
+        return ms_error(MS_ERR_INPUT, "fluid.ibm.method: ghost_cell is implemented for laminar flow only (turbulence: laminar); use direct_forcing with k-epsilon");
     static const char* face[6] = {"x_min", "x_max", "y_min", "y_max", "z_min", "z_max"};
     bool two_d = d->cells[2] == 1;
     for (int k = 0; k < 6; k++) {
@@ -309,6 +313,8 @@ void fl_fluid_free(void* ctx)
         if (f->mask[c]) ms_free(f->mask[c], 0);
         if (f->nodes[c]) ms_free(f->nodes[c], 0);
         if (f->ibm[c]) ms_free(f->ibm[c], 0);
+        if (f->cut[c]) ms_free(f->cut[c], 0);
+        fl_free(&f->cutdiag[c]);
         if (f->wall[c]) ms_free(f->wall[c], 0);
         if (f->wnode[c]) ms_free(f->wnode[c], 0);
         if (f->wwgt[c]) ms_free(f->wwgt[c], 0);

@@ -63,6 +63,18 @@ typedef struct fl_wall_entry {
     int d;
 } fl_wall_entry;
 
+/// Ghost-cell method: a liquid node m whose grid neighbour m + s (axis d) lies in a solid. Its
+/// viscous term uses, along that link only, the value continuing the line through the surface
+/// value ub at the crossing (a fraction theta = 1 / coef of the spacing from m) [Gibou et al.,
+/// JCP 176 (2002) 205]: u(m + s) -> coef ub + (1 - coef) u(m). Only the diagonal changes: the
+/// implicit viscous operator stays symmetric.
+typedef struct fl_cut_link {
+    size_t m;
+    ptrdiff_t s;
+    int d;
+    double coef, ub;
+} fl_cut_link;
+
 /// A cell closed off by immersed solids (every face imposed): its pressure is set from
 /// neighbours that come earlier in the list (or are liquid cells).
 typedef struct fl_dead_cell {
@@ -111,6 +123,9 @@ struct ms_fluid {
     shape* shapes;        // the immersed shapes (src/shape/), fixed when the grid is built
     int nshapes;
     bool ibm_moving;      // a shape moves: solid_u and fl_ibm_node.b are used
+    fl_cut_link* cut[3];  // ghost-cell method: the liquid nodes' links into solids (NULL otherwise)
+    size_t ncut[3];
+    double* cutdiag[3];   // their diagonal of the viscous operator, 1/h^2 units (Jacobi), per node
     fl_dead_cell* dead;
     size_t ndead;
     uint8_t* solid_cell;  // cell centre inside a solid

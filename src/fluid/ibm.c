@@ -11,6 +11,17 @@
 // The distance d is the shapes' (the nearest wall's); n is its gradient by central differences.
 // Walls that lie on or outside the fluid box (a container box equal to the domain, a plane
 // on a boundary) are left to the boundary conditions of the box.
+//
+// fluid.ibm.method: ghost_cell [Tseng & Ferziger, JCP 192 (2003) 593; Mittal et al., JCP 227
+// (2008) 4825] moves the imposed layer one node inward: every liquid node (d > 0) solves the
+// momentum equation, and the solid nodes next to one (d <= 0) are ghosts whose value continues
+// the liquid's profile linearly through the surface,
+//   ghost nodes (d <= 0, a grid neighbour liquid):  u = (d / D) u(x_I) + (1 - d / D) u_s(x - d n),
+// x_I = x + (D - d) n the image point a distance D beyond the surface, so that the linear
+// profile through u_s at the surface and u(x_I) vanishes (relative to u_s) on the surface
+// itself. The same affine map (weights scaled by d / D <= 0) is applied by fl_ibm_apply; a
+// ghost's own weight in its image stencil is solved for at build time. A liquid node on the far
+// side of its ghost's normal means the solid is thinner than the ghost layer: refused.
 #include <math.h>
 #include <string.h>
 
@@ -155,6 +166,73 @@ void fl_ibm_pressure_fill(ms_fluid* f, double* p)
     }
 }
 
+// Ghost-cell method: the links from liquid nodes to solid grid neighbours (fl_cut_link), the
+// crossing of the surface found on the grid line by regula falsi on the signed distance.
+static ms_status cut_links_build(ms_fluid* f)
+{
+    const fl_grid* G = &f->g;
+    for (int c = 0; c < G->dim; c++) {
+        const uint8_t* mk = f->mask[c];
+        int hi[3];
+        for (int d = 0; d < 3; d++) hi[d] = (d == c && !G->per[d]) ? G->n[d] + 1 : G->n[d];
+        for (int pass = 0; pass < 2; pass++) {
+            size_t cnt = 0;
+            for (int k = 0; k < hi[2]; k++)
+                for (int j = 0; j < hi[1]; j++)
+                    for (int i = 0; i < hi[0]; i++) {
+                        size_t m = fl_idx(G, i, j, k);
+                        if (mk[m] != FL_FREE) continue;
+                        for (int a = 0; a < G->dim; a++)
+                            for (int sg = -1; sg <= 1; sg += 2) {
+                                size_t nb = m + (size_t)(sg * G->st[a]);
+                                if (mk[nb] != FL_FORCED && mk[nb] != FL_SOLID) continue;
+                                if (pass) {
+                                    double x0[3], x[3];
+                                    fl_node_pos(G, c, i, j, k, x0);
+                                    double t0 = 0, t1 = 1, g0 = fl_sdf(f, x0, NULL), g1;
+                                    memcpy(x, x0, sizeof x);
+                                    x[a] += sg * G->h[a];
+                                    g1 = fl_sdf(f, x, NULL);
+                                    double t = 1;
+                                    for (int it = 0; it < 40 && g0 > 0 && g1 < 0; it++) { // Illinois regula falsi
+                                        t = (t0 * g1 - t1 * g0) / (g1 - g0);
+                                        memcpy(x, x0, sizeof x);
+                                        x[a] += sg * t * G->h[a];
+                                        double gt = fl_sdf(f, x, NULL);
+                                        if (fabs(gt) < 1e-12 * G->h[a]) break;
+                                        if ((gt > 0) == (g0 > 0)) { t0 = t; g0 = gt; g1 *= 0.5; }
+                                        else { t1 = t; g1 = gt; g0 *= 0.5; }
+                                    }
+                                    if (t < 1e-3) t = 1e-3; // a node on the surface: a stiff but finite link
+                                    fl_cut_link* L = &f->cut[c][cnt];
+                                    L->m = m;
+                                    L->s = sg * G->st[a];
+                                    L->d = a;
+                                    L->coef = 1.0 / t;
+                                    L->ub = 0;
+                                    if (f->ibm_moving) {
+                                        int which;
+                                        double v[3];
+                                        memcpy(x, x0, sizeof x);
+                                        x[a] += sg * t * G->h[a];
+                                        sdf_nearest(f, x, NULL, &which);
+                                        if (which >= 0) { shape_velocity(&f->shapes[which], x, v); L->ub = v[c]; }
+                                    }
+                                    f->cutdiag[c][m] += (L->coef - 1.0) / (G->h[a] * G->h[a]);
+                                }
+                                cnt++;
+                            }
+                    }
+            if (!pass) {
+                f->cut[c] = ms_alloc((cnt + 1) * sizeof(fl_cut_link));
+                f->cutdiag[c] = fl_alloc(G);
+                if (!f->cut[c] || !f->cutdiag[c]) return ms_error(MS_ERR_NOMEM, "fluid: out of memory");
+            } else f->ncut[c] = cnt;
+        }
+    }
+    return MS_OK;
+}
+
 ms_status fl_ibm_build(ms_fluid* f)
 {
     const fl_grid* G = &f->g;
@@ -189,15 +267,22 @@ ms_status fl_ibm_build(ms_fluid* f)
                     sd[m] = fl_sdf(f, x, NULL);
                     if (sd[m] <= 0) { mk[m] = FL_SOLID; nsol++; }
                 }
+        const bool ghost = f->def.ibm_method == MS_IBM_GHOST_CELL;
         for (int k = 0; k < hi[2]; k++)
             for (int j = 0; j < hi[1]; j++)
                 for (int i = 0; i < hi[0]; i++) {
                     size_t m = fl_idx(G, i, j, k);
-                    if (mk[m] != FL_FREE) continue;
+                    // direct forcing: liquid nodes next to a solid one; ghost cell: solid nodes next to a liquid one
+                    if (mk[m] != (ghost ? FL_SOLID : FL_FREE)) continue;
                     bool near = false;
+                    const uint8_t other = ghost ? FL_FREE : FL_SOLID;
                     for (int d = 0; d < G->dim; d++)
-                        if (mk[m + G->st[d]] == FL_SOLID || mk[m - G->st[d]] == FL_SOLID) near = true;
-                    if (near) { mk[m] = FL_FORCED; nfor++; }
+                        if (mk[m + G->st[d]] == other || mk[m - G->st[d]] == other) near = true;
+                    if (near) {
+                        mk[m] = FL_FORCED;
+                        nfor++;
+                        if (ghost) nsol--;
+                    }
                 }
         f->solid_nodes[c] = ms_alloc((nsol + 1) * sizeof(size_t));
         f->ibm[c] = ms_alloc((nfor + 1) * sizeof(fl_ibm_node));
@@ -206,9 +291,9 @@ ms_status fl_ibm_build(ms_fluid* f)
             st = ms_error(MS_ERR_NOMEM, "fluid: out of memory");
             break;
         }
-        for (int k = 0; k < hi[2]; k++)
-            for (int j = 0; j < hi[1]; j++)
-                for (int i = 0; i < hi[0]; i++) {
+        for (int k = 0; k < hi[2] && st == MS_OK; k++)
+            for (int j = 0; j < hi[1] && st == MS_OK; j++)
+                for (int i = 0; i < hi[0] && st == MS_OK; i++) {
                     size_t m = fl_idx(G, i, j, k);
                     if (mk[m] == FL_SOLID) {
                         if (f->ibm_moving) { // the rigid-body velocity of the solid the node lies in
@@ -230,24 +315,45 @@ ms_status fl_ibm_build(ms_fluid* f)
                     double D = 0;
                     for (int a = 0; a < G->dim; a++) D += nrm[a] * nrm[a] * G->h[a] * G->h[a];
                     D = D > 0 ? sqrt(D) : hmax;
+                    if (ghost) {
+                        if (d > 0) d = 0; // (a ghost lies in the solid)
+                        for (int a = 0; a < G->dim && st == MS_OK; a++)
+                            for (int sg = -1; sg <= 1; sg += 2)
+                                if (mk[m + sg * G->st[a]] == FL_FREE && sg * nrm[a] < -1e-9) {
+                                    st = ms_error(MS_ERR_INPUT, "fluid: a wall is too thin for fluid.ibm.method: ghost_cell on this grid (liquid on both sides "
+                                                  "of the ghost node at (%g, %g, %g) m, cell size %g m); use fluid.ibm.method: direct_forcing or a finer grid",
+                                                  x[0], x[1], x[2], hmax);
+                                    break;
+                                }
+                        if (st != MS_OK) continue;
+                    }
+                    // image point: direct forcing D beyond the node, ghost cell D beyond the surface
+                    const double reach = ghost ? D - d : D;
                     double xq[3];
-                    for (int a = 0; a < 3; a++) xq[a] = x[a] + D * nrm[a];
+                    for (int a = 0; a < 3; a++) xq[a] = x[a] + reach * nrm[a];
                     fl_ibm_node* nd = &f->ibm[c][f->nibm[c]++];
                     memset(nd, 0, sizeof *nd);
                     nd->node = m;
                     int cnt = fl_interp_stencil(G, c, xq, nd->idx, nd->w);
-                    double fac = d / (d + D);
-                    for (int q = 0; q < cnt; q++) nd->w[q] *= fac;
-                    if (f->ibm_moving) { // the surface velocity at the foot of the normal, weight D / (d + D)
+                    double fac = ghost ? d / D : d / (d + D);
+                    double self = 0; // the node's own weight in its image stencil (ghost cell, oblique normals)
+                    for (int q = 0; q < cnt; q++) {
+                        nd->w[q] *= fac;
+                        if (ghost && nd->idx[q] == m) { self += nd->w[q]; nd->w[q] = 0; }
+                    }
+                    for (int q = 0; q < cnt; q++) nd->w[q] /= 1.0 - self;
+                    if (f->ibm_moving) { // the surface velocity at the foot of the normal, weight 1 - fac
                         double xs[3] = {x[0] - d * nrm[0], x[1] - d * nrm[1], x[2] - d * nrm[2]}, vs[3];
                         shape_velocity(&f->shapes[which], xs, vs);
-                        nd->b = (1.0 - fac) * vs[c];
+                        nd->b = (1.0 - fac) * vs[c] / (1.0 - self);
                     }
                     for (int q = cnt; q < 8; q++) { nd->idx[q] = m; nd->w[q] = 0; }
                 }
+        if (st != MS_OK) break;
     }
     ms_free(sd, 0);
     f->stats.ibm_nodes = f->nibm[0] + f->nibm[1] + f->nibm[2];
+    if (st == MS_OK && f->def.ibm_method == MS_IBM_GHOST_CELL) st = cut_links_build(f);
     if (st == MS_OK) st = dead_cells_build(f);
     return st;
 }

@@ -177,6 +177,9 @@ static void helm_apply(ms_fluid* f, int c, double* x, double* q, double alpha, c
             ptrdiff_t st = W[k].s;
             q[m] -= an * ih2[W[k].d] * (x[m - st] - 2.0 * x[m] + x[m + st]) / 3.0;
         }
+        // ghost-cell links into solids: u(m + s) -> coef ub + (1 - coef) u(m), ub fixed in time
+        const fl_cut_link* C = f->cut[c];
+        for (size_t k = 0; k < f->ncut[c]; k++) q[C[k].m] += an * ih2[C[k].d] * (C[k].coef - 1.0) * x[C[k].m];
         for (size_t k = 0; k < f->nwnode[c]; k++) q[f->wnode[c][k]] *= f->wwgt[c][k];
     }
 }
@@ -195,6 +198,7 @@ static ms_status helm_solve(ms_fluid* f, int c, const double* b, double* x, doub
     for (int d = 0; d < G->dim; d++) sh += 2.0 / (G->h[d] * G->h[d]);
     // Jacobi: the diagonal (interior value; the nu_eff variant uses the local cell value)
     const double dconst = 1.0 + alpha * f->nu * sh;
+    const double* cd = ne ? NULL : f->cutdiag[c]; // ghost-cell links (NULL otherwise)
 #pragma omp parallel for schedule(static) if (n > FL_PAR_MIN)
     for (size_t k = 0; k < n; k++) {
         size_t m = L[k];
@@ -206,7 +210,7 @@ static ms_status helm_solve(ms_fluid* f, int c, const double* b, double* x, doub
 #pragma omp parallel for schedule(static) if (n > FL_PAR_MIN)
     for (size_t k = 0; k < n; k++) {
         size_t m = L[k];
-        z[m] = r[m] / ((ne ? 1.0 + alpha * ne[m] * sh : dconst) + (K ? kf * K[m] : 0.0));
+        z[m] = r[m] / ((ne ? 1.0 + alpha * ne[m] * sh : dconst) + (K ? kf * K[m] : 0.0) + (cd ? alpha * f->nu * cd[m] : 0.0));
         p[m] = z[m];
     }
     double bb = fl_dot_list(L, n, r, r, f->dotbuf);
@@ -224,7 +228,7 @@ static ms_status helm_solve(ms_fluid* f, int c, const double* b, double* x, doub
             size_t m = L[k];
             x[m] += a * p[m];
             r[m] -= a * q[m];
-            z[m] = r[m] / ((ne ? 1.0 + alpha * ne[m] * sh : dconst) + (K ? kf * K[m] : 0.0));
+            z[m] = r[m] / ((ne ? 1.0 + alpha * ne[m] * sh : dconst) + (K ? kf * K[m] : 0.0) + (cd ? alpha * f->nu * cd[m] : 0.0));
         }
         double rr = fl_dot_list(L, n, r, r, f->dotbuf);
         *its = it;
@@ -297,6 +301,12 @@ ms_status fl_ns_step(ms_fluid* f, double dt)
             R[m] = dt * r;
         }
         if (!ne) {
+            const fl_cut_link* C = f->cut[c];
+            for (size_t k = 0; k < f->ncut[c]; k++) {
+                size_t m = C[k].m;
+                double g = C[k].coef * C[k].ub + (1.0 - C[k].coef) * uc[m];
+                R[m] += dt * nu * ih2[C[k].d] * (g - uc[m + C[k].s]);
+            }
             const fl_wall_entry* W = f->wall[c];
             for (size_t k = 0; k < f->nwall[c]; k++) {
                 size_t m = W[k].m;

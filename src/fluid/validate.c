@@ -180,10 +180,40 @@ static double surface_pressure(const ms_fluid* f, const double xs[3], const doub
     return 2.0 * ms_fluid_pressure(f, x1) - ms_fluid_pressure(f, x2);
 }
 
-ms_status ms_fluid_cylinder(int case_id, int npd, ms_cylinder_result* r)
+// Force per unit depth on a fixed cylinder (centre c, radius R, axis z) from its surface stress
+//   F = oint (-p n + mu du/dn) dS,
+// n the outward normal (the transpose part of the stress vanishes on a no-slip wall: du_n/dn = 0
+// by continuity, and tangential derivatives of u are zero). On each of nth points the pressure
+// is extrapolated linearly from probes 1 h and 2 h along n, du/dn is the one-sided difference of
+// the parabola through u = 0 on the surface and the probes: (4 u(h) - u(2 h)) / (2 h); midpoint
+// rule in theta (spectrally accurate for a periodic integrand).
+static void surface_force(const ms_fluid* f, const double c[3], double R, int nth, double F[2])
+{
+    const double h = f->g.h[0], mu = f->mu;
+    double fx = 0, fy = 0;
+    for (int k = 0; k < nth; k++) {
+        double th = 2.0 * M_PI * (k + 0.5) / nth;
+        double n[3] = {cos(th), sin(th), 0};
+        double xs[3] = {c[0] + R * n[0], c[1] + R * n[1], c[2]};
+        double x1[3] = {xs[0] + h * n[0], xs[1] + h * n[1], xs[2]}, x2[3] = {xs[0] + 2 * h * n[0], xs[1] + 2 * h * n[1], xs[2]};
+        double u1[3], u2[3];
+        ms_fluid_velocity(f, x1, u1);
+        ms_fluid_velocity(f, x2, u2);
+        double ps = 2.0 * ms_fluid_pressure(f, x1) - ms_fluid_pressure(f, x2);
+        double dux = (4.0 * u1[0] - u2[0]) / (2.0 * h), duy = (4.0 * u1[1] - u2[1]) / (2.0 * h);
+        fx += -ps * n[0] + mu * dux;
+        fy += -ps * n[1] + mu * duy;
+    }
+    double ds = 2.0 * M_PI * R / nth;
+    F[0] = fx * ds;
+    F[1] = fy * ds;
+}
+
+ms_status ms_fluid_cylinder(int case_id, int npd, ms_ibm_method method, ms_cylinder_result* r)
 {
     memset(r, 0, sizeof *r);
     if (case_id != 1 && case_id != 2) return ms_error(MS_ERR_INPUT, "cylinder: the case must be 2D-1 or 2D-2");
+    if (method != MS_IBM_DIRECT_FORCING && method != MS_IBM_GHOST_CELL) return ms_error(MS_ERR_INPUT, "cylinder: unknown immersed-boundary method %d", (int)method);
     if (npd <= 0) npd = case_id == 1 ? 50 : 20;
     if (npd % 10 != 0 || npd > 200) return ms_error(MS_ERR_INPUT, "cylinder: cells per diameter must be a multiple of 10 (the channel is 4.1 diameters wide), up to 200");
     double t0 = ms_wtime();
@@ -212,6 +242,8 @@ ms_status ms_fluid_cylinder(int case_id, int npd, ms_cylinder_result* r)
     d.nwalls = 1;
     d.walls = &cyl;
     d.cfl = case_id == 1 ? 0.5 : 0.4;
+    d.ibm_method = method;
+    const bool surf = method == MS_IBM_GHOST_CELL; // the force evaluation reported as value[]
     ms_status st;
     ms_fluid* f = ms_fluid_create(&d, &st);
     if (!f) return st;
@@ -220,31 +252,41 @@ ms_status ms_fluid_cylinder(int case_id, int npd, ms_cylinder_result* r)
     // control volume: cells between 0.1 and 0.3 in x and y (half a diameter around the cylinder)
     int i0 = (int)lround(0.10 / h), i1 = (int)lround(0.30 / h), j0 = (int)lround(0.10 / h), j1 = (int)lround(0.30 / h);
     const double cf = 2.0 / (f->rho * Ubar * Ubar * D);
-    double F[2], mom[2], mom0[2] = {0, 0};
+    const int nth = 4 * (int)ceil(M_PI * D / h); // surface points: about 4 per cell along the circumference
+    double F[2], Fs[2], mom[2], mom0[2] = {0, 0};
+    const double xf[3] = {0.15, 0.2, 0.5 * D}, xb[3] = {0.25, 0.2, 0.5 * D}, nf[3] = {-1, 0, 0}, nb[3] = {1, 0, 0};
     // 2D-2: the shedding grows from the asymmetry of the channel and saturates by t = 6 s at 20
     // cells per diameter; the last 4 s (about 12 periods) are sampled
     double tmax = case_id == 1 ? 30.0 : 12.0;
     double tsample = case_id == 1 ? tmax : tmax - 4.0;
-    double cd = 0, cl = 0, cd_old = INFINITY;
-    double cdmax = -INFINITY, clmax = -INFINITY;
+    double cd = 0, cl = 0, cd_old = INFINITY, cda = 0, cla = 0;
+    double cdmax = -INFINITY, clmax = -INFINITY, cdmax_a = -INFINITY, clmax_a = -INFINITY;
     double last_peak_t[64];
     int npeaks = 0;
     double clm2 = NAN, clm1 = NAN, tm1 = 0, tm2 = 0;
     int64_t nsteps = 0;
-    double tcheck = 0;
+    double tcheck = 0, tstep = 0;
     bool first = true;
+    double *ts = NULL, *dps = NULL; // 2D-2: the pressure difference over the sampled window
+    size_t nts = 0, cap = 0;
     while (f->t < tmax) {
         double dt = ms_fluid_dt(f);
+        double ta = ms_wtime();
         st = ms_fluid_step(f, dt);
+        tstep += ms_wtime() - ta;
         if (st != MS_OK) break;
         nsteps++;
         cv_force(f, i0, i1, j0, j1, F, mom);
+        surface_force(f, cyl.center, cyl.radius, nth, Fs);
         double dmx = first ? 0 : (mom[0] - mom0[0]) / dt, dmy = first ? 0 : (mom[1] - mom0[1]) / dt;
         first = false;
         mom0[0] = mom[0];
         mom0[1] = mom[1];
-        cd = cf * (F[0] - dmx);
-        cl = cf * (F[1] - dmy);
+        double cdv = cf * (F[0] - dmx), clv = cf * (F[1] - dmy), cds = cf * Fs[0], cls = cf * Fs[1];
+        cd = surf ? cds : cdv;
+        cl = surf ? cls : clv;
+        cda = surf ? cdv : cds;
+        cla = surf ? clv : cls;
         if (case_id == 1) {
             if (f->t > 5.0 && f->t >= tcheck) {
                 if (fabs(cd - cd_old) < 1e-6 * fabs(cd)) break;
@@ -254,6 +296,19 @@ ms_status ms_fluid_cylinder(int case_id, int npd, ms_cylinder_result* r)
         } else if (f->t >= tsample) {
             if (cd > cdmax) cdmax = cd;
             if (cl > clmax) clmax = cl;
+            if (cda > cdmax_a) cdmax_a = cda;
+            if (cla > clmax_a) clmax_a = cla;
+            if (nts == cap) {
+                size_t nc = cap ? 2 * cap : 4096;
+                double* a = ms_realloc(ts, cap * sizeof(double), nc * sizeof(double));
+                if (a) ts = a;
+                double* b = a ? ms_realloc(dps, cap * sizeof(double), nc * sizeof(double)) : NULL;
+                if (b) dps = b;
+                if (!a || !b) { st = ms_error(MS_ERR_NOMEM, "cylinder: out of memory"); break; }
+                cap = nc;
+            }
+            ts[nts] = f->t;
+            dps[nts++] = surface_pressure(f, xf, nf) - surface_pressure(f, xb, nb);
             // lift maxima (parabola through the last three samples) for the period
             if (clm1 == clm1 && clm2 == clm2 && clm1 > clm2 && clm1 >= cl && npeaks < 64) {
                 double den = clm2 - 2 * clm1 + cl;
@@ -266,10 +321,10 @@ ms_status ms_fluid_cylinder(int case_id, int npd, ms_cylinder_result* r)
     if (st == MS_OK) {
         r->case_id = case_id;
         r->cells_per_diameter = npd;
+        r->method = method;
+        for (int k = 0; k < 4; k++) r->alt_value[k] = NAN;
         if (case_id == 1) {
             r->nq = 4;
-            double nf[3] = {-1, 0, 0}, nb[3] = {1, 0, 0};
-            double xf[3] = {0.15, 0.2, 0.5 * D}, xb[3] = {0.25, 0.2, 0.5 * D};
             double dp = surface_pressure(f, xf, nf) - surface_pressure(f, xb, nb);
             // recirculation length: first sign change of u from negative to positive behind the cylinder
             double la = NAN, xprev = 0.25 + 0.5 * h, uprev;
@@ -297,23 +352,42 @@ ms_status ms_fluid_cylinder(int case_id, int npd, ms_cylinder_result* r)
                 r->ref_low[k] = lo[k];
                 r->ref_high[k] = hi[k];
             }
+            r->alt_value[0] = cda;
+            r->alt_value[1] = cla;
         } else {
-            r->nq = 3;
+            r->nq = 4;
             double per = NAN;
             if (npeaks >= 3) per = (last_peak_t[npeaks - 1] - last_peak_t[1]) / (npeaks - 2);
             double stn = D / (per * Ubar);
-            const char* nm[3] = {"st", "cd_max", "cl_max"};
-            double v[3] = {stn, cdmax, clmax}, lo[3] = {0.295, 3.22, 0.99}, hi[3] = {0.305, 3.24, 1.01};
-            for (int k = 0; k < 3; k++) {
+            // dp at half a period after the last lift maximum t0 inside the window (Schaefer & Turek: dp(t0 + 1/(2 f)))
+            double dph = NAN;
+            for (int q = npeaks - 1; q >= 0 && per == per && dph != dph; q--) {
+                double tt = last_peak_t[q] + 0.5 * per;
+                if (nts < 2 || tt > ts[nts - 1] || tt < ts[0]) continue;
+                for (size_t k = 1; k < nts; k++)
+                    if (ts[k] >= tt) {
+                        double w = (tt - ts[k - 1]) / (ts[k] - ts[k - 1]);
+                        dph = (1 - w) * dps[k - 1] + w * dps[k];
+                        break;
+                    }
+            }
+            const char* nm[4] = {"st", "cd_max", "cl_max", "dp"};
+            double v[4] = {stn, cdmax, clmax, dph}, lo[4] = {0.295, 3.22, 0.99, 2.46}, hi[4] = {0.305, 3.24, 1.01, 2.50};
+            for (int k = 0; k < 4; k++) {
                 snprintf(r->name[k], sizeof r->name[k], "%s", nm[k]);
                 r->value[k] = v[k];
                 r->ref_low[k] = lo[k];
                 r->ref_high[k] = hi[k];
             }
+            r->alt_value[1] = cdmax_a;
+            r->alt_value[2] = clmax_a;
         }
         r->time = f->t;
         r->steps = nsteps;
+        r->seconds_per_step = nsteps ? tstep / (double)nsteps : 0;
     }
+    if (ts) ms_free(ts, cap * sizeof(double));
+    if (dps) ms_free(dps, cap * sizeof(double));
     ms_fluid_destroy(&f);
     r->wall_seconds = ms_wtime() - t0;
     return st;

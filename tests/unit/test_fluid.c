@@ -341,6 +341,16 @@ static void test_case_keys(void** state)
     parse(buf, &c, "max_drag_number");
     snprintf(buf, sizeof buf, "%s  coupling: {interval: auto, max_interval: 0}\n", ns);
     parse(buf, &c, "max_interval");
+    // fluid.ibm.method (docs/case-format.md)
+    parse(ns, &c, NULL);
+    assert_int_equal(c.ibm_method, MS_IBM_DIRECT_FORCING);
+    snprintf(buf, sizeof buf, "%s  ibm: {method: ghost_cell}\n", ns);
+    parse(buf, &c, NULL);
+    assert_int_equal(c.ibm_method, MS_IBM_GHOST_CELL);
+    snprintf(buf, sizeof buf, "%s  ibm: {method: cut_cell}\n", ns);
+    parse(buf, &c, "ghost_cell");
+    snprintf(buf, sizeof buf, "%s  ibm: {metod: ghost_cell}\n", ns);
+    parse(buf, &c, "metod");
 }
 
 int main(void)

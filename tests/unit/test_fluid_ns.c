@@ -15,6 +15,9 @@
 #include "magsep/verify.h"
 #include "test_util.h"
 
+#define GHOST_PLANE_TOL 5e-4   // measured 2.27e-4 at 80 cells (docs/fluid.md section 4)
+#define GHOST_COUETTE_TOL 8e-3 // measured 5.65e-3 at 48 cells
+
 #define NEED_SOLVER()                                                                   \
     do {                                                                                \
         if (!ms_fluid_have_solver()) { print_message("no PETSc in this build\n"); skip(); } \
@@ -139,14 +142,12 @@ static void test_cavity_coarse(void** state)
 
 // An immersed plane at y = 0.8137 (not on a grid line) closes a channel from above: with a
 // body force the profile is Poiseuille between y = 0 and the plane, to second order.
-static void test_immersed_plane(void** state)
+// Both immersed-boundary methods (fluid.ibm.method); err[] at 20, 40, 80 cells across.
+static void immersed_plane(ms_ibm_method method, double err[3])
 {
-    (void)state;
-    NEED_SOLVER();
     const double nu = 0.5, G = 2.0, Hs = 0.8137;
-    double err[2];
-    for (int r = 0; r < 2; r++) {
-        int ny = r ? 40 : 20;
+    for (int r = 0; r < 3; r++) {
+        int ny = 20 << r;
         ms_wall_def w;
         memset(&w, 0, sizeof w);
         w.type = MS_WALL_PLANE;
@@ -162,6 +163,7 @@ static void test_immersed_plane(void** state)
         d.body_force[0] = G;
         d.nwalls = 1;
         d.walls = &w;
+        d.ibm_method = method;
         ms_fluid* f = make(&d);
         ms_fluid_stats s;
         ms_fluid_stats_get(f, &s);
@@ -176,27 +178,45 @@ static void test_immersed_plane(void** state)
             if (fabs(u[0] - ue) > e) e = fabs(u[0] - ue);
         }
         err[r] = e / (G * Hs * Hs / (8 * nu));
-        double xs[3] = {0.2, Hs + 0.05, 0.5}, u[3];
+        double xs[3] = {0.2, Hs + 3.0 / ny, 0.5}, u[3]; // three cells in: beyond the ghost layer
         ms_fluid_velocity(f, xs, u);
         ASSERT_ABS(u[0], 0, 1e-6); // inside the solid
         ms_fluid_destroy(&f);
     }
-    print_message("immersed plane: max relative error %.2e (20 cells), %.2e (40 cells), order %.2f\n", err[0], err[1], log2(err[0] / err[1]));
+    print_message("immersed plane (%s): max relative error %.2e, %.2e, %.2e (20, 40, 80 cells), orders %.2f %.2f\n",
+                  ms_ibm_method_names[method], err[0], err[1], err[2], log2(err[0] / err[1]), log2(err[1] / err[2]));
+}
+
+static void test_immersed_plane(void** state)
+{
+    (void)state;
+    NEED_SOLVER();
+    double err[3];
+    immersed_plane(MS_IBM_DIRECT_FORCING, err);
     assert_true(err[1] < 0.01);
     assert_true(err[0] / err[1] > 2.5); // at least ~1.3 order, second order expected
+}
+
+// The ghost-cell layer (docs/fluid.md section 4): linear extrapolation through the surface,
+// second order in the Poiseuille profile.
+static void test_immersed_plane_ghost(void** state)
+{
+    (void)state;
+    NEED_SOLVER();
+    double err[3];
+    immersed_plane(MS_IBM_GHOST_CELL, err);
+    assert_true(err[2] < GHOST_PLANE_TOL);
+    assert_true(log2(err[0] / err[2]) / 2 > 1.8); // observed order over 20 .. 80 cells
 }
 
 // Moving immersed walls: circular Couette flow between an inner cylinder (radius R1, turning at
 // Omega about its own axis) and a fixed outer pipe (R2), 2-D, against the closed form
 //   u_theta(r) = A r + B / r,  A = -Omega R1^2 / (R2^2 - R1^2),  B = Omega R1^2 R2^2 / (R2^2 - R1^2)
 // (the steady Navier-Stokes solution). The wall's surface velocity enters the reconstruction.
-static void test_immersed_couette(void** state)
+static void immersed_couette(ms_ibm_method method, double err[2])
 {
-    (void)state;
-    NEED_SOLVER();
     const double R1 = 0.25, R2 = 0.5, Om = 1.0, nu = 1.0;
     const double A = -Om * R1 * R1 / (R2 * R2 - R1 * R1), B = Om * R1 * R1 * R2 * R2 / (R2 * R2 - R1 * R1);
-    double err[2];
     for (int r = 0; r < 2; r++) {
         int n = r ? 48 : 24;
         ms_wall_def w[2];
@@ -212,6 +232,7 @@ static void test_immersed_couette(void** state)
         d.cells[0] = d.cells[1] = n; d.cells[2] = 1;
         d.nwalls = 2;
         d.walls = w;
+        d.ibm_method = method;
         ms_fluid* f = make(&d);
         run_to(f, 0.5, 0.005); // 8 diffusion times (R2 - R1)^2 / nu
         double h = 1.1 / n, e = 0;
@@ -229,11 +250,31 @@ static void test_immersed_couette(void** state)
         err[r] = e / (Om * R1);
         ms_fluid_destroy(&f);
     }
-    print_message("rotating immersed cylinder (Couette): max error / (Omega R1) %.2e (24 cells), %.2e (48 cells), "
-                  "order %.2f\n", err[0], err[1], log2(err[0] / err[1]));
+    print_message("rotating immersed cylinder (Couette, %s): max error / (Omega R1) %.2e (24 cells), %.2e (48 cells), "
+                  "order %.2f\n", ms_ibm_method_names[method], err[0], err[1], log2(err[0] / err[1]));
+}
+
+static void test_immersed_couette(void** state)
+{
+    (void)state;
+    NEED_SOLVER();
+    double err[2];
+    immersed_couette(MS_IBM_DIRECT_FORCING, err);
     assert_true(err[0] < 0.1);
     assert_true(err[1] < 0.04);
     assert_true(err[0] / err[1] > 1.5);
+}
+
+// The same with ghost nodes inside both walls (the turning cylinder's surface velocity in the
+// ghosts' constant term).
+static void test_immersed_couette_ghost(void** state)
+{
+    (void)state;
+    NEED_SOLVER();
+    double err[2];
+    immersed_couette(MS_IBM_GHOST_CELL, err);
+    assert_true(err[1] < GHOST_COUETTE_TOL);
+    assert_true(err[0] / err[1] > 2.5); // second order expected
 }
 
 // Restart: save after 20 steps, go on for 10; a fresh fluid loaded from the file and stepped
@@ -407,6 +448,8 @@ int main(void)
         cmocka_unit_test(test_slip_channel),
         cmocka_unit_test(test_immersed_plane),
         cmocka_unit_test(test_immersed_couette),
+        cmocka_unit_test(test_immersed_plane_ghost),
+        cmocka_unit_test(test_immersed_couette_ghost),
         cmocka_unit_test(test_cavity_coarse),
         cmocka_unit_test(test_restart_and_output),
         cmocka_unit_test(test_threads),

@@ -33,7 +33,7 @@ static void cylinder(int cs, const double* margin)
 {
     if (!ms_fluid_have_solver()) skip();
     ms_cylinder_result r;
-    if (ms_fluid_cylinder(cs, 0, &r) != MS_OK) fail_msg("%s", ms_last_error());
+    if (ms_fluid_cylinder(cs, 0, MS_IBM_DIRECT_FORCING, &r) != MS_OK) fail_msg("%s", ms_last_error());
     print_message("cylinder 2D-%d, %d cells per diameter (t = %.2f, %lld steps, %.0f s)\n", cs, r.cells_per_diameter, r.time,
                   (long long)r.steps, r.wall_seconds);
     for (int k = 0; k < r.nq; k++) {
