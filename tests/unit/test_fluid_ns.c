@@ -16,6 +16,7 @@
 #include "test_util.h"
 
 #define GHOST_PLANE_TOL 5e-4   // measured 2.27e-4 at 80 cells (docs/fluid.md section 4)
+#define GHOST_SURFACE_TOL 3e-3 // measured 1.2e-3, 3.3e-4 at 20, 40 cells
 #define GHOST_COUETTE_TOL 8e-3 // measured 5.65e-3 at 48 cells
 
 #define NEED_SOLVER()                                                                   \
@@ -143,7 +144,7 @@ static void test_cavity_coarse(void** state)
 // An immersed plane at y = 0.8137 (not on a grid line) closes a channel from above: with a
 // body force the profile is Poiseuille between y = 0 and the plane, to second order.
 // Both immersed-boundary methods (fluid.ibm.method); err[] at 20, 40, 80 cells across.
-static void immersed_plane(ms_ibm_method method, double err[3])
+static void immersed_plane(ms_ibm_method method, double err[3], double esurf[3])
 {
     const double nu = 0.5, G = 2.0, Hs = 0.8137;
     for (int r = 0; r < 3; r++) {
@@ -178,21 +179,25 @@ static void immersed_plane(ms_ibm_method method, double err[3])
             if (fabs(u[0] - ue) > e) e = fabs(u[0] - ue);
         }
         err[r] = e / (G * Hs * Hs / (8 * nu));
+        double xw[3] = {0.2, Hs, 0.5}, uw[3]; // on the surface: the interpolated field (ghost values included) vanishes
+        ms_fluid_velocity(f, xw, uw);
+        esurf[r] = fabs(uw[0]) / (G * Hs * Hs / (8 * nu));
         double xs[3] = {0.2, Hs + 3.0 / ny, 0.5}, u[3]; // three cells in: beyond the ghost layer
         ms_fluid_velocity(f, xs, u);
         ASSERT_ABS(u[0], 0, 1e-6); // inside the solid
         ms_fluid_destroy(&f);
     }
-    print_message("immersed plane (%s): max relative error %.2e, %.2e, %.2e (20, 40, 80 cells), orders %.2f %.2f\n",
-                  ms_ibm_method_names[method], err[0], err[1], err[2], log2(err[0] / err[1]), log2(err[1] / err[2]));
+    print_message("immersed plane (%s): max relative error %.2e, %.2e, %.2e (20, 40, 80 cells), orders %.2f %.2f; "
+                  "on the surface %.1e %.1e %.1e\n", ms_ibm_method_names[method], err[0], err[1], err[2], log2(err[0] / err[1]),
+                  log2(err[1] / err[2]), esurf[0], esurf[1], esurf[2]);
 }
 
 static void test_immersed_plane(void** state)
 {
     (void)state;
     NEED_SOLVER();
-    double err[3];
-    immersed_plane(MS_IBM_DIRECT_FORCING, err);
+    double err[3], es[3];
+    immersed_plane(MS_IBM_DIRECT_FORCING, err, es);
     assert_true(err[1] < 0.01);
     assert_true(err[0] / err[1] > 2.5); // at least ~1.3 order, second order expected
 }
@@ -203,9 +208,10 @@ static void test_immersed_plane_ghost(void** state)
 {
     (void)state;
     NEED_SOLVER();
-    double err[3];
-    immersed_plane(MS_IBM_GHOST_CELL, err);
+    double err[3], es[3];
+    immersed_plane(MS_IBM_GHOST_CELL, err, es);
     assert_true(err[2] < GHOST_PLANE_TOL);
+    assert_true(es[0] < GHOST_SURFACE_TOL && es[1] < GHOST_SURFACE_TOL); // the ghosts continue the profile through u = 0
     assert_true(log2(err[0] / err[2]) / 2 > 1.8); // observed order over 20 .. 80 cells
 }
 
