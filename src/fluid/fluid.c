@@ -314,6 +314,7 @@ void fl_fluid_free(void* ctx)
         if (f->nodes[c]) ms_free(f->nodes[c], 0);
         if (f->ibm[c]) ms_free(f->ibm[c], 0);
         if (f->cut[c]) ms_free(f->cut[c], 0);
+        if (c == 0 && f->pghost) ms_free(f->pghost, 0);
         fl_free(&f->cutdiag[c]);
         if (f->wall[c]) ms_free(f->wall[c], 0);
         if (f->wnode[c]) ms_free(f->wnode[c], 0);

@@ -126,6 +126,8 @@ struct ms_fluid {
     fl_cut_link* cut[3];  // ghost-cell method: the liquid nodes' links into solids (NULL otherwise)
     size_t ncut[3];
     double* cutdiag[3];   // their diagonal of the viscous operator, 1/h^2 units (Jacobi), per node
+    fl_ibm_node* pghost;  // ghost-cell method: solid cells next to liquid ones, p = p(image point) (NULL otherwise)
+    size_t npghost;
     fl_dead_cell* dead;
     size_t ndead;
     uint8_t* solid_cell;  // cell centre inside a solid

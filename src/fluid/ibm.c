@@ -156,6 +156,60 @@ static ms_status dead_cells_build(ms_fluid* f)
     return MS_OK;
 }
 
+// Ghost-cell method: the pressure of solid cells next to liquid ones continues the liquid's
+// with zero normal derivative, p = p(x + (D - d) n) (the image point a distance D beyond the
+// surface) [Tseng & Ferziger 2003], so that the pressure gradient that drives the liquid nodes
+// next to the surface does not read the pressure solved inside the solid.
+static ms_status pressure_ghosts_build(ms_fluid* f)
+{
+    const fl_grid* G = &f->g;
+    for (int pass = 0; pass < 2; pass++) {
+        size_t cnt = 0;
+        for (int k = 0; k < G->n[2]; k++)
+            for (int j = 0; j < G->n[1]; j++)
+                for (int i = 0; i < G->n[0]; i++) {
+                    size_t m = fl_idx(G, i, j, k);
+                    if (!f->solid_cell[m]) continue;
+                    int id[3] = {i, j, k};
+                    bool near = false;
+                    for (int a = 0; a < G->dim && !near; a++)
+                        for (int sg = -1; sg <= 1; sg += 2) {
+                            int nid[3] = {i, j, k};
+                            nid[a] = id[a] + sg;
+                            if (G->per[a]) nid[a] = (nid[a] + G->n[a]) % G->n[a];
+                            else if (nid[a] < 0 || nid[a] >= G->n[a]) continue;
+                            if (!f->solid_cell[fl_idx(G, nid[0], nid[1], nid[2])]) near = true;
+                        }
+                    if (!near) continue;
+                    if (pass) {
+                        double x[3], nrm[3];
+                        fl_node_pos(G, 3, i, j, k, x);
+                        double d = fl_sdf(f, x, nrm), D = 0;
+                        for (int a = 0; a < G->dim; a++) D += nrm[a] * nrm[a] * G->h[a] * G->h[a];
+                        D = sqrt(D);
+                        if (d > 0) d = 0;
+                        double xq[3];
+                        for (int a = 0; a < 3; a++) xq[a] = x[a] + (D - d) * nrm[a];
+                        fl_ibm_node* nd = &f->pghost[cnt];
+                        memset(nd, 0, sizeof *nd);
+                        nd->node = m;
+                        int nc = fl_interp_stencil(G, 3, xq, nd->idx, nd->w);
+                        double self = 0;
+                        for (int q = 0; q < nc; q++)
+                            if (nd->idx[q] == m) { self += nd->w[q]; nd->w[q] = 0; }
+                        for (int q = 0; q < nc; q++) nd->w[q] /= 1.0 - self;
+                        for (int q = nc; q < 8; q++) { nd->idx[q] = m; nd->w[q] = 0; }
+                    }
+                    cnt++;
+                }
+        if (!pass) {
+            f->pghost = ms_alloc((cnt + 1) * sizeof(fl_ibm_node));
+            if (!f->pghost) return ms_error(MS_ERR_NOMEM, "fluid: out of memory");
+        } else f->npghost = cnt;
+    }
+    return MS_OK;
+}
+
 void fl_ibm_pressure_fill(ms_fluid* f, double* p)
 {
     for (size_t q = 0; q < f->ndead; q++) {
@@ -164,6 +218,13 @@ void fl_ibm_pressure_fill(ms_fluid* f, double* p)
         for (int k = 0; k < c->nnb; k++) s += p[c->nb[k]];
         p[c->m] = s / c->nnb;
     }
+    for (int sweep = 0; sweep < 3 && f->npghost; sweep++) // after the dead cells: their values may be read here
+        for (size_t q = 0; q < f->npghost; q++) {
+            const fl_ibm_node* nd = &f->pghost[q];
+            double s = 0;
+            for (int k = 0; k < 8; k++) s += nd->w[k] * p[nd->idx[k]];
+            p[nd->node] = s;
+        }
 }
 
 // Ghost-cell method: the links from liquid nodes to solid grid neighbours (fl_cut_link), the
@@ -354,6 +415,7 @@ ms_status fl_ibm_build(ms_fluid* f)
     ms_free(sd, 0);
     f->stats.ibm_nodes = f->nibm[0] + f->nibm[1] + f->nibm[2];
     if (st == MS_OK && f->def.ibm_method == MS_IBM_GHOST_CELL) st = cut_links_build(f);
+    if (st == MS_OK && f->def.ibm_method == MS_IBM_GHOST_CELL) st = pressure_ghosts_build(f);
     if (st == MS_OK) st = dead_cells_build(f);
     return st;
 }

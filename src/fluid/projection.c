@@ -400,7 +400,7 @@ ms_status fl_ns_step(ms_fluid* f, double dt)
         const double cr = f->rot_pressure ? 0.5 * f->nu * dt : 0.0;
 #pragma omp parallel for schedule(static) if (N > FL_PAR_MIN)
         for (size_t q = 0; q < N; q++) p[q] += phi[q] - cr * b[q];
-        if (f->ndead) fl_ibm_pressure_fill(f, f->p);
+        if (f->ndead || f->npghost) fl_ibm_pressure_fill(f, f->p);
         fl_fill_cells(f, f->p, true, 0.0);
     }
     f->t = t1;
