@@ -283,6 +283,40 @@ static void test_immersed_couette_ghost(void** state)
     assert_true(err[0] / err[1] > 2.5); // second order expected
 }
 
+// A drum shell one cell thick cannot hold a ghost layer (liquid on both sides of its ghost
+// nodes): ghost_cell refuses it with a message; direct forcing takes it.
+static void test_ghost_thin_refused(void** state)
+{
+    (void)state;
+    NEED_SOLVER();
+    ms_wall_def w;
+    memset(&w, 0, sizeof w);
+    w.type = MS_WALL_DRUM; w.axis[2] = 1; w.radius = 0.25; w.thickness = 0.05; w.angular_velocity = 1.0;
+    ms_fluid_def d = ms_fluid_def_default();
+    d.solver = MS_FLUID_NAVIER_STOKES;
+    d.density = 1.0;
+    d.lo[0] = d.lo[1] = -0.55; d.hi[0] = d.hi[1] = 0.55;
+    d.lo[2] = -0.05; d.hi[2] = 0.05;
+    d.cells[0] = d.cells[1] = 24; d.cells[2] = 1;
+    d.nwalls = 1;
+    d.walls = &w;
+    d.ibm_method = MS_IBM_GHOST_CELL;
+    ms_status st;
+    ms_fluid* f = ms_fluid_create(&d, &st);
+    assert_null(f);
+    assert_int_equal(st, MS_ERR_INPUT);
+    assert_non_null(strstr(ms_last_error(), "too thin for fluid.ibm.method: ghost_cell"));
+    d.ibm_method = MS_IBM_DIRECT_FORCING;
+    f = make(&d);
+    ms_fluid_destroy(&f);
+    d.ibm_method = MS_IBM_GHOST_CELL; // and k-epsilon is refused with ghost cells
+    d.nwalls = 0;
+    d.turbulence = MS_TURB_K_EPSILON;
+    f = ms_fluid_create(&d, &st);
+    assert_null(f);
+    assert_non_null(strstr(ms_last_error(), "laminar flow only"));
+}
+
 // Restart: save after 20 steps, go on for 10; a fresh fluid loaded from the file and stepped
 // 10 steps gives the same field bit for bit. Snapshots are written.
 static void test_restart_and_output(void** state)
@@ -456,6 +490,7 @@ int main(void)
         cmocka_unit_test(test_immersed_couette),
         cmocka_unit_test(test_immersed_plane_ghost),
         cmocka_unit_test(test_immersed_couette_ghost),
+        cmocka_unit_test(test_ghost_thin_refused),
         cmocka_unit_test(test_cavity_coarse),
         cmocka_unit_test(test_restart_and_output),
         cmocka_unit_test(test_threads),
