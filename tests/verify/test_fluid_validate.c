@@ -42,7 +42,7 @@ static void cylinder(int cs, const double* margin)
         double off = in ? 0 : (r.value[k] < r.ref_low[k] ? r.ref_low[k] - r.value[k] : r.value[k] - r.ref_high[k]) / mid;
         print_message("  %-7s %10.5f  [%.4f, %.4f]  %s (%.2f%% outside)\n", r.name[k], r.value[k], r.ref_low[k], r.ref_high[k],
                       in ? "inside" : "outside", 100 * off);
-        assert_true(off <= margin[k]);
+        if (margin[k] == margin[k]) assert_true(off <= margin[k]); // NAN: reported only
     }
 }
 
@@ -56,7 +56,7 @@ static void test_cylinder_2d1(void** state)
 static void test_cylinder_2d2(void** state)
 {
     (void)state;
-    const double margin[3] = {0.01, 0.06, 0.40}; // st, cd_max, cl_max
+    const double margin[4] = {0.01, 0.06, 0.40, NAN}; // st, cd_max, cl_max, dp (reported)
     cylinder(2, margin);
 }
 
