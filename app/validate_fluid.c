@@ -19,8 +19,10 @@ const char* APP_HELP_VALIDATE_FLUID =
     "            Ghia & Shin (1982). CSV: re,line,coordinate,computed,reference\n"
     "  cylinder --case 2D-1|2D-2 [--cells-per-diameter N] [--ibm direct_forcing|ghost_cell] [--csv]\n"
     "            Schaefer & Turek (1996) channel flow around a cylinder (immersed boundary);\n"
-    "            2D-1 (Re 20): cd, cl, dp, la; 2D-2 (Re 100): st, cd_max, cl_max. N a multiple of 10\n"
-    "            (defaults 50 and 20). CSV: case,quantity,computed,reference_low,reference_high\n";
+    "            2D-1 (Re 20): cd, cl, dp, la; 2D-2 (Re 100): st, cd_max, cl_max, dp. N a multiple of 10\n"
+    "            (defaults 50 and 20); --ibm the immersed-boundary method (default direct_forcing; forces\n"
+    "            from a control volume, with ghost_cell from the surface stress). CSV:\n"
+    "            case,ibm,cells_per_diameter,quantity,computed,reference_low,reference_high,other_force_evaluation\n";
 
 const char* APP_HELP_BENCH_FLUID =
     "  fluid [--cells N] [--steps S] [--threads T]\n"

@@ -53,7 +53,7 @@ set_tests_properties(cli_nearfield_cluster PROPERTIES LABELS cli TIMEOUT 300
   ENVIRONMENT "MS_SOURCE_DIR=${PROJECT_SOURCE_DIR};MS_BINARY_DIR=${PROJECT_BINARY_DIR};MAGSEP=$<TARGET_FILE:magsep_cli>")
 # Drums (issue 15): the turning-wall immersed boundary against circular Couette flow, and the drum
 # picture of magsep report (shell, |B| map, walls and bins, particle paths). Seconds each.
-foreach(t couette drum_report)
+foreach(t couette drum_report cylinder_ghost)
   add_test(NAME cli_${t} COMMAND ${MS_BASH} ${PROJECT_SOURCE_DIR}/tests/cli/${t}.sh
            WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
   set_tests_properties(cli_${t} PROPERTIES LABELS cli TIMEOUT 300 SKIP_RETURN_CODE 77
