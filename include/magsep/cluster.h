@@ -55,7 +55,11 @@ enum {
     MS_PAIR_MODEL_PAIR = 1,   ///< plus the exact pair's residual in moments and forces, driven by H0 (pairwise additive)
     MS_PAIR_MODEL_LOCAL = 2,  ///< the same residual driven by the local field at the pair (H0 + the other dipoles' fields, averaged over the pair's centres)
     MS_PAIR_MODEL_GAP = 3,    ///< the local field at the pair's midpoint (the gap) for pairs closer than 4 radii, H0 beyond
-    MS_PAIR_MODEL_HYBRID = 4  ///< moments corrected as MS_PAIR_MODEL_PAIR, forces as MS_PAIR_MODEL_GAP
+    MS_PAIR_MODEL_HYBRID = 4, ///< moments corrected as MS_PAIR_MODEL_PAIR, forces as MS_PAIR_MODEL_GAP
+    MS_PAIR_MODEL_RESIST = 5, ///< the exact minus the dipole pair added to the resistance (inverse mobility) of the dipoles, symmetric and antisymmetric pair modes; forces from the co-energy
+    MS_PAIR_MODEL_SPLIT1 = 6, ///< ms_cluster_split with p = 1: the dipoles of the cluster, each close pair's higher degrees eliminated into them
+    MS_PAIR_MODEL_SPLIT2 = 7, ///< ms_cluster_split with p = 2 (quadrupoles in the many-body solve)
+    MS_PAIR_MODEL_SPLIT3 = 8  ///< ms_cluster_split with p = 3 (octupoles in the many-body solve)
 };
 
 /// Moments and forces of the study model kind for the cluster d (all radii and susceptibilities
@@ -63,6 +67,14 @@ enum {
 /// solution (ms_two_sphere_exact), so an isolated pair is exact. order is set to 1.
 /// @return MS_OK, MS_ERR_INPUT, MS_ERR_RANGE, MS_ERR_NOMEM, MS_ERR_NAN, or the pair solution's status.
 MS_API ms_status ms_cluster_pair_model(const ms_cluster_def* d, int kind, double range, ms_cluster_result* out);
+
+/// Study model (docs/magnetics.md, "Near-field corrections: what has been measured"): multipoles
+/// of degrees 1..p (1..8) for the whole cluster, and for every pair closer than range x the mean
+/// radius (<= 2: 6) the pair's own system at order P = 4 + 4/sqrt(gap/a) (at most Pmax; <= 0: 20)
+/// reduced onto degrees 1..p (the Schur complement of the higher degrees): an isolated pair is the
+/// order-P pair. Forces from the co-energy by the adjoint. order is set to p.
+/// @return MS_OK, MS_ERR_INPUT, MS_ERR_RANGE, MS_ERR_NOMEM, MS_ERR_NAN.
+MS_API ms_status ms_cluster_split(const ms_cluster_def* d, int p, double range, int Pmax, ms_cluster_result* out);
 
 #ifdef __cplusplus
 }

@@ -160,6 +160,41 @@ static double complex grad_coef(const double complex* L, int c, int n, int m)
     return c == 0 ? 0.5 * (gp + gm) : (gp - gm) / (2.0 * I);
 }
 
+// Adds the coupling of source s into the rows of target i, degrees 1..p: row (i, j, k) gets
+// gamma_j sum_(n,m) T o_s (the multipole-to-local translation above, in the scaled unknowns).
+// M[r rs + c cs] is the matrix entry (r, c); bi, bs the first unknowns of i and s. g: nmax >= 2p + 1.
+static void coupling_add(const ms_cluster_def* d, int p, int i, int s, m2l_geo* g, const double* lnf, double* M,
+                         size_t rs, size_t cs, size_t bi, size_t bs)
+{
+#define CL_AT(r, c) M[(r) * rs + (c) * cs]
+    geo_set(g, d->x[i], d->x[s]);
+    const double lai = log(d->radius[i]), las = log(d->radius[s]);
+    for (int j = 1; j <= p; j++) {
+        const double gj = gamma_n(d->chi[i], j);
+        for (int k = 0; k <= j; k++) {
+            const size_t rre = bi + ridx(j, k, 0), rim = bi + ridx(j, k, 1);
+            for (int n = 1; n <= p; n++)
+                for (int m = -n; m <= n; m++) {
+                    const double complex T = gj * m2l_coef(g, lnf, j, k, n, m, (double)j * lai + (double)(n + 1) * las);
+                    const double Tr = creal(T), Ti = cimag(T);
+                    const int mu = m < 0 ? -m : m;
+                    const size_t cre = bs + ridx(n, mu, 0), cim = bs + ridx(n, mu, 1);
+                    // o_n^m = u_re + i u_im (m > 0), u_re - i u_im (m < 0), u_re (m = 0).
+                    CL_AT(rre, cre) += Tr;
+                    if (k > 0) CL_AT(rim, cre) += Ti;
+                    if (m > 0) {
+                        CL_AT(rre, cim) -= Ti;
+                        if (k > 0) CL_AT(rim, cim) += Tr;
+                    } else if (m < 0) {
+                        CL_AT(rre, cim) += Ti;
+                        if (k > 0) CL_AT(rim, cim) -= Tr;
+                    }
+                }
+        }
+    }
+#undef CL_AT
+}
+
 ms_status ms_cluster_series(const ms_cluster_def* d, int p, ms_cluster_result* out)
 {
     MS_TRY(check_def(d));
@@ -178,10 +213,11 @@ ms_status ms_cluster_series(const ms_cluster_def* d, int p, ms_cluster_result* o
     if (st == MS_OK && (!O || !L)) st = ms_error(MS_ERR_NOMEM, "cluster: no memory for the coefficients (order %d)", p);
     if (st != MS_OK) goto done;
     const double* lnf = D.lnf;
+    const size_t rs = (size_t)(&MS_DENSE_AT(&D, 1, 0) - &MS_DENSE_AT(&D, 0, 0));
+    const size_t cs = (size_t)(&MS_DENSE_AT(&D, 0, 1) - &MS_DENSE_AT(&D, 0, 0));
     // Rows (i, j, k): o_i + gamma_j sum_s T_is o_s = -gamma_j l_applied.
     for (size_t r = 0; r < U; r++) MS_DENSE_AT(&D, r, r) = 1.0;
     for (int i = 0; i < ns; i++) {
-        const double lai = log(d->radius[i]);
         const size_t bi = (size_t)i * U1;
         for (int k = 0; k <= 1; k++) {
             const double complex l = d->radius[i] * applied_L1(d->H0, k);
@@ -189,36 +225,8 @@ ms_status ms_cluster_series(const ms_cluster_def* d, int p, ms_cluster_result* o
             D.rhs[bi + ridx(1, k, 0)] = -g1 * creal(l);
             if (k > 0) D.rhs[bi + ridx(1, k, 1)] = -g1 * cimag(l);
         }
-        for (int s = 0; s < ns; s++) {
-            if (s == i) continue;
-            geo_set(&g, d->x[i], d->x[s]);
-            const double las = log(d->radius[s]);
-            const size_t bs = (size_t)s * U1;
-            for (int j = 1; j <= p; j++) {
-                const double gj = gamma_n(d->chi[i], j);
-                for (int k = 0; k <= j; k++) {
-                    const size_t rre = bi + ridx(j, k, 0), rim = bi + ridx(j, k, 1);
-                    for (int n = 1; n <= p; n++)
-                        for (int m = -n; m <= n; m++) {
-                            const double complex T =
-                                gj * m2l_coef(&g, lnf, j, k, n, m, (double)j * lai + (double)(n + 1) * las);
-                            const double Tr = creal(T), Ti = cimag(T);
-                            const int mu = m < 0 ? -m : m;
-                            const size_t cre = bs + ridx(n, mu, 0), cim = bs + ridx(n, mu, 1);
-                            // o_n^m = u_re + i u_im (m > 0), u_re - i u_im (m < 0), u_re (m = 0).
-                            MS_DENSE_AT(&D, rre, cre) += Tr;
-                            if (k > 0) MS_DENSE_AT(&D, rim, cre) += Ti;
-                            if (m > 0) {
-                                MS_DENSE_AT(&D, rre, cim) -= Ti;
-                                if (k > 0) MS_DENSE_AT(&D, rim, cim) += Tr;
-                            } else if (m < 0) {
-                                MS_DENSE_AT(&D, rre, cim) += Ti;
-                                if (k > 0) MS_DENSE_AT(&D, rim, cim) -= Tr;
-                            }
-                        }
-                }
-            }
-        }
+        for (int s = 0; s < ns; s++)
+            if (s != i) coupling_add(d, p, i, s, &g, lnf, D.M, rs, cs, bi, (size_t)s * U1);
     }
     char what[96];
     snprintf(what, sizeof what, "%d spheres, order %d", ns, p);
@@ -336,4 +344,215 @@ ms_status ms_cluster_exact(const ms_cluster_def* d, double tol, int pmax, ms_clu
         p = p2;
         if (r0.rel_change < tol) { *out = r0; return MS_OK; }
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Study model (docs/magnetics.md, "Near-field corrections: what has been measured"): explicit
+// multipoles of degrees 1..p for the whole cluster, with every close pair's exact near field in
+// the form Stokesian dynamics adds lubrication to the many-body far field [Durlofsky, Brady &
+// Bossis, J. Fluid Mech. 180 (1987) 21; for conductivity Bonnecaze & Brady, Proc. R. Soc. A 430
+// (1990) 285]: the pair's system at a high order P (both spheres, degrees 1..P), reduced onto
+// degrees 1..p by eliminating the degrees p+1..P (the Schur complement),
+//   S = A_ll - A_lh A_hh^-1 A_lh',
+// replaces the pair's order-p coupling in the cluster's system, M = I + sum_pairs (S_pair - I).
+// The applied field is of degree 1, so an isolated pair is the order-P pair exactly. What is left
+// out: paths through the high degrees of one sphere that involve two different neighbours (the
+// three-body terms of the high multipoles). Forces from the co-energy U = -(1/2) sum m_i.H0 =
+// -(1/2) w.x (M x = b): F = -dU/dx = -(1/2) y.(dM/dx) x with M^T y = w, and dM/dx pair by pair
+// from S(x_i - x_s) by one-sided second-order differences (step 1e-4 of the smaller radius,
+// in the direction that opens the gap), since S depends only on the pair's relative position.
+
+typedef struct cl_pair {
+    int i, s, P;
+    double* S;  // (2 U1) x (2 U1) row-major, U1 = p (p + 2): the reduced pair system
+    double* dS[3];
+} cl_pair;
+
+// The reduced pair system of spheres i and s of d with sphere i moved by dr, at order P onto p.
+static ms_status pair_reduced(const ms_cluster_def* d, int i, int s, const double* dr, int p, int P, double* S)
+{
+    ms_cluster_def pd;
+    memset(&pd, 0, sizeof pd);
+    pd.n = 2;
+    for (int c = 0; c < 3; c++) { pd.x[0][c] = d->x[i][c] + dr[c]; pd.x[1][c] = d->x[s][c]; }
+    pd.radius[0] = d->radius[i]; pd.radius[1] = d->radius[s];
+    pd.chi[0] = d->chi[i]; pd.chi[1] = d->chi[s];
+    const size_t UP = (size_t)P * (size_t)(P + 2), N = 2 * UP, Ul = (size_t)p * (size_t)(p + 2), nl = 2 * Ul, nh = N - nl;
+    double* A = ms_alloc(N * N * sizeof(double));
+    double* lnf = ms_alloc((size_t)(4 * P + 8) * sizeof(double));
+    m2l_geo g = {0};
+    ms_status st = geo_alloc(&g, 2 * P + 1);
+    if (st == MS_OK && (!A || !lnf)) st = ms_error(MS_ERR_NOMEM, "cluster split: no memory for a pair at order %d", P);
+    ms_dense D = {0};
+    double* X = NULL;
+    size_t lo[2 * 120], *hi = NULL; // low unknowns (degree <= p) of sphere t at t UP + [0, Ul), high the rest
+    if (st != MS_OK) goto done;
+    for (int j = 0; j < 4 * P + 8; j++) lnf[j] = lgamma(j + 1.0);
+    memset(A, 0, N * N * sizeof(double));
+    for (size_t r = 0; r < N; r++) A[r * N + r] = 1.0;
+    coupling_add(&pd, P, 0, 1, &g, lnf, A, N, 1, 0, UP);
+    coupling_add(&pd, P, 1, 0, &g, lnf, A, N, 1, UP, 0);
+    if (nl > 2 * 120) { st = ms_error(MS_ERR_INPUT, "cluster split: order p = %d too large", p); goto done; }
+    for (size_t k = 0; k < nl; k++) lo[k] = (k / Ul) * UP + k % Ul;
+    if (nh == 0) {
+        for (size_t r = 0; r < nl; r++)
+            for (size_t c = 0; c < nl; c++) S[r * nl + c] = A[lo[r] * N + lo[c]];
+        goto done;
+    }
+    hi = ms_alloc(nh * sizeof(size_t));
+    X = ms_alloc(nh * nl * sizeof(double));
+    if (!hi || !X) { st = ms_error(MS_ERR_NOMEM, "cluster split: no memory for a pair at order %d", P); goto done; }
+    for (size_t k = 0, t = 0; t < 2; t++)
+        for (size_t u = Ul; u < UP; u++) hi[k++] = t * UP + u;
+    st = ms_dense_alloc(&D, nh, 1, "cluster split");
+    if (st != MS_OK) goto done;
+    for (size_t r = 0; r < nh; r++)
+        for (size_t c = 0; c < nh; c++) MS_DENSE_AT(&D, r, c) = A[hi[r] * N + hi[c]];
+    for (size_t c = 0; c < nl; c++)
+        for (size_t r = 0; r < nh; r++) X[c * nh + r] = A[hi[r] * N + lo[c]];
+    st = ms_dense_solve_many(&D, X, nl, "cluster split", "pair reduction");
+    if (st != MS_OK) goto done;
+    for (size_t r = 0; r < nl; r++)
+        for (size_t c = 0; c < nl; c++) {
+            double v = A[lo[r] * N + lo[c]];
+            for (size_t k = 0; k < nh; k++) v -= A[lo[r] * N + hi[k]] * X[c * nh + k];
+            S[r * nl + c] = v;
+        }
+done:
+    ms_dense_free(&D);
+    ms_free(X, nh * nl * sizeof(double));
+    ms_free(hi, nh * sizeof(size_t));
+    geo_free(&g);
+    ms_free(lnf, (size_t)(4 * P + 8) * sizeof(double));
+    ms_free(A, N * N * sizeof(double));
+    return st;
+}
+
+ms_status ms_cluster_split(const ms_cluster_def* d, int p, double range, int Pmax, ms_cluster_result* out)
+{
+    MS_TRY(check_def(d));
+    if (!out) return ms_error(MS_ERR_INPUT, "cluster split: NULL output");
+    if (p < 1 || p > 8) return ms_error(MS_ERR_INPUT, "cluster split: order p = %d (allowed: 1 to 8)", p);
+    if (Pmax <= 0) Pmax = 20;
+    if (Pmax < p || Pmax > CL_PMAX)
+        return ms_error(MS_ERR_INPUT, "cluster split: pair order %d (allowed: p = %d to %d)", Pmax, p, CL_PMAX);
+    if (!(range > 2.0)) range = 6.0;
+    memset(out, 0, sizeof *out);
+    const int ns = d->n;
+    const size_t Ul = (size_t)p * (size_t)(p + 2), nl = 2 * Ul, U = (size_t)ns * Ul, B2 = nl * nl;
+    const int npair = ns * (ns - 1) / 2;
+    cl_pair* Q = ms_alloc((size_t)(npair > 0 ? npair : 1) * sizeof(cl_pair));
+    double* work = ms_alloc((size_t)(npair > 0 ? npair : 1) * 4 * B2 * sizeof(double));
+    double* w = ms_alloc(U * sizeof(double));
+    ms_dense D = {0}, T = {0};
+    ms_status st = (!Q || !work || !w) ? ms_error(MS_ERR_NOMEM, "cluster split: no memory for %d pairs", npair) : MS_OK;
+    if (st != MS_OK) goto done;
+    int k = 0;
+    for (int i = 0; i < ns && st == MS_OK; i++)
+        for (int s = i + 1; s < ns && st == MS_OK; s++, k++) {
+            cl_pair* q = &Q[k];
+            q->i = i; q->s = s;
+            q->S = work + (size_t)k * 4 * B2;
+            for (int c = 0; c < 3; c++) q->dS[c] = q->S + (size_t)(c + 1) * B2;
+            double e[3], r2 = 0.0;
+            for (int c = 0; c < 3; c++) { e[c] = d->x[i][c] - d->x[s][c]; r2 += e[c] * e[c]; }
+            const double r = sqrt(r2), amin = fmin(d->radius[i], d->radius[s]);
+            const double gap = fmax(r - d->radius[i] - d->radius[s], 0.0) / amin;
+            q->P = p;
+            if (r < 0.5 * range * (d->radius[i] + d->radius[s])) {
+                const double Pg = ceil(4.0 + 4.0 / sqrt(fmax(gap, 1e-6)));
+                q->P = Pg > Pmax ? Pmax : (Pg < p ? p : (int)Pg);
+            }
+            // Reuse an earlier pair with the same relative position and spheres (chains).
+            int same = -1;
+            for (int k2 = 0; k2 < k && same < 0; k2++) {
+                const cl_pair* o = &Q[k2];
+                int eq = o->P == q->P && d->radius[o->i] == d->radius[i] && d->radius[o->s] == d->radius[s] &&
+                         d->chi[o->i] == d->chi[i] && d->chi[o->s] == d->chi[s];
+                for (int c = 0; c < 3 && eq; c++) eq = d->x[o->i][c] - d->x[o->s][c] == e[c];
+                if (eq) same = k2;
+            }
+            if (same >= 0) { memcpy(q->S, Q[same].S, 4 * B2 * sizeof(double)); continue; }
+            const double zero[3] = {0.0, 0.0, 0.0}, h = 1e-4 * amin;
+            st = pair_reduced(d, i, s, zero, p, q->P, q->S);
+            for (int c = 0; c < 3 && st == MS_OK; c++) {
+                const double sg = e[c] >= 0.0 ? 1.0 : -1.0; // the direction that opens the gap
+                double d1[3] = {0.0, 0.0, 0.0}, d2[3] = {0.0, 0.0, 0.0};
+                d1[c] = sg * h; d2[c] = 2.0 * sg * h;
+                double* Sa = ms_alloc(2 * B2 * sizeof(double));
+                if (!Sa) { st = ms_error(MS_ERR_NOMEM, "cluster split: no memory"); break; }
+                st = pair_reduced(d, i, s, d1, p, q->P, Sa);
+                if (st == MS_OK) st = pair_reduced(d, i, s, d2, p, q->P, Sa + B2);
+                if (st == MS_OK)
+                    for (size_t t = 0; t < B2; t++) q->dS[c][t] = sg * (-3.0 * q->S[t] + 4.0 * Sa[t] - Sa[B2 + t]) / (2.0 * h);
+                ms_free(Sa, 2 * B2 * sizeof(double));
+            }
+        }
+    if (st != MS_OK) goto done;
+    // M = I + sum_pairs (S - I); the transpose for the adjoint.
+    st = ms_dense_alloc(&D, U, 1, "cluster split");
+    if (st == MS_OK) st = ms_dense_alloc(&T, U, 1, "cluster split");
+    if (st != MS_OK) goto done;
+    for (size_t r = 0; r < U; r++) MS_DENSE_AT(&D, r, r) = 1.0;
+    for (k = 0; k < npair; k++) {
+        const cl_pair* q = &Q[k];
+        const size_t b[2] = {(size_t)q->i * Ul, (size_t)q->s * Ul};
+        for (size_t r = 0; r < nl; r++)
+            for (size_t c = 0; c < nl; c++)
+                MS_DENSE_AT(&D, b[r / Ul] + r % Ul, b[c / Ul] + c % Ul) += q->S[r * nl + c] - (r == c ? 1.0 : 0.0);
+    }
+    for (size_t r = 0; r < U; r++)
+        for (size_t c = 0; c < U; c++) MS_DENSE_AT(&T, c, r) = MS_DENSE_AT(&D, r, c);
+    memset(w, 0, U * sizeof(double));
+    for (int i = 0; i < ns; i++) {
+        const size_t bi = (size_t)i * Ul;
+        const double g1 = gamma_n(d->chi[i], 1), a2 = 4.0 * PI * d->radius[i] * d->radius[i];
+        for (int kk = 0; kk <= 1; kk++) {
+            const double complex l = d->radius[i] * applied_L1(d->H0, kk);
+            D.rhs[bi + ridx(1, kk, 0)] = -g1 * creal(l);
+            if (kk > 0) D.rhs[bi + ridx(1, kk, 1)] = -g1 * cimag(l);
+        }
+        // sum_i m_i.H0 = w.x, m = 4 pi a^2 (sqrt 2 Re o_1^1, -sqrt 2 Im o_1^1, o_1^0).
+        T.rhs[bi + ridx(1, 0, 0)] = w[bi + ridx(1, 0, 0)] = a2 * d->H0[2];
+        T.rhs[bi + ridx(1, 1, 0)] = w[bi + ridx(1, 1, 0)] = a2 * sqrt(2.0) * d->H0[0];
+        T.rhs[bi + ridx(1, 1, 1)] = w[bi + ridx(1, 1, 1)] = -a2 * sqrt(2.0) * d->H0[1];
+    }
+    st = ms_dense_solve(&D, "cluster split", "moments");
+    if (st == MS_OK) st = ms_dense_solve(&T, "cluster split", "adjoint");
+    if (st != MS_OK) goto done;
+    for (int i = 0; i < ns; i++) {
+        const double* u = D.x + (size_t)i * Ul;
+        const double a2 = 4.0 * PI * d->radius[i] * d->radius[i];
+        out->m[i][0] = a2 * sqrt(2.0) * u[ridx(1, 1, 0)];
+        out->m[i][1] = -a2 * sqrt(2.0) * u[ridx(1, 1, 1)];
+        out->m[i][2] = a2 * u[ridx(1, 0, 0)];
+    }
+    for (k = 0; k < npair; k++) {
+        const cl_pair* q = &Q[k];
+        const size_t b[2] = {(size_t)q->i * Ul, (size_t)q->s * Ul};
+        for (int c = 0; c < 3; c++) {
+            double f = 0.0;
+            for (size_t r = 0; r < nl; r++) {
+                double acc = 0.0;
+                for (size_t cc = 0; cc < nl; cc++) acc += q->dS[c][r * nl + cc] * D.x[b[cc / Ul] + cc % Ul];
+                f += T.x[b[r / Ul] + r % Ul] * acc;
+            }
+            out->F[q->i][c] -= 0.5 * f;
+            out->F[q->s][c] += 0.5 * f;
+        }
+    }
+    out->order = p;
+    for (int i = 0; i < ns; i++)
+        for (int c = 0; c < 3; c++)
+            if (!isfinite(out->F[i][c]) || !isfinite(out->m[i][c])) {
+                st = ms_error(MS_ERR_NAN, "cluster split: non-finite result");
+                goto done;
+            }
+done:
+    ms_dense_free(&T);
+    ms_dense_free(&D);
+    ms_free(w, U * sizeof(double));
+    ms_free(work, (size_t)(npair > 0 ? npair : 1) * 4 * B2 * sizeof(double));
+    ms_free(Q, (size_t)(npair > 0 ? npair : 1) * sizeof(cl_pair));
+    return st;
 }

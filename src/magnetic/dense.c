@@ -73,3 +73,32 @@ ms_status ms_dense_solve(ms_dense* d, const char* who, const char* what)
 #endif
     return MS_OK;
 }
+
+ms_status ms_dense_solve_many(ms_dense* d, double* B, size_t nrhs, const char* who, const char* what)
+{
+    const size_t n = d->n;
+#ifdef MS_HAVE_LAPACK
+    if (n > (size_t)2147483647 || nrhs > (size_t)2147483647)
+        return ms_error(MS_ERR_RANGE, "%s: %zu unknowns exceed LAPACK's int (%s)", who, n, what);
+    const int nn = (int)n, nr = (int)nrhs;
+    int info = 0;
+    dgesv_(&nn, &nr, d->M, &nn, (int*)d->piv, B, &nn, &info);
+    if (info != 0)
+        return ms_error(info > 0 ? MS_ERR_NAN : MS_ERR_INTERNAL, "%s: %s system (%s)", who,
+                        info > 0 ? "singular" : "invalid", what);
+#else
+    gsl_matrix_view Mv = gsl_matrix_view_array(d->M, n, n);
+    gsl_permutation perm = {n, (size_t*)d->piv};
+    int signum = 0;
+    if (gsl_linalg_LU_decomp(&Mv.matrix, &perm, &signum) != 0)
+        return ms_error(MS_ERR_INTERNAL, "%s: LU decomposition failed (%s)", who, what);
+    for (size_t k = 0; k < n; k++)
+        if (!(fabs(d->M[k * n + k]) > 0.0)) return ms_error(MS_ERR_NAN, "%s: singular system (%s)", who, what);
+    for (size_t c = 0; c < nrhs; c++) {
+        gsl_vector_view bv = gsl_vector_view_array(B + c * n, n);
+        if (gsl_linalg_LU_svx(&Mv.matrix, &perm, &bv.vector) != 0)
+            return ms_error(MS_ERR_INTERNAL, "%s: LU solve failed (%s)", who, what);
+    }
+#endif
+    return MS_OK;
+}

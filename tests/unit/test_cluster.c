@@ -304,7 +304,91 @@ static void test_pair_models(void** state)
     assert_int_equal(ms_cluster_pair_model(&c, MS_PAIR_MODEL_PAIR, 0.0, &r), MS_ERR_INPUT);
 }
 
-// 8. Bad input is refused with the status of multipole.c.
+// 8. The many-body study models (docs/magnetics.md, "Near-field corrections: what has been
+// measured"): pair-resist and the split models make an isolated oblique pair in an oblique field
+// exact (forces, moments; the general solution here as the reference); without a close pair the
+// split model is the order-p series (moments; at p = 1 the forces too); its forces are the
+// derivative of its co-energy -(1/2) sum m.H0 (virtual work, by differences here, for a bent
+// triplet); and in a straight triplet along the field (chi = 10, L/d = 1.05), where every
+// pairwise correction overshoots because the middle sphere's quadrupole cancels, the error
+// alternates with the explicit order: pair-resist (and split-1) high, split-2 low, split-3 high
+// but closer (the coaxial series as the reference).
+static void test_split_models(void** state)
+{
+    (void)state;
+    ms_cluster_def d;
+    memset(&d, 0, sizeof d);
+    d.n = 2;
+    d.radius[0] = d.radius[1] = 1.0;
+    d.chi[0] = d.chi[1] = 5.0;
+    d.x[0][0] = 0.3; d.x[1][0] = 0.3 + 1.2; d.x[1][1] = 0.9; d.x[1][2] = 1.6; // L = 2.2
+    d.H0[0] = 0.2; d.H0[1] = -0.4; d.H0[2] = 0.9;
+    ms_cluster_result ex, r;
+    ASSERT_OK(ms_cluster_exact(&d, 1e-10, 0, &ex));
+    const int kinds[] = {MS_PAIR_MODEL_RESIST, MS_PAIR_MODEL_SPLIT1, MS_PAIR_MODEL_SPLIT2};
+    for (int t = 0; t < 3; t++) {
+        ASSERT_OK(ms_cluster_pair_model(&d, kinds[t], 0.0, &r));
+        for (int i = 0; i < 2; i++)
+            for (int a = 0; a < 3; a++) {
+                ASSERT_ABS(r.F[i][a], ex.F[i][a], 1e-5 * fabs(ex.F[0][1]));
+                ASSERT_ABS(r.m[i][a], ex.m[i][a], 1e-7 * 4.0 * PI);
+            }
+    }
+    for (int p = 1; p <= 2; p++) { // range 2.0001: no pair is close
+        ms_cluster_result s;
+        ASSERT_OK(ms_cluster_series(&d, p, &s));
+        ASSERT_OK(ms_cluster_split(&d, p, 2.0001, 0, &r));
+        for (int i = 0; i < 2; i++)
+            for (int a = 0; a < 3; a++) {
+                ASSERT_ABS(r.m[i][a], s.m[i][a], 1e-12 * 4.0 * PI);
+                if (p == 1) ASSERT_ABS(r.F[i][a], s.F[i][a], 1e-8);
+            }
+    }
+    // Virtual work: a bent triplet, chi = 10.
+    ms_cluster_def b;
+    memset(&b, 0, sizeof b);
+    b.n = 3;
+    for (int i = 0; i < 3; i++) { b.radius[i] = 1.0; b.chi[i] = 10.0; }
+    b.x[1][2] = 2.2; b.x[2][2] = 4.1; b.x[2][0] = 1.3;
+    b.H0[0] = 0.3; b.H0[2] = 1.0;
+    for (int t = 0; t < 2; t++) {
+        const int kind = t ? MS_PAIR_MODEL_SPLIT2 : MS_PAIR_MODEL_RESIST;
+        ASSERT_OK(ms_cluster_pair_model(&b, kind, 0.0, &r));
+        for (int i = 0; i < 3; i++)
+            for (int a = 0; a < 3; a += 2) {
+                double U[2];
+                for (int sg = 0; sg < 2; sg++) {
+                    ms_cluster_def q = b;
+                    q.x[i][a] += sg ? 1e-4 : -1e-4;
+                    ms_cluster_result rq;
+                    ASSERT_OK(ms_cluster_pair_model(&q, kind, 0.0, &rq));
+                    U[sg] = 0.0;
+                    for (int k = 0; k < 3; k++)
+                        for (int c = 0; c < 3; c++) U[sg] -= 0.5 * rq.m[k][c] * q.H0[c];
+                }
+                ASSERT_ABS(r.F[i][a], -(U[1] - U[0]) / 2e-4, 1e-5 * (fabs(r.F[i][a]) + 1.0));
+            }
+    }
+    // Straight triplet along the field against the coaxial series.
+    ms_coaxial_def c = ms_coaxial_chain(3, 2.1, 10.0, 0);
+    ms_coaxial_result cx;
+    ASSERT_OK(ms_coaxial_exact(&c, 1e-9, 0, &cx));
+    const double H0[3] = {0.0, 0.0, 1.0};
+    ms_cluster_def l = line_def(&c, H0);
+    const double Mx = 4.0 * PI * cx.A1_total;
+    const int tk[3] = {MS_PAIR_MODEL_RESIST, MS_PAIR_MODEL_SPLIT2, MS_PAIR_MODEL_SPLIT3};
+    double eF[3], eM[3];
+    for (int t = 0; t < 3; t++) {
+        ASSERT_OK(ms_cluster_pair_model(&l, tk[t], 0.0, &r));
+        eF[t] = r.F[0][2] / cx.Fz[0] - 1.0;
+        eM[t] = (r.m[0][2] + r.m[1][2] + r.m[2][2]) / Mx - 1.0;
+    }
+    assert_true(eF[0] > 0.05 && eM[0] > 0.005);   // pairwise: the quadrupoles counted twice
+    assert_true(eF[1] < -0.05 && eM[1] < -0.004); // quadrupoles explicit: the octupoles' three-body part missing
+    assert_true(eF[2] > 0.0 && eF[2] < 0.07 && fabs(eM[2]) < 0.005);
+}
+
+// 9. Bad input is refused with the status of multipole.c.
 static void test_bad_input(void** state)
 {
     (void)state;
@@ -332,6 +416,7 @@ int main(void)
         cmocka_unit_test(test_virtual_work),
         cmocka_unit_test(test_order_one_is_point_dipoles),
         cmocka_unit_test(test_pair_models),
+        cmocka_unit_test(test_split_models),
         cmocka_unit_test(test_bad_input),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
