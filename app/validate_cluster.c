@@ -27,7 +27,7 @@ const char* const VALIDATE_CLUSTER_HELP =
     "            force error |F_model - F_exact| / max(|F_exact|, 0.1 F_rms), F_rms the cluster's RMS force.\n"
     "            --model: default (magsep's model, the DEM code path) or a study model of a near-field\n"
     "            correction (docs/magnetics.md): dipole, pair, pair-local, pair-gap, pair-hybrid, pair-resist,\n"
-    "            split-1, split-2, split-3 (equal spheres; not the DEM path).\n"
+    "            split-1, split-2, split-3, split-1-3b, split-2-3b, split-3-3b (equal spheres; not the DEM path).\n"
     "            --csv: one row per sphere: sample,N,chi,sphere,Fx_exact,Fy_exact,Fz_exact,Fx_model,Fy_model,\n"
     "            Fz_model,rel_err (forces in mu_f H0^2 a^2).\n";
 
@@ -142,8 +142,11 @@ int app_parse_study_model(const char* cmd, const char* v, int* kind)
     else if (v && !strcmp(v, "split-1")) *kind = MS_PAIR_MODEL_SPLIT1;
     else if (v && !strcmp(v, "split-2")) *kind = MS_PAIR_MODEL_SPLIT2;
     else if (v && !strcmp(v, "split-3")) *kind = MS_PAIR_MODEL_SPLIT3;
+    else if (v && !strcmp(v, "split-1-3b")) *kind = MS_PAIR_MODEL_SPLIT1_3B;
+    else if (v && !strcmp(v, "split-2-3b")) *kind = MS_PAIR_MODEL_SPLIT2_3B;
+    else if (v && !strcmp(v, "split-3-3b")) *kind = MS_PAIR_MODEL_SPLIT3_3B;
     else {
-        fprintf(stderr, "magsep validate %s: option --model: bad value '%s' (allowed: default, dipole, pair, pair-local, pair-gap, pair-hybrid, pair-resist, split-1, split-2, split-3)\n",
+        fprintf(stderr, "magsep validate %s: option --model: bad value '%s' (allowed: default, dipole, pair, pair-local, pair-gap, pair-hybrid, pair-resist, split-1, split-2, split-3, split-1-3b, split-2-3b, split-3-3b)\n",
                 cmd, v ? v : "");
         return 0;
     }

@@ -24,7 +24,8 @@ const char* const VALIDATE_CHAIN_HELP =
     "            F_end: force on an end sphere along the line, mu_f H0^2 a^2, + = towards the chain's centre;\n"
     "            M_total: the chain's total moment / (4 pi a^3 H0).\n"
     "            --model: default (the DEM code path) or a study model: dipole, pair, pair-local, pair-gap,\n"
-    "            pair-hybrid, pair-resist, split-1, split-2, split-3 (as for cluster).\n"
+    "            pair-hybrid, pair-resist, split-1, split-2, split-3, split-1-3b, split-2-3b, split-3-3b\n"
+    "            (as for cluster).\n"
     "            --csv: N,chi,L_over_d,field,F_end_exact,F_end_model,M_total_exact,M_total_model.\n";
 
 static const double CHAIN_LD[] = {1.0, 1.05, 1.1, 1.25, 1.5, 2.0, 3.0};

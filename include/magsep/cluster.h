@@ -59,7 +59,10 @@ enum {
     MS_PAIR_MODEL_RESIST = 5, ///< the exact minus the dipole pair added to the resistance (inverse mobility) of the dipoles, symmetric and antisymmetric pair modes; forces from the co-energy
     MS_PAIR_MODEL_SPLIT1 = 6, ///< ms_cluster_split with p = 1: the dipoles of the cluster, each close pair's higher degrees eliminated into them
     MS_PAIR_MODEL_SPLIT2 = 7, ///< ms_cluster_split with p = 2 (quadrupoles in the many-body solve)
-    MS_PAIR_MODEL_SPLIT3 = 8  ///< ms_cluster_split with p = 3 (octupoles in the many-body solve)
+    MS_PAIR_MODEL_SPLIT3 = 8, ///< ms_cluster_split with p = 3 (octupoles in the many-body solve)
+    MS_PAIR_MODEL_SPLIT1_3B = 9,  ///< ms_cluster_split_3body with p = 1
+    MS_PAIR_MODEL_SPLIT2_3B = 10, ///< ms_cluster_split_3body with p = 2
+    MS_PAIR_MODEL_SPLIT3_3B = 11  ///< ms_cluster_split_3body with p = 3
 };
 
 /// Moments and forces of the study model kind for the cluster d (all radii and susceptibilities
@@ -75,6 +78,11 @@ MS_API ms_status ms_cluster_pair_model(const ms_cluster_def* d, int kind, double
 /// order-P pair. Forces from the co-energy by the adjoint. order is set to p.
 /// @return MS_OK, MS_ERR_INPUT, MS_ERR_RANGE, MS_ERR_NOMEM, MS_ERR_NAN.
 MS_API ms_status ms_cluster_split(const ms_cluster_def* d, int p, double range, int Pmax, ms_cluster_result* out);
+
+/// ms_cluster_split plus a three-body term: a close pair's high degrees (as the pair sets them)
+/// seen by the low degrees of the other close neighbours of each of its spheres, in the moments
+/// and (by the adjoint, with differences of the term) in the forces.
+MS_API ms_status ms_cluster_split_3body(const ms_cluster_def* d, int p, double range, int Pmax, ms_cluster_result* out);
 
 #ifdef __cplusplus
 }

@@ -366,10 +366,12 @@ typedef struct cl_pair {
     int i, s, P;
     double* S;  // (2 U1) x (2 U1) row-major, U1 = p (p + 2): the reduced pair system
     double* dS[3];
+    double* X;  // three-body study: the pair's high degrees per unit low degree (A_hh^-1 A_hl)
+    double* dX[3]; // its derivatives in the position of sphere i
 } cl_pair;
 
 // The reduced pair system of spheres i and s of d with sphere i moved by dr, at order P onto p.
-static ms_status pair_reduced(const ms_cluster_def* d, int i, int s, const double* dr, int p, int P, double* S)
+static ms_status pair_reduced(const ms_cluster_def* d, int i, int s, const double* dr, int p, int P, double* S, double* Xout)
 {
     ms_cluster_def pd;
     memset(&pd, 0, sizeof pd);
@@ -418,6 +420,7 @@ static ms_status pair_reduced(const ms_cluster_def* d, int i, int s, const doubl
             for (size_t k = 0; k < nh; k++) v -= A[lo[r] * N + hi[k]] * X[c * nh + k];
             S[r * nl + c] = v;
         }
+    if (Xout) memcpy(Xout, X, nh * nl * sizeof(double));
 done:
     ms_dense_free(&D);
     ms_free(X, nh * nl * sizeof(double));
@@ -428,7 +431,109 @@ done:
     return st;
 }
 
+// Three-body study term: sphere t's high degrees, as the close pair (t, u) sets them from the
+// pair's low degrees (X), seen by the low degrees of every other sphere k close to t: adds
+// -A(k <- high t) X to the rows of k, columns of t and u (docs/magnetics.md, "Near-field
+// corrections: what has been measured").
+// With x, y (solution and adjoint) and F given, instead of adding to D it adds the term's forces
+// -(1/2) y.(dM/dx) x: through X (the pair's relative position) and through the coupling (k's
+// position relative to t, one-sided differences opening their gap).
+static ms_status add_three_body(const ms_cluster_def* d, const cl_pair* Q, int npair, int p, ms_dense* D,
+                                const double* x, const double* y, double (*F)[3])
+{
+    const size_t Ul = (size_t)p * (size_t)(p + 2);
+    for (int k0 = 0; k0 < npair; k0++) {
+        const cl_pair* q = &Q[k0];
+        if (!q->X) continue;
+        const int P = q->P;
+        const size_t UP = (size_t)P * (size_t)(P + 2), nh1 = UP - Ul, nh = 2 * nh1, nl = 2 * Ul;
+        double* C = ms_alloc(UP * UP * sizeof(double));
+        double* lnf = ms_alloc((size_t)(4 * P + 8) * sizeof(double));
+        m2l_geo g = {0};
+        ms_status st = geo_alloc(&g, 2 * P + 1);
+        if (st == MS_OK && (!C || !lnf)) st = ms_error(MS_ERR_NOMEM, "cluster split: no memory (three-body)");
+        if (st == MS_OK) {
+            for (int j = 0; j < 4 * P + 8; j++) lnf[j] = lgamma(j + 1.0);
+            for (int tt = 0; tt < 2; tt++) {
+                const int t = tt ? q->s : q->i;
+                for (int k = 0; k < d->n; k++) {
+                    if (k == q->i || k == q->s) continue;
+                    int close = 0; // k must itself be a close neighbour of t
+                    for (int k2 = 0; k2 < npair && !close; k2++)
+                        close = Q[k2].P > p && ((Q[k2].i == k && Q[k2].s == t) || (Q[k2].i == t && Q[k2].s == k));
+                    if (!close) continue;
+                    const size_t bk = (size_t)k * Ul, b[2] = {(size_t)q->i * Ul, (size_t)q->s * Ul};
+                    // v = y_k . (C Z) x_pair for Z = X or one of its derivatives.
+#define CL_3B(Cm, Z, out_)                                                                                  \
+    do {                                                                                                   \
+        double acc_ = 0.0;                                                                                 \
+        for (size_t r_ = 0; r_ < Ul; r_++)                                                                    \
+            for (size_t c_ = 0; c_ < nl; c_++) {                                                              \
+                double v_ = 0.0;                                                                           \
+                for (size_t hh = 0; hh < nh1; hh++) v_ += (Cm)[r_ * UP + Ul + hh] * (Z)[c_ * nh + (size_t)tt * nh1 + hh]; \
+                acc_ += y[bk + r_] * v_ * x[b[c_ / Ul] + c_ % Ul];                                            \
+            }                                                                                              \
+        (out_) = acc_;                                                                                     \
+    } while (0)
+                    memset(C, 0, UP * UP * sizeof(double));
+                    coupling_add(d, P, k, t, &g, lnf, C, UP, 1, 0, 0);
+                    if (!F) {
+                        for (size_t r = 0; r < Ul; r++)
+                            for (size_t c = 0; c < nl; c++) {
+                                double v = 0.0;
+                                for (size_t hh = 0; hh < nh1; hh++) v += C[r * UP + Ul + hh] * q->X[c * nh + (size_t)tt * nh1 + hh];
+                                MS_DENSE_AT(D, bk + r, b[c / Ul] + c % Ul) -= v;
+                            }
+                        continue;
+                    }
+                    for (int c = 0; c < 3; c++) { // through X: M = -C X, F = -(1/2) y.dM x = (1/2) y.C dX x
+                        double v;
+                        CL_3B(C, q->dX[c], v);
+                        F[q->i][c] += 0.5 * v;
+                        F[q->s][c] -= 0.5 * v;
+                    }
+                    double e[3];
+                    for (int c = 0; c < 3; c++) e[c] = d->x[k][c] - d->x[t][c];
+                    const double h = 1e-4 * fmin(d->radius[k], d->radius[t]);
+                    for (int c = 0; c < 3; c++) { // through C: k moved
+                        const double sg = e[c] >= 0.0 ? 1.0 : -1.0;
+                        double v[3];
+                        for (int st2 = 0; st2 < 3; st2++) {
+                            ms_cluster_def e2 = *d;
+                            e2.x[k][c] += sg * h * st2;
+                            memset(C, 0, UP * UP * sizeof(double));
+                            coupling_add(&e2, P, k, t, &g, lnf, C, UP, 1, 0, 0);
+                            CL_3B(C, q->X, v[st2]);
+                        }
+                        const double dv = sg * (-3.0 * v[0] + 4.0 * v[1] - v[2]) / (2.0 * h);
+                        F[k][c] += 0.5 * dv;
+                        F[t][c] -= 0.5 * dv;
+                    }
+#undef CL_3B
+                }
+            }
+        }
+        geo_free(&g);
+        ms_free(lnf, (size_t)(4 * P + 8) * sizeof(double));
+        ms_free(C, UP * UP * sizeof(double));
+        MS_TRY(st);
+    }
+    return MS_OK;
+}
+
+static ms_status split_impl(const ms_cluster_def* d, int p, double range, int Pmax, int three, ms_cluster_result* out);
+
 ms_status ms_cluster_split(const ms_cluster_def* d, int p, double range, int Pmax, ms_cluster_result* out)
+{
+    return split_impl(d, p, range, Pmax, 0, out);
+}
+
+ms_status ms_cluster_split_3body(const ms_cluster_def* d, int p, double range, int Pmax, ms_cluster_result* out)
+{
+    return split_impl(d, p, range, Pmax, 1, out);
+}
+
+static ms_status split_impl(const ms_cluster_def* d, int p, double range, int Pmax, int three, ms_cluster_result* out)
 {
     MS_TRY(check_def(d));
     if (!out) return ms_error(MS_ERR_INPUT, "cluster split: NULL output");
@@ -447,6 +552,7 @@ ms_status ms_cluster_split(const ms_cluster_def* d, int p, double range, int Pma
     ms_dense D = {0}, T = {0};
     ms_status st = (!Q || !work || !w) ? ms_error(MS_ERR_NOMEM, "cluster split: no memory for %d pairs", npair) : MS_OK;
     if (st != MS_OK) goto done;
+    memset(Q, 0, (size_t)npair * sizeof(cl_pair));
     int k = 0;
     for (int i = 0; i < ns && st == MS_OK; i++)
         for (int s = i + 1; s < ns && st == MS_OK; s++, k++) {
@@ -459,6 +565,7 @@ ms_status ms_cluster_split(const ms_cluster_def* d, int p, double range, int Pma
             const double r = sqrt(r2), amin = fmin(d->radius[i], d->radius[s]);
             const double gap = fmax(r - d->radius[i] - d->radius[s], 0.0) / amin;
             q->P = p;
+            q->X = NULL;
             if (r < 0.5 * range * (d->radius[i] + d->radius[s])) {
                 const double Pg = ceil(4.0 + 4.0 / sqrt(fmax(gap, 1e-6)));
                 q->P = Pg > Pmax ? Pmax : (Pg < p ? p : (int)Pg);
@@ -472,20 +579,34 @@ ms_status ms_cluster_split(const ms_cluster_def* d, int p, double range, int Pma
                 for (int c = 0; c < 3 && eq; c++) eq = d->x[o->i][c] - d->x[o->s][c] == e[c];
                 if (eq) same = k2;
             }
-            if (same >= 0) { memcpy(q->S, Q[same].S, 4 * B2 * sizeof(double)); continue; }
+            if (three && q->P > p) {
+                const size_t UP = (size_t)q->P * (size_t)(q->P + 2);
+                q->X = ms_alloc(4 * 2 * (UP - Ul) * nl * sizeof(double));
+                for (int c = 0; c < 3 && q->X; c++) q->dX[c] = q->X + (size_t)(c + 1) * 2 * (UP - Ul) * nl;
+                if (!q->X) { st = ms_error(MS_ERR_NOMEM, "cluster split: no memory (three-body)"); break; }
+            }
+            if (same >= 0) {
+                memcpy(q->S, Q[same].S, 4 * B2 * sizeof(double));
+                if (q->X) memcpy(q->X, Q[same].X, 4 * 2 * ((size_t)q->P * (size_t)(q->P + 2) - Ul) * nl * sizeof(double));
+                continue;
+            }
             const double zero[3] = {0.0, 0.0, 0.0}, h = 1e-4 * amin;
-            st = pair_reduced(d, i, s, zero, p, q->P, q->S);
+            st = pair_reduced(d, i, s, zero, p, q->P, q->S, three && q->P > p ? q->X : NULL);
+            const size_t nX = q->X ? 2 * ((size_t)q->P * (size_t)(q->P + 2) - Ul) * nl : 0;
             for (int c = 0; c < 3 && st == MS_OK; c++) {
                 const double sg = e[c] >= 0.0 ? 1.0 : -1.0; // the direction that opens the gap
                 double d1[3] = {0.0, 0.0, 0.0}, d2[3] = {0.0, 0.0, 0.0};
                 d1[c] = sg * h; d2[c] = 2.0 * sg * h;
-                double* Sa = ms_alloc(2 * B2 * sizeof(double));
+                double* Sa = ms_alloc((2 * B2 + 2 * nX) * sizeof(double));
                 if (!Sa) { st = ms_error(MS_ERR_NOMEM, "cluster split: no memory"); break; }
-                st = pair_reduced(d, i, s, d1, p, q->P, Sa);
-                if (st == MS_OK) st = pair_reduced(d, i, s, d2, p, q->P, Sa + B2);
-                if (st == MS_OK)
+                st = pair_reduced(d, i, s, d1, p, q->P, Sa, q->X ? Sa + 2 * B2 : NULL);
+                if (st == MS_OK) st = pair_reduced(d, i, s, d2, p, q->P, Sa + B2, q->X ? Sa + 2 * B2 + nX : NULL);
+                if (st == MS_OK) {
                     for (size_t t = 0; t < B2; t++) q->dS[c][t] = sg * (-3.0 * q->S[t] + 4.0 * Sa[t] - Sa[B2 + t]) / (2.0 * h);
-                ms_free(Sa, 2 * B2 * sizeof(double));
+                    for (size_t t = 0; t < nX; t++)
+                        q->dX[c][t] = sg * (-3.0 * q->X[t] + 4.0 * Sa[2 * B2 + t] - Sa[2 * B2 + nX + t]) / (2.0 * h);
+                }
+                ms_free(Sa, (2 * B2 + 2 * nX) * sizeof(double));
             }
         }
     if (st != MS_OK) goto done;
@@ -501,6 +622,8 @@ ms_status ms_cluster_split(const ms_cluster_def* d, int p, double range, int Pma
             for (size_t c = 0; c < nl; c++)
                 MS_DENSE_AT(&D, b[r / Ul] + r % Ul, b[c / Ul] + c % Ul) += q->S[r * nl + c] - (r == c ? 1.0 : 0.0);
     }
+    if (three) st = add_three_body(d, Q, npair, p, &D, NULL, NULL, NULL);
+    if (st != MS_OK) goto done;
     for (size_t r = 0; r < U; r++)
         for (size_t c = 0; c < U; c++) MS_DENSE_AT(&T, c, r) = MS_DENSE_AT(&D, r, c);
     memset(w, 0, U * sizeof(double));
@@ -541,6 +664,10 @@ ms_status ms_cluster_split(const ms_cluster_def* d, int p, double range, int Pma
             out->F[q->s][c] += 0.5 * f;
         }
     }
+    if (three) {
+        st = add_three_body(d, Q, npair, p, NULL, D.x, T.x, out->F);
+        if (st != MS_OK) goto done;
+    }
     out->order = p;
     for (int i = 0; i < ns; i++)
         for (int c = 0; c < 3; c++)
@@ -549,6 +676,8 @@ ms_status ms_cluster_split(const ms_cluster_def* d, int p, double range, int Pma
                 goto done;
             }
 done:
+    for (int kk = 0; Q && kk < npair; kk++)
+        if (Q[kk].X) ms_free(Q[kk].X, 4 * 2 * ((size_t)Q[kk].P * (size_t)(Q[kk].P + 2) - Ul) * nl * sizeof(double));
     ms_dense_free(&T);
     ms_dense_free(&D);
     ms_free(w, U * sizeof(double));

@@ -312,7 +312,8 @@ static void test_pair_models(void** state)
 // triplet); and in a straight triplet along the field (chi = 10, L/d = 1.05), where every
 // pairwise correction overshoots because the middle sphere's quadrupole cancels, the error
 // alternates with the explicit order: pair-resist (and split-1) high, split-2 low, split-3 high
-// but closer (the coaxial series as the reference).
+// but closer (the coaxial series as the reference); the three-body term (split-3-3b) brings it
+// within 2% (end force) and 0.2% (total moment). Forces of split-2-3b by virtual work as well.
 static void test_split_models(void** state)
 {
     (void)state;
@@ -325,8 +326,8 @@ static void test_split_models(void** state)
     d.H0[0] = 0.2; d.H0[1] = -0.4; d.H0[2] = 0.9;
     ms_cluster_result ex, r;
     ASSERT_OK(ms_cluster_exact(&d, 1e-10, 0, &ex));
-    const int kinds[] = {MS_PAIR_MODEL_RESIST, MS_PAIR_MODEL_SPLIT1, MS_PAIR_MODEL_SPLIT2};
-    for (int t = 0; t < 3; t++) {
+    const int kinds[] = {MS_PAIR_MODEL_RESIST, MS_PAIR_MODEL_SPLIT1, MS_PAIR_MODEL_SPLIT2, MS_PAIR_MODEL_SPLIT2_3B};
+    for (int t = 0; t < 4; t++) {
         ASSERT_OK(ms_cluster_pair_model(&d, kinds[t], 0.0, &r));
         for (int i = 0; i < 2; i++)
             for (int a = 0; a < 3; a++) {
@@ -351,8 +352,9 @@ static void test_split_models(void** state)
     for (int i = 0; i < 3; i++) { b.radius[i] = 1.0; b.chi[i] = 10.0; }
     b.x[1][2] = 2.2; b.x[2][2] = 4.1; b.x[2][0] = 1.3;
     b.H0[0] = 0.3; b.H0[2] = 1.0;
-    for (int t = 0; t < 2; t++) {
-        const int kind = t ? MS_PAIR_MODEL_SPLIT2 : MS_PAIR_MODEL_RESIST;
+    const int vk[3] = {MS_PAIR_MODEL_RESIST, MS_PAIR_MODEL_SPLIT2, MS_PAIR_MODEL_SPLIT2_3B};
+    for (int t = 0; t < 3; t++) {
+        const int kind = vk[t];
         ASSERT_OK(ms_cluster_pair_model(&b, kind, 0.0, &r));
         for (int i = 0; i < 3; i++)
             for (int a = 0; a < 3; a += 2) {
@@ -376,9 +378,9 @@ static void test_split_models(void** state)
     const double H0[3] = {0.0, 0.0, 1.0};
     ms_cluster_def l = line_def(&c, H0);
     const double Mx = 4.0 * PI * cx.A1_total;
-    const int tk[3] = {MS_PAIR_MODEL_RESIST, MS_PAIR_MODEL_SPLIT2, MS_PAIR_MODEL_SPLIT3};
-    double eF[3], eM[3];
-    for (int t = 0; t < 3; t++) {
+    const int tk[4] = {MS_PAIR_MODEL_RESIST, MS_PAIR_MODEL_SPLIT2, MS_PAIR_MODEL_SPLIT3, MS_PAIR_MODEL_SPLIT3_3B};
+    double eF[4], eM[4];
+    for (int t = 0; t < 4; t++) {
         ASSERT_OK(ms_cluster_pair_model(&l, tk[t], 0.0, &r));
         eF[t] = r.F[0][2] / cx.Fz[0] - 1.0;
         eM[t] = (r.m[0][2] + r.m[1][2] + r.m[2][2]) / Mx - 1.0;
@@ -386,6 +388,7 @@ static void test_split_models(void** state)
     assert_true(eF[0] > 0.05 && eM[0] > 0.005);   // pairwise: the quadrupoles counted twice
     assert_true(eF[1] < -0.05 && eM[1] < -0.004); // quadrupoles explicit: the octupoles' three-body part missing
     assert_true(eF[2] > 0.0 && eF[2] < 0.07 && fabs(eM[2]) < 0.005);
+    assert_true(fabs(eF[3]) < 0.02 && fabs(eM[3]) < 0.002); // with the three-body term: within the targets
 }
 
 // 9. Bad input is refused with the status of multipole.c.
