@@ -65,6 +65,15 @@ assert w < 1e-6, w
 print("ok", e, w)
 PY
 check "validate --model: an isolated pair is exact ($(cat pm.txt))" grep -q ok pm.txt
+run_cli ps validate cluster --n 2 --chi 10 --samples 2 --model split-3-3b --csv
+expect_rc 0 "validate cluster --model split-3-3b"
+"$PY" - ps.out > ps.txt 2>&1 <<'PY'
+import csv, sys
+e = max(float(r["rel_err"]) for r in csv.DictReader(open(sys.argv[1])))
+assert e < 1e-3, e  # the pair's order P = 4 + 4/sqrt(gap/a) converges it to about 1e-4
+print("ok", e)
+PY
+check "validate cluster --model split-3-3b: an isolated pair is exact ($(cat ps.txt))" grep -q ok ps.txt
 run_cli badm validate cluster --model nope
 expect_rc 2 "validate cluster --model nope"
 contains badm.err "option --model: bad value 'nope'" "validate cluster --model nope message"
