@@ -431,6 +431,21 @@ done:
     return st;
 }
 
+// y_k . (C Z) x_pair: C the order-P coupling k <- t (UP x UP), Z = X or a derivative (column c at
+// c nh, sphere t's high degrees from row off), b the first unknowns of the pair's two spheres.
+static double contract_3b(const double* C, const double* Z, size_t UP, size_t Ul, size_t nl, size_t off, size_t nh,
+                          const double* y, size_t bk, const double* x, const size_t* b)
+{
+    double acc = 0.0;
+    for (size_t r = 0; r < Ul; r++)
+        for (size_t c = 0; c < nl; c++) {
+            double v = 0.0;
+            for (size_t h = 0; h < UP - Ul; h++) v += C[r * UP + Ul + h] * Z[c * nh + off + h];
+            acc += y[bk + r] * v * x[b[c / Ul] + c % Ul];
+        }
+    return acc;
+}
+
 // Three-body study term: sphere t's high degrees, as the close pair (t, u) sets them from the
 // pair's low degrees (X), seen by the low degrees of every other sphere k close to t: adds
 // -A(k <- high t) X to the rows of k, columns of t and u (docs/magnetics.md, "Near-field
@@ -463,18 +478,6 @@ static ms_status add_three_body(const ms_cluster_def* d, const cl_pair* Q, int n
                         close = Q[k2].P > p && ((Q[k2].i == k && Q[k2].s == t) || (Q[k2].i == t && Q[k2].s == k));
                     if (!close) continue;
                     const size_t bk = (size_t)k * Ul, b[2] = {(size_t)q->i * Ul, (size_t)q->s * Ul};
-                    // v = y_k . (C Z) x_pair for Z = X or one of its derivatives.
-#define CL_3B(Cm, Z, out_)                                                                                  \
-    do {                                                                                                   \
-        double acc_ = 0.0;                                                                                 \
-        for (size_t r_ = 0; r_ < Ul; r_++)                                                                    \
-            for (size_t c_ = 0; c_ < nl; c_++) {                                                              \
-                double v_ = 0.0;                                                                           \
-                for (size_t hh = 0; hh < nh1; hh++) v_ += (Cm)[r_ * UP + Ul + hh] * (Z)[c_ * nh + (size_t)tt * nh1 + hh]; \
-                acc_ += y[bk + r_] * v_ * x[b[c_ / Ul] + c_ % Ul];                                            \
-            }                                                                                              \
-        (out_) = acc_;                                                                                     \
-    } while (0)
                     memset(C, 0, UP * UP * sizeof(double));
                     coupling_add(d, P, k, t, &g, lnf, C, UP, 1, 0, 0);
                     if (!F) {
@@ -488,7 +491,7 @@ static ms_status add_three_body(const ms_cluster_def* d, const cl_pair* Q, int n
                     }
                     for (int c = 0; c < 3; c++) { // through X: M = -C X, F = -(1/2) y.dM x = (1/2) y.C dX x
                         double v;
-                        CL_3B(C, q->dX[c], v);
+                        v = contract_3b(C, q->dX[c], UP, Ul, nl, (size_t)tt * nh1, nh, y, bk, x, b);
                         F[q->i][c] += 0.5 * v;
                         F[q->s][c] -= 0.5 * v;
                     }
@@ -503,13 +506,12 @@ static ms_status add_three_body(const ms_cluster_def* d, const cl_pair* Q, int n
                             e2.x[k][c] += sg * h * st2;
                             memset(C, 0, UP * UP * sizeof(double));
                             coupling_add(&e2, P, k, t, &g, lnf, C, UP, 1, 0, 0);
-                            CL_3B(C, q->X, v[st2]);
+                            v[st2] = contract_3b(C, q->X, UP, Ul, nl, (size_t)tt * nh1, nh, y, bk, x, b);
                         }
                         const double dv = sg * (-3.0 * v[0] + 4.0 * v[1] - v[2]) / (2.0 * h);
                         F[k][c] += 0.5 * dv;
                         F[t][c] -= 0.5 * dv;
                     }
-#undef CL_3B
                 }
             }
         }
