@@ -145,6 +145,10 @@ MS_API const char* ms_par_region_name(ms_par_region r);
 /// Largest team of threads that has executed region r since the last ms_par_reset():
 /// 0 = the region has not run, 1 = it ran serially (below the threshold or one thread).
 MS_API int ms_par_threads_used(ms_par_region r);
+/// How many times region r has run (serially or on a team) since the last ms_par_reset(): the
+/// count of parallel regions per step that `magsep bench case` reports (each costs a fork and a
+/// join when it runs on a team).
+MS_API long long ms_par_region_runs(ms_par_region r);
 /// Forget the record (all regions back to 0).
 MS_API void ms_par_reset(void);
 /// Record that the calling thread runs region r inside its team (called once per execution

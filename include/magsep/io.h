@@ -128,6 +128,8 @@ typedef struct ms_bench_case_result {
     double interaction_change_mean; ///< its mean over the evaluations of the timed steps
     double cpu_seconds;             ///< processor time of the process during the timed steps (all threads), s:
                                     ///< on a shared machine a steadier measure of the work than the wall time
+    double regions_per_step;        ///< executions of the recorded parallel loops (base.h MS_PAR_REGION_LIST) per timed step
+    double parallel_regions_per_step; ///< of which on a team of more than one thread (each a fork and a join)
 } ms_bench_case_result;
 
 /// Set a case up as ms_run() does (FEM field, magnetic module, fluid, insertion), step it untimed

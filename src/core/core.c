@@ -175,6 +175,7 @@ static const char* const par_names[MS_PAR_NREGIONS] = {
 #undef MS_PAR_NAME_
 };
 static int par_team[MS_PAR_NREGIONS];
+static long long par_runs[MS_PAR_NREGIONS];
 
 const char* ms_par_region_name(ms_par_region r) { return (r >= 0 && r < MS_PAR_NREGIONS) ? par_names[r] : "?"; }
 
@@ -183,9 +184,17 @@ int ms_par_threads_used(ms_par_region r)
     return (r >= 0 && r < MS_PAR_NREGIONS) ? __atomic_load_n(&par_team[r], __ATOMIC_RELAXED) : 0;
 }
 
+long long ms_par_region_runs(ms_par_region r)
+{
+    return (r >= 0 && r < MS_PAR_NREGIONS) ? __atomic_load_n(&par_runs[r], __ATOMIC_RELAXED) : 0;
+}
+
 void ms_par_reset(void)
 {
-    for (int r = 0; r < MS_PAR_NREGIONS; r++) __atomic_store_n(&par_team[r], 0, __ATOMIC_RELAXED);
+    for (int r = 0; r < MS_PAR_NREGIONS; r++) {
+        __atomic_store_n(&par_team[r], 0, __ATOMIC_RELAXED);
+        __atomic_store_n(&par_runs[r], 0, __ATOMIC_RELAXED);
+    }
 }
 
 void ms_par_note(ms_par_region r)
@@ -195,6 +204,7 @@ void ms_par_note(ms_par_region r)
 #ifdef MS_HAVE_OPENMP
     t = omp_get_num_threads();
 #endif
+    __atomic_fetch_add(&par_runs[r], 1, __ATOMIC_RELAXED);
     // one writer per region execution; regions do not nest, so a relaxed max is enough
     if (t > __atomic_load_n(&par_team[r], __ATOMIC_RELAXED)) __atomic_store_n(&par_team[r], t, __ATOMIC_RELAXED);
 }

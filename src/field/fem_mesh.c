@@ -21,6 +21,10 @@
 #include <stdlib.h>
 #include <string.h>
 
+#ifdef MS_HAVE_OPENMP
+#include <omp.h>
+#endif
+
 static bool gmsh_ready;
 static int model_counter;
 
@@ -711,7 +715,7 @@ static void mesh_build_free(mesh_build* b)
     ms_free(b->tag2idx, 0);
 }
 
-ms_status fem_mesh_build(const ms_fem_def* d, const fem_prim* P, int np, fem_mesh* out)
+static ms_status mesh_build_gmsh(const ms_fem_def* d, const fem_prim* P, int np, fem_mesh* out)
 {
     memset(out, 0, sizeof *out);
     MS_TRY(gmsh_init());
@@ -739,5 +743,20 @@ ms_status fem_mesh_build(const ms_fem_def* d, const fem_prim* P, int np, fem_mes
     gmshModelRemove(&e2);
     mesh_build_free(&b);
     if (st != MS_OK) fem_mesh_free(out);
+    return st;
+}
+
+ms_status fem_mesh_build(const ms_fem_def* d, const fem_prim* P, int np, fem_mesh* out)
+{
+    // Gmsh sets the OpenMP thread count to its option General.NumThreads (1) when it starts and
+    // when it meshes (omp_set_num_threads, process-wide): every later parallel loop of a case with
+    // a `fem:` section then ran on one thread whatever --threads said. Keep the caller's count.
+#ifdef MS_HAVE_OPENMP
+    const int threads = omp_get_max_threads();
+#endif
+    ms_status st = mesh_build_gmsh(d, P, np, out);
+#ifdef MS_HAVE_OPENMP
+    omp_set_num_threads(threads);
+#endif
     return st;
 }

@@ -78,6 +78,7 @@ ms_status ms_bench_case(const ms_case* c, const ms_bench_case_def* d, ms_bench_c
     ms_magnetic_stats_get(mag, &m0);
     ms_world_stats_get(w, &ws0);
     double sum_particles = 0, sum_pairs = 0, sum_cand = 0, wall = 0, chg_max = 0;
+    ms_par_reset(); // the thread-use record of the timed steps only
     const double cpu0 = cpu_time();
     for (int64_t s = 0; s < d->steps; s++) {
         double ta = ms_wtime();
@@ -92,6 +93,11 @@ ms_status ms_bench_case(const ms_case* c, const ms_bench_case_def* d, ms_bench_c
         if (m1.interaction_steps > m0.interaction_steps && m1.interaction_change > chg_max) chg_max = m1.interaction_change;
     }
     r->cpu_seconds = cpu_time() - cpu0;
+    for (int k = 0; k < MS_PAR_NREGIONS; k++) { // regions per step; on a team when their record says so
+        const double runs = (double)ms_par_region_runs((ms_par_region)k) / (double)d->steps;
+        r->regions_per_step += runs;
+        if (ms_par_threads_used((ms_par_region)k) > 1) r->parallel_regions_per_step += runs;
+    }
     r->steps = d->steps;
     r->particles = ws.particles;
     r->seconds = wall;
