@@ -225,8 +225,9 @@ typedef struct ms_world_def {
     int sort_every;            ///< re-sort particles by cell every this many list builds (0 = never)
     uint64_t seed;             ///< random seed
     size_t parallel_min_particles; ///< loops over at least this many items (particles, ghosts, blocks' particles)
-                                   ///< run on several threads; fewer run serially (default 4096; 0 = always
-                                   ///< parallel). Results do not depend on it (docs/parallel.md)
+                                   ///< run on several threads; fewer run serially (default 256; 0 = always
+                                   ///< parallel); the streaming loops at 16 times it. Results do not depend on
+                                   ///< it (docs/parallel.md)
     int skin_steps;            ///< > 0: adaptive skin (docs/magnetics.md, "Performance"): at each list build the
                                ///< skin becomes 2 v_max dt skin_steps (v_max: the largest particle speed), so
                                ///< that the half-skin trigger comes about every skin_steps steps, within

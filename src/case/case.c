@@ -679,8 +679,8 @@ static ms_status parse(cfg_doc* d, ms_case* c)
     cfg_double(d, num, "max_overlap", 0.5, cfg_interval(0.0, true, 1.0, false), "", &c->world.max_overlap);
     cfg_double(d, num, "overlap_warning", 0.05, cfg_interval(0.0, false, 1.0, false), "", &c->world.overlap_warning);
     cfg_bool(d, num, "particle_contacts", true, &c->world.particle_contacts);
-    long pmin = 4096;
-    cfg_int(d, num, "parallel_min_particles", 4096, 0, LONG_MAX, &pmin);
+    long pmin = (long)c->world.parallel_min_particles; // ms_world_def_default's (src/dem/world.h DEM_PAR_MIN_DEFAULT)
+    cfg_int(d, num, "parallel_min_particles", pmin, 0, LONG_MAX, &pmin);
     c->world.parallel_min_particles = (size_t)pmin;
     cfg_double(d, num, "watchdog", 600.0, cfg_interval(0.0, false, 1e8, false), "s", &c->watchdog);
     cfg_finish_map(d, num);

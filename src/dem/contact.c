@@ -575,7 +575,7 @@ ms_status dem_forces(ms_world* w)
         double* restrict t = p->t;
         const double* restrict rad = p->radius;
         const double* restrict mass = p->mass;
-#pragma omp parallel for schedule(static) if (DEM_PAR(w, n))
+#pragma omp parallel for schedule(static) if (DEM_PAR_LIGHT(w, n))
         for (size_t i = 0; i < n; i++) {
             MS_PAR_NOTE(DEM_GRAVITY, i == 0);
             double r = rad[i];

@@ -105,7 +105,7 @@ ms_status dem_ghosts_update(ms_world* w)
 {
     dem_particles* p = &w->p;
     size_t n = p->n, ng = p->ng;
-#pragma omp parallel for schedule(static) if (DEM_PAR(w, ng))
+#pragma omp parallel for schedule(static) if (DEM_PAR_LIGHT(w, ng))
     for (size_t g = n; g < n + ng; g++) {
         MS_PAR_NOTE(DEM_GHOSTS, g == n);
         size_t s = (size_t)p->ghost_src[g];
@@ -467,7 +467,7 @@ ms_status dem_serial_build(ms_world* w)
     {
         int64_t* jj = P->j;
         double* hist = P->hist;
-#pragma omp parallel for schedule(static) if (DEM_PAR(w, n))
+#pragma omp parallel for schedule(static) if (DEM_PAR_LIGHT(w, n))
         for (size_t i = 0; i < n; i++) {
             MS_PAR_NOTE(DEM_HISTORY, i == 0);
             for (int64_t k = start[i]; k < start[i + 1]; k++) {

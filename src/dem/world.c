@@ -26,7 +26,7 @@ ms_world_def ms_world_def_default(void)
     d.particle_contacts = true;
     d.sort_every = 20;
     d.seed = 1;
-    d.parallel_min_particles = 4096;
+    d.parallel_min_particles = DEM_PAR_MIN_DEFAULT;
     return d;
 }
 
@@ -338,7 +338,7 @@ static void kick(ms_world* w)
     const double* restrict t = p->t;
     const double* restrict im = p->inv_mass;
     const double* restrict ii = p->inv_inertia;
-#pragma omp parallel for schedule(static) if (DEM_PAR(w, n))
+#pragma omp parallel for schedule(static) if (DEM_PAR_LIGHT(w, n))
     for (size_t i = 0; i < n; i++) {
         MS_PAR_NOTE(DEM_KICK, i == 0);
         double a = h * im[i], b = h * ii[i];
@@ -375,7 +375,7 @@ static size_t kick_drift(ms_world* w, bool* bad, double* max_disp2)
     size_t out = 0;
     int nan = 0;
     double md = 0.0;
-#pragma omp parallel for schedule(static) reduction(+ : out) reduction(| : nan) reduction(max : md) if (DEM_PAR(w, n))
+#pragma omp parallel for schedule(static) reduction(+ : out) reduction(| : nan) reduction(max : md) if (DEM_PAR_LIGHT(w, n))
     for (size_t i = 0; i < n; i++) {
         MS_PAR_NOTE(DEM_KICK_DRIFT, i == 0);
         double a = h * im[i], b = h * ii[i];

@@ -22,10 +22,19 @@
 #include "core/par.h"
 
 /// True when a loop over n items runs on several threads: n >= def.parallel_min_particles
-/// (numerics.parallel_min_particles, default 4096). Below it thread start-up and barriers cost
-/// more than they save, and badly so on a machine whose cores are shared. Results do not depend
-/// on it (the thread-determinism tests lower it to 1).
+/// (numerics.parallel_min_particles, default DEM_PAR_MIN_DEFAULT). For the loops whose work per
+/// particle is large against the start of a team and its join (about 5 us on 2 cores with the
+/// passive wait policy of `magsep`, bench/README.md "Small cases on both cores"): contacts, list
+/// builds, dipole field rows and cycles, the applied field, the magnetic forces, fluid coupling.
+/// Results do not depend on it (the thread-determinism tests lower it to 1).
 #define DEM_PAR(w, n) ((size_t)(n) >= (w)->def.parallel_min_particles)
+/// The same for the streaming loops of a few ns per particle (integration, body forces, periodic
+/// ghosts, history carry, clearing the magnetic sums, the warm start, the mixing updates): they go
+/// parallel only at DEM_PAR_LIGHT_FACTOR times the threshold, where their work outweighs a fork.
+#define DEM_PAR_LIGHT_FACTOR 16
+#define DEM_PAR_LIGHT(w, n) ((size_t)(n) >= DEM_PAR_LIGHT_FACTOR * (w)->def.parallel_min_particles)
+/// Default of numerics.parallel_min_particles (bench/README.md "Small cases on both cores").
+#define DEM_PAR_MIN_DEFAULT 256
 
 typedef struct dem_hist_rec { int64_t a, b; double h[3]; } dem_hist_rec;
 

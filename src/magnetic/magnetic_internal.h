@@ -184,16 +184,21 @@ static inline void mag_apply_law(const mag_law* L, const double h[3], double m[3
 /// True when a loop over n particles runs on several threads: the world's threshold
 /// numerics.parallel_min_particles (DEM_PAR in src/dem/world.h). Results do not depend on it.
 #define MAG_PAR(M, n) DEM_PAR((M)->w, n)
+/// The same for the streaming loops (clearing, warm start, mixing): DEM_PAR_LIGHT.
+#define MAG_PAR_LIGHT(M, n) DEM_PAR_LIGHT((M)->w, n)
 
 /// Run rows in the two chunk phases (see magnetic_internal.h): fixed order, no write conflicts.
-/// The pragma names M and n literally: the caller's ms_magnetic* M and particle count n.
+/// One parallel region for both phases (the barrier of the first `omp for` separates them): a
+/// fork and a join fewer per sweep. The pragma names M and n literally: the caller's
+/// ms_magnetic* M and particle count n.
 #define MAG_CHUNK_PHASES(M, n, REGION, BODY)                                                \
     do {                                                                                    \
         const size_t C_ = (M)->chunk, nchk_ = ((n) + C_ - 1) / C_;                          \
+        _Pragma("omp parallel if (MAG_PAR(M, n))")                                          \
         for (size_t par_ = 0; par_ < 2; par_++) {                                           \
-            _Pragma("omp parallel for schedule(dynamic, 1) if (MAG_PAR(M, n))")             \
+            _Pragma("omp for schedule(dynamic, 1)")                                         \
             for (size_t c_ = par_; c_ < nchk_; c_ += 2) {                                   \
-                MS_PAR_NOTE(REGION, c_ == par_);                                            \
+                MS_PAR_NOTE(REGION, c_ == 0); /* once per sweep, in its first phase */    \
                 const size_t i1_ = (c_ + 1) * C_ < (n) ? (c_ + 1) * C_ : (n);               \
                 for (size_t i = c_ * C_; i < i1_; i++) { BODY; }                            \
             }                                                                               \

@@ -221,7 +221,7 @@ static solve_result anderson(ms_magnetic* M, double q[MAG_NQ], int* cycles, ms_s
         double* restrict fp = M->fprev; double* restrict gp = M->gprev;
         const double* restrict xa = M->ma; const double* restrict gb = M->mb;
         const int hs = head;
-#pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
+#pragma omp parallel for schedule(static) if (MAG_PAR_LIGHT(M, n))
         for (size_t b = 0; b < nb; b++) {
             MS_PAR_NOTE(MAG_ANDERSON_DOTS, b == 0);
             double acc[16 * 17 / 2 + 16];
@@ -271,7 +271,7 @@ static solve_result anderson(ms_magnetic* M, double q[MAG_NQ], int* cycles, ms_s
         // x_{k+1} = g_k - sum_c gamma_c dG_c  (into ma; mb still holds g_k)
         double* restrict xn = M->ma;
         const int mku = ok ? mk : 0;
-#pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
+#pragma omp parallel for schedule(static) if (MAG_PAR_LIGHT(M, n))
         for (size_t b = 0; b < nb; b++) {
             MS_PAR_NOTE(MAG_ANDERSON_MIX, b == 0);
             size_t i1 = (b + 1) * MAG_BLOCK < n ? (b + 1) * MAG_BLOCK : n;
@@ -363,7 +363,7 @@ static ms_status solve(ms_magnetic* M)
         const double* restrict m0 = M->m0;
         double* restrict x0 = M->ma;
         const uint8_t* mg = M->magn;
-#pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
+#pragma omp parallel for schedule(static) if (MAG_PAR_LIGHT(M, n))
         for (size_t i = 0; i < n; i++) {
             MS_PAR_NOTE(MAG_GUESS, i == 0);
             const double* mi = &mom[3 * i];

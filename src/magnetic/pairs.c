@@ -292,7 +292,7 @@ static void clear_sums(ms_magnetic* M)
     const size_t n = M->w->p.n;
     const size_t nb = (n + MAG_BLOCK - 1) / MAG_BLOCK;
     double* restrict acc = M->acc;
-#pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
+#pragma omp parallel for schedule(static) if (MAG_PAR_LIGHT(M, n))
     for (size_t b = 0; b < nb; b++) {
         MS_PAR_NOTE(MAG_CLEAR, b == 0);
         size_t i0 = b * MAG_BLOCK, i1 = (b + 1) * MAG_BLOCK < n ? (b + 1) * MAG_BLOCK : n;
@@ -310,7 +310,7 @@ static void far_compact(ms_magnetic* M)
     const uint8_t* restrict fact = M->fact;
     int32_t* restrict gftp = M->gftp;
     int32_t* restrict gcnt = M->gcnt;
-#pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
+#pragma omp parallel for schedule(static) if (MAG_PAR_LIGHT(M, n))
     for (size_t o = 0; o < n; o++) {
         MS_PAR_NOTE(MAG_CLEAR, o == 0);
         int64_t g = fts[o];

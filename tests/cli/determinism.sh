@@ -8,8 +8,12 @@
 #    ghosts, list build, history, integration, fluid coupling, dipole field rows, cycles and force
 #    pass) ran on the whole team (docs/parallel.md "Thread use record");
 #  - a second run with 2 threads repeats the first byte for byte;
-#  - the default threshold (4096) keeps the 300-particle settle-small case serial, and another
-#    seed changes its result (the seed is used; guards against comparing constant output).
+#  - at the default threshold (256) the 300-particle settle-small case runs its contact, gather and
+#    list loops on 2 threads and its streaming loops (integration, body forces: 16 x the threshold)
+#    on one, and gives the same bytes as on 1 thread; another seed changes its result (the seed is
+#    used; guards against comparing constant output);
+#  - a case with a `fem:` section (hgms-small, shortened, threshold 1) really runs on 2 threads
+#    (Gmsh sets the OpenMP thread count to 1 when it meshes; src/field/fem_mesh.c restores it).
 . "$(dirname "$0")/lib.sh"
 cd "$WORK" || exit 1
 THREADS_CASE="$CASES/threads.yaml"
@@ -63,15 +67,42 @@ for t in 1 2 3; do
     done
 done
 
-# The default threshold keeps a small case serial; another seed changes the result.
+# At the default threshold a 300-particle case goes parallel in its heavy loops, with the same
+# bytes as on one thread; another seed changes the result.
 run_case "$SETTLE" s7 --threads 2
 expect_rc 0 "settle-small --threads 2"
-used=$("$PY" -c 'import json,sys; p=json.load(open(sys.argv[1]))["parallel"]; print(p["min_particles"], sorted(set(p["region_threads_used"].values())))' s7/summary.json)
-check "settle-small (300 particles, default threshold) ran serially: $used" [ "$used" = "4096 [1]" ]
+run_case "$SETTLE" s7t1 --threads 1
+expect_rc 0 "settle-small --threads 1"
+used=$("$PY" -c 'import json,sys; p=json.load(open(sys.argv[1]))["parallel"]; print(p["min_particles"], " ".join("%s=%d" % kv for kv in sorted(p["region_threads_used"].items())))' s7/summary.json)
+check "settle-small: default threshold 256 in summary.json ($used)" [ "${used%% *}" = 256 ]
+for r in dem_pair_forces=2 dem_gather=2 dem_list=2 dem_kick=1 dem_kick_drift=1 dem_gravity=1; do
+    case " $used " in
+        *" $r "*) ok ;;
+        *) fail "settle-small --threads 2: expected $r: $used" ;;
+    esac
+done
+for f in $(cd s7t1 && find . -type f ! -name summary.json | sort); do
+    check "settle-small 1 vs 2 threads: $f byte-identical" cmp -s "s7t1/$f" "s7/$f"
+done
+check "settle-small 1 vs 2 threads: summary.json equal (timing and threads aside)" \
+    cmp -s <(strip_summary s7t1/summary.json) <(strip_summary s7/summary.json)
 sed 's/^seed: .*/seed: 8/' "$SETTLE" >seed8.yaml
 run_case seed8.yaml s8 --threads 2
 expect_rc 0 "settle-small with seed 8"
 last=$(cd s7 && ls particles/*.vtp | tail -n 1)
 if cmp -s "s7/$last" "s8/$last"; then fail "seed 7 and seed 8 gave identical $last"; else ok; fi
+
+# A case with a fem: section uses its --threads (the FEM mesher must not leave one thread behind).
+sed -e 's/end_time: 2.0e-3/end_time: 1.0e-4/' -e 's/interval: 5.0e-4/interval: 1.0e-4/' \
+    -e 's/^  dt: 1.0e-7/  dt: 1.0e-7\n  parallel_min_particles: 1/' "$CASES/hgms-small.yaml" >hg.yaml
+run_case hg.yaml hg --threads 2
+expect_rc 0 "hgms-small (short, threshold 1) --threads 2"
+used=$("$PY" -c 'import json,sys; p=json.load(open(sys.argv[1]))["parallel"]; print(p["min_particles"], " ".join("%s=%d" % kv for kv in sorted(p["region_threads_used"].items())))' hg/summary.json)
+for r in dem_kick_drift=2 mag_rows=2 fluid_coupling=2; do
+    case " $used " in
+        *" $r "*) ok ;;
+        *) fail "hgms-small (fem) --threads 2: expected $r: $used" ;;
+    esac
+done
 
 finish

@@ -329,6 +329,53 @@ static void test_thread_determinism(void** state)
 #endif
 }
 
+// A small case at the DEFAULT threshold (numerics.parallel_min_particles = DEM_PAR_MIN_DEFAULT):
+// 600 particles, 1 and 2 threads give bitwise identical states, the thread-use record proves that
+// the contact, gather and list loops ran on 2 threads, and that the streaming loops (integration,
+// body forces, ghosts), below DEM_PAR_LIGHT_FACTOR times the threshold, stayed on one.
+static void test_thread_determinism_small(void** state)
+{
+    (void)state;
+#ifdef MS_HAVE_OPENMP
+    const size_t N = 600;
+    assert_true(N >= DEM_PAR_MIN_DEFAULT && N < DEM_PAR_LIGHT_FACTOR * DEM_PAR_MIN_DEFAULT);
+    double* xs[2];
+    size_t n0 = 0;
+    for (int t = 0; t < 2; t++) {
+        omp_set_num_threads(t + 1);
+        ms_world* w = insertion_world(MS_INSERT_COUNT, (double)N, true);
+        assert_int_equal((long long)w->def.parallel_min_particles, DEM_PAR_MIN_DEFAULT);
+        w->def.gravity[2] = -9.81;
+        ms_par_reset();
+        assert_int_equal(ms_world_step(w, 2000), MS_OK);
+        static const ms_par_region heavy[] = {MS_PAR_DEM_PAIR_FORCES, MS_PAR_DEM_GATHER, MS_PAR_DEM_LIST};
+        static const ms_par_region light[] = {MS_PAR_DEM_KICK, MS_PAR_DEM_KICK_DRIFT, MS_PAR_DEM_GRAVITY, MS_PAR_DEM_GHOSTS};
+        for (size_t r = 0; r < sizeof heavy / sizeof heavy[0]; r++) {
+            if (ms_par_threads_used(heavy[r]) != t + 1) print_message("%s: %d threads\n", ms_par_region_name(heavy[r]), ms_par_threads_used(heavy[r]));
+            assert_int_equal(ms_par_threads_used(heavy[r]), t + 1);
+        }
+        for (size_t r = 0; r < sizeof light / sizeof light[0]; r++) assert_int_equal(ms_par_threads_used(light[r]), 1);
+        ms_world_stats st;
+        ms_world_stats_get(w, &st);
+        assert_true(st.contacts + st.wall_contacts > 0);
+        ms_particle_view pv = ms_world_particles(w);
+        if (t == 0) n0 = pv.n;
+        assert_int_equal(pv.n, n0);
+        assert_true(pv.n >= DEM_PAR_MIN_DEFAULT);
+        xs[t] = malloc(sizeof(double) * 9 * pv.n + 8);
+        memcpy(xs[t], pv.x, sizeof(double) * 3 * pv.n);
+        memcpy(xs[t] + 3 * pv.n, pv.v, sizeof(double) * 3 * pv.n);
+        memcpy(xs[t] + 6 * pv.n, pv.w, sizeof(double) * 3 * pv.n);
+        if (t > 0) assert_memory_equal(xs[0], xs[t], sizeof(double) * 9 * pv.n);
+        ms_world_destroy(&w);
+    }
+    for (int t = 0; t < 2; t++) free(xs[t]);
+    omp_set_num_threads(2);
+#else
+    skip();
+#endif
+}
+
 // The Hertz-Mindlin law's stored elastic energy equals the work of its normal force, for a pair
 // and a wall contact (contact_work.h).
 static void test_contact_energy_is_work(void** state)
@@ -395,6 +442,7 @@ int main(void)
         cmocka_unit_test(test_insertion),
         cmocka_unit_test(test_rolling_friction),
         cmocka_unit_test(test_thread_determinism),
+        cmocka_unit_test(test_thread_determinism_small),
         cmocka_unit_test(test_contact_energy_is_work),
         cmocka_unit_test(test_adaptive_skin),
     };
