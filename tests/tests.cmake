@@ -23,8 +23,12 @@ function(ms_add_test name)
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 300)
   endif()
+  # OMP_WAIT_POLICY=passive as `magsep` sets it (app/main.c): the loops of a few hundred particles
+  # run on the team (numerics.parallel_min_particles 256), and libgomp's default spinning costs up
+  # to a millisecond per loop when the partner thread has no free core (bench/README.md, "Small
+  # cases on both cores"); test_energy took over 300 s instead of 3 s on the loaded machine
   set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
-    ENVIRONMENT "MS_SOURCE_DIR=${PROJECT_SOURCE_DIR};MS_BINARY_DIR=${PROJECT_BINARY_DIR};MAGSEP=$<TARGET_FILE:magsep_cli>")
+    ENVIRONMENT "MS_SOURCE_DIR=${PROJECT_SOURCE_DIR};MS_BINARY_DIR=${PROJECT_BINARY_DIR};MAGSEP=$<TARGET_FILE:magsep_cli>;OMP_WAIT_POLICY=passive")
 endfunction()
 
 # ASan build: tests that start PETSc (and so OpenMPI) check leaks with the suppressions of
