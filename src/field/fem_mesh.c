@@ -751,8 +751,11 @@ ms_status fem_mesh_build(const ms_fem_def* d, const fem_prim* P, int np, fem_mes
     // Gmsh sets the OpenMP thread count to its option General.NumThreads (1) when it starts and
     // when it meshes (omp_set_num_threads, process-wide): every later parallel loop of a case with
     // a `fem:` section then ran on one thread whatever --threads said. Keep the caller's count.
+    // Gmsh itself meshes on one thread, as it always did here: entered with more, its meshers
+    // number the nodes in a thread-dependent order (test_fem picard_newton compares two meshes).
 #ifdef MS_HAVE_OPENMP
     const int threads = omp_get_max_threads();
+    omp_set_num_threads(1);
 #endif
     ms_status st = mesh_build_gmsh(d, P, np, out);
 #ifdef MS_HAVE_OPENMP
