@@ -17,6 +17,10 @@
 #include <stdio.h>
 #include <string.h>
 
+#ifdef MS_HAVE_OPENMP
+#include <omp.h>
+#endif
+
 #include "core/simd.h"
 #include "dem/world.h"
 
@@ -203,6 +207,7 @@ typedef struct contact_in {
     const dem_wall* restrict walls;
     const int64_t* restrict wstart; const int32_t* restrict wall; double* restrict whist;
     const int64_t* restrict wseg; // law rows of the wall candidates (mixed-law worlds)
+    double* f; double* t;         // the particles' force and torque (the direct sums of the batched loop)
     int nmat;
     double dt;
     bool roll;
@@ -212,7 +217,7 @@ static contact_in contact_in_of(ms_world* w)
 {
     const dem_particles* p = &w->p;
     return (contact_in){p->x, p->v, p->w, p->radius, p->inv_mass, p->mass, p->material, w->coef, w->walls,
-                        w->wpairs.start, w->wpairs.wall, w->wpairs.hist, w->wpairs.seg, w->nmat, w->def.dt, w->any_rolling};
+                        w->wpairs.start, w->wpairs.wall, w->wpairs.hist, w->wpairs.seg, p->f, p->t, w->nmat, w->def.dt, w->any_rolling};
 }
 
 // d = x_j - x_i; returns |d|^2 and the contact distance r_i + r_j in *rs.
@@ -306,42 +311,75 @@ DEM_INLINE void walls_of(const contact_in* K, contact_eval eval, size_t i, int64
     }
 }
 
-/// The half-list pairs [lo, hi) of owned particle i (serial mode), each into its slots (cleared
-/// once when a contact ends); the forces on i, n x F_t and i's rolling torque added to Fi, Ui, Ri.
-DEM_INLINE void half_segment(const contact_in* K, contact_eval eval, dem_pairs* P, bool pc, size_t i, int64_t lo,
-                             int64_t hi, double Fi[3], double Ui[3], double Ri[3], double* maxov, size_t* contacts)
+// Summation order of the half lists (serial mode). Each particle's force and torque are the
+// values set before the contacts (gravity, the force terms), then its pair contacts where it is
+// the second member, in pair order (rows in increasing first index, each row in list order),
+// then those where it is the first member, in row order (f += F or f -= F, t += r U (+ R) per
+// contact), then the sum of its wall contacts; then the ghosts' sums are added to their owners.
+// Two loops give this order: on one thread (contact_direct) each pair's force goes straight into
+// both members as the pairs are visited (every pair with i second lies in an earlier row);
+// on several threads into per-pair slots, which CONTACT_LOOP(half_gather) sums per particle in
+// that order. Both are the same IEEE operations in the same order: bitwise the same results on
+// any number of threads (test_simd_paths compares the two), without the slot traffic on one.
+static inline bool contact_direct(const ms_world* w, size_t n)
+{
+#ifdef MS_HAVE_OPENMP
+    return !DEM_PAR(w, n) || omp_get_max_threads() == 1;
+#else
+    (void)w; (void)n;
+    return true;
+#endif
+}
+
+/// Adds one pair slot to a particle's sums: f += sign F, t += r U, then t += R (rolling, if any).
+DEM_INLINE void slot_take(double f[3], double t[3], double r, double sign, const double* F, const double* U,
+                          const double* R)
+{
+    f[0] += sign * F[0]; f[1] += sign * F[1]; f[2] += sign * F[2];
+    t[0] += r * U[0]; t[1] += r * U[1]; t[2] += r * U[2];
+    if (R) { t[0] += R[0]; t[1] += R[1]; t[2] += R[2]; }
+}
+
+/// The half-list pairs [lo, hi) of owned particle i (serial mode). direct: each touching pair's
+/// force, n x F_t and rolling torques added to both members' f and t; else into the pair's
+/// slots (summed by half_gather). The springs and slots are cleared once when a contact ends.
+DEM_INLINE void half_segment(const contact_in* K, contact_eval eval, dem_pairs* P, bool pc, bool direct, size_t i,
+                             int64_t lo, int64_t hi, double* restrict f, double* restrict t, double* maxov,
+                             size_t* contacts)
 {
     const double* restrict rad = K->rad; const double* restrict om = K->om;
     const int64_t* restrict jj = P->j;
     double* restrict hist = P->hist; double* restrict fp = P->fpair; double* restrict up = P->upair;
     uint8_t* restrict touch = P->touch;
-    double* restrict rj = P->rpair_j;
+    double* restrict ri = P->rpair_i; double* restrict rj = P->rpair_j;
     const bool roll = K->roll;
     for (int64_t k = lo; k < hi; k++) {
         size_t j = (size_t)jj[k];
         double d[3], rs;
         double dist2 = separation(K, i, j, d, &rs);
-        double* F = &fp[3 * k];
-        double* U = &up[3 * k];
         if (dist2 >= rs * rs || !pc) {
-            if (touch[k]) { // contact just ended: clear the slots once
-                F[0] = F[1] = F[2] = 0.0; U[0] = U[1] = U[2] = 0.0;
+            if (touch[k]) { // contact just ended: clear the spring once
                 hist[3 * k] = hist[3 * k + 1] = hist[3 * k + 2] = 0.0;
-                if (roll) { rj[3 * k] = rj[3 * k + 1] = rj[3 * k + 2] = 0.0; }
                 touch[k] = 0;
             }
             continue;
         }
         touch[k] = 1;
         const dem_pair_coef* c;
+        double F[3], U[3], Ri[3], Rj[3];
         double fn = pair_contact(K, eval, i, j, d, dist2, rs, &hist[3 * k], F, U, &c, maxov, contacts);
-        Fi[0] += F[0]; Fi[1] += F[1]; Fi[2] += F[2];
-        Ui[0] += U[0]; Ui[1] += U[1]; Ui[2] += U[2];
         if (roll) {
-            double tr[3];
-            rolling_torque(c->mu_roll, fn, rad[i], &om[3 * i], &om[3 * j], tr);
-            Ri[0] += tr[0]; Ri[1] += tr[1]; Ri[2] += tr[2];
-            rolling_torque(c->mu_roll, fn, rad[j], &om[3 * j], &om[3 * i], &rj[3 * k]);
+            rolling_torque(c->mu_roll, fn, rad[i], &om[3 * i], &om[3 * j], Ri);
+            rolling_torque(c->mu_roll, fn, rad[j], &om[3 * j], &om[3 * i], Rj);
+        }
+        if (direct) {
+            slot_take(&f[3 * i], &t[3 * i], rad[i], 1.0, F, U, roll ? Ri : NULL);
+            slot_take(&f[3 * j], &t[3 * j], rad[j], -1.0, F, U, roll ? Rj : NULL);
+        } else {
+            fp[3 * k] = F[0]; fp[3 * k + 1] = F[1]; fp[3 * k + 2] = F[2];
+            up[3 * k] = U[0]; up[3 * k + 1] = U[1]; up[3 * k + 2] = U[2];
+            if (roll)
+                for (int c3 = 0; c3 < 3; c3++) { ri[3 * k + c3] = Ri[c3]; rj[3 * k + c3] = Rj[c3]; }
         }
     }
 }
@@ -396,7 +434,8 @@ typedef struct contact_batch {
 
 /// The contacts of batch B through eval (vector loop), then their springs and slots stored; the
 /// largest overlap / smaller radius into *maxov.
-DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batch* restrict B, dem_pairs* P, double* maxov)
+DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batch* restrict B, dem_pairs* P, bool direct,
+                            double* maxov)
 {
     const int nb = B->nb;
     const contact_in Kl = *K; // a local copy: the stores into B cannot change its pointers
@@ -425,25 +464,37 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
     for (int q = 0; q < nb; q++) {
         const size_t k = (size_t)B->k[q];
         hist[3 * k] = B->x0[q]; hist[3 * k + 1] = B->x1[q]; hist[3 * k + 2] = B->x2[q];
-        fp[3 * k] = B->F0[q]; fp[3 * k + 1] = B->F1[q]; fp[3 * k + 2] = B->F2[q];
-        up[3 * k] = B->U0[q]; up[3 * k + 1] = B->U1[q]; up[3 * k + 2] = B->U2[q];
         if (ovb[q] > mx) mx = ovb[q];
     }
+    if (direct) { // both members' sums, in pair order (the summation order of half_segment)
+        double* restrict f = Kl.f; double* restrict t = Kl.t;
+        const double* restrict rad = Kl.rad;
+        for (int q = 0; q < nb; q++) {
+            const size_t i = (size_t)B->i[q], j = (size_t)B->j[q];
+            const double F[3] = {B->F0[q], B->F1[q], B->F2[q]}, U[3] = {B->U0[q], B->U1[q], B->U2[q]};
+            slot_take(&f[3 * i], &t[3 * i], rad[i], 1.0, F, U, NULL);
+            slot_take(&f[3 * j], &t[3 * j], rad[j], -1.0, F, U, NULL);
+        }
+    } else
+        for (int q = 0; q < nb; q++) {
+            const size_t k = (size_t)B->k[q];
+            fp[3 * k] = B->F0[q]; fp[3 * k + 1] = B->F1[q]; fp[3 * k + 2] = B->F2[q];
+            up[3 * k] = B->U0[q]; up[3 * k + 1] = B->U1[q]; up[3 * k + 2] = B->U2[q];
+        }
     *maxov = mx;
     B->nb = 0;
 }
 
 /// Rows [i0, i1) of the pair loop of half lists (serial mode) in batches, for a world of one law
-/// without rolling friction and with particle contacts on: the same slots, springs and sums as
-/// CONTACT_LOOP(half_pairs).
-typedef void (*contact_flush)(const contact_in* K, contact_batch* restrict B, dem_pairs* P, double* maxov);
-DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs* P, size_t i0, size_t i1, double* restrict f,
-                             double* restrict t, size_t* contacts, double* maxov)
+/// without rolling friction and with particle contacts on: the same springs, and the same sums
+/// (direct) or slots as CONTACT_LOOP(half_pairs).
+typedef void (*contact_flush)(const contact_in* K, contact_batch* restrict B, dem_pairs* P, bool direct, double* maxov);
+DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs* P, size_t i0, size_t i1, bool direct,
+                             size_t* contacts, double* maxov)
 {
-    const double* restrict rad = K->rad;
     const int64_t* restrict start = P->start;
     const int64_t* restrict jj = P->j;
-    double* restrict hist = P->hist; double* restrict fp = P->fpair; double* restrict up = P->upair;
+    double* restrict hist = P->hist;
     uint8_t* restrict touch = P->touch;
     contact_batch B;
     B.nb = 0;
@@ -453,9 +504,7 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
             double d[3], rs;
             const double dist2 = separation(K, i, j, d, &rs);
             if (dist2 >= rs * rs) {
-                if (touch[k]) { // contact just ended: clear the slots once
-                    fp[3 * k] = fp[3 * k + 1] = fp[3 * k + 2] = 0.0;
-                    up[3 * k] = up[3 * k + 1] = up[3 * k + 2] = 0.0;
+                if (touch[k]) { // contact just ended: clear the spring once
                     hist[3 * k] = hist[3 * k + 1] = hist[3 * k + 2] = 0.0;
                     touch[k] = 0;
                 }
@@ -466,22 +515,11 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
             B.i[q] = (int32_t)i; B.j[q] = (int32_t)j; B.k[q] = k;
             B.d0[q] = d[0]; B.d1[q] = d[1]; B.d2[q] = d[2]; B.dist2[q] = dist2; B.rs[q] = rs;
             B.x0[q] = hist[3 * k]; B.x1[q] = hist[3 * k + 1]; B.x2[q] = hist[3 * k + 2];
-            if (B.nb == CONTACT_VB) { *contacts += (size_t)B.nb; flush(K, &B, P, maxov); }
+            if (B.nb == CONTACT_VB) { *contacts += (size_t)B.nb; flush(K, &B, P, direct, maxov); }
         }
     }
     *contacts += (size_t)B.nb;
-    if (B.nb) flush(K, &B, P, maxov);
-    for (size_t i = i0; i < i1; i++) { // the sums on i as first member, in row order
-        double Fi[3] = {0, 0, 0}, Ui[3] = {0, 0, 0};
-        for (int64_t k = start[i]; k < start[i + 1]; k++) {
-            if (!touch[k]) continue;
-            add3(Fi, &fp[3 * k]);
-            add3(Ui, &up[3 * k]);
-        }
-        f[3 * i] += Fi[0]; f[3 * i + 1] += Fi[1]; f[3 * i + 2] += Fi[2];
-        // + 0.0: the rolling sum of the plain loop (zero here), so that a -0.0 rounds alike
-        t[3 * i] += rad[i] * Ui[0] + 0.0; t[3 * i + 1] += rad[i] * Ui[1] + 0.0; t[3 * i + 2] += rad[i] * Ui[2] + 0.0;
-    }
+    if (B.nb) flush(K, &B, P, direct, maxov);
 }
 
 /// The batched pair loop of law eval as AVX2 functions: the vector loop in a function of its own
@@ -489,21 +527,29 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
 /// in the function that carries the target (OpenMP outlines it before inlining).
 #define BATCHED_HALF_PAIRS(name, eval)                                                                  \
     static CORE_AVX2 __attribute__((noinline)) void name##_flush(const contact_in* K, contact_batch* restrict B, \
-                                                                 dem_pairs* P, double* maxov)          \
+                                                                 dem_pairs* P, bool direct, double* maxov) \
     {                                                                                                  \
-        batch_flush(K, eval, B, P, maxov);                                                             \
+        batch_flush(K, eval, B, P, direct, maxov);                                                     \
     }                                                                                                  \
-    static CORE_AVX2 void name(ms_world* w, dem_contact_sums* s)                                       \
+    static CORE_AVX2 void name(ms_world* w, dem_contact_sums* s, bool direct)                          \
     {                                                                                                  \
         const contact_in K = contact_in_of(w);                                                         \
         const size_t n = w->p.n, nrb = (n + CONTACT_RB - 1) / CONTACT_RB;                              \
         size_t contacts = 0;                                                                           \
         double maxov = 0.0;                                                                            \
-        _Pragma("omp parallel for schedule(dynamic, 8) reduction(+ : contacts) reduction(max : maxov) if (DEM_PAR(w, n))") \
-        for (size_t b = 0; b < nrb; b++) {                                                             \
-            MS_PAR_NOTE(DEM_PAIR_FORCES, b == 0);                                                      \
-            const size_t i0 = b * CONTACT_RB, i1 = i0 + CONTACT_RB < n ? i0 + CONTACT_RB : n;          \
-            batched_rows(&K, name##_flush, &w->pairs, i0, i1, w->p.f, w->p.t, &contacts, &maxov);              \
+        if (direct) /* one thread, the blocks in order */                                             \
+            for (size_t b = 0; b < nrb; b++) {                                                         \
+                MS_PAR_NOTE(DEM_PAIR_FORCES, b == 0);                                                  \
+                const size_t i0 = b * CONTACT_RB, i1 = i0 + CONTACT_RB < n ? i0 + CONTACT_RB : n;      \
+                batched_rows(&K, name##_flush, &w->pairs, i0, i1, true, &contacts, &maxov);            \
+            }                                                                                          \
+        else {                                                                                         \
+            _Pragma("omp parallel for schedule(dynamic, 8) reduction(+ : contacts) reduction(max : maxov) if (DEM_PAR(w, n))") \
+            for (size_t b = 0; b < nrb; b++) {                                                         \
+                MS_PAR_NOTE(DEM_PAIR_FORCES, b == 0);                                                  \
+                const size_t i0 = b * CONTACT_RB, i1 = i0 + CONTACT_RB < n ? i0 + CONTACT_RB : n;      \
+                batched_rows(&K, name##_flush, &w->pairs, i0, i1, false, &contacts, &maxov);           \
+            }                                                                                          \
         }                                                                                              \
         s->contacts = contacts;                                                                        \
         s->max_overlap = maxov;                                                                        \

@@ -11,39 +11,47 @@
 // ---------------------------------------------------------------------------------------------
 // Half-list driver (serial mode).
 
-// Each pair once, into its slots; the forces on i as the first member of its pairs are summed
-// here, in row order.
+// Each pair once. Direct (one thread, contact_direct): the force and torque of each touching
+// pair are added to both members at once, in row order; otherwise into the pair's slots, summed
+// per particle by CONTACT_LOOP(half_gather) in the same order (contact.c, "Summation order").
 static void CONTACT_LOOP(half_pairs)(ms_world* w, dem_contact_sums* s)
 {
     const contact_in K = contact_in_of(w);
     dem_pairs* P = &w->pairs;
     const size_t n = w->p.n;
-    const double* restrict rad = K.rad;
     const int64_t* restrict start = P->start; const int64_t* restrict seg = P->seg;
     double* restrict f = w->p.f; double* restrict t = w->p.t;
     const bool pc = w->def.particle_contacts; // off: particles pass through each other (walls still act)
+    const bool direct = contact_direct(w, n);
 #ifdef CONTACT_BATCHED
     // one law, no rolling friction: the batched vector loop on an AVX2 CPU (contact.c)
-    if (pc && !w->any_rolling && core_simd_avx2()) { CONTACT_BATCHED(w, s); return; }
+    if (pc && !w->any_rolling && core_simd_avx2()) { CONTACT_BATCHED(w, s, direct); return; }
 #endif
     size_t contacts = 0;
     double maxov = 0.0;
-#pragma omp parallel for schedule(dynamic, 512) reduction(+ : contacts) reduction(max : maxov) if (DEM_PAR(w, n))
-    for (size_t i = 0; i < n; i++) {
-        MS_PAR_NOTE(DEM_PAIR_FORCES, i == 0);
-        double Fi[3] = {0, 0, 0}, Ui[3] = {0, 0, 0}, Ri[3] = {0, 0, 0};
-#define CONTACT_SEG(eval, lo, hi) half_segment(&K, eval, P, pc, i, lo, hi, Fi, Ui, Ri, &maxov, &contacts);
-        CONTACT_ROW(start, seg, i)
+    if (direct) {
+        for (size_t i = 0; i < n; i++) {
+            MS_PAR_NOTE(DEM_PAIR_FORCES, i == 0);
+#define CONTACT_SEG(eval, lo, hi) half_segment(&K, eval, P, pc, true, i, lo, hi, f, t, &maxov, &contacts);
+            CONTACT_ROW(start, seg, i)
 #undef CONTACT_SEG
-        f[3 * i] += Fi[0]; f[3 * i + 1] += Fi[1]; f[3 * i + 2] += Fi[2];
-        t[3 * i] += rad[i] * Ui[0] + Ri[0]; t[3 * i + 1] += rad[i] * Ui[1] + Ri[1]; t[3 * i + 2] += rad[i] * Ui[2] + Ri[2];
+        }
+    } else {
+#pragma omp parallel for schedule(dynamic, 512) reduction(+ : contacts) reduction(max : maxov) if (DEM_PAR(w, n))
+        for (size_t i = 0; i < n; i++) {
+            MS_PAR_NOTE(DEM_PAIR_FORCES, i == 0);
+#define CONTACT_SEG(eval, lo, hi) half_segment(&K, eval, P, pc, false, i, lo, hi, f, t, &maxov, &contacts);
+            CONTACT_ROW(start, seg, i)
+#undef CONTACT_SEG
+        }
     }
     s->contacts = contacts;
     s->max_overlap = maxov;
 }
 
-// Gather the pair forces of each index as second member and add the wall contacts, per
-// particle in a fixed order; then fold the ghost forces into their owners, in ghost order.
+// Per particle in a fixed order: the pair slots (slot mode: first those where the index is the
+// second member, in pair order, then its own row in row order), then the sum of its wall
+// contacts; then the ghost forces folded into their owners, in ghost order.
 static void CONTACT_LOOP(half_gather)(ms_world* w, dem_contact_sums* s)
 {
     const contact_in K = contact_in_of(w);
@@ -54,32 +62,43 @@ static void CONTACT_LOOP(half_gather)(ms_world* w, dem_contact_sums* s)
     const double* restrict rad = p->radius;
     const double* restrict fp = P->fpair; const double* restrict up = P->upair;
     const int64_t* restrict ts = P->tstart; const int64_t* restrict tp = P->tpair;
+    const int64_t* restrict start = P->start;
     const uint8_t* restrict touch = P->touch;
     const bool roll = w->any_rolling;
-    const double* restrict rj = P->rpair_j;
+    const double* restrict ri = P->rpair_i; const double* restrict rj = P->rpair_j;
+    // slot mode: the pair loop left the sums to this loop (direct: it added them itself)
+    const bool slots = w->def.particle_contacts && !contact_direct(w, n);
     double maxov = 0.0;
     size_t wc = 0;
 #pragma omp parallel for schedule(static) reduction(max : maxov) reduction(+ : wc) if (DEM_PAR(w, m))
     for (size_t i = 0; i < m; i++) {
         MS_PAR_NOTE(DEM_GATHER, i == 0);
-        double F[3] = {0, 0, 0}, U[3] = {0, 0, 0}, R[3] = {0, 0, 0};
-        // (the first-member sums were added by the pair loop)
-        for (int64_t q = ts[i]; q < ts[i + 1]; q++) {
-            int64_t k = tp[q];
-            if (!touch[k]) continue; // its slots are zero
-            F[0] -= fp[3 * k]; F[1] -= fp[3 * k + 1]; F[2] -= fp[3 * k + 2];
-            add3(U, &up[3 * k]);
-            if (roll) add3(R, &rj[3 * k]);
+        double fi[3] = {f[3 * i], f[3 * i + 1], f[3 * i + 2]}, ti[3] = {t[3 * i], t[3 * i + 1], t[3 * i + 2]};
+        if (slots) {
+            const double r = rad[i];
+            for (int64_t q = ts[i]; q < ts[i + 1]; q++) { // i as second member
+                const int64_t k = tp[q];
+                if (!touch[k]) continue;
+                slot_take(fi, ti, r, -1.0, &fp[3 * k], &up[3 * k], roll ? &rj[3 * k] : NULL);
+            }
+            if (i < n)
+                for (int64_t k = start[i]; k < start[i + 1]; k++) { // i as first member
+                    if (!touch[k]) continue;
+                    slot_take(fi, ti, r, 1.0, &fp[3 * k], &up[3 * k], roll ? &ri[3 * k] : NULL);
+                }
         }
         if (i < n) {
+            double F[3] = {0, 0, 0}, U[3] = {0, 0, 0}, R[3] = {0, 0, 0};
 #define CONTACT_SEG(eval, lo, hi) walls_of(&K, eval, i, lo, hi, F, U, R, &maxov, &wc);
             CONTACT_ROW(K.wstart, K.wseg, i)
 #undef CONTACT_SEG
+            fi[0] += F[0]; fi[1] += F[1]; fi[2] += F[2];
+            ti[0] += rad[i] * U[0] + R[0];
+            ti[1] += rad[i] * U[1] + R[1];
+            ti[2] += rad[i] * U[2] + R[2];
         }
-        f[3 * i] += F[0]; f[3 * i + 1] += F[1]; f[3 * i + 2] += F[2];
-        t[3 * i] += rad[i] * U[0] + R[0];
-        t[3 * i + 1] += rad[i] * U[1] + R[1];
-        t[3 * i + 2] += rad[i] * U[2] + R[2];
+        f[3 * i] = fi[0]; f[3 * i + 1] = fi[1]; f[3 * i + 2] = fi[2];
+        t[3 * i] = ti[0]; t[3 * i + 1] = ti[1]; t[3 * i + 2] = ti[2];
     }
     s->max_wall_overlap = maxov;
     s->wall_contacts = wc;

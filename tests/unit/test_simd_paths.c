@@ -7,15 +7,29 @@
 // bed amplifies any difference) and fails.
 // Without an AVX2 CPU (or with MS_DISABLE_SIMD) both runs take the same path and the test only
 // checks that they run.
+// The half lists' two summation loops (contact.c, "Summation order"): the direct sums of one
+// thread against the per-pair slots of two (parallel_min_particles 0), on the batched and the
+// plain loop, with rolling friction and with periodic ghosts; expected exact (TOL_SUMS = 0). The
+// slot gather's own-row and second-member passes swapped fails it (3e-10 after 4000 steps).
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+
+#ifdef MS_HAVE_OPENMP
+#include <omp.h>
+#endif
 
 #include "core/simd.h"
 #include "magsep/dem.h"
 #include "test_util.h"
 
 #define TOL 1e-15
+#define TOL_SUMS 0.0
+
+/// Options of the bed of bed_make: rolling friction, a periodic x axis, the threshold of the
+/// parallel loops.
+typedef struct bed_opts { double rolling; bool periodic; size_t par_min; } bed_opts;
+static bed_opts bed_opt = {0.0, false, 0};
 
 /// The state compared: x, v, omega, f, t of every particle.
 typedef struct state { size_t n, len; double* a; } state;
@@ -72,6 +86,7 @@ static ms_world* bed_make(ms_contact_law law)
     for (int k = 0; k < 3; k++) {
         pd[k].material_a = k / 2; pd[k].material_b = k > 0; pd[k].restitution = 0.5; pd[k].friction = 0.3; pd[k].law = law;
         pd[k].k_n = 2e3; pd[k].k_t = 1e3;
+        pd[k].rolling_friction = bed_opt.rolling;
     }
     const double L = 0.02, H = 0.04;
     static ms_wall_def box;
@@ -85,6 +100,9 @@ static ms_world* bed_make(ms_contact_law law)
     def.nmaterials = 2; def.materials = mats;
     def.npairs = 3; def.pairs = pd;
     def.nwalls = 1; def.walls = &box;
+    def.periodic[0] = bed_opt.periodic;
+    if (bed_opt.periodic) { box.lo[0] = -1.0; box.hi[0] = 1.0; } // no side walls in x: pairs across the ends
+    if (bed_opt.par_min) def.parallel_min_particles = bed_opt.par_min;
     ms_status st;
     ms_world* w = ms_world_create(&def, &st);
     assert_non_null(w);
@@ -132,11 +150,55 @@ static void contacts_paths(ms_contact_law law)
 static void test_contacts_hertz_mindlin(void** st) { (void)st; contacts_paths(MS_CONTACT_HERTZ_MINDLIN); }
 static void test_contacts_hooke(void** st) { (void)st; contacts_paths(MS_CONTACT_HOOKE); }
 
+/// One bed stepped with the direct sums (one thread) and with the slots (two threads, every loop
+/// parallel); returns the largest relative difference.
+static double sums_paths(ms_contact_law law, double rolling, bool periodic, int simd, int steps)
+{
+    state s[2];
+    size_t nc = 0;
+    core_simd_set(simd);
+    for (int mode = 0; mode < 2; mode++) {
+#ifdef MS_HAVE_OPENMP
+        omp_set_num_threads(mode ? 2 : 1);
+#endif
+        bed_opt = (bed_opts){rolling, periodic, mode ? 1 : (size_t)1 << 40};
+        ms_world* w = bed_make(law);
+        assert_int_equal(ms_world_step(w, steps), MS_OK);
+        ms_world_stats ws;
+        ms_world_stats_get(w, &ws);
+        nc = ws.contacts;
+        assert_true(nc > 50);
+        state_take(w, &s[mode]);
+        ms_world_destroy(&w);
+    }
+    bed_opt = (bed_opts){0.0, false, 0};
+    core_simd_set(-1);
+#ifdef MS_HAVE_OPENMP
+    omp_set_num_threads(1);
+#endif
+    double d = state_diff(&s[1], &s[0]);
+    print_message("sums (%s, rolling %g, periodic %d, %s loop), %d steps, %zu contacts: direct (1 thread) against "
+                  "slots (2 threads) %.3e\n", law == MS_CONTACT_HOOKE ? "hooke" : "hertz-mindlin", rolling, periodic,
+                  simd && core_simd_avx2() && rolling == 0 ? "batched" : "plain", steps, nc, d);
+    free(s[0].a); free(s[1].a);
+    return d;
+}
+
+static void test_sums_direct_slots(void** st)
+{
+    (void)st;
+    assert_true(sums_paths(MS_CONTACT_HERTZ_MINDLIN, 0.0, false, -1, 4000) <= TOL_SUMS); // batched (AVX2)
+    assert_true(sums_paths(MS_CONTACT_HERTZ_MINDLIN, 0.0, false, 0, 4000) <= TOL_SUMS);  // plain
+    assert_true(sums_paths(MS_CONTACT_HOOKE, 0.05, false, -1, 4000) <= TOL_SUMS);        // plain, rolling
+    assert_true(sums_paths(MS_CONTACT_HERTZ_MINDLIN, 0.0, true, -1, 4000) <= TOL_SUMS);  // ghosts
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_contacts_hertz_mindlin),
         cmocka_unit_test(test_contacts_hooke),
+        cmocka_unit_test(test_sums_direct_slots),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
