@@ -51,7 +51,7 @@ static void CONTACT_LOOP(half_pairs)(ms_world* w, dem_contact_sums* s)
 
 // Per particle in a fixed order: the pair slots (slot mode: first those where the index is the
 // second member, in pair order, then its own row in row order), then the sum of its wall
-// contacts; then the ghost forces folded into their owners, in ghost order.
+// contacts (if it has wall candidates); then the ghost forces folded into their owners, in ghost order.
 static void CONTACT_LOOP(half_gather)(ms_world* w, dem_contact_sums* s)
 {
     const contact_in K = contact_in_of(w);
@@ -73,6 +73,8 @@ static void CONTACT_LOOP(half_gather)(ms_world* w, dem_contact_sums* s)
 #pragma omp parallel for schedule(static) reduction(max : maxov) reduction(+ : wc) if (DEM_PAR(w, m))
     for (size_t i = 0; i < m; i++) {
         MS_PAR_NOTE(DEM_GATHER, i == 0);
+        const bool walls = i < n && K.wstart[i] < K.wstart[i + 1]; // (no candidates: nothing added)
+        if (!slots && !walls) continue;
         double fi[3] = {f[3 * i], f[3 * i + 1], f[3 * i + 2]}, ti[3] = {t[3 * i], t[3 * i + 1], t[3 * i + 2]};
         if (slots) {
             const double r = rad[i];
@@ -87,7 +89,7 @@ static void CONTACT_LOOP(half_gather)(ms_world* w, dem_contact_sums* s)
                     slot_take(fi, ti, r, 1.0, &fp[3 * k], &up[3 * k], roll ? &ri[3 * k] : NULL);
                 }
         }
-        if (i < n) {
+        if (walls) {
             double F[3] = {0, 0, 0}, U[3] = {0, 0, 0}, R[3] = {0, 0, 0};
 #define CONTACT_SEG(eval, lo, hi) walls_of(&K, eval, i, lo, hi, F, U, R, &maxov, &wc);
             CONTACT_ROW(K.wstart, K.wseg, i)
