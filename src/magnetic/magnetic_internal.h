@@ -46,6 +46,7 @@
 #define MAG_INV_4PI 0.07957747154594766788 // 1/(4 pi)
 #define MAG_BLOCK 256 // particles per block of the deterministic reductions
 #define MAG_NQ 4      // outputs of a cycle: max relative change, change norm, max |m|, non-finite flag
+#define MAG_ACC_STRIDE 4 // doubles per particle of the accumulator and per far slot (x, y, z, padding): one vector
 
 /// Interacting pair e (records, structure of arrays): n = (x_j - x_i)/r in rn[0..2][e];
 /// rc[e] = S(r)/(4 pi r^3), the weight of the dipole tensor T = c (3 n n^T - I); rq[e] = 1/r (the
@@ -101,7 +102,7 @@ struct ms_magnetic {
     int32_t* farown; size_t farown_cap;   // nfar: its owner
     int64_t* fts; size_t fts_cap;         // n + 1: far slots of owner o are ftp[fts[o] .. fts[o+1])
     int32_t* ftp; size_t ftp_cap;         // nfar
-    double* fslot; size_t fslot_cap;      // 3 nfar: contribution of a far pair to its second particle
+    double* fslot; size_t fslot_cap;      // 4 nfar: contribution of a far pair to its second particle (MAG_ACC_STRIDE)
 
     uint8_t* fact; size_t fact_cap;       // nfar: 1 if the far slot's pair interacts this step
 
@@ -128,7 +129,8 @@ struct ms_magnetic {
     double* mb;      // 3 (n + ng) cycle output law(h)
     size_t mcap;     // capacity of ma and mb (doubles)
     double* h;       // 3n local field of the last cycle
-    double* acc;     // 3n scatter accumulator of a pass (fields or forces)
+    double* acc;     // 4n scatter accumulator of a pass (fields or forces), MAG_ACC_STRIDE per particle
+    double* m4; size_t m4_cap; // 4 (n + ng): the input moments padded to one vector each (AVX2 sweeps)
     double* img;     // 4n wall image (def.wall_image): beta and d = x_image - x_i (beta = 0: none)
     // Anderson history (allocated on first use): depth columns of dF and dG, plus f, g of last
     int and_cap_depth;
@@ -217,9 +219,10 @@ void mag_force_sweep(ms_magnetic* m, const double* mom);
 /// in slot order.
 static inline void mag_gather(const ms_magnetic* M, size_t i, double s[3])
 {
-    double s0 = M->acc[3 * i], s1 = M->acc[3 * i + 1], s2 = M->acc[3 * i + 2];
+    const double* a = &M->acc[MAG_ACC_STRIDE * i];
+    double s0 = a[0], s1 = a[1], s2 = a[2];
     for (int64_t k = M->fts[i], k1 = k + M->gcnt[i]; k < k1; k++) {
-        const double* f = &M->fslot[3 * (size_t)M->gftp[k]];
+        const double* f = &M->fslot[MAG_ACC_STRIDE * (size_t)M->gftp[k]];
         s0 += f[0]; s1 += f[1]; s2 += f[2];
     }
     s[0] = s0; s[1] = s1; s[2] = s2;

@@ -14,7 +14,12 @@
 #include <math.h>
 #include <string.h>
 
+#include "core/simd.h"
 #include "magnetic/magnetic_internal.h"
+
+#if CORE_HAVE_AVX2
+#include <immintrin.h>
+#endif
 
 #define MAG_FULL_CHUNK 256 // rows per chunk with the full list (no scatter: any size is safe)
 
@@ -40,7 +45,7 @@ ms_status mag_reserve_particles(ms_magnetic* M, size_t n)
         M->arr = q_;                                                                            \
     } while (0)
     RP(H0, 3); RP(G0, 9); RP(outside, 1); RP(magn, 1); RP(law, 1);
-    RP(m0, 3); RP(h, 3); RP(acc, 3); RP(img, 4);
+    RP(m0, 3); RP(h, 3); RP(acc, MAG_ACC_STRIDE); RP(img, 4);
 #undef RP
     M->pcap = nc;
     return MS_OK;
@@ -163,13 +168,13 @@ ms_status mag_topology(ms_magnetic* M)
         MS_TRY(scan(M, rs, rj, true, hist, &owned));
         const size_t nfar = M->nfar;
         MS_TRY(GROW(M->ftp, M->ftp_cap, nfar + 1));
-        MS_TRY(GROW(M->fslot, M->fslot_cap, 3 * nfar + 3));
+        MS_TRY(GROW(M->fslot, M->fslot_cap, MAG_ACC_STRIDE * (nfar + 1)));
         MS_TRY(GROW(M->fact, M->fact_cap, nfar + 1));
         MS_TRY(GROW(M->gftp, M->gftp_cap, nfar + 1));
         int64_t* fts = M->fts;
         for (size_t o = 0; o < n; o++) fts[o + 1] += fts[o];
         // transposed far index: slots of each owner in slot order
-        int64_t* cur = (int64_t*)M->acc; // 3n doubles of scratch, >= n int64
+        int64_t* cur = (int64_t*)M->acc; // 4n doubles of scratch, >= n int64
         for (size_t o = 0; o < n; o++) cur[o] = fts[o];
         for (size_t t = 0; t < nfar; t++) M->ftp[cur[M->farown[t]]++] = (int32_t)t;
         M->nent = E;
@@ -275,15 +280,16 @@ static inline __attribute__((always_inline)) void row_field(ms_magnetic* M, bool
             const double v0 = c * (si * n0 - mi0), v1 = c * (si * n1 - mi1), v2 = c * (si * n2 - mi2);
             const int32_t code = rdst[e];
             if (code >= 0) {
-                double* t = &acc[3 * (size_t)code];
+                double* t = &acc[MAG_ACC_STRIDE * (size_t)code];
                 t[0] += v0; t[1] += v1; t[2] += v2;
             } else { // the pair's own slot: stored (the slot of a pair that does not interact is never read)
-                double* t = &fslot[3 * (size_t)(-(int64_t)code - 1)];
+                double* t = &fslot[MAG_ACC_STRIDE * (size_t)(-(int64_t)code - 1)];
                 t[0] = v0; t[1] = v1; t[2] = v2;
             }
         }
     }
-    acc[3 * i] += h0; acc[3 * i + 1] += h1; acc[3 * i + 2] += h2;
+    double* ai = &acc[MAG_ACC_STRIDE * i];
+    ai[0] += h0; ai[1] += h1; ai[2] += h2;
 }
 
 /// Zero the accumulator of a sweep (far slots are stored, not added, and need no clearing).
@@ -296,7 +302,7 @@ static void clear_sums(ms_magnetic* M)
     for (size_t b = 0; b < nb; b++) {
         MS_PAR_NOTE(MAG_CLEAR, b == 0);
         size_t i0 = b * MAG_BLOCK, i1 = (b + 1) * MAG_BLOCK < n ? (b + 1) * MAG_BLOCK : n;
-        memset(&acc[3 * i0], 0, sizeof(double) * 3 * (i1 - i0));
+        memset(&acc[MAG_ACC_STRIDE * i0], 0, sizeof(double) * MAG_ACC_STRIDE * (i1 - i0));
     }
 }
 
@@ -323,6 +329,189 @@ static void far_compact(ms_magnetic* M)
     }
 }
 
+#if CORE_HAVE_AVX2
+// ---------------------------------------------------------------------------------------------
+// AVX2 rows of the half list (docs/architecture.md, "Vector kernels"): four pairs of a row per
+// step, their records loaded as vectors (structure of arrays), the partners' moments as one padded
+// vector each (m4) transposed into components. Each pair's arithmetic is the IEEE operations of
+// row_field / force_row in the same order, the sum into i is taken pair by pair in list order
+// (the four pair terms transposed back to one vector each and added in turn to the vector
+// [h0, h1, h2, 0]), and each pair's term to j is added to j's padded accumulator as one vector:
+// every result is bitwise that of the scalar rows (test_simd_paths). Tails of fewer than four
+// pairs run the scalar code.
+
+/// Transpose the 4 x 4 block (a, b, c, d) into (x, y, z, w): x = (a0, b0, c0, d0), ...
+static inline __attribute__((always_inline)) CORE_AVX2 void tr4(__m256d a, __m256d b, __m256d c, __m256d d, __m256d* x,
+                                                                __m256d* y, __m256d* z, __m256d* q)
+{
+    const __m256d t0 = _mm256_unpacklo_pd(a, b), t1 = _mm256_unpackhi_pd(a, b);
+    const __m256d t2 = _mm256_unpacklo_pd(c, d), t3 = _mm256_unpackhi_pd(c, d);
+    *x = _mm256_permute2f128_pd(t0, t2, 0x20);
+    *y = _mm256_permute2f128_pd(t1, t3, 0x20);
+    *z = _mm256_permute2f128_pd(t0, t2, 0x31);
+    *q = _mm256_permute2f128_pd(t1, t3, 0x31);
+}
+
+/// The term v (x, y, z, padding) of one pair to its second particle: added to its accumulator
+/// (code >= 0) or stored in its far slot.
+static inline __attribute__((always_inline)) CORE_AVX2 void scatter4(double* restrict acc, double* restrict fslot,
+                                                                     int32_t code, __m256d v)
+{
+    if (code >= 0) {
+        double* t = &acc[MAG_ACC_STRIDE * (size_t)code];
+        _mm256_storeu_pd(t, _mm256_add_pd(_mm256_loadu_pd(t), v));
+    } else
+        _mm256_storeu_pd(&fslot[MAG_ACC_STRIDE * (size_t)(-(int64_t)code - 1)], v);
+}
+
+/// row_field of the half list with AVX2 (m4: the input moments, MAG_ACC_STRIDE per particle).
+static CORE_AVX2 void row_field_avx2(ms_magnetic* M, size_t i, const double* restrict min, const double* restrict m4,
+                                     double* restrict acc)
+{
+    const int64_t e0 = M->astart[i], e1 = e0 + M->acnt[i];
+    const double* restrict rn0 = M->rn[0];
+    const double* restrict rn1 = M->rn[1];
+    const double* restrict rn2 = M->rn[2];
+    const double* restrict rc = M->rc;
+    const int32_t* restrict rown = M->rown;
+    const int32_t* restrict rdst = M->rdst;
+    double* restrict fslot = M->fslot;
+    const double mi0 = min[3 * i], mi1 = min[3 * i + 1], mi2 = min[3 * i + 2];
+    const __m256d MI0 = _mm256_set1_pd(mi0), MI1 = _mm256_set1_pd(mi1), MI2 = _mm256_set1_pd(mi2);
+    const __m256d three = _mm256_set1_pd(3.0), zero = _mm256_setzero_pd();
+    __m256d H = zero; // (h0, h1, h2, 0)
+    int64_t e = e0;
+    for (; e + 4 <= e1; e += 4) {
+        __m256d M0, M1, M2, Mq;
+        tr4(_mm256_loadu_pd(&m4[MAG_ACC_STRIDE * (size_t)rown[e]]), _mm256_loadu_pd(&m4[MAG_ACC_STRIDE * (size_t)rown[e + 1]]),
+            _mm256_loadu_pd(&m4[MAG_ACC_STRIDE * (size_t)rown[e + 2]]), _mm256_loadu_pd(&m4[MAG_ACC_STRIDE * (size_t)rown[e + 3]]),
+            &M0, &M1, &M2, &Mq);
+        const __m256d N0 = _mm256_loadu_pd(&rn0[e]), N1 = _mm256_loadu_pd(&rn1[e]), N2 = _mm256_loadu_pd(&rn2[e]);
+        const __m256d C = _mm256_loadu_pd(&rc[e]);
+        // field at i: c (3 (n.m_j) n - m_j)
+        const __m256d so = _mm256_mul_pd(three, _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(N0, M0), _mm256_mul_pd(N1, M1)),
+                                                              _mm256_mul_pd(N2, M2)));
+        const __m256d T0 = _mm256_mul_pd(C, _mm256_sub_pd(_mm256_mul_pd(so, N0), M0));
+        const __m256d T1 = _mm256_mul_pd(C, _mm256_sub_pd(_mm256_mul_pd(so, N1), M1));
+        const __m256d T2 = _mm256_mul_pd(C, _mm256_sub_pd(_mm256_mul_pd(so, N2), M2));
+        // field at j: c (3 (n.m_i) n - m_i)
+        const __m256d si = _mm256_mul_pd(three, _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(N0, MI0), _mm256_mul_pd(N1, MI1)),
+                                                              _mm256_mul_pd(N2, MI2)));
+        const __m256d V0 = _mm256_mul_pd(C, _mm256_sub_pd(_mm256_mul_pd(si, N0), MI0));
+        const __m256d V1 = _mm256_mul_pd(C, _mm256_sub_pd(_mm256_mul_pd(si, N1), MI1));
+        const __m256d V2 = _mm256_mul_pd(C, _mm256_sub_pd(_mm256_mul_pd(si, N2), MI2));
+        __m256d p0, p1, p2, p3;
+        tr4(T0, T1, T2, zero, &p0, &p1, &p2, &p3);
+        H = _mm256_add_pd(H, p0); H = _mm256_add_pd(H, p1); H = _mm256_add_pd(H, p2); H = _mm256_add_pd(H, p3);
+        tr4(V0, V1, V2, zero, &p0, &p1, &p2, &p3);
+        scatter4(acc, fslot, rdst[e], p0);
+        scatter4(acc, fslot, rdst[e + 1], p1);
+        scatter4(acc, fslot, rdst[e + 2], p2);
+        scatter4(acc, fslot, rdst[e + 3], p3);
+    }
+    double hv[4];
+    _mm256_storeu_pd(hv, H);
+    double h0 = hv[0], h1 = hv[1], h2 = hv[2];
+    for (; e < e1; e++) { // the tail: row_field's scalar body
+        const double* mo = &min[3 * (size_t)rown[e]];
+        const double n0 = rn0[e], n1 = rn1[e], n2 = rn2[e], c = rc[e];
+        const double so = 3.0 * (n0 * mo[0] + n1 * mo[1] + n2 * mo[2]);
+        h0 += c * (so * n0 - mo[0]);
+        h1 += c * (so * n1 - mo[1]);
+        h2 += c * (so * n2 - mo[2]);
+        const double si = 3.0 * (n0 * mi0 + n1 * mi1 + n2 * mi2);
+        const double v0 = c * (si * n0 - mi0), v1 = c * (si * n1 - mi1), v2 = c * (si * n2 - mi2);
+        const int32_t code = rdst[e];
+        double* t = code >= 0 ? &acc[MAG_ACC_STRIDE * (size_t)code] : &fslot[MAG_ACC_STRIDE * (size_t)(-(int64_t)code - 1)];
+        if (code >= 0) { t[0] += v0; t[1] += v1; t[2] += v2; }
+        else { t[0] = v0; t[1] = v1; t[2] = v2; }
+    }
+    double* ai = &acc[MAG_ACC_STRIDE * i];
+    ai[0] += h0; ai[1] += h1; ai[2] += h2;
+}
+
+/// force_row of the half list with AVX2.
+static CORE_AVX2 void force_row_avx2(ms_magnetic* M, size_t i, const double* restrict mom, const double* restrict m4,
+                                     double* restrict acc, double c3)
+{
+    const int64_t e0 = M->astart[i], e1 = e0 + M->acnt[i];
+    const double* restrict rn0 = M->rn[0];
+    const double* restrict rn1 = M->rn[1];
+    const double* restrict rn2 = M->rn[2];
+    const double* restrict rc = M->rc;
+    const double* restrict rq = M->rq;
+    const int32_t* restrict rown = M->rown;
+    const int32_t* restrict rdst = M->rdst;
+    double* restrict fslot = M->fslot;
+    const double mi0 = mom[3 * i], mi1 = mom[3 * i + 1], mi2 = mom[3 * i + 2];
+    const __m256d MI0 = _mm256_set1_pd(mi0), MI1 = _mm256_set1_pd(mi1), MI2 = _mm256_set1_pd(mi2);
+    const __m256d C3 = _mm256_set1_pd(c3), five = _mm256_set1_pd(5.0), zero = _mm256_setzero_pd();
+    __m256d Fi = zero; // (f0, f1, f2, 0)
+    int64_t e = e0;
+    for (; e + 4 <= e1; e += 4) {
+        __m256d M0, M1, M2, Mq;
+        tr4(_mm256_loadu_pd(&m4[MAG_ACC_STRIDE * (size_t)rown[e]]), _mm256_loadu_pd(&m4[MAG_ACC_STRIDE * (size_t)rown[e + 1]]),
+            _mm256_loadu_pd(&m4[MAG_ACC_STRIDE * (size_t)rown[e + 2]]), _mm256_loadu_pd(&m4[MAG_ACC_STRIDE * (size_t)rown[e + 3]]),
+            &M0, &M1, &M2, &Mq);
+        const __m256d N0 = _mm256_loadu_pd(&rn0[e]), N1 = _mm256_loadu_pd(&rn1[e]), N2 = _mm256_loadu_pd(&rn2[e]);
+        const __m256d A = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(N0, MI0), _mm256_mul_pd(N1, MI1)), _mm256_mul_pd(N2, MI2));
+        const __m256d B = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(N0, M0), _mm256_mul_pd(N1, M1)), _mm256_mul_pd(N2, M2));
+        const __m256d PP = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(MI0, M0), _mm256_mul_pd(MI1, M1)), _mm256_mul_pd(MI2, M2));
+        const __m256d C = _mm256_mul_pd(C3, _mm256_mul_pd(_mm256_loadu_pd(&rc[e]), _mm256_loadu_pd(&rq[e])));
+        const __m256d T = _mm256_sub_pd(PP, _mm256_mul_pd(five, _mm256_mul_pd(A, B)));
+        const __m256d F0 = _mm256_mul_pd(C, _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(A, M0), _mm256_mul_pd(B, MI0)), _mm256_mul_pd(T, N0)));
+        const __m256d F1 = _mm256_mul_pd(C, _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(A, M1), _mm256_mul_pd(B, MI1)), _mm256_mul_pd(T, N1)));
+        const __m256d F2 = _mm256_mul_pd(C, _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(A, M2), _mm256_mul_pd(B, MI2)), _mm256_mul_pd(T, N2)));
+        __m256d p0, p1, p2, p3;
+        tr4(F0, F1, F2, zero, &p0, &p1, &p2, &p3);
+        Fi = _mm256_sub_pd(Fi, p0); Fi = _mm256_sub_pd(Fi, p1); Fi = _mm256_sub_pd(Fi, p2); Fi = _mm256_sub_pd(Fi, p3);
+        scatter4(acc, fslot, rdst[e], p0);
+        scatter4(acc, fslot, rdst[e + 1], p1);
+        scatter4(acc, fslot, rdst[e + 2], p2);
+        scatter4(acc, fslot, rdst[e + 3], p3);
+    }
+    double fv[4];
+    _mm256_storeu_pd(fv, Fi);
+    double f0 = fv[0], f1 = fv[1], f2 = fv[2];
+    for (; e < e1; e++) { // the tail: force_row's scalar body
+        const double* mj = &mom[3 * (size_t)rown[e]];
+        const double n0 = rn0[e], n1 = rn1[e], n2 = rn2[e];
+        const double a = n0 * mi0 + n1 * mi1 + n2 * mi2;
+        const double b = n0 * mj[0] + n1 * mj[1] + n2 * mj[2];
+        const double pp = mi0 * mj[0] + mi1 * mj[1] + mi2 * mj[2];
+        const double c = c3 * (rc[e] * rq[e]);
+        const double t = pp - 5.0 * (a * b);
+        const double F0 = c * (a * mj[0] + b * mi0 + t * n0);
+        const double F1 = c * (a * mj[1] + b * mi1 + t * n1);
+        const double F2 = c * (a * mj[2] + b * mi2 + t * n2);
+        f0 -= F0; f1 -= F1; f2 -= F2;
+        const int32_t code = rdst[e];
+        double* d = code >= 0 ? &acc[MAG_ACC_STRIDE * (size_t)code] : &fslot[MAG_ACC_STRIDE * (size_t)(-(int64_t)code - 1)];
+        if (code >= 0) { d[0] += F0; d[1] += F1; d[2] += F2; }
+        else { d[0] = F0; d[1] = F1; d[2] = F2; }
+    }
+    double* ai = &acc[MAG_ACC_STRIDE * i];
+    ai[0] += f0; ai[1] += f1; ai[2] += f2;
+}
+
+
+/// The AVX2 rows run (half list, AVX2 built and chosen at run time): then m4 holds the moments
+/// mom (3 per particle) padded to MAG_ACC_STRIDE, for the n owned particles.
+static bool pad_moments(ms_magnetic* M, const double* restrict mom)
+{
+    const size_t n = M->w->p.n;
+    if (!M->be->half || !core_simd_avx2()) return false;
+    if (GROW(M->m4, M->m4_cap, MAG_ACC_STRIDE * (n + 1)) != MS_OK) return false; // (out of memory: the scalar rows)
+    double* restrict m4 = M->m4;
+#pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
+    for (size_t i = 0; i < n; i++) {
+        MS_PAR_NOTE(MAG_CLEAR, i == 0);
+        m4[4 * i] = mom[3 * i]; m4[4 * i + 1] = mom[3 * i + 1]; m4[4 * i + 2] = mom[3 * i + 2]; m4[4 * i + 3] = 0.0;
+    }
+    return true;
+}
+#endif
+
 void mag_field_sweep(ms_magnetic* M, bool geom, bool field, const double* min)
 {
     const size_t n = M->w->p.n;
@@ -331,6 +520,17 @@ void mag_field_sweep(ms_magnetic* M, bool geom, bool field, const double* min)
     if (field) clear_sums(M);
     if (M->nent == 0) return;
     if (M->be->half) {
+#if CORE_HAVE_AVX2
+        if (field && pad_moments(M, min)) {
+            const double* m4 = M->m4;
+            MAG_CHUNK_PHASES(M, n, MAG_ROWS, {
+                if (geom) row_geometry(M, true, i);
+                if (mg[i]) row_field_avx2(M, i, min, m4, acc);
+            });
+            if (geom && M->nfar) far_compact(M);
+            return;
+        }
+#endif
         MAG_CHUNK_PHASES(M, n, MAG_ROWS, {
             if (geom) row_geometry(M, true, i);
             if (field && mg[i]) row_field(M, true, i, min, acc);
@@ -375,15 +575,16 @@ static inline __attribute__((always_inline)) void force_row(ms_magnetic* M, bool
         if (half) {
             const int32_t code = rdst[e];
             if (code >= 0) {
-                double* d = &acc[3 * (size_t)code];
+                double* d = &acc[MAG_ACC_STRIDE * (size_t)code];
                 d[0] += F0; d[1] += F1; d[2] += F2;
             } else {
-                double* d = &fslot[3 * (size_t)(-(int64_t)code - 1)];
+                double* d = &fslot[MAG_ACC_STRIDE * (size_t)(-(int64_t)code - 1)];
                 d[0] = F0; d[1] = F1; d[2] = F2;
             }
         }
     }
-    acc[3 * i] += f0; acc[3 * i + 1] += f1; acc[3 * i + 2] += f2;
+    double* ai = &acc[MAG_ACC_STRIDE * i];
+    ai[0] += f0; ai[1] += f1; ai[2] += f2;
 }
 
 void mag_force_sweep(ms_magnetic* M, const double* mom)
@@ -394,6 +595,13 @@ void mag_force_sweep(ms_magnetic* M, const double* mom)
     const double c3 = 3.0 * M->def.mu_f;
     clear_sums(M);
     if (M->def.model == MS_INTERACT_NONE || M->nent == 0) return;
+#if CORE_HAVE_AVX2
+    if (pad_moments(M, mom)) {
+        const double* m4 = M->m4;
+        MAG_CHUNK_PHASES(M, n, MAG_FORCE_ROWS, if (mg[i]) force_row_avx2(M, i, mom, m4, acc, c3));
+        return;
+    }
+#endif
     if (M->be->half) MAG_CHUNK_PHASES(M, n, MAG_FORCE_ROWS, if (mg[i]) force_row(M, true, i, mom, acc, c3));
     else MAG_CHUNK_PHASES(M, n, MAG_FORCE_ROWS, if (mg[i]) force_row(M, false, i, mom, acc, c3));
 }

@@ -1,0 +1,135 @@
+// The AVX2 rows of the magnetic pair sweeps (src/magnetic/pairs.c, issue 12) against the scalar
+// rows: the same moving cluster is stepped once with the AVX2 kernels (core_simd_set(1)) and once
+// without (core_simd_set(0)), and the moments, local fields, magnetic forces and positions are
+// compared entry by entry. Both paths do the same IEEE operations in the same order (the sums
+// into i pair by pair in list order), so the expected agreement is exact: the test fails on any
+// difference. Polydisperse spheres (radii 6-15 um) in a box periodic in x and z, so that rows have
+// tails of 0-3 pairs, partners in the next chunk, far slots and periodic ghosts; hard cut-off and
+// taper; 30 DEM steps with warm starts and several cycles each. Without an AVX2 CPU (or with
+// MS_DISABLE_SIMD) both runs take the same path and the test only checks that they run.
+#include <gsl/gsl_rng.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/simd.h"
+#include "field/field.h"
+#include "magnetic/magnetic_internal.h"
+#include "magsep/magnetic.h"
+#include "test_util.h"
+
+typedef struct run { size_t n; double* a; size_t nfar, pairs; double cycles; } run;
+
+static void cluster_run(double taper, int mode, run* out)
+{
+    core_simd_set(mode);
+    ms_material_def mat;
+    memset(&mat, 0, sizeof mat);
+    mat.density = 5000; mat.youngs_modulus = 1e7; mat.poisson_ratio = 0.3; mat.restitution = 0.5;
+    mat.friction = 0.5; mat.chi = 1.5; mat.magnetisation_law = MS_MAGNETISATION_LINEAR;
+    snprintf(mat.name, sizeof mat.name, "mag");
+    ms_world_def def = ms_world_def_default();
+    const double L[3] = {6e-4, 5e-4, 4.5e-4};
+    const bool per[3] = {true, false, true};
+    for (int c = 0; c < 3; c++) {
+        def.lo[c] = -0.5 * L[c]; def.hi[c] = 0.5 * L[c]; def.periodic[c] = per[c]; def.gravity[c] = 0.0;
+    }
+    def.dt = 1e-6;
+    def.skin = 3e-6;
+    def.nmaterials = 1; def.materials = &mat;
+    ms_status st;
+    ms_world* w = ms_world_create(&def, &st);
+    assert_non_null(w);
+    gsl_rng* g = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(g, 7);
+    const int n = 1500;
+    double* xs = malloc(sizeof(double) * 4 * (size_t)n);
+    int placed = 0;
+    while (placed < n) {
+        double x[3], v[3];
+        for (int c = 0; c < 3; c++) x[c] = def.lo[c] + L[c] * gsl_rng_uniform(g);
+        double r = 6e-6 + 9e-6 * gsl_rng_uniform(g) * gsl_rng_uniform(g);
+        bool ok = true;
+        for (int q = 0; q < placed && ok; q++) {
+            double d2 = 0;
+            for (int c = 0; c < 3; c++) {
+                double dx = x[c] - xs[4 * q + c];
+                if (per[c]) dx -= L[c] * round(dx / L[c]);
+                d2 += dx * dx;
+            }
+            ok = d2 > 1.1 * (r + xs[4 * q + 3]) * (r + xs[4 * q + 3]);
+        }
+        if (!ok) continue;
+        for (int c = 0; c < 3; c++) { xs[4 * placed + c] = x[c]; v[c] = 2e-3 * (gsl_rng_uniform(g) - 0.5); }
+        xs[4 * placed + 3] = r;
+        assert_int_equal(ms_world_add_particle(w, x, v, NULL, r, 0, 0, NULL), MS_OK);
+        placed++;
+    }
+    free(xs);
+    gsl_rng_free(g);
+    const double H0[3] = {2e3, -1e3, 8e3};
+    ms_field* f = ms_field_uniform(H0);
+    assert_non_null(f);
+    ms_magnetic_def md = ms_magnetic_def_default();
+    md.model = MS_INTERACT_CYCLIC;
+    md.cutoff = 3.0;
+    md.taper = taper;
+    md.tol = 1e-8;
+    ms_magnetic* mag = NULL;
+    assert_int_equal(ms_magnetic_attach(w, &md, f, &mag), MS_OK);
+    assert_int_equal(ms_world_step(w, 30), MS_OK);
+    ms_magnetic_stats s;
+    ms_magnetic_stats_get(mag, &s);
+    out->nfar = mag->nfar;
+    out->pairs = s.pairs;
+    out->cycles = (double)s.total_cycles / (double)s.steps;
+    ms_particle_view v = ms_world_particles(w);
+    out->n = v.n;
+    out->a = malloc(sizeof(double) * 12 * v.n);
+    assert_non_null(out->a);
+    memcpy(out->a, v.moment, sizeof(double) * 3 * v.n);
+    memcpy(out->a + 3 * v.n, v.hloc, sizeof(double) * 3 * v.n);
+    memcpy(out->a + 6 * v.n, v.fmag, sizeof(double) * 3 * v.n);
+    memcpy(out->a + 9 * v.n, v.x, sizeof(double) * 3 * v.n);
+    ms_world_destroy(&w);
+    ms_magnetic_destroy(&mag);
+    ms_field_destroy(&f);
+    core_simd_set(-1);
+}
+
+static void paths(double taper)
+{
+    run r[2];
+    for (int mode = 0; mode < 2; mode++) cluster_run(taper, mode, &r[mode]);
+    assert_int_equal(r[0].n, r[1].n);
+    const char* what[4] = {"moment", "field", "force", "position"};
+    size_t ndiff = 0;
+    for (int q = 0; q < 4; q++) {
+        double dmax = 0.0, scale = 0.0;
+        for (size_t k = 3 * r[0].n * (size_t)q; k < 3 * r[0].n * (size_t)(q + 1); k++) {
+            double d = fabs(r[1].a[k] - r[0].a[k]);
+            if (!(d <= dmax)) dmax = d;
+            if (fabs(r[0].a[k]) > scale) scale = fabs(r[0].a[k]);
+            ndiff += memcmp(&r[1].a[k], &r[0].a[k], sizeof(double)) != 0;
+        }
+        print_message("taper %.2g: %s: largest difference AVX2 - scalar %.3e (of %.3e)\n", taper, what[q], dmax, scale);
+    }
+    print_message("taper %.2g: AVX2 %s; %zu pairs, %zu far slots, %.2f cycles per step; %zu entries differ\n", taper,
+                  core_simd_avx2() ? "available" : "NOT available", r[0].pairs, r[0].nfar, r[0].cycles, ndiff);
+    assert_true(r[0].nfar > 0);          // the far-slot branch of the scatter ran
+    assert_true(r[0].cycles > 1.5);      // cycles beyond the first (geometry) pass
+    assert_int_equal(ndiff, 0);
+    free(r[0].a); free(r[1].a);
+}
+
+static void test_paths_hard_cutoff(void** st) { (void)st; paths(0.0); }
+static void test_paths_taper(void** st) { (void)st; paths(0.5); }
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_paths_hard_cutoff),
+        cmocka_unit_test(test_paths_taper),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
