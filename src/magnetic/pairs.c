@@ -495,6 +495,111 @@ static CORE_AVX2 void force_row_avx2(ms_magnetic* M, size_t i, const double* res
 }
 
 
+/// row_geometry of the half list with AVX2: four candidates per step (positions loaded as three
+/// lanes each and transposed; 1/sqrt(r2), the taper and the records in vectors), then each
+/// record stored at the next free place and kept when the pair interacts, as in row_geometry.
+static CORE_AVX2 void row_geometry_avx2(ms_magnetic* M, size_t i)
+{
+    const dem_particles* p = &M->w->p;
+    const double* restrict x = p->x;
+    const double* restrict rad = p->radius;
+    const int64_t c0 = M->fstart[i], c1 = M->fstart[i + 1];
+    const int64_t a0 = i % M->chunk == 0 ? c0 : M->astart[i - 1] + M->acnt[i - 1];
+    M->astart[i] = a0;
+    if (c1 == c0) { M->acnt[i] = 0; return; }
+    const int32_t* restrict cj = M->cj;
+    const int32_t* restrict farpos = M->farpos;
+    const int32_t* restrict farown = M->farown;
+    uint8_t* restrict fact = M->fact;
+    double* restrict rn0 = M->rn[0];
+    double* restrict rn1 = M->rn[1];
+    double* restrict rn2 = M->rn[2];
+    double* restrict rc = M->rc;
+    double* restrict rq = M->rq;
+    int32_t* restrict rown = M->rown;
+    int32_t* restrict rdst = M->rdst;
+    const double cutoff = M->def.cutoff, taper = M->def.taper;
+    const double cut0 = cutoff - taper, itaper = taper > 0.0 ? 1.0 / taper : 0.0;
+    const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2], ri = rad[i];
+    const __m256i m3 = _mm256_set_epi64x(0, -1, -1, -1);
+    const __m256d XI0 = _mm256_set1_pd(xi0), XI1 = _mm256_set1_pd(xi1), XI2 = _mm256_set1_pd(xi2), RI = _mm256_set1_pd(ri);
+    const __m256d CUT = _mm256_set1_pd(cutoff), CUT0 = _mm256_set1_pd(cut0), ITAP = _mm256_set1_pd(itaper);
+    const __m256d one = _mm256_set1_pd(1.0), half = _mm256_set1_pd(0.5), two = _mm256_set1_pd(2.0),
+                  three = _mm256_set1_pd(3.0), k4pi = _mm256_set1_pd(MAG_INV_4PI), zero = _mm256_setzero_pd();
+    const __m256d sign = _mm256_set1_pd(-0.0);
+    int64_t a = a0, e = c0;
+    for (; e + 4 <= c1; e += 4) {
+        int32_t code[4], own[4];
+        size_t pj[4];
+        for (int k = 0; k < 4; k++) {
+            code[k] = cj[e + k];
+            const bool far = code[k] < 0;
+            pj[k] = far ? (size_t)farpos[-(int64_t)code[k] - 1] : (size_t)code[k];
+            own[k] = far ? farown[-(int64_t)code[k] - 1] : code[k];
+        }
+        __m256d X0, X1, X2, Xq;
+        tr4(_mm256_maskload_pd(&x[3 * pj[0]], m3), _mm256_maskload_pd(&x[3 * pj[1]], m3),
+            _mm256_maskload_pd(&x[3 * pj[2]], m3), _mm256_maskload_pd(&x[3 * pj[3]], m3), &X0, &X1, &X2, &Xq);
+        const __m256d D0 = _mm256_sub_pd(X0, XI0), D1 = _mm256_sub_pd(X1, XI1), D2 = _mm256_sub_pd(X2, XI2);
+        const __m256d R2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(D0, D0), _mm256_mul_pd(D1, D1)), _mm256_mul_pd(D2, D2));
+        const __m256d RS = _mm256_add_pd(RI, _mm256_set_pd(rad[pj[3]], rad[pj[2]], rad[pj[1]], rad[pj[0]]));
+        const __m256d cut = _mm256_mul_pd(CUT, RS);
+        const int act = _mm256_movemask_pd(_mm256_and_pd(_mm256_cmp_pd(R2, _mm256_mul_pd(cut, cut), _CMP_LT_OQ),
+                                                         _mm256_cmp_pd(R2, zero, _CMP_GT_OQ)));
+        const __m256d IQ = _mm256_div_pd(one, _mm256_sqrt_pd(R2));
+        __m256d C = _mm256_mul_pd(k4pi, _mm256_mul_pd(_mm256_mul_pd(IQ, IQ), IQ));
+        if (taper > 0.0) {
+            __m256d u = _mm256_mul_pd(_mm256_sub_pd(_mm256_mul_pd(_mm256_mul_pd(R2, IQ), _mm256_div_pd(one, RS)), CUT0), ITAP);
+            u = _mm256_mul_pd(half, _mm256_add_pd(u, _mm256_andnot_pd(sign, u)));
+            const __m256d sw = _mm256_sub_pd(one, _mm256_mul_pd(_mm256_mul_pd(u, u), _mm256_sub_pd(three, _mm256_mul_pd(two, u))));
+            C = _mm256_mul_pd(sw, C);
+        } else
+            C = _mm256_mul_pd(one, C);
+        double t0[4], t1[4], t2[4], tc[4], tq[4];
+        _mm256_storeu_pd(t0, _mm256_mul_pd(D0, IQ));
+        _mm256_storeu_pd(t1, _mm256_mul_pd(D1, IQ));
+        _mm256_storeu_pd(t2, _mm256_mul_pd(D2, IQ));
+        _mm256_storeu_pd(tc, C);
+        _mm256_storeu_pd(tq, IQ);
+        for (int k = 0; k < 4; k++) {
+            const int on = (act >> k) & 1;
+            rn0[a] = t0[k]; rn1[a] = t1[k]; rn2[a] = t2[k];
+            rc[a] = tc[k];
+            rq[a] = tq[k];
+            rown[a] = own[k];
+            rdst[a] = code[k];
+            if (code[k] < 0) fact[-(int64_t)code[k] - 1] = (uint8_t)on;
+            a += on;
+        }
+    }
+    double rb_last = -1.0, isum = 0.0;
+    for (; e < c1; e++) { // the tail: row_geometry's scalar body
+        const int32_t code = cj[e];
+        const bool far = code < 0;
+        const size_t pj = far ? (size_t)farpos[-(int64_t)code - 1] : (size_t)code;
+        double d0 = x[3 * pj] - xi0, d1 = x[3 * pj + 1] - xi1, d2 = x[3 * pj + 2] - xi2;
+        double r2 = d0 * d0 + d1 * d1 + d2 * d2;
+        double cut = cutoff * (ri + rad[pj]);
+        const int active = (r2 < cut * cut) & (r2 > 0.0);
+        double iq = 1.0 / sqrt(r2);
+        double sw = 1.0;
+        if (taper > 0.0) {
+            if (rad[pj] != rb_last) { rb_last = rad[pj]; isum = 1.0 / (ri + rb_last); }
+            double u = (r2 * iq * isum - cut0) * itaper;
+            u = 0.5 * (u + fabs(u));
+            sw = 1.0 - u * u * (3.0 - 2.0 * u);
+        }
+        rn0[a] = d0 * iq; rn1[a] = d1 * iq; rn2[a] = d2 * iq;
+        rc[a] = sw * (MAG_INV_4PI * (iq * iq * iq));
+        rq[a] = iq;
+        rown[a] = far ? farown[-(int64_t)code - 1] : code;
+        rdst[a] = code;
+        if (far) fact[-(int64_t)code - 1] = (uint8_t)active;
+        a += active;
+    }
+    M->acnt[i] = (int32_t)(a - a0);
+}
+
 /// The AVX2 rows run (half list, AVX2 built and chosen at run time): then m4 holds the moments
 /// mom (3 per particle) padded to MAG_ACC_STRIDE, for the n owned particles.
 static bool pad_moments(ms_magnetic* M, const double* restrict mom)
@@ -521,11 +626,11 @@ void mag_field_sweep(ms_magnetic* M, bool geom, bool field, const double* min)
     if (M->nent == 0) return;
     if (M->be->half) {
 #if CORE_HAVE_AVX2
-        if (field && pad_moments(M, min)) {
+        if (core_simd_avx2() && (!field || pad_moments(M, min))) {
             const double* m4 = M->m4;
             MAG_CHUNK_PHASES(M, n, MAG_ROWS, {
-                if (geom) row_geometry(M, true, i);
-                if (mg[i]) row_field_avx2(M, i, min, m4, acc);
+                if (geom) row_geometry_avx2(M, i);
+                if (field && mg[i]) row_field_avx2(M, i, min, m4, acc);
             });
             if (geom && M->nfar) far_compact(M);
             return;
