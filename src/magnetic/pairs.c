@@ -177,6 +177,16 @@ ms_status mag_topology(ms_magnetic* M)
         int64_t* cur = (int64_t*)M->acc; // 4n doubles of scratch, >= n int64
         for (size_t o = 0; o < n; o++) cur[o] = fts[o];
         for (size_t t = 0; t < nfar; t++) M->ftp[cur[M->farown[t]]++] = (int32_t)t;
+        // Renumber the far slots in that order (the slots of each owner consecutive, in the old
+        // order): the rows write their far slots scattered, the per-owner sums (mag_gather) read
+        // them in increasing address instead of at random; the sums keep their order.
+        int32_t* inv = M->gftp; // scratch, rebuilt at every geometry sweep
+        for (size_t k = 0; k < nfar; k++) inv[M->ftp[k]] = (int32_t)k;
+        for (size_t e = 0; e < E; e++)
+            if (M->cj[e] < 0) M->cj[e] = -(inv[-(int64_t)M->cj[e] - 1] + 1);
+        int32_t* tmp = (int32_t*)M->fslot; // scratch: 4 (nfar + 1) doubles >= 2 nfar int32
+        for (size_t k = 0; k < nfar; k++) { tmp[k] = M->farpos[M->ftp[k]]; tmp[nfar + k] = M->farown[M->ftp[k]]; }
+        for (size_t k = 0; k < nfar; k++) { M->farpos[k] = tmp[k]; M->farown[k] = tmp[nfar + k]; M->ftp[k] = (int32_t)k; }
         M->nent = E;
     }
     M->st.candidates = M->nent;
@@ -412,8 +422,8 @@ static CORE_AVX2 void row_field_avx2(ms_magnetic* M, size_t i, const double* res
     double hv[4];
     _mm256_storeu_pd(hv, H);
     double h0 = hv[0], h1 = hv[1], h2 = hv[2];
-    for (; e < e1; e++) { // the tail: row_field's scalar body
-        const double* mo = &min[3 * (size_t)rown[e]];
+    for (; e < e1; e++) { // the tail: row_field's scalar body (the partner's moment from m4: the same values)
+        const double* mo = &m4[MAG_ACC_STRIDE * (size_t)rown[e]];
         const double n0 = rn0[e], n1 = rn1[e], n2 = rn2[e], c = rc[e];
         const double so = 3.0 * (n0 * mo[0] + n1 * mo[1] + n2 * mo[2]);
         h0 += c * (so * n0 - mo[0]);
@@ -473,8 +483,8 @@ static CORE_AVX2 void force_row_avx2(ms_magnetic* M, size_t i, const double* res
     double fv[4];
     _mm256_storeu_pd(fv, Fi);
     double f0 = fv[0], f1 = fv[1], f2 = fv[2];
-    for (; e < e1; e++) { // the tail: force_row's scalar body
-        const double* mj = &mom[3 * (size_t)rown[e]];
+    for (; e < e1; e++) { // the tail: force_row's scalar body (the partner's moment from m4: the same values)
+        const double* mj = &m4[MAG_ACC_STRIDE * (size_t)rown[e]];
         const double n0 = rn0[e], n1 = rn1[e], n2 = rn2[e];
         const double a = n0 * mi0 + n1 * mi1 + n2 * mi2;
         const double b = n0 * mj[0] + n1 * mj[1] + n2 * mj[2];
