@@ -565,6 +565,19 @@ static CORE_AVX2 void row_geometry_avx2(ms_magnetic* M, size_t i)
             C = _mm256_mul_pd(sw, C);
         } else
             C = _mm256_mul_pd(one, C);
+        if (act == 15 && (code[0] | code[1] | code[2] | code[3]) >= 0) {
+            // the common case: four near pairs that interact, stored as vectors at a .. a + 3
+            _mm256_storeu_pd(&rn0[a], _mm256_mul_pd(D0, IQ));
+            _mm256_storeu_pd(&rn1[a], _mm256_mul_pd(D1, IQ));
+            _mm256_storeu_pd(&rn2[a], _mm256_mul_pd(D2, IQ));
+            _mm256_storeu_pd(&rc[a], C);
+            _mm256_storeu_pd(&rq[a], IQ);
+            const __m128i cv = _mm_loadu_si128((const __m128i*)&cj[e]);
+            _mm_storeu_si128((__m128i*)&rown[a], cv);
+            _mm_storeu_si128((__m128i*)&rdst[a], cv);
+            a += 4;
+            continue;
+        }
         double t0[4], t1[4], t2[4], tc[4], tq[4];
         _mm256_storeu_pd(t0, _mm256_mul_pd(D0, IQ));
         _mm256_storeu_pd(t1, _mm256_mul_pd(D1, IQ));
