@@ -165,7 +165,7 @@ static void mag_free(void* ctx)
     ms_free(M->rown, 0); ms_free(M->rdst, 0); ms_free(M->fact, 0); ms_free(M->gcnt, 0); ms_free(M->gftp, 0);
     ms_free(M->H0, 0); ms_free(M->G0, 0); ms_free(M->outside, 0); ms_free(M->magn, 0); ms_free(M->law, 0);
     ms_free(M->m0, 0); ms_free(M->ma, 0); ms_free(M->mb, 0); ms_free(M->h, 0);
-    ms_free(M->acc, 0); ms_free(M->img, 0); ms_free(M->m4, 0);
+    ms_free(M->acc, 0); ms_free(M->img, 0); ms_free(M->m4, 0); ms_free(M->cact, 0); ms_free(M->jm, 0);
     ms_free(M->dF, 0); ms_free(M->dG, 0); ms_free(M->fprev, 0); ms_free(M->gprev, 0);
     ms_free(M->blk, 0);
     ms_free(M, sizeof *M);

@@ -116,6 +116,11 @@ struct ms_magnetic {
     int32_t* rdst; size_t rdst_cap;       // E: >= 0 accumulator of the second particle, < 0 -(far slot + 1)
     int32_t* gcnt; size_t gcnt_cap;       // n: interacting far slots of owner o: gftp[fts[o] .. + gcnt[o])
     int32_t* gftp; size_t gftp_cap;       // nfar
+    uint8_t* cact; size_t cact_cap;       // E (half list): 1 if candidate e interacted at the last geometry
+    bool cact_ok;                         // cact belongs to this topology (a geometry sweep ran since)
+    bool no_jump;                         // tests: the warm start without the jump predictor (mutual.c)
+    double* jm;                           // 3n (pcap): the jump predictor's moment change of the last evaluation
+    bool jm_ok;                           // jm belongs to the last evaluation (else it counts as 0)
 
     // ---- per particle (owned), capacity pcap ----
     size_t pcap;
@@ -213,6 +218,10 @@ ms_status mag_topology(ms_magnetic* m);
 /// One sweep over the pairs: geom compacts the rows to the interacting pairs and stores their
 /// geometry; field sets acc (and the far slots) to the sums of the dipole fields T m_in.
 void mag_field_sweep(ms_magnetic* m, bool geom, bool field, const double* min);
+/// The geometry sweep (as mag_field_sweep(m, true, false, NULL)) that also sets acc (and the
+/// far slots of the interacting far pairs) to the jump field: +-T m_j of the pairs that began or
+/// ceased to interact since the last geometry, of the moments mom (half list, cact_ok).
+void mag_geometry_jump(ms_magnetic* m, const double* mom);
 /// acc (and the far slots) = the sums of the pair forces of the moments mom.
 void mag_force_sweep(ms_magnetic* m, const double* mom);
 /// The pair sum of owned particle i: its accumulator plus the far slots of its interacting pairs,

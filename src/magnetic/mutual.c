@@ -15,6 +15,11 @@
 //                   linear law it is equivalent to GMRES on (I - chi_eff V T) m = chi_eff V H0.
 // Both iterative models start from the last step's moments (extrapolated linearly in time when
 // the last two steps share the neighbour list), so a step usually needs one to four cycles.
+// The jump predictor (hard cut-off, serial back-end; docs/magnetics.md "Convergence control"):
+// the pairs that crossed the cut-off since the last geometry change the fields of their members
+// by +-T m; a geometry sweep of its own (mag_geometry_jump) sums these jumps, the start gets
+// law(hloc + dh) - law(hloc) added, and that correction (jm) is taken out of the next step's
+// extrapolation. Only the starting point changes, not the fixed point.
 //
 // Convergence control. After each cycle: the relative change above (per particle; a particle
 // with |m| below 1e-12 of the largest fixed moment is measured against that floor), the norm
@@ -363,6 +368,8 @@ static ms_status solve(ms_magnetic* M)
         const double* restrict m0 = M->m0;
         double* restrict x0 = M->ma;
         const uint8_t* mg = M->magn;
+        // the last evaluation's jumps are not part of the smooth motion: not extrapolated
+        const double* restrict jl = ex && M->jm_ok ? M->jm : NULL;
 #pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
         for (size_t i = 0; i < n; i++) {
             MS_PAR_NOTE(MAG_GUESS, i == 0);
@@ -370,13 +377,53 @@ static ms_status solve(ms_magnetic* M)
             double* xi = &x0[3 * i];
             if (!mg[i] || (mi[0] == 0.0 && mi[1] == 0.0 && mi[2] == 0.0)) {
                 xi[0] = m0[3 * i]; xi[1] = m0[3 * i + 1]; xi[2] = m0[3 * i + 2];
+            } else if (jl) {
+                for (int c = 0; c < 3; c++) xi[c] = mi[c] + s * ((mi[c] - mpv[3 * i + c]) - jl[3 * i + c]);
             } else if (ex) {
                 for (int c = 0; c < 3; c++) xi[c] = mi[c] + s * (mi[c] - mpv[3 * i + c]);
             } else {
                 xi[0] = mi[0]; xi[1] = mi[1]; xi[2] = mi[2];
             }
         }
-        MS_TRY(pass(M, PASS_GEOMETRY_FIELD, M->ma, M->mb, M->h, q));
+        // The jump predictor (hard cut-off): the pairs that began or ceased to interact since the
+        // last step change the fields of their members by +-T m; add the moments' answer to it.
+        const bool jump = M->be->half && M->cact_ok && M->def.extrapolate && !(M->def.taper > 0.0) && M->hist >= 1 &&
+                          !M->no_jump;
+        if (jump) {
+            double tj = ms_wtime();
+            mag_geometry_jump(M, x0);
+            const double* restrict hl = mag_col(M, M->col_hloc);
+            const mag_law* restrict law = M->law;
+            double* restrict jm = M->jm;
+#pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
+            for (size_t i = 0; i < n; i++) {
+                MS_PAR_NOTE(MAG_GUESS, i == 0);
+                double* ji = &jm[3 * i];
+                ji[0] = ji[1] = ji[2] = 0.0;
+                if (!mg[i]) continue;
+                // the jump field: the accumulator and ALL far slots of i (those of pairs that
+                // ceased to interact too; the jump sweep wrote every far slot)
+                const double* ai = &M->acc[MAG_ACC_STRIDE * i];
+                double dh[3] = {ai[0], ai[1], ai[2]};
+                for (int64_t k = M->fts[i]; k < M->fts[i + 1]; k++) {
+                    const double* fk = &M->fslot[MAG_ACC_STRIDE * (size_t)k];
+                    dh[0] += fk[0]; dh[1] += fk[1]; dh[2] += fk[2];
+                }
+                if (dh[0] == 0.0 && dh[1] == 0.0 && dh[2] == 0.0) continue;
+                const double* h = &hl[3 * i];
+                const double h1[3] = {h[0] + dh[0], h[1] + dh[1], h[2] + dh[2]};
+                double m1[3], mh[3];
+                mag_apply_law(&law[i], h1, m1);
+                mag_apply_law(&law[i], h, mh);
+                for (int c = 0; c < 3; c++) { ji[c] = m1[c] - mh[c]; x0[3 * i + c] += ji[c]; }
+            }
+            M->jm_ok = true;
+            M->t.tensor += ms_wtime() - tj;
+            MS_TRY(pass(M, PASS_FIELD, M->ma, M->mb, M->h, q));
+        } else {
+            M->jm_ok = false;
+            MS_TRY(pass(M, PASS_GEOMETRY_FIELD, M->ma, M->mb, M->h, q));
+        }
         cycles = 1;
         ms_status ast = MS_OK;
         solve_result r = model == MS_INTERACT_CYCLIC ? cycling(M, q, &cycles, &ast) : anderson(M, q, &cycles, &ast);
@@ -527,6 +574,7 @@ ms_status mag_evaluate(ms_magnetic* M, double* f, bool force_full)
         // between evaluations: the moments answer the applied field at their new positions with
         // the held interaction field; the applied-field force is new, the pair force held
         mag_held_moments(M);
+        M->jm_ok = false; // the held moments are the warm start's history: no jump in it
         M->t_prev = M->t_last; // the held moments are the warm start's history too
         M->t_last = ms_world_time(w);
         M->hist++;

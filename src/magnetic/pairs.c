@@ -45,7 +45,7 @@ ms_status mag_reserve_particles(ms_magnetic* M, size_t n)
         M->arr = q_;                                                                            \
     } while (0)
     RP(H0, 3); RP(G0, 9); RP(outside, 1); RP(magn, 1); RP(law, 1);
-    RP(m0, 3); RP(h, 3); RP(acc, MAG_ACC_STRIDE); RP(img, 4);
+    RP(m0, 3); RP(h, 3); RP(acc, MAG_ACC_STRIDE); RP(img, 4); RP(jm, 3);
 #undef RP
     M->pcap = nc;
     return MS_OK;
@@ -165,6 +165,7 @@ ms_status mag_topology(ms_magnetic* M)
         MS_TRY(GROW(M->rq, M->rq_cap, E + 1));
         MS_TRY(GROW(M->rown, M->rown_cap, E + 1));
         MS_TRY(GROW(M->rdst, M->rdst_cap, E + 1));
+        MS_TRY(GROW(M->cact, M->cact_cap, E + 1));
         MS_TRY(scan(M, rs, rj, true, hist, &owned));
         const size_t nfar = M->nfar;
         MS_TRY(GROW(M->ftp, M->ftp_cap, nfar + 1));
@@ -197,6 +198,8 @@ ms_status mag_topology(ms_magnetic* M)
     M->n_topo = n;
     M->ng_topo = p->ng;
     M->hist = 0; // the extrapolation needs two evaluations with this topology
+    M->cact_ok = false; // the candidates' states of the last geometry belong to the old list
+    M->jm_ok = false;
     return MS_OK;
 }
 
@@ -204,10 +207,31 @@ ms_status mag_topology(ms_magnetic* M)
 // Sweeps over the pairs. half is a constant at each call site, so each list gets its own
 // compiled loop from this one source.
 
+/// A candidate of row i that began (sgn = 1) or ceased (sgn = -1) to interact since the last
+/// geometry (the hard cut-off's jumps, mutual.c "The jump predictor"): add +-T m_j to the
+/// accumulator of i and +-T m_i to that of j (near), or store it in the pair's far slot (far:
+/// read only when the pair interacts now). n, c: the pair's geometry; mom: the warm start.
+static __attribute__((noinline)) void geom_flip(ms_magnetic* M, size_t i, int32_t code, int32_t own, double n0, double n1,
+                                                double n2, double c, double sgn, const double* restrict mom)
+{
+    double* restrict acc = M->acc;
+    const double* mi = &mom[3 * i];
+    const double* mj = &mom[3 * (size_t)own];
+    const double sj = 3.0 * (n0 * mj[0] + n1 * mj[1] + n2 * mj[2]);
+    const double si = 3.0 * (n0 * mi[0] + n1 * mi[1] + n2 * mi[2]);
+    const double w = sgn * c;
+    double* ai = &acc[MAG_ACC_STRIDE * i];
+    ai[0] += w * (sj * n0 - mj[0]); ai[1] += w * (sj * n1 - mj[1]); ai[2] += w * (sj * n2 - mj[2]);
+    double* t = code >= 0 ? &acc[MAG_ACC_STRIDE * (size_t)code] : &M->fslot[MAG_ACC_STRIDE * (size_t)(-(int64_t)code - 1)];
+    const double v0 = w * (si * n0 - mi[0]), v1 = w * (si * n1 - mi[1]), v2 = w * (si * n2 - mi[2]);
+    if (code >= 0) { t[0] += v0; t[1] += v1; t[2] += v2; }
+    else { t[0] = v0; t[1] = v1; t[2] = v2; }
+}
+
 /// Geometry of row i: store its interacting pairs as records, densely after the previous row of
 /// the same chunk (rows of a chunk run in order on one thread; a chunk's records start at its
 /// first candidate), and mark the far slots of its candidates as interacting or not.
-static inline __attribute__((always_inline)) void row_geometry(ms_magnetic* M, bool half, size_t i)
+static inline __attribute__((always_inline)) void row_geometry(ms_magnetic* M, bool half, size_t i, const double* restrict jump)
 {
     const dem_particles* p = &M->w->p;
     const double* restrict x = p->x;
@@ -227,6 +251,7 @@ static inline __attribute__((always_inline)) void row_geometry(ms_magnetic* M, b
     double* restrict rq = M->rq;
     int32_t* restrict rown = M->rown;
     int32_t* restrict rdst = M->rdst;
+    uint8_t* restrict cact = M->cact;
     const double cutoff = M->def.cutoff, taper = M->def.taper;
     const double cut0 = cutoff - taper, itaper = taper > 0.0 ? 1.0 / taper : 0.0;
     const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2], ri = rad[i];
@@ -258,6 +283,14 @@ static inline __attribute__((always_inline)) void row_geometry(ms_magnetic* M, b
         rown[a] = far ? farown[-(int64_t)code - 1] : code;
         rdst[a] = code;
         if (far) fact[-(int64_t)code - 1] = (uint8_t)active;
+        if (half) {
+            if (jump) {
+                if (far) { double* t = &M->fslot[MAG_ACC_STRIDE * (size_t)(-(int64_t)code - 1)]; t[0] = t[1] = t[2] = 0.0; }
+                if (cact[e] != active)
+                    geom_flip(M, i, code, rown[a], rn0[a], rn1[a], rn2[a], rc[a], active ? 1.0 : -1.0, jump);
+            }
+            cact[e] = (uint8_t)active;
+        }
         a += active;
     }
     M->acnt[i] = (int32_t)(a - a0);
@@ -508,7 +541,7 @@ static CORE_AVX2 void force_row_avx2(ms_magnetic* M, size_t i, const double* res
 /// row_geometry of the half list with AVX2: four candidates per step (positions loaded as three
 /// lanes each and transposed; 1/sqrt(r2), the taper and the records in vectors), then each
 /// record stored at the next free place and kept when the pair interacts, as in row_geometry.
-static CORE_AVX2 void row_geometry_avx2(ms_magnetic* M, size_t i)
+static CORE_AVX2 void row_geometry_avx2(ms_magnetic* M, size_t i, const double* restrict jump)
 {
     const dem_particles* p = &M->w->p;
     const double* restrict x = p->x;
@@ -528,6 +561,7 @@ static CORE_AVX2 void row_geometry_avx2(ms_magnetic* M, size_t i)
     double* restrict rq = M->rq;
     int32_t* restrict rown = M->rown;
     int32_t* restrict rdst = M->rdst;
+    uint8_t* restrict cact = M->cact;
     const double cutoff = M->def.cutoff, taper = M->def.taper;
     const double cut0 = cutoff - taper, itaper = taper > 0.0 ? 1.0 / taper : 0.0;
     const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2], ri = rad[i];
@@ -565,7 +599,9 @@ static CORE_AVX2 void row_geometry_avx2(ms_magnetic* M, size_t i)
             C = _mm256_mul_pd(sw, C);
         } else
             C = _mm256_mul_pd(one, C);
-        if (act == 15 && (code[0] | code[1] | code[2] | code[3]) >= 0) {
+        const int was = cact[e] | cact[e + 1] << 1 | cact[e + 2] << 2 | cact[e + 3] << 3;
+        for (int k = 0; k < 4; k++) cact[e + k] = (uint8_t)((act >> k) & 1);
+        if (act == 15 && (code[0] | code[1] | code[2] | code[3]) >= 0 && (!jump || was == 15)) {
             // the common case: four near pairs that interact, stored as vectors at a .. a + 3
             _mm256_storeu_pd(&rn0[a], _mm256_mul_pd(D0, IQ));
             _mm256_storeu_pd(&rn1[a], _mm256_mul_pd(D1, IQ));
@@ -592,6 +628,10 @@ static CORE_AVX2 void row_geometry_avx2(ms_magnetic* M, size_t i)
             rown[a] = own[k];
             rdst[a] = code[k];
             if (code[k] < 0) fact[-(int64_t)code[k] - 1] = (uint8_t)on;
+            if (jump) { // row_geometry's jump terms, lane by lane in list order
+                if (code[k] < 0) { double* t = &M->fslot[MAG_ACC_STRIDE * (size_t)(-(int64_t)code[k] - 1)]; t[0] = t[1] = t[2] = 0.0; }
+                if (((was >> k) & 1) != on) geom_flip(M, i, code[k], own[k], t0[k], t1[k], t2[k], tc[k], on ? 1.0 : -1.0, jump);
+            }
             a += on;
         }
     }
@@ -618,6 +658,12 @@ static CORE_AVX2 void row_geometry_avx2(ms_magnetic* M, size_t i)
         rown[a] = far ? farown[-(int64_t)code - 1] : code;
         rdst[a] = code;
         if (far) fact[-(int64_t)code - 1] = (uint8_t)active;
+        if (jump) {
+            if (far) { double* t = &M->fslot[MAG_ACC_STRIDE * (size_t)(-(int64_t)code - 1)]; t[0] = t[1] = t[2] = 0.0; }
+            if (cact[e] != active)
+                geom_flip(M, i, code, rown[a], rn0[a], rn1[a], rn2[a], rc[a], active ? 1.0 : -1.0, jump);
+        }
+        cact[e] = (uint8_t)active;
         a += active;
     }
     M->acnt[i] = (int32_t)(a - a0);
@@ -652,24 +698,39 @@ void mag_field_sweep(ms_magnetic* M, bool geom, bool field, const double* min)
         if (core_simd_avx2() && (!field || pad_moments(M, min))) {
             const double* m4 = M->m4;
             MAG_CHUNK_PHASES(M, n, MAG_ROWS, {
-                if (geom) row_geometry_avx2(M, i);
+                if (geom) row_geometry_avx2(M, i, NULL);
                 if (field && mg[i]) row_field_avx2(M, i, min, m4, acc);
             });
             if (geom && M->nfar) far_compact(M);
+            if (geom) M->cact_ok = true;
             return;
         }
 #endif
         MAG_CHUNK_PHASES(M, n, MAG_ROWS, {
-            if (geom) row_geometry(M, true, i);
+            if (geom) row_geometry(M, true, i, NULL);
             if (field && mg[i]) row_field(M, true, i, min, acc);
         });
     } else {
         MAG_CHUNK_PHASES(M, n, MAG_ROWS, {
-            if (geom) row_geometry(M, false, i);
+            if (geom) row_geometry(M, false, i, NULL);
             if (field && mg[i]) row_field(M, false, i, min, acc);
         });
     }
     if (geom && M->nfar) far_compact(M);
+    if (geom && M->be->half) M->cact_ok = true;
+}
+
+void mag_geometry_jump(ms_magnetic* M, const double* mom)
+{
+    const size_t n = M->w->p.n;
+    clear_sums(M);
+    if (M->nent == 0) return;
+#if CORE_HAVE_AVX2
+    if (core_simd_avx2()) MAG_CHUNK_PHASES(M, n, MAG_ROWS, row_geometry_avx2(M, i, mom));
+    else
+#endif
+        MAG_CHUNK_PHASES(M, n, MAG_ROWS, row_geometry(M, true, i, mom));
+    if (M->nfar) far_compact(M);
 }
 
 /// Row i of the force sweep: for each stored pair the force on j from i, subtracted from i (in
