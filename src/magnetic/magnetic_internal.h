@@ -46,6 +46,7 @@
 #define MAG_INV_4PI 0.07957747154594766788 // 1/(4 pi)
 #define MAG_BLOCK 256 // particles per block of the deterministic reductions
 #define MAG_NQ 4      // outputs of a cycle: max relative change, change norm, max |m|, non-finite flag
+#define MAG_ACC_STRIDE 4 // doubles per particle of the accumulator and per far slot (x, y, z, padding): one vector
 
 /// Interacting pair e (records, structure of arrays): n = (x_j - x_i)/r in rn[0..2][e];
 /// rc[e] = S(r)/(4 pi r^3), the weight of the dipole tensor T = c (3 n n^T - I); rq[e] = 1/r (the
@@ -101,7 +102,7 @@ struct ms_magnetic {
     int32_t* farown; size_t farown_cap;   // nfar: its owner
     int64_t* fts; size_t fts_cap;         // n + 1: far slots of owner o are ftp[fts[o] .. fts[o+1])
     int32_t* ftp; size_t ftp_cap;         // nfar
-    double* fslot; size_t fslot_cap;      // 3 nfar: contribution of a far pair to its second particle
+    double* fslot; size_t fslot_cap;      // 4 nfar: contribution of a far pair to its second particle (MAG_ACC_STRIDE)
 
     uint8_t* fact; size_t fact_cap;       // nfar: 1 if the far slot's pair interacts this step
 
@@ -115,6 +116,11 @@ struct ms_magnetic {
     int32_t* rdst; size_t rdst_cap;       // E: >= 0 accumulator of the second particle, < 0 -(far slot + 1)
     int32_t* gcnt; size_t gcnt_cap;       // n: interacting far slots of owner o: gftp[fts[o] .. + gcnt[o])
     int32_t* gftp; size_t gftp_cap;       // nfar
+    uint8_t* cact; size_t cact_cap;       // E (half list): 1 if candidate e interacted at the last geometry
+    bool cact_ok;                         // cact belongs to this topology (a geometry sweep ran since)
+    bool no_jump;                         // tests: the warm start without the jump predictor (mutual.c)
+    double* jm;                           // 3n (pcap): the jump predictor's moment change of the last evaluation
+    bool jm_ok;                           // jm belongs to the last evaluation (else it counts as 0)
 
     // ---- per particle (owned), capacity pcap ----
     size_t pcap;
@@ -128,7 +134,8 @@ struct ms_magnetic {
     double* mb;      // 3 (n + ng) cycle output law(h)
     size_t mcap;     // capacity of ma and mb (doubles)
     double* h;       // 3n local field of the last cycle
-    double* acc;     // 3n scatter accumulator of a pass (fields or forces)
+    double* acc;     // 4n scatter accumulator of a pass (fields or forces), MAG_ACC_STRIDE per particle
+    double* m4; size_t m4_cap; // 4 (n + ng): the input moments padded to one vector each (AVX2 sweeps)
     double* img;     // 4n wall image (def.wall_image): beta and d = x_image - x_i (beta = 0: none)
     // Anderson history (allocated on first use): depth columns of dF and dG, plus f, g of last
     int and_cap_depth;
@@ -216,15 +223,20 @@ ms_status mag_topology(ms_magnetic* m);
 /// One sweep over the pairs: geom compacts the rows to the interacting pairs and stores their
 /// geometry; field sets acc (and the far slots) to the sums of the dipole fields T m_in.
 void mag_field_sweep(ms_magnetic* m, bool geom, bool field, const double* min);
+/// The geometry sweep (as mag_field_sweep(m, true, false, NULL)) that also sets acc (and the
+/// far slots of the interacting far pairs) to the jump field: +-T m_j of the pairs that began or
+/// ceased to interact since the last geometry, of the moments mom (half list, cact_ok).
+void mag_geometry_jump(ms_magnetic* m, const double* mom);
 /// acc (and the far slots) = the sums of the pair forces of the moments mom.
 void mag_force_sweep(ms_magnetic* m, const double* mom);
 /// The pair sum of owned particle i: its accumulator plus the far slots of its interacting pairs,
 /// in slot order.
 static inline void mag_gather(const ms_magnetic* M, size_t i, double s[3])
 {
-    double s0 = M->acc[3 * i], s1 = M->acc[3 * i + 1], s2 = M->acc[3 * i + 2];
+    const double* a = &M->acc[MAG_ACC_STRIDE * i];
+    double s0 = a[0], s1 = a[1], s2 = a[2];
     for (int64_t k = M->fts[i], k1 = k + M->gcnt[i]; k < k1; k++) {
-        const double* f = &M->fslot[3 * (size_t)M->gftp[k]];
+        const double* f = &M->fslot[MAG_ACC_STRIDE * (size_t)M->gftp[k]];
         s0 += f[0]; s1 += f[1]; s2 += f[2];
     }
     s[0] = s0; s[1] = s1; s[2] = s2;
