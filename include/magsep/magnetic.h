@@ -59,6 +59,15 @@ MS_ENUM_NAMES_DECLARE(ms_magnetisation_law, ms_magnetisation_law)
 typedef enum ms_interaction_model { MS_INTERACTION_MODEL_LIST(MS_ENUM_CONST_) } ms_interaction_model;
 MS_ENUM_NAMES_DECLARE(ms_interaction_model, ms_interaction_model)
 
+/// Near-field correction of close pairs (docs/magnetics.md, "The near-field correction in the DEM
+/// path"); case key magnetic.near_field.
+#define MS_NEAR_FIELD_LIST(X)                                                                                                  \
+    X(MS_NEAR_FIELD_NONE, "none", "point dipoles only")                                                                        \
+    X(MS_NEAR_FIELD_PAIR, "pair", "the exact two-sphere pair's residual in moments and forces, driven by the applied field")   \
+    X(MS_NEAR_FIELD_PAIR_HYBRID, "pair-hybrid", "moments as pair; forces driven by the field in the gap of each touching pair")
+typedef enum ms_near_field { MS_NEAR_FIELD_LIST(MS_ENUM_CONST_) } ms_near_field;
+MS_ENUM_NAMES_DECLARE(ms_near_field, ms_near_field)
+
 #define MS_MAGNETIC_DEF_COOKIE 0x6d736d67u
 
 /// Settings of the magnetic module. Build with ms_magnetic_def_default(), then fill in.
@@ -99,6 +108,10 @@ typedef struct ms_magnetic_def {
                                   ///< pair force or interaction field between two evaluations that k may
                                   ///< allow, (0, 1); default 0.01
     int interaction_max_every;    ///< interaction_every = 0: the largest k, >= 1; default 16
+    ms_near_field near_field;     ///< near-field correction of close pairs of equal material (models
+                                  ///< cyclic and selfconsistent); default MS_NEAR_FIELD_NONE
+    double near_field_range;      ///< pairs closer than this many diameters, r < range (r_i + r_j), are
+                                  ///< corrected (at most cutoff - taper), >= 1; default 3
 } ms_magnetic_def;
 
 /// The defaults listed in ms_magnetic_def.

@@ -88,6 +88,15 @@ static void parse_def(cfg_doc* d, const cfg_node* mg, ms_magnetic_def* def, bool
     long km = def->interaction_max_every;
     cfg_int(d, mg, "interaction_max_every", km, 1, 1000000, &km);
     def->interaction_max_every = (int)km;
+    int nfk = (int)def->near_field;
+    cfg_enum(d, mg, "near_field", ms_near_field_names, nfk, &nfk);
+    def->near_field = (ms_near_field)nfk;
+    cfg_double(d, mg, "near_field_range", def->near_field_range, cfg_interval(1.0, false, INFINITY, true), "particle diameters",
+               &def->near_field_range);
+    if (def->near_field != MS_NEAR_FIELD_NONE && def->model != MS_INTERACT_CYCLIC && def->model != MS_INTERACT_SELFCONSISTENT)
+        cfg_errorf_key(d, mg, "near_field", "near_field: %s needs model: cyclic or selfconsistent (the corrected moments are "
+                                            "a self-consistent solve); this case has model: %s",
+                       ms_near_field_name(def->near_field), ms_interaction_model_name(def->model));
     cfg_finish_map(d, mg);
 }
 

@@ -17,6 +17,7 @@
 #include <string.h>
 
 #include "magnetic/magnetic_internal.h"
+#include "magnetic/nearfield.h"
 
 // Name tables of the enums of include/magsep/magnetic.h (ms_interaction_model_names[], ...).
 MS_ENUM_NAMES_DEFINE(ms_interaction_model, ms_interaction_model, MS_INTERACTION_MODEL_LIST)
@@ -42,6 +43,8 @@ ms_magnetic_def ms_magnetic_def_default(void)
     d.interaction_every = 1;
     d.interaction_tol = 0.01;
     d.interaction_max_every = 16;
+    d.near_field = MS_NEAR_FIELD_NONE;
+    d.near_field_range = 3.0;
     return d;
 }
 
@@ -68,6 +71,14 @@ static ms_status check_def(const ms_magnetic_def* d)
         return ms_error(MS_ERR_INPUT, "magnetic: interaction_tol must be in (0, 1), got %g", d->interaction_tol);
     if (d->interaction_max_every < 1)
         return ms_error(MS_ERR_INPUT, "magnetic: interaction_max_every must be >= 1, got %d", d->interaction_max_every);
+    if ((int)d->near_field < MS_NEAR_FIELD_NONE || (int)d->near_field > MS_NEAR_FIELD_PAIR_HYBRID)
+        return ms_error(MS_ERR_INPUT, "magnetic: unknown near_field %d", (int)d->near_field);
+    if (!(d->near_field_range >= 1.0) || !isfinite(d->near_field_range))
+        return ms_error(MS_ERR_INPUT, "magnetic: near_field_range must be >= 1 particle diameter, got %g", d->near_field_range);
+    if (d->near_field != MS_NEAR_FIELD_NONE && d->model != MS_INTERACT_CYCLIC && d->model != MS_INTERACT_SELFCONSISTENT)
+        return ms_error(MS_ERR_INPUT, "magnetic: near_field %s needs model cyclic or selfconsistent (the corrected moments "
+                                      "are a self-consistent solve), got model %s", ms_near_field_name(d->near_field),
+                        ms_interaction_model_name(d->model));
     return MS_OK;
 }
 
@@ -136,6 +147,7 @@ ms_status ms_magnetic_attach(ms_world* w, const ms_magnetic_def* d, const ms_fie
         st = dem_column_add(w, &held[0], &M->col_hint);
         if (st == MS_OK) st = dem_column_add(w, &held[1], &M->col_fpair);
     }
+    if (st == MS_OK && d->near_field != MS_NEAR_FIELD_NONE) st = mag_nf_create(d, w->nmat, &M->nf);
     M->k_cur = d->interaction_every > 0 ? d->interaction_every : 1;
     M->st.interaction_every = M->k_cur;
     if (st == MS_OK && need > w->range) st = ms_world_set_interaction_range(w, need);
@@ -168,6 +180,7 @@ static void mag_free(void* ctx)
     ms_free(M->acc, 0); ms_free(M->img, 0);
     ms_free(M->dF, 0); ms_free(M->dG, 0); ms_free(M->fprev, 0); ms_free(M->gprev, 0);
     ms_free(M->blk, 0);
+    mag_nf_free(M->nf);
     ms_free(M, sizeof *M);
 }
 
@@ -288,6 +301,7 @@ void mag_force_finish(ms_magnetic* M, double* f, bool held, size_t* npairs, doub
     const double* restrict hloc = mag_col(M, M->col_hloc);
     const double* restrict H0 = M->H0;
     const bool cmp = fph && !held && M->held_ok; // measure the change since the last evaluation
+    const double* restrict nff = held ? NULL : mag_nf_force(M); // near-field residual forces (NULL: none)
     double t0 = ms_wtime();
     size_t np = 0;
     double mmax = 0.0, chg = 0.0;
@@ -309,6 +323,7 @@ void mag_force_finish(ms_magnetic* M, double* f, bool held, size_t* npairs, doub
             double s[3];
             if (held) { s[0] = fph[3 * i]; s[1] = fph[3 * i + 1]; s[2] = fph[3 * i + 2]; }
             else mag_gather(M, i, s);
+            if (nff) { s[0] += nff[3 * i]; s[1] += nff[3 * i + 1]; s[2] += nff[3 * i + 2]; }
             if (pairs) np += (size_t)acnt[i];
             if (fph && !held) {
                 // what the held steps would miss: the change of the pair force relative to the
@@ -355,6 +370,7 @@ void mag_held_moments(ms_magnetic* M)
     const uint8_t* restrict mg = M->magn;
     const mag_law* restrict law = M->law;
     const bool keep = M->def.extrapolate;
+    const double* restrict nfd = mag_nf_dm(M); // the near-field moment corrections of the last evaluation
     double t0 = ms_wtime();
 #pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
     for (size_t i = 0; i < n; i++) {
@@ -363,8 +379,13 @@ void mag_held_moments(ms_magnetic* M)
         double* m = &mom[3 * i];
         if (keep) { mpv[3 * i] = m[0]; mpv[3 * i + 1] = m[1]; mpv[3 * i + 2] = m[2]; }
         for (int c = 0; c < 3; c++) h[c] = H0[3 * i + c] + (mg[i] ? hih[3 * i + c] : 0.0);
-        if (mg[i]) mag_apply_law(&law[i], h, m);
-        else m[0] = m[1] = m[2] = 0.0;
+        if (mg[i]) {
+            mag_apply_law(&law[i], h, m);
+            if (nfd) {
+                const double wn = mag_nf_weight(&law[i], m);
+                for (int c = 0; c < 3; c++) m[c] += wn * nfd[3 * i + c];
+            }
+        } else m[0] = m[1] = m[2] = 0.0;
     }
     M->t.field += ms_wtime() - t0;
 }

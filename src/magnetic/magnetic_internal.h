@@ -153,6 +153,7 @@ struct ms_magnetic {
     int64_t warned_nc;         // warning thresholds already logged
     bool range_warned;
     bool outside_warned;       // the run was told once that particles left a field map
+    struct mag_nf* nf;         // the near-field correction (def.near_field; nearfield.h), NULL without
 };
 
 // dipole.c
@@ -179,6 +180,18 @@ static inline void mag_apply_law(const mag_law* L, const double h[3], double m[3
     } else
         s = v;
     m[0] = s * h[0]; m[1] = s * h[1]; m[2] = s * h[2];
+}
+
+/// The weight of the near-field correction for a particle of law L and moment m: its differential
+/// susceptibility relative to the initial one (docs/magnetics.md, "The near-field correction in
+/// the DEM path"): 1 for a linear law; for the saturating law 1 below and 0 at saturation; for
+/// Froehlich-Kennelly chi_d/chi = (1 - |M|/Ms)^2 (M = chi x/(1 + chi x/Ms) of the internal field x).
+static inline double mag_nf_weight(const mag_law* L, const double m[3])
+{
+    if (L->law == MS_MAGNETISATION_LINEAR) return 1.0;
+    const double s = __builtin_sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) / L->vms;
+    if (L->law == MS_MAGNETISATION_SATURATING) return s < 1.0 - 1e-9 ? 1.0 : 0.0;
+    return s < 1.0 ? (1.0 - s) * (1.0 - s) : 0.0;
 }
 
 /// True when a loop over n particles runs on several threads: the world's threshold
@@ -263,10 +276,16 @@ void mag_held_moments(ms_magnetic* m);
 
 /// After the field h of a particle is known: mo = law(h) and the cycle statistics q (max
 /// relative change, weighted change norm, max |m|, non-finite flag); mi is the input moment.
+/// dm: the near-field moment correction D of the particle (nearfield.h; NULL: none), added as
+/// w D with w = mag_nf_weight(L, law(h)).
 static inline void mag_finish_particle(const mag_law* L, const double h[3], const double* mi, double* mo, double floor,
-                                       double* q)
+                                       double* q, const double* dm)
 {
     mag_apply_law(L, h, mo);
+    if (dm) {
+        const double wn = mag_nf_weight(L, mo);
+        mo[0] += wn * dm[0]; mo[1] += wn * dm[1]; mo[2] += wn * dm[2];
+    }
     double d0 = mo[0] - mi[0], d1 = mo[1] - mi[1], d2 = mo[2] - mi[2];
     double dd = d0 * d0 + d1 * d1 + d2 * d2;
     double mm = mo[0] * mo[0] + mo[1] * mo[1] + mo[2] * mo[2];

@@ -43,6 +43,7 @@
 #include <string.h>
 
 #include "magnetic/magnetic_internal.h"
+#include "magnetic/nearfield.h"
 
 static size_t nblocks(size_t n) { return (n + MAG_BLOCK - 1) / MAG_BLOCK; }
 
@@ -74,6 +75,7 @@ static ms_status pass(ms_magnetic* M, pass_kind kind, double* restrict min, doub
         const mag_law* restrict law = M->law;
         const double floor = M->mom_floor;
         const double* restrict img = M->def.wall_image ? M->img : NULL;
+        const double* restrict nfd = mag_nf_dm(M); // near-field moment corrections (NULL: none)
         double* restrict blk = M->blk;
 #pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
         for (size_t b = 0; b < nb; b++) {
@@ -91,7 +93,7 @@ static ms_status pass(ms_magnetic* M, pass_kind kind, double* restrict min, doub
                 mag_gather(M, i, s);
                 if (img && img[4 * i] != 0.0) mag_image_field(&img[4 * i], &min[3 * i], s);
                 hi[0] = H0[3 * i] + s[0]; hi[1] = H0[3 * i + 1] + s[1]; hi[2] = H0[3 * i + 2] + s[2];
-                mag_finish_particle(&law[i], hi, &min[3 * i], &mout[3 * i], floor, q);
+                mag_finish_particle(&law[i], hi, &min[3 * i], &mout[3 * i], floor, q, nfd ? &nfd[3 * i] : NULL);
             }
             for (int k = 0; k < MAG_NQ; k++) blk[MAG_NQ * b + k] = q[k];
         }
@@ -508,9 +510,11 @@ ms_status mag_evaluate(ms_magnetic* M, double* f, bool force_full)
     size_t np;
     double r[3];
     if (full != 0.0) {
+        if (M->nf) MS_TRY(mag_nf_prepare(M)); // close pairs: moment corrections for the solve
         MS_TRY(solve(M));
         MS_TRY(B->ghost_moments(w, mag_col(M, M->col_moment))); // final moments of the ghosts, for the forces
         mag_force_sweep(M, mag_col(M, M->col_moment));
+        if (M->nf) MS_TRY(mag_nf_forces(M)); // their residual forces (added by mag_force_finish)
         const bool had = M->held_ok;
         mag_force_finish(M, f, false, &np, &r[1], &r[2]);
         r[0] = (double)np;
