@@ -18,7 +18,7 @@ if(NOT MS_BASH)
   return()
 endif()
 
-foreach(t bad_cases help output determinism restart failure magnetic coupled examples sweep report hgms fieldmap nearfield nearfield_wall_image bench_case products
+foreach(t bad_cases help output determinism restart failure magnetic coupled examples sweep report hgms fieldmap nearfield nearfield_dem nearfield_wall_image bench_case products
         restart_drag restart_motion overlap)
   add_test(NAME cli_${t} COMMAND ${MS_BASH} ${PROJECT_SOURCE_DIR}/tests/cli/${t}.sh
            WORKING_DIRECTORY ${PROJECT_BINARY_DIR})

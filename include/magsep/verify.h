@@ -187,6 +187,7 @@ typedef struct ms_dipole_bench_def {
     double move;        ///< rms displacement per step in diameters (default 2e-4)
     ms_interaction_model model; ///< default (0 = NONE is replaced by) CYCLIC
     double taper;       ///< smooth cut-off width in diameters (default 0: hard cut-off)
+    ms_near_field near_field; ///< near-field correction of close pairs (default none; magnetic.near_field)
 } ms_dipole_bench_def;
 
 /// Results of the dipole benchmark (minimum over the repetitions for the times).

@@ -6,6 +6,7 @@ ms_module(ms_exact src/magnetic/multipole.c src/magnetic/cluster.c src/magnetic/
 # LAPACK (Debian: OpenBLAS's) for the dense solves of the multipole references; GSL's LU otherwise.
 find_package(LAPACK QUIET)
 if(LAPACK_FOUND)
-  target_compile_definitions(ms_two_sphere PRIVATE MS_HAVE_LAPACK=1)
+  target_compile_definitions(ms_two_sphere PRIVATE MS_HAVE_LAPACK=1) # dense.h: the same layout in both
+  target_compile_definitions(ms_exact PRIVATE MS_HAVE_LAPACK=1)
   target_link_libraries(ms_flags INTERFACE LAPACK::LAPACK)
 endif()

@@ -1,0 +1,90 @@
+#!/usr/bin/python3
+"""Effect of the near-field correction (magnetic.near_field) and of the wire's magnetic image
+(magnetic.wall_image) on the built-in default case cut short (docs/validation.md, "Near-field
+correction and wall image: effect on the default case").
+
+Runs `magsep run --print-default` with end_time --end-time for every variant
+  none, pair, pair-hybrid                       (no image)
+  none+image, pair+image                        (the wire's image, image_permeability 1000 =
+                                                 the FEM's mu_r of the steel: a linear wire)
+and --seeds extra seeds of none and pair (the scatter of one run), and tabulates capture
+efficiency, the deposit's solid fraction phi, r_b/a at theta = 0 and its upstream mean (the
+metrics of tools/modulus-study.py), and the aggregates of the last time-series row (mean size of
+the aggregates, largest component, particles in aggregates). Standard library only.
+
+  /usr/bin/python3 tools/nearfield-effect.py --magsep build/magsep --end-time 0.016 --jobs 2 \
+      --out out/nearfield-effect
+"""
+import argparse
+import concurrent.futures
+import importlib.util
+import os
+import subprocess
+import sys
+
+here = os.path.dirname(os.path.abspath(__file__))
+spec = importlib.util.spec_from_file_location("modulus_study", os.path.join(here, "modulus-study.py"))
+ms = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(ms)
+
+
+def variant(text, nf, image, seed, end_time):
+    t = ms.sub_once(r"(?m)^  end_time: .*$", "  end_time: %g" % end_time, text, "numerics.end_time")
+    t = ms.sub_once(r"(?m)^seed: .*$", "seed: %d" % seed, t, "seed")
+    extra = "  near_field: %s\n" % nf + ("  wall_image: true\n" if image else "")
+    t = ms.sub_once(r"(?m)^magnetic:\n", "magnetic:\n" + extra, t, "magnetic:")
+    if image:
+        t = ms.sub_once(r"(?m)^(    magnetic: true.*)$", r"\1\n    image_permeability: 1000", t, "the wire's magnetic: true")
+    return t
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--magsep", default="build/magsep")
+    ap.add_argument("--end-time", type=float, default=0.016)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--seeds", default="43", help="extra seeds for none and pair (comma list, empty: none)")
+    ap.add_argument("--out", default="out/nearfield-effect")
+    ap.add_argument("--only", default="", help="comma list of variant names to run (default all)")
+    a = ap.parse_args()
+    base = subprocess.run([a.magsep, "run", "--print-default"], check=True, capture_output=True, text=True).stdout
+    wire_len = float(ms.number(r"max: \[[^,]+, [^,]+, ([0-9.eE+-]+)\]", base, "domain z extent"))
+    runs = [("none", "none", False, 42), ("pair", "pair", False, 42), ("pair-hybrid", "pair-hybrid", False, 42),
+            ("none+image", "none", True, 42), ("pair+image", "pair", True, 42)]
+    for s in [x for x in a.seeds.split(",") if x]:
+        runs += [("none seed %s" % s, "none", False, int(s)), ("pair seed %s" % s, "pair", False, int(s))]
+    if a.only:
+        keep = a.only.split(",")
+        runs = [r for r in runs if r[0] in keep]
+    os.makedirs(a.out, exist_ok=True)
+
+    def one(r):
+        name, nf, image, seed = r
+        tag = name.replace(" ", "_").replace("+", "_")
+        path = os.path.join(a.out, tag + ".yaml")
+        open(path, "w").write(variant(base, nf, image, seed, a.end_time))
+        d = os.path.join(a.out, tag)
+        if not (os.path.exists(os.path.join(d, "summary.json")) and
+                '"completed"' in open(os.path.join(d, "summary.json")).read()):
+            subprocess.run(["nice", a.magsep, "run", path, "-o", d, "--quiet", "--threads", "1", "--overwrite"], check=True)
+        m = ms.metrics(d, wire_len)
+        ag = ms.read_csv(os.path.join(d, "aggregates.csv"))
+        last = ag[-1] if ag else {}
+        m["mean_size"] = float(last.get("mean_size", "nan"))
+        m["max_size"] = int(float(last.get("max_size", "0")))
+        m["in_aggregates"] = int(float(last.get("in_aggregates", "0")))
+        return name, m
+
+    with concurrent.futures.ThreadPoolExecutor(a.jobs) as ex:
+        res = list(ex.map(one, runs))
+    print("| variant | captured / inserted | efficiency | phi | r_b/a at 0 | mean r_b/a upstream | mean aggregate size | "
+          "largest | in aggregates | wall (s) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for name, m in res:
+        print("| %s | %d / %d | %.4f | %.4f | %.3f | %.3f | %.2f | %d | %d | %.0f |" % (
+            name, m["captured"], m["inserted"], m["efficiency"], m["phi"], m["rb_up"], m["rb_mean"], m["mean_size"],
+            m["max_size"], m["in_aggregates"], m["wall_s"] or float("nan")))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
