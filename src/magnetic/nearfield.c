@@ -17,7 +17,7 @@
 // dipole forces of these moments plus the residual on i (minus it on j)
 //   F_i = mu_f a^2 ( -[(Hl.e)^2 R_par + |Hl_t|^2 R_perp] e + 2 R_t (Hl.e) Hl_t ),
 // so that an isolated pair is exact in every component for any field direction. pair-hybrid
-// drives the forces' residual of the pairs closer than 4 a with the gap field instead: Hl plus the
+// drives the forces' residual of the pairs closer than 2 sqrt(3) a with the gap field instead: Hl plus the
 // dipole fields, at the pair's midpoint, of the other particles within the correction range of
 // i or of j (the final moments).
 //
@@ -50,6 +50,7 @@ MS_ENUM_NAMES_DEFINE(ms_near_field, ms_near_field, MS_NEAR_FIELD_LIST)
 #define NF_G0 0.02   // offset of the gap (radii) in the table variable u = log(L - 2 + g0)
 #define NF_NT 112    // nodes of a table (test_nearfield: interpolation error < 1e-4)
 #define NF_CO 6      // coefficients per record: b_par, b_perp, R_par, R_perp, R_t, mu_f a^2
+#define NF_GAP 1.7320508075688772 // pair-hybrid: gap drive for r < sqrt(3) (r_i + r_j), i.e. L < 2 sqrt(3) a
 
 static const double PI = 3.14159265358979323846;
 
@@ -351,11 +352,18 @@ ms_status mag_nf_prepare(ms_magnetic* M)
 }
 
 /// The dipole field at the midpoint of record c (relative position mid from the first particle)
-/// of the particle at relative position v (from the first particle) with moment m, added to H.
-static inline void add_dipole(const double mid[3], const double v[3], const double* m, double H[3])
+/// of the particle of radius rk at relative position v (from the first particle) with moment m,
+/// added to H. A midpoint inside that particle (overlaps, unequal radii) takes the field at its
+/// surface on the same ray (the outside field of a sphere is its dipole's only outside it).
+static inline void add_dipole(const double mid[3], const double v[3], double rk, const double* m, double H[3])
 {
-    const double r[3] = {mid[0] - v[0], mid[1] - v[1], mid[2] - v[2]};
-    const double r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+    double r[3] = {mid[0] - v[0], mid[1] - v[1], mid[2] - v[2]};
+    double r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+    if (r2 < rk * rk) {
+        const double s = rk / sqrt(r2);
+        for (int k = 0; k < 3; k++) r[k] *= s;
+        r2 = rk * rk;
+    }
     const double q = 1.0 / sqrt(r2), c = MAG_INV_4PI * q * q * q;
     const double s = 3.0 * (m[0] * r[0] + m[1] * r[1] + m[2] * r[2]) * q * q;
     for (int k = 0; k < 3; k++) H[k] += c * (s * r[k] - m[k]);
@@ -390,7 +398,7 @@ static void gap_field(const ms_magnetic* M, int64_t c, const double* mom, double
                     const double thr = nf->rng * (p->radius[i] + rk);
                     if (v[0] * v[0] + v[1] * v[1] + v[2] * v[2] < thr * thr) continue;
                 }
-                add_dipole(mid, v, &mom[3 * kq], H);
+                add_dipole(mid, v, rk, &mom[3 * kq], H);
             }
         }
     }
@@ -442,8 +450,10 @@ ms_status mag_nf_forces(ms_magnetic* M)
                 const double* dc = &nf->d[4 * c];
                 const double r = dc[3], e[3] = {-dc[0] / r, -dc[1] / r, -dc[2] / r};
                 double Hl[3];
-                // the gap only for pairs closer than 4 a: no particle fits at the midpoint of such a pair
-                if (r < 2.0 * (1.0 - 1e-9) * (p->radius[i] + p->radius[nf->cpos[c]])) gap_field(M, c, mom, Hl);
+                // the gap only for pairs closer than 2 sqrt(3) a: then the midpoint lies outside every
+                // third sphere of the same size that overlaps neither (its centre is >= a away); the
+                // study's 4 a lets a sphere between the two come arbitrarily close to the midpoint
+                if (r < NF_GAP * (p->radius[i] + p->radius[nf->cpos[c]])) gap_field(M, c, mom, Hl);
                 else {
                     const size_t o = (size_t)nf->cown[c];
                     for (int q = 0; q < 3; q++) Hl[q] = 0.5 * (M->H0[3 * i + q] + M->H0[3 * o + q]);
