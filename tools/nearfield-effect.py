@@ -66,8 +66,8 @@ def main():
         d = os.path.join(a.out, tag)
         if not (os.path.exists(os.path.join(d, "summary.json")) and
                 '"completed"' in open(os.path.join(d, "summary.json")).read()):
-            subprocess.run(["nice", a.magsep, "run", path, "-o", d, "--quiet", "--threads", "1", "--overwrite"], check=True)
-        m = ms.metrics(d, wire_len)
+            subprocess.run(["nice", a.magsep, "run", path, "-o", d, "--quiet", "--threads", "1", "--overwrite"])
+        m = ms.metrics(d, wire_len)  # a run that stopped (summary status "failed") is tabulated as far as it got
         ag = ms.read_csv(os.path.join(d, "aggregates.csv"))
         last = ag[-1] if ag else {}
         m["mean_size"] = float(last.get("mean_size", "nan"))
@@ -81,6 +81,8 @@ def main():
           "largest | in aggregates | wall (s) |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for name, m in res:
+        if m["status"] != "completed":
+            name += " (%s at step %s)" % (m["status"], m["steps"])
         print("| %s | %d / %d | %.4f | %.4f | %.3f | %.3f | %.2f | %d | %d | %.0f |" % (
             name, m["captured"], m["inserted"], m["efficiency"], m["phi"], m["rb_up"], m["rb_mean"], m["mean_size"],
             m["max_size"], m["in_aggregates"], m["wall_s"] or float("nan")))

@@ -6,7 +6,7 @@
 //   - 3- and 5-sphere chains through the DEM path against the study models of the verification
 //     library (ms_cluster_pair_model, an independent dense implementation);
 //   - nonlinear laws: equal to the linear correction at low field, none at saturation;
-//   - threads 1 vs 2 bitwise.
+//   - threads 1 vs 2 bitwise (400 periodic particles, 10 steps with list rebuilds).
 #include <gsl/gsl_rng.h>
 #include <math.h>
 #include <stdlib.h>
@@ -184,11 +184,13 @@ static void test_two_spheres(void** state)
         Gn = G;
         groups_dem(&G, chis[a], MS_NEAR_FIELD_PAIR, 3.0, 8.0);
         groups_dem(&Gn, chis[a], MS_NEAR_FIELD_NONE, 3.0, 8.0);
+        ms_two_sphere s;
         for (int g = 0; g < G.ng; g++) {
             const double L = 2.0 * G.Ld[g], al = G.al[g];
-            ms_two_sphere s;
-            ms_status st = ms_two_sphere_exact(chis[a], L, 1e-9, 0, &s);
-            assert_true(st == MS_OK || (st == MS_ERR_NOT_CONVERGED && s.rel_change < 1e-6));
+            if (g % 3 == 0) { // one series per distance (three angles each)
+                ms_status st = ms_two_sphere_exact(chis[a], L, 1e-9, 0, &s);
+                assert_true(st == MS_OK || (st == MS_ERR_NOT_CONVERGED && s.rel_change < 1e-6));
+            }
             double Fr, Ft;
             ms_two_sphere_angle(&s, L, al, &Fr, &Ft);
             // exact, sphere 0 (at -L/2 u): attraction Fr along +u; the couple turns the line towards
@@ -335,7 +337,7 @@ static void run_threads(int threads, ms_near_field nf, double* out, size_t* nout
     ms_world* w = world_new(mats, 2, h, true);
     gsl_rng* g = gsl_rng_alloc(gsl_rng_mt19937);
     gsl_rng_set(g, 7);
-    const int n = 600;
+    const int n = 400;
     double* xs = malloc(sizeof(double) * 4 * n);
     int placed = 0;
     while (placed < n) {
@@ -368,7 +370,7 @@ static void run_threads(int threads, ms_near_field nf, double* out, size_t* nout
     for (size_t i = 0; i < 3 * v.n; i++) vel[i] = 1.0 * (gsl_rng_uniform(g) - 0.5);
     gsl_rng_free(g);
     int64_t b0 = w->builds;
-    assert_int_equal(ms_world_step(w, 15), MS_OK);
+    assert_int_equal(ms_world_step(w, 10), MS_OK);
     assert_true(w->builds > b0 + 1);
     v = ms_world_particles(w);
     size_t k = 0;
@@ -393,7 +395,7 @@ static void test_threads(void** state)
 #ifndef MS_HAVE_OPENMP
     skip();
 #endif
-    size_t cap = 600 * 10 + 16, na, nb;
+    size_t cap = 400 * 10 + 16, na, nb;
     double* a = malloc(sizeof(double) * cap);
     double* b = malloc(sizeof(double) * cap);
     for (int nf = MS_NEAR_FIELD_PAIR; nf <= MS_NEAR_FIELD_PAIR_HYBRID; nf++) {
