@@ -225,7 +225,7 @@ typedef struct ms_world_def {
     int sort_every;            ///< re-sort particles by cell every this many list builds (0 = never)
     uint64_t seed;             ///< random seed
     size_t parallel_min_particles; ///< loops over at least this many items (particles, ghosts, blocks' particles)
-                                   ///< run on several threads; fewer run serially (default 256; 0 = always
+                                   ///< run on several threads; fewer run serially (default 1024; 0 = always
                                    ///< parallel); the streaming loops at 16 times it. Results do not depend on
                                    ///< it (docs/parallel.md)
     int skin_steps;            ///< > 0: adaptive skin (docs/magnetics.md, "Performance"): at each list build the

@@ -34,7 +34,7 @@
 #define DEM_PAR_LIGHT_FACTOR 16
 #define DEM_PAR_LIGHT(w, n) ((size_t)(n) >= DEM_PAR_LIGHT_FACTOR * (w)->def.parallel_min_particles)
 /// Default of numerics.parallel_min_particles (bench/README.md "Small cases on both cores").
-#define DEM_PAR_MIN_DEFAULT 256
+#define DEM_PAR_MIN_DEFAULT 1024
 
 typedef struct dem_hist_rec { int64_t a, b; double h[3]; } dem_hist_rec;
 

@@ -8,10 +8,11 @@
 #    ghosts, list build, history, integration, fluid coupling, dipole field rows, cycles and force
 #    pass) ran on the whole team (docs/parallel.md "Thread use record");
 #  - a second run with 2 threads repeats the first byte for byte;
-#  - at the default threshold (256) the 300-particle settle-small case runs its contact, gather and
-#    list loops on 2 threads and its streaming loops (integration, body forces: 16 x the threshold)
-#    on one, and gives the same bytes as on 1 thread; another seed changes its result (the seed is
-#    used; guards against comparing constant output);
+#  - at a threshold of 256 (the default is 1024, bench/README.md "Small cases on both cores") the
+#    300-particle settle-small case runs its contact, gather and list loops on 2 threads and its
+#    streaming loops (integration, body forces: 16 x the threshold) on one, and gives the same bytes
+#    as on 1 thread; another seed changes its result (the seed is used; guards against comparing
+#    constant output); without the key the summary records the default 1024;
 #  - a case with a `fem:` section (hgms-small, shortened, threshold 1) really runs on 2 threads
 #    (Gmsh sets the OpenMP thread count to 1 when it meshes; src/field/fem_mesh.c restores it).
 . "$(dirname "$0")/lib.sh"
@@ -67,14 +68,18 @@ for t in 1 2 3; do
     done
 done
 
-# At the default threshold a 300-particle case goes parallel in its heavy loops, with the same
+# At a threshold of 256 a 300-particle case goes parallel in its heavy loops, with the same
 # bytes as on one thread; another seed changes the result.
+sed 's/^  dt: 1.25e-6 .*/  dt: 1.25e-6\n  parallel_min_particles: 256/' "$SETTLE" >settle256.yaml
+grep -q "parallel_min_particles: 256" settle256.yaml || fail "could not set the threshold in settle256.yaml"
+SETTLE_DEFAULT=$SETTLE
+SETTLE=settle256.yaml
 run_case "$SETTLE" s7 --threads 2
 expect_rc 0 "settle-small --threads 2"
 run_case "$SETTLE" s7t1 --threads 1
 expect_rc 0 "settle-small --threads 1"
 used=$("$PY" -c 'import json,sys; p=json.load(open(sys.argv[1]))["parallel"]; print(p["min_particles"], " ".join("%s=%d" % kv for kv in sorted(p["region_threads_used"].items())))' s7/summary.json)
-check "settle-small: default threshold 256 in summary.json ($used)" [ "${used%% *}" = 256 ]
+check "settle-small: threshold 256 in summary.json ($used)" [ "${used%% *}" = 256 ]
 for r in dem_pair_forces=2 dem_gather=2 dem_list=2 dem_kick=1 dem_kick_drift=1 dem_gravity=1; do
     case " $used " in
         *" $r "*) ok ;;
@@ -86,6 +91,12 @@ for f in $(cd s7t1 && find . -type f ! -name summary.json | sort); do
 done
 check "settle-small 1 vs 2 threads: summary.json equal (timing and threads aside)" \
     cmp -s <(strip_summary s7t1/summary.json) <(strip_summary s7/summary.json)
+# Without the key (the default, 1024) the same case stays on one thread.
+run_case "$SETTLE_DEFAULT" sdef --threads 2
+expect_rc 0 "settle-small at the default threshold --threads 2"
+used=$("$PY" -c 'import json,sys; p=json.load(open(sys.argv[1]))["parallel"]; print(p["min_particles"], " ".join("%s=%d" % kv for kv in sorted(p["region_threads_used"].items())))' sdef/summary.json)
+check "settle-small: default threshold 1024 in summary.json ($used)" [ "${used%% *}" = 1024 ]
+case " $used " in *" dem_pair_forces=1 "*) ok ;; *) fail "settle-small at the default threshold went parallel: $used" ;; esac
 sed 's/^seed: .*/seed: 8/' "$SETTLE" >seed8.yaml
 run_case seed8.yaml s8 --threads 2
 expect_rc 0 "settle-small with seed 8"

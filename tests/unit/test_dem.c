@@ -330,14 +330,14 @@ static void test_thread_determinism(void** state)
 }
 
 // A small case at the DEFAULT threshold (numerics.parallel_min_particles = DEM_PAR_MIN_DEFAULT):
-// 600 particles, 1 and 2 threads give bitwise identical states, the thread-use record proves that
+// 2000 particles (some leave the box), 1 and 2 threads give bitwise identical states, the thread-use record proves that
 // the contact, gather and list loops ran on 2 threads, and that the streaming loops (integration,
 // body forces, ghosts), below DEM_PAR_LIGHT_FACTOR times the threshold, stayed on one.
 static void test_thread_determinism_small(void** state)
 {
     (void)state;
 #ifdef MS_HAVE_OPENMP
-    const size_t N = 600;
+    const size_t N = 2000;
     assert_true(N >= DEM_PAR_MIN_DEFAULT && N < DEM_PAR_LIGHT_FACTOR * DEM_PAR_MIN_DEFAULT);
     double* xs[2];
     size_t n0 = 0;
