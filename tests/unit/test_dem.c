@@ -164,6 +164,22 @@ static void test_size_distributions(void** state)
     gsl_rng_free(r);
 }
 
+// The thread-determinism tests: keep run t's positions, velocities and spins in xs[t] and require
+// them bitwise equal to run 0's (and the same particle count, n0).
+#ifdef MS_HAVE_OPENMP
+static void keep_state(ms_world* w, int t, size_t* n0, double** xs)
+{
+    ms_particle_view pv = ms_world_particles(w);
+    if (t == 0) *n0 = pv.n;
+    assert_int_equal(pv.n, *n0);
+    xs[t] = malloc(sizeof(double) * 9 * pv.n + 8);
+    memcpy(xs[t], pv.x, sizeof(double) * 3 * pv.n);
+    memcpy(xs[t] + 3 * pv.n, pv.v, sizeof(double) * 3 * pv.n);
+    memcpy(xs[t] + 6 * pv.n, pv.w, sizeof(double) * 3 * pv.n);
+    if (t > 0) assert_memory_equal(xs[0], xs[t], sizeof(double) * 9 * pv.n);
+}
+#endif
+
 static ms_world* insertion_world(ms_insert_mode mode, double amount, bool periodic)
 {
     static ms_material_def m[2];
@@ -312,14 +328,7 @@ static void test_thread_determinism(void** state)
         ms_world_stats st;
         ms_world_stats_get(w, &st);
         assert_true(st.contacts + st.wall_contacts > 0); // the contact law was evaluated
-        ms_particle_view pv = ms_world_particles(w);
-        if (t == 0) n0 = pv.n;
-        assert_int_equal(pv.n, n0);
-        xs[t] = malloc(sizeof(double) * 9 * pv.n + 8);
-        memcpy(xs[t], pv.x, sizeof(double) * 3 * pv.n);
-        memcpy(xs[t] + 3 * pv.n, pv.v, sizeof(double) * 3 * pv.n);
-        memcpy(xs[t] + 6 * pv.n, pv.w, sizeof(double) * 3 * pv.n);
-        if (t > 0) assert_memory_equal(xs[0], xs[t], sizeof(double) * 9 * pv.n);
+        keep_state(w, t, &n0, xs);
         ms_world_destroy(&w);
     }
     for (int t = 0; t < 3; t++) free(xs[t]);
@@ -358,15 +367,8 @@ static void test_thread_determinism_small(void** state)
         ms_world_stats st;
         ms_world_stats_get(w, &st);
         assert_true(st.contacts + st.wall_contacts > 0);
-        ms_particle_view pv = ms_world_particles(w);
-        if (t == 0) n0 = pv.n;
-        assert_int_equal(pv.n, n0);
-        assert_true(pv.n >= DEM_PAR_MIN_DEFAULT);
-        xs[t] = malloc(sizeof(double) * 9 * pv.n + 8);
-        memcpy(xs[t], pv.x, sizeof(double) * 3 * pv.n);
-        memcpy(xs[t] + 3 * pv.n, pv.v, sizeof(double) * 3 * pv.n);
-        memcpy(xs[t] + 6 * pv.n, pv.w, sizeof(double) * 3 * pv.n);
-        if (t > 0) assert_memory_equal(xs[0], xs[t], sizeof(double) * 9 * pv.n);
+        assert_true(ms_world_particles(w).n >= DEM_PAR_MIN_DEFAULT);
+        keep_state(w, t, &n0, xs);
         ms_world_destroy(&w);
     }
     for (int t = 0; t < 2; t++) free(xs[t]);
