@@ -46,34 +46,6 @@ void ms_dense_free(ms_dense* d)
     memset(d, 0, sizeof *d);
 }
 
-ms_status ms_dense_solve(ms_dense* d, const char* who, const char* what)
-{
-    const size_t n = d->n;
-#ifdef MS_HAVE_LAPACK
-    if (n > (size_t)2147483647) return ms_error(MS_ERR_RANGE, "%s: %zu unknowns exceed LAPACK's int (%s)", who, n, what);
-    const int nn = (int)n, one = 1;
-    int info = 0;
-    dgesv_(&nn, &one, d->M, &nn, (int*)d->piv, d->rhs, &nn, &info);
-    if (info != 0)
-        return ms_error(info > 0 ? MS_ERR_NAN : MS_ERR_INTERNAL, "%s: %s system (%s)", who,
-                        info > 0 ? "singular" : "invalid", what);
-    memcpy(d->x, d->rhs, n * sizeof(double));
-#else
-    gsl_matrix_view Mv = gsl_matrix_view_array(d->M, n, n);
-    gsl_vector_view bv = gsl_vector_view_array(d->rhs, n);
-    gsl_vector_view xv = gsl_vector_view_array(d->x, n);
-    gsl_permutation perm = {n, (size_t*)d->piv};
-    int signum = 0;
-    if (gsl_linalg_LU_decomp(&Mv.matrix, &perm, &signum) != 0)
-        return ms_error(MS_ERR_INTERNAL, "%s: LU decomposition failed (%s)", who, what);
-    for (size_t k = 0; k < n; k++)
-        if (!(fabs(d->M[k * n + k]) > 0.0)) return ms_error(MS_ERR_NAN, "%s: singular system (%s)", who, what);
-    if (gsl_linalg_LU_solve(&Mv.matrix, &perm, &bv.vector, &xv.vector) != 0)
-        return ms_error(MS_ERR_INTERNAL, "%s: LU solve failed (%s)", who, what);
-#endif
-    return MS_OK;
-}
-
 ms_status ms_dense_solve_many(ms_dense* d, double* B, size_t nrhs, const char* who, const char* what)
 {
     const size_t n = d->n;
@@ -100,5 +72,13 @@ ms_status ms_dense_solve_many(ms_dense* d, double* B, size_t nrhs, const char* w
             return ms_error(MS_ERR_INTERNAL, "%s: LU solve failed (%s)", who, what);
     }
 #endif
+    return MS_OK;
+}
+
+ms_status ms_dense_solve(ms_dense* d, const char* who, const char* what)
+{
+    // one right-hand side: solved in place in rhs (as LAPACK does), then copied to x
+    MS_TRY(ms_dense_solve_many(d, d->rhs, 1, who, what));
+    memcpy(d->x, d->rhs, d->n * sizeof(double));
     return MS_OK;
 }

@@ -24,10 +24,6 @@ typedef struct ms_dense {
 #define MS_DENSE_AT(D, r, c) ((D)->M[(size_t)(c) * (D)->n + (size_t)(r)]) // column-major (LAPACK)
 #else
 #define MS_DENSE_AT(D, r, c) ((D)->M[(size_t)(r) * (D)->n + (size_t)(c)]) // row-major (GSL)
-/// Solve M X = B for nrhs right-hand sides at once; B is n x nrhs, column c at B + c n, and is
-/// overwritten by X (M overwritten). @return as ms_dense_solve.
-ms_status ms_dense_solve_many(ms_dense* d, double* B, size_t nrhs, const char* who, const char* what);
-
 #endif
 
 /// Allocate a zeroed n x n system and fill the ln j! table for j < n_lnf. who names the caller
