@@ -281,7 +281,9 @@ int bench_dipole(int argc, char** argv)
     printf("\n");
     if (verbose)
         fprintf(stderr, "  threads=%d box=%.4g m  per pair: tensor+first cycle %.2f ns, further cycle %.2f ns, force %.2f ns; "
-                        "whole DEM step %.4g particle steps/s; list rebuilds %lld\n", r.threads, r.box, r.ns_per_pair_tensor,
-                r.ns_per_pair_cycle, r.ns_per_pair_force, r.dem_particle_steps_per_s, (long long)r.list_builds);
+                        "whole DEM step %.4g particle steps/s; list rebuilds %lld; fused last cycles: %lld made, %lld used, "
+                        "in %lld steps\n", r.threads, r.box, r.ns_per_pair_tensor,
+                r.ns_per_pair_cycle, r.ns_per_pair_force, r.dem_particle_steps_per_s, (long long)r.list_builds,
+                (long long)r.fused_made, (long long)r.fused_used, (long long)r.solves);
     return 0;
 }

@@ -90,6 +90,10 @@ typedef struct ms_magnetic_def {
     bool extrapolate;             ///< CYCLIC/SELFCONSISTENT: start each step from the moments
                                   ///< extrapolated linearly in time from the last two steps (between
                                   ///< neighbour-list rebuilds), else from the last step's; default true
+    bool fused_force;             ///< CYCLIC: when the change of the next cycle is predicted below tol,
+                                  ///< that cycle also sums the pair forces of its input moments, and the
+                                  ///< separate force sweep is skipped if it converges (forces off by
+                                  ///< O(tol) relative); default true
     double taper;                 ///< width of a smooth switch-off below the cut-off, in particle
                                   ///< diameters (r_i + r_j), 0 <= taper < cutoff: dipole tensor and pair
                                   ///< force are scaled by S = 1 - 3x^2 + 2x^3, x = (r - r_c + w)/w > 0;

@@ -204,6 +204,8 @@ typedef struct ms_dipole_bench_result {
     double dem_particle_steps_per_s;///< the same for the whole DEM step (contacts, integration, lists)
     double box;                     ///< periodic box side, m
     int64_t list_builds;            ///< neighbour-list rebuilds during the timed steps (all repeats)
+    int64_t solves;                 ///< magnetic steps of the whole run (warm-up included)
+    int64_t fused_made, fused_used; ///< of them: fused last cycles made, and whose forces were used
     int ranks;                      ///< MPI ranks (1 when serial)
     double bytes_per_step;          ///< bytes sent per timed step, all ranks (ghosts, moments, rebuilds)
     uint64_t digest;                ///< ms_world_digest of the final state (serial runs)

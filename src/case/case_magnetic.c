@@ -72,6 +72,7 @@ static void parse_def(cfg_doc* d, const cfg_node* mg, ms_magnetic_def* def, bool
     cfg_int(d, mg, "anderson_depth", ad, 1, 16, &ad);
     def->anderson_depth = (int)ad;
     cfg_bool(d, mg, "extrapolate", def->extrapolate, &def->extrapolate);
+    cfg_bool(d, mg, "fused_force", def->fused_force, &def->fused_force);
     cfg_bool(d, mg, "rescue", def->rescue, &def->rescue);
     // the interaction clock: an integer k >= 1 or `auto` (def.interaction_every = 0)
     const cfg_node* ie = mg ? cfg_get(d, mg, "interaction_every") : NULL;

@@ -208,6 +208,9 @@ ms_status ms_magnetic_bench(const ms_dipole_bench_def* d0, ms_dipole_bench_resul
         r->dem_particle_steps_per_s = ntot / best_dem;
         r->box = L;
         r->list_builds = builds;
+        r->solves = s.steps;
+        r->fused_made = mag->t.fused_passes;
+        r->fused_used = mag->t.fused_used;
         r->digest = ms_world_digest(w);
     }
     ms_world_destroy(&w);

@@ -38,6 +38,7 @@ ms_magnetic_def ms_magnetic_def_default(void)
     d.anderson_depth = 6;
     d.rescue = true;
     d.extrapolate = true;
+    d.fused_force = true;
     d.taper = 0.0;
     d.wall_image = false;
     d.interaction_every = 1;
@@ -171,13 +172,13 @@ static void mag_free(void* ctx)
     ms_magnetic* M = ctx;
     if (!M) return;
     ms_free(M->fstart, 0); ms_free(M->cj, 0); ms_free(M->farpos, 0); ms_free(M->farown, 0);
-    ms_free(M->fts, 0); ms_free(M->ftp, 0); ms_free(M->fslot, 0);
+    ms_free(M->fts, 0); ms_free(M->ftp, 0); ms_free(M->fslot, 0); ms_free(M->fslot2, 0);
     ms_free(M->acnt, 0); ms_free(M->astart, 0); ms_free(M->rc, 0); ms_free(M->rq, 0);
     for (int k = 0; k < 3; k++) ms_free(M->rn[k], 0);
     ms_free(M->rown, 0); ms_free(M->rdst, 0); ms_free(M->fact, 0); ms_free(M->gcnt, 0); ms_free(M->gftp, 0);
     ms_free(M->H0, 0); ms_free(M->G0, 0); ms_free(M->outside, 0); ms_free(M->magn, 0); ms_free(M->law, 0);
     ms_free(M->m0, 0); ms_free(M->ma, 0); ms_free(M->mb, 0); ms_free(M->h, 0);
-    ms_free(M->acc, 0); ms_free(M->img, 0); ms_free(M->m4, 0); ms_free(M->cact, 0); ms_free(M->jm, 0);
+    ms_free(M->acc, 0); ms_free(M->acc2, 0); ms_free(M->img, 0); ms_free(M->m4, 0); ms_free(M->cact, 0); ms_free(M->jm, 0);
     ms_free(M->dF, 0); ms_free(M->dG, 0); ms_free(M->fprev, 0); ms_free(M->gprev, 0);
     ms_free(M->blk, 0);
     mag_nf_free(M->nf);

@@ -58,6 +58,9 @@
 typedef struct mag_law { double vchi; double vms; int law; double vchi_in, chi_ms, b0; } mag_law;
 
 /// Back-end of the magnetic step: the pair list and the communication between ranks (backend.c).
+/// Passes of a cycling solve whose changes are kept for the prediction of the fused last cycle.
+#define MAG_QHIST 32
+
 typedef struct mag_backend_ops {
     const char* name;
     /// true: half list, each pair once (scatter to the second particle); false: full list in
@@ -103,6 +106,7 @@ struct ms_magnetic {
     int64_t* fts; size_t fts_cap;         // n + 1: far slots of owner o are ftp[fts[o] .. fts[o+1])
     int32_t* ftp; size_t ftp_cap;         // nfar
     double* fslot; size_t fslot_cap;      // 4 nfar: contribution of a far pair to its second particle (MAG_ACC_STRIDE)
+    double* fslot2; size_t fslot2_cap;    // 4 nfar: the far slots of the forces in the fused last cycle
 
     uint8_t* fact; size_t fact_cap;       // nfar: 1 if the far slot's pair interacts this step
 
@@ -135,6 +139,10 @@ struct ms_magnetic {
     size_t mcap;     // capacity of ma and mb (doubles)
     double* h;       // 3n local field of the last cycle
     double* acc;     // 4n scatter accumulator of a pass (fields or forces), MAG_ACC_STRIDE per particle
+    double* acc2;    // 4n the forces' accumulator of the fused last cycle (mag_field_force_sweep)
+    bool fused_ok;   // acc2, fslot2 hold the pair forces of the solve's last input moments (mutual.c)
+    double qcur[MAG_QHIST], qprev[MAG_QHIST]; // relative change after each pass of this / the last cycling solve
+    int nqcur, nqprev; // passes recorded in qcur, qprev (0: none)
     double* m4; size_t m4_cap; // 4 (n + ng): the input moments padded to one vector each (AVX2 sweeps)
     double* img;     // 4n wall image (def.wall_image): beta and d = x_image - x_i (beta = 0: none)
     // Anderson history (allocated on first use): depth columns of dF and dG, plus f, g of last
@@ -155,7 +163,7 @@ struct ms_magnetic {
 
     // ---- statistics ----
     ms_magnetic_stats st;
-    struct { double field, tensor, cycle, anderson, force; int64_t cycle_passes; } t; // seconds per pass kind
+    struct { double field, tensor, cycle, anderson, force; int64_t cycle_passes, fused_passes, fused_used; } t; // seconds per pass kind; fused: last cycles with forces made / used
     double mom_floor;          // 1e-12 x largest fixed moment of this step
     int64_t warned_nc;         // warning thresholds already logged
     bool range_warned;
@@ -242,6 +250,12 @@ void mag_field_sweep(ms_magnetic* m, bool geom, bool field, const double* min);
 void mag_geometry_jump(ms_magnetic* m, const double* mom);
 /// acc (and the far slots) = the sums of the pair forces of the moments mom.
 void mag_force_sweep(ms_magnetic* m, const double* mom);
+/// The fused last cycle (mutual.c): acc (and the far slots) = the fields T min as
+/// mag_field_sweep(m, false, true, min), and acc2 (and fslot2) = the pair forces of min as
+/// mag_force_sweep(m, min) writes them, each bitwise as those sweeps compute it.
+void mag_field_force_sweep(ms_magnetic* m, const double* min);
+/// After a fused last cycle: the forces in acc2, fslot2 become acc, fslot (as after mag_force_sweep).
+void mag_take_fused_forces(ms_magnetic* m);
 /// The pair sum of owned particle i: its accumulator plus the far slots of its interacting pairs,
 /// in slot order.
 static inline void mag_gather(const ms_magnetic* M, size_t i, double s[3])

@@ -55,10 +55,11 @@ static size_t nblocks(size_t n) { return (n + MAG_BLOCK - 1) / MAG_BLOCK; }
 // ---------------------------------------------------------------------------------------------
 // Passes over the pairs.
 
-typedef enum { PASS_GEOMETRY = 0, PASS_GEOMETRY_FIELD = 1, PASS_FIELD = 2 } pass_kind;
+typedef enum { PASS_GEOMETRY = 0, PASS_GEOMETRY_FIELD = 1, PASS_FIELD = 2, PASS_FIELD_FORCE = 3 } pass_kind;
 
 /// One pass. GEOMETRY: compact the rows and store the geometry. GEOMETRY_FIELD: the same
-/// and a cycle with the input moments min. FIELD: a cycle on the stored geometry. A cycle
+/// and a cycle with the input moments min. FIELD: a cycle on the stored geometry. FIELD_FORCE:
+/// the same cycle that also sums the pair forces of min into acc2, fslot2 (the fused last cycle). A cycle
 /// refreshes the ghosts of min, writes h = H0 + sum T m_in and mout = law(h) for every owned
 /// magnetic particle and returns, reduced over the ranks, max relative change, sum |dm|^2,
 /// max |m_out| and a non-finite flag.
@@ -69,11 +70,15 @@ static ms_status pass(ms_magnetic* M, pass_kind kind, double* restrict min, doub
     const mag_backend_ops* B = M->be;
     const size_t n = w->p.n;
     const size_t nb = nblocks(n);
-    const bool geom = kind != PASS_FIELD, field = kind != PASS_GEOMETRY;
+    const bool geom = kind == PASS_GEOMETRY || kind == PASS_GEOMETRY_FIELD, field = kind != PASS_GEOMETRY;
     out[0] = out[1] = out[2] = out[3] = 0.0;
     if (field) MS_TRY(B->ghost_moments(w, min));
     double t0 = ms_wtime();
-    mag_field_sweep(M, geom, field, min);
+    if (kind == PASS_FIELD_FORCE) {
+        mag_field_force_sweep(M, min);
+        M->t.fused_passes++;
+    } else
+        mag_field_sweep(M, geom, field, min);
     if (field) {
         const uint8_t* restrict mg = M->magn;
         const double* restrict H0 = M->H0;
@@ -112,7 +117,7 @@ static ms_status pass(ms_magnetic* M, pass_kind kind, double* restrict min, doub
         M->t.cycle_passes++;
     }
     double dt = ms_wtime() - t0;
-    if (kind == PASS_FIELD) M->t.cycle += dt;
+    if (kind == PASS_FIELD || kind == PASS_FIELD_FORCE) M->t.cycle += dt;
     else M->t.tensor += dt;
     if (!field) return MS_OK;
     double mx[3] = {out[0], out[2], out[3]};
@@ -301,20 +306,41 @@ static solve_result anderson(ms_magnetic* M, double q[MAG_NQ], int* cycles, ms_s
 }
 
 /// Plain cycling. On entry ma = x_0, mb = g(x_0), q its pass output, *cycles = 1.
+/// The fused last cycle (def.fused_force; docs/magnetics.md "Convergence control"): the relative
+/// changes of consecutive steps' cycles shrink alike (the same iteration on nearly the same map),
+/// so when the change of pass c times the last step's ratio of changes from pass c to c + 1 (else
+/// this step's last ratio) is below tol, the next cycle is predicted to converge and also sums the pair forces of its
+/// input moments (PASS_FIELD_FORCE). If it does converge, M->fused_ok: the step's forces are those
+/// of its input moments, which differ from the result by less than tol relative, and the force
+/// sweep is skipped; otherwise the forces are discarded (a mispredicted cycle costs the force work).
 static solve_result cycling(ms_magnetic* M, double q[MAG_NQ], int* cycles, ms_status* st)
 {
-    double last = -1.0;
+    double last = -1.0, lastq = -1.0;
     int grew = 0;
+    bool fused = false;
     for (;;) {
         if (diverged_now(M, q)) return SOLVE_DIVERGED;
-        if (q[0] < M->def.tol) return SOLVE_CONVERGED;
+        const int c = *cycles; // passes made; q: the change of pass c
+        if (c <= MAG_QHIST) M->qcur[c - 1] = q[0];
+        M->nqcur = c <= MAG_QHIST ? c : MAG_QHIST;
+        if (q[0] < M->def.tol) {
+            M->fused_ok = fused;
+            return SOLVE_CONVERGED;
+        }
         double dn = sqrt(q[1]);
         grew = (last >= 0 && dn > last) ? grew + 1 : 0;
         last = dn;
         if (grew >= 3) return SOLVE_DIVERGED;
         if (*cycles >= M->def.max_cycles) return SOLVE_MAXCYCLES;
+        // the ratio of changes from pass c to c + 1: the last step's (the cycles of consecutive steps
+        // converge alike), else this step's last
+        double rate = 0.0;
+        if (c < M->nqprev && M->qprev[c - 1] > 0.0) rate = M->qprev[c] / M->qprev[c - 1];
+        else if (lastq > 0.0) rate = q[0] / lastq;
+        fused = M->def.fused_force && rate > 0.0 && rate < 1.0 && q[0] * rate < M->def.tol;
+        lastq = q[0];
         double* t = M->ma; M->ma = M->mb; M->mb = t;
-        *st = pass(M, PASS_FIELD, M->ma, M->mb, M->h, q);
+        *st = pass(M, fused ? PASS_FIELD_FORCE : PASS_FIELD, M->ma, M->mb, M->h, q);
         if (*st != MS_OK) return SOLVE_DIVERGED;
         (*cycles)++;
     }
@@ -348,6 +374,8 @@ static ms_status solve(ms_magnetic* M)
     const double* result = M->m0;
     const double* hres = M->H0;
     M->st.residual = 0.0;
+    M->fused_ok = false;
+    M->nqcur = 0;
 
     if (model == MS_INTERACT_FIXED) MS_TRY(pass(M, PASS_GEOMETRY, NULL, NULL, NULL, q));
     else if (model == MS_INTERACT_MULTI) {
@@ -430,6 +458,11 @@ static ms_status solve(ms_magnetic* M)
         ms_status ast = MS_OK;
         solve_result r = model == MS_INTERACT_CYCLIC ? cycling(M, q, &cycles, &ast) : anderson(M, q, &cycles, &ast);
         if (ast != MS_OK) return ast;
+        if (r != SOLVE_CONVERGED) M->fused_ok = false;
+        if (model == MS_INTERACT_CYCLIC) { // this solve's changes: the next one's prediction
+            memcpy(M->qprev, M->qcur, sizeof(double) * (size_t)M->nqcur);
+            M->nqprev = M->nqcur;
+        }
         if (r == SOLVE_DIVERGED && model == MS_INTERACT_CYCLIC && M->def.rescue && M->be->anderson) {
             // Rescue: the same fixed point by Anderson mixing, from the fixed moments.
             memcpy(M->ma, M->m0, sizeof(double) * 3 * n);
@@ -560,7 +593,11 @@ ms_status mag_evaluate(ms_magnetic* M, double* f, bool force_full)
         if (M->nf) MS_TRY(mag_nf_prepare(M)); // close pairs: moment corrections for the solve
         MS_TRY(solve(M));
         MS_TRY(B->ghost_moments(w, mag_col(M, M->col_moment))); // final moments of the ghosts, for the forces
-        mag_force_sweep(M, mag_col(M, M->col_moment));
+        if (M->fused_ok) { // the fused last cycle summed the forces of its input moments
+            mag_take_fused_forces(M);
+            M->t.fused_used++;
+        } else
+            mag_force_sweep(M, mag_col(M, M->col_moment));
         if (M->nf) MS_TRY(mag_nf_forces(M)); // their residual forces (added by mag_force_finish)
         const bool had = M->held_ok;
         mag_force_finish(M, f, false, &np, &r[1], &r[2]);

@@ -45,7 +45,7 @@ ms_status mag_reserve_particles(ms_magnetic* M, size_t n)
         M->arr = q_;                                                                            \
     } while (0)
     RP(H0, 3); RP(G0, 9); RP(outside, 1); RP(magn, 1); RP(law, 1);
-    RP(m0, 3); RP(h, 3); RP(acc, MAG_ACC_STRIDE); RP(img, 4); RP(jm, 3);
+    RP(m0, 3); RP(h, 3); RP(acc, MAG_ACC_STRIDE); RP(acc2, MAG_ACC_STRIDE); RP(img, 4); RP(jm, 3);
 #undef RP
     M->pcap = nc;
     return MS_OK;
@@ -170,6 +170,7 @@ ms_status mag_topology(ms_magnetic* M)
         const size_t nfar = M->nfar;
         MS_TRY(GROW(M->ftp, M->ftp_cap, nfar + 1));
         MS_TRY(GROW(M->fslot, M->fslot_cap, MAG_ACC_STRIDE * (nfar + 1)));
+        MS_TRY(GROW(M->fslot2, M->fslot2_cap, MAG_ACC_STRIDE * (nfar + 1)));
         MS_TRY(GROW(M->fact, M->fact_cap, nfar + 1));
         MS_TRY(GROW(M->gftp, M->gftp_cap, nfar + 1));
         int64_t* fts = M->fts;
@@ -336,11 +337,10 @@ static inline __attribute__((always_inline)) void row_field(ms_magnetic* M, bool
 }
 
 /// Zero the accumulator of a sweep (far slots are stored, not added, and need no clearing).
-static void clear_sums(ms_magnetic* M)
+static void clear_acc(ms_magnetic* M, double* restrict acc)
 {
     const size_t n = M->w->p.n;
     const size_t nb = (n + MAG_BLOCK - 1) / MAG_BLOCK;
-    double* restrict acc = M->acc;
 #pragma omp parallel for schedule(static) if (MAG_PAR_LIGHT(M, n))
     for (size_t b = 0; b < nb; b++) {
         MS_PAR_NOTE(MAG_CLEAR, b == 0);
@@ -348,6 +348,7 @@ static void clear_sums(ms_magnetic* M)
         memset(&acc[MAG_ACC_STRIDE * i0], 0, sizeof(double) * MAG_ACC_STRIDE * (i1 - i0));
     }
 }
+static void clear_sums(ms_magnetic* M) { clear_acc(M, M->acc); }
 
 /// After the geometry: for each owner the far slots of its interacting pairs, in slot order
 /// (compacted within the owner's range of the transposed far index).
@@ -669,6 +670,108 @@ static CORE_AVX2 void row_geometry_avx2(ms_magnetic* M, size_t i, const double* 
     M->acnt[i] = (int32_t)(a - a0);
 }
 
+/// field_force_row of the half list with AVX2: row_field_avx2 and force_row_avx2 in one pass over
+/// the records, each term and each sum in their order (bitwise their results).
+static CORE_AVX2 void field_force_row_avx2(ms_magnetic* M, size_t i, const double* restrict min, const double* restrict m4,
+                                           double* restrict acc, double* restrict acc2, double c3)
+{
+    const int64_t e0 = M->astart[i], e1 = e0 + M->acnt[i];
+    const double* restrict rn0 = M->rn[0];
+    const double* restrict rn1 = M->rn[1];
+    const double* restrict rn2 = M->rn[2];
+    const double* restrict rc = M->rc;
+    const double* restrict rq = M->rq;
+    const int32_t* restrict rown = M->rown;
+    const int32_t* restrict rdst = M->rdst;
+    double* restrict fslot = M->fslot;
+    double* restrict fslot2 = M->fslot2;
+    const double mi0 = min[3 * i], mi1 = min[3 * i + 1], mi2 = min[3 * i + 2];
+    const __m256d MI0 = _mm256_set1_pd(mi0), MI1 = _mm256_set1_pd(mi1), MI2 = _mm256_set1_pd(mi2);
+    const __m256d three = _mm256_set1_pd(3.0), C3 = _mm256_set1_pd(c3), five = _mm256_set1_pd(5.0), zero = _mm256_setzero_pd();
+    __m256d H = zero, Fi = zero; // (h0, h1, h2, 0), (f0, f1, f2, 0)
+    int64_t e = e0;
+    for (; e + 4 <= e1; e += 4) {
+        __m256d M0, M1, M2, Mq;
+        tr4(_mm256_loadu_pd(&m4[MAG_ACC_STRIDE * (size_t)rown[e]]), _mm256_loadu_pd(&m4[MAG_ACC_STRIDE * (size_t)rown[e + 1]]),
+            _mm256_loadu_pd(&m4[MAG_ACC_STRIDE * (size_t)rown[e + 2]]), _mm256_loadu_pd(&m4[MAG_ACC_STRIDE * (size_t)rown[e + 3]]),
+            &M0, &M1, &M2, &Mq);
+        const __m256d N0 = _mm256_loadu_pd(&rn0[e]), N1 = _mm256_loadu_pd(&rn1[e]), N2 = _mm256_loadu_pd(&rn2[e]);
+        const __m256d CW = _mm256_loadu_pd(&rc[e]);
+        const __m256d A = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(N0, MI0), _mm256_mul_pd(N1, MI1)), _mm256_mul_pd(N2, MI2));
+        const __m256d B = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(N0, M0), _mm256_mul_pd(N1, M1)), _mm256_mul_pd(N2, M2));
+        // the fields (row_field_avx2)
+        const __m256d so = _mm256_mul_pd(three, B);
+        const __m256d T0 = _mm256_mul_pd(CW, _mm256_sub_pd(_mm256_mul_pd(so, N0), M0));
+        const __m256d T1 = _mm256_mul_pd(CW, _mm256_sub_pd(_mm256_mul_pd(so, N1), M1));
+        const __m256d T2 = _mm256_mul_pd(CW, _mm256_sub_pd(_mm256_mul_pd(so, N2), M2));
+        const __m256d si = _mm256_mul_pd(three, A);
+        const __m256d V0 = _mm256_mul_pd(CW, _mm256_sub_pd(_mm256_mul_pd(si, N0), MI0));
+        const __m256d V1 = _mm256_mul_pd(CW, _mm256_sub_pd(_mm256_mul_pd(si, N1), MI1));
+        const __m256d V2 = _mm256_mul_pd(CW, _mm256_sub_pd(_mm256_mul_pd(si, N2), MI2));
+        // the forces (force_row_avx2)
+        const __m256d PP = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(MI0, M0), _mm256_mul_pd(MI1, M1)), _mm256_mul_pd(MI2, M2));
+        const __m256d C = _mm256_mul_pd(C3, _mm256_mul_pd(CW, _mm256_loadu_pd(&rq[e])));
+        const __m256d T = _mm256_sub_pd(PP, _mm256_mul_pd(five, _mm256_mul_pd(A, B)));
+        const __m256d F0 = _mm256_mul_pd(C, _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(A, M0), _mm256_mul_pd(B, MI0)), _mm256_mul_pd(T, N0)));
+        const __m256d F1 = _mm256_mul_pd(C, _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(A, M1), _mm256_mul_pd(B, MI1)), _mm256_mul_pd(T, N1)));
+        const __m256d F2 = _mm256_mul_pd(C, _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(A, M2), _mm256_mul_pd(B, MI2)), _mm256_mul_pd(T, N2)));
+        __m256d p0, p1, p2, p3;
+        tr4(T0, T1, T2, zero, &p0, &p1, &p2, &p3);
+        H = _mm256_add_pd(H, p0); H = _mm256_add_pd(H, p1); H = _mm256_add_pd(H, p2); H = _mm256_add_pd(H, p3);
+        tr4(V0, V1, V2, zero, &p0, &p1, &p2, &p3);
+        scatter4(acc, fslot, rdst[e], p0);
+        scatter4(acc, fslot, rdst[e + 1], p1);
+        scatter4(acc, fslot, rdst[e + 2], p2);
+        scatter4(acc, fslot, rdst[e + 3], p3);
+        tr4(F0, F1, F2, zero, &p0, &p1, &p2, &p3);
+        Fi = _mm256_sub_pd(Fi, p0); Fi = _mm256_sub_pd(Fi, p1); Fi = _mm256_sub_pd(Fi, p2); Fi = _mm256_sub_pd(Fi, p3);
+        scatter4(acc2, fslot2, rdst[e], p0);
+        scatter4(acc2, fslot2, rdst[e + 1], p1);
+        scatter4(acc2, fslot2, rdst[e + 2], p2);
+        scatter4(acc2, fslot2, rdst[e + 3], p3);
+    }
+    double hv[4], fv[4];
+    _mm256_storeu_pd(hv, H);
+    _mm256_storeu_pd(fv, Fi);
+    double h0 = hv[0], h1 = hv[1], h2 = hv[2], f0 = fv[0], f1 = fv[1], f2 = fv[2];
+    for (; e < e1; e++) { // the tail: field_force_row's scalar body (the partner's moment from m4: the same values)
+        const double* mj = &m4[MAG_ACC_STRIDE * (size_t)rown[e]];
+        const double n0 = rn0[e], n1 = rn1[e], n2 = rn2[e], cw = rc[e];
+        const double a = n0 * mi0 + n1 * mi1 + n2 * mi2;
+        const double b = n0 * mj[0] + n1 * mj[1] + n2 * mj[2];
+        const double so = 3.0 * b;
+        h0 += cw * (so * n0 - mj[0]);
+        h1 += cw * (so * n1 - mj[1]);
+        h2 += cw * (so * n2 - mj[2]);
+        const double pp = mi0 * mj[0] + mi1 * mj[1] + mi2 * mj[2];
+        const double c = c3 * (cw * rq[e]);
+        const double t = pp - 5.0 * (a * b);
+        const double F0 = c * (a * mj[0] + b * mi0 + t * n0);
+        const double F1 = c * (a * mj[1] + b * mi1 + t * n1);
+        const double F2 = c * (a * mj[2] + b * mi2 + t * n2);
+        f0 -= F0; f1 -= F1; f2 -= F2;
+        const double si = 3.0 * a;
+        const double v0 = cw * (si * n0 - mi0), v1 = cw * (si * n1 - mi1), v2 = cw * (si * n2 - mi2);
+        const int32_t code = rdst[e];
+        if (code >= 0) {
+            double* t1 = &acc[MAG_ACC_STRIDE * (size_t)code];
+            t1[0] += v0; t1[1] += v1; t1[2] += v2;
+            double* d = &acc2[MAG_ACC_STRIDE * (size_t)code];
+            d[0] += F0; d[1] += F1; d[2] += F2;
+        } else {
+            const size_t k = (size_t)(-(int64_t)code - 1);
+            double* t1 = &fslot[MAG_ACC_STRIDE * k];
+            t1[0] = v0; t1[1] = v1; t1[2] = v2;
+            double* d = &fslot2[MAG_ACC_STRIDE * k];
+            d[0] = F0; d[1] = F1; d[2] = F2;
+        }
+    }
+    double* ai = &acc[MAG_ACC_STRIDE * i];
+    ai[0] += h0; ai[1] += h1; ai[2] += h2;
+    double* fi = &acc2[MAG_ACC_STRIDE * i];
+    fi[0] += f0; fi[1] += f1; fi[2] += f2;
+}
+
 /// The AVX2 rows run (half list, AVX2 built and chosen at run time): then m4 holds the moments
 /// mom (3 per particle) padded to MAG_ACC_STRIDE, for the n owned particles.
 static bool pad_moments(ms_magnetic* M, const double* restrict mom)
@@ -774,6 +877,92 @@ static inline __attribute__((always_inline)) void force_row(ms_magnetic* M, bool
     }
     double* ai = &acc[MAG_ACC_STRIDE * i];
     ai[0] += f0; ai[1] += f1; ai[2] += f2;
+}
+
+/// Row i of the fused last cycle: row_field's field terms of min into acc (and the far slots) and
+/// force_row's forces of the same moments into acc2 (and fslot2). The dot products shared by both
+/// (n.m_j, n.m_i) are written as in force_row and row_field, so every term is bitwise theirs.
+static inline __attribute__((always_inline)) void field_force_row(ms_magnetic* M, bool half, size_t i, const double* restrict min,
+                                                                  double* restrict acc, double* restrict acc2, double c3)
+{
+    const int64_t e0 = M->astart[i], e1 = e0 + M->acnt[i];
+    const double* restrict rn0 = M->rn[0];
+    const double* restrict rn1 = M->rn[1];
+    const double* restrict rn2 = M->rn[2];
+    const double* restrict rc = M->rc;
+    const double* restrict rq = M->rq;
+    const int32_t* restrict rown = M->rown;
+    const int32_t* restrict rdst = M->rdst;
+    double* restrict fslot = M->fslot;
+    double* restrict fslot2 = M->fslot2;
+    const double mi0 = min[3 * i], mi1 = min[3 * i + 1], mi2 = min[3 * i + 2];
+    double h0 = 0.0, h1 = 0.0, h2 = 0.0, f0 = 0.0, f1 = 0.0, f2 = 0.0;
+    for (int64_t e = e0; e < e1; e++) {
+        const double* mj = &min[3 * (size_t)rown[e]];
+        const double n0 = rn0[e], n1 = rn1[e], n2 = rn2[e], cw = rc[e];
+        const double a = n0 * mi0 + n1 * mi1 + n2 * mi2;
+        const double b = n0 * mj[0] + n1 * mj[1] + n2 * mj[2];
+        const double so = 3.0 * b;
+        h0 += cw * (so * n0 - mj[0]);
+        h1 += cw * (so * n1 - mj[1]);
+        h2 += cw * (so * n2 - mj[2]);
+        const double pp = mi0 * mj[0] + mi1 * mj[1] + mi2 * mj[2];
+        const double c = c3 * (cw * rq[e]);
+        const double t = pp - 5.0 * (a * b);
+        const double F0 = c * (a * mj[0] + b * mi0 + t * n0);
+        const double F1 = c * (a * mj[1] + b * mi1 + t * n1);
+        const double F2 = c * (a * mj[2] + b * mi2 + t * n2);
+        f0 -= F0; f1 -= F1; f2 -= F2;
+        if (half) {
+            const double si = 3.0 * a;
+            const double v0 = cw * (si * n0 - mi0), v1 = cw * (si * n1 - mi1), v2 = cw * (si * n2 - mi2);
+            const int32_t code = rdst[e];
+            if (code >= 0) {
+                double* t1 = &acc[MAG_ACC_STRIDE * (size_t)code];
+                t1[0] += v0; t1[1] += v1; t1[2] += v2;
+                double* d = &acc2[MAG_ACC_STRIDE * (size_t)code];
+                d[0] += F0; d[1] += F1; d[2] += F2;
+            } else {
+                const size_t k = (size_t)(-(int64_t)code - 1);
+                double* t1 = &fslot[MAG_ACC_STRIDE * k];
+                t1[0] = v0; t1[1] = v1; t1[2] = v2;
+                double* d = &fslot2[MAG_ACC_STRIDE * k];
+                d[0] = F0; d[1] = F1; d[2] = F2;
+            }
+        }
+    }
+    double* ai = &acc[MAG_ACC_STRIDE * i];
+    ai[0] += h0; ai[1] += h1; ai[2] += h2;
+    double* fi = &acc2[MAG_ACC_STRIDE * i];
+    fi[0] += f0; fi[1] += f1; fi[2] += f2;
+}
+
+void mag_field_force_sweep(ms_magnetic* M, const double* min)
+{
+    const size_t n = M->w->p.n;
+    const uint8_t* restrict mg = M->magn;
+    double* restrict acc = M->acc;
+    double* restrict acc2 = M->acc2;
+    const double c3 = 3.0 * M->def.mu_f;
+    clear_acc(M, acc);
+    clear_acc(M, acc2);
+    if (M->nent == 0) return;
+#if CORE_HAVE_AVX2
+    if (pad_moments(M, min)) {
+        const double* m4 = M->m4;
+        MAG_CHUNK_PHASES(M, n, MAG_FORCE_ROWS, if (mg[i]) field_force_row_avx2(M, i, min, m4, acc, acc2, c3));
+        return;
+    }
+#endif
+    if (M->be->half) MAG_CHUNK_PHASES(M, n, MAG_FORCE_ROWS, if (mg[i]) field_force_row(M, true, i, min, acc, acc2, c3));
+    else MAG_CHUNK_PHASES(M, n, MAG_FORCE_ROWS, if (mg[i]) field_force_row(M, false, i, min, acc, acc2, c3));
+}
+
+void mag_take_fused_forces(ms_magnetic* M)
+{
+    double* t = M->acc; M->acc = M->acc2; M->acc2 = t;
+    t = M->fslot; M->fslot = M->fslot2; M->fslot2 = t;
+    size_t c = M->fslot_cap; M->fslot_cap = M->fslot2_cap; M->fslot2_cap = c;
 }
 
 void mag_force_sweep(ms_magnetic* M, const double* mom)

@@ -18,9 +18,31 @@
 #include "magsep/magnetic.h"
 #include "test_util.h"
 
-typedef struct run { size_t n; double* a; size_t nfar, pairs; double cycles; } run;
+typedef struct run { size_t n; double* a; size_t nfar, pairs; double cycles; int64_t fused, made, steps; } run;
 
-static void cluster_run(double taper, int mode, bool no_jump, run* out)
+/// After a step whose forces came from the fused last cycle: the pair sums of that cycle's forces
+/// and fields (gathered per particle) must be bitwise those of the separate force sweep and field
+/// sweep on the same input moments (M->ma). Returns the entries that differ.
+static size_t fused_vs_separate(ms_magnetic* M)
+{
+    const size_t n = M->w->p.n;
+    double* g = malloc(sizeof(double) * 6 * n);
+    assert_non_null(g);
+    for (size_t i = 0; i < n; i++) mag_gather(M, i, &g[3 * i]); // forces (taken from acc2)
+    mag_take_fused_forces(M); // swap back: acc = the fused cycle's fields
+    for (size_t i = 0; i < n; i++) mag_gather(M, i, &g[3 * (n + i)]);
+    mag_take_fused_forces(M);
+    size_t nd = 0;
+    double s[3];
+    mag_force_sweep(M, M->ma);
+    for (size_t i = 0; i < n; i++) { mag_gather(M, i, s); nd += memcmp(s, &g[3 * i], sizeof s) != 0; }
+    mag_field_sweep(M, false, true, M->ma);
+    for (size_t i = 0; i < n; i++) { mag_gather(M, i, s); nd += memcmp(s, &g[3 * (n + i)], sizeof s) != 0; }
+    free(g);
+    return nd;
+}
+
+static void cluster_run(double taper, int mode, bool no_jump, bool fused, run* out)
 {
     core_simd_set(mode);
     ms_material_def mat;
@@ -75,12 +97,24 @@ static void cluster_run(double taper, int mode, bool no_jump, run* out)
     md.cutoff = 3.0;
     md.taper = taper;
     md.tol = 1e-8;
+    md.fused_force = fused;
     ms_magnetic* mag = NULL;
     assert_int_equal(ms_magnetic_attach(w, &md, f, &mag), MS_OK);
     mag->no_jump = no_jump;
-    assert_int_equal(ms_world_step(w, 30), MS_OK);
+    int checked = 0;
+    for (int k = 0; k < 30; k++) {
+        assert_int_equal(ms_world_step(w, 1), MS_OK);
+        if (mag->fused_ok && checked < 3) { // the step took its forces from the fused cycle
+            assert_int_equal(fused_vs_separate(mag), 0);
+            checked++;
+        }
+    }
     ms_magnetic_stats s;
     ms_magnetic_stats_get(mag, &s);
+    out->fused = mag->t.fused_used;
+    out->made = mag->t.fused_passes;
+    out->steps = s.steps;
+    if (fused) assert_int_equal(checked, 3);
     out->nfar = mag->nfar;
     out->pairs = s.pairs;
     out->cycles = (double)s.total_cycles / (double)s.steps;
@@ -101,7 +135,7 @@ static void cluster_run(double taper, int mode, bool no_jump, run* out)
 static void paths(double taper)
 {
     run r[2];
-    for (int mode = 0; mode < 2; mode++) cluster_run(taper, mode, false, &r[mode]);
+    for (int mode = 0; mode < 2; mode++) cluster_run(taper, mode, false, true, &r[mode]);
     assert_int_equal(r[0].n, r[1].n);
     const char* what[4] = {"moment", "field", "force", "position"};
     size_t ndiff = 0;
@@ -119,6 +153,7 @@ static void paths(double taper)
                   core_simd_avx2() ? "available" : "NOT available", r[0].pairs, r[0].nfar, r[0].cycles, ndiff);
     assert_true(r[0].nfar > 0);          // the far-slot branch of the scatter ran
     assert_true(r[0].cycles > 1.5);      // cycles beyond the first (geometry) pass
+    assert_true(r[0].fused > r[0].steps / 2 && r[1].fused == r[0].fused); // the fused rows ran
     assert_int_equal(ndiff, 0);
     free(r[0].a); free(r[1].a);
 }
@@ -132,7 +167,7 @@ static void test_jump_predictor(void** st)
 {
     (void)st;
     run r[2];
-    for (int k = 0; k < 2; k++) cluster_run(0.0, -1, k == 1, &r[k]);
+    for (int k = 0; k < 2; k++) cluster_run(0.0, -1, k == 1, true, &r[k]);
     const char* what[4] = {"moment", "field", "force", "position"};
     double worst = 0.0;
     for (int q = 0; q < 3; q++) {
@@ -151,6 +186,40 @@ static void test_jump_predictor(void** st)
     free(r[0].a); free(r[1].a);
 }
 
+// The fused last cycle (src/magnetic/mutual.c, cycling): the forces of a step come from the input
+// moments of its last cycle instead of its result, which differ by less than tol (1e-8 here)
+// relative. Against the separate force sweep on the result (fused_force off), 30 steps of the
+// moving cluster, hard cut-off and taper: moments, fields and forces agree to better than 1e-6
+// relative (measured ~1e-8), and most steps use the fused forces. (The bitwise identity of the
+// fused sums with the separate sweeps on the same moments is checked in cluster_run.)
+static void fused(double taper)
+{
+    run r[2];
+    for (int k = 0; k < 2; k++) cluster_run(taper, -1, false, k == 0, &r[k]);
+    const char* what[3] = {"moment", "field", "force"};
+    double worst = 0.0;
+    for (int q = 0; q < 3; q++) {
+        double dmax = 0.0, scale = 0.0;
+        for (size_t k = 3 * r[0].n * (size_t)q; k < 3 * r[0].n * (size_t)(q + 1); k++) {
+            double d = fabs(r[1].a[k] - r[0].a[k]);
+            if (!(d <= dmax)) dmax = d;
+            if (fabs(r[1].a[k]) > scale) scale = fabs(r[1].a[k]);
+        }
+        print_message("fused last cycle, taper %.2g: %s: largest difference to the separate force sweep %.3e relative\n",
+                      taper, what[q], dmax / scale);
+        if (!(dmax / scale <= worst)) worst = dmax / scale;
+    }
+    print_message("fused last cycle, taper %.2g: fused forces used in %lld of %lld steps (%lld fused cycles made); %.2f "
+                  "cycles per step (separate: %.2f)\n", taper, (long long)r[0].fused, (long long)r[0].steps,
+                  (long long)r[0].made, r[0].cycles, r[1].cycles);
+    assert_true(worst < 1e-6);
+    assert_true(r[0].fused > r[0].steps / 2);
+    assert_int_equal(r[1].fused, 0);
+    free(r[0].a); free(r[1].a);
+}
+static void test_fused_hard_cutoff(void** st) { (void)st; fused(0.0); }
+static void test_fused_taper(void** st) { (void)st; fused(0.5); }
+
 static void test_paths_hard_cutoff(void** st) { (void)st; paths(0.0); }
 static void test_paths_taper(void** st) { (void)st; paths(0.5); }
 
@@ -160,6 +229,8 @@ int main(void)
         cmocka_unit_test(test_paths_hard_cutoff),
         cmocka_unit_test(test_paths_taper),
         cmocka_unit_test(test_jump_predictor),
+        cmocka_unit_test(test_fused_hard_cutoff),
+        cmocka_unit_test(test_fused_taper),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
