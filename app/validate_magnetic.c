@@ -30,14 +30,15 @@ const char* const VALIDATE_TWO_SPHERE_HELP =
 
 const char* const BENCH_DIPOLE_HELP =
     "  dipole [--n N] [--phi PHI] [--cutoff C] [--chi X] [--threads T] [--taper W] [--model M]\n"
-    "         [--near-field K] [--steps S] [--repeats R] [--verbose]\n"
+    "         [--near-field K] [--separate-force] [--steps S] [--repeats R] [--verbose]\n"
     "      N spheres (default 100000) at volume fraction PHI (0.1) in a periodic box and a uniform field,\n"
     "      chi X (1), cut-off C diameters (4), model M (cyclic; or selfconsistent), tol 1e-6, warm start;\n"
     "      every step moves the particles by 2e-4 d through the DEM integrator. Minimum of R (3) runs of\n"
     "      S (20) steps. Prints: dipole n=N pairs_per_particle=X cycles_per_step=C ns_per_pair=Y\n"
     "      particle_steps_per_s=Z digest=H (ns_per_pair: the whole magnetic step per interacting pair;\n"
     "      digest: a hash of the final particle state, equal when the trajectories are bitwise equal).\n"
-    "      --near-field K: magnetic.near_field none (default), pair or pair-hybrid (range 3 d).\n";
+    "      --near-field K: magnetic.near_field none (default), pair or pair-hybrid (range 3 d).\n"
+    "      --separate-force: magnetic.fused_force false (the forces by their own sweep after the cycles).\n";
 
 static const double LD[] = {1.0, 1.05, 1.1, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0};
 #define NLD ((int)(sizeof LD / sizeof LD[0]))
@@ -263,10 +264,11 @@ int bench_dipole(int argc, char** argv)
             if (k < 0) { fprintf(stderr, "magsep bench dipole: --near-field '%s' (allowed: none, pair, pair-hybrid)\n", v); return 2; }
             d.near_field = (ms_near_field)k;
             i++;
-        } else if (!strcmp(a, "--verbose")) verbose = 1;
+        } else if (!strcmp(a, "--separate-force")) d.separate_force = true;
+        else if (!strcmp(a, "--verbose")) verbose = 1;
         else {
             fprintf(stderr, "magsep bench dipole: unknown option '%s' (allowed: --n, --phi, --cutoff, --chi, --threads, "
-                            "--taper, --model, --near-field, --steps, --repeats, --verbose)\n", a);
+                            "--taper, --model, --near-field, --separate-force, --steps, --repeats, --verbose)\n", a);
             return 2;
         }
     }

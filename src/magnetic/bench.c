@@ -150,6 +150,7 @@ ms_status ms_magnetic_bench(const ms_dipole_bench_def* d0, ms_dipole_bench_resul
         md.tol = 1e-6;
         md.taper = d.taper;
         md.near_field = d.near_field;
+        md.fused_force = !d.separate_force;
         st = ms_magnetic_attach(w, &md, field, &mag);
     }
     if (st == MS_OK) st = ms_world_step(w, 4); // lists, first full solve, warm-up
