@@ -123,6 +123,7 @@ static const char* HELP_BENCH =
     "  dem-settle [--n N] [--steps S] [--settle S0] [--threads T]\n"
     "      N spheres (default 20000) settled in a 44 mm x 44 mm box, then S (default 2000) timed steps.\n"
     "      Prints: dem-settle n=N steps=S threads=T neighbours_per_particle=X particle_steps_per_s=Y digest=H\n"
+    "              cpu_s=C particle_steps_per_cpu_s=Z (C: processor time of the timed steps, all threads)\n"
     "  case FILE [--steps S] [--threads T] [--start T0] [--parallel-min N]\n"
     "      The case FILE (or `default`: the built-in case) set up as by `magsep run` (FEM field, fluid,\n"
     "      insertion), stepped untimed to T0 s (default 0), then S (default 20) timed steps; no output files.\n"
@@ -414,7 +415,8 @@ int cmd_bench(int argc, char** argv)
                (long long)r.n, (long long)r.steps, r.threads, r.neighbours_per_particle, r.particle_steps_per_s);
         if (r.ranks > 1) printf(" ranks=%d bytes_per_step=%.4g bytes_per_particle_step=%.4g", r.ranks, r.bytes_per_step, r.bytes_per_step / (double)r.n);
         else printf(" digest=%016llx", (unsigned long long)r.digest);
-        printf("\n");
+        printf(" cpu_s=%.4g particle_steps_per_cpu_s=%.4g\n", r.cpu_seconds,
+               r.cpu_seconds > 0 ? (double)r.n * (double)r.steps / r.cpu_seconds : 0.0);
         fprintf(stderr, "  (settling: %lld steps in %.1f s, kinetic energy after %.3g J; contacts per particle %.2f; "
                         "%lld list builds in the timed steps)\n", (long long)r.settle_steps, r.settle_seconds, r.kinetic_energy,
                 r.contacts_per_particle, (long long)r.list_builds);

@@ -163,6 +163,7 @@ typedef struct ms_bench_settle {
     double contacts_per_particle;   ///< touching neighbours, counted both ways
     double particle_steps_per_s;
     double seconds;                 ///< wall time of the timed steps
+    double cpu_seconds;             ///< processor time of the process during the timed steps (all threads), s
     double settle_seconds;
     double kinetic_energy;          ///< after settling, J
     int64_t list_builds;            ///< during the timed steps

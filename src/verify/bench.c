@@ -6,11 +6,21 @@
 #include <omp.h>
 #endif
 
+#include <time.h>
+
 #include <gsl/gsl_rng.h>
 
 #include "magsep/dem.h"
 #include "magsep/parallel.h"
 #include "magsep/verify.h"
+
+// Processor time of the process (all threads), s: on a shared machine the wall time of a run is
+// mostly waiting for a core (bench/README.md).
+static double cpu_time(void)
+{
+    struct timespec ts;
+    return clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts) == 0 ? (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec : 0.0;
+}
 
 ms_status ms_bench_dem_settle(int64_t n, int64_t steps, int64_t settle_steps, int threads, ms_bench_settle* out)
 {
@@ -82,8 +92,10 @@ ms_status ms_bench_dem_settle(int64_t n, int64_t steps, int64_t settle_steps, in
     ms_world_stats_get(w, &s0);
     ms_parallel_stats p0, p1;
     ms_parallel_stats_get(w, &p0);
+    const double c1 = cpu_time();
     if (st == MS_OK) st = ms_world_step(w, steps);
     double t2 = ms_wtime();
+    out->cpu_seconds = cpu_time() - c1;
     ms_parallel_stats_get(w, &p1);
     double bytes = (p1.bytes_step + p1.bytes_rebuild + p1.bytes_moments) - (p0.bytes_step + p0.bytes_rebuild + p0.bytes_moments);
     ms_parallel_reduce(&bytes, 1, 0);
