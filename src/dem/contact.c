@@ -469,11 +469,25 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
     if (direct) { // both members' sums, in pair order (the summation order of half_segment)
         double* restrict f = Kl.f; double* restrict t = Kl.t;
         const double* restrict rad = Kl.rad;
-        for (int q = 0; q < nb; q++) {
-            const size_t i = (size_t)B->i[q], j = (size_t)B->j[q];
-            const double F[3] = {B->F0[q], B->F1[q], B->F2[q]}, U[3] = {B->U0[q], B->U1[q], B->U2[q]};
-            slot_take(&f[3 * i], &t[3 * i], rad[i], 1.0, F, U, NULL);
-            slot_take(&f[3 * j], &t[3 * j], rad[j], -1.0, F, U, NULL);
+        // The batch holds runs of pairs of one first member i (a row, or its part in this batch):
+        // i's sums stay in registers along its run and are stored once; j != i in every pair,
+        // so the second members' updates never touch them and the order of every sum is kept.
+        for (int q = 0; q < nb;) {
+            const size_t i = (size_t)B->i[q];
+            const double r = rad[i];
+            double fi0 = f[3 * i], fi1 = f[3 * i + 1], fi2 = f[3 * i + 2];
+            double ti0 = t[3 * i], ti1 = t[3 * i + 1], ti2 = t[3 * i + 2];
+            for (; q < nb && (size_t)B->i[q] == i; q++) {
+                const size_t j = (size_t)B->j[q];
+                const double a0 = F0[q], a1 = F1[q], a2 = F2[q], u0 = U0[q], u1 = U1[q], u2 = U2[q];
+                fi0 += a0; fi1 += a1; fi2 += a2;
+                ti0 += r * u0; ti1 += r * u1; ti2 += r * u2;
+                const double rj = rad[j];
+                f[3 * j] += -1.0 * a0; f[3 * j + 1] += -1.0 * a1; f[3 * j + 2] += -1.0 * a2;
+                t[3 * j] += rj * u0; t[3 * j + 1] += rj * u1; t[3 * j + 2] += rj * u2;
+            }
+            f[3 * i] = fi0; f[3 * i + 1] = fi1; f[3 * i + 2] = fi2;
+            t[3 * i] = ti0; t[3 * i + 1] = ti1; t[3 * i + 2] = ti2;
         }
     } else
         for (int q = 0; q < nb; q++) {
@@ -496,25 +510,29 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
     const int64_t* restrict jj = P->j;
     double* restrict hist = P->hist;
     uint8_t* restrict touch = P->touch;
+    const double* restrict x = K->x; const double* restrict rad = K->rad;
     contact_batch B;
     B.nb = 0;
     for (size_t i = i0; i < i1; i++) {
+        const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2], ri = rad[i];
         for (int64_t k = start[i]; k < start[i + 1]; k++) {
+            // Branch-free collection (the touching test is a coin toss in a bed: 2.3 of 3.5 list
+            // pairs touch, and a mispredicted branch per pair cost a third of this loop,
+            // bench/README.md): every pair is written into the next batch entry, and the entry
+            // is kept (nb advanced) only if the pair touches. The same separation arithmetic as
+            // separation().
             const size_t j = (size_t)jj[k];
-            double d[3], rs;
-            const double dist2 = separation(K, i, j, d, &rs);
-            if (dist2 >= rs * rs) {
-                if (touch[k]) { // contact just ended: clear the spring once
-                    hist[3 * k] = hist[3 * k + 1] = hist[3 * k + 2] = 0.0;
-                    touch[k] = 0;
-                }
-                continue;
-            }
-            touch[k] = 1;
-            const int q = B.nb++;
+            const double d0 = x[3 * j] - xi0, d1 = x[3 * j + 1] - xi1, d2 = x[3 * j + 2] - xi2;
+            const double rs = ri + rad[j];
+            const double dist2 = d0 * d0 + d1 * d1 + d2 * d2;
+            const bool t = dist2 < rs * rs;
+            const int q = B.nb;
             B.i[q] = (int32_t)i; B.j[q] = (int32_t)j; B.k[q] = k;
-            B.d0[q] = d[0]; B.d1[q] = d[1]; B.d2[q] = d[2]; B.dist2[q] = dist2; B.rs[q] = rs;
+            B.d0[q] = d0; B.d1[q] = d1; B.d2[q] = d2; B.dist2[q] = dist2; B.rs[q] = rs;
             B.x0[q] = hist[3 * k]; B.x1[q] = hist[3 * k + 1]; B.x2[q] = hist[3 * k + 2];
+            if (!t && touch[k]) hist[3 * k] = hist[3 * k + 1] = hist[3 * k + 2] = 0.0; // contact just ended (rare): clear the spring once
+            touch[k] = (uint8_t)t;
+            B.nb = q + (int)t;
             if (B.nb == CONTACT_VB) { *contacts += (size_t)B.nb; flush(K, &B, P, direct, maxov); }
         }
     }
