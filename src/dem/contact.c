@@ -232,8 +232,8 @@ DEM_INLINE double separation(const contact_in* K, size_t i, size_t j, double d[3
 /// The contact of particle i with partner j, from i's side (d = x_j - x_i, dist2 = |d|^2 < rs^2):
 /// the force on i in F, n x F_t in U, i's spring xi updated. Returns |F_n|, the pair's
 /// coefficients in *cp and the overlap / smaller radius in *ov.
-DEM_INLINE double pair_kernel(const contact_in* K, contact_eval eval, size_t i, size_t j, const double d[3], double dist2,
-                              double rs, double* xi, double F[3], double U[3], const dem_pair_coef** cp, double* ov)
+DEM_INLINE double pair_kernel_c(const contact_in* K, contact_eval eval, size_t i, size_t j, const double d[3], double dist2,
+                                double rs, const dem_pair_coef* c, double* xi, double F[3], double U[3], double* ov)
 {
     const double* rad = K->rad; const double* om = K->om; const double* v = K->v;
     double dist = sqrt(dist2);
@@ -249,11 +249,18 @@ DEM_INLINE double pair_kernel(const contact_in* K, contact_eval eval, size_t i, 
     double wxn[3];
     cross3(wsum, nv, wxn);
     double vrel[3] = {v[3 * i] - v[3 * j] + wxn[0], v[3 * i + 1] - v[3 * j + 1] + wxn[1], v[3 * i + 2] - v[3 * j + 2] + wxn[2]};
-    const dem_pair_coef* c = &K->coef[K->mat[i] * K->nmat + K->mat[j]];
     double fn;
     eval(c, rstar, mstar, dn, nv, vrel, K->dt, xi, F, U, &fn);
-    *cp = c;
     return fn;
+}
+
+/// pair_kernel_c with the pair's coefficients looked up (returned in *cp).
+DEM_INLINE double pair_kernel(const contact_in* K, contact_eval eval, size_t i, size_t j, const double d[3], double dist2,
+                              double rs, double* xi, double F[3], double U[3], const dem_pair_coef** cp, double* ov)
+{
+    const dem_pair_coef* c = &K->coef[K->mat[i] * K->nmat + K->mat[j]];
+    *cp = c;
+    return pair_kernel_c(K, eval, i, j, d, dist2, rs, c, xi, F, U, ov);
 }
 
 /// pair_kernel, raising *maxov to the overlap / smaller radius and counting the contact.
@@ -425,7 +432,8 @@ DEM_INLINE void full_segment(const contact_in* K, contact_eval eval, const dem_f
 
 typedef struct contact_batch {
     int nb;
-    int32_t i[CONTACT_VB], j[CONTACT_VB];
+    int32_t cmix;                         // nonzero: the entries' coefficient sets differ
+    int32_t i[CONTACT_VB], j[CONTACT_VB], c[CONTACT_VB]; // c: index of the pair's coefficients
     int64_t k[CONTACT_VB];
     double d0[CONTACT_VB], d1[CONTACT_VB], d2[CONTACT_VB], dist2[CONTACT_VB], rs[CONTACT_VB];
     double x0[CONTACT_VB], x1[CONTACT_VB], x2[CONTACT_VB]; // the springs, in and out
@@ -447,17 +455,33 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
     double* restrict U0 = B->U0; double* restrict U1 = B->U1; double* restrict U2 = B->U2;
     double ovb[CONTACT_VB];
     // (GCC ivdep, not omp simd: gcc 12 turns the small arrays of the kernel into per-lane
-    // arrays in an omp simd loop and then fails to vectorise their accesses)
+    // arrays in an omp simd loop and then fails to vectorise their accesses.) Two loops: every
+    // entry with the same coefficients (a world of one particle material: the set is loop
+    // invariant, no gathers of it), or each entry's own set.
+    if (!B->cmix) {
+        const dem_pair_coef* restrict c0 = &Kl.coef[B->c[0]];
 #pragma GCC ivdep
-    for (int q = 0; q < nb; q++) {
-        const double d[3] = {d0[q], d1[q], d2[q]};
-        double xi[3] = {x0[q], x1[q], x2[q]}, F[3], U[3], ov;
-        const dem_pair_coef* c;
-        (void)pair_kernel(&Kl, eval, (size_t)bi[q], (size_t)bj[q], d, dist2[q], rs[q], xi, F, U, &c, &ov);
-        ovb[q] = ov;
-        x0[q] = xi[0]; x1[q] = xi[1]; x2[q] = xi[2];
-        F0[q] = F[0]; F1[q] = F[1]; F2[q] = F[2];
-        U0[q] = U[0]; U1[q] = U[1]; U2[q] = U[2];
+        for (int q = 0; q < nb; q++) {
+            const double d[3] = {d0[q], d1[q], d2[q]};
+            double xi[3] = {x0[q], x1[q], x2[q]}, F[3], U[3], ov;
+            (void)pair_kernel_c(&Kl, eval, (size_t)bi[q], (size_t)bj[q], d, dist2[q], rs[q], c0, xi, F, U, &ov);
+            ovb[q] = ov;
+            x0[q] = xi[0]; x1[q] = xi[1]; x2[q] = xi[2];
+            F0[q] = F[0]; F1[q] = F[1]; F2[q] = F[2];
+            U0[q] = U[0]; U1[q] = U[1]; U2[q] = U[2];
+        }
+    } else {
+#pragma GCC ivdep
+        for (int q = 0; q < nb; q++) {
+            const double d[3] = {d0[q], d1[q], d2[q]};
+            double xi[3] = {x0[q], x1[q], x2[q]}, F[3], U[3], ov;
+            const dem_pair_coef* c;
+            (void)pair_kernel(&Kl, eval, (size_t)bi[q], (size_t)bj[q], d, dist2[q], rs[q], xi, F, U, &c, &ov);
+            ovb[q] = ov;
+            x0[q] = xi[0]; x1[q] = xi[1]; x2[q] = xi[2];
+            F0[q] = F[0]; F1[q] = F[1]; F2[q] = F[2];
+            U0[q] = U[0]; U1[q] = U[1]; U2[q] = U[2];
+        }
     }
     double mx = *maxov;
     double* restrict hist = P->hist; double* restrict fp = P->fpair; double* restrict up = P->upair;
@@ -497,6 +521,7 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
         }
     *maxov = mx;
     B->nb = 0;
+    B->cmix = 0;
 }
 
 /// Rows [i0, i1) of the pair loop of half lists (serial mode) in batches, for a world of one law
@@ -511,10 +536,14 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
     double* restrict hist = P->hist;
     uint8_t* restrict touch = P->touch;
     const double* restrict x = K->x; const double* restrict rad = K->rad;
+    const int32_t* restrict mat = K->mat;
+    const int nmat = K->nmat;
     contact_batch B;
     B.nb = 0;
+    B.cmix = 0;
     for (size_t i = i0; i < i1; i++) {
         const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2], ri = rad[i];
+        const int32_t ci = mat[i] * nmat;
         for (int64_t k = start[i]; k < start[i + 1]; k++) {
             // Branch-free collection (the touching test is a coin toss in a bed: 2.3 of 3.5 list
             // pairs touch, and a mispredicted branch per pair cost a third of this loop,
@@ -527,7 +556,9 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
             const double dist2 = d0 * d0 + d1 * d1 + d2 * d2;
             const bool t = dist2 < rs * rs;
             const int q = B.nb;
-            B.i[q] = (int32_t)i; B.j[q] = (int32_t)j; B.k[q] = k;
+            const int32_t c = ci + mat[j];
+            B.i[q] = (int32_t)i; B.j[q] = (int32_t)j; B.k[q] = k; B.c[q] = c;
+            B.cmix |= (c ^ B.c[0]) & -(int32_t)t; // (entry 0 is kept whenever q > 0)
             B.d0[q] = d0; B.d1[q] = d1; B.d2[q] = d2; B.dist2[q] = dist2; B.rs[q] = rs;
             B.x0[q] = hist[3 * k]; B.x1[q] = hist[3 * k + 1]; B.x2[q] = hist[3 * k + 2];
             if (!t && touch[k]) hist[3 * k] = hist[3 * k + 1] = hist[3 * k + 2] = 0.0; // contact just ended (rare): clear the spring once
