@@ -561,7 +561,8 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
             B.cmix |= (c ^ B.c[0]) & -(int32_t)t; // (entry 0 is kept whenever q > 0)
             B.d0[q] = d0; B.d1[q] = d1; B.d2[q] = d2; B.dist2[q] = dist2; B.rs[q] = rs;
             B.x0[q] = hist[3 * k]; B.x1[q] = hist[3 * k + 1]; B.x2[q] = hist[3 * k + 2];
-            if (!t && touch[k]) hist[3 * k] = hist[3 * k + 1] = hist[3 * k + 2] = 0.0; // contact just ended (rare): clear the spring once
+            const unsigned ended = (unsigned)touch[k] & (unsigned)!t; // (one test, not two: !t alone is the coin toss)
+            if (ended) hist[3 * k] = hist[3 * k + 1] = hist[3 * k + 2] = 0.0; // contact just ended (rare): clear the spring once
             touch[k] = (uint8_t)t;
             B.nb = q + (int)t;
             if (B.nb == CONTACT_VB) { *contacts += (size_t)B.nb; flush(K, &B, P, direct, maxov); }

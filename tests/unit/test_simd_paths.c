@@ -28,8 +28,10 @@
 
 /// Options of the bed of bed_make: rolling friction, a periodic x axis, the threshold of the
 /// parallel loops.
-typedef struct bed_opts { double rolling; bool periodic; size_t par_min; } bed_opts;
-static bed_opts bed_opt = {0.0, false, 0};
+/// two: every third bead of a second material (another modulus and friction), so that the batched
+/// loop's batches mix coefficient sets (contact.c, batch_flush).
+typedef struct bed_opts { double rolling; bool periodic; size_t par_min; bool two; } bed_opts;
+static bed_opts bed_opt = {0.0, false, 0, false};
 
 /// The state compared: x, v, omega, f, t of every particle.
 typedef struct state { size_t n, len; double* a; } state;
@@ -74,19 +76,25 @@ static double state_diff(const state* a, const state* b)
 /// pair law of the beads.
 static ms_world* bed_make(ms_contact_law law)
 {
-    static ms_material_def mats[2];
+    static ms_material_def mats[3];
     memset(mats, 0, sizeof mats);
     strcpy(mats[0].name, "beads");
     mats[0].density = 2500; mats[0].youngs_modulus = 1e7; mats[0].poisson_ratio = 0.3;
     mats[0].restitution = 0.5; mats[0].friction = 0.3;
     mats[1] = mats[0];
     strcpy(mats[1].name, "box");
-    static ms_pair_def pd[3]; // every material pair (box-box too) of the same law: a world of one law
+    mats[2] = mats[0];
+    strcpy(mats[2].name, "beads-b");
+    mats[2].youngs_modulus = 3e7;
+    static ms_pair_def pd[6]; // every material pair (box-box too) of the same law: a world of one law
     memset(pd, 0, sizeof pd);
-    for (int k = 0; k < 3; k++) {
-        pd[k].material_a = k / 2; pd[k].material_b = k > 0; pd[k].restitution = 0.5; pd[k].friction = 0.3; pd[k].law = law;
+    const int ma[6] = {0, 0, 1, 0, 1, 2}, mb[6] = {0, 1, 1, 2, 2, 2};
+    const int npd = bed_opt.two ? 6 : 3;
+    for (int k = 0; k < npd; k++) {
+        pd[k].material_a = ma[k]; pd[k].material_b = mb[k]; pd[k].restitution = 0.5; pd[k].friction = 0.3; pd[k].law = law;
         pd[k].k_n = 2e3; pd[k].k_t = 1e3;
         pd[k].rolling_friction = bed_opt.rolling;
+        if (ma[k] == 2 || mb[k] == 2) { pd[k].restitution = 0.7; pd[k].friction = 0.5; }
     }
     const double L = 0.02, H = 0.04;
     static ms_wall_def box;
@@ -97,8 +105,8 @@ static ms_world* bed_make(ms_contact_law law)
     def.hi[0] = L; def.hi[1] = L; def.hi[2] = H;
     def.dt = 5e-6;
     def.skin = 0.2e-3;
-    def.nmaterials = 2; def.materials = mats;
-    def.npairs = 3; def.pairs = pd;
+    def.nmaterials = bed_opt.two ? 3 : 2; def.materials = mats;
+    def.npairs = npd; def.pairs = pd;
     def.nwalls = 1; def.walls = &box;
     def.periodic[0] = bed_opt.periodic;
     if (bed_opt.periodic) { box.lo[0] = -1.0; box.hi[0] = 1.0; } // no side walls in x: pairs across the ends
@@ -118,7 +126,7 @@ static ms_world* bed_make(ms_contact_law law)
         double v[3] = {0.2 * u[2], 0.2 * u[3], -0.3 + 0.4 * u[4]};
         double om[3] = {40.0 * u[4], 40.0 * u[5], 40.0 * u[2]};
         double rad = (k % 3 == 0) ? 1.2e-3 : 0.8e-3;
-        assert_int_equal(ms_world_add_particle(w, x, v, om, rad, 0, 0, NULL), MS_OK);
+        assert_int_equal(ms_world_add_particle(w, x, v, om, rad, bed_opt.two && k % 3 == 1 ? 2 : 0, 0, NULL), MS_OK);
     }
     return w;
 }
@@ -140,14 +148,24 @@ static void contacts_paths(ms_contact_law law)
     }
     core_simd_set(-1);
     double d = state_diff(&s[1], &s[0]);
-    print_message("contacts (%s), 400 beads, 4000 steps (%zu contacts at the end): AVX2 path %s; largest relative difference to the plain loop %.3e\n",
-                  law == MS_CONTACT_HOOKE ? "hooke" : "hertz-mindlin", nc, core_simd_avx2() ? "available" : "NOT available",
+    print_message("contacts (%s%s), 400 beads, 4000 steps (%zu contacts at the end): AVX2 path %s; largest relative difference to the plain loop %.3e\n",
+                  law == MS_CONTACT_HOOKE ? "hooke" : "hertz-mindlin", bed_opt.two ? ", two bead materials" : "", nc, core_simd_avx2() ? "available" : "NOT available",
                   d);
     assert_true(d <= TOL);
     free(s[0].a); free(s[1].a);
 }
 
 static void test_contacts_hertz_mindlin(void** st) { (void)st; contacts_paths(MS_CONTACT_HERTZ_MINDLIN); }
+// Two bead materials: batches of mixed coefficient sets (the gathered loop of batch_flush) and of
+// one set (the loop-invariant one), against the plain loop; exact as above. Taking the first
+// entry's set for a whole mixed batch fails it.
+static void test_contacts_two_materials(void** st)
+{
+    (void)st;
+    bed_opt.two = true;
+    contacts_paths(MS_CONTACT_HERTZ_MINDLIN);
+    bed_opt.two = false;
+}
 static void test_contacts_hooke(void** st) { (void)st; contacts_paths(MS_CONTACT_HOOKE); }
 
 /// One bed stepped with the direct sums (one thread) and with the slots (two threads, every loop
@@ -161,7 +179,7 @@ static double sums_paths(ms_contact_law law, double rolling, bool periodic, int 
 #ifdef MS_HAVE_OPENMP
         omp_set_num_threads(mode ? 2 : 1);
 #endif
-        bed_opt = (bed_opts){rolling, periodic, mode ? 1 : (size_t)1 << 40};
+        bed_opt = (bed_opts){rolling, periodic, mode ? 1 : (size_t)1 << 40, false};
         ms_world* w = bed_make(law);
         assert_int_equal(ms_world_step(w, steps), MS_OK);
         ms_world_stats ws;
@@ -171,7 +189,7 @@ static double sums_paths(ms_contact_law law, double rolling, bool periodic, int 
         state_take(w, &s[mode]);
         ms_world_destroy(&w);
     }
-    bed_opt = (bed_opts){0.0, false, 0};
+    bed_opt = (bed_opts){0.0, false, 0, false};
     core_simd_set(-1);
 #ifdef MS_HAVE_OPENMP
     omp_set_num_threads(1);
@@ -197,6 +215,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_contacts_hertz_mindlin),
         cmocka_unit_test(test_contacts_hooke),
+        cmocka_unit_test(test_contacts_two_materials),
         cmocka_unit_test(test_sums_direct_slots),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
