@@ -485,11 +485,9 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
     }
     double mx = *maxov;
     double* restrict hist = P->hist; double* restrict fp = P->fpair; double* restrict up = P->upair;
-    for (int q = 0; q < nb; q++) {
-        const size_t k = (size_t)B->k[q];
-        hist[3 * k] = B->x0[q]; hist[3 * k + 1] = B->x1[q]; hist[3 * k + 2] = B->x2[q];
-        if (ovb[q] > mx) mx = ovb[q];
-    }
+    const int64_t* restrict bk = B->k;
+    // one pass over the batch: the springs back into the list, the largest overlap, and the sums
+    // (direct) or the slots
     if (direct) { // both members' sums, in pair order (the summation order of half_segment)
         double* restrict f = Kl.f; double* restrict t = Kl.t;
         const double* restrict rad = Kl.rad;
@@ -497,12 +495,14 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
         // i's sums stay in registers along its run and are stored once; j != i in every pair,
         // so the second members' updates never touch them and the order of every sum is kept.
         for (int q = 0; q < nb;) {
-            const size_t i = (size_t)B->i[q];
+            const size_t i = (size_t)bi[q];
             const double r = rad[i];
             double fi0 = f[3 * i], fi1 = f[3 * i + 1], fi2 = f[3 * i + 2];
             double ti0 = t[3 * i], ti1 = t[3 * i + 1], ti2 = t[3 * i + 2];
-            for (; q < nb && (size_t)B->i[q] == i; q++) {
-                const size_t j = (size_t)B->j[q];
+            for (; q < nb && (size_t)bi[q] == i; q++) {
+                const size_t j = (size_t)bj[q], k = (size_t)bk[q];
+                hist[3 * k] = x0[q]; hist[3 * k + 1] = x1[q]; hist[3 * k + 2] = x2[q];
+                if (ovb[q] > mx) mx = ovb[q];
                 const double a0 = F0[q], a1 = F1[q], a2 = F2[q], u0 = U0[q], u1 = U1[q], u2 = U2[q];
                 fi0 += a0; fi1 += a1; fi2 += a2;
                 ti0 += r * u0; ti1 += r * u1; ti2 += r * u2;
@@ -515,9 +515,11 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
         }
     } else
         for (int q = 0; q < nb; q++) {
-            const size_t k = (size_t)B->k[q];
-            fp[3 * k] = B->F0[q]; fp[3 * k + 1] = B->F1[q]; fp[3 * k + 2] = B->F2[q];
-            up[3 * k] = B->U0[q]; up[3 * k + 1] = B->U1[q]; up[3 * k + 2] = B->U2[q];
+            const size_t k = (size_t)bk[q];
+            hist[3 * k] = x0[q]; hist[3 * k + 1] = x1[q]; hist[3 * k + 2] = x2[q];
+            if (ovb[q] > mx) mx = ovb[q];
+            fp[3 * k] = F0[q]; fp[3 * k + 1] = F1[q]; fp[3 * k + 2] = F2[q];
+            up[3 * k] = U0[q]; up[3 * k + 1] = U1[q]; up[3 * k + 2] = U2[q];
         }
     *maxov = mx;
     B->nb = 0;
