@@ -31,7 +31,9 @@ def proc_cpu(pid):
 
 
 def run_liggghts(layers, settle, steps, tmp):
-    cmd = ["liggghts", "-in", os.path.join(HERE, "dem-settle.in"), "-var", "LAYERS", str(layers),
+    # stdbuf -oL: LIGGGHTS writes its screen output through C stdio, block-buffered into a pipe,
+    # and the "Loop time" line of the settling run must arrive when it is written
+    cmd = ["stdbuf", "-oL", "liggghts", "-in", os.path.join(HERE, "dem-settle.in"), "-var", "LAYERS", str(layers),
            "-var", "SETTLE", str(settle), "-var", "STEPS", str(steps), "-log", "none"]
     p = subprocess.Popen(cmd, cwd=tmp, stdout=subprocess.PIPE, text=True, bufsize=1)
     c0 = None
@@ -72,7 +74,7 @@ def main():
     ap.add_argument("--steps", type=int, default=1000)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--no-liggghts", action="store_true")
-    ap.add_argument("binaries", nargs="+")
+    ap.add_argument("binaries", nargs="*")
     a = ap.parse_args()
     n = 400 * a.layers
     os.environ["OMP_NUM_THREADS"] = str(a.threads)
