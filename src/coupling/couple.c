@@ -25,18 +25,104 @@
 #include "fluid/fluid_internal.h"
 
 bool cp_distributed(void); // under mpirun with more than one rank (interp.c)
+void cp_sample(const ms_fluid* f, const double x[3], double u[3], double* eps_out, double g[3]);
 double cp_drag_beta(ms_drag_law law, ms_voidage_model vm, double rho_f, double mu, double d, double eps, double wrel);
 
+// One axis of fl_interp_stencil (src/fluid/grid.c) for a face (staggered) or a cell-centred
+// quantity: the same arithmetic on the same scaled coordinate s = (x - lo)/h, so the same cell and
+// fraction, bit for bit.
+static inline void axis_stencil(const fl_grid* G, int d, double s, bool face, int* i0, double* fr)
+{
+    double xi = s - (face ? 0.0 : 0.5);
+    const int n = G->n[d];
+    if (G->per[d]) {
+        xi = fmod(xi, (double)n);
+        if (xi < 0) xi += n;
+        int b = (int)floor(xi);
+        if (b >= n) b = n - 1;
+        *i0 = b;
+        *fr = xi - b;
+    } else {
+        const double lo = face ? 0.0 : -1.0, hi = (double)n;
+        if (xi < lo) xi = lo;
+        if (xi > hi) xi = hi;
+        int b = (int)floor(xi);
+        if (b > (int)hi - 1) b = (int)hi - 1;
+        *i0 = b;
+        *fr = xi - b;
+    }
+}
+
+// The liquid velocity, the void fraction (when eps_out) and the pressure gradient (when g) of a
+// Navier-Stokes fluid at x: ms_fluid_velocity, ms_fluid_void_fraction and
+// ms_fluid_pressure_gradient in one pass. Each axis's cell and fraction are found once for the
+// faces and once for the cell centres (5 stencils and 10 divisions per particle before, 3 and 2
+// now: bench/README.md "The coupled step at 1e5 particles"); every weight and sum is formed as in
+// fl_interp_stencil and fl_interp, in the same order, so the values are bitwise theirs
+// (test_coupling "sample").
+void cp_sample(const ms_fluid* f, const double x[3], double u[3], double* eps_out, double g[3])
+{
+    const fl_grid* G = &f->g;
+    const int nd = G->dim;
+    int fi[3] = {0, 0, 0}, ci[3] = {0, 0, 0};
+    double ff[3] = {0, 0, 0}, cf[3] = {0, 0, 0};
+    for (int d = 0; d < nd; d++) {
+        const double s = (x[d] - G->lo[d]) / G->h[d];
+        axis_stencil(G, d, s, true, &fi[d], &ff[d]);
+        axis_stencil(G, d, s, false, &ci[d], &cf[d]);
+    }
+    const int nk = nd == 3 ? 2 : 1;
+    u[0] = u[1] = u[2] = 0;
+    if (g) g[0] = g[1] = g[2] = 0;
+    for (int comp = 0; comp <= 3; comp++) {
+        if (comp == nd && comp < 3) comp = 3; // 2-D: components x, y, then the cell centres
+        if (comp == 3 && !eps_out) break;
+        int i0[3];
+        double fr[3];
+        for (int d = 0; d < 3; d++) {
+            const bool face = d == comp;
+            i0[d] = face ? fi[d] : ci[d];
+            fr[d] = face ? ff[d] : cf[d];
+        }
+        if (nd < 3) { i0[2] = 0; fr[2] = 0; }
+        const double* a = comp < 3 ? f->u[comp] : f->eps;
+        const ptrdiff_t sc = comp < 3 ? G->st[comp] : 0;
+        double s = 0, sg = 0;
+        for (int c = 0; c < nk; c++)
+            for (int b = 0; b < 2; b++)
+                for (int q = 0; q < 2; q++) {
+                    double wt = (q ? fr[0] : 1 - fr[0]) * (b ? fr[1] : 1 - fr[1]);
+                    if (nd == 3) wt *= c ? fr[2] : 1 - fr[2];
+                    const size_t m = fl_idx(G, i0[0] + q, i0[1] + b, i0[2] + c);
+                    s += wt * a[m];
+                    if (g && comp < 3) sg += wt * (f->p[m] - f->p[m - sc]);
+                }
+        if (comp < 3) {
+            u[comp] = s;
+            if (g) g[comp] = sg / G->h[comp];
+        } else {
+            *eps_out = s;
+        }
+    }
+}
+
 // The drag coefficient beta (F_drag = beta (u_f - v), kg/s) of a sphere of radius r at x moving
-// at v, with u_f and eps interpolated there; wv = u_f - v.
-static inline double particle_beta(const ms_fluid* f, const double x[3], const double v[3], double r, double wv[3])
+// at v, with u_f and eps interpolated there; wv = u_f - v; with g, also the pressure gradient
+// there (ms_fluid_pressure_gradient).
+static inline double particle_beta(const ms_fluid* f, const double x[3], const double v[3], double r, double wv[3], double* g)
 {
     const ms_coupling_def* cd = &f->def.coupling;
     double uf[3];
-    ms_fluid_velocity(f, x, uf);
     double eps = 1.0;
-    if (cd->voidage != MS_VOIDAGE_NONE) {
-        eps = ms_fluid_void_fraction(f, x);
+    const bool want_eps = cd->voidage != MS_VOIDAGE_NONE;
+    if (f->def.solver == MS_FLUID_NAVIER_STOKES) {
+        cp_sample(f, x, uf, want_eps && f->eps ? &eps : NULL, g);
+    } else {
+        ms_fluid_velocity(f, x, uf);
+        if (want_eps) eps = ms_fluid_void_fraction(f, x);
+        if (g) ms_fluid_pressure_gradient(f, x, g);
+    }
+    if (want_eps) {
         if (eps < cd->min_void_fraction) eps = cd->min_void_fraction;
         if (eps > 1) eps = 1;
     }
@@ -74,10 +160,9 @@ static ms_status force_term(void* ctx, ms_world* w, double* F, double* T)
     for (size_t i = 0; i < n; i++) {
         MS_PAR_NOTE(FLUID_COUPLING, i == 0);
         double wv[3], g[3] = {0, 0, 0};
-        double b = particle_beta(f, &x[3 * i], &v[3 * i], rad[i], wv);
+        double b = particle_beta(f, &x[3 * i], &v[3 * i], rad[i], wv, pforce ? g : NULL);
         double Fi[3] = {b * wv[0], b * wv[1], b * wv[2]};
         if (pforce) {
-            ms_fluid_pressure_gradient(f, &x[3 * i], g);
             double V = (4.0 / 3.0) * M_PI * rad[i] * rad[i] * rad[i];
             for (int c = 0; c < 3; c++) Fi[c] -= V * g[c];
         }
@@ -185,7 +270,7 @@ static double couple_prepare(ms_fluid* f, ms_world* w)
     double tmin = INFINITY;
     for (size_t i = 0; i < n; i++) {
         double wv[3];
-        double b = particle_beta(f, &p->x[3 * i], &p->v[3 * i], p->radius[i], wv);
+        double b = particle_beta(f, &p->x[3 * i], &p->v[3 * i], p->radius[i], wv, NULL);
         if (b > 0 && p->mass[i] < tmin * b) tmin = p->mass[i] / b;
         if (dep) cp_deposit_drag(f, &p->x[3 * i], b, &p->v[3 * i]);
     }

@@ -79,10 +79,11 @@ ms_status ms_bench_case(const ms_case* c, const ms_bench_case_def* d, ms_bench_c
     ms_world_stats_get(w, &ws0);
     double sum_particles = 0, sum_pairs = 0, sum_cand = 0, wall = 0, chg_max = 0;
     ms_par_reset(); // the thread-use record of the timed steps only
-    const double cpu0 = cpu_time();
+    double cpu = 0;
     for (int64_t s = 0; s < d->steps; s++) {
-        double ta = ms_wtime();
+        const double ta = ms_wtime(), ca = cpu_time();
         st = ms_fluid_world_step(fl, w, 1);
+        cpu += cpu_time() - ca; // the step only: the statistics below (energies, pair counts) are the bench's, not the run's
         wall += ms_wtime() - ta;
         if (st != MS_OK) goto out;
         ms_world_stats_get(w, &ws);
@@ -92,7 +93,7 @@ ms_status ms_bench_case(const ms_case* c, const ms_bench_case_def* d, ms_bench_c
         sum_cand += (double)m1.candidates;
         if (m1.interaction_steps > m0.interaction_steps && m1.interaction_change > chg_max) chg_max = m1.interaction_change;
     }
-    r->cpu_seconds = cpu_time() - cpu0;
+    r->cpu_seconds = cpu;
     for (int k = 0; k < MS_PAR_NREGIONS; k++) { // regions per step; on a team when their record says so
         const double runs = (double)ms_par_region_runs((ms_par_region)k) / (double)d->steps;
         r->regions_per_step += runs;

@@ -4,6 +4,7 @@
 // particles under two-way coupling, a wire's potential flow taken from the DEM wall, and the
 // checks of ms_fluid_attach.
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -262,6 +263,75 @@ static void test_wire_flow_from_wall(void** state)
     ms_world_destroy(&w);
 }
 
+void cp_sample(const ms_fluid* f, const double x[3], double u[3], double* eps_out, double g[3]); // couple.c
+
+// The coupling's one-pass sample of the liquid velocity, void fraction and pressure gradient
+// (cp_sample, src/coupling/couple.c) against the three interpolations it replaces
+// (ms_fluid_velocity, ms_fluid_void_fraction, ms_fluid_pressure_gradient): bitwise equal, since
+// it must not change a result, on 3-D periodic and 2-D walled grids, at points inside, on cell
+// and face planes, in the ghost layers and beyond the box (clamped or wrapped). The fields are
+// random over the whole padded arrays, so a wrong cell, fraction, stride or order shows.
+static void sample_case(bool three_d)
+{
+    ms_material_def m = glass();
+    ms_world_def def = ms_world_def_default();
+    const double L[3] = {2e-3, 1.5e-3, three_d ? 1e-3 : 2e-4};
+    for (int c = 0; c < 3; c++) { def.lo[c] = 0; def.hi[c] = L[c]; def.gravity[c] = 0; }
+    def.periodic[0] = three_d; def.periodic[1] = false; def.periodic[2] = true;
+    def.fluid_density = 1000; def.fluid_viscosity = 1e-3; def.dt = 1e-5;
+    def.nmaterials = 1; def.materials = &m;
+    ms_status st;
+    ms_world* w = ms_world_create(&def, &st);
+    assert_non_null(w);
+    ms_fluid_def fd = ms_fluid_def_default();
+    fd.solver = MS_FLUID_NAVIER_STOKES;
+    fd.cells[0] = 8; fd.cells[1] = 6; fd.cells[2] = three_d ? 5 : 1;
+    ms_fluid* f = NULL;
+    assert_int_equal(ms_fluid_attach(w, &fd, &f), MS_OK);
+    const fl_grid* G = &f->g;
+    assert_int_equal(G->dim, three_d ? 3 : 2);
+    uint64_t r = 88172645463325252ull;
+#define RND() (r ^= r << 13, r ^= r >> 7, r ^= r << 17, (double)(r >> 11) * 0x1.0p-53)
+    for (size_t q = 0; q < G->size; q++) {
+        for (int c = 0; c < 3; c++) if (f->u[c]) f->u[c][q] = RND() - 0.5;
+        f->p[q] = 100.0 * RND();
+        f->eps[q] = 0.5 + 0.5 * RND();
+    }
+    int checked = 0;
+    for (int k = 0; k < 4000; k++) {
+        double x[3];
+        for (int c = 0; c < 3; c++) {
+            double t = RND();
+            if (k % 4 == 1) t = floor(t * 2 * G->n[c]) / (2.0 * G->n[c]); // on a face or a cell-centre plane
+            if (k % 4 == 2) t = -0.2 + 1.4 * t;                            // near and beyond the box
+            x[c] = def.lo[c] + t * L[c];
+        }
+        double u0[3], g0[3], u1[3], g1[3], e1 = -1, e0 = ms_fluid_void_fraction(f, x);
+        ms_fluid_velocity(f, x, u0);
+        ms_fluid_pressure_gradient(f, x, g0);
+        cp_sample(f, x, u1, &e1, g1);
+        assert_memory_equal(u0, u1, sizeof u0);
+        assert_memory_equal(g0, g1, sizeof g0);
+        assert_memory_equal(&e0, &e1, sizeof e0);
+        double u2[3];
+        cp_sample(f, x, u2, NULL, NULL); // velocity only
+        assert_memory_equal(u0, u2, sizeof u0);
+        checked++;
+    }
+#undef RND
+    print_message("%s: %d points bitwise equal\n", three_d ? "3-D periodic" : "2-D walled", checked);
+    ms_world_destroy(&w);
+    ms_fluid_destroy(&f);
+}
+
+static void test_sample_equals_interpolations(void** state)
+{
+    (void)state;
+    if (!ms_fluid_have_solver()) skip();
+    sample_case(true);
+    sample_case(false);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -270,6 +340,7 @@ int main(void)
         cmocka_unit_test(test_stream_relaxation),
         cmocka_unit_test(test_momentum_two_way),
         cmocka_unit_test(test_wire_flow_from_wall),
+        cmocka_unit_test(test_sample_equals_interpolations),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
