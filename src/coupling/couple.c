@@ -57,9 +57,9 @@ static inline void axis_stencil(const fl_grid* G, int d, double s, bool face, in
 // Navier-Stokes fluid at x: ms_fluid_velocity, ms_fluid_void_fraction and
 // ms_fluid_pressure_gradient in one pass. Each axis's cell and fraction are found once for the
 // faces and once for the cell centres (5 stencils and 10 divisions per particle before, 3 and 2
-// now: bench/README.md "The coupled step at 1e5 particles"); every weight and sum is formed as in
-// fl_interp_stencil and fl_interp, in the same order, so the values are bitwise theirs
-// (test_coupling "sample").
+// now: bench/README.md "The coupled step at 1e5 particles and the parallel example"); every
+// weight and sum is formed as in fl_interp_stencil and fl_interp, in the same order, so the
+// values are bitwise theirs (test_fluid_coupling "sample_equals_interpolations").
 void cp_sample(const ms_fluid* f, const double x[3], double u[3], double* eps_out, double g[3])
 {
     const fl_grid* G = &f->g;
