@@ -382,7 +382,7 @@ void mag_held_moments(ms_magnetic* M)
         if (mg[i]) {
             mag_apply_law(&law[i], h, m);
             if (nfd) {
-                const double wn = mag_nf_weight(&law[i], m);
+                const double wn = mag_nf_weight(&law[i], m, &nfd[3 * i]);
                 for (int c = 0; c < 3; c++) m[c] += wn * nfd[3 * i + c];
             }
         } else m[0] = m[1] = m[2] = 0.0;

@@ -189,16 +189,24 @@ static inline void mag_apply_law(const mag_law* L, const double h[3], double m[3
     m[0] = s * h[0]; m[1] = s * h[1]; m[2] = s * h[2];
 }
 
-/// The weight of the near-field correction for a particle of law L and moment m: its differential
-/// susceptibility relative to the initial one (docs/magnetics.md, "The near-field correction in
-/// the DEM path"): 1 for a linear law; for the saturating law 1 below and 0 at saturation; for
-/// Froehlich-Kennelly chi_d/chi = (1 - |M|/Ms)^2 (M = chi x/(1 + chi x/Ms) of the internal field x).
-static inline double mag_nf_weight(const mag_law* L, const double m[3])
+/// The weight of the near-field correction D of a particle of law L whose law gives the moment m
+/// (docs/magnetics.md, "The near-field correction in the DEM path", "Nonlinear laws"): the share w
+/// of D it carries, m + w D. 1 for a linear law. Else the smaller of the differential
+/// susceptibility relative to the initial one (saturating: 1 below saturation; Froehlich-Kennelly
+/// (1 - |M|/Ms)^2) and the headroom (V Ms - |m|)/|D|: the corrected moment, the volume integral of
+/// a magnetisation nowhere above Ms, stays at most V Ms, and w goes to 0 continuously as |m|
+/// reaches V Ms. A weight that jumps from 1 to 0 there (the hard law's chi_d) leaves the cycles
+/// without a fixed point in a window of fields, where they cycle for ever (test_saturation_edge).
+static inline double mag_nf_weight(const mag_law* L, const double m[3], const double D[3])
 {
     if (L->law == MS_MAGNETISATION_LINEAR) return 1.0;
-    const double s = __builtin_sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) / L->vms;
-    if (L->law == MS_MAGNETISATION_SATURATING) return s < 1.0 - 1e-9 ? 1.0 : 0.0;
-    return s < 1.0 ? (1.0 - s) * (1.0 - s) : 0.0;
+    const double mm = __builtin_sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]);
+    const double dd = __builtin_sqrt(D[0] * D[0] + D[1] * D[1] + D[2] * D[2]);
+    const double room = L->vms - mm;
+    if (!(room > 0.0)) return 0.0;
+    double w = 1.0;
+    if (L->law == MS_MAGNETISATION_FROEHLICH_KENNELLY) { const double t = room / L->vms; w = t * t; }
+    return room < w * dd ? room / dd : w;
 }
 
 /// True when a loop over n particles runs on several threads: the world's threshold
@@ -294,13 +302,13 @@ void mag_held_moments(ms_magnetic* m);
 /// After the field h of a particle is known: mo = law(h) and the cycle statistics q (max
 /// relative change, weighted change norm, max |m|, non-finite flag); mi is the input moment.
 /// dm: the near-field moment correction D of the particle (nearfield.h; NULL: none), added as
-/// w D with w = mag_nf_weight(L, law(h)).
+/// w D with w = mag_nf_weight(L, law(h), D).
 static inline void mag_finish_particle(const mag_law* L, const double h[3], const double* mi, double* mo, double floor,
                                        double* q, const double* dm)
 {
     mag_apply_law(L, h, mo);
     if (dm) {
-        const double wn = mag_nf_weight(L, mo);
+        const double wn = mag_nf_weight(L, mo, dm);
         mo[0] += wn * dm[0]; mo[1] += wn * dm[1]; mo[2] += wn * dm[2];
     }
     double d0 = mo[0] - mi[0], d1 = mo[1] - mi[1], d2 = mo[2] - mi[2];

@@ -435,7 +435,7 @@ ms_status mag_nf_forces(ms_magnetic* M)
             mag_apply_law(&M->law[i], &hl[3 * i], ml);
             const double hh = sqrt(hl[3 * i] * hl[3 * i] + hl[3 * i + 1] * hl[3 * i + 1] + hl[3 * i + 2] * hl[3 * i + 2]);
             const double mm = sqrt(ml[0] * ml[0] + ml[1] * ml[1] + ml[2] * ml[2]);
-            wq[3 * i] = M->magn[i] ? mag_nf_weight(&M->law[i], ml) : 0.0;
+            wq[3 * i] = M->magn[i] ? mag_nf_weight(&M->law[i], ml, &nf->D[3 * i]) : 0.0;
             wq[3 * i + 1] = M->magn[i] && hh > 0.0 ? mm / (M->law[i].vchi * hh) : 1.0;
             wq[3 * i + 2] = 0.0;
         }

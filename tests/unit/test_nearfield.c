@@ -323,6 +323,66 @@ static void test_nonlinear(void** state)
 }
 
 // ---------------------------------------------------------------------------------------------
+// The saturation edge (saturating law, chi 3, Ms 4.8e5 A/m: alone a sphere saturates at H0 = Ms/1.5):
+// pairs of touching or nearly touching spheres (L/d 1, 1.05; field along and at 0.4 rad to the
+// line) in a field H0 = (g z, 0, Hc + g x) that sweeps |H0| over 0.55 to 0.62 Ms along x, one pair
+// every 0.0018 Ms. There the linear-law correction would take the moments above V Ms while the
+// saturated moments' field is below saturation: with a weight that jumps from 1 to 0 at saturation
+// the cycles have no fixed point and cycle for ever (period 3: V Ms, then above it, ...). The solve
+// must converge in every step and no moment exceed V Ms.
+static void test_saturation_edge(void** state)
+{
+    (void)state;
+    const double chi = 3.0, Ms = 4.8e5, vms = 4.0 / 3.0 * M_PI * Ms;
+    ms_material_def m = mat_magnetic(chi, Ms, MS_MAGNETISATION_SATURATING);
+    ms_world* w = world_new(&m, 1, 320.0, false);
+    const double Ls[] = {2.0, 2.1}, als[] = {0.0, 0.4};
+    const int nx = 40;
+    int row = 0;
+    for (int a = 0; a < 2; a++)
+        for (int b = 0; b < 2; b++, row++)
+            for (int k = 0; k < nx; k++) {
+                const double c[3] = {14.0 * (k - 0.5 * (nx - 1)), 14.0 * row - 21.0, 0.3};
+                const double u[3] = {sin(als[b]), 0.0, cos(als[b])};
+                double x1[3], x2[3];
+                for (int q = 0; q < 3; q++) { x1[q] = c[q] - 0.5 * Ls[a] * u[q]; x2[q] = c[q] + 0.5 * Ls[a] * u[q]; }
+                int64_t id;
+                assert_int_equal(ms_world_add_particle(w, x1, NULL, NULL, 1.0, 0, 0, &id), MS_OK);
+                assert_int_equal(ms_world_add_particle(w, x2, NULL, NULL, 1.0, 0, 0, &id), MS_OK);
+            }
+    const double g = 0.07 * Ms / (14.0 * nx);
+    const double H0[3] = {0.0, 0.0, 0.585 * Ms}, G[9] = {0, 0, g, 0, 0, 0, g, 0, 0};
+    ms_field* f = ms_field_gradient(H0, G);
+    ms_magnetic_def md = ms_magnetic_def_default();
+    md.model = MS_INTERACT_CYCLIC;
+    md.mu_f = 1.0;
+    md.cutoff = 3.0;
+    md.rescue = false;
+    md.near_field = MS_NEAR_FIELD_PAIR;
+    ms_magnetic* mag = NULL;
+    assert_int_equal(ms_magnetic_attach(w, &md, f, &mag), MS_OK);
+    double mmax = 0.0;
+    for (int s = 0; s < 2; s++) {
+        assert_int_equal(ms_world_step(w, 0), MS_OK);
+        ms_particle_view v = ms_world_particles(w);
+        for (size_t i = 0; i < v.n; i++) {
+            const double* mi = &v.moment[3 * i];
+            mmax = fmax(mmax, sqrt(mi[0] * mi[0] + mi[1] * mi[1] + mi[2] * mi[2]) / vms);
+        }
+    }
+    ms_magnetic_stats st;
+    ms_magnetic_stats_get(mag, &st);
+    print_message("saturation edge: %lld of %lld steps not converged (last residual %.2e, %d cycles); largest |m| / (V Ms) "
+                  "%.12f\n", (long long)st.nonconverged_steps, (long long)st.steps, st.residual, st.cycles, mmax);
+    assert_int_equal(st.nonconverged_steps, 0);
+    assert_true(mmax <= 1.0 + 1e-12);
+    assert_true(mmax > 0.999); // the sweep reaches saturation
+    ms_world_destroy(&w);
+    ms_magnetic_destroy(&mag);
+    ms_field_destroy(&f);
+}
+
+// ---------------------------------------------------------------------------------------------
 // Threads: a periodic suspension of one material (radii 1 to 1.1e-4 m, a few non-magnetic
 // particles), stepped with 1 and 2 threads, is bitwise the same.
 static void run_threads(int threads, ms_near_field nf, double* out, size_t* nout)
@@ -439,6 +499,7 @@ int main(void)
         cmocka_unit_test(test_two_spheres),
         cmocka_unit_test(test_chains),
         cmocka_unit_test(test_nonlinear),
+        cmocka_unit_test(test_saturation_edge),
         cmocka_unit_test(test_threads),
         cmocka_unit_test(test_bad_def),
     };
