@@ -188,6 +188,8 @@ typedef struct dem_par_ops {
     ms_status (*update)(ms_world* w);
     /// Refresh the ghost rows [n, n + ng) of a 3-per-particle array (moments) from the owners.
     ms_status (*ghost_vec3)(ms_world* w, double* a);
+    /// The same for k doubles per particle (the near-field correction's per-pair gap fields).
+    ms_status (*ghost_vecn)(ms_world* w, double* a, int k);
     /// In-place all-reduce of k doubles: op 0 sum, 1 max, 2 min.
     ms_status (*reduce)(ms_world* w, double* v, int k, int op);
     /// The (x, r) of every particle of every rank, for insertion overlap checks (caller frees *x, *r).

@@ -12,8 +12,9 @@ static void serial_list(const ms_world* w, const int64_t** start, const int64_t*
 }
 static ms_status serial_ghosts(ms_world* w, double* m) { (void)w; (void)m; return MS_OK; }
 static ms_status serial_reduce(ms_world* w, double* v, int k, int op) { (void)w; (void)v; (void)k; (void)op; return MS_OK; }
+static ms_status serial_vecn(ms_world* w, double* a, int k) { (void)w; (void)a; (void)k; return MS_OK; }
 
-const mag_backend_ops mag_backend_serial = {"serial", true, false, true, serial_list, serial_ghosts, serial_reduce};
+const mag_backend_ops mag_backend_serial = {"serial", true, false, true, serial_list, serial_ghosts, serial_reduce, serial_vecn};
 
 // Distributed (ordered mode, docs/parallel.md): the full long-range list in partner-id order, so
 // that each particle's sums do not depend on the rank layout; ghost moments come from their
@@ -25,5 +26,6 @@ static void dist_list(const ms_world* w, const int64_t** start, const int64_t** 
 }
 static ms_status dist_ghosts(ms_world* w, double* m) { return w->par_ops->ghost_vec3(w, m); }
 static ms_status dist_reduce(ms_world* w, double* v, int k, int op) { return w->par_ops->reduce(w, v, k, op); }
+static ms_status dist_vecn(ms_world* w, double* a, int k) { return w->par_ops->ghost_vecn(w, a, k); }
 
-const mag_backend_ops mag_backend_distributed = {"distributed", false, true, false, dist_list, dist_ghosts, dist_reduce};
+const mag_backend_ops mag_backend_distributed = {"distributed", false, true, false, dist_list, dist_ghosts, dist_reduce, dist_vecn};

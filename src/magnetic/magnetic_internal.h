@@ -75,6 +75,8 @@ typedef struct mag_backend_ops {
     ms_status (*ghost_moments)(ms_world* w, double* m);
     /// Reduce k values over the ranks in place: op 0 sum, 1 max.
     ms_status (*reduce)(ms_world* w, double* v, int k, int op);
+    /// The ghost entries of an array of k doubles per particle (the near-field gap fields).
+    ms_status (*ghost_vecn)(ms_world* w, double* a, int k);
 } mag_backend_ops;
 
 extern const mag_backend_ops mag_backend_serial;

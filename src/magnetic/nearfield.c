@@ -136,6 +136,8 @@ struct mag_nf {
     double* F; size_t F_cap;      // 3 per owned particle
     double* hg; size_t hg_cap;    // 3 (n + ng): applied field with the ghosts' (full list)
     double* wq; size_t wq_cap;    // 3 (n + ng): w, q of every particle (nonlinear laws; pair_weight)
+    double* gl; size_t gl_cap;    // 3 per candidate (pair-hybrid, full list): this member's part of the gap field
+    double* gp; size_t gp_cap;    // (n + ng) x 4 kmax (pair-hybrid, full list): (partner id, part) per gap pair
     bool nonlinear;               // a material of the topology has a nonlinear law
     bool ready;                   // D and F belong to the current evaluation
 };
@@ -163,7 +165,7 @@ void mag_nf_free(mag_nf* nf)
     ms_free(nf->cs, 0); ms_free(nf->cpos, 0); ms_free(nf->cown, 0); ms_free(nf->crow, 0);
     ms_free(nf->ts, 0); ms_free(nf->tp, 0); ms_free(nf->act, 0); ms_free(nf->d, 0); ms_free(nf->co, 0);
     ms_free(nf->u, 0); ms_free(nf->fr, 0); ms_free(nf->D, 0); ms_free(nf->F, 0); ms_free(nf->hg, 0);
-    ms_free(nf->wq, 0);
+    ms_free(nf->wq, 0); ms_free(nf->gl, 0); ms_free(nf->gp, 0);
     ms_free(nf, sizeof *nf);
 }
 
@@ -279,9 +281,6 @@ ms_status mag_nf_prepare(ms_magnetic* M)
     const dem_particles* p = &w->p;
     const size_t n = p->n;
     nf->ready = false;
-    if (nf->kind == MS_NEAR_FIELD_PAIR_HYBRID && !M->be->half)
-        return ms_error(MS_ERR_UNSUPPORTED, "magnetic.near_field: pair-hybrid needs the serial back-end (one rank; its gap "
-                                            "field reads the neighbours of both members of a pair); use pair under MPI");
     if (nf->builds_seen != w->builds || nf->n != n || nf->ng != p->ng || nf->be != M->be) MS_TRY(topology(M));
     const bool half = M->be->half;
     const double* restrict H0 = M->H0;
@@ -416,6 +415,94 @@ static inline double pair_weight(const mag_nf* nf, size_t i, int64_t c)
     return 0.5 * (nf->wq[3 * i] + nf->wq[3 * o]) * q * q;
 }
 
+/// pair-hybrid with the full list (distributed back-end): the gap field of a pair is split between
+/// its members. With f the member of smaller id and s the other, Hgap = Hl + P_f + P_s: P_f the
+/// dipole fields at the midpoint of all of f's close neighbours but s, P_s those of s's close
+/// neighbours but f that are not within the correction range of f (the same set as gap_field's).
+/// Each member computes its part from its own row, publishes it with its partner's id for the
+/// ghost exchange, and both members add the two parts in the same order: the pair's force is
+/// bitwise the same on both ranks (action and reaction), and equals the serial one to round-off.
+static ms_status gap_fields_full(ms_magnetic* M, const double* mom)
+{
+    mag_nf* nf = M->nf;
+    const dem_particles* p = &M->w->p;
+    const size_t n = p->n, ntot = n + p->ng;
+    const int64_t* restrict id = p->id;
+    double kmax = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        int k = 0;
+        for (int64_t c = nf->cs[i]; c < nf->cs[i + 1]; c++)
+            k += nf->act[c] && nf->d[4 * c + 3] < NF_GAP * (p->radius[i] + p->radius[nf->cpos[c]]);
+        if (k > kmax) kmax = k;
+    }
+    MS_TRY(M->be->reduce(M->w, &kmax, 1, 1));
+    const size_t W = 4 * (size_t)kmax;
+    MS_TRY(GROW(nf->gl, nf->gl_cap, 3 * nf->nc + 3));
+    MS_TRY(GROW(nf->gp, nf->gp_cap, W * ntot + 1));
+    double* restrict gp = nf->gp;
+    double* restrict gl = nf->gl;
+    const double rng = nf->rng;
+#pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
+    for (size_t i = 0; i < n; i++) {
+        MS_PAR_NOTE(MAG_NEAR_FIELD, i == 0);
+        double* slot = &gp[W * i];
+        size_t ns = 0;
+        for (int64_t c = nf->cs[i]; c < nf->cs[i + 1]; c++) {
+            const size_t j = (size_t)nf->cpos[c];
+            const double* dc = &nf->d[4 * c];
+            if (!nf->act[c] || !(dc[3] < NF_GAP * (p->radius[i] + p->radius[j]))) continue;
+            const bool first = id[i] < id[j];
+            const double mid[3] = {0.5 * dc[0], 0.5 * dc[1], 0.5 * dc[2]};
+            double H[3] = {0.0, 0.0, 0.0};
+            for (int64_t e = nf->cs[i]; e < nf->cs[i + 1]; e++) {
+                if (e == c || !nf->act[e]) continue;
+                const double* de = &nf->d[4 * e];
+                const size_t k = (size_t)nf->cpos[e];
+                const double rk = p->radius[k];
+                if (!first) { // the second member: only the neighbours not within range of the first
+                    const double v[3] = {de[0] - dc[0], de[1] - dc[1], de[2] - dc[2]}, thr = rng * (p->radius[j] + rk);
+                    if (v[0] * v[0] + v[1] * v[1] + v[2] * v[2] < thr * thr) continue;
+                }
+                add_dipole(mid, de, rk, &mom[3 * (size_t)nf->cown[e]], H);
+            }
+            for (int q = 0; q < 3; q++) gl[3 * c + q] = H[q];
+            slot[4 * ns] = (double)id[j];
+            for (int q = 0; q < 3; q++) slot[4 * ns + 1 + q] = H[q];
+            ns++;
+        }
+        for (; ns < (size_t)kmax; ns++) slot[4 * ns] = -1.0;
+    }
+    MS_TRY(M->be->ghost_vecn(M->w, gp, (int)W));
+    // each member: Hl + the first's part + the second's part
+#pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
+    for (size_t i = 0; i < n; i++) {
+        MS_PAR_NOTE(MAG_NEAR_FIELD, i == 0);
+        for (int64_t c = nf->cs[i]; c < nf->cs[i + 1]; c++) {
+            if (!nf->act[c]) continue;
+            const size_t j = (size_t)nf->cpos[c], o = (size_t)nf->cown[c];
+            const double* dc = &nf->d[4 * c];
+            const double r = dc[3], e[3] = {-dc[0] / r, -dc[1] / r, -dc[2] / r};
+            double Hl[3];
+            for (int q = 0; q < 3; q++) Hl[q] = 0.5 * (M->H0[3 * i + q] + nf->hg[3 * o + q]);
+            if (r < NF_GAP * (p->radius[i] + p->radius[j])) {
+                const double* other = NULL; // the partner's part, found by this member's id
+                const double* sj = &gp[W * j];
+                for (size_t k = 0; k < (size_t)kmax && sj[4 * k] >= 0.0; k++)
+                    if (sj[4 * k] == (double)id[i]) { other = &sj[4 * k + 1]; break; }
+                // not found only where the two members' distances straddle the gap limit at round-off
+                const double z[3] = {0.0, 0.0, 0.0};
+                if (!other) other = z;
+                const bool first = id[i] < id[j];
+                const double* pf = first ? &gl[3 * c] : other;
+                const double* ps = first ? other : &gl[3 * c];
+                for (int q = 0; q < 3; q++) Hl[q] = (Hl[q] + pf[q]) + ps[q];
+            }
+            residual(&nf->co[NF_CO * c], e, Hl, &nf->fr[3 * c]);
+        }
+    }
+    return MS_OK;
+}
+
 ms_status mag_nf_forces(ms_magnetic* M)
 {
     mag_nf* nf = M->nf;
@@ -441,7 +528,8 @@ ms_status mag_nf_forces(ms_magnetic* M)
         }
         if (!half) MS_TRY(M->be->ghost_moments(M->w, wq));
     }
-    if (nf->kind == MS_NEAR_FIELD_PAIR_HYBRID) {
+    if (nf->kind == MS_NEAR_FIELD_PAIR_HYBRID && !half) MS_TRY(gap_fields_full(M, mom));
+    else if (nf->kind == MS_NEAR_FIELD_PAIR_HYBRID) {
 #pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
         for (size_t i = 0; i < n; i++) {
             MS_PAR_NOTE(MAG_NEAR_FIELD, i == 0);

@@ -461,6 +461,17 @@ static void put_v3(ms_world* w, double* a, size_t g, const double* in)
     (void)w;
     a[3 * g] = in[0]; a[3 * g + 1] = in[1]; a[3 * g + 2] = in[2];
 }
+static void fill_vn(const ms_world* w, const double* a, size_t i, const double* sh, double* o)
+{
+    (void)sh;
+    const size_t k = (size_t)((const ms_par*)w->par)->vec_k;
+    memcpy(o, &a[k * i], sizeof(double) * k);
+}
+static void put_vn(ms_world* w, double* a, size_t g, const double* in)
+{
+    const size_t k = (size_t)((const ms_par*)w->par)->vec_k;
+    memcpy(&a[k * g], in, sizeof(double) * k);
+}
 
 // ---------------------------------------------------------------------------------------------
 // The ops.
@@ -500,6 +511,14 @@ static ms_status op_ghost_vec3(ms_world* w, double* a)
     ms_par* P = PAR(w);
     P->moment_exchanges++;
     return halo_exchange(P, w, a, 3, fill_v3, put_v3, &P->bytes_moments);
+}
+
+static ms_status op_ghost_vecn(ms_world* w, double* a, int k)
+{
+    ms_par* P = PAR(w);
+    if (k <= 0) return MS_OK;
+    P->vec_k = k;
+    return halo_exchange(P, w, a, k, fill_vn, put_vn, &P->bytes_moments);
 }
 
 static ms_status op_reduce(ms_world* w, double* v, int k, int op)
@@ -646,7 +665,7 @@ static ms_status op_save(const ms_world* w, const char* path)
     return (ms_status)code;
 }
 
-static const dem_par_ops OPS = {op_exchange, op_update, op_ghost_vec3, op_reduce, op_gather_xr, op_owns, op_save};
+static const dem_par_ops OPS = {op_exchange, op_update, op_ghost_vec3, op_ghost_vecn, op_reduce, op_gather_xr, op_owns, op_save};
 
 ms_status par_attach(ms_world* w, MPI_Comm comm, double threshold)
 {

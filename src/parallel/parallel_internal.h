@@ -29,6 +29,7 @@ typedef struct ms_par {
     double* sbuf; size_t sbuf_cap;
     double* rbuf; size_t rbuf_cap;
     int *i_a, *i_b, *i_c, *i_d; // scratch per rank
+    int vec_k;                 // width of the array in the current ghost_vecn exchange
     // field maps kept per rank (localmap.c)
     ms_field** maps; int nmaps;
     // statistics

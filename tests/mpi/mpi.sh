@@ -3,7 +3,7 @@
 # same trajectories within 1e-10 over 1000 steps with contacts and dipole interactions; no
 # particle is lost or duplicated and the momentum bookkeeping agrees (checked by test_mpi on
 # every run); the distributed dipole solve equals the serial one (also with the taper and the
-# multi model, with a wall image and with the near-field correction); a checkpoint written on 2 ranks restarts on 1 and on 4 ranks and continues as
+# multi model, with a wall image and with the near-field corrections pair and pair-hybrid, linear and saturating); a checkpoint written on 2 ranks restarts on 1 and on 4 ranks and continues as
 # the uninterrupted run.
 # Environment (CTest): TEST_MPI (the driver), MPIEXEC, MS_SOURCE_DIR, MS_BINARY_DIR.
 # Argument: traj | dipole | columns | checkpoint | cli | fluid | fem | localmap | faults
@@ -45,11 +45,21 @@ case "$1" in
         -e 's/^    normal: \[0.0, 0.0, 1.0\]/    normal: [0.0, 0.0, 1.0]\n    image_permeability: 1000/' "$CASE" > "$WORK/image.yaml"
     grep -q "wall_image: true" "$WORK/image.yaml" && grep -q "image_permeability: 1000" "$WORK/image.yaml" \
       || { echo "FAIL: mpi-mixed.yaml changed: update this test"; FAILS=$((FAILS + 1)); }
-    # and with the near-field correction (magnetic.near_field: pair; ghost H0 by the exchange)
+    # and with the near-field correction (magnetic.near_field: pair; ghost H0 by the exchange),
+    # pair-hybrid (the gap field's two parts exchanged per pair), and pair-hybrid with a
+    # saturating magnetite (Ms 7e4 A/m, H0 8.9e4 A/m: the pairs along the field reach saturation;
+    # the weights w, q of the ghosts by the exchange)
     sed -e 's/^  tol: 1.0e-8/  tol: 1.0e-8\n  near_field: pair/' "$CASE" > "$WORK/nearfield.yaml"
-    grep -q "near_field: pair" "$WORK/nearfield.yaml" || { echo "FAIL: mpi-mixed.yaml changed: update this test"; FAILS=$((FAILS + 1)); }
+    sed -e 's/^  tol: 1.0e-8/  tol: 1.0e-8\n  near_field: pair-hybrid/' "$CASE" > "$WORK/hybrid.yaml"
+    sed -e 's/^    susceptibility: 1.0/    susceptibility: 1.0\n    magnetisation: saturating\n    saturation_magnetisation: 7.0e4/' \
+        "$WORK/hybrid.yaml" > "$WORK/hybrid_sat.yaml"
+    grep -q "near_field: pair" "$WORK/nearfield.yaml" && grep -q "near_field: pair-hybrid" "$WORK/hybrid.yaml" \
+      && grep -q "saturation_magnetisation" "$WORK/hybrid_sat.yaml" \
+      || { echo "FAIL: mpi-mixed.yaml changed: update this test"; FAILS=$((FAILS + 1)); }
     for np in 1 2; do
       run "$np" dipole "$WORK/nearfield.yaml" "$WORK/nearfield_np$np.txt"
+      run "$np" dipole "$WORK/hybrid.yaml" "$WORK/hybrid_np$np.txt"
+      run "$np" dipole "$WORK/hybrid_sat.yaml" "$WORK/hybrid_sat_np$np.txt"
       run "$np" dipole "$WORK/taper.yaml" "$WORK/taper_np$np.txt"
       run "$np" dipole "$WORK/multi.yaml" "$WORK/multi_np$np.txt"
       run "$np" dipole "$WORK/image.yaml" "$WORK/image_np$np.txt"
