@@ -57,13 +57,46 @@ static const double PI = 3.14159265358979323846;
 // ---------------------------------------------------------------------------------------------
 // Tables of the exact pair.
 
+/// The correction's coefficients b_par, b_perp, R_par, R_perp, R_t (header) from the exact pair
+/// ex = A_par, A_perp, F_par, F_perp at L radii, K = chi/(chi + 3).
+static inline void coefs(const double ex[4], double K, double L, double co[5])
+{
+    const double L3 = L * L * L, L4 = L3 * L;
+    co[0] = ex[0] - K * (1.0 + 2.0 * ex[0] / L3);
+    co[1] = ex[1] - K * (1.0 - ex[1] / L3);
+    co[2] = ex[2] - 24.0 * PI * ex[0] * ex[0] / L4;
+    co[3] = ex[3] + 12.0 * PI * ex[1] * ex[1] / L4;
+    co[4] = 4.0 * PI * (ex[0] - ex[1]) / L - 12.0 * PI * ex[0] * ex[1] / L4;
+}
+
+/// The coefficients at L >= 2 by the 4-point Lagrange interpolation of the node coefficients
+/// (the stencil of mag_nf_table_eval).
+static inline void coefs_eval(const mag_nf_table* t, double L, double co[5])
+{
+    double s = (log(L - 2.0 + NF_G0) - t->u0) / t->du;
+    int k = (int)s - 1; // s >= 1 (up to rounding) for L >= 2: (int) is floor
+    if (k < 0) k = 0;
+    if (k > t->nt - 4) k = t->nt - 4;
+    const double x = s - k;
+    const double xm1 = x - 1.0, xm2 = x - 2.0, xm3 = x - 3.0;
+    const double w0 = -xm1 * xm2 * xm3 * (1.0 / 6.0), w1 = 0.5 * x * xm2 * xm3;
+    const double w2 = -0.5 * x * xm1 * xm3, w3 = x * xm1 * xm2 * (1.0 / 6.0);
+    const double* v = &t->c[5 * k];
+    for (int q = 0; q < 5; q++) co[q] = w0 * v[q] + w1 * v[5 + q] + w2 * v[10 + q] + w3 * v[15 + q];
+}
+
 ms_status mag_nf_table_build(double chi, double Lmax, int nt, mag_nf_table* t)
 {
     memset(t, 0, sizeof *t);
     if (nt <= 0) nt = NF_NT;
     if (!(Lmax > 2.0) || nt < 4) return ms_error(MS_ERR_INPUT, "near-field table: Lmax %g, %d nodes", Lmax, nt);
     t->v = ms_alloc(sizeof(double) * 4 * (size_t)nt);
-    if (!t->v) return ms_error(MS_ERR_NOMEM, "out of memory (near-field table)");
+    t->c = ms_alloc(sizeof(double) * 5 * (size_t)nt);
+    if (!t->v || !t->c) {
+        ms_free(t->v, 0); ms_free(t->c, 0);
+        memset(t, 0, sizeof *t);
+        return ms_error(MS_ERR_NOMEM, "out of memory (near-field table)");
+    }
     t->chi = chi;
     t->nt = nt;
     t->u0 = log(NF_G0);
@@ -84,6 +117,12 @@ ms_status mag_nf_table_build(double chi, double Lmax, int nt, mag_nf_table* t)
     // from the next four, so the stencil at contact is the smooth continuation
     for (int q = 0; q < 4; q++)
         t->v[q] = 4.0 * t->v[4 + q] - 6.0 * t->v[8 + q] + 4.0 * t->v[12 + q] - t->v[16 + q];
+    // the coefficients of the correction at the nodes (node 0 at its L just below contact)
+    const double K = chi / (chi + 3.0);
+    for (int k = 0; k < nt; k++) {
+        const double L = k == 1 ? 2.0 : 2.0 + exp(t->u0 + k * t->du) - NF_G0;
+        coefs(&t->v[4 * k], K, L, &t->c[5 * k]);
+    }
     return MS_OK;
 }
 
@@ -91,6 +130,7 @@ void mag_nf_table_free(mag_nf_table* t)
 {
     if (!t) return;
     ms_free(t->v, sizeof(double) * 4 * (size_t)t->nt);
+    ms_free(t->c, sizeof(double) * 5 * (size_t)t->nt);
     memset(t, 0, sizeof *t);
 }
 
@@ -311,17 +351,15 @@ ms_status mag_nf_prepare(ms_magnetic* M)
             nf->act[c] = (uint8_t)a_;
             if (!a_) continue;
             const double a = 0.5 * (rad[i] + rad[j]), L = r / a;
-            double ex[4];
-            mag_nf_table_eval(tab, L, ex);
-            const double L3 = L * L * L, L4 = L3 * L;
             double* co = &nf->co[NF_CO * c];
-            co[0] = ex[0] - K * (1.0 + 2.0 * ex[0] / L3);
-            co[1] = ex[1] - K * (1.0 - ex[1] / L3);
-            co[2] = ex[2] - 24.0 * PI * ex[0] * ex[0] / L4;
-            co[3] = ex[3] + 12.0 * PI * ex[1] * ex[1] / L4;
-            co[4] = 4.0 * PI * (ex[0] - ex[1]) / L - 12.0 * PI * ex[0] * ex[1] / L4;
+            if (L >= 2.0) coefs_eval(tab, L, co);
+            else { // overlap: the contact values of the exact pair with the point-dipole terms at L
+                double ex[4];
+                mag_nf_table_eval(tab, L, ex);
+                coefs(ex, K, L, co);
+            }
             co[5] = mu * a * a;
-            const double e[3] = {-dc[0] / r, -dc[1] / r, -dc[2] / r};
+            const double ir = 1.0 / r, e[3] = {-dc[0] * ir, -dc[1] * ir, -dc[2] * ir};
             const double Hl[3] = {0.5 * (H0[3 * i] + hs[3 * o]), 0.5 * (H0[3 * i + 1] + hs[3 * o + 1]),
                                   0.5 * (H0[3 * i + 2] + hs[3 * o + 2])};
             const double he = Hl[0] * e[0] + Hl[1] * e[1] + Hl[2] * e[2];

@@ -21,6 +21,8 @@ typedef struct mag_nf_table {
     double u0, du;  // first node, spacing
     int nt;         // nodes
     double* v;      // 4 nt: A_par, A_perp, F_par, F_perp at node k in v[4k .. 4k + 3]
+    double* c;      // 5 nt: the correction's coefficients b_par, b_perp, R_par, R_perp, R_t at node k
+                    // (nearfield.c), from v and the node's L: interpolated directly in the DEM path
 } mag_nf_table;
 
 /// Build the table of chi for 2 <= L <= Lmax (radii): nt nodes (<= 0: the default).
