@@ -6,7 +6,9 @@
 //   - 3- and 5-sphere chains through the DEM path against the study models of the verification
 //     library (ms_cluster_pair_model, an independent dense implementation);
 //   - nonlinear laws: equal to the linear correction at low field, none at saturation;
-//   - threads 1 vs 2 bitwise (400 periodic particles, 10 steps with list rebuilds).
+//   - threads 1 vs 2 bitwise (400 periodic particles, 10 steps with list rebuilds; linear and, for
+//     pair-hybrid, saturating at the edge);
+//   - the saturation edge: the cycles converge where the old on/off weight had no fixed point.
 #include <gsl/gsl_rng.h>
 #include <math.h>
 #include <stdlib.h>
@@ -385,14 +387,18 @@ static void test_saturation_edge(void** state)
 // ---------------------------------------------------------------------------------------------
 // Threads: a periodic suspension of one material (radii 1 to 1.1e-4 m, a few non-magnetic
 // particles), stepped with 1 and 2 threads, is bitwise the same.
-static void run_threads(int threads, ms_near_field nf, double* out, size_t* nout)
+static void run_threads(int threads, ms_near_field nf, bool saturating, double* out, size_t* nout)
 {
 #ifdef MS_HAVE_OPENMP
     omp_set_num_threads(threads);
 #else
     (void)threads;
 #endif
-    ms_material_def mats[2] = {mat_magnetic(3.0, 0.0, MS_MAGNETISATION_LINEAR), mat_magnetic(0.0, 0.0, MS_MAGNETISATION_LINEAR)};
+    // saturating: Ms 1.3e4 A/m against chi_eff |H0| = 1.25e4 A/m, so close pairs sit on the
+    // saturation edge (the continuous weight's ramp)
+    ms_material_def mats[2] = {saturating ? mat_magnetic(3.0, 1.3e4, MS_MAGNETISATION_SATURATING)
+                                          : mat_magnetic(3.0, 0.0, MS_MAGNETISATION_LINEAR),
+                               mat_magnetic(0.0, 0.0, MS_MAGNETISATION_LINEAR)};
     const double h = 1.5e-3;
     ms_world* w = world_new(mats, 2, h, true);
     gsl_rng* g = gsl_rng_alloc(gsl_rng_mt19937);
@@ -458,9 +464,11 @@ static void test_threads(void** state)
     size_t cap = 400 * 10 + 16, na, nb;
     double* a = malloc(sizeof(double) * cap);
     double* b = malloc(sizeof(double) * cap);
-    for (int nf = MS_NEAR_FIELD_PAIR; nf <= MS_NEAR_FIELD_PAIR_HYBRID; nf++) {
-        run_threads(1, (ms_near_field)nf, a, &na);
-        run_threads(2, (ms_near_field)nf, b, &nb);
+    for (int nf = MS_NEAR_FIELD_PAIR; nf <= MS_NEAR_FIELD_PAIR_HYBRID + 1; nf++) { // the last: pair-hybrid, saturating
+        const bool sat = nf > MS_NEAR_FIELD_PAIR_HYBRID;
+        const ms_near_field k = sat ? MS_NEAR_FIELD_PAIR_HYBRID : (ms_near_field)nf;
+        run_threads(1, k, sat, a, &na);
+        run_threads(2, k, sat, b, &nb);
         assert_int_equal(na, nb);
         assert_memory_equal(a, b, sizeof(double) * na);
     }
