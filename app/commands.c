@@ -141,7 +141,7 @@ int cmd_help(int argc, char** argv)
     else if (!strcmp(t, "run")) fputs(HELP_RUN, stdout);
     else if (!strcmp(t, "output")) fputs(HELP_OUTPUT, stdout);
     else if (!strcmp(t, "validate")) {
-        fputs(HELP_VALIDATE, stdout); fputs(VALIDATE_TWO_SPHERE_HELP, stdout); fputs(VALIDATE_CHAIN_HELP, stdout); fputs(VALIDATE_WALL_IMAGE_HELP, stdout); fputs(VALIDATE_CLUSTER_HELP, stdout); fputs(APP_HELP_VALIDATE_CAPTURE, stdout); fputs(APP_HELP_VALIDATE_RODS, stdout);
+        fputs(HELP_VALIDATE, stdout); fputs(VALIDATE_TWO_SPHERE_HELP, stdout); fputs(VALIDATE_CHAIN_HELP, stdout); fputs(VALIDATE_WALL_IMAGE_HELP, stdout); fputs(VALIDATE_CLUSTER_HELP, stdout); fputs(VALIDATE_UNEQUAL_PAIR_HELP, stdout); fputs(APP_HELP_VALIDATE_CAPTURE, stdout); fputs(APP_HELP_VALIDATE_RODS, stdout);
         fputs(APP_HELP_VALIDATE_FLUID, stdout); fputs(FEM_HELP_VALIDATE, stdout);
     } else if (!strcmp(t, "bench")) {
         fputs(HELP_BENCH, stdout); fputs(BENCH_DIPOLE_HELP, stdout);
@@ -315,6 +315,7 @@ int cmd_validate(int argc, char** argv)
     if (!strcmp(argv[0], "chain")) return validate_chain(argc - 1, argv + 1);
     if (!strcmp(argv[0], "wall-image")) return validate_wall_image(argc - 1, argv + 1);
     if (!strcmp(argv[0], "cluster")) return validate_cluster(argc - 1, argv + 1);
+    if (!strcmp(argv[0], "unequal-pair")) return validate_unequal_pair(argc - 1, argv + 1);
     if (!strcmp(argv[0], "capture")) return app_validate_capture(argc - 1, argv + 1);
     if (!strcmp(argv[0], "rod-array")) return app_validate_rods(argc - 1, argv + 1);
     if (!strcmp(argv[0], "cavity")) return app_validate_cavity(argc - 1, argv + 1);
@@ -327,7 +328,7 @@ int cmd_validate(int argc, char** argv)
         else { fprintf(stderr, "magsep validate %s: unknown option '%s' (allowed: --csv)\n", argv[0], argv[i]); return 2; }
     }
     if (!strcmp(argv[0], "impact")) return validate_impact(csv);
-    fprintf(stderr, "magsep validate: unknown problem '%s' (allowed: impact, two-sphere, chain, cavity, cylinder, fem, capture, rod-array, wall-image, cluster, couette)\n", argv[0]);
+    fprintf(stderr, "magsep validate: unknown problem '%s' (allowed: impact, two-sphere, chain, cavity, cylinder, fem, capture, rod-array, wall-image, cluster, unequal-pair, couette)\n", argv[0]);
     return 2;
 }
 

@@ -17,7 +17,7 @@
 #include "validate_magnetic.h"
 
 const char* const VALIDATE_CLUSTER_HELP =
-    "  cluster [--n N] [--chi X] [--samples S] [--seed K] [--gap G] [--model M] [--csv]\n"
+    "  cluster [--n N] [--chi X] [--samples S] [--seed K] [--gap G] [--model M] [--near-field LIST] [--csv]\n"
     "            S (default 20) random clusters of N (default 10, 2 to 10) equal spheres of radius a, each\n"
     "            sphere attached to a random earlier one at a surface gap drawn in [G, 2G] diameters\n"
     "            (default G = 0.05; at least G to every other sphere), in a unit field of random direction;\n"
@@ -28,8 +28,10 @@ const char* const VALIDATE_CLUSTER_HELP =
     "            --model: default (magsep's model, the DEM code path) or a study model of a near-field\n"
     "            correction (docs/magnetics.md): dipole, pair, pair-local, pair-gap, pair-hybrid, pair-resist,\n"
     "            split-1, split-2, split-3, split-1-3b, split-2-3b, split-3-3b (equal spheres; not the DEM path).\n"
+    "            --near-field LIST: the DEM code path with magnetic.near_field each of the comma list (none, pair,\n"
+    "            pair-hybrid; default none), one row each, on the same clusters and exact solutions; not with --model.\n"
     "            --csv: one row per sphere: sample,N,chi,sphere,Fx_exact,Fy_exact,Fz_exact,Fx_model,Fy_model,\n"
-    "            Fz_model,rel_err (forces in mu_f H0^2 a^2).\n";
+    "            Fz_model,rel_err (forces in mu_f H0^2 a^2); with --near-field a last column near_field.\n";
 
 // splitmix64: a small deterministic generator, the same stream on every platform.
 static uint64_t sm_next(uint64_t* s)
@@ -78,7 +80,7 @@ static int grow_cluster(uint64_t* s, int n, double G, double chi, ms_cluster_def
     return 1;
 }
 
-ms_status app_dem_cluster(const ms_cluster_def* d, double cutoff, double (*F)[3], double (*m)[3])
+ms_status app_dem_cluster(const ms_cluster_def* d, double cutoff, ms_near_field nf, double (*F)[3], double (*m)[3])
 {
     ms_material_def mat;
     memset(&mat, 0, sizeof mat);
@@ -111,6 +113,7 @@ ms_status app_dem_cluster(const ms_cluster_def* d, double cutoff, double (*F)[3]
         md.mu_f = 1.0;
         md.tol = 1e-12;
         md.cutoff = cutoff > 0.0 ? cutoff : 0.5 * sqrt(3.0) * span + 1.0; // diameters: every pair interacts
+        md.near_field = nf;
         st = ms_magnetic_attach(w, &md, f, &mag);
     }
     if (st == MS_OK) st = ms_world_step(w, 0); // one force evaluation
@@ -159,6 +162,35 @@ static int cmp_double(const void* a, const void* b)
     return (x > y) - (x < y);
 }
 
+// --near-field LIST: a comma list of at most 3 of none, pair, pair-hybrid. Prints the error and
+// returns 0 if bad.
+static int parse_near_field_list(const char* v, ms_near_field* out, int* n)
+{
+    char buf[64];
+    if (!v || strlen(v) >= sizeof buf) {
+        fprintf(stderr, "magsep validate cluster: option --near-field: needs a comma list of none, pair, pair-hybrid\n");
+        return 0;
+    }
+    snprintf(buf, sizeof buf, "%s", v);
+    *n = 0;
+    for (char *save = NULL, *t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
+        int k = -1;
+        for (int j = 0; ms_near_field_names[j]; j++)
+            if (!strcmp(t, ms_near_field_names[j])) k = j;
+        if (k < 0 || *n >= 3) {
+            fprintf(stderr, "magsep validate cluster: option --near-field: bad value '%s' in '%s' (allowed: a comma list of at "
+                            "most 3 of none, pair, pair-hybrid)\n", t, v);
+            return 0;
+        }
+        out[(*n)++] = (ms_near_field)k;
+    }
+    if (*n == 0) {
+        fprintf(stderr, "magsep validate cluster: option --near-field: empty list (allowed: none, pair, pair-hybrid)\n");
+        return 0;
+    }
+    return 1;
+}
+
 // Quantile q of the sorted values v[0..n-1] (linear interpolation).
 static double quantile(const double* v, int n, double q)
 {
@@ -170,7 +202,8 @@ static double quantile(const double* v, int n, double q)
 int validate_cluster(int argc, char** argv)
 {
     double chis[3] = {1.0, 3.0, 10.0}, G = 0.05;
-    int nchi = 3, n = 10, samples = 20, csv = 0, model = -1;
+    int nchi = 3, n = 10, samples = 20, csv = 0, model = -1, nnf = 1, nf_given = 0;
+    ms_near_field nfs[3] = {MS_NEAR_FIELD_NONE, MS_NEAR_FIELD_NONE, MS_NEAR_FIELD_NONE};
     double seedd = 1.0;
     for (int i = 0; i < argc; i++) {
         const char* a = argv[i];
@@ -202,27 +235,35 @@ int validate_cluster(int argc, char** argv)
         } else if (!strcmp(a, "--model")) {
             if (!app_parse_study_model("cluster", v, &model)) return 2;
             i++;
+        } else if (!strcmp(a, "--near-field")) {
+            if (!parse_near_field_list(v, nfs, &nnf)) return 2;
+            nf_given = 1;
+            i++;
         } else if (!strcmp(a, "--csv")) csv = 1;
         else if (!strcmp(a, "--help") || !strcmp(a, "-h")) { fputs("magsep validate\n", stdout); fputs(VALIDATE_CLUSTER_HELP, stdout); return 0; }
         else {
             fprintf(stderr, "magsep validate cluster: unknown option '%s' (allowed: --n N, --chi X, --samples S, "
-                            "--seed K, --gap G, --model M, --csv)\n", a);
+                            "--seed K, --gap G, --model M, --near-field LIST, --csv)\n", a);
             return 2;
         }
     }
-    const size_t cap = (size_t)samples * (size_t)n;
+    if (nf_given && model >= 0) {
+        fprintf(stderr, "magsep validate cluster: --near-field (the DEM code path) and --model (a study model) exclude each other\n");
+        return 2;
+    }
+    const size_t cap = (size_t)samples * (size_t)n * (size_t)nnf, scap = (size_t)samples * (size_t)nnf;
     double* err = ms_alloc(cap * sizeof(double));
-    double* cerr = ms_alloc((size_t)samples * sizeof(double));
-    double* merr = ms_alloc((size_t)samples * sizeof(double));
+    double* cerr = ms_alloc(scap * sizeof(double));
+    double* merr = ms_alloc(scap * sizeof(double));
     if (!err || !cerr || !merr) {
         ms_free(err, cap * sizeof(double));
-        ms_free(cerr, (size_t)samples * sizeof(double));
-        ms_free(merr, (size_t)samples * sizeof(double));
+        ms_free(cerr, scap * sizeof(double));
+        ms_free(merr, scap * sizeof(double));
         fprintf(stderr, "magsep: validate cluster: out of memory\n");
         return 1;
     }
     int rc = 0;
-    if (csv) printf("sample,N,chi,sphere,Fx_exact,Fy_exact,Fz_exact,Fx_model,Fy_model,Fz_model,rel_err\n");
+    if (csv) printf("sample,N,chi,sphere,Fx_exact,Fy_exact,Fz_exact,Fx_model,Fy_model,Fz_model,rel_err%s\n", nf_given ? ",near_field" : "");
     else
         printf("Random clusters of %d equal spheres (radius a), surface gaps from %g to %g diameters to a neighbour,\n"
                "uniform field of random direction; seed %.0f. Force errors of magsep's default model (through the\n"
@@ -233,11 +274,11 @@ int validate_cluster(int argc, char** argv)
                "order (and its largest last change); dipole check: largest |F_model - F_series(order 1)| / F_rms,\n"
                "the model against the exact series truncated at the dipoles (the same physics, ~1e-10; '-' for\n"
                "a corrected study model).\n\n"
-               "  chi  samples | per-sphere force error:  RMS   median   90th %%     max | cluster RMS | moment RMS     max | order             | dipole check\n",
+               "  chi  near_field  samples | per-sphere force error:  RMS   median   90th %%     max | cluster RMS | moment RMS     max | order             | dipole check\n",
                n, G, 2.0 * G, seedd);
     for (int c = 0; c < nchi && rc == 0; c++) {
         uint64_t s = (uint64_t)seedd * 0x100000001B3ull + (uint64_t)(c + 1);
-        int ne = 0, pmax = 0;
+        int ne[3] = {0, 0, 0}, pmax = 0;
         double worst_change = 0.0, dipole_check = 0.0;
         for (int k = 0; k < samples && rc == 0; k++) {
             ms_cluster_def d;
@@ -257,19 +298,6 @@ int validate_cluster(int argc, char** argv)
             }
             worst_change = fmax(worst_change, ex.rel_change);
             pmax = ex.order > pmax ? ex.order : pmax;
-            double F[MS_CLUSTER_MAX][3], m[MS_CLUSTER_MAX][3];
-            if (model < 0) st = app_dem_cluster(&d, 0.0, F, m);
-            else {
-                ms_cluster_result pm;
-                st = ms_cluster_pair_model(&d, model, 0.0, &pm);
-                memcpy(F, pm.F, sizeof pm.F);
-                memcpy(m, pm.m, sizeof pm.m);
-            }
-            if (st != MS_OK) {
-                fprintf(stderr, "magsep: validate cluster: DEM run failed: %s\n", ms_last_error());
-                rc = 1;
-                break;
-            }
             // The default model is the self-consistent point dipoles: the series at order 1.
             ms_cluster_result dip;
             st = ms_cluster_series(&d, 1, &dip);
@@ -278,50 +306,188 @@ int validate_cluster(int argc, char** argv)
                 rc = 1;
                 break;
             }
-            double f2 = 0.0, df2 = 0.0, M[3] = {0, 0, 0}, Mx[3] = {0, 0, 0};
-            for (int i = 0; i < n; i++)
-                for (int a = 0; a < 3; a++) {
-                    f2 += ex.F[i][a] * ex.F[i][a];
-                    df2 += (F[i][a] - ex.F[i][a]) * (F[i][a] - ex.F[i][a]);
-                    M[a] += m[i][a];
-                    Mx[a] += ex.m[i][a];
+            for (int q = 0; q < nnf && rc == 0; q++) {
+                double F[MS_CLUSTER_MAX][3], m[MS_CLUSTER_MAX][3];
+                if (model < 0) st = app_dem_cluster(&d, 0.0, nfs[q], F, m);
+                else {
+                    ms_cluster_result pm;
+                    st = ms_cluster_pair_model(&d, model, 0.0, &pm);
+                    memcpy(F, pm.F, sizeof pm.F);
+                    memcpy(m, pm.m, sizeof pm.m);
                 }
-            for (int i = 0; i < n; i++)
-                for (int a = 0; a < 3; a++) dipole_check = fmax(dipole_check, fabs(F[i][a] - dip.F[i][a]) / sqrt(f2 / n));
-            const double frms = sqrt(f2 / n);
-            for (int i = 0; i < n; i++) {
-                double e2 = 0.0, fe2 = 0.0;
-                for (int a = 0; a < 3; a++) {
-                    e2 += (F[i][a] - ex.F[i][a]) * (F[i][a] - ex.F[i][a]);
-                    fe2 += ex.F[i][a] * ex.F[i][a];
+                if (st != MS_OK) {
+                    fprintf(stderr, "magsep: validate cluster: DEM run failed: %s\n", ms_last_error());
+                    rc = 1;
+                    break;
                 }
-                const double e = sqrt(e2) / fmax(sqrt(fe2), 0.1 * frms);
-                err[ne++] = e;
-                if (csv)
-                    printf("%d,%d,%g,%d,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.6g\n", k, n, chis[c], i, ex.F[i][0], ex.F[i][1],
-                           ex.F[i][2], F[i][0], F[i][1], F[i][2], e);
+                double f2 = 0.0, df2 = 0.0, M[3] = {0, 0, 0}, Mx[3] = {0, 0, 0};
+                for (int i = 0; i < n; i++)
+                    for (int a = 0; a < 3; a++) {
+                        f2 += ex.F[i][a] * ex.F[i][a];
+                        df2 += (F[i][a] - ex.F[i][a]) * (F[i][a] - ex.F[i][a]);
+                        M[a] += m[i][a];
+                        Mx[a] += ex.m[i][a];
+                    }
+                if (nfs[q] == MS_NEAR_FIELD_NONE)
+                    for (int i = 0; i < n; i++)
+                        for (int a = 0; a < 3; a++) dipole_check = fmax(dipole_check, fabs(F[i][a] - dip.F[i][a]) / sqrt(f2 / n));
+                const double frms = sqrt(f2 / n);
+                double* eq = err + (size_t)q * (size_t)samples * (size_t)n;
+                for (int i = 0; i < n; i++) {
+                    double e2 = 0.0, fe2 = 0.0;
+                    for (int a = 0; a < 3; a++) {
+                        e2 += (F[i][a] - ex.F[i][a]) * (F[i][a] - ex.F[i][a]);
+                        fe2 += ex.F[i][a] * ex.F[i][a];
+                    }
+                    const double e = sqrt(e2) / fmax(sqrt(fe2), 0.1 * frms);
+                    eq[ne[q]++] = e;
+                    if (csv) {
+                        printf("%d,%d,%g,%d,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.6g", k, n, chis[c], i, ex.F[i][0], ex.F[i][1],
+                               ex.F[i][2], F[i][0], F[i][1], F[i][2], e);
+                        if (nf_given) printf(",%s", ms_near_field_name(nfs[q]));
+                        printf("\n");
+                    }
+                }
+                cerr[(size_t)q * samples + k] = sqrt(df2 / f2);
+                const double dM = sqrt((M[0] - Mx[0]) * (M[0] - Mx[0]) + (M[1] - Mx[1]) * (M[1] - Mx[1]) + (M[2] - Mx[2]) * (M[2] - Mx[2]));
+                merr[(size_t)q * samples + k] = dM / sqrt(Mx[0] * Mx[0] + Mx[1] * Mx[1] + Mx[2] * Mx[2]);
             }
-            cerr[k] = sqrt(df2 / f2);
-            const double dM = sqrt((M[0] - Mx[0]) * (M[0] - Mx[0]) + (M[1] - Mx[1]) * (M[1] - Mx[1]) + (M[2] - Mx[2]) * (M[2] - Mx[2]));
-            merr[k] = dM / sqrt(Mx[0] * Mx[0] + Mx[1] * Mx[1] + Mx[2] * Mx[2]);
         }
         if (rc || csv) continue;
-        double rms = 0.0, crms = 0.0, mrms = 0.0, mmax = 0.0;
-        for (int k = 0; k < ne; k++) rms += err[k] * err[k];
-        for (int k = 0; k < samples; k++) {
-            crms += cerr[k] * cerr[k];
-            mrms += merr[k] * merr[k];
-            mmax = fmax(mmax, merr[k]);
+        for (int q = 0; q < nnf; q++) {
+            double* eq = err + (size_t)q * (size_t)samples * (size_t)n;
+            const double* cq = cerr + (size_t)q * samples;
+            const double* mq = merr + (size_t)q * samples;
+            const int nq = ne[q];
+            double rms = 0.0, crms = 0.0, mrms = 0.0, mmax = 0.0;
+            for (int k = 0; k < nq; k++) rms += eq[k] * eq[k];
+            for (int k = 0; k < samples; k++) {
+                crms += cq[k] * cq[k];
+                mrms += mq[k] * mq[k];
+                mmax = fmax(mmax, mq[k]);
+            }
+            qsort(eq, (size_t)nq, sizeof(double), cmp_double);
+            printf("  %-4g %-11s %7d |                    %7.2f%% %7.2f%% %7.2f%% %7.2f%% | %10.2f%% | %9.2f%% %6.2f%% | %2d (change %.1e) | ",
+                   chis[c], model < 0 ? ms_near_field_name(nfs[q]) : "(--model)", samples, 100 * sqrt(rms / nq),
+                   100 * quantile(eq, nq, 0.5), 100 * quantile(eq, nq, 0.9), 100 * eq[nq - 1], 100 * sqrt(crms / samples),
+                   100 * sqrt(mrms / samples), 100 * mmax, pmax, worst_change);
+            // a corrected model is not the dipole series
+            if (model <= MS_PAIR_MODEL_DIPOLE && nfs[q] == MS_NEAR_FIELD_NONE) printf("%.1e\n", dipole_check);
+            else printf("-\n");
         }
-        qsort(err, (size_t)ne, sizeof(double), cmp_double);
-        printf("  %-4g %7d |                    %7.2f%% %7.2f%% %7.2f%% %7.2f%% | %10.2f%% | %9.2f%% %6.2f%% | %2d (change %.1e) | ",
-               chis[c], samples, 100 * sqrt(rms / ne), 100 * quantile(err, ne, 0.5), 100 * quantile(err, ne, 0.9),
-               100 * err[ne - 1], 100 * sqrt(crms / samples), 100 * sqrt(mrms / samples), 100 * mmax, pmax, worst_change);
-        if (model <= MS_PAIR_MODEL_DIPOLE) printf("%.1e\n", dipole_check); // a corrected model is not the dipole series
-        else printf("-\n");
     }
     ms_free(err, cap * sizeof(double));
-    ms_free(cerr, (size_t)samples * sizeof(double));
-    ms_free(merr, (size_t)samples * sizeof(double));
+    ms_free(cerr, scap * sizeof(double));
+    ms_free(merr, scap * sizeof(double));
     return rc;
+}
+
+const char* const VALIDATE_UNEQUAL_PAIR_HELP =
+    "  unequal-pair [--ratio R] [--chi X] [--ld L] [--csv]\n"
+    "            two spheres of radii a and R a (R = 1, 1.5, 2, 3 unless --ratio; 1 <= R <= 10) and one chi (3 and\n"
+    "            10 unless --chi; 0 < X <= 10) at centre distance r = (L/d) (a + R a), L/d = 1.01, 1.02, 1.05,\n"
+    "            1.1, 1.25, 1.5, 2 (or --ld L, 1.01 <= L <= 6), field along, across and at 45 degrees to the line of centres: the exact\n"
+    "            multipole solution (docs/magnetics.md section 6c; to 1e-6 where it converges, the change of its\n"
+    "            last order is printed) vs the DEM code path without (none) and with (pair) the near-field\n"
+    "            correction, which takes an unequal pair as two spheres of the mean radius. F_r, F_t: force on\n"
+    "            the small sphere along the line towards the large one (+ = attraction) and across it (in the\n"
+    "            plane of the line and the field), in mu_f H0^2 a^2; err: |F_model - F_exact| / |F_exact| on the\n"
+    "            small sphere; merr: the larger relative moment error of the two.\n"
+    "            --csv: ratio,chi,L_over_d,field,Fr_exact,Ft_exact,Fr_none,Ft_none,Fr_pair,Ft_pair,err_none,err_pair,\n"
+    "            merr_none,merr_pair,order,change\n";
+
+int validate_unequal_pair(int argc, char** argv)
+{
+    double ratios[4] = {1.0, 1.5, 2.0, 3.0}, chis[2] = {3.0, 10.0};
+    int nratio = 4, nchi = 2, csv = 0;
+    double LD[] = {1.01, 1.02, 1.05, 1.1, 1.25, 1.5, 2.0};
+    int nld = (int)(sizeof LD / sizeof LD[0]);
+    static const char* const FIELD[] = {"parallel", "perpendicular", "45deg"};
+    for (int i = 0; i < argc; i++) {
+        const char* a = argv[i];
+        const char* v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(a, "--ratio")) {
+            if (!app_parse_double(a, v, 1.0, 10.0, &ratios[0])) return 2;
+            nratio = 1;
+            i++;
+        } else if (!strcmp(a, "--chi")) {
+            if (!app_parse_double(a, v, 1e-6, 10.0, &chis[0])) return 2;
+            nchi = 1;
+            i++;
+        } else if (!strcmp(a, "--ld")) {
+            if (!app_parse_double(a, v, 1.01, 6.0, &LD[0])) return 2;
+            nld = 1;
+            i++;
+        } else if (!strcmp(a, "--csv")) csv = 1;
+        else if (!strcmp(a, "--help") || !strcmp(a, "-h")) { fputs("magsep validate\n", stdout); fputs(VALIDATE_UNEQUAL_PAIR_HELP, stdout); return 0; }
+        else {
+            fprintf(stderr, "magsep validate unequal-pair: unknown option '%s' (allowed: --ratio R, --chi X, --ld L, --csv)\n", a);
+            return 2;
+        }
+    }
+    if (csv)
+        printf("ratio,chi,L_over_d,field,Fr_exact,Ft_exact,Fr_none,Ft_none,Fr_pair,Ft_pair,err_none,err_pair,merr_none,merr_pair,"
+               "order,change\n");
+    else
+        printf("Two spheres of radii a and R a, one chi, centre distance (L/d)(a + R a), uniform field: force on the small\n"
+               "sphere (mu_f H0^2 a^2, F_r + = attraction), exact multipoles vs the DEM path without (none) and with (pair)\n"
+               "the near-field correction (mean radius for an unequal pair); err = |dF| / |F| on the small sphere, merr the\n"
+               "larger relative moment error of the two.\n\n"
+               "    R   chi   L/d  field         |  F_r exact  F_t exact |  err none  err pair | merr none merr pair | order (change)\n");
+    for (int ir = 0; ir < nratio; ir++)
+        for (int c = 0; c < nchi; c++)
+            for (int k = 0; k < nld; k++)
+                for (int f = 0; f < 3; f++) {
+                    const double R = ratios[ir], r = LD[k] * (1.0 + R);
+                    ms_cluster_def d;
+                    memset(&d, 0, sizeof d);
+                    d.n = 2;
+                    d.radius[0] = 1.0; d.radius[1] = R;
+                    d.chi[0] = d.chi[1] = chis[c];
+                    d.x[1][2] = r;
+                    const double s = sqrt(0.5);
+                    d.H0[0] = f == 0 ? 0.0 : (f == 1 ? 1.0 : s);
+                    d.H0[2] = f == 0 ? 1.0 : (f == 1 ? 0.0 : s);
+                    ms_cluster_result ex;
+                    ms_status st = ms_cluster_exact(&d, 1e-6, 0, &ex);
+                    if (st == MS_ERR_NOT_CONVERGED && ex.rel_change < 1e-3) st = MS_OK; // printed
+                    if (st != MS_OK) {
+                        fprintf(stderr, "magsep: validate unequal-pair: exact solution (R = %g, chi = %g, L/d = %g): %s\n", R,
+                                chis[c], LD[k], ms_last_error());
+                        return 1;
+                    }
+                    double F[2][MS_CLUSTER_MAX][3], m[2][MS_CLUSTER_MAX][3], err[2], merr[2];
+                    for (int q = 0; q < 2; q++) {
+                        st = app_dem_cluster(&d, 0.0, q ? MS_NEAR_FIELD_PAIR : MS_NEAR_FIELD_NONE, F[q], m[q]);
+                        if (st != MS_OK) {
+                            fprintf(stderr, "magsep: validate unequal-pair: DEM run failed: %s\n", ms_last_error());
+                            return 1;
+                        }
+                        double e2 = 0.0, f2 = 0.0;
+                        for (int a = 0; a < 3; a++) {
+                            e2 += (F[q][0][a] - ex.F[0][a]) * (F[q][0][a] - ex.F[0][a]);
+                            f2 += ex.F[0][a] * ex.F[0][a];
+                        }
+                        err[q] = sqrt(e2 / f2);
+                        merr[q] = 0.0;
+                        for (int i = 0; i < 2; i++) {
+                            double dm2 = 0.0, m2 = 0.0;
+                            for (int a = 0; a < 3; a++) {
+                                dm2 += (m[q][i][a] - ex.m[i][a]) * (m[q][i][a] - ex.m[i][a]);
+                                m2 += ex.m[i][a] * ex.m[i][a];
+                            }
+                            merr[q] = fmax(merr[q], sqrt(dm2 / m2));
+                        }
+                    }
+                    if (csv)
+                        printf("%g,%g,%g,%s,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.6g,%.6g,%.6g,%.6g,%d,%.3g\n", R, chis[c], LD[k],
+                               FIELD[f], ex.F[0][2], ex.F[0][0], F[0][0][2], F[0][0][0], F[1][0][2], F[1][0][0], err[0], err[1],
+                               merr[0], merr[1], ex.order, ex.rel_change);
+                    else
+                        printf("  %4g %4g %5g  %-13s | %10.4f %10.4f | %8.2f%% %8.2f%% | %8.2f%% %8.2f%% | %2d (%.1e)\n", R, chis[c],
+                               LD[k], FIELD[f], ex.F[0][2], ex.F[0][0], 100 * err[0], 100 * err[1], 100 * merr[0], 100 * merr[1],
+                               ex.order, ex.rel_change);
+                    fflush(stdout);
+                }
+    return 0;
 }

@@ -41,13 +41,18 @@ extern const char* const BENCH_DIPOLE_HELP;
 /// (app/validate_cluster.c).
 int validate_cluster(int argc, char** argv);
 extern const char* const VALIDATE_CLUSTER_HELP;
+/// `magsep validate unequal-pair [--ratio R] [--chi X] [--csv]` (app/validate_cluster.c): the
+/// near-field correction's mean-radius treatment of unequal pairs against the exact solution.
+int validate_unequal_pair(int argc, char** argv);
+extern const char* const VALIDATE_UNEQUAL_PAIR_HELP;
 
 /// The spheres of d in d's uniform field, mu_f = 1, magsep's default interaction model with tol
 /// 1e-12 and the cut-off cutoff (diameters; <= 0: one that makes every pair interact), one force
 /// evaluation through the DEM code path: the magnetic force and the moment of each sphere (the
-/// material's chi is d->chi[0]).
+/// material's chi is d->chi[0]), with the near-field correction nf (magnetic.near_field).
 #include "magsep/cluster.h"
-ms_status app_dem_cluster(const ms_cluster_def* d, double cutoff, double (*F)[3], double (*m)[3]);
+#include "magsep/magnetic.h"
+ms_status app_dem_cluster(const ms_cluster_def* d, double cutoff, ms_near_field nf, double (*F)[3], double (*m)[3]);
 
 /// Option --model of validate cluster / chain: default (-1: the DEM code path), dipole, pair,
 /// pair-local (the MS_PAIR_MODEL_* of cluster.h). Prints the error and returns 0 if bad.

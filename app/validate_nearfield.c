@@ -55,7 +55,7 @@ ms_status app_dem_line(int n, const double* z, double chi, int perpendicular, do
     d.H0[perpendicular ? 0 : 2] = 1.0;
     for (int i = 0; i < n; i++) { d.x[i][2] = z[i]; d.radius[i] = 1.0; d.chi[i] = chi; }
     double F[MS_CLUSTER_MAX][3], m[MS_CLUSTER_MAX][3];
-    MS_TRY(app_dem_cluster(&d, cutoff, F, m));
+    MS_TRY(app_dem_cluster(&d, cutoff, MS_NEAR_FIELD_NONE, F, m));
     for (int i = 0; i < n; i++) {
         if (Fz) Fz[i] = F[i][2];
         if (A1) A1[i] = m[i][perpendicular ? 0 : 2] / (4.0 * 3.14159265358979323846);

@@ -51,6 +51,11 @@ add_test(NAME cli_nearfield_cluster COMMAND ${MS_BASH} ${PROJECT_SOURCE_DIR}/tes
          WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
 set_tests_properties(cli_nearfield_cluster PROPERTIES LABELS cli TIMEOUT 300
   ENVIRONMENT "MS_SOURCE_DIR=${PROJECT_SOURCE_DIR};MS_BINARY_DIR=${PROJECT_BINARY_DIR};MAGSEP=$<TARGET_FILE:magsep_cli>")
+# validate cluster --near-field and validate unequal-pair: the DEM near-field path against the exact solver.
+add_test(NAME cli_nearfield_dem_refs COMMAND ${MS_BASH} ${PROJECT_SOURCE_DIR}/tests/cli/nearfield_dem_refs.sh
+         WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+set_tests_properties(cli_nearfield_dem_refs PROPERTIES LABELS cli TIMEOUT 300
+  ENVIRONMENT "MS_SOURCE_DIR=${PROJECT_SOURCE_DIR};MS_BINARY_DIR=${PROJECT_BINARY_DIR};MAGSEP=$<TARGET_FILE:magsep_cli>")
 # Drums (issue 15): the turning-wall immersed boundary against circular Couette flow, and the drum
 # picture of magsep report (shell, |B| map, walls and bins, particle paths). Seconds each.
 foreach(t couette drum_report cylinder_ghost)

@@ -1,6 +1,6 @@
 # A small single-wire HGMS cell for the analysis and report tests (tests/cli/report.sh): water
-# flows along x past a saturated steel wire (axis z, periodic along it) in a 0.1 T field along x
-# (longitudinal configuration); analytic potential flow and analytic wire field, softened
+# flows along x past a steel wire (axis z, periodic along it; mu_r 1000, Ms 1.35 MA/m: linear,
+# unsaturated in 0.1 T) in a 0.1 T field along x (longitudinal configuration); analytic potential flow and analytic wire field, softened
 # magnetite-like particles fed upstream with dipole interactions. In 3 ms about half the feed
 # deposits, mostly upstream (theta = 0), a few downstream; the rest leave through x_max. ~5 s.
 name: capture-small
