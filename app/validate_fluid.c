@@ -17,7 +17,7 @@ const char* APP_HELP_VALIDATE_FLUID =
     "            lid-driven cavity (unit square, lid speed 1) on N x N cells (default 128), run to\n"
     "            steady state; u on the vertical and v on the horizontal centreline against Ghia,\n"
     "            Ghia & Shin (1982). CSV: re,line,coordinate,computed,reference\n"
-    "  cylinder --case 2D-1|2D-2 [--cells-per-diameter N] [--ibm direct_forcing|ghost_cell] [--csv]\n"
+    "  cylinder --case 2D-1|2D-2 [--cells-per-diameter N] [--ibm direct_forcing|ghost_cell|cut_cell] [--csv]\n"
     "            Schaefer & Turek (1996) channel flow around a cylinder (immersed boundary);\n"
     "            2D-1 (Re 20): cd, cl, dp, la; 2D-2 (Re 100): st, cd_max, cl_max, dp. N a multiple of 10\n"
     "            (defaults 50 and 20); --ibm the immersed-boundary method (default direct_forcing; forces\n"
@@ -82,7 +82,8 @@ int app_validate_cylinder(int argc, char** argv)
         else if (!strcmp(a, "--ibm")) {
             if (v && !strcmp(v, "direct_forcing")) im = MS_IBM_DIRECT_FORCING;
             else if (v && !strcmp(v, "ghost_cell")) im = MS_IBM_GHOST_CELL;
-            else { fprintf(stderr, "magsep validate cylinder: --ibm: bad value '%s' (allowed: direct_forcing, ghost_cell)\n", v ? v : ""); return 2; }
+            else if (v && !strcmp(v, "cut_cell")) im = MS_IBM_CUT_CELL;
+            else { fprintf(stderr, "magsep validate cylinder: --ibm: bad value '%s' (allowed: direct_forcing, ghost_cell, cut_cell)\n", v ? v : ""); return 2; }
             i++;
         } else if (!strcmp(a, "--case")) {
             if (!v) { fprintf(stderr, "magsep validate cylinder: --case needs 2D-1 or 2D-2\n"); return 2; }
@@ -95,7 +96,7 @@ int app_validate_cylinder(int argc, char** argv)
             if (n % 10) { fprintf(stderr, "magsep validate cylinder: --cells-per-diameter must be a multiple of 10\n"); return 2; }
             i++;
         } else {
-            fprintf(stderr, "magsep validate cylinder: unknown option '%s' (allowed: --case 2D-1|2D-2, --cells-per-diameter N, --ibm direct_forcing|ghost_cell, --csv)\n", a);
+            fprintf(stderr, "magsep validate cylinder: unknown option '%s' (allowed: --case 2D-1|2D-2, --cells-per-diameter N, --ibm direct_forcing|ghost_cell|cut_cell, --csv)\n", a);
             return 2;
         }
     }
@@ -111,7 +112,7 @@ int app_validate_cylinder(int argc, char** argv)
                    r.ref_high[k], r.alt_value[k]);
         return 0;
     }
-    const bool surf = im == MS_IBM_GHOST_CELL;
+    const bool surf = im != MS_IBM_DIRECT_FORCING;
     printf("Schaefer & Turek (1996) benchmark %s (Re %d): channel 2.2 x 0.41, cylinder D = 0.1 as an immersed\n"
            "boundary (%s), %d cells per diameter; t = %.2f s, %lld steps, %.1f s (%.2f ms per step)\n"
            "forces from the %s (the %s in the last column)\n",

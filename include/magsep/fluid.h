@@ -175,7 +175,8 @@ MS_ENUM_NAMES_DECLARE(ms_turbulence_model, ms_turbulence_model)
 /// How immersed solids impose their surface velocity (docs/fluid.md section 4).
 #define MS_IBM_METHOD_LIST(X)                                                                                     \
     X(MS_IBM_DIRECT_FORCING, "direct_forcing", "the first liquid nodes are reconstructed along the normal (Fadlun et al. 2000)") \
-    X(MS_IBM_GHOST_CELL, "ghost_cell", "the first solid nodes are ghosts extrapolated along the normal (Tseng & Ferziger 2003)")
+    X(MS_IBM_GHOST_CELL, "ghost_cell", "the first solid nodes are ghosts extrapolated along the normal (Tseng & Ferziger 2003)") \
+    X(MS_IBM_CUT_CELL, "cut_cell", "ghost-cell velocities and a cut-cell pressure equation: the face apertures weight the divergence and the Poisson links, zero normal pressure gradient on the surface")
 typedef enum ms_ibm_method { MS_IBM_METHOD_LIST(MS_ENUM_CONST_) } ms_ibm_method;
 MS_ENUM_NAMES_DECLARE(ms_ibm_method, ms_ibm_method)
 

@@ -66,10 +66,11 @@ static ms_status check_def(const ms_fluid_def* d)
     if (!(d->pressure_tol > 0 && d->pressure_tol < 1)) return ms_error(MS_ERR_INPUT, "fluid: pressure_tol must be in (0, 1)");
     if (d->pressure_max_iter < 1) return ms_error(MS_ERR_INPUT, "fluid: pressure_max_iter must be >= 1");
     if (d->nwalls < 0 || (d->nwalls > 0 && !d->walls)) return ms_error(MS_ERR_INPUT, "fluid: bad wall list");
-    if (d->ibm_method != MS_IBM_DIRECT_FORCING && d->ibm_method != MS_IBM_GHOST_CELL)
-        return ms_error(MS_ERR_INPUT, "fluid.ibm.method: unknown method %d (allowed: direct_forcing, ghost_cell)", (int)d->ibm_method);
-    if (d->ibm_method == MS_IBM_GHOST_CELL && d->turbulence != MS_TURB_LAMINAR)
-        return ms_error(MS_ERR_INPUT, "fluid.ibm.method: ghost_cell is implemented for laminar flow only (turbulence: laminar); use direct_forcing with k-epsilon");
+    if (d->ibm_method != MS_IBM_DIRECT_FORCING && d->ibm_method != MS_IBM_GHOST_CELL && d->ibm_method != MS_IBM_CUT_CELL)
+        return ms_error(MS_ERR_INPUT, "fluid.ibm.method: unknown method %d (allowed: direct_forcing, ghost_cell, cut_cell)", (int)d->ibm_method);
+    if (d->ibm_method != MS_IBM_DIRECT_FORCING && d->turbulence != MS_TURB_LAMINAR)
+        return ms_error(MS_ERR_INPUT, "fluid.ibm.method: %s is implemented for laminar flow only (turbulence: laminar); use direct_forcing with k-epsilon",
+                        d->ibm_method == MS_IBM_CUT_CELL ? "cut_cell" : "ghost_cell");
     static const char* face[6] = {"x_min", "x_max", "y_min", "y_max", "z_min", "z_max"};
     bool two_d = d->cells[2] == 1;
     for (int k = 0; k < 6; k++) {
@@ -127,7 +128,7 @@ static ms_status initial_projection(ms_fluid* f)
     for (int c = 0; c < G->dim; c++) {
         for (size_t q = 0; q < G->size; q++) {
             uint8_t t = f->mask[c][q];
-            if (t == FL_FREE || t == FL_SOLID || t == FL_FORCED) f->u[c][q] -= (f->phi[q] - f->phi[q - G->st[c]]) / G->h[c];
+            if (fl_projected(f, c, q)) f->u[c][q] -= (f->phi[q] - f->phi[q - G->st[c]]) / G->h[c];
         }
         fl_fill_velocity(f, c, f->u[c], false, 0.0);
     }
@@ -316,6 +317,7 @@ void fl_fluid_free(void* ctx)
         if (f->cut[c]) ms_free(f->cut[c], 0);
         if (c == 0 && f->pghost) ms_free(f->pghost, 0);
         fl_free(&f->cutdiag[c]);
+        fl_free(&f->aper[c]);
         if (f->wall[c]) ms_free(f->wall[c], 0);
         if (f->wnode[c]) ms_free(f->wnode[c], 0);
         if (f->wwgt[c]) ms_free(f->wwgt[c], 0);
@@ -327,6 +329,7 @@ void fl_fluid_free(void* ctx)
     for (int k = 0; k < 4; k++) fl_free(&f->work[k]);
     if (f->dotbuf) ms_free(f->dotbuf, 0);
     if (f->solid_cell) ms_free(f->solid_cell, 0);
+    if (f->cell_open) ms_free(f->cell_open, 0);
     fl_free(&f->eps); fl_free(&f->acc_vol); fl_free(&f->tmp); fl_free(&f->acc_beta); fl_free(&f->dscratch);
     fl_free(&f->nut); fl_free(&f->nueff);
     fl_output_destroy(f);

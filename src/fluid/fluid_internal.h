@@ -128,6 +128,10 @@ struct ms_fluid {
     double* cutdiag[3];   // their diagonal of the viscous operator, 1/h^2 units (Jacobi), per node
     fl_ibm_node* pghost;  // ghost-cell method: solid cells next to liquid ones, p = p(image point) (NULL otherwise)
     size_t npghost;
+    // cut-cell pressure (fluid.ibm.method: cut_cell; NULL otherwise): the liquid fraction of
+    // each face of a component (its aperture, 1 away from solids) and the cells with an open face
+    double* aper[3];
+    uint8_t* cell_open;
     fl_dead_cell* dead;
     size_t ndead;
     uint8_t* solid_cell;  // cell centre inside a solid
@@ -211,6 +215,15 @@ void fl_wrap_periodic(const ms_fluid* f, double* a);
 void fl_zero_ghosts(const ms_fluid* f, double* a);
 /// Fill all three velocity components at time t.
 void fl_fill_all(ms_fluid* f, double t);
+
+/// Whether the projection corrects node q of component c: every node but Dirichlet faces;
+/// with the cut-cell pressure only the faces open to the liquid (the Poisson links).
+static inline bool fl_projected(const ms_fluid* f, int c, size_t q)
+{
+    uint8_t t = f->mask[c][q];
+    if (t != FL_FREE && t != FL_SOLID && t != FL_FORCED) return false;
+    return !f->aper[c] || f->aper[c][q] > 0;
+}
 
 // poisson.c
 ms_status fl_poisson_create(ms_fluid* f);

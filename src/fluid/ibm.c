@@ -115,6 +115,8 @@ static ms_status dead_cells_build(ms_fluid* f)
             for (int i = 0; i < G->n[0]; i++) {
                 int id[3] = {i, j, k};
                 bool open = false;
+                if (f->cell_open) open = f->cell_open[fl_idx(G, i, j, k)]; // cut cell: the cells of the pressure equation
+                else
                 for (int d = 0; d < G->dim && !open; d++)
                     for (int s = 0; s < 2 && !open; s++) {
                         int fid[3] = {i, j, k};
@@ -169,7 +171,9 @@ static ms_status pressure_ghosts_build(ms_fluid* f)
             for (int j = 0; j < G->n[1]; j++)
                 for (int i = 0; i < G->n[0]; i++) {
                     size_t m = fl_idx(G, i, j, k);
-                    if (!f->solid_cell[m]) continue;
+                    // cut cell: the closed cells next to open ones (the open cells' pressure is solved)
+                    const uint8_t* liq = f->cell_open;
+                    if (liq ? liq[m] : !f->solid_cell[m]) continue;
                     int id[3] = {i, j, k};
                     bool near = false;
                     for (int a = 0; a < G->dim && !near; a++)
@@ -178,7 +182,8 @@ static ms_status pressure_ghosts_build(ms_fluid* f)
                             nid[a] = id[a] + sg;
                             if (G->per[a]) nid[a] = (nid[a] + G->n[a]) % G->n[a];
                             else if (nid[a] < 0 || nid[a] >= G->n[a]) continue;
-                            if (!f->solid_cell[fl_idx(G, nid[0], nid[1], nid[2])]) near = true;
+                            size_t q = fl_idx(G, nid[0], nid[1], nid[2]);
+                            if (liq ? liq[q] : !f->solid_cell[q]) near = true;
                         }
                     if (!near) continue;
                     if (pass) {
@@ -294,6 +299,101 @@ static ms_status cut_links_build(ms_fluid* f)
     return MS_OK;
 }
 
+// Cut-cell pressure (fluid.ibm.method: cut_cell): the liquid fraction of a segment from x
+// along axis t of length len, the crossings of the surface found by regula falsi on the signed
+// distance (exact for a straight segment that the surface crosses at most once).
+static double segment_fraction(const ms_fluid* f, const double x[3], int t, double len)
+{
+    double xa[3], xb[3];
+    memcpy(xa, x, sizeof xa);
+    memcpy(xb, x, sizeof xb);
+    xb[t] += len;
+    double ga = fl_sdf(f, xa, NULL), gb = fl_sdf(f, xb, NULL);
+    if (ga >= 0 && gb >= 0) return 1.0;
+    if (ga <= 0 && gb <= 0) return 0.0;
+    double t0 = 0, t1 = 1, g0 = ga, g1 = gb, tc = ga / (ga - gb);
+    for (int it = 0; it < 40; it++) { // Illinois regula falsi
+        tc = (t0 * g1 - t1 * g0) / (g1 - g0);
+        double xc[3];
+        memcpy(xc, x, sizeof xc);
+        xc[t] += tc * len;
+        double gc = fl_sdf(f, xc, NULL);
+        if (fabs(gc) < 1e-12 * len) break;
+        if ((gc > 0) == (g0 > 0)) { t0 = tc; g0 = gc; g1 *= 0.5; }
+        else { t1 = tc; g1 = gc; g0 *= 0.5; }
+    }
+    return ga > 0 ? tc : 1.0 - tc;
+}
+
+// The apertures A of the faces of each velocity component (liquid fraction of the face:
+// exact along the face in 2-D, the mean over 4 lines across it in 3-D) and the cells with an
+// open Poisson link (a face with A > 0 to a cell of the grid or to an outlet). The divergence of
+// a cell is sum_faces +-A u / h and the Poisson links A / h^2 (poisson.c): the finite-volume
+// balance of the liquid part of the cell with no flux through a fixed surface, i.e. a zero normal
+// pressure gradient there [Ng, Min & Gibou, JCP 228 (2009) 8807].
+static ms_status apertures_build(ms_fluid* f)
+{
+    const fl_grid* G = &f->g;
+    const int S = G->dim == 3 ? 4 : 1;
+    for (int c = 0; c < G->dim; c++) {
+        if (!(f->aper[c] = fl_alloc(G))) return ms_error(MS_ERR_NOMEM, "fluid: out of memory");
+        double* A = f->aper[c];
+        int ta = -1, tb = -1; // the tangential axes
+        for (int a = 0; a < G->dim; a++)
+            if (a != c) { if (ta < 0) ta = a; else tb = a; }
+        double reach = 0; // half the face's diagonal: beyond it the face is on one side
+        for (int a = 0; a < G->dim; a++)
+            if (a != c) reach += 0.25 * G->h[a] * G->h[a];
+        reach = sqrt(reach) * (1.0 + 1e-9);
+        int hi[3];
+        for (int d = 0; d < 3; d++) hi[d] = (d == c && !G->per[d]) ? G->n[d] + 1 : G->n[d];
+        for (int k = 0; k < hi[2]; k++)
+            for (int j = 0; j < hi[1]; j++)
+                for (int i = 0; i < hi[0]; i++) {
+                    double x[3];
+                    fl_node_pos(G, c, i, j, k, x);
+                    double d = fl_sdf(f, x, NULL), a = d > 0 ? 1.0 : 0.0;
+                    if (fabs(d) < reach) {
+                        a = 0;
+                        for (int s = 0; s < S; s++) {
+                            double xs[3] = {x[0], x[1], x[2]};
+                            xs[ta] -= 0.5 * G->h[ta];
+                            if (tb >= 0) xs[tb] += ((s + 0.5) / S - 0.5) * G->h[tb];
+                            a += segment_fraction(f, xs, ta, G->h[ta]);
+                        }
+                        a /= S;
+                        if (a < 1e-6) a = 0; // (a sliver: a link of no weight)
+                    }
+                    A[fl_idx(G, i, j, k)] = a;
+                }
+        if (G->per[c]) // the wrapped face n is face 0
+            for (int k = 0; k < hi[2]; k++)
+                for (int j = 0; j < hi[1]; j++)
+                    for (int i = 0; i < hi[0]; i++) {
+                        int id[3] = {i, j, k};
+                        if (id[c] != 0) continue;
+                        id[c] = G->n[c];
+                        A[fl_idx(G, id[0], id[1], id[2])] = A[fl_idx(G, i, j, k)];
+                    }
+    }
+    if (!(f->cell_open = ms_calloc(G->size, 1))) return ms_error(MS_ERR_NOMEM, "fluid: out of memory");
+    for (int k = 0; k < G->n[2]; k++)
+        for (int j = 0; j < G->n[1]; j++)
+            for (int i = 0; i < G->n[0]; i++) {
+                int id[3] = {i, j, k};
+                size_t m = fl_idx(G, i, j, k);
+                bool open = false;
+                for (int d = 0; d < G->dim; d++)
+                    for (int s = 0; s < 2; s++) {
+                        int q = id[d] + (s ? 1 : -1);
+                        bool link = G->per[d] || (q >= 0 && q < G->n[d]) || f->def.bc[2 * d + s].type == MS_BC_OUTLET;
+                        if (link && f->aper[d][m + (size_t)(s ? G->st[d] : 0)] > 0) open = true;
+                    }
+                f->cell_open[m] = open;
+            }
+    return MS_OK;
+}
+
 ms_status fl_ibm_build(ms_fluid* f)
 {
     const fl_grid* G = &f->g;
@@ -328,7 +428,7 @@ ms_status fl_ibm_build(ms_fluid* f)
                     sd[m] = fl_sdf(f, x, NULL);
                     if (sd[m] <= 0) { mk[m] = FL_SOLID; nsol++; }
                 }
-        const bool ghost = f->def.ibm_method == MS_IBM_GHOST_CELL;
+        const bool ghost = f->def.ibm_method != MS_IBM_DIRECT_FORCING;
         for (int k = 0; k < hi[2]; k++)
             for (int j = 0; j < hi[1]; j++)
                 for (int i = 0; i < hi[0]; i++) {
@@ -381,9 +481,9 @@ ms_status fl_ibm_build(ms_fluid* f)
                         for (int a = 0; a < G->dim && st == MS_OK; a++)
                             for (int sg = -1; sg <= 1; sg += 2)
                                 if (mk[m + sg * G->st[a]] == FL_FREE && sg * nrm[a] < -1e-9) {
-                                    st = ms_error(MS_ERR_INPUT, "fluid: a wall is too thin for fluid.ibm.method: ghost_cell on this grid (liquid on both sides "
+                                    st = ms_error(MS_ERR_INPUT, "fluid: a wall is too thin for fluid.ibm.method: %s on this grid (liquid on both sides "
                                                   "of the ghost node at (%g, %g, %g) m, cell size %g m); use fluid.ibm.method: direct_forcing or a finer grid",
-                                                  x[0], x[1], x[2], hmax);
+                                                  ms_ibm_method_names[f->def.ibm_method], x[0], x[1], x[2], hmax);
                                     break;
                                 }
                         if (st != MS_OK) continue;
@@ -414,8 +514,9 @@ ms_status fl_ibm_build(ms_fluid* f)
     }
     ms_free(sd, 0);
     f->stats.ibm_nodes = f->nibm[0] + f->nibm[1] + f->nibm[2];
-    if (st == MS_OK && f->def.ibm_method == MS_IBM_GHOST_CELL) st = cut_links_build(f);
-    if (st == MS_OK && f->def.ibm_method == MS_IBM_GHOST_CELL) st = pressure_ghosts_build(f);
+    if (st == MS_OK && f->def.ibm_method != MS_IBM_DIRECT_FORCING) st = cut_links_build(f);
+    if (st == MS_OK && f->def.ibm_method == MS_IBM_CUT_CELL) st = apertures_build(f);
+    if (st == MS_OK && f->def.ibm_method != MS_IBM_DIRECT_FORCING) st = pressure_ghosts_build(f);
     if (st == MS_OK) st = dead_cells_build(f);
     return st;
 }

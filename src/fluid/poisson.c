@@ -1,6 +1,9 @@
 // Pressure Poisson equation of the projection step, solved with PETSc [Balay et al., PETSc
 // users manual]:
 //   -L phi = -b   over all cells (those inside immersed solids included, see ibm.c),
+// or, with the cut-cell pressure (fluid.ibm.method: cut_cell), each link weighted by the
+// aperture A of the face it crosses (its liquid fraction, ibm.c): A = 0 drops the link (zero
+// normal gradient on the immersed surface), cells without an open link get phi = 0;
 // L the 5/7-point Laplacian of the MAC grid, zero normal gradient at walls/slip walls/inlets,
 // phi = 0 on outlet faces (ghost = -phi), periodic axes wrapped by the DMDA. Without an outlet
 // the operator is singular: its null space (constants) is attached and removed from b.
@@ -50,6 +53,7 @@ static ms_status assemble(ms_fluid* f, fl_poisson* P)
 {
     const fl_grid* G = &f->g;
     const int dim = G->dim;
+    double* const* ap = f->aper; // cut cell: the face apertures weight the links (NULL: all 1)
     double ih2[3];
     for (int d = 0; d < 3; d++) ih2[d] = 1.0 / (G->h[d] * G->h[d]);
     for (int k = (int)P->zs; k < (int)(P->zs + P->zm); k++)
@@ -61,21 +65,26 @@ static ms_status assemble(ms_fluid* f, fl_poisson* P)
                 int nc = 1;
                 double diag = 0;
                 int id[3] = {i, j, k};
+                const size_t m = fl_idx(G, i, j, k);
                 for (int d = 0; d < dim; d++)
                     for (int s = -1; s <= 1; s += 2) {
                         int q = id[d] + s;
                         bool inside = G->per[d] || (q >= 0 && q < G->n[d]);
+                        // the face between this cell and the neighbour: m (s < 0) or m + st (s > 0)
+                        const double w = ap[0] ? ap[d][m + (size_t)(s > 0 ? G->st[d] : 0)] : 1.0;
+                        if (w == 0) continue; // closed by a solid: zero normal gradient
                         if (inside) {
                             int nid[3] = {i, j, k};
                             nid[d] = q;
                             col[nc] = (MatStencil){.k = nid[2], .j = nid[1], .i = nid[0], .c = 0};
-                            val[nc] = -ih2[d];
+                            val[nc] = -w * ih2[d];
                             nc++;
-                            diag += ih2[d];
+                            diag += w * ih2[d];
                         } else if (f->def.bc[2 * d + (s > 0)].type == MS_BC_OUTLET) {
-                            diag += 2.0 * ih2[d];
+                            diag += 2.0 * w * ih2[d];
                         }
                     }
+                if (diag == 0) diag = 1; // a cell closed off by solids (cut cell): phi = 0, its b is 0
                 col[0] = row;
                 val[0] = diag;
                 // ADD: on a periodic axis of 2 cells both neighbours are the same cell
@@ -117,7 +126,23 @@ ms_status fl_poisson_create(ms_fluid* f)
     }
     PCHK(DMCreateGlobalVector(P->da, &P->x));
     PCHK(VecDuplicate(P->x, &P->b));
-    if (f->singular) {
+    if (f->singular && f->cell_open) {
+        // cut cell: the null space is the constant over the open cells (closed cells are decoupled)
+        Vec z;
+        PetscScalar* zz;
+        PetscReal zn;
+        PCHK(VecDuplicate(P->x, &z));
+        PCHK(VecGetArray(z, &zz));
+        size_t q = 0;
+        for (int k = (int)P->zs; k < (int)(P->zs + P->zm); k++)
+            for (int j = (int)P->ys; j < (int)(P->ys + P->ym); j++)
+                for (int i = (int)P->xs; i < (int)(P->xs + P->xm); i++, q++) zz[q] = f->cell_open[fl_idx(G, i, j, k)] ? 1.0 : 0.0;
+        PCHK(VecRestoreArray(z, &zz));
+        PCHK(VecNormalize(z, &zn));
+        PCHK(MatNullSpaceCreate(comm, PETSC_FALSE, 1, &z, &P->ns));
+        PCHK(VecDestroy(&z));
+        PCHK(MatSetNullSpace(P->A, P->ns));
+    } else if (f->singular) {
         PCHK(MatNullSpaceCreate(comm, PETSC_TRUE, 0, NULL, &P->ns));
         PCHK(MatSetNullSpace(P->A, P->ns));
     }

@@ -107,13 +107,17 @@ void fl_divergence(const ms_fluid* f, const double* const u[3], double* div)
     const fl_grid* G = &f->g;
     const int n0 = G->n[0], n1 = G->n[1], n2 = G->n[2], dim = G->dim;
     const double ih[3] = {1.0 / G->h[0], 1.0 / G->h[1], 1.0 / G->h[2]};
+    const double* const* A = (const double* const*)f->aper;
 #pragma omp parallel for schedule(static) collapse(2) if (G->ncells > FL_PAR_MIN)
     for (int k = 0; k < n2; k++)
         for (int j = 0; j < n1; j++) {
             size_t m = fl_idx(G, 0, j, k);
             for (int i = 0; i < n0; i++, m++) {
                 double s = 0;
-                for (int d = 0; d < dim; d++) s += (u[d][m + G->st[d]] - u[d][m]) * ih[d];
+                if (A[0]) // cut cell: the flux through the liquid part of each face
+                    for (int d = 0; d < dim; d++) s += (A[d][m + G->st[d]] * u[d][m + G->st[d]] - A[d][m] * u[d][m]) * ih[d];
+                else
+                    for (int d = 0; d < dim; d++) s += (u[d][m + G->st[d]] - u[d][m]) * ih[d];
                 div[m] = s;
             }
         }
@@ -375,19 +379,18 @@ ms_status fl_ns_step(ms_fluid* f, double dt)
     f->stats.pressure_seconds += ms_wtime() - tp;
     fl_fill_cells(f, f->phi, true, 0.0);
     // correction on every node that is not a Dirichlet face (solid and forced nodes included,
-    // so that the discrete divergence vanishes in every cell)
+    // so that the discrete divergence vanishes in every cell); with the cut-cell pressure on the
+    // faces open to the liquid only (the divergence and the Poisson links are weighted by the
+    // apertures, so that it vanishes in every open cell)
     for (int c = 0; c < dim; c++) {
         double* uc = f->u[c];
-        const uint8_t* mk = f->mask[c];
         const double* phi = f->phi;
         const ptrdiff_t sc = G->st[c];
         const double s = dt * irho / G->h[c];
         const size_t N = G->size;
 #pragma omp parallel for schedule(static) if (N > FL_PAR_MIN)
-        for (size_t q = 0; q < N; q++) {
-            uint8_t t = mk[q];
-            if (t == FL_FREE || t == FL_SOLID || t == FL_FORCED) uc[q] -= s * (phi[q] - phi[q - sc]);
-        }
+        for (size_t q = 0; q < N; q++)
+            if (fl_projected(f, c, q)) uc[q] -= s * (phi[q] - phi[q - sc]);
         fl_fill_velocity(f, c, uc, false, t1);
     }
     {

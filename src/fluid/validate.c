@@ -213,7 +213,7 @@ ms_status ms_fluid_cylinder(int case_id, int npd, ms_ibm_method method, ms_cylin
 {
     memset(r, 0, sizeof *r);
     if (case_id != 1 && case_id != 2) return ms_error(MS_ERR_INPUT, "cylinder: the case must be 2D-1 or 2D-2");
-    if (method != MS_IBM_DIRECT_FORCING && method != MS_IBM_GHOST_CELL) return ms_error(MS_ERR_INPUT, "cylinder: unknown immersed-boundary method %d", (int)method);
+    if (method != MS_IBM_DIRECT_FORCING && method != MS_IBM_GHOST_CELL && method != MS_IBM_CUT_CELL) return ms_error(MS_ERR_INPUT, "cylinder: unknown immersed-boundary method %d", (int)method);
     if (npd <= 0) npd = case_id == 1 ? 50 : 20;
     if (npd % 10 != 0 || npd > 200) return ms_error(MS_ERR_INPUT, "cylinder: cells per diameter must be a multiple of 10 (the channel is 4.1 diameters wide), up to 200");
     double t0 = ms_wtime();
@@ -243,7 +243,7 @@ ms_status ms_fluid_cylinder(int case_id, int npd, ms_ibm_method method, ms_cylin
     d.walls = &cyl;
     d.cfl = case_id == 1 ? 0.5 : 0.4;
     d.ibm_method = method;
-    const bool surf = method == MS_IBM_GHOST_CELL; // the force evaluation reported as value[]
+    const bool surf = method != MS_IBM_DIRECT_FORCING; // the force evaluation reported as value[]
     ms_status st;
     ms_fluid* f = ms_fluid_create(&d, &st);
     if (!f) return st;

@@ -348,7 +348,10 @@ static void test_case_keys(void** state)
     parse(buf, &c, NULL);
     assert_int_equal(c.ibm_method, MS_IBM_GHOST_CELL);
     snprintf(buf, sizeof buf, "%s  ibm: {method: cut_cell}\n", ns);
-    parse(buf, &c, "ghost_cell");
+    parse(buf, &c, NULL);
+    assert_int_equal(c.ibm_method, MS_IBM_CUT_CELL);
+    snprintf(buf, sizeof buf, "%s  ibm: {method: body_fitted}\n", ns);
+    parse(buf, &c, "cut_cell"); // the message lists the allowed methods
     snprintf(buf, sizeof buf, "%s  ibm: {metod: ghost_cell}\n", ns);
     parse(buf, &c, "metod");
 }

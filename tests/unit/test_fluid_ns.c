@@ -18,6 +18,7 @@
 #define GHOST_PLANE_TOL 5e-4   // measured 2.27e-4 at 80 cells (docs/fluid.md section 4)
 #define GHOST_SURFACE_TOL 3e-3 // measured 1.2e-3, 3.3e-4 at 20, 40 cells
 #define GHOST_COUETTE_TOL 8e-3 // measured 5.65e-3 at 48 cells
+#define STILL_PIPE_TOL 1e-7    // cut-cell pressure: measured 8.7e-9 (ghost cells 1.9e-4)
 
 #define NEED_SOLVER()                                                                   \
     do {                                                                                \
@@ -283,6 +284,59 @@ static void test_immersed_couette_ghost(void** state)
     assert_true(err[0] / err[1] > 2.5); // second order expected
 }
 
+// Liquid at rest in an immersed pipe (2-D, radius 0.4 on a 32^2 grid, no outlet: the pressure is
+// fixed up to a constant) under a body force b = (0, -g): the exact solution is u = 0,
+// p = rho b.x + C. With the pressure solved through the solid (direct forcing, ghost cells) the
+// liquid nodes next to the surface read a pressure the solid holds, and spurious currents stay;
+// with the cut-cell pressure (zero normal gradient on the surface, docs/fluid.md section 4) rest
+// is a discrete steady state.
+static void still_pipe(ms_ibm_method method, double* umax, double* dperr)
+{
+    const double R = 0.4, g = 1.0, nu = 0.1;
+    ms_wall_def w;
+    memset(&w, 0, sizeof w);
+    w.type = MS_WALL_CYLINDER; w.axis[2] = 1; w.radius = R; w.inside = true;
+    ms_fluid_def d = ms_fluid_def_default();
+    d.solver = MS_FLUID_NAVIER_STOKES;
+    d.density = 1.0;
+    d.viscosity = nu;
+    d.lo[0] = d.lo[1] = -0.5; d.hi[0] = d.hi[1] = 0.5;
+    d.lo[2] = -0.05; d.hi[2] = 0.05;
+    d.cells[0] = d.cells[1] = 32; d.cells[2] = 1;
+    d.body_force[1] = -g;
+    d.nwalls = 1;
+    d.walls = &w;
+    d.ibm_method = method;
+    ms_fluid* f = make(&d);
+    run_to(f, 3.0, 0.01); // 1.9 diffusion times R^2 / nu
+    double e = 0;
+    for (int k = 0; k < 16; k++)
+        for (int q = 0; q <= 8; q++) {
+            double th = 2 * M_PI * (k + 0.3) / 16, rr = q * (R - 1.5 / 32) / 8;
+            double x[3] = {rr * cos(th), rr * sin(th), 0}, u[3];
+            ms_fluid_velocity(f, x, u);
+            double a = sqrt(u[0] * u[0] + u[1] * u[1]);
+            if (a > e) e = a;
+        }
+    *umax = e / (g * R * R / nu); // relative to the velocity scale of the body force
+    double xa[3] = {0, 0.3, 0}, xb[3] = {0, -0.3, 0};
+    *dperr = fabs(ms_fluid_pressure(f, xa) - ms_fluid_pressure(f, xb) + 0.6 * g) / (0.6 * g);
+    ms_fluid_destroy(&f);
+    print_message("liquid at rest in an immersed pipe (%s): max |u| / (g R^2 / nu) %.2e, pressure difference error %.2e\n",
+                  ms_ibm_method_names[method], *umax, *dperr);
+}
+
+static void test_still_pipe_cut(void** state)
+{
+    (void)state;
+    NEED_SOLVER();
+    double u, dp;
+    still_pipe(MS_IBM_GHOST_CELL, &u, &dp); // the pressure through the solid: spurious currents (printed)
+    still_pipe(MS_IBM_CUT_CELL, &u, &dp);
+    assert_true(u < STILL_PIPE_TOL);
+    assert_true(dp < 1e-6);
+}
+
 // A drum shell one cell thick cannot hold a ghost layer (liquid on both sides of its ghost
 // nodes): ghost_cell refuses it with a message; direct forcing takes it.
 static void test_ghost_thin_refused(void** state)
@@ -491,6 +545,7 @@ int main(void)
         cmocka_unit_test(test_immersed_plane_ghost),
         cmocka_unit_test(test_immersed_couette_ghost),
         cmocka_unit_test(test_ghost_thin_refused),
+        cmocka_unit_test(test_still_pipe_cut),
         cmocka_unit_test(test_cavity_coarse),
         cmocka_unit_test(test_restart_and_output),
         cmocka_unit_test(test_threads),
