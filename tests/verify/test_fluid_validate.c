@@ -1,6 +1,7 @@
 // Long validations of the fluid solver (label validate, minutes each; `make validate`):
 //   lid-driven cavity at 128^2 against Ghia, Ghia & Shin (1982) for Re 100 and 1000;
-//   Schaefer & Turek (1996) 2D-1 (steady, Re 20) and 2D-2 (periodic, Re 100).
+//   Schaefer & Turek (1996) 2D-1 (steady, Re 20) and 2D-2 (periodic, Re 100), and 2D-1 with the
+//   cut-cell pressure at 20 cells per diameter.
 // Tolerances are those this solver reaches at these resolutions (docs/fluid.md, "Validation"):
 // the cavity within 0.015 (Re 100) and 0.03 (Re 1000) of the tabulated velocities; 2D-1 inside
 // or within 0.5-5% of the published ranges; 2D-2 the Strouhal number within 1% of its range and the
@@ -29,13 +30,13 @@ static void cavity(int re, double tol)
 static void test_cavity_100(void** state) { (void)state; cavity(100, 0.015); }
 static void test_cavity_1000(void** state) { (void)state; cavity(1000, 0.03); }
 
-static void cylinder(int cs, const double* margin)
+static ms_cylinder_result cylinder(int cs, ms_ibm_method method, int npd, const double* margin)
 {
     if (!ms_fluid_have_solver()) skip();
     ms_cylinder_result r;
-    if (ms_fluid_cylinder(cs, 0, MS_IBM_DIRECT_FORCING, &r) != MS_OK) fail_msg("%s", ms_last_error());
-    print_message("cylinder 2D-%d, %d cells per diameter (t = %.2f, %lld steps, %.0f s)\n", cs, r.cells_per_diameter, r.time,
-                  (long long)r.steps, r.wall_seconds);
+    if (ms_fluid_cylinder(cs, npd, method, &r) != MS_OK) fail_msg("%s", ms_last_error());
+    print_message("cylinder 2D-%d (%s), %d cells per diameter (t = %.2f, %lld steps, %.0f s)\n", cs, ms_ibm_method_names[method],
+                  r.cells_per_diameter, r.time, (long long)r.steps, r.wall_seconds);
     for (int k = 0; k < r.nq; k++) {
         double mid = 0.5 * (r.ref_low[k] + r.ref_high[k]);
         bool in = r.value[k] >= r.ref_low[k] && r.value[k] <= r.ref_high[k];
@@ -44,20 +45,37 @@ static void cylinder(int cs, const double* margin)
                       in ? "inside" : "outside", 100 * off);
         if (margin[k] == margin[k]) assert_true(off <= margin[k]); // NAN: reported only
     }
+    return r;
 }
 
 static void test_cylinder_2d1(void** state)
 {
     (void)state;
     const double margin[4] = {0.005, 0.05, 0.005, 0.01}; // cd, cl, dp, la
-    cylinder(1, margin);
+    cylinder(1, MS_IBM_DIRECT_FORCING, 0, margin);
+}
+
+// The cut-cell pressure (fluid.ibm.method: cut_cell) at 20 cells per diameter, a grid a matrix
+// cell can afford (1704 steps): forces from the surface stress within the margins it reaches
+// (docs/fluid.md section 9: cd 1.6%, dp 2.1% low, la 0.17% low, cl 0.6% low), and the control-volume
+// balance (second order from 10 to 20 cells per diameter) with cd and cl inside the ranges to 0.1%.
+// Ghost cells at this grid miss it (cd 3.2%, la 2.5% low).
+static void test_cylinder_2d1_cut(void** state)
+{
+    (void)state;
+    const double margin[4] = {0.025, 0.02, 0.03, 0.005}; // cd, cl, dp, la
+    ms_cylinder_result r = cylinder(1, MS_IBM_CUT_CELL, 20, margin);
+    for (int k = 0; k < 2; k++) { // cd, cl from the control volume
+        print_message("  %-7s %10.5f (control volume)\n", r.name[k], r.alt_value[k]);
+        assert_true(r.alt_value[k] >= r.ref_low[k] * 0.999 && r.alt_value[k] <= r.ref_high[k] * 1.001);
+    }
 }
 
 static void test_cylinder_2d2(void** state)
 {
     (void)state;
     const double margin[4] = {0.01, 0.06, 0.40, NAN}; // st, cd_max, cl_max, dp (reported)
-    cylinder(2, margin);
+    cylinder(2, MS_IBM_DIRECT_FORCING, 0, margin);
 }
 
 int main(int argc, char** argv)
@@ -66,6 +84,7 @@ int main(int argc, char** argv)
         cmocka_unit_test(test_cavity_100),
         cmocka_unit_test(test_cavity_1000),
         cmocka_unit_test(test_cylinder_2d1),
+        cmocka_unit_test(test_cylinder_2d1_cut),
         cmocka_unit_test(test_cylinder_2d2),
     };
     if (argc > 1) cmocka_set_test_filter(argv[1]);
