@@ -21,7 +21,7 @@ const char* APP_HELP_VALIDATE_FLUID =
     "            Schaefer & Turek (1996) channel flow around a cylinder (immersed boundary);\n"
     "            2D-1 (Re 20): cd, cl, dp, la; 2D-2 (Re 100): st, cd_max, cl_max, dp. N a multiple of 10\n"
     "            (defaults 50 and 20); --ibm the immersed-boundary method (default direct_forcing; forces\n"
-    "            from a control volume, with ghost_cell from the surface stress). CSV:\n"
+    "            from a control volume, with ghost_cell and cut_cell from the surface stress). CSV:\n"
     "            case,ibm,cells_per_diameter,quantity,computed,reference_low,reference_high,other_force_evaluation\n";
 
 const char* APP_HELP_BENCH_FLUID =
