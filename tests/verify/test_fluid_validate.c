@@ -1,7 +1,7 @@
 // Long validations of the fluid solver (label validate, minutes each; `make validate`):
 //   lid-driven cavity at 128^2 against Ghia, Ghia & Shin (1982) for Re 100 and 1000;
 //   Schaefer & Turek (1996) 2D-1 (steady, Re 20) and 2D-2 (periodic, Re 100), and 2D-1 with the
-//   cut-cell pressure at 20 cells per diameter.
+//   cut-cell pressure at 30 cells per diameter.
 // Tolerances are those this solver reaches at these resolutions (docs/fluid.md, "Validation"):
 // the cavity within 0.015 (Re 100) and 0.03 (Re 1000) of the tabulated velocities; 2D-1 inside
 // or within 0.5-5% of the published ranges; 2D-2 the Strouhal number within 1% of its range and the
@@ -55,16 +55,16 @@ static void test_cylinder_2d1(void** state)
     cylinder(1, MS_IBM_DIRECT_FORCING, 0, margin);
 }
 
-// The cut-cell pressure (fluid.ibm.method: cut_cell) at 20 cells per diameter, a grid a matrix
-// cell can afford (1704 steps): forces from the surface stress within the margins it reaches
-// (docs/fluid.md section 9: cd 1.6%, dp 2.1% low, la 0.17% low, cl 0.6% low), and the control-volume
-// balance (second order from 10 to 20 cells per diameter) with cd and cl inside the ranges to 0.1%.
-// Ghost cells at this grid miss it (cd 3.2%, la 2.5% low).
+// The cut-cell pressure (fluid.ibm.method: cut_cell) at 30 cells per diameter (2552 steps):
+// la inside the range, and cd and cl from the control-volume balance (second order from 10 to 30
+// cells per diameter) inside it; the surface-stress cd and dp within the margins they reach
+// (first order: 1.0% and 1.2% low at 30, docs/fluid.md section 9), cl 0.1% low. Ghost cells miss
+// la by 2.5% at 20 cells per diameter.
 static void test_cylinder_2d1_cut(void** state)
 {
     (void)state;
-    const double margin[4] = {0.025, 0.02, 0.03, 0.005}; // cd, cl, dp, la
-    ms_cylinder_result r = cylinder(1, MS_IBM_CUT_CELL, 20, margin);
+    const double margin[4] = {0.015, 0.01, 0.015, 0.001}; // cd, cl, dp, la (surface stress)
+    ms_cylinder_result r = cylinder(1, MS_IBM_CUT_CELL, 30, margin);
     for (int k = 0; k < 2; k++) { // cd, cl from the control volume
         print_message("  %-7s %10.5f (control volume)\n", r.name[k], r.alt_value[k]);
         assert_true(r.alt_value[k] >= r.ref_low[k] * 0.999 && r.alt_value[k] <= r.ref_high[k] * 1.001);
