@@ -22,7 +22,9 @@ between 2.5 and 3 wire radii upstream of the wire's centre (x = 1.5-1.75 mm inst
 0.05-0.3 mm), --rate particles/s (default 5e4 instead of 1e5) and --end-time; the example's seed
 1, then --seeds. The image uses image_permeability 1000 (the FEM's mu_r: at B0 = 0.5 T the wire
 is below saturation, linear). The table adds the steps whose dipole cycles did not converge in
-max_cycles and those rescued by Anderson mixing (summary.json "magnetic").
+max_cycles and those rescued by Anderson mixing (summary.json "magnetic"). --b0 B sets the applied
+field (T; the example's is 0.5 T, where the magnetite feed is saturated, chi_eff H0 = 1.5 H0 > Ms,
+and the correction vanishes by construction).
 """
 import argparse
 import concurrent.futures
@@ -39,9 +41,11 @@ ms = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(ms)
 
 
-def cut_parallel(text, rate):
+def cut_parallel(text, rate, b0):
     """examples/single-wire-parallel.yaml cut down (the module docstring)."""
     t = ms.sub_once(r"^  solver: navier-stokes.*$", "  solver: analytic", text, "fluid.solver")
+    if b0 is not None:
+        t = ms.sub_once(r"^  B0: \[0\.5, 0\.0, 0\.0\](.*)$", r"  B0: [%g, 0.0, 0.0]" % b0, t, "fem.B0")
     t = ms.sub_once(r"^  # flow: (\{type: cylinder-potential.*)$", r"  flow: \1", t, "the commented analytic flow")
     for key in ("grid", "boundaries", "coupling"):
         t = ms.sub_once(r"^  %s:.*\n(    .*\n)*" % key, "", t, "fluid." + key)
@@ -73,12 +77,14 @@ def main():
     ap.add_argument("--case", default="default", choices=("default", "parallel"),
                     help="default: the built-in case; parallel: examples/single-wire-parallel.yaml cut down")
     ap.add_argument("--rate", type=float, default=5e4, help="--case parallel: insertion rate (particles/s)")
+    ap.add_argument("--b0", type=float, default=None, help="--case parallel: applied field B0 along x (T) instead of "
+                    "the example's 0.5 T (at 0.5 T the magnetite feed is saturated and the correction vanishes)")
     ap.add_argument("--variants", default="", help="comma list of the variants with seed 42 (default 1 for parallel) "
                     "(default: none,pair,pair-hybrid,none+image,pair+image)")
     ap.add_argument("--only", default="", help="comma list of variant names to run (default all)")
     a = ap.parse_args()
     if a.case == "parallel":
-        base = cut_parallel(open(os.path.join(here, "..", "examples", "single-wire-parallel.yaml")).read(), a.rate)
+        base = cut_parallel(open(os.path.join(here, "..", "examples", "single-wire-parallel.yaml")).read(), a.rate, a.b0)
         seed0 = 1
     else:
         base = subprocess.run([a.magsep, "run", "--print-default"], check=True, capture_output=True, text=True).stdout
