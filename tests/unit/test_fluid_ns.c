@@ -337,6 +337,54 @@ static void test_still_pipe_cut(void** state)
     assert_true(dp < 1e-6);
 }
 
+// The cut-cell projection makes the aperture-weighted divergence sum +-A u / h vanish in every
+// open cell (docs/fluid.md section 4), recomputed here from the apertures and the velocity,
+// for the rotating cylinder inside a pipe (Couette set-up above, 24^2 cells, 20 steps, no
+// outlet: the null space over the open cells).
+static void test_cut_cell_divergence(void** state)
+{
+    (void)state;
+    NEED_SOLVER();
+    const double R1 = 0.25, R2 = 0.5, Om = 1.0;
+    ms_wall_def w[2];
+    memset(w, 0, sizeof w);
+    w[0].type = MS_WALL_CYLINDER; w[0].axis[2] = 1; w[0].radius = R1; w[0].angular_velocity = Om;
+    w[1].type = MS_WALL_CYLINDER; w[1].axis[2] = 1; w[1].radius = R2; w[1].inside = true;
+    ms_fluid_def d = ms_fluid_def_default();
+    d.solver = MS_FLUID_NAVIER_STOKES;
+    d.density = 1.0;
+    d.viscosity = 1.0;
+    d.lo[0] = d.lo[1] = -0.55; d.hi[0] = d.hi[1] = 0.55;
+    d.lo[2] = -0.05; d.hi[2] = 0.05;
+    d.cells[0] = d.cells[1] = 24; d.cells[2] = 1;
+    d.nwalls = 2;
+    d.walls = w;
+    d.ibm_method = MS_IBM_CUT_CELL;
+    ms_fluid* f = make(&d);
+    run_to(f, 0.1, 0.005);
+    const fl_grid* G = &f->g;
+    double dmax = 0, cut = 0;
+    int nopen = 0;
+    for (int j = 0; j < G->n[1]; j++)
+        for (int i = 0; i < G->n[0]; i++) {
+            size_t m = fl_idx(G, i, j, 0);
+            if (!f->cell_open[m]) continue;
+            nopen++;
+            double s = 0;
+            for (int a = 0; a < 2; a++) {
+                size_t p = m + (size_t)G->st[a];
+                s += (f->aper[a][p] * f->u[a][p] - f->aper[a][m] * f->u[a][m]) / G->h[a];
+                if (f->aper[a][m] > 0 && f->aper[a][m] < 1) cut++;
+            }
+            if (fabs(s) > dmax) dmax = fabs(s);
+        }
+    dmax *= G->h[0] / (Om * R1);
+    print_message("cut cells, Couette 24^2: %d open cells, %.0f cut faces, max |weighted divergence| h / (Omega R1) %.1e\n", nopen, cut, dmax);
+    assert_true(cut > 20);
+    assert_true(dmax < 1e-6);
+    ms_fluid_destroy(&f);
+}
+
 // A drum shell one cell thick cannot hold a ghost layer (liquid on both sides of its ghost
 // nodes): ghost_cell refuses it with a message; direct forcing takes it.
 static void test_ghost_thin_refused(void** state)
@@ -546,6 +594,7 @@ int main(void)
         cmocka_unit_test(test_immersed_couette_ghost),
         cmocka_unit_test(test_ghost_thin_refused),
         cmocka_unit_test(test_still_pipe_cut),
+        cmocka_unit_test(test_cut_cell_divergence),
         cmocka_unit_test(test_cavity_coarse),
         cmocka_unit_test(test_restart_and_output),
         cmocka_unit_test(test_threads),
