@@ -212,6 +212,8 @@ typedef struct ms_fluid_def {
     char petsc_options[512];      ///< extra PETSc options, e.g. "-ms_p_pc_type hypre" (prefix ms_p_)
     double output_interval;       ///< fluid snapshots at most this often, s (0 = with every ms_fluid_write call)
     bool output;                  ///< write .vti snapshots; default true
+    bool distributed;             ///< under MPI: the Navier-Stokes step works on per-rank slabs of the grid
+                                  ///< (case key numerics.distributed_fluid, docs/parallel.md); default false
 } ms_fluid_def;
 
 /// The defaults listed in ms_fluid_def (and ms_coupling_def).
@@ -291,6 +293,11 @@ MS_API int ms_fluid_stats_row(const ms_fluid* f, char* buf, size_t len);
 /// passed since the last snapshot (every call when it is 0). Analytic flows write the flow
 /// sampled on the grid. No-op for MS_FLUID_NONE.
 MS_API ms_status ms_fluid_write(ms_fluid* f, const char* dir, double time, bool force);
+
+/// With ms_fluid_def.distributed under MPI: gather on every rank the arrays of the state that
+/// the ranks keep current only on their slabs (collective: call on every rank before
+/// ms_fluid_save, which rank 0 alone may call); no-op otherwise.
+MS_API void ms_fluid_gather_state(ms_fluid* fluid);
 
 /// Write / read the fluid state (binary; same grid and model required) for restarts; f == NULL
 /// is a no-op (as for ms_fluid_write).

@@ -684,6 +684,7 @@ static ms_status parse(cfg_doc* d, ms_case* c)
     c->world.parallel_min_particles = (size_t)pmin;
     cfg_double(d, num, "watchdog", 600.0, cfg_interval(0.0, false, 1e8, false), "s", &c->watchdog);
     cfg_bool(d, num, "local_field_map", true, &c->local_field_map);
+    cfg_bool(d, num, "distributed_fluid", false, &c->fluid.distributed);
     cfg_finish_map(d, num);
 
     const cfg_node* out = cfg_get_map(d, root, "output");

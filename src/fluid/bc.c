@@ -49,11 +49,13 @@ double fl_bc_velocity(const ms_fluid* f, int axis, int side, int c, const double
 }
 
 // Loop over the full padded ranges of the two axes other than ax; m0 = index of ax-index 0.
-#define FOR_FACE_LINES(G, ax, m0, ...)                                                          \
+// z2 bounds the z range (G->sz; 1 on a 2-D slab, whose views of the replicated arrays hold only
+// the k = 0 block).
+#define FOR_FACE_LINES(G, ax, z2, m0, ...)                                                      \
     do {                                                                                         \
         int b1_ = (ax) == 0 ? 1 : 0, b2_ = (ax) == 2 ? 1 : 2;                                    \
         int lo1_ = -(G)->g[b1_], hi1_ = (b1_ == 0 ? (G)->sx : b1_ == 1 ? (G)->sy : (G)->sz) - (G)->g[b1_]; \
-        int lo2_ = -(G)->g[b2_], hi2_ = (b2_ == 0 ? (G)->sx : b2_ == 1 ? (G)->sy : (G)->sz) - (G)->g[b2_]; \
+        int lo2_ = -(G)->g[b2_], hi2_ = (b2_ == 0 ? (G)->sx : b2_ == 1 ? (G)->sy : (z2)) - (G)->g[b2_]; \
         for (int q2_ = lo2_; q2_ < hi2_; q2_++)                                                  \
             for (int q1_ = lo1_; q1_ < hi1_; q1_++) {                                            \
                 int id_[3];                                                                      \
@@ -66,30 +68,46 @@ double fl_bc_velocity(const ms_fluid* f, int axis, int side, int c, const double
     } while (0)
 
 // Periodic ghosts along ax: the two layers beyond each face take the values across the box.
-static void wrap_axis(const fl_grid* G, int ax, double* a)
+static void wrap_axis(const fl_grid* G, int ax, int z2, double* a)
 {
     const int n = G->n[ax];
     const ptrdiff_t s = G->st[ax];
-    FOR_FACE_LINES(G, ax, m0, {
+    FOR_FACE_LINES(G, ax, z2, m0, {
         a[m0 - s] = a[m0 + (ptrdiff_t)(n - 1) * s];
         a[m0 + (ptrdiff_t)n * s] = a[m0];
         a[m0 + (ptrdiff_t)(n + 1) * s] = a[m0 + s];
     });
 }
+
+// The grid (slab or whole), its z bound, and whether face (ax, side) is held here: a slab holds
+// the lower face of its axis on the first rank, the upper one on the last.
+static int z_bound(const ms_fluid* f, const fl_grid* G) { return f->sl.on && G->dim == 2 ? 1 : G->sz; }
+static bool holds_face(const ms_fluid* f, int ax, int side)
+{
+    if (!f->sl.on || ax != f->sl.ax) return true;
+    return side ? f->sl.rank == f->sl.size - 1 : f->sl.rank == 0;
+}
+// The slab axis is exchanged, not wrapped or filled at internal faces.
+static bool exchanged(const ms_fluid* f, const fl_grid* G, int ax) { return f->sl.on && ax == f->sl.ax && G == &f->gl; }
+
 void fl_fill_velocity(ms_fluid* f, int c, double* a, bool homogeneous, double t)
 {
-    const fl_grid* G = &f->g;
+    const fl_grid* G = &f->gl;
+    const int z2 = z_bound(f, G);
     for (int ax = 0; ax < G->dim; ax++) {
         const int n = G->n[ax];
         const ptrdiff_t s = G->st[ax];
+        const bool ex = exchanged(f, G, ax);
         if (G->per[ax]) {
-            wrap_axis(G, ax, a);
+            if (ex) fl_slab_exchange(f, a);
+            else wrap_axis(G, ax, z2, a);
             continue;
         }
         for (int side = 0; side < 2; side++) {
+            if (ex && !holds_face(f, ax, side)) continue;
             const ms_fluid_bc* b = &f->def.bc[2 * ax + side];
             const bool dir_tan = b->type == MS_BC_WALL || b->type == MS_BC_INLET;
-            FOR_FACE_LINES(G, ax, m0, {
+            FOR_FACE_LINES(G, ax, z2, m0, {
                 if (c == ax) {
                     // boundary face at index 0 or n, ghost beyond it
                     size_t mb = side ? m0 + (size_t)((ptrdiff_t)n * s) : m0;
@@ -127,36 +145,51 @@ void fl_fill_velocity(ms_fluid* f, int c, double* a, bool homogeneous, double t)
                 }
             });
         }
+        if (ex) fl_slab_exchange(f, a);
     }
 }
 
-void fl_fill_cells(const ms_fluid* f, double* a, bool dirichlet_outlet, double outlet_value)
+static void fill_cells(const ms_fluid* f, const fl_grid* G, double* a, bool dirichlet_outlet, double outlet_value)
 {
-    const fl_grid* G = &f->g;
+    const int z2 = z_bound(f, G);
     for (int ax = 0; ax < G->dim; ax++) {
         const int n = G->n[ax];
         const ptrdiff_t s = G->st[ax];
+        const bool ex = exchanged(f, G, ax);
         if (G->per[ax]) {
-            wrap_axis(G, ax, a);
+            if (ex) fl_slab_exchange(f, a);
+            else wrap_axis(G, ax, z2, a);
             continue;
         }
         for (int side = 0; side < 2; side++) {
+            if (ex && !holds_face(f, ax, side)) continue;
             const bool dir = dirichlet_outlet && f->def.bc[2 * ax + side].type == MS_BC_OUTLET;
-            FOR_FACE_LINES(G, ax, m0, {
+            FOR_FACE_LINES(G, ax, z2, m0, {
                 size_t mi = side ? m0 + (size_t)((ptrdiff_t)(n - 1) * s) : m0;
                 size_t mg = side ? mi + (size_t)s : mi - (size_t)s;
                 a[mg] = dir ? 2.0 * outlet_value - a[mi] : a[mi];
                 if (side) a[mg + (size_t)s] = a[mg];
             });
         }
+        if (ex) fl_slab_exchange(f, a);
     }
+}
+
+void fl_fill_cells(const ms_fluid* f, double* a, bool dirichlet_outlet, double outlet_value)
+{
+    fill_cells(f, &f->g, a, dirichlet_outlet, outlet_value);
+}
+
+void fl_fill_cells_slab(const ms_fluid* f, double* a, bool dirichlet_outlet, double outlet_value)
+{
+    fill_cells(f, &f->gl, a, dirichlet_outlet, outlet_value);
 }
 
 void fl_wrap_periodic(const ms_fluid* f, double* a)
 {
     const fl_grid* G = &f->g;
     for (int ax = 0; ax < G->dim; ax++) {
-        if (G->per[ax]) wrap_axis(G, ax, a);
+        if (G->per[ax]) wrap_axis(G, ax, G->sz, a);
     }
 }
 
@@ -167,7 +200,7 @@ void fl_zero_ghosts(const ms_fluid* f, double* a)
         if (G->per[ax]) continue;
         const int n = G->n[ax];
         const ptrdiff_t s = G->st[ax];
-        FOR_FACE_LINES(G, ax, m0, {
+        FOR_FACE_LINES(G, ax, G->sz, m0, {
             a[m0 - s] = 0.0;
             a[m0 + (ptrdiff_t)n * s] = 0.0;
             a[m0 + (ptrdiff_t)(n + 1) * s] = 0.0;
@@ -177,5 +210,5 @@ void fl_zero_ghosts(const ms_fluid* f, double* a)
 
 void fl_fill_all(ms_fluid* f, double t)
 {
-    for (int c = 0; c < f->g.dim; c++) fl_fill_velocity(f, c, f->u[c], false, t);
+    for (int c = 0; c < f->g.dim; c++) fl_fill_velocity(f, c, fl_v(f, f->u[c]), false, t);
 }

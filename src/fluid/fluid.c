@@ -93,46 +93,79 @@ static ms_status check_def(const ms_fluid_def* d)
 
 // ---------------------------------------------------------------------------------------------
 
+// The FL_FREE nodes in index order, in the slab's index space: distributed, those of the
+// layers the slab owns (0 .. n - 1 along the slab axis, and n on the last rank).
+static bool owned_node(const ms_fluid* f, size_t q)
+{
+    if (!f->sl.on) return true;
+    const fl_grid* G = &f->gl;
+    const int ax = f->sl.ax;
+    int layer = (int)(q / (size_t)G->st[ax]) - G->g[ax];
+    return layer >= 0 && (layer < G->n[ax] || (layer == G->n[ax] && f->sl.rank == f->sl.size - 1));
+}
+
 static ms_status build_node_lists(ms_fluid* f)
 {
-    const fl_grid* G = &f->g;
-    for (int c = 0; c < G->dim; c++) {
+    const size_t N = fl_sweep_size(f);
+    for (int c = 0; c < f->g.dim; c++) {
+        const uint8_t* mk = fl_vm(f, f->mask[c]);
         size_t n = 0;
-        for (size_t q = 0; q < G->size; q++) n += f->mask[c][q] == FL_FREE;
+        for (size_t q = 0; q < N; q++) n += mk[q] == FL_FREE && owned_node(f, q);
         f->nodes[c] = ms_alloc((n + 1) * sizeof(size_t));
         if (!f->nodes[c]) return ms_error(MS_ERR_NOMEM, "fluid: out of memory");
         f->nnodes[c] = 0;
-        for (size_t q = 0; q < G->size; q++)
-            if (f->mask[c][q] == FL_FREE) f->nodes[c][f->nnodes[c]++] = q;
+        for (size_t q = 0; q < N; q++)
+            if (mk[q] == FL_FREE && owned_node(f, q)) f->nodes[c][f->nnodes[c]++] = q;
     }
     return MS_OK;
 }
 
 // Make the initial velocity divergence-free (and consistent with the boundaries).
+// (distributed: in the slab's index space, u gathered at the end)
 static ms_status initial_projection(ms_fluid* f)
 {
-    const fl_grid* G = &f->g;
+    const fl_grid* G = &f->gl;
+    const size_t N = fl_sweep_size(f);
+    double* uv[3];
+    for (int c = 0; c < 3; c++) uv[c] = fl_v(f, f->u[c]);
+    double* phiv = fl_v(f, f->phi);
     fl_fill_all(f, 0.0);
     for (int c = 0; c < G->dim; c++)
-        if (f->nibm[c]) { fl_ibm_apply(f, c, f->u[c]); fl_fill_velocity(f, c, f->u[c], false, 0.0); }
-    fl_divergence(f, (const double* const*)f->u, f->div);
+        if (f->nibm[c]) {
+            fl_slab_gather(f, f->u[c]);
+            fl_ibm_apply(f, c, f->u[c]);
+            fl_fill_velocity(f, c, uv[c], false, 0.0);
+        }
+    fl_divergence(f, (const double* const*)uv, f->div);
     double mx = 0;
-    for (size_t q = 0; q < G->size; q++) if (fabs(f->div[q]) > mx) mx = fabs(f->div[q]);
-    if (mx == 0) return MS_OK;
+    for (size_t q = 0; q < N; q++) if (fabs(f->div[q]) > mx) mx = fabs(f->div[q]);
+    if (fl_slab_sum(f, mx) == 0) { // (a sum of maxima: zero on every rank or on none)
+        for (int c = 0; c < G->dim; c++) fl_slab_gather(f, f->u[c]);
+        return MS_OK;
+    }
     int its;
     double res;
-    memset(f->phi, 0, G->size * sizeof(double));
-    MS_TRY(fl_poisson_solve(f, f->div, f->phi, &its, &res));
-    fl_fill_cells(f, f->phi, true, 0.0);
+    memset(f->phi, 0, f->g.size * sizeof(double));
+    MS_TRY(fl_poisson_solve(f, f->div, phiv, &its, &res));
+    fl_fill_cells_slab(f, phiv, true, 0.0);
     for (int c = 0; c < G->dim; c++) {
-        for (size_t q = 0; q < G->size; q++) {
-            uint8_t t = f->mask[c][q];
-            if (t == FL_FREE || t == FL_SOLID || t == FL_FORCED) f->u[c][q] -= (f->phi[q] - f->phi[q - G->st[c]]) / G->h[c];
+        const uint8_t* mk = fl_vm(f, f->mask[c]);
+        double* u = uv[c];
+        for (size_t q = 0; q < N; q++) {
+            if (!owned_node(f, q)) continue; // (the halo comes from the neighbours)
+            uint8_t t = mk[q];
+            if (t == FL_FREE || t == FL_SOLID || t == FL_FORCED) u[q] -= (phiv[q] - phiv[q - G->st[c]]) / G->h[c];
         }
-        fl_fill_velocity(f, c, f->u[c], false, 0.0);
+        fl_fill_velocity(f, c, u, false, 0.0);
+        fl_slab_gather(f, f->u[c]);
     }
-    memset(f->phi, 0, G->size * sizeof(double));
+    memset(f->phi, 0, f->g.size * sizeof(double));
     return MS_OK;
+}
+
+void ms_fluid_gather_state(ms_fluid* f)
+{
+    if (f && f->def.solver == MS_FLUID_NAVIER_STOKES) fl_slab_sync(f);
 }
 
 static ms_status setup(ms_fluid* f)
@@ -195,6 +228,7 @@ static ms_status setup(ms_fluid* f)
     // smoothing: binomial passes, each of variance h^2/2 per axis
     f->smooth_passes = d->coupling.smoothing > 0 ? (int)ceil(2.0 * d->coupling.smoothing * d->coupling.smoothing / (hmin * hmin)) : 0;
     if (f->smooth_passes > 200) f->smooth_passes = 200;
+    MS_TRY(fl_slab_init(f)); // the rank's slab (numerics.distributed_fluid under MPI), else the whole grid
     if (d->solver == MS_FLUID_NAVIER_STOKES) {
         if (!ms_fluid_have_solver()) return fl_poisson_create(f); // the MS_ERR_UNSUPPORTED message
         MS_TRY(fl_ns_alloc(f));
@@ -330,6 +364,7 @@ void fl_fluid_free(void* ctx)
     fl_free(&f->eps); fl_free(&f->acc_vol); fl_free(&f->tmp); fl_free(&f->acc_beta); fl_free(&f->dscratch);
     fl_free(&f->nut); fl_free(&f->nueff);
     fl_output_destroy(f);
+    fl_slab_free(f);
     if (f->walls) ms_free(f->walls, 0);
     if (f->shapes) ms_free(f->shapes, 0);
     if (f->pforce) ms_free(f->pforce, f->pforce_cap * sizeof(double));

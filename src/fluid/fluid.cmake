@@ -23,7 +23,7 @@ endif()
 
 ms_module(ms_fluid src/fluid/grid.c src/fluid/bc.c src/fluid/poisson.c src/fluid/projection.c
   src/fluid/ibm.c src/fluid/analytic.c src/fluid/pulsation.c src/fluid/turbulence.c src/fluid/fluid.c src/fluid/output.c
-  src/fluid/names.c)
+  src/fluid/names.c src/fluid/slab.c)
 if(MS_HAVE_PETSC)
   message(STATUS "magsep: Navier-Stokes solver with PETSc ${PETSC_VERSION}")
   target_compile_definitions(ms_fluid PRIVATE MS_HAVE_PETSC=1)

@@ -29,6 +29,7 @@ typedef struct fl_grid {
     size_t size;     // sx sy sz
     ptrdiff_t st[3]; // strides
     int64_t ncells;
+    int o[3];        // global index of this grid's index 0 (a slab of the distributed fluid; 0 otherwise)
 } fl_grid;
 
 /// Linear index of (i, j, k) (cell or face indices, ghosts are negative or >= n).
@@ -83,6 +84,27 @@ typedef struct fl_dead_cell {
     int nnb;
 } fl_dead_cell;
 
+/// The distributed fluid (ms_fluid_def.distributed under MPI, docs/parallel.md "The distributed
+/// fluid"): each rank owns the slab of cells off .. off + n - 1 along the last axis (y in 2-D, z
+/// in 3-D), the pressure DMDA's ownership. The Navier-Stokes step works in the slab's index space
+/// (fl_grid gl: n[ax] = the slab's cells, o[ax] = off), on arrays of the slab's size (rhs, du,
+/// the CG vectors, div) and on views of the replicated arrays (u, nprev, p, phi, masks, the
+/// coupling's): a replicated array a read in the slab's index space is a + shift, shift =
+/// off st[ax] (the strides of the two are the same below the last axis). Halo layers along ax
+/// come from the neighbouring slabs (slab.c), the boundary fills act only on the ranks that
+/// hold a face, and the replicated u and p are gathered after each step.
+typedef struct fl_slab {
+    bool on;           // distributed (more than one rank); false: gl is g, shift 0
+    int ax;            // the slab axis (dim - 1)
+    int rank, size;    // in PETSC_COMM_WORLD
+    int lo_nb, hi_nb;  // neighbour ranks along ax (-1: none; periodic: the ring)
+    ptrdiff_t shift;   // off st[ax]
+    size_t plane;      // doubles of one layer along ax (k = 0 block in 2-D)
+    int* cnt;          // per rank: doubles of the layers it contributes to a gather (MPI ints)
+    int* dsp;          //   and their offsets in the replicated array
+    double* buf;       // 6 layers of exchange buffers
+} fl_slab;
+
 typedef struct fl_poisson fl_poisson;   // poisson.c (PETSc)
 typedef struct fl_turb fl_turb;         // turbulence.c
 
@@ -91,6 +113,8 @@ struct ms_fluid {
     ms_wall_def* walls;   // copied immersed solids
     int nwalls;
     fl_grid g;
+    fl_grid gl;           // the Navier-Stokes step's index space: the rank's slab (distributed), else g
+    fl_slab sl;
     double rho, mu, nu;
     double t;
     int64_t step;
@@ -176,9 +200,15 @@ struct ms_fluid {
     double u_ref;         // velocity scale of the boundary conditions, m/s
 };
 
+/// A replicated array (of f->g's size) read in the slab's index space (itself when not distributed).
+static inline double* fl_v(const ms_fluid* f, double* a) { return a ? a + f->sl.shift : NULL; }
+static inline const uint8_t* fl_vm(const ms_fluid* f, const uint8_t* a) { return a + f->sl.shift; }
+
 // grid.c
 ms_status fl_grid_init(fl_grid* G, const ms_fluid_def* d);
 double* fl_alloc(const fl_grid* G);
+/// Doubles of the padded arrays the Navier-Stokes loops sweep (G->size; the k = 0 block of a 2-D slab).
+size_t fl_sweep_size(const ms_fluid* f);
 void fl_free(double** a);
 // Free a fluid and everything it holds (the attached fluid's force-term destroy hook).
 void fl_fluid_free(void* ctx);
@@ -201,7 +231,10 @@ double fl_dot_list(const size_t* list, size_t n, const double* a, const double* 
 double fl_bc_velocity(const ms_fluid* f, int axis, int side, int c, const double x[3], double t);
 /// Fill ghosts (and Dirichlet boundary faces unless homogeneous) of velocity component c.
 /// homogeneous: the increment form (Dirichlet 0, Neumann 0), boundary faces untouched.
+/// a is in the slab's index space (f->gl): distributed, the halo layers come from the neighbours.
 void fl_fill_velocity(ms_fluid* f, int c, double* a, bool homogeneous, double t);
+/// fl_fill_cells of a cell field in the slab's index space (halo exchange when distributed).
+void fl_fill_cells_slab(const ms_fluid* f, double* a, bool dirichlet_outlet, double outlet_value);
 /// Fill the ghosts of a cell field: Neumann at walls/inlets, Dirichlet `outlet_value` at
 /// outlets when dirichlet_outlet, periodic wrap.
 void fl_fill_cells(const ms_fluid* f, double* a, bool dirichlet_outlet, double outlet_value);
@@ -212,9 +245,23 @@ void fl_zero_ghosts(const ms_fluid* f, double* a);
 /// Fill all three velocity components at time t.
 void fl_fill_all(ms_fluid* f, double t);
 
+// slab.c (the distributed fluid; serial builds and one rank: no-ops)
+/// Set up f->gl and f->sl from f->g (after fl_grid_init); f->def.distributed and more than one rank.
+ms_status fl_slab_init(ms_fluid* f);
+void fl_slab_free(ms_fluid* f);
+/// Exchange the halo layers along the slab axis of an array in the slab's index space.
+void fl_slab_exchange(const ms_fluid* f, double* a);
+/// Gather the slabs' layers of a replicated array (every rank gets the whole array).
+void fl_slab_gather(const ms_fluid* f, double* a);
+/// Sum of one value per rank, in rank order (deterministic); x itself when not distributed.
+double fl_slab_sum(const ms_fluid* f, double x);
+/// Gather the replicated arrays the step keeps per slab only between outputs (nprev, phi).
+void fl_slab_sync(ms_fluid* f);
+
 // poisson.c
 ms_status fl_poisson_create(ms_fluid* f);
-/// Solve L phi = b (b and phi cell fields; Neumann walls, Dirichlet 0 outlets, periodic).
+/// Solve L phi = b (b and phi cell fields in the slab's index space; Neumann walls, Dirichlet 0
+/// outlets, periodic).
 ms_status fl_poisson_solve(ms_fluid* f, const double* b, double* phi, int* its, double* res);
 void fl_poisson_destroy(fl_poisson** ps);
 
@@ -222,6 +269,7 @@ void fl_poisson_destroy(fl_poisson** ps);
 ms_status fl_ns_step(ms_fluid* f, double dt);
 ms_status fl_ns_alloc(ms_fluid* f);
 ms_status fl_wall_lists_build(ms_fluid* f);
+/// div u at the cells of the slab's index space (f->gl).
 void fl_divergence(const ms_fluid* f, const double* const u[3], double* div);
 double fl_cfl_dt(const ms_fluid* f);
 

@@ -41,6 +41,13 @@ ms_status fl_grid_init(fl_grid* G, const ms_fluid_def* d)
 
 double* fl_alloc(const fl_grid* G) { return ms_calloc(G->size, sizeof(double)); }
 
+size_t fl_sweep_size(const ms_fluid* f)
+{
+    // a 2-D slab's views of the replicated arrays hold only the k = 0 block (k = 1 is padding
+    // that no stencil reads)
+    return f->sl.on && f->gl.dim == 2 ? (size_t)f->gl.st[2] : f->gl.size;
+}
+
 void fl_free(double** a)
 {
     if (*a) ms_free(*a, 0);
@@ -50,7 +57,7 @@ void fl_free(double** a)
 void fl_node_pos(const fl_grid* G, int comp, int i, int j, int k, double x[3])
 {
     int id[3] = {i, j, k};
-    for (int d = 0; d < 3; d++) x[d] = G->lo[d] + (id[d] + (comp == d ? 0.0 : 0.5)) * G->h[d];
+    for (int d = 0; d < 3; d++) x[d] = G->lo[d] + (id[d] + G->o[d] + (comp == d ? 0.0 : 0.5)) * G->h[d];
     if (G->dim == 2) x[2] = G->lo[2] + 0.5 * G->h[2];
 }
 

@@ -9,7 +9,10 @@
 // fluid.petsc_options) change them, e.g. "-ms_p_pc_type hypre" or "-ms_p_pc_type mg".
 // PETSc is initialised on first use without arguments (no mpirun needed: MPI starts as a
 // singleton), with its signal handler off, and finalised at exit. Under mpirun the solve is
-// distributed over PETSC_COMM_WORLD (the fluid's other arrays stay replicated: docs/parallel.md).
+// distributed over PETSC_COMM_WORLD (the fluid's other arrays stay replicated: docs/parallel.md);
+// with the distributed fluid (fluid_internal.h fl_slab) the DMDA's ownership is the ranks' slabs
+// along the last axis, and b and phi are read and written in the slab's index space, without a
+// gather.
 #include <stdlib.h>
 #include <string.h>
 
@@ -31,6 +34,7 @@ struct fl_poisson {
     // every rank but the pressure solve is distributed: each rank fills and assembles the cells
     // it owns in the DMDA, and the solution is gathered back to every rank (natural ordering).
     bool dist;
+    bool slab;                       // the distributed fluid: the DMDA's ownership is f->gl's slab, no gather
     PetscInt xs, ys, zs, xm, ym, zm; // the cells this rank owns
     Vec nat, all;                    // natural-ordered solution and its copy on every rank
     VecScatter to_all;
@@ -99,19 +103,36 @@ ms_status fl_poisson_create(ms_fluid* f)
     PetscMPIInt nranks = 1;
     MPI_Comm_size(PETSC_COMM_WORLD, &nranks);
     P->dist = nranks > 1;
+    P->slab = f->sl.on;
     MPI_Comm comm = P->dist ? PETSC_COMM_WORLD : PETSC_COMM_SELF;
+    // the distributed fluid: one rank across the other axes, the slabs' sizes along the last
+    PetscInt* own = NULL;
+    if (P->slab) {
+        own = ms_alloc(sizeof(PetscInt) * (size_t)nranks);
+        if (!own) return ms_error(MS_ERR_NOMEM, "out of memory");
+        const int N = G->n[f->sl.ax];
+        for (int r = 0; r < nranks; r++) own[r] = N / nranks + (r < N % nranks);
+    }
+    const PetscInt one = P->slab ? 1 : PETSC_DECIDE, all = P->slab ? nranks : PETSC_DECIDE;
+    PetscErrorCode e;
     if (G->dim == 2)
-        PCHK(DMDACreate2d(comm, bt[0], bt[1], DMDA_STENCIL_STAR, G->n[0], G->n[1], PETSC_DECIDE, PETSC_DECIDE, 1, 1, NULL,
-                          NULL, &P->da));
+        e = DMDACreate2d(comm, bt[0], bt[1], DMDA_STENCIL_STAR, G->n[0], G->n[1], one, all, 1, 1, NULL, own, &P->da);
     else
-        PCHK(DMDACreate3d(comm, bt[0], bt[1], bt[2], DMDA_STENCIL_STAR, G->n[0], G->n[1], G->n[2], PETSC_DECIDE,
-                          PETSC_DECIDE, PETSC_DECIDE, 1, 1, NULL, NULL, NULL, &P->da));
+        e = DMDACreate3d(comm, bt[0], bt[1], bt[2], DMDA_STENCIL_STAR, G->n[0], G->n[1], G->n[2], one, one, all, 1, 1, NULL, NULL,
+                         own, &P->da);
+    if (own) ms_free(own, 0);
+    PCHK(e);
     PCHK(DMSetUp(P->da));
     PCHK(DMDAGetCorners(P->da, &P->xs, &P->ys, &P->zs, &P->xm, &P->ym, &P->zm));
     if (G->dim == 2) { P->zs = 0; P->zm = 1; }
+    if (P->slab) {
+        const PetscInt s0 = G->dim == 2 ? P->ys : P->zs, sm = G->dim == 2 ? P->ym : P->zm;
+        if (s0 != f->gl.o[f->sl.ax] || sm != f->gl.n[f->sl.ax] || P->xm != G->n[0] || (G->dim == 3 && P->ym != G->n[1]))
+            return ms_error(MS_ERR_INTERNAL, "fluid: the pressure grid's ownership is not the rank's slab");
+    }
     PCHK(DMCreateMatrix(P->da, &P->A));
     MS_TRY(assemble(f, P));
-    if (P->dist) {
+    if (P->dist && !P->slab) {
         PCHK(DMDACreateNaturalVector(P->da, &P->nat));
         PCHK(VecScatterCreateToAll(P->nat, &P->to_all, &P->all));
     }
@@ -149,14 +170,14 @@ ms_status fl_poisson_create(ms_fluid* f)
 ms_status fl_poisson_solve(ms_fluid* f, const double* b, double* phi, int* its, double* res)
 {
     fl_poisson* P = f->ps;
-    const fl_grid* G = &f->g;
+    const fl_grid* G = &f->gl; // b and phi: the slab's index space (the whole grid unless distributed)
     PetscScalar *xb, *xx;
     PCHK(VecGetArray(P->b, &xb));
     PCHK(VecGetArray(P->x, &xx));
     size_t q = 0; // the owned cells (all of them on one rank), x fastest, as the DMDA stores them
     for (int k = (int)P->zs; k < (int)(P->zs + P->zm); k++)
         for (int j = (int)P->ys; j < (int)(P->ys + P->ym); j++) {
-            size_t m = fl_idx(G, 0, j, k);
+            size_t m = fl_idx(G, 0, j - G->o[1], k - G->o[2]);
             for (int i = (int)P->xs; i < (int)(P->xs + P->xm); i++, q++) {
                 xb[q] = -b[m + (size_t)i];
                 xx[q] = phi[m + (size_t)i];
@@ -168,7 +189,7 @@ ms_status fl_poisson_solve(ms_fluid* f, const double* b, double* phi, int* its, 
     PCHK(VecNorm(P->b, NORM_2, &bn));
     if (P->ns) PCHK(MatNullSpaceRemove(P->ns, P->b));
     if (bn == 0) { // nothing to correct
-        memset(phi, 0, sizeof(double) * G->size);
+        memset(phi, 0, sizeof(double) * fl_sweep_size(f));
         *its = 0;
         *res = 0;
         return MS_OK;
@@ -192,6 +213,17 @@ ms_status fl_poisson_solve(ms_fluid* f, const double* b, double* phi, int* its, 
             return ms_error(MS_ERR_NOT_CONVERGED, "fluid: the pressure solve failed at t = %.6g s (PETSc reason %d, %d iterations, "
                             "relative residual %.2e)", f->t, (int)reason, (int)it, *res);
         }
+    }
+    if (P->slab) { // the slab's own cells
+        PCHK(VecGetArray(P->x, &xx));
+        q = 0;
+        for (int k = (int)P->zs; k < (int)(P->zs + P->zm); k++)
+            for (int j = (int)P->ys; j < (int)(P->ys + P->ym); j++) {
+                size_t m = fl_idx(G, 0, j - G->o[1], k - G->o[2]);
+                for (int i = (int)P->xs; i < (int)(P->xs + P->xm); i++, q++) phi[m + (size_t)i] = xx[q];
+            }
+        PCHK(VecRestoreArray(P->x, &xx));
+        return MS_OK;
     }
     Vec full = P->x; // one rank: all cells; several: gathered in natural order (x fastest)
     if (P->dist) {
@@ -223,7 +255,7 @@ void fl_poisson_destroy(fl_poisson** pp)
         if (P->ns) MatNullSpaceDestroy(&P->ns);
         VecDestroy(&P->x);
         VecDestroy(&P->b);
-        if (P->dist) { VecScatterDestroy(&P->to_all); VecDestroy(&P->all); VecDestroy(&P->nat); }
+        if (P->dist && !P->slab) { VecScatterDestroy(&P->to_all); VecDestroy(&P->all); VecDestroy(&P->nat); }
         MatDestroy(&P->A);
         DMDestroy(&P->da);
     }

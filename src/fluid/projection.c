@@ -104,7 +104,7 @@ static inline double transpose_node(const fl_grid* G, double* const* u, const do
 
 void fl_divergence(const ms_fluid* f, const double* const u[3], double* div)
 {
-    const fl_grid* G = &f->g;
+    const fl_grid* G = &f->gl;
     const int n0 = G->n[0], n1 = G->n[1], n2 = G->n[2], dim = G->dim;
     const double ih[3] = {1.0 / G->h[0], 1.0 / G->h[1], 1.0 / G->h[2]};
 #pragma omp parallel for schedule(static) collapse(2) if (G->ncells > FL_PAR_MIN)
@@ -145,12 +145,18 @@ double fl_cfl_dt(const ms_fluid* f)
 
 // ---- implicit viscous solve (Jacobi-preconditioned CG over the free nodes) -------------------
 
+// A dot product over the free nodes: per slab in fixed blocks, then over the ranks in rank order.
+static double dot(ms_fluid* f, const size_t* L, size_t n, const double* a, const double* b)
+{
+    return fl_slab_sum(f, fl_dot_list(L, n, a, b, f->dotbuf));
+}
+
 // q = (I + kf K - alpha L) x at the free nodes of component c (K the semi-implicit drag
 // coefficient at the nodes, NULL: none); x has zero at non-free nodes and its ghosts are
 // filled homogeneously first.
 static void helm_apply(ms_fluid* f, int c, double* x, double* q, double alpha, const double* ne, const double* K, double kf)
 {
-    const fl_grid* G = &f->g;
+    const fl_grid* G = &f->gl;
     fl_fill_velocity(f, c, x, true, f->t);
     const size_t* L = f->nodes[c];
     const size_t n = f->nnodes[c];
@@ -187,7 +193,7 @@ static void helm_apply(ms_fluid* f, int c, double* x, double* q, double alpha, c
 static ms_status helm_solve(ms_fluid* f, int c, const double* b, double* x, double alpha, const double* ne, const double* K, double kf,
                             int* its)
 {
-    const fl_grid* G = &f->g;
+    const fl_grid* G = &f->gl;
     const size_t* L = f->nodes[c];
     const size_t n = f->nnodes[c];
     double *r = f->work[0], *z = f->work[1], *p = f->work[2], *q = f->work[3];
@@ -213,14 +219,14 @@ static ms_status helm_solve(ms_fluid* f, int c, const double* b, double* x, doub
         z[m] = r[m] / ((ne ? 1.0 + alpha * ne[m] * sh : dconst) + (K ? kf * K[m] : 0.0) + (cd ? alpha * f->nu * cd[m] : 0.0));
         p[m] = z[m];
     }
-    double bb = fl_dot_list(L, n, r, r, f->dotbuf);
+    double bb = dot(f, L, n, r, r);
     *its = 0;
     if (bb == 0) return MS_OK;
-    double rz = fl_dot_list(L, n, r, z, f->dotbuf);
+    double rz = dot(f, L, n, r, z);
     const double tol2 = 1e-18 * bb; // relative residual 1e-9 of the increment
     for (int it = 1; it <= 500; it++) {
         helm_apply(f, c, p, q, alpha, ne, K, kf);
-        double pq = fl_dot_list(L, n, p, q, f->dotbuf);
+        double pq = dot(f, L, n, p, q);
         if (!(pq > 0)) return ms_error(MS_ERR_NAN, "fluid: the viscous solve broke down at t = %.6g s (the flow blew up; lower fluid.cfl)", f->t);
         double a = rz / pq;
 #pragma omp parallel for schedule(static) if (n > FL_PAR_MIN)
@@ -230,10 +236,10 @@ static ms_status helm_solve(ms_fluid* f, int c, const double* b, double* x, doub
             r[m] -= a * q[m];
             z[m] = r[m] / ((ne ? 1.0 + alpha * ne[m] * sh : dconst) + (K ? kf * K[m] : 0.0) + (cd ? alpha * f->nu * cd[m] : 0.0));
         }
-        double rr = fl_dot_list(L, n, r, r, f->dotbuf);
+        double rr = dot(f, L, n, r, r);
         *its = it;
         if (rr <= tol2) return MS_OK;
-        double rz1 = fl_dot_list(L, n, r, z, f->dotbuf);
+        double rz1 = dot(f, L, n, r, z);
         double beta = rz1 / rz;
         rz = rz1;
 #pragma omp parallel for schedule(static) if (n > FL_PAR_MIN)
@@ -249,7 +255,15 @@ static ms_status helm_solve(ms_fluid* f, int c, const double* b, double* x, doub
 
 ms_status fl_ns_step(ms_fluid* f, double dt)
 {
-    fl_grid* G = &f->g;
+    fl_grid* G = &f->gl; // the slab (distributed) or the whole grid
+    double* uv[3];       // u in the slab's index space
+    for (int c = 0; c < 3; c++) uv[c] = fl_v(f, f->u[c]);
+    double* const pv = fl_v(f, f->p);
+    double* const phiv = fl_v(f, f->phi);
+    const size_t NS = fl_sweep_size(f);
+    // the padded sweeps of the projection: layers 0 .. n along the slab axis (the halo is exchanged after)
+    const size_t q0 = f->sl.on ? (size_t)G->g[f->sl.ax] * (size_t)G->st[f->sl.ax] : 0;
+    const size_t q1 = f->sl.on ? (size_t)(G->n[f->sl.ax] + 1 + G->g[f->sl.ax]) * (size_t)G->st[f->sl.ax] : G->size;
     const int dim = G->dim;
     const double t1 = f->t + dt;
     const double tstart = ms_wtime();
@@ -268,8 +282,8 @@ ms_status fl_ns_step(ms_fluid* f, double dt)
         const size_t* L = f->nodes[c];
         const size_t n = f->nnodes[c];
         double* N = f->rhs[c];
-        double* Np = f->nprev[c];
-        double* const* u = f->u;
+        double* Np = fl_v(f, f->nprev[c]);
+        double* const* u = uv;
 #pragma omp parallel for schedule(static) if (n > FL_PAR_MIN)
         for (size_t k = 0; k < n; k++) {
             size_t m = L[k];
@@ -285,14 +299,14 @@ ms_status fl_ns_step(ms_fluid* f, double dt)
         const size_t* L = f->nodes[c];
         const size_t n = f->nnodes[c];
         double* R = f->rhs[c];
-        const double* uc = f->u[c];
-        const double* p = f->p;
-        const double* s = f->src[c];
+        const double* uc = uv[c];
+        const double* p = pv;
+        const double* s = fl_v(f, f->src[c]);
         const ptrdiff_t sc = G->st[c];
         const double ihc = 1.0 / G->h[c];
         const double bf = f->def.body_force[c];
         const double nu = f->nu;
-        double* const* u = f->u;
+        double* const* u = uv;
 #pragma omp parallel for schedule(static) if (n > FL_PAR_MIN)
         for (size_t k = 0; k < n; k++) {
             size_t m = L[k];
@@ -324,8 +338,8 @@ ms_status fl_ns_step(ms_fluid* f, double dt)
         }
         const double* K = NULL;
         if (semi) { // the drag source Q - K u^(n+1) (backward Euler): Q - K u^n here, K du in the operator
-            K = f->kdrag[c];
-            const double* Q = f->qdrag[c];
+            K = fl_v(f, f->kdrag[c]);
+            const double* Q = fl_v(f, f->qdrag[c]);
 #pragma omp parallel for schedule(static) if (n > FL_PAR_MIN)
             for (size_t k = 0; k < n; k++) {
                 size_t m = L[k];
@@ -340,14 +354,14 @@ ms_status fl_ns_step(ms_fluid* f, double dt)
     for (int c = 0; c < dim; c++) {
         const size_t* L = f->nodes[c];
         const size_t n = f->nnodes[c];
-        double* uc = f->u[c];
+        double* uc = uv[c];
         const double* du = f->du[c];
 #pragma omp parallel for schedule(static) if (n > FL_PAR_MIN)
         for (size_t k = 0; k < n; k++) uc[L[k]] += du[L[k]];
         if (semi) { // the impulse density the implicit drag gave, dt (Q - K u*) (the projection keeps the total)
-            const double* K = f->kdrag[c];
-            const double* Q = f->qdrag[c];
-            double* gv = f->given[c];
+            const double* K = fl_v(f, f->kdrag[c]);
+            const double* Q = fl_v(f, f->qdrag[c]);
+            double* gv = fl_v(f, f->given[c]);
 #pragma omp parallel for schedule(static) if (n > FL_PAR_MIN)
             for (size_t k = 0; k < n; k++) {
                 size_t m = L[k];
@@ -356,14 +370,17 @@ ms_status fl_ns_step(ms_fluid* f, double dt)
         }
         fl_fill_velocity(f, c, uc, false, t1);
         if (f->nibm[c]) {
-            fl_ibm_apply(f, c, uc);
+            // distributed: the forcing's stencils reach beyond the halo; every rank forces every
+            // node of the gathered u* (the same values as the serial step)
+            fl_slab_gather(f, f->u[c]);
+            fl_ibm_apply(f, c, f->u[c]);
             fl_fill_velocity(f, c, uc, false, t1);
         }
     }
-    fl_divergence(f, (const double* const*)f->u, f->div);
+    fl_divergence(f, (const double* const*)uv, f->div);
     {
         const double s = f->rho / dt;
-        const size_t N = G->size;
+        const size_t N = NS;
         double* b = f->div;
 #pragma omp parallel for schedule(static) if (N > FL_PAR_MIN)
         for (size_t q = 0; q < N; q++) b[q] *= s;
@@ -371,20 +388,20 @@ ms_status fl_ns_step(ms_fluid* f, double dt)
     int its = 0;
     double res = 0;
     double tp = ms_wtime();
-    MS_TRY(fl_poisson_solve(f, f->div, f->phi, &its, &res));
+    MS_TRY(fl_poisson_solve(f, f->div, phiv, &its, &res));
     f->stats.pressure_seconds += ms_wtime() - tp;
-    fl_fill_cells(f, f->phi, true, 0.0);
+    fl_fill_cells_slab(f, phiv, true, 0.0);
     // correction on every node that is not a Dirichlet face (solid and forced nodes included,
     // so that the discrete divergence vanishes in every cell)
     for (int c = 0; c < dim; c++) {
-        double* uc = f->u[c];
-        const uint8_t* mk = f->mask[c];
-        const double* phi = f->phi;
+        double* uc = uv[c];
+        const uint8_t* mk = fl_vm(f, f->mask[c]);
+        const double* phi = phiv;
         const ptrdiff_t sc = G->st[c];
         const double s = dt * irho / G->h[c];
-        const size_t N = G->size;
+        const size_t N = q1;
 #pragma omp parallel for schedule(static) if (N > FL_PAR_MIN)
-        for (size_t q = 0; q < N; q++) {
+        for (size_t q = q0; q < N; q++) {
             uint8_t t = mk[q];
             if (t == FL_FREE || t == FL_SOLID || t == FL_FORCED) uc[q] -= s * (phi[q] - phi[q - sc]);
         }
@@ -393,15 +410,24 @@ ms_status fl_ns_step(ms_fluid* f, double dt)
     {
         // p^(n+1) = p^n + phi - (nu dt / 2) lap(phi): the rotational correction that makes the
         // pressure second order in time [Brown, Cortez & Minion 2001] (lap phi = b)
-        const size_t N = G->size;
-        double* p = f->p;
-        const double* phi = f->phi;
+        const size_t N = q1;
+        double* p = pv;
+        const double* phi = phiv;
         const double* b = f->div;
         const double cr = f->rot_pressure ? 0.5 * f->nu * dt : 0.0;
 #pragma omp parallel for schedule(static) if (N > FL_PAR_MIN)
-        for (size_t q = 0; q < N; q++) p[q] += phi[q] - cr * b[q];
-        if (f->ndead || f->npghost) fl_ibm_pressure_fill(f, f->p);
-        fl_fill_cells(f, f->p, true, 0.0);
+        for (size_t q = q0; q < N; q++) p[q] += phi[q] - cr * b[q];
+        if (f->ndead || f->npghost) {
+            fl_slab_gather(f, f->p); // (the cells filled read neighbours beyond the halo)
+            fl_ibm_pressure_fill(f, f->p);
+        }
+        fl_fill_cells_slab(f, pv, true, 0.0);
+    }
+    if (f->sl.on) { // the replicated u and p (the coupling, the statistics, the output) and the drag impulse given
+        for (int c = 0; c < dim; c++) fl_slab_gather(f, f->u[c]);
+        fl_slab_gather(f, f->p);
+        if (semi)
+            for (int c = 0; c < dim; c++) fl_slab_gather(f, f->given[c]);
     }
     f->t = t1;
     f->step++;
@@ -423,7 +449,7 @@ ms_status fl_ns_step(ms_fluid* f, double dt)
 // scaled by 3/4 per face keep the implicit operator symmetric (for CG).
 ms_status fl_wall_lists_build(ms_fluid* f)
 {
-    const fl_grid* G = &f->g;
+    const fl_grid* G = &f->gl; // the node lists are in the slab's index space; faces in global indices
     for (int c = 0; c < G->dim; c++) {
         size_t cap = 0;
         for (int pass = 0; pass < 2; pass++) {
@@ -443,8 +469,8 @@ ms_status fl_wall_lists_build(ms_fluid* f)
                         rem %= (size_t)G->st[2];
                         id[1] = (int)(rem / (size_t)G->st[1]) - G->g[1];
                         id[0] = (int)(rem % (size_t)G->st[1]) - G->g[0];
-                        if (id[d] != (side ? G->n[d] - 1 : 0)) continue;
-                        if (G->n[d] < 2) continue;
+                        if (id[d] + G->o[d] != (side ? f->g.n[d] - 1 : 0)) continue;
+                        if (f->g.n[d] < 2) continue;
                         if (pass) f->wall[c][cnt] = (fl_wall_entry){m, side ? -G->st[d] : G->st[d], d};
                         cnt++;
                         faces++;
@@ -476,17 +502,20 @@ ms_status fl_wall_lists_build(ms_fluid* f)
 
 ms_status fl_ns_alloc(ms_fluid* f)
 {
+    // replicated (the whole grid g): u, nprev, p, phi, the masks; per slab (gl): the step's
+    // work arrays (docs/parallel.md "The distributed fluid")
     const fl_grid* G = &f->g;
+    const fl_grid* S = &f->gl;
     for (int c = 0; c < 3; c++) {
-        if (!(f->u[c] = fl_alloc(G)) || !(f->nprev[c] = fl_alloc(G)) || !(f->rhs[c] = fl_alloc(G)) || !(f->du[c] = fl_alloc(G)) ||
+        if (!(f->u[c] = fl_alloc(G)) || !(f->nprev[c] = fl_alloc(G)) || !(f->rhs[c] = fl_alloc(S)) || !(f->du[c] = fl_alloc(S)) ||
             !(f->mask[c] = ms_calloc(G->size, 1)))
             return ms_error(MS_ERR_NOMEM, "fluid: out of memory (%lld cells)", (long long)G->ncells);
     }
-    if (!(f->p = fl_alloc(G)) || !(f->phi = fl_alloc(G)) || !(f->div = fl_alloc(G)))
+    if (!(f->p = fl_alloc(G)) || !(f->phi = fl_alloc(G)) || !(f->div = fl_alloc(S)))
         return ms_error(MS_ERR_NOMEM, "fluid: out of memory");
     for (int k = 0; k < 4; k++)
-        if (!(f->work[k] = fl_alloc(G))) return ms_error(MS_ERR_NOMEM, "fluid: out of memory");
-    if (!(f->dotbuf = ms_calloc(G->size / FL_BLOCK + 2, sizeof(double)))) return ms_error(MS_ERR_NOMEM, "fluid: out of memory");
+        if (!(f->work[k] = fl_alloc(S))) return ms_error(MS_ERR_NOMEM, "fluid: out of memory");
+    if (!(f->dotbuf = ms_calloc(S->size / FL_BLOCK + 2, sizeof(double)))) return ms_error(MS_ERR_NOMEM, "fluid: out of memory");
     if (!(f->solid_cell = ms_calloc(G->size, 1))) return ms_error(MS_ERR_NOMEM, "fluid: out of memory");
     // masks
     for (int c = 0; c < 3; c++) {

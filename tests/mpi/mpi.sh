@@ -81,18 +81,27 @@ case "$1" in
     done
     ;;
   fluid)
-    # a coupled run (FEM field, Navier-Stokes water with two-way drag, cyclic dipoles): the
-    # pressure solve is distributed over the ranks, the other fluid arrays replicated, and the
-    # particles' volume and reactions summed over the ranks, so 1, 2 and 4 ranks agree to the
-    # pressure solver's round-off (not bitwise: other partitions, other sums)
+    # a coupled run (FEM field, Navier-Stokes water with two-way drag, cyclic dipoles, the wire
+    # immersed): the pressure solve is distributed over the ranks, the other fluid arrays
+    # replicated, and the particles' volume and reactions summed over the ranks, so 1, 2 and 4
+    # ranks agree to the pressure solver's round-off (not bitwise: other partitions, other sums).
+    # numerics.distributed_fluid: the step on per-rank slabs (halo exchanges, the boundary fills
+    # on the ranks holding the faces, sums in rank order, the pressure DMDA on the slabs): 2 and
+    # 4 ranks agree with one rank to round-off, keep fewer fluid bytes, and one rank is bitwise
+    # the replicated run
     : "${MAGSEP:?}"
     sed -e 's/^  end_time: .*/  end_time: 4.0e-4/' "$MS_SOURCE_DIR/tests/data/cases/hgms-small.yaml" > "$WORK/h.yaml"
+    sed -e 's/^numerics:/numerics:\n  distributed_fluid: true/' "$WORK/h.yaml" > "$WORK/hd.yaml"
+    grep -q "distributed_fluid: true" "$WORK/hd.yaml" || { echo "FAIL: hgms-small.yaml changed: update this test"; FAILS=$((FAILS + 1)); }
     for np in 1 2 4; do
       "${MPI[@]}" -np "$np" "$MAGSEP" run "$WORK/h.yaml" -o "$WORK/np$np" --quiet --threads 1 || { echo "FAIL: magsep run -np $np"; FAILS=$((FAILS + 1)); }
+      "${MPI[@]}" -np "$np" "$MAGSEP" run "$WORK/hd.yaml" -o "$WORK/dist$np" --quiet --threads 1 || { echo "FAIL: magsep run -np $np (distributed fluid)"; FAILS=$((FAILS + 1)); }
     done
-    for np in 2 4; do
-      /usr/bin/python3 - "$WORK/np1" "$WORK/np$np" <<'PY' || FAILS=$((FAILS + 1))
-import csv, struct, sys
+    cmp "$WORK/np1/fluid_state.bin" "$WORK/dist1/fluid_state.bin" && cmp "$WORK/np1/checkpoint.bin" "$WORK/dist1/checkpoint.bin" \
+      || { echo "FAIL: one rank: numerics.distributed_fluid changed the result"; FAILS=$((FAILS + 1)); }
+    for b in np2 np4 dist2 dist4; do
+      /usr/bin/python3 - "$WORK/np1" "$WORK/$b" <<'PY' || FAILS=$((FAILS + 1))
+import csv, json, struct, sys
 a, b = sys.argv[1], sys.argv[2]
 pa = {r["id"]: r for r in csv.DictReader(open(a + "/particles_final.csv"))}
 pb = {r["id"]: r for r in csv.DictReader(open(b + "/particles_final.csv"))}
@@ -103,13 +112,33 @@ dv = max(abs(float(pa[k][c]) - float(pb[k][c])) for k in pa for c in ("vx", "vy"
 fa, fb = open(a + "/fluid_state.bin", "rb").read(), open(b + "/fluid_state.bin", "rb").read()
 if len(fa) != len(fb):
     print(f"FAIL: {b}: fluid states of different size"); sys.exit(1)
-n = (len(fa) - 80 - 24) // 8  # the arrays after the 80-byte header (src/fluid/output.c fl_header), before the 24-byte CRC trailer
-xa, xb = struct.unpack_from(f"{n}d", fa, 80), struct.unpack_from(f"{n}d", fb, 80)
-scale = max(abs(v) for v in xa) or 1.0
-df = max(abs(p - q) for p, q in zip(xa, xb)) / scale
+# the arrays after the 96-byte header (src/fluid/output.c fl_header: magic, n[3], ...), before
+# the 24-byte CRC trailer; each (n0 + 3)(n1 + 3)(n2 + 1) doubles in 2-D, of which the k = 0 block
+# (n0 + 3)(n1 + 3) is the state (k = 1 is padding no stencil reads, src/fluid/fluid_internal.h)
+n0, n1, n2 = struct.unpack_from("3i", fa, 8)
+size = (n0 + 3) * (n1 + 3) * (n2 + 1)
+blk = (n0 + 3) * (n1 + 3)
+H = 96
+if n2 != 1 or (len(fa) - H - 24) % (8 * size):
+    print(f"FAIL: {b}: the fluid state's layout changed: update this test"); sys.exit(1)
+na = (len(fa) - H - 24) // 8 // size
+xa, xb = struct.unpack_from(f"{na * size}d", fa, H), struct.unpack_from(f"{na * size}d", fb, H)
+keep = [k * size + q for k in range(na) for q in range(blk)]
+scale = max(abs(xa[q]) for q in keep) or 1.0
+if scale != scale or scale == float("inf"):
+    print(f"FAIL: {b}: the fluid state holds non-finite values"); sys.exit(1)
+df = max(abs(xa[q] - xb[q]) for q in keep) / scale
 print(f"{b}: max |dx| {dx:.2e} m, |dv| {dv:.2e} m/s, fluid state {df:.2e} of its largest value")
-ok = dx < 1e-12 and dv < 1e-9 and df < 1e-10  # domain 2 mm, speeds 0.05 m/s
+# domain 2 mm, speeds 0.05 m/s; the slabs' DMDA (1 x P ranks) differs more from one rank's
+# solve than PETSc's own partition: measured 2.9e-10 on 2 ranks at fluid.pressure_tol 1e-8,
+# 2.6e-12 at 1e-13 (the solver's tolerance, not the layout)
+ok = dx < 1e-12 and dv < 1e-9 and df < (2e-9 if "dist" in b else 1e-10)
 if not ok: print(f"FAIL: {b} differs from one rank by more than round-off")
+if "dist" in b:  # the slabs: fewer fluid bytes on every rank than the replicated fluid
+    ma = json.load(open(a + "/summary.json"))["memory"]["fluid_bytes"]["max"]
+    mb = json.load(open(b + "/summary.json"))["memory"]["fluid_bytes"]["max"]
+    print(f"{b}: fluid bytes per rank {mb:.0f} (one rank {ma:.0f})")
+    if not mb < 0.9 * ma: print(f"FAIL: {b}: the slabs did not lower the fluid's bytes per rank"); ok = False
 sys.exit(0 if ok else 1)
 PY
     done
