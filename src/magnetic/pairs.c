@@ -201,6 +201,7 @@ ms_status mag_topology(ms_magnetic* M)
     M->hist = 0; // the extrapolation needs two evaluations with this topology
     M->cact_ok = false; // the candidates' states of the last geometry belong to the old list
     M->jm_ok = false;
+    M->nqprev = 0; // the fused cycle's prediction restarts too (a checkpoint forces a build: restarts repeat it)
     return MS_OK;
 }
 
