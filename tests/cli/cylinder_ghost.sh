@@ -17,7 +17,7 @@ row() { grep "^2D-1,ghost_cell,10,$1," "$WORK/g10.out"; }
 check "cd within 10 % of the range" awk -v r="$(row cd)" 'BEGIN { split(r, a, ","); m = 0.5 * (a[6] + a[7]); exit !(a[5] > 0.9 * m && a[5] < 1.1 * m) }'
 check "la within 12 % of the range" awk -v r="$(row la)" 'BEGIN { split(r, a, ","); m = 0.5 * (a[6] + a[7]); exit !(a[5] > 0.88 * m && a[5] < 1.12 * m) }'
 check "surface stress and control volume agree within 6 %" awk -v r="$(row cd)" 'BEGIN { split(r, a, ","); d = a[5] - a[8]; if (d < 0) d = -d; exit !(d < 0.06 * a[5]) }'
-run_cli "$WORK/bad" validate cylinder --case 2D-1 --ibm cut_cell
+run_cli "$WORK/bad" validate cylinder --case 2D-1 --ibm body_fitted
 expect_rc 2 "bad --ibm"
-contains "$WORK/bad.err" "allowed: direct_forcing, ghost_cell" "bad --ibm message"
+contains "$WORK/bad.err" "allowed: direct_forcing, ghost_cell, cut_cell" "bad --ibm message"
 finish
