@@ -374,6 +374,47 @@ static void far_compact(ms_magnetic* M)
     }
 }
 
+/// One record e of the fused last cycle (field_force_row's body, and the tail of its AVX2 row):
+/// the field of partner moment mj at i into h, the pair force on i into f (subtracted), and on
+/// the half list the field of m_i at the partner and the opposite force into acc / acc2 or its
+/// far slots. The terms are row_field's and force_row's, in their order (bitwise theirs).
+static inline __attribute__((always_inline)) void field_force_pair(ms_magnetic* M, bool half, int64_t e, const double* restrict mj,
+                                                                   double mi0, double mi1, double mi2, double* restrict acc,
+                                                                   double* restrict acc2, double c3, double* h0, double* h1,
+                                                                   double* h2, double* f0, double* f1, double* f2)
+{
+    const double n0 = M->rn[0][e], n1 = M->rn[1][e], n2 = M->rn[2][e], cw = M->rc[e];
+    const double a = n0 * mi0 + n1 * mi1 + n2 * mi2;
+    const double b = n0 * mj[0] + n1 * mj[1] + n2 * mj[2];
+    const double so = 3.0 * b;
+    *h0 += cw * (so * n0 - mj[0]);
+    *h1 += cw * (so * n1 - mj[1]);
+    *h2 += cw * (so * n2 - mj[2]);
+    const double pp = mi0 * mj[0] + mi1 * mj[1] + mi2 * mj[2];
+    const double c = c3 * (cw * M->rq[e]);
+    const double t = pp - 5.0 * (a * b);
+    const double F0 = c * (a * mj[0] + b * mi0 + t * n0);
+    const double F1 = c * (a * mj[1] + b * mi1 + t * n1);
+    const double F2 = c * (a * mj[2] + b * mi2 + t * n2);
+    *f0 -= F0; *f1 -= F1; *f2 -= F2;
+    if (!half) return;
+    const double si = 3.0 * a;
+    const double v0 = cw * (si * n0 - mi0), v1 = cw * (si * n1 - mi1), v2 = cw * (si * n2 - mi2);
+    const int32_t code = M->rdst[e];
+    if (code >= 0) {
+        double* t1 = &acc[MAG_ACC_STRIDE * (size_t)code];
+        t1[0] += v0; t1[1] += v1; t1[2] += v2;
+        double* d = &acc2[MAG_ACC_STRIDE * (size_t)code];
+        d[0] += F0; d[1] += F1; d[2] += F2;
+    } else {
+        const size_t k = (size_t)(-(int64_t)code - 1);
+        double* t1 = &M->fslot[MAG_ACC_STRIDE * k];
+        t1[0] = v0; t1[1] = v1; t1[2] = v2;
+        double* d = &M->fslot2[MAG_ACC_STRIDE * k];
+        d[0] = F0; d[1] = F1; d[2] = F2;
+    }
+}
+
 #if CORE_HAVE_AVX2
 // ---------------------------------------------------------------------------------------------
 // AVX2 rows of the half list (docs/architecture.md, "Vector kernels"): four pairs of a row per
@@ -735,38 +776,8 @@ static CORE_AVX2 void field_force_row_avx2(ms_magnetic* M, size_t i, const doubl
     _mm256_storeu_pd(hv, H);
     _mm256_storeu_pd(fv, Fi);
     double h0 = hv[0], h1 = hv[1], h2 = hv[2], f0 = fv[0], f1 = fv[1], f2 = fv[2];
-    for (; e < e1; e++) { // the tail: field_force_row's scalar body (the partner's moment from m4: the same values)
-        const double* mj = &m4[MAG_ACC_STRIDE * (size_t)rown[e]];
-        const double n0 = rn0[e], n1 = rn1[e], n2 = rn2[e], cw = rc[e];
-        const double a = n0 * mi0 + n1 * mi1 + n2 * mi2;
-        const double b = n0 * mj[0] + n1 * mj[1] + n2 * mj[2];
-        const double so = 3.0 * b;
-        h0 += cw * (so * n0 - mj[0]);
-        h1 += cw * (so * n1 - mj[1]);
-        h2 += cw * (so * n2 - mj[2]);
-        const double pp = mi0 * mj[0] + mi1 * mj[1] + mi2 * mj[2];
-        const double c = c3 * (cw * rq[e]);
-        const double t = pp - 5.0 * (a * b);
-        const double F0 = c * (a * mj[0] + b * mi0 + t * n0);
-        const double F1 = c * (a * mj[1] + b * mi1 + t * n1);
-        const double F2 = c * (a * mj[2] + b * mi2 + t * n2);
-        f0 -= F0; f1 -= F1; f2 -= F2;
-        const double si = 3.0 * a;
-        const double v0 = cw * (si * n0 - mi0), v1 = cw * (si * n1 - mi1), v2 = cw * (si * n2 - mi2);
-        const int32_t code = rdst[e];
-        if (code >= 0) {
-            double* t1 = &acc[MAG_ACC_STRIDE * (size_t)code];
-            t1[0] += v0; t1[1] += v1; t1[2] += v2;
-            double* d = &acc2[MAG_ACC_STRIDE * (size_t)code];
-            d[0] += F0; d[1] += F1; d[2] += F2;
-        } else {
-            const size_t k = (size_t)(-(int64_t)code - 1);
-            double* t1 = &fslot[MAG_ACC_STRIDE * k];
-            t1[0] = v0; t1[1] = v1; t1[2] = v2;
-            double* d = &fslot2[MAG_ACC_STRIDE * k];
-            d[0] = F0; d[1] = F1; d[2] = F2;
-        }
-    }
+    for (; e < e1; e++) // the tail: field_force_row's scalar body (the partner's moment from m4: the same values)
+        field_force_pair(M, true, e, &m4[MAG_ACC_STRIDE * (size_t)rown[e]], mi0, mi1, mi2, acc, acc2, c3, &h0, &h1, &h2, &f0, &f1, &f2);
     double* ai = &acc[MAG_ACC_STRIDE * i];
     ai[0] += h0; ai[1] += h1; ai[2] += h2;
     double* fi = &acc2[MAG_ACC_STRIDE * i];
@@ -887,51 +898,11 @@ static inline __attribute__((always_inline)) void field_force_row(ms_magnetic* M
                                                                   double* restrict acc, double* restrict acc2, double c3)
 {
     const int64_t e0 = M->astart[i], e1 = e0 + M->acnt[i];
-    const double* restrict rn0 = M->rn[0];
-    const double* restrict rn1 = M->rn[1];
-    const double* restrict rn2 = M->rn[2];
-    const double* restrict rc = M->rc;
-    const double* restrict rq = M->rq;
     const int32_t* restrict rown = M->rown;
-    const int32_t* restrict rdst = M->rdst;
-    double* restrict fslot = M->fslot;
-    double* restrict fslot2 = M->fslot2;
     const double mi0 = min[3 * i], mi1 = min[3 * i + 1], mi2 = min[3 * i + 2];
     double h0 = 0.0, h1 = 0.0, h2 = 0.0, f0 = 0.0, f1 = 0.0, f2 = 0.0;
-    for (int64_t e = e0; e < e1; e++) {
-        const double* mj = &min[3 * (size_t)rown[e]];
-        const double n0 = rn0[e], n1 = rn1[e], n2 = rn2[e], cw = rc[e];
-        const double a = n0 * mi0 + n1 * mi1 + n2 * mi2;
-        const double b = n0 * mj[0] + n1 * mj[1] + n2 * mj[2];
-        const double so = 3.0 * b;
-        h0 += cw * (so * n0 - mj[0]);
-        h1 += cw * (so * n1 - mj[1]);
-        h2 += cw * (so * n2 - mj[2]);
-        const double pp = mi0 * mj[0] + mi1 * mj[1] + mi2 * mj[2];
-        const double c = c3 * (cw * rq[e]);
-        const double t = pp - 5.0 * (a * b);
-        const double F0 = c * (a * mj[0] + b * mi0 + t * n0);
-        const double F1 = c * (a * mj[1] + b * mi1 + t * n1);
-        const double F2 = c * (a * mj[2] + b * mi2 + t * n2);
-        f0 -= F0; f1 -= F1; f2 -= F2;
-        if (half) {
-            const double si = 3.0 * a;
-            const double v0 = cw * (si * n0 - mi0), v1 = cw * (si * n1 - mi1), v2 = cw * (si * n2 - mi2);
-            const int32_t code = rdst[e];
-            if (code >= 0) {
-                double* t1 = &acc[MAG_ACC_STRIDE * (size_t)code];
-                t1[0] += v0; t1[1] += v1; t1[2] += v2;
-                double* d = &acc2[MAG_ACC_STRIDE * (size_t)code];
-                d[0] += F0; d[1] += F1; d[2] += F2;
-            } else {
-                const size_t k = (size_t)(-(int64_t)code - 1);
-                double* t1 = &fslot[MAG_ACC_STRIDE * k];
-                t1[0] = v0; t1[1] = v1; t1[2] = v2;
-                double* d = &fslot2[MAG_ACC_STRIDE * k];
-                d[0] = F0; d[1] = F1; d[2] = F2;
-            }
-        }
-    }
+    for (int64_t e = e0; e < e1; e++)
+        field_force_pair(M, half, e, &min[3 * (size_t)rown[e]], mi0, mi1, mi2, acc, acc2, c3, &h0, &h1, &h2, &f0, &f1, &f2);
     double* ai = &acc[MAG_ACC_STRIDE * i];
     ai[0] += h0; ai[1] += h1; ai[2] += h2;
     double* fi = &acc2[MAG_ACC_STRIDE * i];
