@@ -342,6 +342,11 @@ MS_API ms_status ms_world_set_dt(ms_world* w, double dt);
 MS_API double ms_world_rayleigh_time(const ms_world* w);
 /// Force a neighbour-list rebuild at the next step (used at checkpoints so restarts are exact).
 MS_API void ms_world_request_rebuild(ms_world* w);
+/// The list build after a checkpoint is written, and after a restart has loaded one, so that the
+/// restarted run repeats the uninterrupted one bit for bit. Serial: the next step rebuilds. Under
+/// MPI the build is made at once (before a fluid coupling step reads the particles' ranks), with
+/// a new decomposition and each rank's particles in (cell, id) order (docs/parallel.md, "Restarts").
+MS_API ms_status ms_world_checkpoint_build(ms_world* w);
 
 /// Particle events, for bookkeeping that follows each particle from feed to product
 /// (src/analysis/products.c, docs/products.md). Each callback sees the

@@ -119,6 +119,17 @@ void cp_deposit_impulse(ms_fluid* f, const double x[3], const double J[3])
     }
 }
 
+void cp_impulse_to_rank0(ms_fluid* f, bool loaded)
+{
+    if (!cp_distributed()) return;
+    const size_t N = f->g.size;
+    for (int c = 0; c < f->g.dim; c++) {
+        double* a = f->acc_imp[c];
+        if (!loaded) ms_parallel_reduce(a, (int)N, 0);
+        if (ms_parallel_rank() != 0) memset(a, 0, sizeof(double) * N);
+    }
+}
+
 void cp_source_from_impulse(ms_fluid* f, double T)
 {
     const fl_grid* G = &f->g;

@@ -528,3 +528,9 @@ done:
 ms_status dem_grid_build(const double* x, size_t m, double rc, dem_grid* g) { return grid_build(x, m, rc, g); }
 void dem_wrap_periodic(ms_world* w) { wrap_periodic(w); }
 ms_status dem_sort_by_cell(ms_world* w, double rc) { return sort_by_cell(w, rc); }
+
+ms_status dem_sort_canonical(ms_world* w, double rc)
+{
+    MS_TRY(grid_build(w->p.x, w->p.n, rc, &w->grid));
+    return dem_particles_sort_by_id(&w->p, w->grid.cof);
+}

@@ -58,15 +58,16 @@ void dem_particles_compact(ms_world* w)
 
 // Stable counting-free reorder: build the permutation by sorting (key, index) pairs,
 // then apply it through scratch arrays. Keys are cell indices (non-negative).
-typedef struct { int64_t key; int64_t idx; } kv;
+// The tie is the index (a stable sort) or the particle id (an order independent of the one before).
+typedef struct { int64_t key; int64_t tie; int64_t idx; } kv;
 static int kv_cmp(const void* a, const void* b)
 {
     const kv* x = a; const kv* y = b;
     if (x->key != y->key) return x->key < y->key ? -1 : 1;
-    return x->idx < y->idx ? -1 : (x->idx > y->idx);
+    return x->tie < y->tie ? -1 : (x->tie > y->tie);
 }
 
-ms_status dem_particles_sort(dem_particles* p, const int64_t* key)
+static ms_status particles_sort(dem_particles* p, const int64_t* key, bool by_id)
 {
     size_t n = p->n;
     if (n < 2) return MS_OK;
@@ -75,7 +76,7 @@ ms_status dem_particles_sort(dem_particles* p, const int64_t* key)
     kv* perm = ms_alloc(sizeof(kv) * n);
     unsigned char* scratch = ms_alloc(rmax * n);
     if (!perm || !scratch) { ms_free(perm, 0); ms_free(scratch, 0); return ms_error(MS_ERR_NOMEM, "out of memory sorting particles"); }
-    for (size_t i = 0; i < n; i++) { perm[i].key = key[i]; perm[i].idx = (int64_t)i; }
+    for (size_t i = 0; i < n; i++) { perm[i].key = key[i]; perm[i].tie = by_id ? p->id[i] : (int64_t)i; perm[i].idx = (int64_t)i; }
     qsort(perm, n, sizeof(kv), kv_cmp);
     for (int k = 0; k < p->ncols; k++) {
         if (p->col[k].def.mpi == DEM_COL_REBUILT) continue;
@@ -88,3 +89,6 @@ ms_status dem_particles_sort(dem_particles* p, const int64_t* key)
     ms_free(scratch, rmax * n);
     return MS_OK;
 }
+
+ms_status dem_particles_sort(dem_particles* p, const int64_t* key) { return particles_sort(p, key, false); }
+ms_status dem_particles_sort_by_id(dem_particles* p, const int64_t* key) { return particles_sort(p, key, true); }

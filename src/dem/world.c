@@ -447,6 +447,13 @@ ms_status ms_world_step(ms_world* w, int64_t nsteps)
 }
 
 void ms_world_request_rebuild(ms_world* w) { w->need_rebuild = true; }
+ms_status ms_world_checkpoint_build(ms_world* w)
+{
+    w->need_rebuild = true;
+    if (!w->par_ops || w->step < 0) return MS_OK; // serial (the checkpoint keeps the order), or before the first step
+    w->canonical_build = true;
+    return rebuild(w); // clears need_rebuild
+}
 
 ms_status ms_world_set_interaction_range(ms_world* w, double range)
 {

@@ -314,6 +314,7 @@ struct ms_world {
     double* x_build;        // positions at the last build (3 n)
     size_t x_build_cap;
     bool need_rebuild;
+    bool canonical_build;   // the next build re-decomposes and orders the particles by (cell, id) (distributed runs, checkpoints; decomp.c)
     bool lists_valid;      // pair lists match the particle indices (false after a hand insertion)
     int64_t builds;
     double box_len[3];
@@ -377,6 +378,7 @@ void dem_particles_free(dem_particles* p);
 void dem_particles_copy(dem_particles* p, size_t dst, size_t src);
 void dem_particles_compact(ms_world* w);                    // drop DEM_FLAG_REMOVE particles
 ms_status dem_particles_sort(dem_particles* p, const int64_t* key); // stable reorder of owned particles by key
+ms_status dem_particles_sort_by_id(dem_particles* p, const int64_t* key); // reorder by (key, id): independent of the order before
 // neighbour.c
 /// The neighbour lists of the world's mode (w->ops->build).
 ms_status dem_neighbour_build(ms_world* w);
@@ -436,6 +438,7 @@ void dem_list_pass(const ms_world* w, const dem_grid* g, double range, bool full
 ms_status dem_grid_build(const double* x, size_t m, double rc, dem_grid* g);
 void dem_wrap_periodic(ms_world* w);
 ms_status dem_sort_by_cell(ms_world* w, double rc);
+ms_status dem_sort_canonical(ms_world* w, double rc); // by (cell, id): the order is a function of the positions and ids alone
 // checkpoint.c
 ms_status dem_checkpoint_write(const ms_world* w, const dem_particles* p, const dem_hist_rec* rec, size_t npair,
                                size_t nwall, const char* path);

@@ -165,6 +165,7 @@ static ms_status initial_projection(ms_fluid* f)
 void ms_fluid_gather_state(ms_fluid* f)
 {
     if (f && f->def.solver == MS_FLUID_NAVIER_STOKES) fl_slab_sync(f);
+    if (f) cp_impulse_to_rank0(f, false); // the other ranks' reactions, into the state rank 0 writes
 }
 
 static ms_status setup(ms_fluid* f)

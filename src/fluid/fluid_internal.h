@@ -322,6 +322,12 @@ void cp_void_fraction(ms_fluid* f, size_t n, const double* x, const double* radi
 void cp_source_from_impulse(ms_fluid* f, double T);
 /// Add the impulse -F dt of one particle at x to the cell accumulators.
 void cp_deposit_impulse(ms_fluid* f, const double x[3], const double J[3]);
+/// Under mpirun, at a checkpoint (collective): the reaction impulse collected since the last
+/// fluid step, held by each rank for its own particles, summed onto rank 0 (the other ranks keep
+/// none), so that the fluid state rank 0 writes holds all of it (loaded = false); after a restart
+/// has loaded that state on every rank (loaded = true) only rank 0 keeps it. Both runs then hold
+/// the same parts and sum them in the same order at the next fluid step.
+void cp_impulse_to_rank0(ms_fluid* f, bool loaded);
 /// Binomial smoothing passes of a cell field (conservative, walls reflect, periodic wraps).
 void cp_smooth(ms_fluid* f, double* a, int passes);
 /// Add one particle's drag coefficient beta (kg/s) and beta v to the cell accumulators acc_beta

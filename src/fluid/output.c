@@ -251,5 +251,6 @@ ms_status ms_fluid_load(ms_fluid* f, const char* path)
     f->out_index = (int)h.out_index;
     f->next_output = h.next_output;
     f->eps_valid = true;
+    cp_impulse_to_rank0(f, true); // the saved reactions are the sum over the ranks: rank 0 holds them
     return MS_OK;
 }

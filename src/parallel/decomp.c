@@ -486,10 +486,18 @@ static ms_status op_exchange(ms_world* w, double halo)
     MPI_TRY(MPI_Allreduce(MPI_IN_PLACE, q + 1, 1, MPI_DOUBLE, MPI_SUM, P->comm), "MPI_Allreduce");
     double mean = q[1] / P->size;
     double imb = mean > 0 ? q[0] / mean : 1.0;
-    if (!P->have_decomp || imb > P->threshold) MS_TRY(rcb(P, w));
+    // A canonical build (after a checkpoint, and the first build of a restart; docs/parallel.md,
+    // "Restarts"): a new decomposition and the order (cell, id), both functions of the positions
+    // and ids alone, so that a restarted run holds the same particles in the same order on every
+    // rank as the uninterrupted run, and the sums over a rank's particles (the fluid coupling's)
+    // repeat bit for bit.
+    const bool canon = w->canonical_build;
+    w->canonical_build = false;
+    if (canon || !P->have_decomp || imb > P->threshold) MS_TRY(rcb(P, w));
     MS_TRY(migrate(P, w));
     MS_TRY(par_maps_localise(P, w)); // the part of the field maps this box reads (localmap.c)
-    if (w->def.sort_every > 0 && w->builds % w->def.sort_every == 0) MS_TRY(dem_sort_by_cell(w, halo));
+    if (canon) MS_TRY(dem_sort_canonical(w, halo));
+    else if (w->def.sort_every > 0 && w->builds % w->def.sort_every == 0) MS_TRY(dem_sort_by_cell(w, halo));
     double q2[2] = {(double)w->p.n, (double)w->p.n};
     MPI_Allreduce(MPI_IN_PLACE, q2, 1, MPI_DOUBLE, MPI_MAX, P->comm);
     MPI_Allreduce(MPI_IN_PLACE, q2 + 1, 1, MPI_DOUBLE, MPI_SUM, P->comm);

@@ -662,6 +662,7 @@ static ms_status run_restart(run_state* s)
         if (st == MS_OK) st = ms_fluid_series_restore(s->fl, path);
     }
     if (st != MS_OK) return st;
+    MS_TRY(ms_world_checkpoint_build(w)); // as the uninterrupted run after writing the checkpoint
     snprintf(path, sizeof path, "%s/particles.pvd", rdir);
     vtk_series_load_until(s->series, path, ms_world_time(w), &s->snap_index);
     ms_log(MS_LOG_INFO, "restarting from %s at step %lld (t = %.6g s)", path, (long long)at, ms_world_time(w));
@@ -781,7 +782,7 @@ static ms_status run_outputs(run_state* s, int64_t now, bool last)
     }
     if (st == MS_OK && ((s->ckpt_every && now % s->ckpt_every == 0) || last)) {
         st = write_checkpoint_set(w, s->fl, s->ana, &s->rows, s->dir, &s->ck_current);
-        ms_world_request_rebuild(w); // the restarted run rebuilds here too: identical results
+        if (st == MS_OK) st = ms_world_checkpoint_build(w); // the restarted run builds here too: identical results
     }
     return st;
 }

@@ -90,6 +90,28 @@ case "$1" in
         || { echo "FAIL: np$np: no .pvtp series"; FAILS=$((FAILS + 1)); }
     done
     ;;
+  restart)
+    # a coupled run restarted on the rank count that wrote the checkpoint gives the bytes of the
+    # uninterrupted run (docs/parallel.md, "Restarts"): the checkpoint at step 255 falls inside a
+    # fluid interval of 10 steps, so the reaction impulse of both ranks' particles is pending
+    # (summed onto rank 0 for the fluid state), and the build after it re-decomposes and orders
+    # the particles as the restart's first build does
+    : "${MAGSEP:?}"
+    # (the half run ends at a snapshot, time-series row and checkpoint: intervals of 255, 85, 255 steps)
+    sed -e 's/^  end_time: .*/  end_time: 5.1e-5/' -e 's/^  interval: 5.0e-4/  interval: 2.55e-5\n  checkpoint_every: 255/' \
+        -e 's/^  stats_interval: .*/  stats_interval: 8.5e-6/' \
+        "$MS_SOURCE_DIR/tests/data/cases/hgms-small.yaml" > "$WORK/full.yaml"
+    sed -e 's/^  end_time: .*/  end_time: 2.55e-5/' "$WORK/full.yaml" > "$WORK/half.yaml"
+    grep -q "checkpoint_every: 255" "$WORK/full.yaml" && grep -q "stats_interval: 8.5e-6" "$WORK/full.yaml" || { echo "FAIL: hgms-small.yaml changed: update this test"; FAILS=$((FAILS + 1)); }
+    "${MPI[@]}" -np 2 "$MAGSEP" run "$WORK/full.yaml" -o "$WORK/full" --quiet --threads 1 || { echo "FAIL: the uninterrupted run"; FAILS=$((FAILS + 1)); }
+    "${MPI[@]}" -np 2 "$MAGSEP" run "$WORK/half.yaml" -o "$WORK/split" --quiet --threads 1 || { echo "FAIL: the run to the checkpoint"; FAILS=$((FAILS + 1)); }
+    "${MPI[@]}" -np 2 "$MAGSEP" run "$WORK/full.yaml" --restart "$WORK/split" --quiet --threads 1 || { echo "FAIL: the restart"; FAILS=$((FAILS + 1)); }
+    n=$(/usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['particles'])" "$WORK/full/summary.json" 2>/dev/null || echo 0)
+    [ "${n:-0}" -ge 5 ] || { echo "FAIL: only ${n:-0} particles in the run: the test no longer covers the coupling"; FAILS=$((FAILS + 1)); }
+    for f in checkpoint.bin fluid_state.bin timeseries.csv particles_final.csv; do
+      cmp "$WORK/full/$f" "$WORK/split/$f" || { echo "FAIL: restart on 2 ranks: $f differs from the uninterrupted run's"; FAILS=$((FAILS + 1)); }
+    done
+    ;;
   fluid)
     # a coupled run (FEM field, Navier-Stokes water with two-way drag, cyclic dipoles, the wire
     # immersed): the pressure solve is distributed over the ranks, the other fluid arrays
@@ -300,7 +322,7 @@ PY
         echo "mpi faults: SKIP the full-disk check (cannot mount a tmpfs here)"
     fi
     ;;
-  *) echo "usage: mpi.sh traj|dipole|checkpoint|cli|fluid|fem|faults"; exit 2 ;;
+  *) echo "usage: mpi.sh traj|dipole|checkpoint|cli|restart|fluid|fem|localmap|faults"; exit 2 ;;
 esac
 if [ "$FAILS" -eq 0 ]; then rm -rf "$WORK"; echo "mpi $1: passed"; else echo "mpi $1: $FAILS failure(s); files kept in $WORK"; fi
 [ "$FAILS" -eq 0 ]
