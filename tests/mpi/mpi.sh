@@ -95,19 +95,20 @@ case "$1" in
     # uninterrupted run (docs/parallel.md, "Restarts"): the checkpoint at step 255 falls inside a
     # fluid interval of 10 steps, so the reaction impulse of both ranks' particles is pending
     # (summed onto rank 0 for the fluid state), and the build after it re-decomposes and orders
-    # the particles as the restart's first build does
+    # the particles as the restart's first build does (the feed rate raised tenfold: about 50
+    # particles at the checkpoint, on both ranks, some of them in the same fluid cells)
     : "${MAGSEP:?}"
     # (the half run ends at a snapshot, time-series row and checkpoint: intervals of 255, 85, 255 steps)
     sed -e 's/^  end_time: .*/  end_time: 5.1e-5/' -e 's/^  interval: 5.0e-4/  interval: 2.55e-5\n  checkpoint_every: 255/' \
-        -e 's/^  stats_interval: .*/  stats_interval: 8.5e-6/' \
+        -e 's/^  stats_interval: .*/  stats_interval: 8.5e-6/' -e 's/^      rate: 2.0e5/      rate: 2.0e6/' \
         "$MS_SOURCE_DIR/tests/data/cases/hgms-small.yaml" > "$WORK/full.yaml"
     sed -e 's/^  end_time: .*/  end_time: 2.55e-5/' "$WORK/full.yaml" > "$WORK/half.yaml"
-    grep -q "checkpoint_every: 255" "$WORK/full.yaml" && grep -q "stats_interval: 8.5e-6" "$WORK/full.yaml" || { echo "FAIL: hgms-small.yaml changed: update this test"; FAILS=$((FAILS + 1)); }
+    grep -q "checkpoint_every: 255" "$WORK/full.yaml" && grep -q "stats_interval: 8.5e-6" "$WORK/full.yaml" && grep -q "rate: 2.0e6" "$WORK/full.yaml" || { echo "FAIL: hgms-small.yaml changed: update this test"; FAILS=$((FAILS + 1)); }
     "${MPI[@]}" -np 2 "$MAGSEP" run "$WORK/full.yaml" -o "$WORK/full" --quiet --threads 1 || { echo "FAIL: the uninterrupted run"; FAILS=$((FAILS + 1)); }
     "${MPI[@]}" -np 2 "$MAGSEP" run "$WORK/half.yaml" -o "$WORK/split" --quiet --threads 1 || { echo "FAIL: the run to the checkpoint"; FAILS=$((FAILS + 1)); }
     "${MPI[@]}" -np 2 "$MAGSEP" run "$WORK/full.yaml" --restart "$WORK/split" --quiet --threads 1 || { echo "FAIL: the restart"; FAILS=$((FAILS + 1)); }
     n=$(/usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['particles'])" "$WORK/full/summary.json" 2>/dev/null || echo 0)
-    [ "${n:-0}" -ge 5 ] || { echo "FAIL: only ${n:-0} particles in the run: the test no longer covers the coupling"; FAILS=$((FAILS + 1)); }
+    [ "${n:-0}" -ge 50 ] || { echo "FAIL: only ${n:-0} particles in the run: the test no longer covers the coupling"; FAILS=$((FAILS + 1)); }
     for f in checkpoint.bin fluid_state.bin timeseries.csv particles_final.csv; do
       cmp "$WORK/full/$f" "$WORK/split/$f" || { echo "FAIL: restart on 2 ranks: $f differs from the uninterrupted run's"; FAILS=$((FAILS + 1)); }
     done
