@@ -450,6 +450,7 @@ void ms_world_request_rebuild(ms_world* w) { w->need_rebuild = true; }
 ms_status ms_world_checkpoint_build(ms_world* w)
 {
     w->need_rebuild = true;
+    w->checkpoints++;
     if (!w->par_ops || w->step < 0) return MS_OK; // serial (the checkpoint keeps the order), or before the first step
     w->canonical_build = true;
     return rebuild(w); // clears need_rebuild

@@ -314,6 +314,7 @@ struct ms_world {
     double* x_build;        // positions at the last build (3 n)
     size_t x_build_cap;
     bool need_rebuild;
+    int64_t checkpoints;    // checkpoint builds of this world (ms_world_checkpoint_build): a module's history across steps starts again there, as in a restart (mutual.c)
     bool canonical_build;   // the next build re-decomposes and orders the particles by (cell, id) (distributed runs, checkpoints; decomp.c)
     bool lists_valid;      // pair lists match the particle indices (false after a hand insertion)
     int64_t builds;

@@ -162,6 +162,7 @@ struct ms_magnetic {
     int k_cur;                 // current interval k, steps
     int64_t step_full;         // world step of the last evaluation of the interactions
     bool held_ok;              // the held columns belong to that evaluation
+    int64_t ckpt_seen;         // the world's checkpoint count at the last evaluation
 
     // ---- statistics ----
     ms_magnetic_stats st;

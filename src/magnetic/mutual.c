@@ -572,6 +572,11 @@ ms_status mag_evaluate(ms_magnetic* M, double* f, bool force_full)
     // particles are unknown; a checkpoint forces a build, so a restart repeats the schedule) and
     // when k steps have passed; the decision is the same on every rank.
     const int64_t step = ms_world_step_count(w);
+    if (M->ckpt_seen != w->checkpoints) { // a checkpoint: the clock starts again, as in a restart from it (a new module)
+        M->ckpt_seen = w->checkpoints;
+        if (M->def.interaction_every == 0) M->k_cur = M->st.interaction_every = 1;
+        M->held_ok = false;
+    }
     double full = M->col_fpair < 0 || force_full || topo || !M->held_ok || step - M->step_full >= M->k_cur;
     MS_TRY(B->reduce(w, &full, 1, 1));
     if (topo) {

@@ -572,6 +572,7 @@ typedef struct run_state {
     int snap_index;
     char ck_fluid[4400], ck_ana[4400];
     bool ck_current; // the folder's current checkpoint set is complete (src/run/run_ckpt.h)
+    bool ck_build;   // a checkpoint set was written at this step: the build after it is due
     int64_t total;   // step count at end_time
     double t_r;      // Rayleigh time of the smallest particle (s)
     int64_t stats_every, snap_every, ckpt_every; // output schedule in steps
@@ -782,7 +783,7 @@ static ms_status run_outputs(run_state* s, int64_t now, bool last)
     }
     if (st == MS_OK && ((s->ckpt_every && now % s->ckpt_every == 0) || last)) {
         st = write_checkpoint_set(w, s->fl, s->ana, &s->rows, s->dir, &s->ck_current);
-        if (st == MS_OK) st = ms_world_checkpoint_build(w); // the restarted run builds here too: identical results
+        s->ck_build = true; // the build after it: once every rank agrees that the set was written (run_loop)
     }
     return st;
 }
@@ -830,6 +831,8 @@ static ms_status run_loop(run_state* s)
         s->tm.analysis += tc - tb;
         if (st == MS_OK) st = run_outputs(s, now, last);
         st = run_par_agree(st, false, now); // (an output error on rank 0, e.g. a full disk, ends all ranks)
+        if (st == MS_OK && s->ck_build && !last) st = ms_world_checkpoint_build(w); // collective under MPI; the restarted run builds here too
+        s->ck_build = false;
         run_par_watchdog(c->watchdog);
         s->tm.output += ms_wtime() - tc;
         run_progress(s, now, last);

@@ -856,7 +856,9 @@ static void test_thread_independence(void** state)
 
 // ---------------------------------------------------------------------------------------------
 // Restart: save a checkpoint (and rebuild there, as the run driver does), load it into a fresh
-// world with a fresh module: the continued run equals the uninterrupted one bitwise.
+// world with a fresh module: the continued run equals the uninterrupted one bitwise; also with
+// interaction_every auto, whose k has grown by the checkpoint (the clock starts again at a
+// checkpoint, as in the fresh module of the restart).
 static void test_restart(void** state)
 {
     (void)state;
@@ -865,21 +867,28 @@ static void test_restart(void** state)
     size_t n = 0;
     char path[256];
     snprintf(path, sizeof path, "test_magnetic_ckpt_%d.bin", (int)getpid());
-    for (int pass_ = 0; pass_ < 4; pass_++) {
+    for (int pass_ = 0; pass_ < 6; pass_++) {
         ms_magnetic_def md = ms_magnetic_def_default();
         md.model = MS_INTERACT_CYCLIC;
-        md.interaction_every = pass_ < 2 ? 1 : 3; // and with a slower interaction clock
+        md.interaction_every = pass_ < 2 ? 1 : pass_ < 4 ? 3 : 0; // and with a slower interaction clock, fixed and auto
+        md.interaction_max_every = 8;
+        const double speed = pass_ < 4 ? 0.5 : 0.0; // at rest: auto's k grows
         cluster c;
         cluster_make(&c, 300, 3e-3, NULL, 0.01, md, H0, NULL, 3, 4.0);
         ms_particle_view v = ms_world_particles(c.w);
         double* vel = (double*)v.v;
-        for (size_t i = 0; i < 3 * v.n; i++) vel[i] = 0.5 * sin(1.7 * (double)i);
-        assert_int_equal(ms_world_step(c.w, 6), MS_OK);
+        for (size_t i = 0; i < 3 * v.n; i++) vel[i] = speed * sin(1.7 * (double)i);
+        assert_int_equal(ms_world_step(c.w, pass_ < 4 ? 6 : 20), MS_OK);
+        if (pass_ >= 4) { // the case must test a k that has grown
+            ms_magnetic_stats s;
+            ms_magnetic_stats_get(c.mag, &s);
+            assert_true(s.interaction_every > 1);
+        }
         if (pass_ % 2 == 0) {
             free(ref);
             assert_int_equal(ms_world_save(c.w, path), MS_OK);
-            ms_world_request_rebuild(c.w);
-            assert_int_equal(ms_world_step(c.w, 6), MS_OK);
+            assert_int_equal(ms_world_checkpoint_build(c.w), MS_OK);
+            assert_int_equal(ms_world_step(c.w, 12), MS_OK);
             v = ms_world_particles(c.w);
             n = v.n;
             ref = malloc(sizeof(double) * 9 * n);
@@ -894,7 +903,8 @@ static void test_restart(void** state)
             ms_magnetic* m2 = NULL;
             assert_int_equal(ms_magnetic_attach(w2, &md, c.f, &m2), MS_OK);
             assert_int_equal(ms_world_load(w2, path), MS_OK);
-            assert_int_equal(ms_world_step(w2, 6), MS_OK);
+            assert_int_equal(ms_world_checkpoint_build(w2), MS_OK); // as the run driver after a load
+            assert_int_equal(ms_world_step(w2, 12), MS_OK);
             ms_particle_view v2 = ms_world_particles(w2);
             assert_int_equal(v2.n, n);
             assert_memory_equal(v2.moment, ref, sizeof(double) * 3 * n);
