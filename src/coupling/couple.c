@@ -150,13 +150,27 @@ static ms_status force_term(void* ctx, ms_world* w, double* F, double* T)
         f->pforce = q;
         f->pforce_cap = nc;
     }
-    double* pf = f->pforce;
     const ms_coupling_def* cd = &f->def.coupling;
+    const bool two = cd->two_way && f->def.solver == MS_FLUID_NAVIER_STOKES;
+    if (two && f->dep_cap < n) { // the reaction's stencils, found on the team below
+        size_t nc = n + n / 2 + 16;
+        size_t* qi = ms_realloc(f->dep_idx, f->dep_cap * FL_CIC_MAX * sizeof(size_t), nc * FL_CIC_MAX * sizeof(size_t));
+        if (!qi) return ms_error(MS_ERR_NOMEM, "out of memory (coupling)");
+        f->dep_idx = qi;
+        double* qw = ms_realloc(f->dep_w, f->dep_cap * FL_CIC_MAX * sizeof(double), nc * FL_CIC_MAX * sizeof(double));
+        if (!qw) return ms_error(MS_ERR_NOMEM, "out of memory (coupling)");
+        f->dep_w = qw;
+        f->dep_cap = nc;
+    }
+    double* pf = f->pforce;
+    size_t* didx = f->dep_idx;
+    double* dw = f->dep_w;
     const bool pforce = cd->pressure_force;
     const double* x = p->x;
     const double* v = p->v;
     const double* rad = p->radius;
-#pragma omp parallel for schedule(static) if (DEM_PAR(w, n))
+    int dcnt = 0; // stencil size: the same for every particle (4 cells in 2-D, 8 in 3-D)
+#pragma omp parallel for schedule(static) reduction(max : dcnt) if (DEM_PAR(w, n))
     for (size_t i = 0; i < n; i++) {
         MS_PAR_NOTE(FLUID_COUPLING, i == 0);
         double wv[3], g[3] = {0, 0, 0};
@@ -170,16 +184,20 @@ static ms_status force_term(void* ctx, ms_world* w, double* F, double* T)
             F[3 * i + c] += Fi[c];
             pf[3 * i + c] = Fi[c];
         }
+        if (two) {
+            int cnt = cp_cic(&f->g, &x[3 * i], &didx[FL_CIC_MAX * i], &dw[FL_CIC_MAX * i]);
+            dcnt = cnt > dcnt ? cnt : dcnt;
+        }
     }
-    // totals and (two-way) the reaction impulse, in particle order
+    // totals and (two-way) the reaction impulse, in particle order: only these sums stay serial,
+    // so the cell sums are those of one thread whatever the team (the stencils are per particle)
     const double dt = w->def.dt;
-    const bool two = cd->two_way && f->def.solver == MS_FLUID_NAVIER_STOKES;
     double tot[3] = {0, 0, 0};
     for (size_t i = 0; i < n; i++) {
         for (int c = 0; c < 3; c++) tot[c] += pf[3 * i + c];
         if (two) {
             double J[3] = {-pf[3 * i] * dt, -pf[3 * i + 1] * dt, -pf[3 * i + 2] * dt};
-            cp_deposit_impulse(f, &x[3 * i], J);
+            cp_deposit_impulse_at(f, dcnt, &didx[FL_CIC_MAX * i], &dw[FL_CIC_MAX * i], J);
         }
     }
     if (two) f->acc_time += dt;

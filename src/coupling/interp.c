@@ -15,7 +15,7 @@
 #include "magsep/parallel.h"
 #include "fluid/fluid_internal.h"
 
-static int cic(const fl_grid* G, const double x[3], size_t idx[8], double w[8])
+int cp_cic(const fl_grid* G, const double x[3], size_t idx[FL_CIC_MAX], double w[FL_CIC_MAX])
 {
     int i0[3] = {0, 0, 0}, i1[3] = {0, 0, 0};
     double fr[3] = {0, 0, 0};
@@ -82,7 +82,7 @@ void cp_void_fraction(ms_fluid* f, size_t n, const double* x, const double* radi
     for (size_t p = 0; p < n; p++) {
         size_t idx[8];
         double w[8];
-        int cnt = cic(G, &x[3 * p], idx, w);
+        int cnt = cp_cic(G, &x[3 * p], idx, w);
         double r = radius[p];
         double V = (4.0 / 3.0) * M_PI * r * r * r;
         for (int q = 0; q < cnt; q++) acc[idx[q]] += w[q] * V;
@@ -108,11 +108,8 @@ void cp_void_fraction(ms_fluid* f, size_t n, const double* x, const double* radi
     f->eps_valid = true;
 }
 
-void cp_deposit_impulse(ms_fluid* f, const double x[3], const double J[3])
+void cp_deposit_impulse_at(ms_fluid* f, int cnt, const size_t* idx, const double* w, const double J[3])
 {
-    size_t idx[8];
-    double w[8];
-    int cnt = cic(&f->g, x, idx, w);
     for (int c = 0; c < f->g.dim; c++) {
         double* a = f->acc_imp[c];
         for (int q = 0; q < cnt; q++) a[idx[q]] += w[q] * J[c];
@@ -158,7 +155,7 @@ void cp_deposit_drag(ms_fluid* f, const double x[3], double beta, const double v
 {
     size_t idx[8];
     double w[8];
-    int cnt = cic(&f->g, x, idx, w);
+    int cnt = cp_cic(&f->g, x, idx, w);
     for (int q = 0; q < cnt; q++) f->acc_beta[idx[q]] += w[q] * beta;
     if (!f->qdrag[0]) return;
     for (int c = 0; c < f->g.dim; c++) {

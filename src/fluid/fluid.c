@@ -369,6 +369,8 @@ void fl_fluid_free(void* ctx)
     if (f->walls) ms_free(f->walls, 0);
     if (f->shapes) ms_free(f->shapes, 0);
     if (f->pforce) ms_free(f->pforce, f->pforce_cap * sizeof(double));
+    if (f->dep_idx) ms_free(f->dep_idx, f->dep_cap * FL_CIC_MAX * sizeof(size_t));
+    if (f->dep_w) ms_free(f->dep_w, f->dep_cap * FL_CIC_MAX * sizeof(double));
     ms_free(f, sizeof *f);
 }
 

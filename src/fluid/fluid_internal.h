@@ -185,6 +185,9 @@ struct ms_fluid {
     bool eps_valid;
     double* pforce;       // per-particle fluid force of the last coupling evaluation (3 n)
     size_t pforce_cap;
+    size_t* dep_idx;      // two-way: each particle's cloud-in-cell cells of the last force evaluation (FL_CIC_MAX n)
+    double* dep_w;        // and their weights (FL_CIC_MAX n), filled on the team, summed in particle order
+    size_t dep_cap;       // particles the two hold
     double world_dt;      // DEM step of the attached world, s
     bool attached;
     double t_flow;        // attached: the world's time at the last force evaluation (pulsating analytic flows), s
@@ -320,8 +323,14 @@ void cp_void_fraction(ms_fluid* f, size_t n, const double* x, const double* radi
 /// Turn the accumulated reaction impulse into the face force density f->src that delivers it
 /// over the next fluid advance of T seconds (two-way).
 void cp_source_from_impulse(ms_fluid* f, double T);
-/// Add the impulse -F dt of one particle at x to the cell accumulators.
-void cp_deposit_impulse(ms_fluid* f, const double x[3], const double J[3]);
+/// Cells of the cloud-in-cell stencil of a particle (8 in 3-D, 4 in 2-D).
+#define FL_CIC_MAX 8
+/// The cloud-in-cell cells idx and weights w of a particle at x (every deposit's stencil);
+/// returns their count.
+int cp_cic(const fl_grid* G, const double x[3], size_t idx[FL_CIC_MAX], double w[FL_CIC_MAX]);
+/// Add the impulse -F dt = J of one particle to the cell accumulators through its stencil from
+/// cp_cic (the stencils may be found on a team; these sums run in particle order).
+void cp_deposit_impulse_at(ms_fluid* f, int cnt, const size_t* idx, const double* w, const double J[3]);
 /// Binomial smoothing passes of a cell field (conservative, walls reflect, periodic wraps).
 void cp_smooth(ms_fluid* f, double* a, int passes);
 /// Add one particle's drag coefficient beta (kg/s) and beta v to the cell accumulators acc_beta
