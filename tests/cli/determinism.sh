@@ -14,7 +14,8 @@
 #    as on 1 thread; another seed changes its result (the seed is used; guards against comparing
 #    constant output); without the key the summary records the default 1024;
 #  - a case with a `fem:` section (hgms-small, shortened, threshold 1) really runs on 2 threads
-#    (Gmsh sets the OpenMP thread count to 1 when it meshes; src/field/fem_mesh.c restores it).
+#    (Gmsh sets the OpenMP thread count to 1 when it meshes; src/field/fem_mesh.c restores it),
+#    with the same bytes as on one thread (its two-way Navier-Stokes coupling on the team).
 . "$(dirname "$0")/lib.sh"
 cd "$WORK" || exit 1
 THREADS_CASE="$CASES/threads.yaml"
@@ -114,6 +115,13 @@ for r in dem_kick_drift=2 mag_rows=2 fluid_coupling=2; do
         *" $r "*) ok ;;
         *) fail "hgms-small (fem) --threads 2: expected $r: $used" ;;
     esac
+done
+# ... with the bytes of one thread: the two-way Navier-Stokes coupling (its drag and the
+# reaction's stencils on the team, the cell sums in particle order) is independent of the team.
+run_case hg.yaml hg1 --threads 1
+expect_rc 0 "hgms-small (short, threshold 1) --threads 1"
+for f in $(cd hg1 && find . -type f ! -name summary.json | sort); do
+    check "hgms-small 1 vs 2 threads: $f byte-identical" cmp -s "hg1/$f" "hg/$f"
 done
 
 finish
