@@ -6,6 +6,10 @@
 #include <stdlib.h>
 #include <string.h>
 
+#ifdef MS_HAVE_OPENMP
+#include <omp.h>
+#endif
+
 #include "dem/history.h"
 
 // ---------------------------------------------------------------------------------------------
@@ -203,7 +207,10 @@ static ms_status sort_by_cell(ms_world* w, double rc)
 // owned-ghost with id_i < id_ghost (no self images); rows come in a fixed order (cells, then
 // index). Full lists (ordered mode) hold every partner but i's own images, each row sorted by
 // partner id.
-void dem_list_pass(const ms_world* w, const dem_grid* g, double range, bool full, int pass, int64_t* start, int64_t* jout)
+// Row i of a list: its partners in grid and scan order, written to out[0 .. room) (nothing when
+// out is NULL); returns the row's length, also past room. Full rows are then sorted by partner id
+// when they fit.
+static inline int64_t list_row(const ms_world* w, const dem_grid* g, double range, bool full, size_t i, int64_t* out, int64_t room)
 {
     const dem_particles* p = &w->p;
     const size_t n = p->n;
@@ -211,62 +218,156 @@ void dem_list_pass(const ms_world* w, const dem_grid* g, double range, bool full
     const double* restrict x = p->x;
     const double* restrict rad = p->radius;
     const int64_t* restrict id = p->id;
-    const int64_t* restrict cof = g->cof;
     const int64_t* restrict cstart = g->start;
     const int64_t* restrict cidx = g->idx;
     const int* ncl = g->nc;
     const double rcut2 = (range + skin) * (range + skin);
     const double pf = range > 0 ? w->range_factor : 0.0;
-#pragma omp parallel for schedule(dynamic, 256) if (DEM_PAR(w, n))
-    for (size_t i = 0; i < n; i++) {
-        MS_PAR_NOTE(DEM_LIST, i == 0);
-        int64_t c = cof[i];
-        int cx = (int)(c % ncl[0]), cy = (int)((c / ncl[0]) % ncl[1]), cz = (int)(c / ((int64_t)ncl[0] * ncl[1]));
-        int64_t cnt = 0;
-        int64_t pos = pass ? start[i] : 0;
-        const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2], ri = rad[i];
-        for (int dz = -1; dz <= 1; dz++) {
-            int z = cz + dz;
-            if (z < 0 || z >= ncl[2]) continue;
-            for (int dy = -1; dy <= 1; dy++) {
-                int y = cy + dy;
-                if (y < 0 || y >= ncl[1]) continue;
-                for (int dx = -1; dx <= 1; dx++) {
-                    int xx = cx + dx;
-                    if (xx < 0 || xx >= ncl[0]) continue;
-                    int64_t cc = ((int64_t)z * ncl[1] + y) * ncl[0] + xx;
-                    for (int64_t q = cstart[cc]; q < cstart[cc + 1]; q++) {
-                        size_t k = (size_t)cidx[q];
-                        if (full) { if (id[k] == id[i]) continue; } // itself or its own periodic image
-                        else if (k < n) { if (k <= i) continue; }
-                        else if (id[k] <= id[i]) continue;
-                        double ddx = x[3 * k] - xi0, ddy = x[3 * k + 1] - xi1, ddz = x[3 * k + 2] - xi2;
-                        double d2 = ddx * ddx + ddy * ddy + ddz * ddz;
-                        double cut2 = rcut2;
-                        if (range <= 0) { double cut = ri + rad[k] + skin; cut2 = cut * cut; }
-                        else if (pf > 0) {
-                            double cut = pf * (ri + rad[k]);
-                            cut = (cut < range ? cut : range) + skin;
-                            cut2 = cut * cut;
-                        }
-                        if (d2 < cut2) {
-                            if (pass) jout[pos++] = (int64_t)k;
-                            cnt++;
-                        }
+    int64_t c = g->cof[i];
+    int cx = (int)(c % ncl[0]), cy = (int)((c / ncl[0]) % ncl[1]), cz = (int)(c / ((int64_t)ncl[0] * ncl[1]));
+    int64_t cnt = 0;
+    if (!out) room = 0;
+    const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2], ri = rad[i];
+    for (int dz = -1; dz <= 1; dz++) {
+        int z = cz + dz;
+        if (z < 0 || z >= ncl[2]) continue;
+        for (int dy = -1; dy <= 1; dy++) {
+            int y = cy + dy;
+            if (y < 0 || y >= ncl[1]) continue;
+            for (int dx = -1; dx <= 1; dx++) {
+                int xx = cx + dx;
+                if (xx < 0 || xx >= ncl[0]) continue;
+                int64_t cc = ((int64_t)z * ncl[1] + y) * ncl[0] + xx;
+                for (int64_t q = cstart[cc]; q < cstart[cc + 1]; q++) {
+                    size_t k = (size_t)cidx[q];
+                    if (full) { if (id[k] == id[i]) continue; } // itself or its own periodic image
+                    else if (k < n) { if (k <= i) continue; }
+                    else if (id[k] <= id[i]) continue;
+                    double ddx = x[3 * k] - xi0, ddy = x[3 * k + 1] - xi1, ddz = x[3 * k + 2] - xi2;
+                    double d2 = ddx * ddx + ddy * ddy + ddz * ddz;
+                    double cut2 = rcut2;
+                    if (range <= 0) { double cut = ri + rad[k] + skin; cut2 = cut * cut; }
+                    else if (pf > 0) {
+                        double cut = pf * (ri + rad[k]);
+                        cut = (cut < range ? cut : range) + skin;
+                        cut2 = cut * cut;
+                    }
+                    if (d2 < cut2) {
+                        if (cnt < room) out[cnt] = (int64_t)k;
+                        cnt++;
                     }
                 }
             }
         }
-        if (!pass) start[i + 1] = cnt;
-        else if (full) { // insertion sort of the row by partner id (rows are short)
-            int64_t* r = &jout[start[i]];
-            for (int64_t a = 1; a < cnt; a++) {
-                int64_t v = r[a], b = a - 1;
-                while (b >= 0 && id[r[b]] > id[v]) { r[b + 1] = r[b]; b--; }
-                r[b + 1] = v;
-            }
+    }
+    if (full && cnt <= room) { // insertion sort of the row by partner id (rows are short)
+        for (int64_t a = 1; a < cnt; a++) {
+            int64_t v = out[a], b = a - 1;
+            while (b >= 0 && id[out[b]] > id[v]) { out[b + 1] = out[b]; b--; }
+            out[b + 1] = v;
         }
     }
+    return cnt;
+}
+
+// One pass of a list construction over the grid: pass 0 counts into start[i + 1], pass 1 fills
+// jout from start[i]. range <= 0: contact cut r_i + r_j + skin; else the centre-distance cut
+// range + skin, or with w->range_factor f > 0 the per-pair cut min(range, f (r_i + r_j)) + skin
+// (the magnetic list: pairs interact within cutoff (r_i + r_j), docs/magnetics.md section 4; a
+// single range set by the largest particles would hold ~(2 r_max / (r_i + r_j))^3 times the
+// pairs of a polydisperse feed, bench/README.md). Half lists (serial mode) hold each pair once: owned-owned with j > i,
+// owned-ghost with id_i < id_ghost (no self images); rows come in a fixed order (cells, then
+// index). Full lists (ordered mode) hold every partner but i's own images, each row sorted by
+// partner id.
+void dem_list_pass(const ms_world* w, const dem_grid* g, double range, bool full, int pass, int64_t* start, int64_t* jout)
+{
+    const size_t n = w->p.n;
+#pragma omp parallel for schedule(dynamic, DEM_LIST_BLOCK) if (DEM_PAR(w, n))
+    for (size_t i = 0; i < n; i++) {
+        MS_PAR_NOTE(DEM_LIST, i == 0);
+        if (!pass) start[i + 1] = list_row(w, g, range, full, i, NULL, 0);
+        else list_row(w, g, range, full, i, &jout[start[i]], INT64_MAX);
+    }
+}
+
+// The count pass that keeps its rows (bench/README.md "List builds"): each thread takes chunks
+// of w->lstash (an atomic claim) and writes the blocks of rows it takes into them, each block
+// contiguous (a block that outgrows its chunk moves to the next one), and notes where each block
+// begins. The rows are those of dem_list_pass, and in the list they are in row order, so
+// dem_list_fill only copies each block to start[first row of the block]: the same list, bit for
+// bit, wherever the chunks fell. When the space runs out the threads go on counting only and the
+// fill sweeps the grid again (the first build; a list that grew far past the guess).
+ms_status dem_list_count(ms_world* w, const dem_grid* g, double range, bool full, int64_t* start, size_t guess)
+{
+    const size_t n = w->p.n;
+    const size_t nb = (n + DEM_LIST_BLOCK - 1) / DEM_LIST_BLOCK;
+    const bool par = DEM_PAR(w, n);
+    int team = 1;
+#ifdef MS_HAVE_OPENMP
+    if (par) team = omp_get_max_threads();
+#endif
+    const int64_t chunk = 4096 + (int64_t)(guess / (8 * (size_t)team));
+    DEM_GROW(w->lstash, int64_t, w->lstash_cap, guess + guess / 4 + (size_t)team * 2 * (size_t)chunk);
+    DEM_GROW(w->lstash_block, int64_t, w->lstash_block_cap, nb + 1);
+    const int64_t cap = (int64_t)w->lstash_cap;
+    int64_t* restrict stash = w->lstash;
+    int64_t* restrict boff = w->lstash_block;
+    int64_t top = 0; // the claimed part of lstash
+    int over = 0;
+#pragma omp parallel if (par) reduction(| : over)
+    {
+        int64_t cur = 0, end = 0; // this thread's chunk: the free part [cur, end)
+        bool full_ = false;       // no space left: count only
+#pragma omp for schedule(dynamic, 1)
+        for (size_t b = 0; b < nb; b++) {
+            MS_PAR_NOTE(DEM_LIST, b == 0);
+            int64_t bstart = cur;
+            const size_t i1 = (b + 1) * DEM_LIST_BLOCK < n ? (b + 1) * DEM_LIST_BLOCK : n;
+            for (size_t i = b * DEM_LIST_BLOCK; i < i1; i++) {
+                int64_t room = full_ ? 0 : end - cur;
+                int64_t cnt = list_row(w, g, range, full, i, room > 0 ? &stash[cur] : NULL, room);
+                if (cnt > room && !full_) { // a new chunk for the block so far and this row
+                    const int64_t have = cur - bstart, need = have + cnt + chunk;
+                    int64_t at;
+#pragma omp atomic capture
+                    { at = top; top += need; }
+                    if (at + need > cap) {
+                        full_ = true;
+                        over = 1;
+                    } else {
+                        if (have) memmove(&stash[at], &stash[bstart], sizeof(int64_t) * (size_t)have);
+                        bstart = at;
+                        cur = at + have;
+                        end = at + need;
+                        cnt = list_row(w, g, range, full, i, &stash[cur], end - cur);
+                    }
+                }
+                start[i + 1] = cnt;
+                if (!full_) cur += cnt;
+            }
+            boff[b] = bstart;
+        }
+    }
+    w->lstash_ok = !over;
+    return MS_OK;
+}
+
+void dem_list_fill(ms_world* w, const dem_grid* g, double range, bool full, const int64_t* start, int64_t* jout)
+{
+    const size_t n = w->p.n;
+    if (!w->lstash_ok) {
+        dem_list_pass(w, g, range, full, 1, (int64_t*)start, jout);
+        return;
+    }
+    const size_t nb = (n + DEM_LIST_BLOCK - 1) / DEM_LIST_BLOCK;
+    const int64_t* restrict stash = w->lstash;
+    const int64_t* restrict boff = w->lstash_block;
+    for (size_t b = 0; b < nb; b++) {
+        const size_t i0 = b * DEM_LIST_BLOCK, i1 = i0 + DEM_LIST_BLOCK < n ? i0 + DEM_LIST_BLOCK : n;
+        const int64_t len = start[i1] - start[i0];
+        if (len > 0) memcpy(&jout[start[i0]], &stash[boff[b]], sizeof(int64_t) * (size_t)len);
+    }
+    w->lstash_ok = false;
 }
 
 static ms_status range_list_build(ms_world* w)
@@ -275,12 +376,12 @@ static ms_status range_list_build(ms_world* w)
     const size_t n = w->p.n, m = w->p.n + w->p.ng;
     MS_TRY(grid_build(w->p.x, m, w->range + w->skin, &w->rgrid));
     DEM_GROW(R->start, int64_t, R->start_cap, n + 1);
-    dem_list_pass(w, &w->rgrid, w->range, false, 0, R->start, NULL);
+    MS_TRY(dem_list_count(w, &w->rgrid, w->range, false, R->start, R->npairs));
     R->start[0] = 0;
     for (size_t i = 0; i < n; i++) R->start[i + 1] += R->start[i];
     size_t np = (size_t)R->start[n];
     DEM_GROW(R->j, int64_t, R->cap, np + 1);
-    dem_list_pass(w, &w->rgrid, w->range, false, 1, R->start, R->j);
+    dem_list_fill(w, &w->rgrid, w->range, false, R->start, R->j);
     R->npairs = np;
     return MS_OK;
 }
@@ -447,12 +548,13 @@ ms_status dem_serial_build(ms_world* w)
     // 4. Contact half list: count, prefix sum, fill.
     const int64_t* id = p->id;
     int64_t* start = P->start;
-    dem_list_pass(w, &w->grid, 0.0, false, 0, start, NULL);
+    st = dem_list_count(w, &w->grid, 0.0, false, start, P->npairs);
+    if (st != MS_OK) goto done;
     start[0] = 0;
     for (size_t i = 0; i < n; i++) start[i + 1] += start[i];
     st = pairs_reserve(P, (size_t)start[n], w->any_rolling);
     if (st != MS_OK) goto done;
-    dem_list_pass(w, &w->grid, 0.0, false, 1, start, P->j);
+    dem_list_fill(w, &w->grid, 0.0, false, start, P->j);
     P->npairs = (size_t)start[n];
     if (w->law_rows) { // several laws: each row by law (world.h), before the history is carried
         st = dem_law_rows(w, n, start, P->j, &P->seg, &P->seg_cap);

@@ -321,6 +321,12 @@ struct ms_world {
     // cell lists: one for contacts, one for the long-range list
     dem_grid grid, rgrid;
     dem_range_pairs rpairs;  // pairs within interaction_range + skin (centre distance), if range > 0
+    // dem_list_count's rows, kept for dem_list_fill (one sweep of the grid instead of two)
+    int64_t* lstash;        // the rows, each thread in its own part, block after block
+    size_t lstash_cap;
+    int64_t* lstash_block;  // where each block of DEM_LIST_BLOCK rows starts in lstash
+    size_t lstash_block_cap;
+    bool lstash_ok;         // the last count kept every row
 
     gsl_rng* rng;
     dem_set_state* set_state;
@@ -433,6 +439,15 @@ double dem_pair_cut_max(const ms_world* w);
 ms_status dem_periodic_check(const ms_world* w, double rc);
 /// One pass (0 count, 1 fill) of a half (serial) or full (ordered, rows by partner id) list.
 void dem_list_pass(const ms_world* w, const dem_grid* g, double range, bool full, int pass, int64_t* start, int64_t* jout);
+/// Rows per block of the list sweeps (the dynamic schedule's chunk).
+#define DEM_LIST_BLOCK 256
+/// dem_list_pass's pass 0 (start[i + 1] = the count of row i), keeping the rows found in
+/// w->lstash when they fit (guess: the list's length at the last build, to size it), so that
+/// dem_list_fill copies them instead of sweeping the grid again. The lists are those of
+/// dem_list_pass, bit for bit, whatever the thread count.
+ms_status dem_list_count(ms_world* w, const dem_grid* g, double range, bool full, int64_t* start, size_t guess);
+/// dem_list_pass's pass 1 after dem_list_count and the prefix sum of start.
+void dem_list_fill(ms_world* w, const dem_grid* g, double range, bool full, const int64_t* start, int64_t* jout);
 ms_status dem_grid_build(const double* x, size_t m, double rc, dem_grid* g);
 void dem_wrap_periodic(ms_world* w);
 ms_status dem_sort_by_cell(ms_world* w, double rc);

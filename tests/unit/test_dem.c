@@ -92,6 +92,73 @@ static void test_neighbour_brute_force(void** state)
     gsl_rng_free(r);
 }
 
+// dem_list_count keeps the rows it counts and dem_list_fill copies them: the lists equal those of
+// the two sweeps of dem_list_pass exactly (rows and their order), on 1 and 2 threads, both when the
+// rows fit the kept space (guess = the list's length) and when they do not (the range list, 4.5
+// times the contact list, with guess 0 after the first build: the fill sweeps again).
+static void test_list_count_keeps_rows(void** state)
+{
+    (void)state;
+    gsl_rng* r = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(r, 11);
+    ms_material_def m = mat_default("m");
+    for (int team = 1; team <= 2; team++) {
+#ifdef MS_HAVE_OPENMP
+        omp_set_num_threads(team);
+#else
+        if (team > 1) break;
+#endif
+        ms_world_def def = ms_world_def_default();
+        double L[3] = {0.01, 0.012, 0.009};
+        for (int c = 0; c < 3; c++) { def.lo[c] = 0; def.hi[c] = L[c]; }
+        def.periodic[2] = true;
+        def.dt = 1e-6;
+        def.skin = 3e-4;
+        def.interaction_range = 1.6e-3;
+        def.nmaterials = 1; def.materials = &m;
+        def.parallel_min_particles = 1;
+        ms_status st;
+        ms_world* w = ms_world_create(&def, &st);
+        assert_non_null(w);
+        const int n = 1500; // 6 blocks of DEM_LIST_BLOCK rows
+        for (int i = 0; i < n; i++) {
+            double x[3];
+            for (int c = 0; c < 3; c++) x[c] = L[c] * gsl_rng_uniform(r);
+            assert_int_equal(ms_world_add_particle(w, x, NULL, NULL, 2e-4 + 4e-4 * gsl_rng_uniform(r), 0, 0, NULL), MS_OK);
+        }
+        assert_int_equal(dem_neighbour_build(w), MS_OK);
+        for (int list = 1; list >= 0; list--) {
+            const dem_grid* g = list ? &w->rgrid : &w->grid;
+            const double range = list ? w->range : 0.0;
+            int64_t* s0 = calloc((size_t)n + 1, sizeof(int64_t));
+            int64_t* s1 = calloc((size_t)n + 1, sizeof(int64_t));
+            dem_list_pass(w, g, range, false, 0, s0, NULL);
+            for (int i = 0; i < n; i++) s0[i + 1] += s0[i];
+            const size_t np = (size_t)s0[n];
+            int64_t* j0 = malloc(sizeof(int64_t) * np);
+            int64_t* j1 = malloc(sizeof(int64_t) * np);
+            dem_list_pass(w, g, range, false, 1, s0, j0);
+            for (int pass = 0; pass < 2; pass++) { // guess 0 (the first list of the world: too small), then np
+                assert_int_equal(dem_list_count(w, g, range, false, s1, pass ? np : 0), MS_OK);
+                print_message("team %d %s list, guess %zu: %zu pairs, rows kept: %d\n", team, list ? "range" : "contact",
+                              pass ? np : (size_t)0, np, w->lstash_ok);
+                assert_int_equal(w->lstash_ok, pass == 1 || list == 0);
+                for (int i = 0; i < n; i++) s1[i + 1] += s1[i];
+                memset(j1, 0xff, sizeof(int64_t) * np);
+                dem_list_fill(w, g, range, false, s1, j1);
+                assert_memory_equal(s0, s1, sizeof(int64_t) * ((size_t)n + 1));
+                assert_memory_equal(j0, j1, sizeof(int64_t) * np);
+            }
+            free(s0); free(s1); free(j0); free(j1);
+        }
+        ms_world_destroy(&w);
+    }
+#ifdef MS_HAVE_OPENMP
+    omp_set_num_threads(2);
+#endif
+    gsl_rng_free(r);
+}
+
 static void test_wall_distance(void** state)
 {
     (void)state;
@@ -439,6 +506,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_neighbour_brute_force),
+        cmocka_unit_test(test_list_count_keeps_rows),
         cmocka_unit_test(test_wall_distance),
         cmocka_unit_test(test_size_distributions),
         cmocka_unit_test(test_insertion),
