@@ -209,6 +209,20 @@ ms_status mag_topology(ms_magnetic* M)
 // Sweeps over the pairs. half is a constant at each call site, so each list gets its own
 // compiled loop from this one source.
 
+/// The term (v0, v1, v2) of a pair to its second particle: added to that particle's accumulator
+/// (code >= 0) or stored in the pair's far slot (code = -(slot + 1); far slots are stored, not added).
+static inline __attribute__((always_inline)) void to_partner(double* restrict acc, double* restrict fslot, int32_t code, double v0,
+                                                             double v1, double v2)
+{
+    if (code >= 0) {
+        double* t = &acc[MAG_ACC_STRIDE * (size_t)code];
+        t[0] += v0; t[1] += v1; t[2] += v2;
+    } else {
+        double* t = &fslot[MAG_ACC_STRIDE * (size_t)(-(int64_t)code - 1)];
+        t[0] = v0; t[1] = v1; t[2] = v2;
+    }
+}
+
 /// A candidate of row i that began (sgn = 1) or ceased (sgn = -1) to interact since the last
 /// geometry (the hard cut-off's jumps, mutual.c "The jump predictor"): add +-T m_j to the
 /// accumulator of i and +-T m_i to that of j (near), or store it in the pair's far slot (far:
@@ -224,78 +238,135 @@ static __attribute__((noinline)) void geom_flip(ms_magnetic* M, size_t i, int32_
     const double w = sgn * c;
     double* ai = &acc[MAG_ACC_STRIDE * i];
     ai[0] += w * (sj * n0 - mj[0]); ai[1] += w * (sj * n1 - mj[1]); ai[2] += w * (sj * n2 - mj[2]);
-    double* t = code >= 0 ? &acc[MAG_ACC_STRIDE * (size_t)code] : &M->fslot[MAG_ACC_STRIDE * (size_t)(-(int64_t)code - 1)];
-    const double v0 = w * (si * n0 - mi[0]), v1 = w * (si * n1 - mi[1]), v2 = w * (si * n2 - mi[2]);
-    if (code >= 0) { t[0] += v0; t[1] += v1; t[2] += v2; }
-    else { t[0] = v0; t[1] = v1; t[2] = v2; }
+    to_partner(acc, M->fslot, code, w * (si * n0 - mi[0]), w * (si * n1 - mi[1]), w * (si * n2 - mi[2]));
+}
+
+/// The pointers and constants of geometry row i, filled once per row by geom_row_begin (for
+/// row_geometry and row_geometry_avx2).
+typedef struct {
+    const double* restrict x;
+    const double* restrict rad;
+    const int32_t* restrict cj;
+    const int32_t* restrict farpos;
+    const int32_t* restrict farown;
+    uint8_t* restrict fact;
+    uint8_t* restrict cact;
+    double* restrict rn0;
+    double* restrict rn1;
+    double* restrict rn2;
+    double* restrict rc;
+    double* restrict rq;
+    int32_t* restrict rown;
+    int32_t* restrict rdst;
+    double cutoff, taper, cut0, itaper; // cut-off and taper (in r_i + r_j), cutoff - taper, 1/taper
+    double xi0, xi1, xi2, ri;           // position and radius of i
+    int64_t c0, c1, a0;                 // candidates c0 .. c1 of the row; its first record a0
+    double rb_last, isum;               // the taper's cache: the last partner radius and 1/(r_i + it)
+} geom_row;
+
+/// Set up geometry row i: its records start densely after the previous row of the same chunk
+/// (rows of a chunk run in order on one thread; a chunk's records start at its first candidate).
+/// False (and no records) when the row has no candidates.
+static inline __attribute__((always_inline)) bool geom_row_begin(ms_magnetic* M, size_t i, geom_row* g)
+{
+    const dem_particles* p = &M->w->p;
+    g->c0 = M->fstart[i];
+    g->c1 = M->fstart[i + 1];
+    g->a0 = i % M->chunk == 0 ? g->c0 : M->astart[i - 1] + M->acnt[i - 1];
+    M->astart[i] = g->a0;
+    if (g->c1 == g->c0) { M->acnt[i] = 0; return false; }
+    g->x = p->x; g->rad = p->radius;
+    g->cj = M->cj; g->farpos = M->farpos; g->farown = M->farown;
+    g->fact = M->fact; g->cact = M->cact;
+    g->rn0 = M->rn[0]; g->rn1 = M->rn[1]; g->rn2 = M->rn[2];
+    g->rc = M->rc; g->rq = M->rq; g->rown = M->rown; g->rdst = M->rdst;
+    g->cutoff = M->def.cutoff; g->taper = M->def.taper;
+    g->cut0 = g->cutoff - g->taper; g->itaper = g->taper > 0.0 ? 1.0 / g->taper : 0.0;
+    g->xi0 = g->x[3 * i]; g->xi1 = g->x[3 * i + 1]; g->xi2 = g->x[3 * i + 2]; g->ri = g->rad[i];
+    g->rb_last = -1.0; g->isum = 0.0;
+    return true;
+}
+
+/// Store the record of candidate code (partner owner own) at a: unit vector n, weight c, 1/r iq;
+/// kept by the caller when active. Half list: mark its far slot, and with the jump predictor
+/// clear that slot and add the pair's jump terms when its state changed from was (geom_flip).
+static inline __attribute__((always_inline)) void geometry_store(ms_magnetic* M, const geom_row* g, bool half, size_t i, int64_t a,
+                                                                 int32_t code, int32_t own, double n0, double n1, double n2,
+                                                                 double c, double iq, int active, int was,
+                                                                 const double* restrict jump)
+{
+    g->rn0[a] = n0; g->rn1[a] = n1; g->rn2[a] = n2;
+    g->rc[a] = c;
+    g->rq[a] = iq;
+    g->rown[a] = own;
+    g->rdst[a] = code;
+    const bool far = half && code < 0;
+    if (far) g->fact[-(int64_t)code - 1] = (uint8_t)active;
+    if (half && jump) {
+        if (far) { double* t = &M->fslot[MAG_ACC_STRIDE * (size_t)(-(int64_t)code - 1)]; t[0] = t[1] = t[2] = 0.0; }
+        if (was != active) geom_flip(M, i, code, own, n0, n1, n2, c, active ? 1.0 : -1.0, jump);
+    }
+}
+
+/// Candidate e of geometry row i (row_geometry's body, and the tail of its AVX2 row): its record
+/// at a. Returns 1 if the pair interacts (the record is kept), else 0.
+static inline __attribute__((always_inline)) int geometry_record(ms_magnetic* M, geom_row* g, bool half, size_t i, int64_t e,
+                                                                 int64_t a, const double* restrict jump)
+{
+    const double* restrict x = g->x;
+    const int32_t code = g->cj[e];
+    const bool far = half && code < 0;
+    const size_t pj = far ? (size_t)g->farpos[-(int64_t)code - 1] : (size_t)code;
+    double d0 = x[3 * pj] - g->xi0, d1 = x[3 * pj + 1] - g->xi1, d2 = x[3 * pj + 2] - g->xi2;
+    double r2 = d0 * d0 + d1 * d1 + d2 * d2;
+    double cut = g->cutoff * (g->ri + g->rad[pj]);
+    // Branch-free compaction: the record is always written at the next free place and
+    // kept only if the pair interacts (the skin makes a few candidates in ten misses).
+    const int active = (r2 < cut * cut) & (r2 > 0.0);
+    double iq = 1.0 / sqrt(r2);
+    double sw = 1.0;
+    if (g->taper > 0.0) { // smooth switch-off S = 1 - 3 u^2 + 2 u^3 over the last taper (r_i + r_j)
+        // 1/(r_i + r_j) is cached: one division per size pair, not per pair (the divider
+        // is the bottleneck of this pass, already busy with 1/sqrt(r2))
+        if (g->rad[pj] != g->rb_last) { g->rb_last = g->rad[pj]; g->isum = 1.0 / (g->ri + g->rb_last); }
+        double u = (r2 * iq * g->isum - g->cut0) * g->itaper;
+        u = 0.5 * (u + fabs(u)); // max(u, 0) exactly, without a branch
+        sw = 1.0 - u * u * (3.0 - 2.0 * u);
+    }
+    const int was = half && jump ? g->cact[e] : active;
+    geometry_store(M, g, half, i, a, code, far ? g->farown[-(int64_t)code - 1] : code, d0 * iq, d1 * iq, d2 * iq,
+                   sw * (MAG_INV_4PI * (iq * iq * iq)), iq, active, was, jump);
+    if (half) g->cact[e] = (uint8_t)active;
+    return active;
 }
 
 /// Geometry of row i: store its interacting pairs as records, densely after the previous row of
-/// the same chunk (rows of a chunk run in order on one thread; a chunk's records start at its
-/// first candidate), and mark the far slots of its candidates as interacting or not.
+/// the same chunk, and mark the far slots of its candidates as interacting or not.
 static inline __attribute__((always_inline)) void row_geometry(ms_magnetic* M, bool half, size_t i, const double* restrict jump)
 {
-    const dem_particles* p = &M->w->p;
-    const double* restrict x = p->x;
-    const double* restrict rad = p->radius;
-    const int64_t c0 = M->fstart[i], c1 = M->fstart[i + 1];
-    const int64_t a0 = i % M->chunk == 0 ? c0 : M->astart[i - 1] + M->acnt[i - 1];
-    M->astart[i] = a0;
-    if (c1 == c0) { M->acnt[i] = 0; return; }
-    const int32_t* restrict cj = M->cj;
-    const int32_t* restrict farpos = M->farpos;
-    const int32_t* restrict farown = M->farown;
-    uint8_t* restrict fact = M->fact;
-    double* restrict rn0 = M->rn[0];
-    double* restrict rn1 = M->rn[1];
-    double* restrict rn2 = M->rn[2];
-    double* restrict rc = M->rc;
-    double* restrict rq = M->rq;
-    int32_t* restrict rown = M->rown;
-    int32_t* restrict rdst = M->rdst;
-    uint8_t* restrict cact = M->cact;
-    const double cutoff = M->def.cutoff, taper = M->def.taper;
-    const double cut0 = cutoff - taper, itaper = taper > 0.0 ? 1.0 / taper : 0.0;
-    const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2], ri = rad[i];
-    int64_t a = a0;
-    double rb_last = -1.0, isum = 0.0;
-    for (int64_t e = c0; e < c1; e++) {
-        const int32_t code = cj[e];
-        const bool far = half && code < 0;
-        const size_t pj = far ? (size_t)farpos[-(int64_t)code - 1] : (size_t)code;
-        double d0 = x[3 * pj] - xi0, d1 = x[3 * pj + 1] - xi1, d2 = x[3 * pj + 2] - xi2;
-        double r2 = d0 * d0 + d1 * d1 + d2 * d2;
-        double cut = cutoff * (ri + rad[pj]);
-        // Branch-free compaction: the record is always written at the next free place and
-        // kept only if the pair interacts (the skin makes a few candidates in ten misses).
-        const int active = (r2 < cut * cut) & (r2 > 0.0);
-        double iq = 1.0 / sqrt(r2);
-        double sw = 1.0;
-        if (taper > 0.0) { // smooth switch-off S = 1 - 3 u^2 + 2 u^3 over the last taper (r_i + r_j)
-            // 1/(r_i + r_j) is cached: one division per size pair, not per pair (the divider
-            // is the bottleneck of this pass, already busy with 1/sqrt(r2))
-            if (rad[pj] != rb_last) { rb_last = rad[pj]; isum = 1.0 / (ri + rb_last); }
-            double u = (r2 * iq * isum - cut0) * itaper;
-            u = 0.5 * (u + fabs(u)); // max(u, 0) exactly, without a branch
-            sw = 1.0 - u * u * (3.0 - 2.0 * u);
-        }
-        rn0[a] = d0 * iq; rn1[a] = d1 * iq; rn2[a] = d2 * iq;
-        rc[a] = sw * (MAG_INV_4PI * (iq * iq * iq));
-        rq[a] = iq;
-        rown[a] = far ? farown[-(int64_t)code - 1] : code;
-        rdst[a] = code;
-        if (far) fact[-(int64_t)code - 1] = (uint8_t)active;
-        if (half) {
-            if (jump) {
-                if (far) { double* t = &M->fslot[MAG_ACC_STRIDE * (size_t)(-(int64_t)code - 1)]; t[0] = t[1] = t[2] = 0.0; }
-                if (cact[e] != active)
-                    geom_flip(M, i, code, rown[a], rn0[a], rn1[a], rn2[a], rc[a], active ? 1.0 : -1.0, jump);
-            }
-            cact[e] = (uint8_t)active;
-        }
-        a += active;
-    }
-    M->acnt[i] = (int32_t)(a - a0);
+    geom_row g;
+    if (!geom_row_begin(M, i, &g)) return;
+    int64_t a = g.a0;
+    for (int64_t e = g.c0; e < g.c1; e++) a += geometry_record(M, &g, half, i, e, a, jump);
+    M->acnt[i] = (int32_t)(a - g.a0);
+}
+
+/// Record e of a field sweep's row i (row_field's body, and the tail of its AVX2 row): the field
+/// T m_j of the partner moment mj at i into h, and on the half list T m_i at the partner into acc
+/// (or stored in the pair's far slot: the slot of a pair that does not interact is never read).
+static inline __attribute__((always_inline)) void field_pair(const ms_magnetic* M, bool half, int64_t e, const double* restrict mj,
+                                                             double mi0, double mi1, double mi2, double* restrict acc,
+                                                             double* h0, double* h1, double* h2)
+{
+    const double n0 = M->rn[0][e], n1 = M->rn[1][e], n2 = M->rn[2][e], c = M->rc[e];
+    const double so = 3.0 * (n0 * mj[0] + n1 * mj[1] + n2 * mj[2]);
+    *h0 += c * (so * n0 - mj[0]);
+    *h1 += c * (so * n1 - mj[1]);
+    *h2 += c * (so * n2 - mj[2]);
+    if (!half) return;
+    const double si = 3.0 * (n0 * mi0 + n1 * mi1 + n2 * mi2);
+    const double v0 = c * (si * n0 - mi0), v1 = c * (si * n1 - mi1), v2 = c * (si * n2 - mi2);
+    to_partner(acc, M->fslot, M->rdst[e], v0, v1, v2);
 }
 
 /// Row i of a field sweep: add T m_j to particle i (in registers) and, half list, T m_i to j
@@ -304,37 +375,33 @@ static inline __attribute__((always_inline)) void row_field(ms_magnetic* M, bool
                                                             double* restrict acc)
 {
     const int64_t e0 = M->astart[i], e1 = e0 + M->acnt[i];
-    const double* restrict rn0 = M->rn[0];
-    const double* restrict rn1 = M->rn[1];
-    const double* restrict rn2 = M->rn[2];
-    const double* restrict rc = M->rc;
     const int32_t* restrict rown = M->rown;
-    const int32_t* restrict rdst = M->rdst;
-    double* restrict fslot = M->fslot;
     const double mi0 = min[3 * i], mi1 = min[3 * i + 1], mi2 = min[3 * i + 2];
     double h0 = 0.0, h1 = 0.0, h2 = 0.0;
-    for (int64_t e = e0; e < e1; e++) {
-        const double* mo = &min[3 * (size_t)rown[e]];
-        const double n0 = rn0[e], n1 = rn1[e], n2 = rn2[e], c = rc[e];
-        const double so = 3.0 * (n0 * mo[0] + n1 * mo[1] + n2 * mo[2]);
-        h0 += c * (so * n0 - mo[0]);
-        h1 += c * (so * n1 - mo[1]);
-        h2 += c * (so * n2 - mo[2]);
-        if (half) {
-            const double si = 3.0 * (n0 * mi0 + n1 * mi1 + n2 * mi2);
-            const double v0 = c * (si * n0 - mi0), v1 = c * (si * n1 - mi1), v2 = c * (si * n2 - mi2);
-            const int32_t code = rdst[e];
-            if (code >= 0) {
-                double* t = &acc[MAG_ACC_STRIDE * (size_t)code];
-                t[0] += v0; t[1] += v1; t[2] += v2;
-            } else { // the pair's own slot: stored (the slot of a pair that does not interact is never read)
-                double* t = &fslot[MAG_ACC_STRIDE * (size_t)(-(int64_t)code - 1)];
-                t[0] = v0; t[1] = v1; t[2] = v2;
-            }
-        }
-    }
+    for (int64_t e = e0; e < e1; e++) field_pair(M, half, e, &min[3 * (size_t)rown[e]], mi0, mi1, mi2, acc, &h0, &h1, &h2);
     double* ai = &acc[MAG_ACC_STRIDE * i];
     ai[0] += h0; ai[1] += h1; ai[2] += h2;
+}
+
+/// Record e of a force sweep's row i (force_row's body, and the tail of its AVX2 row): the force
+/// on the partner (moment mj) from i, subtracted from f and, half list, added to the partner's
+/// accumulator (or stored in its far slot).
+static inline __attribute__((always_inline)) void force_pair(const ms_magnetic* M, bool half, int64_t e, const double* restrict mj,
+                                                             double mi0, double mi1, double mi2, double* restrict acc, double c3,
+                                                             double* f0, double* f1, double* f2)
+{
+    const double n0 = M->rn[0][e], n1 = M->rn[1][e], n2 = M->rn[2][e];
+    const double a = n0 * mi0 + n1 * mi1 + n2 * mi2;
+    const double b = n0 * mj[0] + n1 * mj[1] + n2 * mj[2];
+    const double pp = mi0 * mj[0] + mi1 * mj[1] + mi2 * mj[2];
+    const double c = c3 * (M->rc[e] * M->rq[e]);
+    const double t = pp - 5.0 * (a * b);
+    const double F0 = c * (a * mj[0] + b * mi0 + t * n0);
+    const double F1 = c * (a * mj[1] + b * mi1 + t * n1);
+    const double F2 = c * (a * mj[2] + b * mi2 + t * n2);
+    *f0 -= F0; *f1 -= F1; *f2 -= F2;
+    if (!half) return;
+    to_partner(acc, M->fslot, M->rdst[e], F0, F1, F2);
 }
 
 /// Zero the accumulator of a sweep (far slots are stored, not added, and need no clearing).
@@ -401,18 +468,8 @@ static inline __attribute__((always_inline)) void field_force_pair(ms_magnetic* 
     const double si = 3.0 * a;
     const double v0 = cw * (si * n0 - mi0), v1 = cw * (si * n1 - mi1), v2 = cw * (si * n2 - mi2);
     const int32_t code = M->rdst[e];
-    if (code >= 0) {
-        double* t1 = &acc[MAG_ACC_STRIDE * (size_t)code];
-        t1[0] += v0; t1[1] += v1; t1[2] += v2;
-        double* d = &acc2[MAG_ACC_STRIDE * (size_t)code];
-        d[0] += F0; d[1] += F1; d[2] += F2;
-    } else {
-        const size_t k = (size_t)(-(int64_t)code - 1);
-        double* t1 = &M->fslot[MAG_ACC_STRIDE * k];
-        t1[0] = v0; t1[1] = v1; t1[2] = v2;
-        double* d = &M->fslot2[MAG_ACC_STRIDE * k];
-        d[0] = F0; d[1] = F1; d[2] = F2;
-    }
+    to_partner(acc, M->fslot, code, v0, v1, v2);
+    to_partner(acc2, M->fslot2, code, F0, F1, F2);
 }
 
 #if CORE_HAVE_AVX2
@@ -498,20 +555,8 @@ static CORE_AVX2 void row_field_avx2(ms_magnetic* M, size_t i, const double* res
     double hv[4];
     _mm256_storeu_pd(hv, H);
     double h0 = hv[0], h1 = hv[1], h2 = hv[2];
-    for (; e < e1; e++) { // the tail: row_field's scalar body (the partner's moment from m4: the same values)
-        const double* mo = &m4[MAG_ACC_STRIDE * (size_t)rown[e]];
-        const double n0 = rn0[e], n1 = rn1[e], n2 = rn2[e], c = rc[e];
-        const double so = 3.0 * (n0 * mo[0] + n1 * mo[1] + n2 * mo[2]);
-        h0 += c * (so * n0 - mo[0]);
-        h1 += c * (so * n1 - mo[1]);
-        h2 += c * (so * n2 - mo[2]);
-        const double si = 3.0 * (n0 * mi0 + n1 * mi1 + n2 * mi2);
-        const double v0 = c * (si * n0 - mi0), v1 = c * (si * n1 - mi1), v2 = c * (si * n2 - mi2);
-        const int32_t code = rdst[e];
-        double* t = code >= 0 ? &acc[MAG_ACC_STRIDE * (size_t)code] : &fslot[MAG_ACC_STRIDE * (size_t)(-(int64_t)code - 1)];
-        if (code >= 0) { t[0] += v0; t[1] += v1; t[2] += v2; }
-        else { t[0] = v0; t[1] = v1; t[2] = v2; }
-    }
+    for (; e < e1; e++) // the tail: row_field's scalar body (the partner's moment from m4: the same values)
+        field_pair(M, true, e, &m4[MAG_ACC_STRIDE * (size_t)rown[e]], mi0, mi1, mi2, acc, &h0, &h1, &h2);
     double* ai = &acc[MAG_ACC_STRIDE * i];
     ai[0] += h0; ai[1] += h1; ai[2] += h2;
 }
@@ -559,23 +604,8 @@ static CORE_AVX2 void force_row_avx2(ms_magnetic* M, size_t i, const double* res
     double fv[4];
     _mm256_storeu_pd(fv, Fi);
     double f0 = fv[0], f1 = fv[1], f2 = fv[2];
-    for (; e < e1; e++) { // the tail: force_row's scalar body (the partner's moment from m4: the same values)
-        const double* mj = &m4[MAG_ACC_STRIDE * (size_t)rown[e]];
-        const double n0 = rn0[e], n1 = rn1[e], n2 = rn2[e];
-        const double a = n0 * mi0 + n1 * mi1 + n2 * mi2;
-        const double b = n0 * mj[0] + n1 * mj[1] + n2 * mj[2];
-        const double pp = mi0 * mj[0] + mi1 * mj[1] + mi2 * mj[2];
-        const double c = c3 * (rc[e] * rq[e]);
-        const double t = pp - 5.0 * (a * b);
-        const double F0 = c * (a * mj[0] + b * mi0 + t * n0);
-        const double F1 = c * (a * mj[1] + b * mi1 + t * n1);
-        const double F2 = c * (a * mj[2] + b * mi2 + t * n2);
-        f0 -= F0; f1 -= F1; f2 -= F2;
-        const int32_t code = rdst[e];
-        double* d = code >= 0 ? &acc[MAG_ACC_STRIDE * (size_t)code] : &fslot[MAG_ACC_STRIDE * (size_t)(-(int64_t)code - 1)];
-        if (code >= 0) { d[0] += F0; d[1] += F1; d[2] += F2; }
-        else { d[0] = F0; d[1] = F1; d[2] = F2; }
-    }
+    for (; e < e1; e++) // the tail: force_row's scalar body (the partner's moment from m4: the same values)
+        force_pair(M, true, e, &m4[MAG_ACC_STRIDE * (size_t)rown[e]], mi0, mi1, mi2, acc, c3, &f0, &f1, &f2);
     double* ai = &acc[MAG_ACC_STRIDE * i];
     ai[0] += f0; ai[1] += f1; ai[2] += f2;
 }
@@ -586,43 +616,28 @@ static CORE_AVX2 void force_row_avx2(ms_magnetic* M, size_t i, const double* res
 /// record stored at the next free place and kept when the pair interacts, as in row_geometry.
 static CORE_AVX2 void row_geometry_avx2(ms_magnetic* M, size_t i, const double* restrict jump)
 {
-    const dem_particles* p = &M->w->p;
-    const double* restrict x = p->x;
-    const double* restrict rad = p->radius;
-    const int64_t c0 = M->fstart[i], c1 = M->fstart[i + 1];
-    const int64_t a0 = i % M->chunk == 0 ? c0 : M->astart[i - 1] + M->acnt[i - 1];
-    M->astart[i] = a0;
-    if (c1 == c0) { M->acnt[i] = 0; return; }
-    const int32_t* restrict cj = M->cj;
-    const int32_t* restrict farpos = M->farpos;
-    const int32_t* restrict farown = M->farown;
-    uint8_t* restrict fact = M->fact;
-    double* restrict rn0 = M->rn[0];
-    double* restrict rn1 = M->rn[1];
-    double* restrict rn2 = M->rn[2];
-    double* restrict rc = M->rc;
-    double* restrict rq = M->rq;
-    int32_t* restrict rown = M->rown;
-    int32_t* restrict rdst = M->rdst;
-    uint8_t* restrict cact = M->cact;
-    const double cutoff = M->def.cutoff, taper = M->def.taper;
-    const double cut0 = cutoff - taper, itaper = taper > 0.0 ? 1.0 / taper : 0.0;
-    const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2], ri = rad[i];
+    geom_row g;
+    if (!geom_row_begin(M, i, &g)) return;
+    const double* restrict x = g.x;
+    const double* restrict rad = g.rad;
+    const int32_t* restrict cj = g.cj;
+    uint8_t* restrict cact = g.cact;
+    const int64_t c1 = g.c1;
     const __m256i m3 = _mm256_set_epi64x(0, -1, -1, -1);
-    const __m256d XI0 = _mm256_set1_pd(xi0), XI1 = _mm256_set1_pd(xi1), XI2 = _mm256_set1_pd(xi2), RI = _mm256_set1_pd(ri);
-    const __m256d CUT = _mm256_set1_pd(cutoff), CUT0 = _mm256_set1_pd(cut0), ITAP = _mm256_set1_pd(itaper);
+    const __m256d XI0 = _mm256_set1_pd(g.xi0), XI1 = _mm256_set1_pd(g.xi1), XI2 = _mm256_set1_pd(g.xi2), RI = _mm256_set1_pd(g.ri);
+    const __m256d CUT = _mm256_set1_pd(g.cutoff), CUT0 = _mm256_set1_pd(g.cut0), ITAP = _mm256_set1_pd(g.itaper);
     const __m256d one = _mm256_set1_pd(1.0), half = _mm256_set1_pd(0.5), two = _mm256_set1_pd(2.0),
                   three = _mm256_set1_pd(3.0), k4pi = _mm256_set1_pd(MAG_INV_4PI), zero = _mm256_setzero_pd();
     const __m256d sign = _mm256_set1_pd(-0.0);
-    int64_t a = a0, e = c0;
+    int64_t a = g.a0, e = g.c0;
     for (; e + 4 <= c1; e += 4) {
         int32_t code[4], own[4];
         size_t pj[4];
         for (int k = 0; k < 4; k++) {
             code[k] = cj[e + k];
             const bool far = code[k] < 0;
-            pj[k] = far ? (size_t)farpos[-(int64_t)code[k] - 1] : (size_t)code[k];
-            own[k] = far ? farown[-(int64_t)code[k] - 1] : code[k];
+            pj[k] = far ? (size_t)g.farpos[-(int64_t)code[k] - 1] : (size_t)code[k];
+            own[k] = far ? g.farown[-(int64_t)code[k] - 1] : code[k];
         }
         __m256d X0, X1, X2, Xq;
         tr4(_mm256_maskload_pd(&x[3 * pj[0]], m3), _mm256_maskload_pd(&x[3 * pj[1]], m3),
@@ -635,7 +650,7 @@ static CORE_AVX2 void row_geometry_avx2(ms_magnetic* M, size_t i, const double* 
                                                          _mm256_cmp_pd(R2, zero, _CMP_GT_OQ)));
         const __m256d IQ = _mm256_div_pd(one, _mm256_sqrt_pd(R2));
         __m256d C = _mm256_mul_pd(k4pi, _mm256_mul_pd(_mm256_mul_pd(IQ, IQ), IQ));
-        if (taper > 0.0) {
+        if (g.taper > 0.0) {
             __m256d u = _mm256_mul_pd(_mm256_sub_pd(_mm256_mul_pd(_mm256_mul_pd(R2, IQ), _mm256_div_pd(one, RS)), CUT0), ITAP);
             u = _mm256_mul_pd(half, _mm256_add_pd(u, _mm256_andnot_pd(sign, u)));
             const __m256d sw = _mm256_sub_pd(one, _mm256_mul_pd(_mm256_mul_pd(u, u), _mm256_sub_pd(three, _mm256_mul_pd(two, u))));
@@ -646,14 +661,14 @@ static CORE_AVX2 void row_geometry_avx2(ms_magnetic* M, size_t i, const double* 
         for (int k = 0; k < 4; k++) cact[e + k] = (uint8_t)((act >> k) & 1);
         if (act == 15 && (code[0] | code[1] | code[2] | code[3]) >= 0 && (!jump || was == 15)) {
             // the common case: four near pairs that interact, stored as vectors at a .. a + 3
-            _mm256_storeu_pd(&rn0[a], _mm256_mul_pd(D0, IQ));
-            _mm256_storeu_pd(&rn1[a], _mm256_mul_pd(D1, IQ));
-            _mm256_storeu_pd(&rn2[a], _mm256_mul_pd(D2, IQ));
-            _mm256_storeu_pd(&rc[a], C);
-            _mm256_storeu_pd(&rq[a], IQ);
+            _mm256_storeu_pd(&g.rn0[a], _mm256_mul_pd(D0, IQ));
+            _mm256_storeu_pd(&g.rn1[a], _mm256_mul_pd(D1, IQ));
+            _mm256_storeu_pd(&g.rn2[a], _mm256_mul_pd(D2, IQ));
+            _mm256_storeu_pd(&g.rc[a], C);
+            _mm256_storeu_pd(&g.rq[a], IQ);
             const __m128i cv = _mm_loadu_si128((const __m128i*)&cj[e]);
-            _mm_storeu_si128((__m128i*)&rown[a], cv);
-            _mm_storeu_si128((__m128i*)&rdst[a], cv);
+            _mm_storeu_si128((__m128i*)&g.rown[a], cv);
+            _mm_storeu_si128((__m128i*)&g.rdst[a], cv);
             a += 4;
             continue;
         }
@@ -663,53 +678,14 @@ static CORE_AVX2 void row_geometry_avx2(ms_magnetic* M, size_t i, const double* 
         _mm256_storeu_pd(t2, _mm256_mul_pd(D2, IQ));
         _mm256_storeu_pd(tc, C);
         _mm256_storeu_pd(tq, IQ);
-        for (int k = 0; k < 4; k++) {
+        for (int k = 0; k < 4; k++) { // row_geometry's records and jump terms, lane by lane in list order
             const int on = (act >> k) & 1;
-            rn0[a] = t0[k]; rn1[a] = t1[k]; rn2[a] = t2[k];
-            rc[a] = tc[k];
-            rq[a] = tq[k];
-            rown[a] = own[k];
-            rdst[a] = code[k];
-            if (code[k] < 0) fact[-(int64_t)code[k] - 1] = (uint8_t)on;
-            if (jump) { // row_geometry's jump terms, lane by lane in list order
-                if (code[k] < 0) { double* t = &M->fslot[MAG_ACC_STRIDE * (size_t)(-(int64_t)code[k] - 1)]; t[0] = t[1] = t[2] = 0.0; }
-                if (((was >> k) & 1) != on) geom_flip(M, i, code[k], own[k], t0[k], t1[k], t2[k], tc[k], on ? 1.0 : -1.0, jump);
-            }
+            geometry_store(M, &g, true, i, a, code[k], own[k], t0[k], t1[k], t2[k], tc[k], tq[k], on, (was >> k) & 1, jump);
             a += on;
         }
     }
-    double rb_last = -1.0, isum = 0.0;
-    for (; e < c1; e++) { // the tail: row_geometry's scalar body
-        const int32_t code = cj[e];
-        const bool far = code < 0;
-        const size_t pj = far ? (size_t)farpos[-(int64_t)code - 1] : (size_t)code;
-        double d0 = x[3 * pj] - xi0, d1 = x[3 * pj + 1] - xi1, d2 = x[3 * pj + 2] - xi2;
-        double r2 = d0 * d0 + d1 * d1 + d2 * d2;
-        double cut = cutoff * (ri + rad[pj]);
-        const int active = (r2 < cut * cut) & (r2 > 0.0);
-        double iq = 1.0 / sqrt(r2);
-        double sw = 1.0;
-        if (taper > 0.0) {
-            if (rad[pj] != rb_last) { rb_last = rad[pj]; isum = 1.0 / (ri + rb_last); }
-            double u = (r2 * iq * isum - cut0) * itaper;
-            u = 0.5 * (u + fabs(u));
-            sw = 1.0 - u * u * (3.0 - 2.0 * u);
-        }
-        rn0[a] = d0 * iq; rn1[a] = d1 * iq; rn2[a] = d2 * iq;
-        rc[a] = sw * (MAG_INV_4PI * (iq * iq * iq));
-        rq[a] = iq;
-        rown[a] = far ? farown[-(int64_t)code - 1] : code;
-        rdst[a] = code;
-        if (far) fact[-(int64_t)code - 1] = (uint8_t)active;
-        if (jump) {
-            if (far) { double* t = &M->fslot[MAG_ACC_STRIDE * (size_t)(-(int64_t)code - 1)]; t[0] = t[1] = t[2] = 0.0; }
-            if (cact[e] != active)
-                geom_flip(M, i, code, rown[a], rn0[a], rn1[a], rn2[a], rc[a], active ? 1.0 : -1.0, jump);
-        }
-        cact[e] = (uint8_t)active;
-        a += active;
-    }
-    M->acnt[i] = (int32_t)(a - a0);
+    for (; e < c1; e++) a += geometry_record(M, &g, true, i, e, a, jump); // the tail: row_geometry's scalar body
+    M->acnt[i] = (int32_t)(a - g.a0);
 }
 
 /// field_force_row of the half list with AVX2: row_field_avx2 and force_row_avx2 in one pass over
@@ -854,39 +830,10 @@ static inline __attribute__((always_inline)) void force_row(ms_magnetic* M, bool
                                                             double* restrict acc, double c3)
 {
     const int64_t e0 = M->astart[i], e1 = e0 + M->acnt[i];
-    const double* restrict rn0 = M->rn[0];
-    const double* restrict rn1 = M->rn[1];
-    const double* restrict rn2 = M->rn[2];
-    const double* restrict rc = M->rc;
-    const double* restrict rq = M->rq;
     const int32_t* restrict rown = M->rown;
-    const int32_t* restrict rdst = M->rdst;
-    double* restrict fslot = M->fslot;
     const double mi0 = mom[3 * i], mi1 = mom[3 * i + 1], mi2 = mom[3 * i + 2];
     double f0 = 0.0, f1 = 0.0, f2 = 0.0;
-    for (int64_t e = e0; e < e1; e++) {
-        const double* mj = &mom[3 * (size_t)rown[e]];
-        const double n0 = rn0[e], n1 = rn1[e], n2 = rn2[e];
-        const double a = n0 * mi0 + n1 * mi1 + n2 * mi2;
-        const double b = n0 * mj[0] + n1 * mj[1] + n2 * mj[2];
-        const double pp = mi0 * mj[0] + mi1 * mj[1] + mi2 * mj[2];
-        const double c = c3 * (rc[e] * rq[e]);
-        const double t = pp - 5.0 * (a * b);
-        const double F0 = c * (a * mj[0] + b * mi0 + t * n0);
-        const double F1 = c * (a * mj[1] + b * mi1 + t * n1);
-        const double F2 = c * (a * mj[2] + b * mi2 + t * n2);
-        f0 -= F0; f1 -= F1; f2 -= F2;
-        if (half) {
-            const int32_t code = rdst[e];
-            if (code >= 0) {
-                double* d = &acc[MAG_ACC_STRIDE * (size_t)code];
-                d[0] += F0; d[1] += F1; d[2] += F2;
-            } else {
-                double* d = &fslot[MAG_ACC_STRIDE * (size_t)(-(int64_t)code - 1)];
-                d[0] = F0; d[1] = F1; d[2] = F2;
-            }
-        }
-    }
+    for (int64_t e = e0; e < e1; e++) force_pair(M, half, e, &mom[3 * (size_t)rown[e]], mi0, mi1, mi2, acc, c3, &f0, &f1, &f2);
     double* ai = &acc[MAG_ACC_STRIDE * i];
     ai[0] += f0; ai[1] += f1; ai[2] += f2;
 }
