@@ -53,6 +53,7 @@ static void join_path(char* out, size_t cap, const char* dir, const char* file)
 static void parse_def(cfg_doc* d, const cfg_node* mg, ms_magnetic_def* def, bool* mu_f_given)
 {
     static const char* onnc[] = {"warn", "stop", NULL};
+    static const char* pred[] = {"linear", "quadratic", NULL};
     *def = ms_magnetic_def_default();
     int model = (int)def->model;
     cfg_enum(d, mg, "model", ms_interaction_model_names, model, &model);
@@ -72,6 +73,7 @@ static void parse_def(cfg_doc* d, const cfg_node* mg, ms_magnetic_def* def, bool
     cfg_int(d, mg, "anderson_depth", ad, 1, 16, &ad);
     def->anderson_depth = (int)ad;
     cfg_bool(d, mg, "extrapolate", def->extrapolate, &def->extrapolate);
+    cfg_enum(d, mg, "predictor", pred, def->predictor, &def->predictor);
     cfg_bool(d, mg, "fused_force", def->fused_force, &def->fused_force);
     cfg_bool(d, mg, "rescue", def->rescue, &def->rescue);
     // the interaction clock: an integer k >= 1 or `auto` (def.interaction_every = 0)

@@ -38,6 +38,7 @@ ms_magnetic_def ms_magnetic_def_default(void)
     d.anderson_depth = 6;
     d.rescue = true;
     d.extrapolate = true;
+    d.predictor = 1;
     d.fused_force = true;
     d.taper = 0.0;
     d.wall_image = false;
@@ -66,6 +67,8 @@ static ms_status check_def(const ms_magnetic_def* d)
         return ms_error(MS_ERR_INPUT, "magnetic: taper must be in [0, cutoff), got %g", d->taper);
     if (d->anderson_depth < 1 || d->anderson_depth > 16)
         return ms_error(MS_ERR_INPUT, "magnetic: anderson_depth must be in 1 .. 16, got %d", d->anderson_depth);
+    if (d->predictor != 0 && d->predictor != 1)
+        return ms_error(MS_ERR_INPUT, "magnetic: predictor must be 0 (linear) or 1 (quadratic), got %d", d->predictor);
     if (d->interaction_every < 0)
         return ms_error(MS_ERR_INPUT, "magnetic: interaction_every must be >= 1 (or 0: auto), got %d", d->interaction_every);
     if (!(d->interaction_tol > 0.0 && d->interaction_tol < 1.0))
@@ -124,7 +127,7 @@ ms_status ms_magnetic_attach(ms_world* w, const ms_magnetic_def* d, const ms_fie
     M->def = *d;
     M->field = applied;
     M->builds_seen = -1;
-    M->t_last = M->t_prev = -INFINITY;
+    M->t_last = M->t_prev = M->t_prev2 = -INFINITY;
     // the module's particle columns (docs/architecture.md, "Per-particle data"): moment, hloc,
     // fmag saved in checkpoints and sent with a migrating particle (ghost moments are refreshed
     // by the back-end); the extrapolation history moment_prev neither: the solve reads it only
@@ -137,13 +140,15 @@ ms_status ms_magnetic_attach(ms_world* w, const ms_magnetic_def* d, const ms_fie
                                            {"hloc", DEM_COL_F64, 3, true, DEM_COL_TRAVELS},
                                            {"fmag", DEM_COL_F64, 3, true, DEM_COL_TRAVELS},
                                            {"moment_prev", DEM_COL_F64, 3, false, DEM_COL_REBUILT}};
+    static const dem_column_def prev2 = {"moment_prev2", DEM_COL_F64, 3, false, DEM_COL_REBUILT};
     static const dem_column_def held[2] = {{"hint_held", DEM_COL_F64, 3, false, DEM_COL_TRAVELS},
                                            {"fpair_held", DEM_COL_F64, 3, false, DEM_COL_TRAVELS}};
-    M->col_hint = M->col_fpair = -1;
+    M->col_hint = M->col_fpair = M->col_mprev2 = -1;
     ms_status st = dem_column_add(w, &cols[0], &M->col_moment);
     if (st == MS_OK) st = dem_column_add(w, &cols[1], &M->col_hloc);
     if (st == MS_OK) st = dem_column_add(w, &cols[2], &M->col_fmag);
     if (st == MS_OK) st = dem_column_add(w, &cols[3], &M->col_mprev);
+    if (st == MS_OK && d->extrapolate && d->predictor == 1) st = dem_column_add(w, &prev2, &M->col_mprev2);
     if (st == MS_OK && d->interaction_every != 1 && d->model != MS_INTERACT_NONE) { // only runs that hold need them
         st = dem_column_add(w, &held[0], &M->col_hint);
         if (st == MS_OK) st = dem_column_add(w, &held[1], &M->col_fpair);
@@ -371,6 +376,7 @@ void mag_held_moments(ms_magnetic* M)
     const uint8_t* restrict mg = M->magn;
     const mag_law* restrict law = M->law;
     const bool keep = M->def.extrapolate;
+    double* restrict mpv2 = keep && M->col_mprev2 >= 0 ? mag_col(M, M->col_mprev2) : NULL;
     const double* restrict nfd = mag_nf_dm(M); // the near-field moment corrections of the last evaluation
     double t0 = ms_wtime();
 #pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
@@ -378,6 +384,7 @@ void mag_held_moments(ms_magnetic* M)
         MS_PAR_NOTE(MAG_FIELD, i == 0); // the applied field's region: one per-particle pass of the step
         double* h = &hloc[3 * i];
         double* m = &mom[3 * i];
+        if (mpv2) { mpv2[3 * i] = mpv[3 * i]; mpv2[3 * i + 1] = mpv[3 * i + 1]; mpv2[3 * i + 2] = mpv[3 * i + 2]; }
         if (keep) { mpv[3 * i] = m[0]; mpv[3 * i + 1] = m[1]; mpv[3 * i + 2] = m[2]; }
         for (int c = 0; c < 3; c++) h[c] = H0[3 * i + c] + (mg[i] ? hih[3 * i + c] : 0.0);
         if (mg[i]) {

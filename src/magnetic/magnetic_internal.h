@@ -88,6 +88,7 @@ extern const mag_backend_ops mag_backend_distributed;
 struct ms_magnetic {
     ms_world* w;
     int col_moment, col_hloc, col_fmag; // the module's particle columns (mag_col; registered at attach)
+    int col_mprev2;  // quadratic predictor: moments of the evaluation before col_mprev's (-1: linear predictor)
     int col_mprev;   // moments of the evaluation before the last (extrapolation), valid between rebuilds
     int col_hint, col_fpair; // held interaction field hloc - H0 and pair force (interaction clock; -1: k = 1)
     const mag_backend_ops* be;  // back-end of the current topology
@@ -156,7 +157,7 @@ struct ms_magnetic {
 
     // ---- extrapolation history ----
     int hist;                  // evaluations since the last topology change (0, 1, 2+)
-    double t_last, t_prev;     // times of the last two evaluations
+    double t_last, t_prev, t_prev2; // times of the last three evaluations
 
     // ---- the interaction clock (def.interaction_every, mutual.c) ----
     int k_cur;                 // current interval k, steps

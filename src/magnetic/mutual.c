@@ -13,8 +13,9 @@
 //                   (2011) 1715], which converges where Jacobi stalls or diverges (spectral radius
 //                   of chi_eff V T near or above 1: dense clusters of high-chi particles). For a
 //                   linear law it is equivalent to GMRES on (I - chi_eff V T) m = chi_eff V H0.
-// Both iterative models start from the last step's moments (extrapolated linearly in time when
-// the last two steps share the neighbour list), so a step usually needs one to four cycles.
+// Both iterative models start from the last step's moments (extrapolated in time when the last
+// steps share the neighbour list: linearly from two, or by def.predictor quadratically from three,
+// docs/magnetics.md "Convergence control"), so a step usually needs one to four cycles.
 // The jump predictor (hard cut-off, serial back-end; docs/magnetics.md "Convergence control"):
 // the pairs that crossed the cut-off since the last geometry change the fields of their members
 // by +-T m; a geometry sweep of its own (mag_geometry_jump) sums these jumps, the start gets
@@ -395,6 +396,26 @@ static ms_status solve(ms_magnetic* M)
         if (ex) s = (t - M->t_last) / (M->t_last - M->t_prev);
         const double* restrict mom = mag_col(M, M->col_moment);
         const double* restrict mpv = mag_col(M, M->col_mprev);
+        // The jump predictor (hard cut-off): the pairs that began or ceased to interact since the
+        // last step change the fields of their members by +-T m; add the moments' answer to it.
+        const bool jump = M->be->half && M->cact_ok && M->def.extrapolate && !(M->def.taper > 0.0) && M->hist >= 1 &&
+                          !M->no_jump;
+        // The quadratic predictor (def.predictor 1): Newton's form through the last three
+        // evaluations t2 = t_last, t1 = t_prev, t0 = t_prev2, with d1 = m2 - m1, d0 = m1 - m0:
+        //   x = m2 + s d1 + (c1 d1 - c0 d0),  s = (t - t2)/(t2 - t1),
+        //   c1 = b/(t2 - t1), c0 = b/(t1 - t0), b = (t - t2)(t - t1)/(t2 - t0)
+        // (x = 3 m2 - 3 m1 + m0 at equal steps). Per particle it falls back to linear where the
+        // quadratic term is larger than the linear one: the history is not smooth there (a
+        // collision, a pair crossing the cut-off), and the curvature would be noise. Not with the
+        // jump predictor, whose corrections are in the history of the last evaluation only.
+        const double* restrict mp2 = ex && !jump && M->col_mprev2 >= 0 && M->hist >= 3 && M->t_prev > M->t_prev2
+                                         ? mag_col(M, M->col_mprev2) : NULL;
+        double qc1 = 0.0, qc0 = 0.0;
+        if (mp2) {
+            const double b = (t - M->t_last) * (t - M->t_prev) / (M->t_last - M->t_prev2);
+            qc1 = b / (M->t_last - M->t_prev);
+            qc0 = b / (M->t_prev - M->t_prev2);
+        }
         const double* restrict m0 = M->m0;
         double* restrict x0 = M->ma;
         const uint8_t* mg = M->magn;
@@ -407,6 +428,16 @@ static ms_status solve(ms_magnetic* M)
             double* xi = &x0[3 * i];
             if (!mg[i] || (mi[0] == 0.0 && mi[1] == 0.0 && mi[2] == 0.0)) {
                 xi[0] = m0[3 * i]; xi[1] = m0[3 * i + 1]; xi[2] = m0[3 * i + 2];
+            } else if (mp2) {
+                double l[3], c2[3], ll = 0.0, cc = 0.0;
+                for (int c = 0; c < 3; c++) {
+                    const double d1 = mi[c] - mpv[3 * i + c], d0 = mpv[3 * i + c] - mp2[3 * i + c];
+                    l[c] = s * d1;
+                    c2[c] = qc1 * d1 - qc0 * d0;
+                    ll += l[c] * l[c]; cc += c2[c] * c2[c];
+                }
+                const double wq = cc <= ll ? 1.0 : 0.0;
+                for (int c = 0; c < 3; c++) xi[c] = mi[c] + (l[c] + wq * c2[c]);
             } else if (jl) {
                 for (int c = 0; c < 3; c++) xi[c] = mi[c] + s * ((mi[c] - mpv[3 * i + c]) - jl[3 * i + c]);
             } else if (ex) {
@@ -415,10 +446,6 @@ static ms_status solve(ms_magnetic* M)
                 xi[0] = mi[0]; xi[1] = mi[1]; xi[2] = mi[2];
             }
         }
-        // The jump predictor (hard cut-off): the pairs that began or ceased to interact since the
-        // last step change the fields of their members by +-T m; add the moments' answer to it.
-        const bool jump = M->be->half && M->cact_ok && M->def.extrapolate && !(M->def.taper > 0.0) && M->hist >= 1 &&
-                          !M->no_jump;
         if (jump) {
             double tj = ms_wtime();
             mag_geometry_jump(M, x0);
@@ -505,12 +532,15 @@ static ms_status solve(ms_magnetic* M)
         if (r != SOLVE_DIVERGED) { result = M->mb; hres = M->h; } // else law(H0): a diverged moment is never used
     }
     // Keep the last moments for the extrapolation, then publish the result.
+    if (n && M->def.extrapolate && (model == MS_INTERACT_CYCLIC || model == MS_INTERACT_SELFCONSISTENT) && M->col_mprev2 >= 0)
+        memcpy(mag_col(M, M->col_mprev2), mag_col(M, M->col_mprev), sizeof(double) * 3 * n);
     if (n && M->def.extrapolate && (model == MS_INTERACT_CYCLIC || model == MS_INTERACT_SELFCONSISTENT))
         memcpy(mag_col(M, M->col_mprev), mag_col(M, M->col_moment), sizeof(double) * 3 * n);
     if (n) {
         memcpy(mag_col(M, M->col_moment), result, sizeof(double) * 3 * n);
         memcpy(mag_col(M, M->col_hloc), hres, sizeof(double) * 3 * n);
     }
+    M->t_prev2 = M->t_prev;
     M->t_prev = M->t_last;
     M->t_last = ms_world_time(w);
     M->hist++;
@@ -616,6 +646,7 @@ ms_status mag_evaluate(ms_magnetic* M, double* f, bool force_full)
         // the held interaction field; the applied-field force is new, the pair force held
         mag_held_moments(M);
         M->jm_ok = false; // the held moments are the warm start's history: no jump in it
+        M->t_prev2 = M->t_prev;
         M->t_prev = M->t_last; // the held moments are the warm start's history too
         M->t_last = ms_world_time(w);
         M->hist++;

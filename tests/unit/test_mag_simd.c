@@ -42,6 +42,8 @@ static size_t fused_vs_separate(ms_magnetic* M)
     return nd;
 }
 
+static int g_predictor = 1; // magnetic.predictor of cluster_run (the default: quadratic)
+
 static void cluster_run(double taper, int mode, bool no_jump, bool fused, run* out)
 {
     core_simd_set(mode);
@@ -98,6 +100,7 @@ static void cluster_run(double taper, int mode, bool no_jump, bool fused, run* o
     md.taper = taper;
     md.tol = 1e-8;
     md.fused_force = fused;
+    md.predictor = g_predictor;
     ms_magnetic* mag = NULL;
     assert_int_equal(ms_magnetic_attach(w, &md, f, &mag), MS_OK);
     mag->no_jump = no_jump;
@@ -162,12 +165,16 @@ static void paths(double taper)
 // moments' answer to the pairs that began or ceased to interact and leaves the last step's jumps
 // out of the extrapolation. It changes the starting point only: the converged moments, fields
 // and forces agree with those without it to the tolerance (tol 1e-8 here; measured ~1e-9
-// relative), and the steps need fewer cycles.
+// relative), and the steps need fewer cycles than the linear warm start it corrects (the
+// quadratic one, without the jump predictor, gives 4.03 cycles per step here: the jump
+// predictor keeps the linear start; docs/magnetics.md "Convergence control").
 static void test_jump_predictor(void** st)
 {
     (void)st;
     run r[2];
+    g_predictor = 0;
     for (int k = 0; k < 2; k++) cluster_run(0.0, -1, k == 1, true, &r[k]);
+    g_predictor = 1;
     const char* what[4] = {"moment", "field", "force", "position"};
     double worst = 0.0;
     for (int q = 0; q < 3; q++) {

@@ -944,8 +944,68 @@ static void test_warm_start(void** state)
         cluster_free(&c);
     }
     assert_true(cyc[0] < cyc[1]);
-    for (size_t i = 0; i < 3 * n; i++) ASSERT_ABS(m[0][i], m[1][i], 1e-8 * fabs(m[1][i]) + 1e-300);
+    // per particle, in the tolerance's own measure |dm_n| / |m_n| (a component much smaller than
+    // |m_n| carries the vector's round-off, not its own)
+    for (size_t i = 0; i < n; i++) {
+        double dd = 0.0, mm = 0.0;
+        for (int c = 0; c < 3; c++) {
+            const double d = m[0][3 * i + c] - m[1][3 * i + c];
+            dd += d * d;
+            mm += m[1][3 * i + c] * m[1][3 * i + c];
+        }
+        ASSERT_ABS(sqrt(dd), 0.0, 1e-8 * sqrt(mm) + 1e-300);
+    }
     free(m[0]); free(m[1]);
+}
+
+// The warm start's predictors (magnetic.predictor) against a closed form: one sphere (no pairs)
+// at constant acceleration g (gravity, no applied-field force) through a field of constant
+// gradient, H = H0 + G x, so its linear-law moment chi_eff V H(x(t)) is quadratic in time. The
+// quadratic predictor starts exactly (the single cycle's relative change is round-off); the
+// linear one misses by the second difference of the positions, g dt^2 for the integrator's
+// constant acceleration: a relative change |G g| dt^2 / |H(x)|.
+static void test_predictor(void** state)
+{
+    (void)state;
+    const ms_material_def mat = mat_magnetic(1.0, 0.0, MS_MAGNETISATION_LINEAR);
+    const double g = 1e4, dt = 2e-6, H0[3] = {1e3, 0.0, 2e3};
+    const double G[9] = {2e6, 0, 1e6, 0, -2e6, 0, 1e6, 0, 0}; // dH_a/dx_b, symmetric and traceless (A/m^2)
+    double res[2];
+    for (int pred = 0; pred < 2; pred++) {
+        ms_world_def def = ms_world_def_default();
+        for (int c = 0; c < 3; c++) { def.lo[c] = -1e-2; def.hi[c] = 1e-2; def.gravity[c] = 0.0; }
+        def.gravity[0] = g;
+        def.dt = dt;
+        def.nmaterials = 1; def.materials = &mat;
+        ms_status st;
+        ms_world* w = ms_world_create(&def, &st);
+        assert_non_null(w);
+        const double x[3] = {0, 0, 0}, v[3] = {0.1, 0.0, 0.0};
+        assert_int_equal(ms_world_add_particle(w, x, v, NULL, 1e-4, 0, 0, NULL), MS_OK);
+        ms_field* f = ms_field_gradient(H0, G);
+        ms_magnetic_def md = ms_magnetic_def_default();
+        md.model = MS_INTERACT_CYCLIC;
+        md.tol = 0.5; // one cycle per step: the residual is the predictor's error
+        md.applied_force = false;
+        md.predictor = pred;
+        ms_magnetic* mag = NULL;
+        assert_int_equal(ms_magnetic_attach(w, &md, f, &mag), MS_OK);
+        assert_int_equal(ms_world_step(w, 6), MS_OK);
+        ms_magnetic_stats s;
+        ms_magnetic_stats_get(mag, &s);
+        assert_int_equal(s.cycles, 1);
+        assert_int_equal(w->builds, 1); // one history throughout
+        res[pred] = s.residual;
+        const double xp = ms_world_particles(w).x[0];
+        const double Hx = H0[0] + G[0] * xp, Hz = H0[2] + G[6] * xp;
+        const double expect = sqrt(G[0] * G[0] + G[6] * G[6]) * g * dt * dt / sqrt(Hx * Hx + Hz * Hz);
+        if (pred == 0) ASSERT_ABS(res[0], expect, 1e-3 * expect);
+        ms_world_destroy(&w);
+        ms_magnetic_destroy(&mag);
+        ms_field_destroy(&f);
+    }
+    assert_true(res[0] > 1e-9);
+    assert_true(res[1] < 1e-6 * res[0]);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1238,6 +1298,7 @@ int main(void)
         cmocka_unit_test(test_thread_independence),
         cmocka_unit_test(test_restart),
         cmocka_unit_test(test_warm_start),
+        cmocka_unit_test(test_predictor),
         cmocka_unit_test(test_bad_input),
         cmocka_unit_test(test_insertion),
         cmocka_unit_test(test_wall_image),
