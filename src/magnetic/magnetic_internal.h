@@ -146,6 +146,8 @@ struct ms_magnetic {
     bool fused_ok;   // acc2, fslot2 hold the pair forces of the solve's last input moments (mutual.c)
     double qcur[MAG_QHIST], qprev[MAG_QHIST]; // relative change after each pass of this / the last cycling solve
     int nqcur, nqprev; // passes recorded in qcur, qprev (0: none)
+    double rold[MAG_QHIST]; // quadratic predictor: the ratio of changes from pass c + 1 to c + 2 of the latest
+                            // solve since the topology that made pass c + 2 (0: none; mutual.c cycling)
     double* m4; size_t m4_cap; // 4 (n + ng): the input moments padded to one vector each (AVX2 sweeps)
     double* img;     // 4n wall image (def.wall_image): beta and d = x_image - x_i (beta = 0: none)
     // Anderson history (allocated on first use): depth columns of dF and dG, plus f, g of last

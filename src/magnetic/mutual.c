@@ -309,8 +309,9 @@ static solve_result anderson(ms_magnetic* M, double q[MAG_NQ], int* cycles, ms_s
 /// Plain cycling. On entry ma = x_0, mb = g(x_0), q its pass output, *cycles = 1.
 /// The fused last cycle (def.fused_force; docs/magnetics.md "Convergence control"): the relative
 /// changes of consecutive steps' cycles shrink alike (the same iteration on nearly the same map),
-/// so when the change of pass c times the last step's ratio of changes from pass c to c + 1 (else
-/// this step's last ratio) is below tol, the next cycle is predicted to converge and also sums the pair forces of its
+/// so when the change of pass c times the last step's ratio of changes from pass c to c + 1 (else,
+/// with the quadratic predictor, whose steps alternate between cycle counts, that ratio of the
+/// latest earlier solve that made pass c + 1 with this topology; else this step's last ratio) is below tol, the next cycle is predicted to converge and also sums the pair forces of its
 /// input moments (PASS_FIELD_FORCE). If it does converge, M->fused_ok: the step's forces are those
 /// of its input moments, which differ from the result by less than tol relative, and the force
 /// sweep is skipped; otherwise the forces are discarded (a mispredicted cycle costs the force work).
@@ -337,6 +338,7 @@ static solve_result cycling(ms_magnetic* M, double q[MAG_NQ], int* cycles, ms_st
         // converge alike), else this step's last
         double rate = 0.0;
         if (c < M->nqprev && M->qprev[c - 1] > 0.0) rate = M->qprev[c] / M->qprev[c - 1];
+        else if (M->col_mprev2 >= 0 && c <= MAG_QHIST && M->rold[c - 1] > 0.0) rate = M->rold[c - 1];
         else if (lastq > 0.0) rate = q[0] / lastq;
         fused = M->def.fused_force && rate > 0.0 && rate < 1.0 && q[0] * rate < M->def.tol;
         lastq = q[0];
@@ -489,6 +491,8 @@ static ms_status solve(ms_magnetic* M)
         if (model == MS_INTERACT_CYCLIC) { // this solve's changes: the next one's prediction
             memcpy(M->qprev, M->qcur, sizeof(double) * (size_t)M->nqcur);
             M->nqprev = M->nqcur;
+            for (int c = 1; c < M->nqcur; c++)
+                if (M->qcur[c - 1] > 0.0) M->rold[c - 1] = M->qcur[c] / M->qcur[c - 1];
         }
         if (r == SOLVE_DIVERGED && model == MS_INTERACT_CYCLIC && M->def.rescue && M->be->anderson) {
             // Rescue: the same fixed point by Anderson mixing, from the fixed moments.

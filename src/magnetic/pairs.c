@@ -202,6 +202,7 @@ ms_status mag_topology(ms_magnetic* M)
     M->cact_ok = false; // the candidates' states of the last geometry belong to the old list
     M->jm_ok = false;
     M->nqprev = 0; // the fused cycle's prediction restarts too (a checkpoint forces a build: restarts repeat it)
+    memset(M->rold, 0, sizeof M->rold);
     return MS_OK;
 }
 
