@@ -94,8 +94,8 @@ typedef struct ms_magnetic_def {
                                   ///< in time, 0 linear (from the last two evaluations), 1 quadratic (from the
                                   ///< last three, per particle falling back to linear where the quadratic
                                   ///< term exceeds the linear one; not with the jump predictor of the hard
-                                  ///< cut-off, which keeps linear); default 1 (docs/magnetics.md, "Convergence
-                                  ///< control")
+                                  ///< cut-off, which keeps linear); default 0 (docs/magnetics.md, "Convergence
+                                  ///< control": fewer cycles, no measured gain in time yet)
     bool fused_force;             ///< CYCLIC: when the change of the next cycle is predicted below tol,
                                   ///< that cycle also sums the pair forces of its input moments, and the
                                   ///< separate force sweep is skipped if it converges (forces off by

@@ -190,7 +190,7 @@ typedef struct ms_dipole_bench_def {
     double taper;       ///< smooth cut-off width in diameters (default 0: hard cut-off)
     ms_near_field near_field; ///< near-field correction of close pairs (default none; magnetic.near_field)
     bool separate_force;      ///< magnetic.fused_force false (default: the fused last cycle)
-    bool linear_predictor;    ///< magnetic.predictor linear (default: the magnetic module's default, quadratic)
+    bool quadratic_predictor; ///< magnetic.predictor quadratic (default: the magnetic module's default, linear)
 } ms_dipole_bench_def;
 
 /// Results of the dipole benchmark (minimum over the repetitions for the times).

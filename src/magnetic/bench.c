@@ -151,7 +151,7 @@ ms_status ms_magnetic_bench(const ms_dipole_bench_def* d0, ms_dipole_bench_resul
         md.taper = d.taper;
         md.near_field = d.near_field;
         md.fused_force = !d.separate_force;
-        if (d.linear_predictor) md.predictor = 0;
+        if (d.quadratic_predictor) md.predictor = 1;
         st = ms_magnetic_attach(w, &md, field, &mag);
     }
     if (st == MS_OK) st = ms_world_step(w, 4); // lists, first full solve, warm-up

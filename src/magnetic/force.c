@@ -38,7 +38,7 @@ ms_magnetic_def ms_magnetic_def_default(void)
     d.anderson_depth = 6;
     d.rescue = true;
     d.extrapolate = true;
-    d.predictor = 1;
+    d.predictor = 0;
     d.fused_force = true;
     d.taper = 0.0;
     d.wall_image = false;

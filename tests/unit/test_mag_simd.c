@@ -42,7 +42,7 @@ static size_t fused_vs_separate(ms_magnetic* M)
     return nd;
 }
 
-static int g_predictor = 1; // magnetic.predictor of cluster_run (the default: quadratic)
+static int g_predictor = 0; // magnetic.predictor of cluster_run (the default: linear)
 
 static void cluster_run(double taper, int mode, bool no_jump, bool fused, run* out)
 {
@@ -172,9 +172,8 @@ static void test_jump_predictor(void** st)
 {
     (void)st;
     run r[2];
-    g_predictor = 0;
+    g_predictor = 0; // (the default)
     for (int k = 0; k < 2; k++) cluster_run(0.0, -1, k == 1, true, &r[k]);
-    g_predictor = 1;
     const char* what[4] = {"moment", "field", "force", "position"};
     double worst = 0.0;
     for (int q = 0; q < 3; q++) {
