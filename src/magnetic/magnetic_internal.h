@@ -88,6 +88,7 @@ extern const mag_backend_ops mag_backend_distributed;
 struct ms_magnetic {
     ms_world* w;
     int col_moment, col_hloc, col_fmag; // the module's particle columns (mag_col; registered at attach)
+    int col_mprev2;  // quadratic predictor: moments of the evaluation before col_mprev's (-1: linear predictor)
     int col_mprev;   // moments of the evaluation before the last (extrapolation), valid between rebuilds
     int col_hint, col_fpair; // held interaction field hloc - H0 and pair force (interaction clock; -1: k = 1)
     const mag_backend_ops* be;  // back-end of the current topology
@@ -145,6 +146,8 @@ struct ms_magnetic {
     bool fused_ok;   // acc2, fslot2 hold the pair forces of the solve's last input moments (mutual.c)
     double qcur[MAG_QHIST], qprev[MAG_QHIST]; // relative change after each pass of this / the last cycling solve
     int nqcur, nqprev; // passes recorded in qcur, qprev (0: none)
+    double rold[MAG_QHIST]; // quadratic predictor: the ratio of changes from pass c + 1 to c + 2 of the latest
+                            // solve since the topology that made pass c + 2 (0: none; mutual.c cycling)
     double* m4; size_t m4_cap; // 4 (n + ng): the input moments padded to one vector each (AVX2 sweeps)
     double* img;     // 4n wall image (def.wall_image): beta and d = x_image - x_i (beta = 0: none)
     // Anderson history (allocated on first use): depth columns of dF and dG, plus f, g of last
@@ -156,7 +159,7 @@ struct ms_magnetic {
 
     // ---- extrapolation history ----
     int hist;                  // evaluations since the last topology change (0, 1, 2+)
-    double t_last, t_prev;     // times of the last two evaluations
+    double t_last, t_prev, t_prev2; // times of the last three evaluations
 
     // ---- the interaction clock (def.interaction_every, mutual.c) ----
     int k_cur;                 // current interval k, steps
