@@ -134,7 +134,8 @@ typedef struct body { int type; const cfg_node* node; double H0[3]; bool has_H0;
 /// The bodies of a map: its own `bodies:` list, then the magnetic solid cylinders among the walls
 /// (every solid cylinder if no wall is marked magnetic, as the capture analysis takes them).
 /// Returns the number written to out (at most cap), -1 after an error (recorded).
-static int map_bodies(cfg_doc* d, const cfg_node* m, const case_magnetic_ctx* ctx, ms_fieldmap_body* out, int cap)
+static int map_bodies(cfg_doc* d, const cfg_node* m, const case_magnetic_ctx* ctx, const ms_case_magnetic* cm, ms_fieldmap_body* out,
+                      int cap)
 {
     int nb = 0;
     bool ok = true;
@@ -163,7 +164,7 @@ static int map_bodies(cfg_doc* d, const cfg_node* m, const case_magnetic_ctx* ct
         else ok = false;
     }
     if (ctx && ctx->walls) {
-        bool any = false;
+        bool any = cm && cm->nrod_walls > 0; // the generated rods below are magnetic walls
         for (int w = 0; w < ctx->nwalls; w++) any |= ctx->walls[w].magnetic;
         for (int w = 0; w < ctx->nwalls && nb < cap; w++) {
             const ms_wall_def* wd = &ctx->walls[w];
@@ -174,6 +175,19 @@ static int map_bodies(cfg_doc* d, const cfg_node* m, const case_magnetic_ctx* ct
             o->radius = wd->radius;
             o->length = wd->length;
         }
+    }
+    // the rods that rod_array entries generate as walls (case_rod_walls, made after this
+    // section is read): magnetic cylinders like the walls above
+    for (int r = 0; ctx && ctx->domain_lo && ctx->domain_hi && cm && r < cm->nrod_walls && nb < cap; r++)
+    {
+        int k = case_rod_wall_bodies(d, cm->rod_walls[r], &cm->rod_walls_def[r], ctx->domain_lo, ctx->domain_hi, out + nb, cap - nb);
+        if (k > cap - nb) {
+            cfg_errorf_key(d, m, "inside", "with inside: slurry a map takes at most %d bodies; the rod_array walls give %d more "
+                                           "(inside: body keeps the file's values)", cap, k - (cap - nb));
+            ok = false;
+            k = cap - nb;
+        }
+        nb += k;
     }
     return ok ? nb : -1;
 }
@@ -212,7 +226,7 @@ static void map_coverage(cfg_doc* d, const cfg_node* m, const ms_field* f, const
 // One `type: map` provider: the file's grid as a field (*out, NULL after an input error, which is
 // recorded in d); MS_ERR_NOMEM only when memory ran out.
 static ms_status parse_map_provider(cfg_doc* d, const cfg_node* m, const char* case_dir, double mu_f,
-                                    const case_magnetic_ctx* ctx, size_t nerr0, ms_field** out)
+                                    const case_magnetic_ctx* ctx, const ms_case_magnetic* cm, size_t nerr0, ms_field** out)
 {
     *out = NULL;
     static const char* formats[] = {"auto", "csv", "comsol", NULL};
@@ -232,7 +246,7 @@ static ms_status parse_map_provider(cfg_doc* d, const cfg_node* m, const char* c
     int insp = 0;
     cfg_enum(d, m, "inside", insides, 0, &insp);
     ms_fieldmap_body mbodies[MAP_MAX_BODIES];
-    int nmb = map_bodies(d, m, ctx, mbodies, MAP_MAX_BODIES);
+    int nmb = map_bodies(d, m, ctx, insp == MS_FIELDMAP_INSIDE_SLURRY ? cm : NULL, mbodies, MAP_MAX_BODIES);
     if (insp == MS_FIELDMAP_INSIDE_BODY && cfg_has(d, m, "bodies"))
         cfg_errorf_key(d, m, "bodies", "a body list needs inside: slurry (the bodies' grid points are replaced by the "
                                        "continued slurry field); with inside: body the file's values are kept");
@@ -275,7 +289,13 @@ static ms_status parse_field(cfg_doc* d, const cfg_node* fnode, const char* case
     ms_field** parts = ms_calloc(n + 1, sizeof *parts);
     body* bodies = ms_calloc(n + 1, sizeof *bodies);
     if (!parts || !bodies) { ms_free(parts, (n + 1) * sizeof *parts); ms_free(bodies, (n + 1) * sizeof *bodies); return ms_error(MS_ERR_NOMEM, "out of memory"); }
-    int nparts = 0, nbodies = 0;
+    int nparts = 0, nbodies = 0, nmaps = 0;
+    int* map_at = ms_calloc(n + 1, sizeof *map_at);
+    const cfg_node** map_node = ms_calloc(n + 1, sizeof *map_node);
+    if (!map_at || !map_node) {
+        ms_free(map_at, 0); ms_free(map_node, 0); ms_free(parts, (n + 1) * sizeof *parts); ms_free(bodies, (n + 1) * sizeof *bodies);
+        return ms_error(MS_ERR_NOMEM, "out of memory");
+    }
     int uniform_at = -1;
     double bg[3] = {0, 0, 0};
     const cfg_node* uniform_node = NULL;
@@ -334,14 +354,26 @@ static ms_status parse_field(cfg_doc* d, const cfg_node* fnode, const char* case
                 cfg_double(d, m, "Ms", 0.0, CFG_NONNEG, "A/m", &b->wire.Ms);
             }
             b->has_H0 = field_vector(d, m, "H0", "B0", mu_f, b->H0) == 1;
-        } else { // map
-            ms_field* f = NULL;
-            ms_status ps = parse_map_provider(d, m, case_dir, mu_f, ctx, nerr0, &f);
-            if (ps != MS_OK) st = ps;
-            if (f) parts[nparts++] = f;
+        } else { // map: read after the loop, when the rods of every rod_array entry are known
+            map_at[nmaps] = nparts;
+            map_node[nmaps++] = m;
+            parts[nparts++] = NULL;
+            continue;
         }
         cfg_finish_map(d, m);
     }
+    // the maps, in their places among the parts (the order of the sum)
+    for (int k = 0; k < nmaps; k++) {
+        ms_status ps = parse_map_provider(d, map_node[k], case_dir, mu_f, ctx, cm, nerr0, &parts[map_at[k]]);
+        if (ps != MS_OK) st = ps;
+        cfg_finish_map(d, map_node[k]);
+    }
+    int kept = 0;
+    for (int k = 0; k < nparts; k++)
+        if (parts[k]) parts[kept++] = parts[k];
+    nparts = kept;
+    ms_free(map_at, (n + 1) * sizeof *map_at);
+    ms_free(map_node, (n + 1) * sizeof *map_node);
     // pass 2: the background and the bodies' perturbations
     bool have_bg = uniform_at >= 0;
     for (int k = 0; k < nbodies; k++) {

@@ -7,6 +7,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 void case_parse_rod_array(cfg_doc* d, const cfg_node* m, ms_rod_array_def* out, const cfg_node** walls)
@@ -64,6 +65,85 @@ void case_parse_rod_array(cfg_doc* d, const cfg_node* m, ms_rod_array_def* out, 
 
 #define ROD_WALLS_MAX 4096 // generated walls per entry
 
+// The rod axes of the lattice of `rods` that lie in [rmin, rmax) (x, y), rows upwards in y, then
+// x: the first `cap` into ax, the count returned (it may exceed cap).
+static int rod_axes(const ms_rod_array_def* rods, const double rmin[2], const double rmax[2], double (*ax)[2], int cap)
+{
+    // lattice: w = c + i e1 + l e2, e1 = (p_x, 0), e2 = (0, p_y) or (p_x/2, p_y); a row: l = 0
+    const bool row = rods->arrangement == MS_RODS_ROW;
+    const double px = rods->pitch[0], py = row ? 0.0 : rods->pitch[1];
+    const double sx = rods->arrangement == MS_RODS_STAGGERED ? 0.5 * px : 0.0;
+    long l0 = 0, l1 = 0;
+    if (!row) { l0 = (long)floor((rmin[1] - rods->center[1]) / py) - 1; l1 = (long)ceil((rmax[1] - rods->center[1]) / py) + 1; }
+    int cnt = 0;
+    for (long l = l0; l <= l1; l++) {
+        double y = rods->center[1] + l * py;
+        if (!(y >= rmin[1] && y < rmax[1])) continue;
+        double x0 = rods->center[0] + l * sx;
+        long i0 = (long)floor((rmin[0] - x0) / px) - 1, i1 = (long)ceil((rmax[0] - x0) / px) + 1;
+        for (long i = i0; i <= i1; i++) {
+            double x = x0 + i * px;
+            if (!(x >= rmin[0] && x < rmax[0])) continue;
+            if (cnt < cap) { ax[cnt][0] = x; ax[cnt][1] = y; }
+            cnt++;
+        }
+    }
+    return cnt;
+}
+
+// [min, max] of a `walls` mapping (default the domain's x, y); false when it is not a region
+// (the error is recorded in d, once: quiet reads it again without recording).
+static bool rod_region(cfg_doc* d, const cfg_node* m, const double lo[3], const double hi[3], double rmin[2], double rmax[2], bool quiet)
+{
+    rmin[0] = lo[0]; rmin[1] = lo[1]; rmax[0] = hi[0]; rmax[1] = hi[1];
+    const size_t nerr = cfg_error_count(d);
+    if (!quiet) {
+        cfg_vec(d, m, "min", 2, NULL, CFG_ANY, "m", rmin);
+        cfg_vec(d, m, "max", 2, NULL, CFG_ANY, "m", rmax);
+        if (!(rmin[0] < rmax[0] && rmin[1] < rmax[1]))
+            cfg_errorf_key(d, m, "max", "max must exceed min in x and y (got [%g, %g] .. [%g, %g] m)", rmin[0], rmin[1], rmax[0], rmax[1]);
+        return cfg_error_count(d) == nerr;
+    }
+    static const char* key[2] = {"min", "max"};
+    double* out[2] = {rmin, rmax};
+    for (int k = 0; k < 2; k++) {
+        const cfg_node* v = cfg_get(d, m, key[k]);
+        if (!v) continue;
+        if (!cfg_is_seq(v) || cfg_seq_len(d, v) != 2) return false;
+        for (size_t c = 0; c < 2; c++) {
+            const char* t = cfg_scalar(cfg_seq_item(d, v, c));
+            char* e = NULL;
+            double x = t ? strtod(t, &e) : NAN;
+            if (!t || e == t || *e || !isfinite(x)) return false;
+            out[k][c] = x;
+        }
+    }
+    return rmin[0] < rmax[0] && rmin[1] < rmax[1];
+}
+
+int case_rod_wall_bodies(cfg_doc* d, const cfg_node* m, const ms_rod_array_def* rods, const double lo[3], const double hi[3],
+                         ms_fieldmap_body* out, int cap)
+{
+    double rmin[2], rmax[2];
+    if (!(rods->radius > 0) || !(rods->pitch[0] > 0) || !rod_region(d, m, lo, hi, rmin, rmax, true)) return 0;
+    double (*ax)[2] = cap > 0 ? ms_alloc(sizeof *ax * (size_t)cap) : NULL;
+    if (cap > 0 && !ax) return 0;
+    const int all = rod_axes(rods, rmin, rmax, ax, cap), n = all < cap ? all : cap;
+    for (int k = 0; k < n; k++) {
+        ms_fieldmap_body* o = &out[k];
+        memset(o, 0, sizeof *o);
+        o->center[0] = ax[k][0];
+        o->center[1] = ax[k][1];
+        o->center[2] = 0.5 * (lo[2] + hi[2]);
+        o->axis[2] = 1.0;
+        o->radius = rods->radius;
+        o->length = 0.0; // infinite, as the generated walls
+    }
+    ms_free(ax, 0);
+    return all;
+}
+
+
 ms_status case_rod_walls(cfg_doc* d, const cfg_node* m, const ms_rod_array_def* rods, const ms_material_def* mats, int nmats,
                          const double lo[3], const double hi[3], const bool periodic[3], ms_wall_def** walls, int* nwalls)
 {
@@ -79,60 +159,57 @@ ms_status case_rod_walls(cfg_doc* d, const cfg_node* m, const ms_rod_array_def* 
     cfg_string(d, m, "name", "rod", &prefix);
     if (!prefix) prefix = "rod";
     if (strlen(prefix) > MS_NAME_MAX - 8) cfg_errorf_key(d, m, "name", "the name prefix is longer than %d characters", MS_NAME_MAX - 8);
-    double rmin[2] = {lo[0], lo[1]}, rmax[2] = {hi[0], hi[1]};
-    cfg_vec(d, m, "min", 2, NULL, CFG_ANY, "m", rmin);
-    cfg_vec(d, m, "max", 2, NULL, CFG_ANY, "m", rmax);
-    if (!(rmin[0] < rmax[0] && rmin[1] < rmax[1])) cfg_errorf_key(d, m, "max", "max must exceed min in x and y (got [%g, %g] .. [%g, %g] m)", rmin[0], rmin[1], rmax[0], rmax[1]);
+    double rmin[2], rmax[2];
+    rod_region(d, m, lo, hi, rmin, rmax, false);
     cfg_finish_map(d, m);
     if (cfg_error_count(d) != nerr || !(rods->radius > 0) || !(rods->pitch[0] > 0)) return MS_OK;
-    // lattice: w = c + i e1 + l e2, e1 = (p_x, 0), e2 = (0, p_y) or (p_x/2, p_y); a row: l = 0
-    const bool row = rods->arrangement == MS_RODS_ROW;
-    const double px = rods->pitch[0], py = row ? 0.0 : rods->pitch[1];
-    const double sx = rods->arrangement == MS_RODS_STAGGERED ? 0.5 * px : 0.0, a = rods->radius;
-    long l0 = 0, l1 = 0;
-    if (!row) { l0 = (long)floor((rmin[1] - rods->center[1]) / py) - 1; l1 = (long)ceil((rmax[1] - rods->center[1]) / py) + 1; }
-    int n0 = *nwalls, made = 0;
-    for (long l = l0; l <= l1; l++) {
-        double y = rods->center[1] + l * py;
-        if (!(y >= rmin[1] && y < rmax[1])) continue;
-        double x0 = rods->center[0] + l * sx;
-        long i0 = (long)floor((rmin[0] - x0) / px) - 1, i1 = (long)ceil((rmax[0] - x0) / px) + 1;
-        for (long i = i0; i <= i1; i++) {
-            double x = x0 + i * px;
-            if (!(x >= rmin[0] && x < rmax[0])) continue;
-            double ax[2] = {x, y};
-            for (int c = 0; c < 2; c++)
-                if (periodic[c] && (ax[c] - a < lo[c] || ax[c] + a > hi[c])) {
-                    cfg_errorf_key(d, m, "min", "the rod at (%g, %g) m is cut by the periodic side %c of the domain (walls have no periodic "
-                                   "images): move the rod_array's center, or narrow min/max to the rods inside", x, y, "xy"[c]);
-                    return MS_OK;
-                }
-            if (made >= ROD_WALLS_MAX) {
-                cfg_errorf_key(d, m, "max", "more than %d rods in [min, max]: narrow the region", ROD_WALLS_MAX);
-                return MS_OK;
-            }
-            ms_wall_def* nw = ms_realloc(*walls, (size_t)(*nwalls + 1) * sizeof **walls, (size_t)(*nwalls + 2) * sizeof **walls);
-            if (!nw) return ms_error(MS_ERR_NOMEM, "out of memory (rod walls)");
-            *walls = nw;
-            ms_wall_def* w = &nw[*nwalls];
-            memset(w, 0, 2 * sizeof *w); // and the spare entry after it
-            snprintf(w->name, sizeof w->name, "%s%d", prefix, ++made);
-            w->type = MS_WALL_CYLINDER;
-            w->material = mi;
-            w->center[0] = x;
-            w->center[1] = y;
-            w->center[2] = 0.5 * (lo[2] + hi[2]);
-            w->axis[2] = 1.0;
-            w->radius = a;
-            w->magnetic = true;
-            for (int k = 0; k < n0; k++)
-                if (!strcmp(nw[k].name, w->name)) {
-                    cfg_errorf_key(d, m, "name", "the generated wall '%s' has the name of walls[%d]: choose another name prefix", w->name, k);
-                    return MS_OK;
-                }
-            (*nwalls)++;
-        }
+    const double a = rods->radius;
+    const int nax = rod_axes(rods, rmin, rmax, NULL, 0);
+    if (nax > ROD_WALLS_MAX) {
+        cfg_errorf_key(d, m, "max", "more than %d rods in [min, max]: narrow the region", ROD_WALLS_MAX);
+        return MS_OK;
     }
+    double (*axes)[2] = ms_alloc(sizeof *axes * (size_t)(nax + 1));
+    if (!axes) return ms_error(MS_ERR_NOMEM, "out of memory (rod walls)");
+    rod_axes(rods, rmin, rmax, axes, nax);
+    int n0 = *nwalls, made = 0;
+    ms_status st = MS_OK;
+    for (int r = 0; r < nax && st == MS_OK; r++) {
+        const double x = axes[r][0], y = axes[r][1];
+        double ax[2] = {x, y};
+        bool cut = false;
+        for (int c = 0; c < 2 && !cut; c++)
+            if (periodic[c] && (ax[c] - a < lo[c] || ax[c] + a > hi[c])) {
+                cfg_errorf_key(d, m, "min", "the rod at (%g, %g) m is cut by the periodic side %c of the domain (walls have no periodic "
+                               "images): move the rod_array's center, or narrow min/max to the rods inside", x, y, "xy"[c]);
+                cut = true;
+            }
+        if (cut) break;
+        ms_wall_def* nw = ms_realloc(*walls, (size_t)(*nwalls + 1) * sizeof **walls, (size_t)(*nwalls + 2) * sizeof **walls);
+        if (!nw) { st = ms_error(MS_ERR_NOMEM, "out of memory (rod walls)"); break; }
+        *walls = nw;
+        ms_wall_def* w = &nw[*nwalls];
+        memset(w, 0, 2 * sizeof *w); // and the spare entry after it
+        snprintf(w->name, sizeof w->name, "%s%d", prefix, ++made);
+        w->type = MS_WALL_CYLINDER;
+        w->material = mi;
+        w->center[0] = x;
+        w->center[1] = y;
+        w->center[2] = 0.5 * (lo[2] + hi[2]);
+        w->axis[2] = 1.0;
+        w->radius = a;
+        w->magnetic = true;
+        bool dup = false;
+        for (int k = 0; k < n0 && !dup; k++)
+            if (!strcmp(nw[k].name, w->name)) {
+                cfg_errorf_key(d, m, "name", "the generated wall '%s' has the name of walls[%d]: choose another name prefix", w->name, k);
+                dup = true;
+            }
+        if (dup) break;
+        (*nwalls)++;
+    }
+    ms_free(axes, 0);
+    if (st != MS_OK || cfg_error_count(d) != nerr) return st;
     if (!made) cfg_errorf_key(d, m, "min", "no rod axis lies in [min, max] = [%g, %g] .. [%g, %g] m", rmin[0], rmin[1], rmax[0], rmax[1]);
     return MS_OK;
 }

@@ -19,4 +19,10 @@ void case_parse_rod_array(cfg_doc* d, const cfg_node* m, ms_rod_array_def* out, 
 ms_status case_rod_walls(cfg_doc* d, const cfg_node* m, const ms_rod_array_def* rods, const ms_material_def* mats, int nmats,
                          const double lo[3], const double hi[3], const bool periodic[3], ms_wall_def** walls, int* nwalls);
 
+/// The rods that case_rod_walls() makes of the `walls` mapping m, as field-map bodies (infinite
+/// cylinders along z, at mid-domain z) for a map's `inside: slurry` (at most cap into out; the
+/// count of rods returned, which may exceed cap). Records no error: case_rod_walls reports them.
+int case_rod_wall_bodies(cfg_doc* d, const cfg_node* m, const ms_rod_array_def* rods, const double lo[3], const double hi[3],
+                         ms_fieldmap_body* out, int cap);
+
 #endif
