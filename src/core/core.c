@@ -118,6 +118,7 @@ void core_strfree(char* s)
 
 int64_t ms_bytes_allocated(void) { return __atomic_load_n(&bytes_now, __ATOMIC_RELAXED); }
 int64_t ms_bytes_peak(void) { return __atomic_load_n(&bytes_peak, __ATOMIC_RELAXED); }
+void core_bytes_peak_reset(void) { __atomic_store_n(&bytes_peak, ms_bytes_allocated(), __ATOMIC_RELAXED); }
 
 static ms_log_level log_level = MS_LOG_INFO;
 static int64_t warn_count;

@@ -66,6 +66,10 @@ void field_map_range(const ms_field* f, const double lo[3], const double hi[3], 
 const double* field_map_block(const ms_field* f, size_t a[3], size_t b[3], size_t m[3]);
 /// Replace the block by [a, b) with the coefficients coef (ms_alloc'ed, `bytes` long; taken over).
 void field_map_set_block(ms_field* f, const size_t a[3], const size_t b[3], double* coef, size_t bytes);
+/// Keep only the block [a, b) (inside the block kept now) of map f, compacted in its own storage
+/// (no second copy: the start-up peak of a distributed run, docs/parallel.md "The field map under
+/// MPI"); the coefficients are moved, not recomputed.
+ms_status field_map_shrink_block(ms_field* f, const size_t a[3], const size_t b[3]);
 /// Bytes of coefficients kept by the maps of f (f itself or the parts of a sum).
 size_t field_map_bytes(const ms_field* f);
 

@@ -224,6 +224,40 @@ void field_map_set_block(ms_field* f, const size_t a[3], const size_t b[3], doub
     mp->coef_bytes = bytes;
 }
 
+ms_status field_map_shrink_block(ms_field* f, const size_t a[3], const size_t b[3])
+{
+    map_field* mp = (map_field*)f;
+    size_t w[3];
+    for (int d = 0; d < 3; d++) {
+        if (a[d] < mp->a[d] || b[d] > mp->b[d] || b[d] <= a[d])
+            return ms_error(MS_ERR_INTERNAL, "field map: the block [%zu, %zu) along %c is not inside the one kept [%zu, %zu)", a[d], b[d],
+                            "xyz"[d], mp->a[d], mp->b[d]);
+        w[d] = b[d] - a[d];
+    }
+    const size_t ow0 = mp->b[0] - mp->a[0], ow1 = mp->b[1] - mp->a[1], row = 3 * w[0];
+    // row (j, l) of the new block moves from 3 ((a0 - A0) + W0 ((j - A1) + W1 (l - A2))) to
+    // 3 w0 ((j - a1) + w1 (l - a2)), never forward (w <= W, a >= A): in increasing order each
+    // row is read before any row written after it reaches it (memmove for the overlap of one row)
+    double* c = mp->coef;
+    size_t to = 0;
+    for (size_t l = a[2]; l < b[2]; l++)
+        for (size_t j = a[1]; j < b[1]; j++, to += row) {
+            size_t from = 3 * ((a[0] - mp->a[0]) + ow0 * ((j - mp->a[1]) + ow1 * (l - mp->a[2])));
+            if (from != to) memmove(c + to, c + from, row * sizeof(double));
+        }
+    const size_t bytes = (3 * w[0] * w[1] * w[2] + 1) * sizeof(double);
+    double* q = ms_realloc(c, mp->coef_bytes, bytes); // shrinks: in place, or the old block stays valid
+    if (q) {
+        mp->coef = q;
+        mp->coef_bytes = bytes;
+    }
+    for (int d = 0; d < 3; d++) {
+        mp->a[d] = a[d];
+        mp->b[d] = b[d];
+    }
+    return MS_OK;
+}
+
 size_t field_map_bytes(const ms_field* f)
 {
     size_t s = 0;

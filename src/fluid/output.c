@@ -8,6 +8,7 @@
 #include "magsep/internal/fileio.h"
 #include "fluid/fluid_internal.h"
 #include "magsep/internal/vtk.h"
+#include "magsep/parallel.h"
 
 void fl_output_destroy(ms_fluid* f)
 {
@@ -27,9 +28,11 @@ static ms_status write_vti(ms_fluid* f, const char* path)
     double* pr = ms_alloc(nc * sizeof(double));
     double* ep = ms_alloc(nc * sizeof(double));
     double* dv = ms_alloc(nc * sizeof(double));
-    double* tk = ms_alloc(nc * sizeof(double));
-    double* te = ms_alloc(nc * sizeof(double));
-    double* tn = ms_alloc(nc * sizeof(double));
+    // k, epsilon and nu_t only with the turbulence model (they are written only then)
+    const size_t ntb = f->turb ? nc : 1;
+    double* tk = ms_alloc(ntb * sizeof(double));
+    double* te = ms_alloc(ntb * sizeof(double));
+    double* tn = ms_alloc(ntb * sizeof(double));
     uint8_t* so = ms_alloc(nc);
     ms_status st = MS_OK;
     if (!vel || !vor || !frc || !pr || !ep || !dv || !so || !tk || !te || !tn) { st = ms_error(MS_ERR_NOMEM, "fluid: out of memory (output)"); goto out; }
@@ -63,9 +66,11 @@ static ms_status write_vti(ms_fluid* f, const char* path)
                     frc[3 * q + c] = s;
                 }
                 so[q] = f->solid_cell ? f->solid_cell[m] : 0;
-                tk[q] = f->turb ? fl_turb_k(f)[m] : 0;
-                te[q] = f->turb ? fl_turb_eps(f)[m] : 0;
-                tn[q] = f->nut ? f->nut[m] : 0;
+                if (f->turb) {
+                    tk[q] = fl_turb_k(f)[m];
+                    te[q] = fl_turb_eps(f)[m];
+                    tn[q] = f->nut ? f->nut[m] : 0;
+                }
             }
     // vorticity from the cell-centred velocity (central differences, one-sided at the edges)
     q = 0;
@@ -129,7 +134,10 @@ ms_status ms_fluid_write(ms_fluid* f, const char* dir, double time, bool force)
     MS_TRY(core_mkdir_p(path));
     snprintf(rel, sizeof rel, "fluid/fluid_%06d.vti", f->out_index);
     snprintf(path, sizeof path, "%s/%s", dir, rel);
-    MS_TRY(write_vti(f, path));
+    // under mpirun every rank holds the same fluid (replicated, or gathered after each step) and
+    // only rank 0's folder is the run's: the others keep the series' count, not the snapshot's
+    // arrays (a rank's memory peak, docs/parallel.md "Memory per rank")
+    if (ms_parallel_rank() == 0) MS_TRY(write_vti(f, path));
     MS_TRY(vtk_series_add(f->series, time, rel, 0));
     snprintf(path, sizeof path, "%s/fluid.pvd", dir);
     MS_TRY(vtk_series_write(f->series, path));

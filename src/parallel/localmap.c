@@ -14,8 +14,9 @@
 // first decomposition; a box that shrank). If any rank's is not, every rank takes the block of
 // its box widened by one skin (twice the need, so that small changes do not move it again) from
 // the ranks that hold it:
-//   - a rank whose old block holds its whole new block copies it from itself (the first
-//     localisation, from the whole map every rank built, is of this kind: no message);
+//   - a rank whose old block holds its whole new block keeps it in place, compacted in the old
+//     block's storage (the first localisation, from the whole map every rank built, is of this
+//     kind: no message, and no second block beside the whole map at the start-up peak);
 //   - otherwise every rank whose old block meets the new one sends the intersection
 //     (MPI_Alltoallv); overlaps are sent more than once, and the copies are equal.
 // The old blocks of all ranks cover the whole coefficient grid (the boxes tile space), so the
@@ -141,11 +142,15 @@ static ms_status map_move(ms_par* P, ms_field* f, const blk* nw)
         rcn[r] = (int)q; rd[r] = (int)rtot; rtot += q;
     }
     const size_t nvol = blk_vol(nw), nbytes = sizeof(double) * 3 * nvol;
-    double* nc = st == MS_OK ? ms_alloc(nbytes + sizeof(double)) : NULL;
-    uint8_t* mark = st == MS_OK ? ms_calloc(nvol + 1, 1) : NULL;
+    // a rank whose old block holds its new one keeps it in place (field_map_shrink_block, after
+    // it has sent its parts): no second block beside the old one (the first localisation, from
+    // the whole map, is the start-up peak of the run)
+    const bool self = blk_contains(&old, nw);
+    double* nc = st == MS_OK && !self ? ms_alloc(nbytes + sizeof(double)) : NULL;
+    uint8_t* mark = st == MS_OK && !self ? ms_calloc(nvol + 1, 1) : NULL;
     double* sbuf = st == MS_OK ? ms_alloc(sizeof(double) * (stot + 1)) : NULL;
     double* rbuf = st == MS_OK ? ms_alloc(sizeof(double) * (rtot + 1)) : NULL;
-    if (st == MS_OK && (!nc || !mark || !sbuf || !rbuf)) st = ms_error(MS_ERR_NOMEM, "out of memory (field map blocks)");
+    if (st == MS_OK && ((!self && (!nc || !mark)) || !sbuf || !rbuf)) st = ms_error(MS_ERR_NOMEM, "out of memory (field map blocks)");
     // a rank that failed still takes part in the collective below (with nothing), then all agree
     st = ms_parallel_agree(st, true); // all ranks go on to the exchange, or none
     if (st != MS_OK) {
@@ -157,7 +162,9 @@ static ms_status map_move(ms_par* P, ms_field* f, const blk* nw)
         if (sc[r]) { blk I = blk_meet(&old, &nb[r]); blk_copy(&old, oc, NULL, sbuf + sd[r], &I, NULL); }
     rc = MPI_Alltoallv(sbuf, sc, sd, MPI_DOUBLE, rbuf, rcn, rd, MPI_DOUBLE, P->comm);
     if (rc != MPI_SUCCESS) st = map_fail(rc, "MPI_Alltoallv");
-    if (st == MS_OK) {
+    if (st == MS_OK && self) {
+        st = field_map_shrink_block(f, nw->a, nw->b);
+    } else if (st == MS_OK) {
         blk I = blk_meet(&old, nw); // from this rank's own old block
         blk_copy(&old, oc, nw, nc, &I, mark);
         for (int r = 0; r < R; r++)
@@ -173,7 +180,7 @@ static ms_status map_move(ms_par* P, ms_field* f, const blk* nw)
     ms_free(mark, 0); ms_free(sbuf, 0); ms_free(rbuf, 0);
     st = ms_parallel_agree(st, true);
     if (st != MS_OK) { ms_free(nc, 0); return st; }
-    field_map_set_block(f, nw->a, nw->b, nc, nbytes + sizeof(double));
+    if (!self) field_map_set_block(f, nw->a, nw->b, nc, nbytes + sizeof(double));
     return MS_OK;
 }
 

@@ -562,7 +562,7 @@ typedef struct run_state {
     ms_world* w;
     ms_magnetic* mag;
     ms_fluid* fl;
-    ms_fem_result* fem; // the FEM solution: released once the inputs are written (fem_stats kept)
+    ms_fem_result* fem; // the FEM solution: released once its files are written (run_write_fem; fem_stats kept)
     ms_fem_stats fem_stats;
     bool have_fem;
     ms_field* fem_map;
@@ -601,7 +601,10 @@ static ms_status run_open(run_state* s)
     return st;
 }
 
-// The FEM field (solved before anything is written), the magnetic and the fluid module.
+static ms_status run_write_fem(run_state* s);
+
+// The FEM field (solved, and its files written, before the other modules take their memory), the
+// magnetic and the fluid module.
 static ms_status run_attach(run_state* s)
 {
     const ms_case* c = s->c;
@@ -609,6 +612,7 @@ static ms_status run_attach(run_state* s)
         ms_log(MS_LOG_INFO, "solving the FEM field (%s) ...", c->fem->dim == 2 ? "2-D cross-section" : "3-D");
         int64_t b0 = ms_bytes_allocated();
         ms_status st = ms_fem_solve(c->fem, &s->fem);
+        fprintf(stderr, "MEMDBG %s now %.2f peak %.2f\n", "fem solved", ms_bytes_allocated()/1e6, ms_bytes_peak()/1e6);
         s->mem.fem = ms_bytes_allocated() - b0;
         if (st == MS_OK) st = ms_fem_result_field(s->fem, &s->fem_map);
         if (st != MS_OK) return st;
@@ -618,6 +622,9 @@ static ms_status run_attach(run_state* s)
         ms_log(MS_LOG_INFO, "FEM field: %lld unknowns, %d linear iterations, %d nonlinear iterations, %.2f s",
                (long long)fs->dofs, fs->linear_iterations, fs->nonlinear_iterations,
                fs->t_mesh + fs->t_assembly + fs->t_solve + fs->t_sampling);
+        fprintf(stderr, "MEMDBG %s now %.2f peak %.2f\n", "map built", ms_bytes_allocated()/1e6, ms_bytes_peak()/1e6);
+        MS_TRY(run_write_fem(s));
+        fprintf(stderr, "MEMDBG %s now %.2f peak %.2f\n", "fem freed", ms_bytes_allocated()/1e6, ms_bytes_peak()/1e6);
     }
     if (c->magnetic && c->magnetic->enabled) {
         ms_field* f = s->fem_map ? s->fem_map : c->magnetic->field;
@@ -629,6 +636,7 @@ static ms_status run_attach(run_state* s)
     int64_t b0 = ms_bytes_allocated();
     ms_status st = ms_fluid_attach(s->w, &c->fluid, &s->fl); // NULL for `fluid.solver: none`
     s->mem.fluid = ms_bytes_allocated() - b0;
+    fprintf(stderr, "MEMDBG %s now %.2f peak %.2f\n", "fluid", ms_bytes_allocated()/1e6, ms_bytes_peak()/1e6);
     return st;
 }
 
@@ -676,7 +684,7 @@ static ms_status run_start(run_state* s)
     if (s->o->restart_dir) MS_TRY(run_restart(s));
     else {
         ms_status st = ts_header(&s->rows, s->mag, s->fl);
-        if (st == MS_OK) st = ms_world_step(w, 0); // insertion at t = 0 and the first force evaluation
+        if (st == MS_OK) st = ms_world_step(w, 0); fprintf(stderr, "MEMDBG %s now %.2f peak %.2f\n", "step0", ms_bytes_allocated()/1e6, ms_bytes_peak()/1e6); // insertion at t = 0 and the first force evaluation
         if (st != MS_OK) return st;
     }
     MS_TRY(run_ana_begin(c, w, s->o->restart_dir, s->ck_ana, &s->ana)); // capture, buildup, aggregates (NULL: off)
@@ -709,14 +717,24 @@ static ms_status run_write_inputs(run_state* s)
         snprintf(path, sizeof path, "%s/case.yaml", dir);
         st = write_text(path, c->text, strlen(c->text));
     }
-    if (st == MS_OK && s->fem) {
-        snprintf(path, sizeof path, "%s/field", dir);
-        st = core_mkdir_p(path);
-        snprintf(path, sizeof path, "%s/field/fem.vtu", dir);
-        if (st == MS_OK) st = ms_fem_write_vtu(s->fem, path);
-        snprintf(path, sizeof path, "%s/field/field_map.csv", dir);
-        if (st == MS_OK) st = ms_fem_write_map_csv(s->fem, path);
-    }
+    return st;
+}
+
+// The FEM field's files (field/fem.vtu, field/field_map.csv), written as soon as it is solved;
+// then the FEM mesh, solution and samples are released (the run reads its map), before the fluid
+// and the particles take their memory: the start-up peak of a rank holds the map, not the FEM
+// result besides it (docs/parallel.md "Memory per rank").
+static ms_status run_write_fem(run_state* s)
+{
+    const char* dir = s->dir;
+    char path[4400];
+    snprintf(path, sizeof path, "%s/field", dir);
+    ms_status st = core_mkdir_p(path);
+    snprintf(path, sizeof path, "%s/field/fem.vtu", dir);
+    if (st == MS_OK) st = ms_fem_write_vtu(s->fem, path);
+    snprintf(path, sizeof path, "%s/field/field_map.csv", dir);
+    if (st == MS_OK) st = ms_fem_write_map_csv(s->fem, path);
+    ms_fem_result_destroy(&s->fem);
     return st;
 }
 
@@ -903,9 +921,6 @@ ms_status ms_run(const ms_case* c, const ms_run_opts* o)
         st = run_start(&s);
     }
     if (st == MS_OK) st = run_write_inputs(&s);
-    // the FEM mesh and solution were needed for field/fem.vtu and field_map.csv only (the run
-    // reads its map): not kept on every rank through the run (docs/parallel.md "Memory per rank")
-    ms_fem_result_destroy(&s.fem);
     if (st == MS_OK) st = run_steps(&s);
     run_free(&s);
     return st;

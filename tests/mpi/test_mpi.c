@@ -21,6 +21,7 @@
 
 #include "dem/world.h"
 #include "field/field.h"
+#include "magsep/internal/alloc.h"
 #include "case/case_magnetic.h"
 #include "magsep/magsep.h"
 #include "magsep/parallel.h"
@@ -279,7 +280,13 @@ int main(int argc, char** argv)
         TRY(ms_magnetic_attach(s.w, &s.c->magnetic->def, map, &s.mag));
         const bool local = atoi(argv[4]) != 0;
         if (local) TRY(ms_parallel_local_field(s.w, map));
-        run_steps(&s, atol(argv[3]));
+        // step 0 holds the first localisation: the part kept in place in the whole map's
+        // storage, no second block beside it (docs/parallel.md "The field map under MPI")
+        core_bytes_peak_reset();
+        const int64_t b0 = ms_bytes_allocated();
+        TRY(ms_world_step(s.w, 0));
+        const double rise = (double)(ms_bytes_peak() - b0);
+        TRY(ms_world_step(s.w, atol(argv[3])));
         ms_parallel_stats ps;
         ms_parallel_stats_get(s.w, &ps);
         if (local && ps.ranks > 1) {
@@ -287,6 +294,8 @@ int main(int argc, char** argv)
             field_map_block(map, a, b, m);
             CHECK(field_map_bytes(map) < whole, "keeps %zu bytes of the map's %zu", field_map_bytes(map), whole);
             CHECK(ps.map_moves >= 1, "the map's part never moved");
+            CHECK(rise < 0.1 * (double)whole, "the first step's memory peak rose by %.0f bytes, the whole map has %zu: a second "
+                  "block beside the whole map", rise, whole);
             // a point of the map outside this rank's part: the map corner farthest from the part
             double x[3], H[3], lo[3], hi[3];
             TRY(ms_field_map_extent(map, lo, hi));
@@ -297,8 +306,8 @@ int main(int argc, char** argv)
             double moved[2] = {(double)ps.map_moves, ps.bytes_map};
             ms_parallel_reduce(moved, 2, 0);
             if (ms_parallel_rank() == 0)
-                printf("ranks %d: the map's parts moved %.0f times, %.3g bytes sent; rank 0 keeps %zu of %zu bytes\n", ps.ranks,
-                       moved[0] / ps.ranks, moved[1], field_map_bytes(map), whole);
+                printf("ranks %d: the map's parts moved %.0f times, %.3g bytes sent; rank 0 keeps %zu of %zu bytes, its first step's "
+                       "memory peak %.0f bytes above the start\n", ps.ranks, moved[0] / ps.ranks, moved[1], field_map_bytes(map), whole, rise);
         }
         write_state(&s, argv[5]);
         sim_close(&s);

@@ -13,4 +13,7 @@ MS_API char* core_strdup(const char* s);
 MS_API char* core_strndup(const char* s, size_t n);
 /// ms_free a string from core_strdup/core_strndup (or any ms_alloc'ed string). NULL is fine.
 MS_API void core_strfree(char* s);
+/// Restart the peak of the byte counter (ms_bytes_peak) at the bytes allocated now: the tests
+/// measure the peak of one phase (a first field-map localisation) with it.
+MS_API void core_bytes_peak_reset(void);
 #endif
