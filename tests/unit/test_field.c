@@ -1157,6 +1157,22 @@ static void test_map_block(void** state)
         assert_int_equal(ms_field_eval(part, NP, x, Hp, Gp, NULL), MS_OK);
         assert_memory_equal(Hw, Hp, sizeof Hw);
         assert_memory_equal(Gw, Gp, sizeof Gw);
+        // the same block kept in place (field_map_shrink_block: the first localisation of a
+        // distributed run), through an intermediate block so that the second shrink starts from
+        // a block that is not the whole map: bitwise the same values, the storage of the block
+        ms_field* shr = NULL;
+        assert_int_equal(ms_field_map_from_grid(dims, n, o, h, Hs, MS_FIELDMAP_CLAMP, &shr), MS_OK);
+        size_t ia[3], ib[3];
+        for (int d = 0; d < 3; d++) { ia[d] = a[d] > 0 ? a[d] - 1 : 0; ib[d] = b[d] < m[d] ? b[d] + 1 : m[d]; }
+        assert_int_equal(field_map_shrink_block(shr, ia, ib), MS_OK);
+        assert_int_equal(field_map_shrink_block(shr, a, b), MS_OK);
+        assert_int_equal(field_map_bytes(shr), (3 * vol + 1) * sizeof(double));
+        double Hs2[3 * NP], Gs2[9 * NP];
+        assert_int_equal(ms_field_eval(shr, NP, x, Hs2, Gs2, NULL), MS_OK);
+        assert_memory_equal(Hw, Hs2, sizeof Hw);
+        assert_memory_equal(Gw, Gs2, sizeof Gw);
+        assert_int_equal(field_map_shrink_block(shr, ia, ib), MS_ERR_INTERNAL); // larger than what it keeps
+        ms_field_destroy(&shr);
         // a point outside the box's cells but inside the map (and one inside a sum): an error
         double xo[6] = {x[6], x[7], x[8], bhi[0] + 2 * h[0], 0.5 * (o[1] + bhi[1]), 0.0};
         assert_int_equal(ms_field_eval(part, 2, xo, Hp, Gp, NULL), MS_ERR_RANGE);
