@@ -612,7 +612,6 @@ static ms_status run_attach(run_state* s)
         ms_log(MS_LOG_INFO, "solving the FEM field (%s) ...", c->fem->dim == 2 ? "2-D cross-section" : "3-D");
         int64_t b0 = ms_bytes_allocated();
         ms_status st = ms_fem_solve(c->fem, &s->fem);
-        fprintf(stderr, "MEMDBG %s now %.2f peak %.2f\n", "fem solved", ms_bytes_allocated()/1e6, ms_bytes_peak()/1e6);
         s->mem.fem = ms_bytes_allocated() - b0;
         if (st == MS_OK) st = ms_fem_result_field(s->fem, &s->fem_map);
         if (st != MS_OK) return st;
@@ -622,9 +621,7 @@ static ms_status run_attach(run_state* s)
         ms_log(MS_LOG_INFO, "FEM field: %lld unknowns, %d linear iterations, %d nonlinear iterations, %.2f s",
                (long long)fs->dofs, fs->linear_iterations, fs->nonlinear_iterations,
                fs->t_mesh + fs->t_assembly + fs->t_solve + fs->t_sampling);
-        fprintf(stderr, "MEMDBG %s now %.2f peak %.2f\n", "map built", ms_bytes_allocated()/1e6, ms_bytes_peak()/1e6);
         MS_TRY(run_write_fem(s));
-        fprintf(stderr, "MEMDBG %s now %.2f peak %.2f\n", "fem freed", ms_bytes_allocated()/1e6, ms_bytes_peak()/1e6);
     }
     if (c->magnetic && c->magnetic->enabled) {
         ms_field* f = s->fem_map ? s->fem_map : c->magnetic->field;
@@ -636,7 +633,6 @@ static ms_status run_attach(run_state* s)
     int64_t b0 = ms_bytes_allocated();
     ms_status st = ms_fluid_attach(s->w, &c->fluid, &s->fl); // NULL for `fluid.solver: none`
     s->mem.fluid = ms_bytes_allocated() - b0;
-    fprintf(stderr, "MEMDBG %s now %.2f peak %.2f\n", "fluid", ms_bytes_allocated()/1e6, ms_bytes_peak()/1e6);
     return st;
 }
 
@@ -684,7 +680,7 @@ static ms_status run_start(run_state* s)
     if (s->o->restart_dir) MS_TRY(run_restart(s));
     else {
         ms_status st = ts_header(&s->rows, s->mag, s->fl);
-        if (st == MS_OK) st = ms_world_step(w, 0); fprintf(stderr, "MEMDBG %s now %.2f peak %.2f\n", "step0", ms_bytes_allocated()/1e6, ms_bytes_peak()/1e6); // insertion at t = 0 and the first force evaluation
+        if (st == MS_OK) st = ms_world_step(w, 0); // insertion at t = 0 and the first force evaluation
         if (st != MS_OK) return st;
     }
     MS_TRY(run_ana_begin(c, w, s->o->restart_dir, s->ck_ana, &s->ana)); // capture, buildup, aggregates (NULL: off)
