@@ -724,6 +724,7 @@ static ms_status run_write_fem(run_state* s)
 {
     const char* dir = s->dir;
     char path[4400];
+    vtk_set_compression(s->c->output.compress); // (as every VTK file of the run: `output.compress`)
     snprintf(path, sizeof path, "%s/field", dir);
     ms_status st = core_mkdir_p(path);
     snprintf(path, sizeof path, "%s/field/fem.vtu", dir);
