@@ -17,7 +17,8 @@
 #include "validate_magnetic.h"
 
 const char* const VALIDATE_CLUSTER_HELP =
-    "  cluster [--n N] [--chi X] [--samples S] [--seed K] [--gap G] [--model M] [--near-field LIST] [--csv]\n"
+    "  cluster [--n N] [--chi X] [--samples S] [--seed K] [--gap G] [--model M] [--near-field LIST]\n"
+    "          [--near-field-range R] [--csv]\n"
     "            S (default 20) random clusters of N (default 10, 2 to 10) equal spheres of radius a, each\n"
     "            sphere attached to a random earlier one at a surface gap drawn in [G, 2G] diameters\n"
     "            (default G = 0.05; at least G to every other sphere), in a unit field of random direction;\n"
@@ -31,7 +32,8 @@ const char* const VALIDATE_CLUSTER_HELP =
     "            --near-field LIST: the DEM code path with magnetic.near_field each of the comma list (none, pair,\n"
     "            pair-hybrid; default none), one row each, on the same clusters and exact solutions; not with --model.\n"
     "            --csv: one row per sphere: sample,N,chi,sphere,Fx_exact,Fy_exact,Fz_exact,Fx_model,Fy_model,\n"
-    "            Fz_model,rel_err (forces in mu_f H0^2 a^2); with --near-field a last column near_field.\n";
+    "            Fz_model,rel_err (forces in mu_f H0^2 a^2); with --near-field a last column near_field.\n"
+    "            --near-field-range R: magnetic.near_field_range of those runs (diameters, default 3).\n";
 
 // splitmix64: a small deterministic generator, the same stream on every platform.
 static uint64_t sm_next(uint64_t* s)
@@ -114,6 +116,7 @@ ms_status app_dem_cluster(const ms_cluster_def* d, double cutoff, ms_near_field 
         md.tol = 1e-12;
         md.cutoff = cutoff > 0.0 ? cutoff : 0.5 * sqrt(3.0) * span + 1.0; // diameters: every pair interacts
         md.near_field = nf;
+        md.near_field_range = app_near_field_range;
         st = ms_magnetic_attach(w, &md, f, &mag);
     }
     if (st == MS_OK) st = ms_world_step(w, 0); // one force evaluation
@@ -239,11 +242,14 @@ int validate_cluster(int argc, char** argv)
             if (!parse_near_field_list(v, nfs, &nnf)) return 2;
             nf_given = 1;
             i++;
+        } else if (!strcmp(a, "--near-field-range")) {
+            if (!app_parse_near_field_range("cluster", v)) return 2;
+            i++;
         } else if (!strcmp(a, "--csv")) csv = 1;
         else if (!strcmp(a, "--help") || !strcmp(a, "-h")) { fputs("magsep validate\n", stdout); fputs(VALIDATE_CLUSTER_HELP, stdout); return 0; }
         else {
             fprintf(stderr, "magsep validate cluster: unknown option '%s' (allowed: --n N, --chi X, --samples S, "
-                            "--seed K, --gap G, --model M, --near-field LIST, --csv)\n", a);
+                            "--seed K, --gap G, --model M, --near-field LIST, --near-field-range R, --csv)\n", a);
             return 2;
         }
     }

@@ -53,6 +53,11 @@ extern const char* const VALIDATE_UNEQUAL_PAIR_HELP;
 #include "magsep/cluster.h"
 #include "magsep/magnetic.h"
 ms_status app_dem_cluster(const ms_cluster_def* d, double cutoff, ms_near_field nf, double (*F)[3], double (*m)[3]);
+/// magnetic.near_field_range (diameters) of app_dem_cluster's runs: option --near-field-range of
+/// validate chain and cluster (default 3, the module's default).
+extern double app_near_field_range;
+/// Parse --near-field-range's value v into app_near_field_range; prints the error and returns 0 if bad.
+int app_parse_near_field_range(const char* cmd, const char* v);
 
 /// Option --model of validate cluster / chain: default (-1: the DEM code path), dipole, pair,
 /// pair-local (the MS_PAIR_MODEL_* of cluster.h). Prints the error and returns 0 if bad.

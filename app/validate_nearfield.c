@@ -17,7 +17,7 @@
 #include "validate_magnetic.h"
 
 const char* const VALIDATE_CHAIN_HELP =
-    "  chain [--n N] [--chi X] [--model M] [--csv]\n"
+    "  chain [--n N] [--chi X] [--model M] [--near-field K] [--near-field-range R] [--csv]\n"
     "            N equal spheres in a straight line (N = 2..5; all unless --n) in a uniform field along and\n"
     "            across the line, L/d = 1, 1.05, 1.1, 1.25, 1.5, 2, 3; chi 1, 3 and 10 unless --chi: the\n"
     "            exact multipole solution vs magsep's default model (through the DEM code path).\n"
@@ -26,7 +26,23 @@ const char* const VALIDATE_CHAIN_HELP =
     "            --model: default (the DEM code path) or a study model: dipole, pair, pair-local, pair-gap,\n"
     "            pair-hybrid, pair-resist, split-1, split-2, split-3, split-1-3b, split-2-3b, split-3-3b\n"
     "            (as for cluster).\n"
+    "            --near-field K: the DEM code path with magnetic.near_field K (none, pair, pair-hybrid; not with\n"
+    "            --model); --near-field-range R: its near_field_range, diameters (default 3, >= 1).\n"
     "            --csv: N,chi,L_over_d,field,F_end_exact,F_end_model,M_total_exact,M_total_model.\n";
+
+double app_near_field_range = 3.0;
+
+int app_parse_near_field_range(const char* cmd, const char* v)
+{
+    double x;
+    if (!v) {
+        fprintf(stderr, "magsep validate %s: option --near-field-range needs a value (diameters, 1 to 100)\n", cmd);
+        return 0;
+    }
+    if (!app_parse_double("--near-field-range", v, 1.0, 100.0, &x)) return 0;
+    app_near_field_range = x;
+    return 1;
+}
 
 static const double CHAIN_LD[] = {1.0, 1.05, 1.1, 1.25, 1.5, 2.0, 3.0};
 #define CHAIN_NLD ((int)(sizeof CHAIN_LD / sizeof CHAIN_LD[0]))
@@ -68,7 +84,7 @@ typedef struct chain_row { int n; double chi, ld; int perp; double F_ex, F_mod, 
 int validate_chain(int argc, char** argv)
 {
     double chis[3] = {1.0, 3.0, 10.0};
-    int nchi = 3, n_lo = 2, n_hi = 5, csv = 0, model = -1;
+    int nchi = 3, n_lo = 2, n_hi = 5, csv = 0, model = -1, nf = -1;
     for (int i = 0; i < argc; i++) {
         const char* a = argv[i];
         const char* v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -85,12 +101,31 @@ int validate_chain(int argc, char** argv)
         } else if (!strcmp(a, "--model")) {
             if (!app_parse_study_model("chain", v, &model)) return 2;
             i++;
+        } else if (!strcmp(a, "--near-field")) {
+            int k = -1;
+            for (int q = MS_NEAR_FIELD_NONE; q <= MS_NEAR_FIELD_PAIR_HYBRID && v; q++)
+                if (!strcmp(v, ms_near_field_name((ms_near_field)q))) k = q;
+            if (k < 0) {
+                fprintf(stderr, "magsep validate chain: option --near-field: bad value '%s' (allowed: none, pair, pair-hybrid)\n",
+                        v ? v : "");
+                return 2;
+            }
+            nf = k;
+            i++;
+        } else if (!strcmp(a, "--near-field-range")) {
+            if (!app_parse_near_field_range("chain", v)) return 2;
+            i++;
         } else if (!strcmp(a, "--csv")) csv = 1;
         else if (!strcmp(a, "--help") || !strcmp(a, "-h")) { fputs("magsep validate\n", stdout); fputs(VALIDATE_CHAIN_HELP, stdout); return 0; }
         else {
-            fprintf(stderr, "magsep validate chain: unknown option '%s' (allowed: --n N, --chi X, --model M, --csv)\n", a);
+            fprintf(stderr, "magsep validate chain: unknown option '%s' (allowed: --n N, --chi X, --model M, --near-field K, "
+                            "--near-field-range R, --csv)\n", a);
             return 2;
         }
+    }
+    if (nf >= 0 && model >= 0) {
+        fprintf(stderr, "magsep validate chain: --near-field is for the DEM code path; it cannot be combined with --model\n");
+        return 2;
     }
     chain_row rows[4 * 3 * CHAIN_NLD * 2];
     int nrows = 0;
@@ -110,7 +145,21 @@ int validate_chain(int argc, char** argv)
                         return 1;
                     }
                     double F[MS_COAXIAL_MAX], A[MS_COAXIAL_MAX];
-                    if (model < 0) st = app_dem_line(n, d.z, chis[c], p, (n - 1) * CHAIN_LD[k] + 1.0, F, A);
+                    if (model < 0 && nf > 0) { // the DEM path with the near-field correction
+                        ms_cluster_def cd;
+                        memset(&cd, 0, sizeof cd);
+                        cd.n = n;
+                        cd.H0[p ? 0 : 2] = 1.0;
+                        for (int i = 0; i < n; i++) { cd.x[i][2] = d.z[i]; cd.radius[i] = 1.0; cd.chi[i] = chis[c]; }
+                        double Fc[MS_CLUSTER_MAX][3], mc[MS_CLUSTER_MAX][3];
+                        // the cut-off covers the chain and the range: every pair interacts, none is tapered
+                        const double cut = fmax((n - 1) * CHAIN_LD[k], app_near_field_range) + 1.0;
+                        st = app_dem_cluster(&cd, cut, (ms_near_field)nf, Fc, mc);
+                        for (int i = 0; i < n && st == MS_OK; i++) {
+                            F[i] = Fc[i][2];
+                            A[i] = mc[i][p ? 0 : 2] / (4.0 * 3.14159265358979323846);
+                        }
+                    } else if (model < 0) st = app_dem_line(n, d.z, chis[c], p, (n - 1) * CHAIN_LD[k] + 1.0, F, A);
                     else { // a study model (docs/magnetics.md, "Near-field corrections: what has been measured")
                         ms_cluster_def cd;
                         memset(&cd, 0, sizeof cd);

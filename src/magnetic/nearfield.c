@@ -6,7 +6,7 @@
 // For a close pair (i, j) at centre distance r < range (r_i + r_j), a the mean radius, L = r/a,
 // e = (x_i - x_j)/r, the exact pair of two equal spheres of the material's chi (two_sphere.c:
 // A_par, A_perp, F_par, F_perp, units a = H0 = mu_f = 1, from a table built at start-up, cubic in
-// log(L - 2 + g0)) gives, with K = chi/(chi + 3),
+// (L - 2 + g0)^(1/4)) gives, with K = chi/(chi + 3),
 //   b_par = A_par - K (1 + 2 A_par/L^3),  b_perp = A_perp - K (1 - A_perp/L^3),
 //   R_par = F_par - 24 pi A_par^2/L^4,   R_perp = F_perp + 12 pi A_perp^2/L^4,
 //   R_t = 4 pi (A_par - A_perp)/L - 12 pi A_par A_perp/L^4.
@@ -47,15 +47,24 @@
 
 MS_ENUM_NAMES_DEFINE(ms_near_field, ms_near_field, MS_NEAR_FIELD_LIST)
 
-#define NF_G0 0.02   // offset of the gap (radii) in the table variable u = log(L - 2 + g0)
+#define NF_G0 0.005  // offset of the gap (radii) in the table variable u = (L - 2 + g0)^(1/4)
 #define NF_NT 112    // nodes of a table (test_nearfield: interpolation error < 1e-4)
 #define NF_CO 6      // coefficients per record: b_par, b_perp, R_par, R_perp, R_t, mu_f a^2
+#define NF_BLK 8     // candidates per block of mag_nf_prepare's loop
 #define NF_GAP 1.7320508075688772 // pair-hybrid: gap drive for r < sqrt(3) (r_i + r_j), i.e. L < 2 sqrt(3) a
 
 static const double PI = 3.14159265358979323846;
 
 // ---------------------------------------------------------------------------------------------
 // Tables of the exact pair.
+
+/// The table variable u of the gap g = L - 2 (radii): u = (g + g0)^(1/4), two square roots (a
+/// logarithm, the earlier variable, cost 1.5 times as much in the DEM path; docs/magnetics.md,
+/// "Cost of the near-field correction"). The nodes are uniform in u: their spacing in g grows as
+/// (g + g0)^(3/4), 8e-4 a at contact and 0.12 a at L = 6 a, which resolves the contact region.
+static inline double nf_u(double g) { return sqrt(sqrt(g + NF_G0)); }
+/// Its inverse: the gap g at u.
+static inline double nf_g(double u) { const double u2 = u * u; return u2 * u2 - NF_G0; }
 
 /// The correction's coefficients b_par, b_perp, R_par, R_perp, R_t (header) from the exact pair
 /// ex = A_par, A_perp, F_par, F_perp at L radii, K = chi/(chi + 3).
@@ -70,10 +79,9 @@ static inline void coefs(const double ex[4], double K, double L, double co[5])
 }
 
 /// The coefficients at L >= 2 by the 4-point Lagrange interpolation of the node coefficients
-/// (the stencil of mag_nf_table_eval).
-static inline void coefs_eval(const mag_nf_table* t, double L, double co[5])
+/// (the stencil of mag_nf_table_eval) at the table position s = (nf_u(L - 2) - u0)/du.
+static inline void coefs_eval(const mag_nf_table* t, double s, double co[5])
 {
-    double s = (log(L - 2.0 + NF_G0) - t->u0) / t->du;
     int k = (int)s - 1; // s >= 1 (up to rounding) for L >= 2: (int) is floor
     if (k < 0) k = 0;
     if (k > t->nt - 4) k = t->nt - 4;
@@ -99,11 +107,11 @@ ms_status mag_nf_table_build(double chi, double Lmax, int nt, mag_nf_table* t)
     }
     t->chi = chi;
     t->nt = nt;
-    t->u0 = log(NF_G0);
-    t->du = (log(Lmax - 2.0 + NF_G0) - t->u0) / (nt - 3); // one node beyond each end of [2, Lmax]
+    t->u0 = nf_u(0.0);
+    t->du = (nf_u(Lmax - 2.0) - t->u0) / (nt - 3); // one node beyond each end of [2, Lmax]
     t->u0 -= t->du;
     for (int k = 1; k < nt; k++) { // node 0 lies below contact (filled below)
-        double L = k == 1 ? 2.0 : 2.0 + exp(t->u0 + k * t->du) - NF_G0;
+        double L = k == 1 ? 2.0 : 2.0 + nf_g(t->u0 + k * t->du);
         ms_two_sphere s;
         ms_status st = ms_two_sphere_exact(chi, L, L < 2.02 ? 1e-8 : 1e-10, 0, &s);
         if (st != MS_OK && !(st == MS_ERR_NOT_CONVERGED && s.rel_change < 1e-6)) {
@@ -120,7 +128,7 @@ ms_status mag_nf_table_build(double chi, double Lmax, int nt, mag_nf_table* t)
     // the coefficients of the correction at the nodes (node 0 at its L just below contact)
     const double K = chi / (chi + 3.0);
     for (int k = 0; k < nt; k++) {
-        const double L = k == 1 ? 2.0 : 2.0 + exp(t->u0 + k * t->du) - NF_G0;
+        const double L = k == 1 ? 2.0 : 2.0 + nf_g(t->u0 + k * t->du);
         coefs(&t->v[4 * k], K, L, &t->c[5 * k]);
     }
     return MS_OK;
@@ -137,7 +145,7 @@ void mag_nf_table_free(mag_nf_table* t)
 void mag_nf_table_eval(const mag_nf_table* t, double L, double out[4])
 {
     const double g = L > 2.0 ? L - 2.0 : 0.0; // overlap: the contact value
-    double s = (log(g + NF_G0) - t->u0) / t->du;
+    double s = (nf_u(g) - t->u0) / t->du;
     int k = (int)floor(s) - 1; // stencil k .. k + 3 around s
     if (k < 0) k = 0;
     if (k > t->nt - 4) k = t->nt - 4;
@@ -180,6 +188,7 @@ struct mag_nf {
     double* gp; size_t gp_cap;    // (n + ng) x 4 kmax (pair-hybrid, full list): (partner id, part) per gap pair
     bool nonlinear;               // a material of the topology has a nonlinear law
     bool ready;                   // D and F belong to the current evaluation
+    bool forces_done;             // F was summed with D (pair, linear laws): mag_nf_forces has nothing to do
 };
 
 ms_status mag_nf_create(const ms_magnetic_def* d, int nmat, mag_nf** out)
@@ -335,54 +344,85 @@ ms_status mag_nf_prepare(ms_magnetic* M)
     const int32_t* restrict mat = p->material;
     const double rng = nf->rng, mu = M->def.mu_f;
     const bool force_now = nf->kind == MS_NEAR_FIELD_PAIR;
+    // `pair` with linear laws: the residual forces depend on the geometry and the applied field
+    // only (weight 1), so they are summed here with D, in the same order as mag_nf_forces would
+    const bool force_sum = force_now && !nf->nonlinear;
     double t0 = ms_wtime();
 #pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
     for (size_t i = 0; i < n; i++) {
         MS_PAR_NOTE(MAG_NEAR_FIELD, i == 0);
         const mag_nf_table* tab = &nf->tab[mat[i]];
         const double chi = w->materials[mat[i]].chi, K = chi / (chi + 3.0);
-        for (int64_t c = nf->cs[i]; c < nf->cs[i + 1]; c++) {
-            const size_t j = (size_t)nf->cpos[c], o = (size_t)nf->cown[c];
-            double* dc = &nf->d[4 * c];
-            for (int q = 0; q < 3; q++) dc[q] = x[3 * j + q] - x[3 * i + q];
-            const double r = sqrt(dc[0] * dc[0] + dc[1] * dc[1] + dc[2] * dc[2]);
-            dc[3] = r;
-            const int a_ = r > 0.0 && r < rng * (rad[i] + rad[j]);
-            nf->act[c] = (uint8_t)a_;
-            if (!a_) continue;
-            const double a = 0.5 * (rad[i] + rad[j]), L = r / a;
-            double* co = &nf->co[NF_CO * c];
-            if (L >= 2.0) coefs_eval(tab, L, co);
-            else { // overlap: the contact values of the exact pair with the point-dipole terms at L
-                double ex[4];
-                mag_nf_table_eval(tab, L, ex);
-                coefs(ex, K, L, co);
+        const double idt = tab->nt ? 1.0 / tab->du : 0.0; // no table: no candidate in this row
+        // blocks of NF_BLK candidates in two loops: the geometry and the table position (square
+        // root, division, logarithm: long dependency chains, independent between candidates) for the
+        // whole block first, then the look-ups and the records; the processor overlaps the chains of
+        // a block, which it cannot across the long body of one candidate after another
+        for (int64_t c0 = nf->cs[i]; c0 < nf->cs[i + 1]; c0 += NF_BLK) {
+            const int nb = nf->cs[i + 1] - c0 < NF_BLK ? (int)(nf->cs[i + 1] - c0) : NF_BLK;
+            double sb[NF_BLK], Lb[NF_BLK], irb[NF_BLK];
+            for (int k = 0; k < nb; k++) {
+                const int64_t c = c0 + k;
+                const size_t j = (size_t)nf->cpos[c];
+                double* dc = &nf->d[4 * c];
+                for (int q = 0; q < 3; q++) dc[q] = x[3 * j + q] - x[3 * i + q];
+                const double r = sqrt(dc[0] * dc[0] + dc[1] * dc[1] + dc[2] * dc[2]), rs = rad[i] + rad[j];
+                dc[3] = r;
+                const int a_ = r > 0.0 && r < rng * rs;
+                nf->act[c] = (uint8_t)a_;
+                // one division for 1/r and 1/a: q = 1/(r rs), 1/r = q rs, L = r/a = 2 r^2 q
+                const double qd = 1.0 / (r * rs), L = 2.0 * r * r * qd;
+                irb[k] = qd * rs;
+                Lb[k] = L;
+                sb[k] = a_ && L >= 2.0 ? (nf_u(L - 2.0) - tab->u0) * idt : 0.0;
             }
-            co[5] = mu * a * a;
-            const double ir = 1.0 / r, e[3] = {-dc[0] * ir, -dc[1] * ir, -dc[2] * ir};
-            const double Hl[3] = {0.5 * (H0[3 * i] + hs[3 * o]), 0.5 * (H0[3 * i + 1] + hs[3 * o + 1]),
-                                  0.5 * (H0[3 * i + 2] + hs[3 * o + 2])};
-            const double he = Hl[0] * e[0] + Hl[1] * e[1] + Hl[2] * e[2];
-            for (int q = 0; q < 3; q++) nf->u[3 * c + q] = co[0] * he * e[q] + co[1] * (Hl[q] - he * e[q]);
-            if (force_now) residual(co, e, Hl, &nf->fr[3 * c]);
+            for (int k = 0; k < nb; k++) {
+                const int64_t c = c0 + k;
+                if (!nf->act[c]) continue;
+                const size_t j = (size_t)nf->cpos[c], o = (size_t)nf->cown[c];
+                const double* dc = &nf->d[4 * c];
+                const double L = Lb[k], ir = irb[k], a = 0.5 * (rad[i] + rad[j]);
+                double* co = &nf->co[NF_CO * c];
+                if (L >= 2.0) coefs_eval(tab, sb[k], co);
+                else { // overlap: the contact values of the exact pair with the point-dipole terms at L
+                    double ex[4];
+                    mag_nf_table_eval(tab, L, ex);
+                    coefs(ex, K, L, co);
+                }
+                co[5] = mu * a * a;
+                const double e[3] = {-dc[0] * ir, -dc[1] * ir, -dc[2] * ir};
+                const double Hl[3] = {0.5 * (H0[3 * i] + hs[3 * o]), 0.5 * (H0[3 * i + 1] + hs[3 * o + 1]),
+                                      0.5 * (H0[3 * i + 2] + hs[3 * o + 2])};
+                const double he = Hl[0] * e[0] + Hl[1] * e[1] + Hl[2] * e[2];
+                for (int q = 0; q < 3; q++) nf->u[3 * c + q] = co[0] * he * e[q] + co[1] * (Hl[q] - he * e[q]);
+                if (force_now) residual(co, e, Hl, &nf->fr[3 * c]);
+            }
         }
     }
     // each particle sums its records: its row, then (half list) the pairs in which it is second
     double* restrict D = nf->D;
+    double* restrict F = nf->F;
 #pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
     for (size_t i = 0; i < n; i++) {
         MS_PAR_NOTE(MAG_NEAR_FIELD, i == 0);
-        double s[3] = {0.0, 0.0, 0.0};
+        double s[3] = {0.0, 0.0, 0.0}, f[3] = {0.0, 0.0, 0.0};
         for (int64_t c = nf->cs[i]; c < nf->cs[i + 1]; c++)
-            if (nf->act[c]) for (int q = 0; q < 3; q++) s[q] += nf->u[3 * c + q];
+            if (nf->act[c]) {
+                for (int q = 0; q < 3; q++) s[q] += nf->u[3 * c + q];
+                if (force_sum) for (int q = 0; q < 3; q++) f[q] += nf->fr[3 * c + q];
+            }
         if (half)
             for (int64_t k = nf->ts[i]; k < nf->ts[i + 1]; k++) {
                 const int32_t c = nf->tp[k];
-                if (nf->act[c]) for (int q = 0; q < 3; q++) s[q] += nf->u[3 * (size_t)c + q];
+                if (!nf->act[c]) continue;
+                for (int q = 0; q < 3; q++) s[q] += nf->u[3 * (size_t)c + q];
+                if (force_sum) for (int q = 0; q < 3; q++) f[q] -= nf->fr[3 * (size_t)c + q];
             }
         const double v = 4.0 * PI * rad[i] * rad[i] * rad[i];
         for (int q = 0; q < 3; q++) D[3 * i + q] = M->magn[i] ? v * s[q] : 0.0;
+        if (force_sum) for (int q = 0; q < 3; q++) F[3 * i + q] = f[q];
     }
+    nf->forces_done = force_sum;
     M->t.field += ms_wtime() - t0;
     nf->ready = true;
     return MS_OK;
@@ -488,7 +528,7 @@ static ms_status gap_fields_full(ms_magnetic* M, const double* mom)
         for (int64_t c = nf->cs[i]; c < nf->cs[i + 1]; c++) {
             const size_t j = (size_t)nf->cpos[c];
             const double* dc = &nf->d[4 * c];
-            if (!nf->act[c] || !(dc[3] < NF_GAP * (p->radius[i] + p->radius[j]))) continue;
+            if (!nf->act[c] || !(dc[3] < NF_GAP * (p->radius[i] + p->radius[j])) || pair_weight(nf, i, c) == 0.0) continue;
             const bool first = id[i] < id[j];
             const double mid[3] = {0.5 * dc[0], 0.5 * dc[1], 0.5 * dc[2]};
             double H[3] = {0.0, 0.0, 0.0};
@@ -517,6 +557,10 @@ static ms_status gap_fields_full(ms_magnetic* M, const double* mom)
         MS_PAR_NOTE(MAG_NEAR_FIELD, i == 0);
         for (int64_t c = nf->cs[i]; c < nf->cs[i + 1]; c++) {
             if (!nf->act[c]) continue;
+            if (pair_weight(nf, i, c) == 0.0) { // saturated pair (the same weight on both members' ranks)
+                nf->fr[3 * c] = nf->fr[3 * c + 1] = nf->fr[3 * c + 2] = 0.0;
+                continue;
+            }
             const size_t j = (size_t)nf->cpos[c], o = (size_t)nf->cown[c];
             const double* dc = &nf->d[4 * c];
             const double r = dc[3], e[3] = {-dc[0] / r, -dc[1] / r, -dc[2] / r};
@@ -544,7 +588,7 @@ static ms_status gap_fields_full(ms_magnetic* M, const double* mom)
 ms_status mag_nf_forces(ms_magnetic* M)
 {
     mag_nf* nf = M->nf;
-    if (!nf->ready) return MS_OK;
+    if (!nf->ready || nf->forces_done) return MS_OK;
     const dem_particles* p = &M->w->p;
     const size_t n = p->n;
     const bool half = M->be->half;
@@ -573,6 +617,10 @@ ms_status mag_nf_forces(ms_magnetic* M)
             MS_PAR_NOTE(MAG_NEAR_FIELD, i == 0);
             for (int64_t c = nf->cs[i]; c < nf->cs[i + 1]; c++) {
                 if (!nf->act[c]) continue;
+                if (pair_weight(nf, i, c) == 0.0) { // saturated pair: no residual (and no gap field to sum)
+                    nf->fr[3 * c] = nf->fr[3 * c + 1] = nf->fr[3 * c + 2] = 0.0;
+                    continue;
+                }
                 const double* dc = &nf->d[4 * c];
                 const double r = dc[3], e[3] = {-dc[0] / r, -dc[1] / r, -dc[2] / r};
                 double Hl[3];
@@ -596,14 +644,14 @@ ms_status mag_nf_forces(ms_magnetic* M)
         for (int64_t c = nf->cs[i]; c < nf->cs[i + 1]; c++)
             if (nf->act[c]) {
                 const double wc = pair_weight(nf, i, c);
-                for (int q = 0; q < 3; q++) s[q] += wc * nf->fr[3 * c + q];
+                if (wc != 0.0) for (int q = 0; q < 3; q++) s[q] += wc * nf->fr[3 * c + q];
             }
         if (half)
             for (int64_t k = nf->ts[i]; k < nf->ts[i + 1]; k++) {
                 const int32_t c = nf->tp[k];
                 if (!nf->act[c]) continue;
                 const double wc = pair_weight(nf, (size_t)nf->crow[c], c);
-                for (int q = 0; q < 3; q++) s[q] -= wc * nf->fr[3 * (size_t)c + q];
+                if (wc != 0.0) for (int q = 0; q < 3; q++) s[q] -= wc * nf->fr[3 * (size_t)c + q];
             }
         for (int q = 0; q < 3; q++) F[3 * i + q] = s[q];
     }

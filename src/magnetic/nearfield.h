@@ -13,7 +13,7 @@
 #include "magnetic/magnetic_internal.h"
 
 /// The exact pair of two equal spheres of susceptibility chi as a table over L = centre distance /
-/// radius, in u = log(L - 2 + NF_G0) on a uniform grid (the contact region resolved), cubic
+/// radius, in u = (L - 2 + NF_G0)^(1/4) on a uniform grid (the contact region resolved), cubic
 /// (4-point Lagrange) interpolation of A_par, A_perp, F_par, F_perp (ms_two_sphere units: a = H0 =
 /// mu_f = 1). L below 2 (overlap) takes the contact value.
 typedef struct mag_nf_table {

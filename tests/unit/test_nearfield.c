@@ -59,7 +59,7 @@ static void test_table(void** state)
         assert_int_equal(mag_nf_table_build(chis[a], 6.1, 0, &t), MS_OK);
         double tb = ms_wtime() - t0, worst[4] = {0, 0, 0, 0};
         for (int k = 1; k < t.nt - 2; k += 3) {
-            double u = t.u0 + (k + 0.5) * t.du, L = 2.0 + exp(u) - 0.02;
+            double u = t.u0 + (k + 0.5) * t.du, L = 2.0 + u * u * u * u - 0.005; // u = (L - 2 + 0.005)^(1/4)
             if (L < 2.0 || L > 6.0) continue;
             ms_two_sphere s;
             ms_status st = ms_two_sphere_exact(chis[a], L, L < 2.02 ? 1e-8 : 1e-10, 0, &s);
