@@ -48,6 +48,27 @@ print("ok")
 PY
 check "chain of 3: the model approaches the exact solution far apart ($(cat far.txt))" grep -q ok far.txt
 
+# --near-field K --near-field-range R: the DEM path with the correction, against the exact column
+# (the pair target of issue 13, 1%, at the short range 2.25 d; the point dipoles miss it near contact)
+run_cli chnf validate chain --n 2 --chi 1 --near-field pair --near-field-range 2.25 --csv
+expect_rc 0 "validate chain --near-field pair --near-field-range 2.25"
+"$PY" - chnf.out chain2.out > chnf.txt 2>&1 <<'PY'
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+err = max(max(abs(float(r["F_end_model"]) / float(r["F_end_exact"]) - 1),
+              abs(float(r["M_total_model"]) / float(r["M_total_exact"]) - 1)) for r in rows)
+print(len(rows), err)
+sys.exit(0 if len(rows) == 14 and err < 0.01 else 1)
+PY
+rc=$?
+check "validate chain --near-field pair: the pair within 1% of exact ($(cat chnf.txt))" test $rc -eq 0
+run_cli badnf validate chain --near-field pairs
+expect_rc 2 "validate chain --near-field pairs"
+contains badnf.err "option --near-field: bad value 'pairs' (allowed: none, pair, pair-hybrid)" "validate chain --near-field message"
+run_cli badnr validate chain --near-field pair --near-field-range 0.5
+expect_rc 2 "validate chain --near-field-range 0.5"
+contains badnr.err "--near-field-range" "validate chain --near-field-range message"
+
 run_cli badn validate chain --n 7
 expect_rc 2 "validate chain --n 7"
 contains badn.err "bad value '7' (allowed: a number in [2, 5])" "validate chain --n 7 message"
