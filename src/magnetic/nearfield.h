@@ -5,7 +5,8 @@
 //                    pairs, their coefficients from the two-sphere tables, the per-particle moment
 //                    correction D_i (and, model pair, the pair force residuals);
 //   mag_nf_dm        D (3 per owned particle) for the cycles: m_i = law(h_i) + w_i D_i;
-//   mag_nf_forces    after the final moments: the residual force of every owned particle;
+//   mag_nf_forces    after the final moments: the residual force of every owned particle (nothing
+//                    to do for `pair` with linear laws: mag_nf_prepare summed those with D);
 //   mag_nf_force     those forces (3 per owned particle), added to the pair sums.
 #ifndef MS_MAGNETIC_NEARFIELD_H
 #define MS_MAGNETIC_NEARFIELD_H
