@@ -5,7 +5,8 @@
 //                    pairs, their coefficients from the two-sphere tables, the per-particle moment
 //                    correction D_i (and, model pair, the pair force residuals);
 //   mag_nf_dm        D (3 per owned particle) for the cycles: m_i = law(h_i) + w_i D_i;
-//   mag_nf_forces    after the final moments: the residual force of every owned particle;
+//   mag_nf_forces    after the final moments: the residual force of every owned particle (nothing
+//                    to do for `pair` with linear laws: mag_nf_prepare summed those with D);
 //   mag_nf_force     those forces (3 per owned particle), added to the pair sums.
 #ifndef MS_MAGNETIC_NEARFIELD_H
 #define MS_MAGNETIC_NEARFIELD_H
@@ -13,7 +14,7 @@
 #include "magnetic/magnetic_internal.h"
 
 /// The exact pair of two equal spheres of susceptibility chi as a table over L = centre distance /
-/// radius, in u = log(L - 2 + NF_G0) on a uniform grid (the contact region resolved), cubic
+/// radius, in u = (L - 2 + NF_G0)^(1/4) on a uniform grid (the contact region resolved), cubic
 /// (4-point Lagrange) interpolation of A_par, A_perp, F_par, F_perp (ms_two_sphere units: a = H0 =
 /// mu_f = 1). L below 2 (overlap) takes the contact value.
 typedef struct mag_nf_table {
