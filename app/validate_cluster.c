@@ -14,6 +14,7 @@
 #include "magsep/field.h"
 #include "magsep/magnetic.h"
 #include "magsep/magsep.h"
+#include "magsep/two_sphere.h"
 #include "validate_magnetic.h"
 
 const char* const VALIDATE_CLUSTER_HELP =
@@ -82,11 +83,28 @@ static int grow_cluster(uint64_t* s, int n, double G, double chi, ms_cluster_def
 
 ms_status app_dem_cluster(const ms_cluster_def* d, double cutoff, ms_near_field nf, double (*F)[3], double (*m)[3])
 {
-    ms_material_def mat;
-    memset(&mat, 0, sizeof mat);
-    snprintf(mat.name, sizeof mat.name, "sphere");
-    mat.density = 1000; mat.youngs_modulus = 1e7; mat.poisson_ratio = 0.3; mat.restitution = 0.5; mat.friction = 0.5;
-    mat.chi = d->chi[0];
+    return app_dem_cluster_nf(d, cutoff, nf, false, 3.0, F, m);
+}
+
+ms_status app_dem_cluster_nf(const ms_cluster_def* d, double cutoff, ms_near_field nf, bool mean_radius, double ratio_max,
+                             double (*F)[3], double (*m)[3])
+{
+    // one material per distinct chi, in order of first appearance
+    ms_material_def mat[MS_CLUSTER_MAX];
+    int nmat = 0, mof[MS_CLUSTER_MAX];
+    for (int i = 0; i < d->n; i++) {
+        int k = 0;
+        while (k < nmat && mat[k].chi != d->chi[i]) k++;
+        if (k == nmat) {
+            memset(&mat[k], 0, sizeof mat[k]);
+            snprintf(mat[k].name, sizeof mat[k].name, "sphere%d", k);
+            mat[k].density = 1000; mat[k].youngs_modulus = 1e7; mat[k].poisson_ratio = 0.3; mat[k].restitution = 0.5;
+            mat[k].friction = 0.5;
+            mat[k].chi = d->chi[i];
+            nmat++;
+        }
+        mof[i] = k;
+    }
     double ext = 0.0, span = 0.0;
     for (int i = 0; i < d->n; i++)
         for (int c = 0; c < 3; c++) {
@@ -96,12 +114,13 @@ ms_status app_dem_cluster(const ms_cluster_def* d, double cutoff, ms_near_field 
     ms_world_def def = ms_world_def_default();
     for (int c = 0; c < 3; c++) { def.lo[c] = -20.0 - ext; def.hi[c] = 20.0 + ext; def.gravity[c] = 0.0; }
     def.dt = 1e-3;
-    def.nmaterials = 1; def.materials = &mat;
+    def.nmaterials = nmat; def.materials = mat;
     ms_status st;
     ms_world* w = ms_world_create(&def, &st);
     if (!w) return st;
     int64_t ids[MS_CLUSTER_MAX];
-    for (int i = 0; i < d->n && st == MS_OK; i++) st = ms_world_add_particle(w, d->x[i], NULL, NULL, d->radius[i], 0, 0, &ids[i]);
+    for (int i = 0; i < d->n && st == MS_OK; i++)
+        st = ms_world_add_particle(w, d->x[i], NULL, NULL, d->radius[i], mof[i], 0, &ids[i]);
     ms_field* f = NULL;
     ms_magnetic* mag = NULL;
     if (st == MS_OK) {
@@ -114,6 +133,8 @@ ms_status app_dem_cluster(const ms_cluster_def* d, double cutoff, ms_near_field 
         md.tol = 1e-12;
         md.cutoff = cutoff > 0.0 ? cutoff : 0.5 * sqrt(3.0) * span + 1.0; // diameters: every pair interacts
         md.near_field = nf;
+        md.near_field_mean_radius = mean_radius;
+        md.near_field_ratio_max = ratio_max;
         st = ms_magnetic_attach(w, &md, f, &mag);
     }
     if (st == MS_OK) st = ms_world_step(w, 0); // one force evaluation
@@ -383,24 +404,26 @@ int validate_cluster(int argc, char** argv)
 }
 
 const char* const VALIDATE_UNEQUAL_PAIR_HELP =
-    "  unequal-pair [--ratio R] [--chi X] [--ld L] [--csv]\n"
-    "            two spheres of radii a and R a (R = 1, 1.5, 2, 3 unless --ratio; 1 <= R <= 10) and one chi (3 and\n"
-    "            10 unless --chi; 0 < X <= 10) at centre distance r = (L/d) (a + R a), L/d = 1.01, 1.02, 1.05,\n"
-    "            1.1, 1.25, 1.5, 2 (or --ld L, 1.01 <= L <= 6), field along, across and at 45 degrees to the line of centres: the exact\n"
-    "            multipole solution (docs/magnetics.md section 6c; to 1e-6 where it converges, the change of its\n"
-    "            last order is printed) vs the DEM code path without (none) and with (pair) the near-field\n"
-    "            correction, which takes an unequal pair as two spheres of the mean radius. F_r, F_t: force on\n"
-    "            the small sphere along the line towards the large one (+ = attraction) and across it (in the\n"
-    "            plane of the line and the field), in mu_f H0^2 a^2; err: |F_model - F_exact| / |F_exact| on the\n"
+    "  unequal-pair [--ratio R] [--chi X] [--chi2 Y] [--ld L] [--csv]\n"
+    "            two spheres of radii a and R a (R = 1, 1.5, 2, 3 unless --ratio; 1 <= R <= 10) and susceptibilities X\n"
+    "            (the small one; 1, 3 and 10 unless --chi; 0 < X <= 10) and Y (the large one; --chi2, default X) at\n"
+    "            centre distance r = (L/d) (a + R a), L/d = 1, 1.01, 1.05, 1.1, 1.25, 1.5, 2 (or --ld L, 1 <= L <= 6;\n"
+    "            1 is contact), field along, across and at 45 degrees to the line of centres: the exact unequal\n"
+    "            two-sphere series (docs/magnetics.md, \"Unequal spheres: the exact pair and its table\"; to 1e-9, 1e-7\n"
+    "            at contact; the change of its last order is printed) vs the DEM code path without (none) and with\n"
+    "            the near-field correction: pair (the default, near_field_unequal: exact: the unequal tables) and\n"
+    "            mean (near_field_unequal: mean_radius: two spheres of the mean radius; one material only). F_r, F_t:\n"
+    "            force on the small sphere along the line towards the large one (+ = attraction) and across it (in\n"
+    "            the plane of the line and the field), in mu_f H0^2 a^2; err: |F_model - F_exact| / |F_exact| on the\n"
     "            small sphere; merr: the larger relative moment error of the two.\n"
     "            --csv: ratio,chi,L_over_d,field,Fr_exact,Ft_exact,Fr_none,Ft_none,Fr_pair,Ft_pair,err_none,err_pair,\n"
-    "            merr_none,merr_pair,order,change\n";
+    "            merr_none,merr_pair,order,change,chi2,Fr_mean,Ft_mean,err_mean,merr_mean\n";
 
 int validate_unequal_pair(int argc, char** argv)
 {
-    double ratios[4] = {1.0, 1.5, 2.0, 3.0}, chis[2] = {3.0, 10.0};
-    int nratio = 4, nchi = 2, csv = 0;
-    double LD[] = {1.01, 1.02, 1.05, 1.1, 1.25, 1.5, 2.0};
+    double ratios[4] = {1.0, 1.5, 2.0, 3.0}, chis[3] = {1.0, 3.0, 10.0}, chi2 = -1.0;
+    int nratio = 4, nchi = 3, csv = 0;
+    double LD[] = {1.0, 1.01, 1.05, 1.1, 1.25, 1.5, 2.0};
     int nld = (int)(sizeof LD / sizeof LD[0]);
     static const char* const FIELD[] = {"parallel", "perpendicular", "45deg"};
     for (int i = 0; i < argc; i++) {
@@ -414,80 +437,94 @@ int validate_unequal_pair(int argc, char** argv)
             if (!app_parse_double(a, v, 1e-6, 10.0, &chis[0])) return 2;
             nchi = 1;
             i++;
+        } else if (!strcmp(a, "--chi2")) {
+            if (!app_parse_double(a, v, 1e-6, 10.0, &chi2)) return 2;
+            i++;
         } else if (!strcmp(a, "--ld")) {
-            if (!app_parse_double(a, v, 1.01, 6.0, &LD[0])) return 2;
+            if (!app_parse_double(a, v, 1.0, 6.0, &LD[0])) return 2;
             nld = 1;
             i++;
         } else if (!strcmp(a, "--csv")) csv = 1;
         else if (!strcmp(a, "--help") || !strcmp(a, "-h")) { fputs("magsep validate\n", stdout); fputs(VALIDATE_UNEQUAL_PAIR_HELP, stdout); return 0; }
         else {
-            fprintf(stderr, "magsep validate unequal-pair: unknown option '%s' (allowed: --ratio R, --chi X, --ld L, --csv)\n", a);
+            fprintf(stderr, "magsep validate unequal-pair: unknown option '%s' (allowed: --ratio R, --chi X, --chi2 Y, --ld L, --csv)\n", a);
             return 2;
         }
     }
     if (csv)
         printf("ratio,chi,L_over_d,field,Fr_exact,Ft_exact,Fr_none,Ft_none,Fr_pair,Ft_pair,err_none,err_pair,merr_none,merr_pair,"
-               "order,change\n");
+               "order,change,chi2,Fr_mean,Ft_mean,err_mean,merr_mean\n");
     else
-        printf("Two spheres of radii a and R a, one chi, centre distance (L/d)(a + R a), uniform field: force on the small\n"
-               "sphere (mu_f H0^2 a^2, F_r + = attraction), exact multipoles vs the DEM path without (none) and with (pair)\n"
-               "the near-field correction (mean radius for an unequal pair); err = |dF| / |F| on the small sphere, merr the\n"
-               "larger relative moment error of the two.\n\n"
-               "    R   chi   L/d  field         |  F_r exact  F_t exact |  err none  err pair | merr none merr pair | order (change)\n");
+        printf("Two spheres of radii a and R a, chi (small) and chi2 (large), centre distance (L/d)(a + R a), uniform field:\n"
+               "force on the small sphere (mu_f H0^2 a^2, F_r + = attraction), exact unequal series vs the DEM path without\n"
+               "(none) and with the near-field correction: pair (exact unequal tables) and mean (the mean-radius model);\n"
+               "err = |dF| / |F| on the small sphere, merr the larger relative moment error of the two.\n\n"
+               "    R   chi  chi2   L/d  field         |  F_r exact  F_t exact |  err none  err pair  err mean | merr none merr pair merr mean | order (change)\n");
     for (int ir = 0; ir < nratio; ir++)
         for (int c = 0; c < nchi; c++)
-            for (int k = 0; k < nld; k++)
+            for (int k = 0; k < nld; k++) {
+                const double R = ratios[ir], r = LD[k] * (1.0 + R), X = chis[c], Y = chi2 > 0.0 ? chi2 : X;
+                ms_two_sphere_unequal ex;
+                ms_status st = ms_two_sphere_unequal_exact(X, Y, R, r, LD[k] < 1.005 ? 1e-7 : 1e-9, 0, &ex);
+                if (st == MS_ERR_NOT_CONVERGED && ex.rel_change < 1e-4) st = MS_OK; // printed
+                if (st != MS_OK) {
+                    fprintf(stderr, "magsep: validate unequal-pair: exact solution (R = %g, chi = %g, %g, L/d = %g): %s\n", R, X, Y,
+                            LD[k], ms_last_error());
+                    return 1;
+                }
                 for (int f = 0; f < 3; f++) {
-                    const double R = ratios[ir], r = LD[k] * (1.0 + R);
                     ms_cluster_def d;
                     memset(&d, 0, sizeof d);
                     d.n = 2;
                     d.radius[0] = 1.0; d.radius[1] = R;
-                    d.chi[0] = d.chi[1] = chis[c];
+                    d.chi[0] = X; d.chi[1] = Y;
                     d.x[1][2] = r;
-                    const double s = sqrt(0.5);
+                    const double s = sqrt(0.5), al = f == 0 ? 0.0 : (f == 1 ? 0.5 * M_PI : 0.25 * M_PI);
                     d.H0[0] = f == 0 ? 0.0 : (f == 1 ? 1.0 : s);
                     d.H0[2] = f == 0 ? 1.0 : (f == 1 ? 0.0 : s);
-                    ms_cluster_result ex;
-                    ms_status st = ms_cluster_exact(&d, 1e-6, 0, &ex);
-                    if (st == MS_ERR_NOT_CONVERGED && ex.rel_change < 1e-3) st = MS_OK; // printed
-                    if (st != MS_OK) {
-                        fprintf(stderr, "magsep: validate unequal-pair: exact solution (R = %g, chi = %g, L/d = %g): %s\n", R,
-                                chis[c], LD[k], ms_last_error());
-                        return 1;
-                    }
-                    double F[2][MS_CLUSTER_MAX][3], m[2][MS_CLUSTER_MAX][3], err[2], merr[2];
-                    for (int q = 0; q < 2; q++) {
-                        st = app_dem_cluster(&d, 0.0, q ? MS_NEAR_FIELD_PAIR : MS_NEAR_FIELD_NONE, F[q], m[q]);
+                    double Fr, Ft;
+                    ms_two_sphere_unequal_angle(&ex, r, al, &Fr, &Ft);
+                    // sphere 1 at the origin, sphere 2 at +r e_z, the field towards +x: F_t > 0 turns the
+                    // line towards the field, i.e. pushes sphere 1 to -x
+                    const double Fx[3] = {-Ft, 0.0, Fr};
+                    const double mx[2][3] = {{4 * M_PI * ex.A1_perp[0] * d.H0[0], 0.0, 4 * M_PI * ex.A1_par[0] * d.H0[2]},
+                                             {4 * M_PI * ex.A1_perp[1] * d.H0[0], 0.0, 4 * M_PI * ex.A1_par[1] * d.H0[2]}};
+                    double F[3][MS_CLUSTER_MAX][3], m[3][MS_CLUSTER_MAX][3], err[3], merr[3];
+                    for (int q = 0; q < 3; q++) { // none, pair (exact tables), pair (mean radius)
+                        if (q == 2 && X != Y) { err[q] = merr[q] = NAN; F[q][0][0] = F[q][0][2] = NAN; continue; }
+                        st = app_dem_cluster_nf(&d, 0.0, q ? MS_NEAR_FIELD_PAIR : MS_NEAR_FIELD_NONE, q == 2, R > 1.0 ? R : 1.0,
+                                                F[q], m[q]);
                         if (st != MS_OK) {
                             fprintf(stderr, "magsep: validate unequal-pair: DEM run failed: %s\n", ms_last_error());
                             return 1;
                         }
                         double e2 = 0.0, f2 = 0.0;
                         for (int a = 0; a < 3; a++) {
-                            e2 += (F[q][0][a] - ex.F[0][a]) * (F[q][0][a] - ex.F[0][a]);
-                            f2 += ex.F[0][a] * ex.F[0][a];
+                            e2 += (F[q][0][a] - Fx[a]) * (F[q][0][a] - Fx[a]);
+                            f2 += Fx[a] * Fx[a];
                         }
                         err[q] = sqrt(e2 / f2);
                         merr[q] = 0.0;
                         for (int i = 0; i < 2; i++) {
                             double dm2 = 0.0, m2 = 0.0;
                             for (int a = 0; a < 3; a++) {
-                                dm2 += (m[q][i][a] - ex.m[i][a]) * (m[q][i][a] - ex.m[i][a]);
-                                m2 += ex.m[i][a] * ex.m[i][a];
+                                dm2 += (m[q][i][a] - mx[i][a]) * (m[q][i][a] - mx[i][a]);
+                                m2 += mx[i][a] * mx[i][a];
                             }
                             merr[q] = fmax(merr[q], sqrt(dm2 / m2));
                         }
                     }
+                    const int order = f == 1 ? ex.n_perp : ex.n_par;
                     if (csv)
-                        printf("%g,%g,%g,%s,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.6g,%.6g,%.6g,%.6g,%d,%.3g\n", R, chis[c], LD[k],
-                               FIELD[f], ex.F[0][2], ex.F[0][0], F[0][0][2], F[0][0][0], F[1][0][2], F[1][0][0], err[0], err[1],
-                               merr[0], merr[1], ex.order, ex.rel_change);
+                        printf("%g,%g,%g,%s,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.6g,%.6g,%.6g,%.6g,%d,%.3g,%g,%.10g,%.10g,%.6g,%.6g\n", R,
+                               X, LD[k], FIELD[f], Fx[2], Fx[0], F[0][0][2], F[0][0][0], F[1][0][2], F[1][0][0], err[0], err[1],
+                               merr[0], merr[1], order, ex.rel_change, Y, F[2][0][2], F[2][0][0], err[2], merr[2]);
                     else
-                        printf("  %4g %4g %5g  %-13s | %10.4f %10.4f | %8.2f%% %8.2f%% | %8.2f%% %8.2f%% | %2d (%.1e)\n", R, chis[c],
-                               LD[k], FIELD[f], ex.F[0][2], ex.F[0][0], 100 * err[0], 100 * err[1], 100 * merr[0], 100 * merr[1],
-                               ex.order, ex.rel_change);
+                        printf("  %4g %4g %5g %5g  %-13s | %10.4f %10.4f | %8.2f%% %8.2f%% %8.2f%% | %8.2f%% %8.2f%% %8.2f%% | %3d (%.1e)\n",
+                               R, X, Y, LD[k], FIELD[f], Fx[2], Fx[0], 100 * err[0], 100 * err[1], 100 * err[2], 100 * merr[0],
+                               100 * merr[1], 100 * merr[2], order, ex.rel_change);
                     fflush(stdout);
                 }
+            }
     return 0;
 }

@@ -49,10 +49,15 @@ extern const char* const VALIDATE_UNEQUAL_PAIR_HELP;
 /// The spheres of d in d's uniform field, mu_f = 1, magsep's default interaction model with tol
 /// 1e-12 and the cut-off cutoff (diameters; <= 0: one that makes every pair interact), one force
 /// evaluation through the DEM code path: the magnetic force and the moment of each sphere (the
-/// material's chi is d->chi[0]), with the near-field correction nf (magnetic.near_field).
+/// materials: one per distinct chi of d), with the near-field correction nf (magnetic.near_field).
 #include "magsep/cluster.h"
 #include "magsep/magnetic.h"
 ms_status app_dem_cluster(const ms_cluster_def* d, double cutoff, ms_near_field nf, double (*F)[3], double (*m)[3]);
+/// app_dem_cluster with the unequal-pair options of the near-field correction (one material per
+/// distinct chi): mean_radius = magnetic.near_field_unequal: mean_radius, ratio_max =
+/// magnetic.near_field_ratio_max.
+ms_status app_dem_cluster_nf(const ms_cluster_def* d, double cutoff, ms_near_field nf, bool mean_radius, double ratio_max,
+                             double (*F)[3], double (*m)[3]);
 
 /// Option --model of validate cluster / chain: default (-1: the DEM code path), dipole, pair,
 /// pair-local (the MS_PAIR_MODEL_* of cluster.h). Prints the error and returns 0 if bad.

@@ -11,3 +11,7 @@ ms_add_test(test_simd_paths SOURCES tests/unit/test_simd_paths.c)
 ms_add_test(test_mag_simd SOURCES tests/unit/test_mag_simd.c)
 # the near-field correction (about 9 s of CPU; the timeout leaves room for a loaded machine)
 ms_add_test(test_nearfield SOURCES tests/unit/test_nearfield.c TIMEOUT 600)
+# the near-field correction of unequal pairs: the exact unequal series, the DEM path against it
+ms_add_test(test_nearfield_unequal SOURCES tests/unit/test_nearfield_unequal.c TIMEOUT 600)
+# its table between the nodes against the series (validate: ~2-5 s)
+ms_add_test(test_nearfield_unequal_table SOURCES tests/unit/test_nearfield_unequal.c ARGS table LABELS "validate" TIMEOUT 600)

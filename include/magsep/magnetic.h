@@ -116,6 +116,10 @@ typedef struct ms_magnetic_def {
                                   ///< cyclic and selfconsistent); default MS_NEAR_FIELD_NONE
     double near_field_range;      ///< pairs closer than this many diameters, r < range (r_i + r_j), are
                                   ///< corrected (at most cutoff - taper), >= 1; default 3
+    double near_field_ratio_max;  ///< the largest radius ratio of the unequal pairs' exact tables (pairs
+                                  ///< beyond take it), >= 1; default 3
+    bool near_field_mean_radius;  ///< true: unequal pairs as two spheres of the mean radius (the model before
+                                  ///< the unequal tables; one material only); default false (the exact unequal pair)
 } ms_magnetic_def;
 
 /// The defaults listed in ms_magnetic_def.

@@ -85,6 +85,38 @@ MS_API double ms_two_sphere_dipole_A1(ms_dipole_model model, double chi, double 
 /// @return force along the line of centres [mu_f H0^2 a^2], + = attraction
 MS_API double ms_two_sphere_dipole_force(ms_dipole_model model, double chi, double L, int perpendicular);
 
+
+/// Converged exact solution of two spheres of unequal radii and susceptibilities on a line
+/// (ms_two_sphere_unequal_exact): sphere 1 of radius 1 at the origin, sphere 2 of radius R at L e_z.
+typedef struct ms_two_sphere_unequal {
+    double F_par;      ///< force on sphere 1 towards sphere 2, field along the line [mu_f H0^2 a_1^2], + = attraction
+    double F_perp;     ///< the same, field across the line [mu_f H0^2 a_1^2]
+    double A1_par[2];  ///< moment / (4 pi a_1^3 H0) of sphere 1 and of sphere 2, field along the line [-]
+    double A1_perp[2]; ///< the same, field across the line [-]
+    int n_par;         ///< multipoles per sphere used for the parallel field
+    int n_perp;        ///< multipoles per sphere used for the perpendicular field
+    double rel_change; ///< largest relative change of F or an A_1 at the last doubling of the order [-]
+} ms_two_sphere_unequal;
+
+/// Exact forces and dipoles of two spheres of radii 1 and R (units of sphere 1's radius a_1) and
+/// susceptibilities chi1, chi2 at centre distance L >= 1 + R (docs/magnetics.md, "Unequal spheres:
+/// the exact pair and its table"). The order starts at 8 + c/sqrt(gap/min(1, R)) and is doubled
+/// until F and both A_1 change by less than tol. R = 1 and chi1 = chi2 gives ms_two_sphere_exact.
+/// @return as ms_two_sphere_exact.
+MS_API ms_status ms_two_sphere_unequal_exact(double chi1, double chi2, double R, double L, double tol, int nmax,
+                                             ms_two_sphere_unequal* out);
+
+/// The unequal series truncated at N multipoles per sphere (m = 0 along, 1 across); A1 receives
+/// the A_1 of sphere 1 and of sphere 2. Either output may be NULL.
+MS_API ms_status ms_two_sphere_unequal_series(double chi1, double chi2, double R, double L, int m, int N, double* force,
+                                              double A1[2]);
+
+/// Force on sphere 1 for a field at angle alpha to the line of centres (as ms_two_sphere_angle):
+/// F_r = cos^2 F_par + sin^2 F_perp, F_theta = 2 pi (S_par - S_perp) sin(2 alpha)/L, S the sum of
+/// the two A_1.
+MS_API void ms_two_sphere_unequal_angle(const ms_two_sphere_unequal* s, double L, double alpha, double* F_r,
+                                        double* F_theta);
+
 #ifdef __cplusplus
 }
 #endif

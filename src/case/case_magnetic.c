@@ -94,6 +94,12 @@ static void parse_def(cfg_doc* d, const cfg_node* mg, ms_magnetic_def* def, bool
     def->near_field = (ms_near_field)nfk;
     cfg_double(d, mg, "near_field_range", def->near_field_range, cfg_interval(1.0, false, INFINITY, true), "particle diameters",
                &def->near_field_range);
+    cfg_double(d, mg, "near_field_ratio_max", def->near_field_ratio_max, cfg_interval(1.0, true, 20.0, true), "",
+               &def->near_field_ratio_max);
+    static const char* nfu[] = {"exact", "mean_radius", NULL};
+    int nfum = def->near_field_mean_radius ? 1 : 0;
+    cfg_enum(d, mg, "near_field_unequal", nfu, nfum, &nfum);
+    def->near_field_mean_radius = nfum == 1;
     if (def->near_field != MS_NEAR_FIELD_NONE && def->model != MS_INTERACT_CYCLIC && def->model != MS_INTERACT_SELFCONSISTENT)
         cfg_errorf_key(d, mg, "near_field", "near_field: %s needs model: cyclic or selfconsistent (the corrected moments are "
                                             "a self-consistent solve); this case has model: %s",

@@ -46,6 +46,8 @@ ms_magnetic_def ms_magnetic_def_default(void)
     d.interaction_max_every = 16;
     d.near_field = MS_NEAR_FIELD_NONE;
     d.near_field_range = 3.0;
+    d.near_field_ratio_max = 3.0;
+    d.near_field_mean_radius = false;
     return d;
 }
 
@@ -76,6 +78,8 @@ static ms_status check_def(const ms_magnetic_def* d)
         return ms_error(MS_ERR_INPUT, "magnetic: unknown near_field %d", (int)d->near_field);
     if (!(d->near_field_range >= 1.0) || !isfinite(d->near_field_range))
         return ms_error(MS_ERR_INPUT, "magnetic: near_field_range must be >= 1 particle diameter, got %g", d->near_field_range);
+    if (!(d->near_field_ratio_max >= 1.0 && d->near_field_ratio_max <= 20.0))
+        return ms_error(MS_ERR_INPUT, "magnetic: near_field_ratio_max must be from 1 to 20, got %g", d->near_field_ratio_max);
     if (d->near_field != MS_NEAR_FIELD_NONE && d->model != MS_INTERACT_CYCLIC && d->model != MS_INTERACT_SELFCONSISTENT)
         return ms_error(MS_ERR_INPUT, "magnetic: near_field %s needs model cyclic or selfconsistent (the corrected moments "
                                       "are a self-consistent solve), got model %s", ms_near_field_name(d->near_field),

@@ -43,6 +43,7 @@
 #include <string.h>
 
 #include "magnetic/nearfield.h"
+#include "magnetic/nearfield_unequal.h"
 #include "magsep/two_sphere.h"
 
 MS_ENUM_NAMES_DEFINE(ms_near_field, ms_near_field, MS_NEAR_FIELD_LIST)
@@ -178,6 +179,8 @@ struct mag_nf {
     double* wq; size_t wq_cap;    // 3 (n + ng): w, q of every particle (nonlinear laws; pair_weight)
     double* gl; size_t gl_cap;    // 3 per candidate (pair-hybrid, full list): this member's part of the gap field
     double* gp; size_t gp_cap;    // (n + ng) x 4 kmax (pair-hybrid, full list): (partner id, part) per gap pair
+    mag_nfu* uq;                  // unequal pairs (radii or materials differ): nearfield_unequal.c (NULL: mean radius)
+    double* u2; size_t u2_cap;    // 3 per candidate (act 2, unequal): the second member's moment correction / (4 pi r^3)
     bool nonlinear;               // a material of the topology has a nonlinear law
     bool ready;                   // D and F belong to the current evaluation
 };
@@ -193,6 +196,10 @@ ms_status mag_nf_create(const ms_magnetic_def* d, int nmat, mag_nf** out)
     nf->range = d->near_field_range;
     nf->nmat = nmat;
     nf->builds_seen = -1;
+    if (!d->near_field_mean_radius) {
+        ms_status st = mag_nfu_create(nmat, d->near_field_ratio_max, &nf->uq);
+        if (st != MS_OK) { mag_nf_free(nf); return st; }
+    }
     *out = nf;
     return MS_OK;
 }
@@ -206,6 +213,7 @@ void mag_nf_free(mag_nf* nf)
     ms_free(nf->ts, 0); ms_free(nf->tp, 0); ms_free(nf->act, 0); ms_free(nf->d, 0); ms_free(nf->co, 0);
     ms_free(nf->u, 0); ms_free(nf->fr, 0); ms_free(nf->D, 0); ms_free(nf->F, 0); ms_free(nf->hg, 0);
     ms_free(nf->wq, 0); ms_free(nf->gl, 0); ms_free(nf->gp, 0);
+    ms_free(nf->u2, 0); mag_nfu_free(nf->uq);
     ms_free(nf, sizeof *nf);
 }
 
@@ -245,10 +253,10 @@ static ms_status topology(ms_magnetic* M)
                 for (int q = 0; q < 3; q++) { const double t = p->x[3 * j + q] - p->x[3 * i + q]; r2 += t * t; }
                 const double thr = rng * (p->radius[i] + p->radius[j]) + w->skin;
                 if (!(r2 < thr * thr)) continue;
-                if (mj != mi)
+                if (mj != mi && !nf->uq)
                     return ms_error(MS_ERR_INPUT, "magnetic.near_field: particles of the materials '%s' and '%s' meet; the "
-                                                  "correction's exact-pair tables are for pairs of one material (use "
-                                                  "near_field: none, or one magnetic particle material)",
+                                                  "mean-radius correction (near_field_unequal: mean_radius) is for pairs of "
+                                                  "one material (use near_field_unequal: exact)",
                                     w->materials[mi].name, w->materials[mj].name);
                 MS_TRY(GROW(nf->cpos, nf->cpos_cap, c + 1));
                 MS_TRY(GROW(nf->cown, nf->cown_cap, c + 1));
@@ -258,8 +266,10 @@ static ms_status topology(ms_magnetic* M)
                 nf->crow[c] = (int32_t)i;
                 if (half) nf->ts[o + 1]++;
                 c++;
+                const bool uneq = nf->uq && (p->radius[i] != p->radius[j] || mi != mj);
+                if (uneq) MS_TRY(mag_nfu_need(nf->uq, w, mi, p->radius[i], mj, p->radius[j], rng + 0.05));
                 mag_nf_table* t = &nf->tab[mi];
-                if (t->nt == 0) { // the first pair of this material: its table (once per run)
+                if (t->nt == 0 && !uneq) { // the first pair of this material: its table (once per run)
                     double t0 = ms_wtime();
                     MS_TRY(mag_nf_table_build(w->materials[mi].chi, 2.0 * rng + 0.1, 0, t));
                     if (w->rank == 0)
@@ -277,6 +287,7 @@ static ms_status topology(ms_magnetic* M)
     MS_TRY(GROW(nf->d, nf->d_cap, 4 * c + 4));
     MS_TRY(GROW(nf->co, nf->co_cap, NF_CO * c + NF_CO));
     MS_TRY(GROW(nf->u, nf->u_cap, 3 * c + 3));
+    if (nf->uq) MS_TRY(GROW(nf->u2, nf->u2_cap, 3 * c + 3));
     MS_TRY(GROW(nf->fr, nf->fr_cap, 3 * c + 3));
     MS_TRY(GROW(nf->D, nf->D_cap, 3 * n + 3));
     MS_TRY(GROW(nf->F, nf->F_cap, 3 * n + 3));
@@ -350,8 +361,23 @@ ms_status mag_nf_prepare(ms_magnetic* M)
             const int a_ = r > 0.0 && r < rng * (rad[i] + rad[j]);
             nf->act[c] = (uint8_t)a_;
             if (!a_) continue;
-            const double a = 0.5 * (rad[i] + rad[j]), L = r / a;
             double* co = &nf->co[NF_CO * c];
+            const double ir = 1.0 / r, e[3] = {-dc[0] * ir, -dc[1] * ir, -dc[2] * ir};
+            const double Hl[3] = {0.5 * (H0[3 * i] + hs[3 * o]), 0.5 * (H0[3 * i + 1] + hs[3 * o + 1]),
+                                  0.5 * (H0[3 * i + 2] + hs[3 * o + 2])};
+            const double he = Hl[0] * e[0] + Hl[1] * e[1] + Hl[2] * e[2];
+            if (nf->uq && (rad[i] != rad[j] || mat[i] != mat[j])) { // unequal pair: nearfield_unequal.c
+                double co2[2];
+                mag_nfu_record(nf->uq, w, mat[i], rad[i], mat[j], rad[j], r, mu, co, co2);
+                nf->act[c] = 2;
+                for (int q = 0; q < 3; q++) {
+                    nf->u[3 * c + q] = co[0] * he * e[q] + co[1] * (Hl[q] - he * e[q]);
+                    nf->u2[3 * c + q] = co2[0] * he * e[q] + co2[1] * (Hl[q] - he * e[q]);
+                }
+                if (force_now) residual(co, e, Hl, &nf->fr[3 * c]);
+                continue;
+            }
+            const double a = 0.5 * (rad[i] + rad[j]), L = r / a;
             if (L >= 2.0) coefs_eval(tab, L, co);
             else { // overlap: the contact values of the exact pair with the point-dipole terms at L
                 double ex[4];
@@ -359,10 +385,6 @@ ms_status mag_nf_prepare(ms_magnetic* M)
                 coefs(ex, K, L, co);
             }
             co[5] = mu * a * a;
-            const double ir = 1.0 / r, e[3] = {-dc[0] * ir, -dc[1] * ir, -dc[2] * ir};
-            const double Hl[3] = {0.5 * (H0[3 * i] + hs[3 * o]), 0.5 * (H0[3 * i + 1] + hs[3 * o + 1]),
-                                  0.5 * (H0[3 * i + 2] + hs[3 * o + 2])};
-            const double he = Hl[0] * e[0] + Hl[1] * e[1] + Hl[2] * e[2];
             for (int q = 0; q < 3; q++) nf->u[3 * c + q] = co[0] * he * e[q] + co[1] * (Hl[q] - he * e[q]);
             if (force_now) residual(co, e, Hl, &nf->fr[3 * c]);
         }
@@ -378,7 +400,8 @@ ms_status mag_nf_prepare(ms_magnetic* M)
         if (half)
             for (int64_t k = nf->ts[i]; k < nf->ts[i + 1]; k++) {
                 const int32_t c = nf->tp[k];
-                if (nf->act[c]) for (int q = 0; q < 3; q++) s[q] += nf->u[3 * (size_t)c + q];
+                const double* uc = nf->act[c] == 2 ? &nf->u2[3 * (size_t)c] : &nf->u[3 * (size_t)c]; // unequal: its own
+                if (nf->act[c]) for (int q = 0; q < 3; q++) s[q] += uc[q];
             }
         const double v = 4.0 * PI * rad[i] * rad[i] * rad[i];
         for (int q = 0; q < 3; q++) D[3 * i + q] = M->magn[i] ? v * s[q] : 0.0;

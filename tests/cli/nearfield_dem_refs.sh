@@ -4,7 +4,7 @@
 # independent code path). An isolated equal pair is exact with pair and pair-hybrid (the
 # correction is built from the exact two-sphere series) and not with none, so the option reaches
 # the DEM path; unequal-pair at radius ratio 1 is the equal pair again (exact with pair, not with
-# none), attracting along the field and repelling across it; bad options are refused. Seconds.
+# none), at ratio 2 exact with the unequal tables and not with the mean radius, attracting along the field and repelling across it; bad options are refused. Seconds.
 . "$(dirname "$0")/lib.sh"
 cd "$WORK"
 
@@ -24,7 +24,7 @@ check "validate cluster --near-field: an isolated pair is exact in the DEM path 
 
 run_cli up validate unequal-pair --ratio 1 --chi 3 --ld 1.1 --csv
 expect_rc 0 "validate unequal-pair --ratio 1"
-check "validate unequal-pair: CSV header" test "$(head -1 up.out)" = "ratio,chi,L_over_d,field,Fr_exact,Ft_exact,Fr_none,Ft_none,Fr_pair,Ft_pair,err_none,err_pair,merr_none,merr_pair,order,change"
+check "validate unequal-pair: CSV header" test "$(head -1 up.out)" = "ratio,chi,L_over_d,field,Fr_exact,Ft_exact,Fr_none,Ft_none,Fr_pair,Ft_pair,err_none,err_pair,merr_none,merr_pair,order,change,chi2,Fr_mean,Ft_mean,err_mean,merr_mean"
 "$PY" - up.out > up.txt 2>&1 <<'PY'
 import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
@@ -38,6 +38,20 @@ print("ok")
 PY
 check "validate unequal-pair: ratio 1 is the exact equal pair with pair ($(cat up.txt))" grep -q ok up.txt
 
+# an unequal pair near contact: the exact unequal tables (pair) against the mean-radius model
+run_cli up2 validate unequal-pair --ratio 2 --chi 3 --ld 1.02 --csv
+expect_rc 0 "validate unequal-pair --ratio 2"
+"$PY" - up2.out > up2.txt 2>&1 <<'PY'
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+assert len(rows) == 3, rows
+for r in rows:
+    assert float(r["err_pair"]) < 1e-3 and float(r["merr_pair"]) < 1e-3, r
+    assert float(r["err_mean"]) > 0.05 and float(r["err_none"]) > 0.1, r
+print("ok")
+PY
+check "validate unequal-pair: ratio 2 exact with the unequal tables, not with the mean radius ($(cat up2.txt))" grep -q ok up2.txt
+
 run_cli bad1 validate cluster --near-field pair,nope
 expect_rc 2 "validate cluster --near-field pair,nope"
 contains bad1.err "option --near-field: bad value 'nope'" "validate cluster --near-field nope message"
@@ -46,6 +60,6 @@ expect_rc 2 "validate cluster --near-field with --model"
 contains bad2.err "exclude each other" "validate cluster --near-field with --model message"
 run_cli bad3 validate unequal-pair --ratio 0.5
 expect_rc 2 "validate unequal-pair --ratio 0.5"
-run_cli bad4 validate unequal-pair --ld 1
-expect_rc 2 "validate unequal-pair --ld 1"
+run_cli bad4 validate unequal-pair --ld 0.99
+expect_rc 2 "validate unequal-pair --ld 0.99"
 finish
