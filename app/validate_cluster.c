@@ -492,7 +492,8 @@ int validate_unequal_pair(int argc, char** argv)
                     double F[3][MS_CLUSTER_MAX][3], m[3][MS_CLUSTER_MAX][3], err[3], merr[3];
                     for (int q = 0; q < 3; q++) { // none, pair (exact tables), pair (mean radius)
                         if (q == 2 && X != Y) { err[q] = merr[q] = NAN; F[q][0][0] = F[q][0][2] = NAN; continue; }
-                        st = app_dem_cluster_nf(&d, 0.0, q ? MS_NEAR_FIELD_PAIR : MS_NEAR_FIELD_NONE, q == 2, R > 1.0 ? R : 1.0,
+                        // ratio_max: the key's default (3), so R lies between the table's ratio nodes
+                        st = app_dem_cluster_nf(&d, 0.0, q ? MS_NEAR_FIELD_PAIR : MS_NEAR_FIELD_NONE, q == 2, R > 3.0 ? R : 3.0,
                                                 F[q], m[q]);
                         if (st != MS_OK) {
                             fprintf(stderr, "magsep: validate unequal-pair: DEM run failed: %s\n", ms_last_error());
