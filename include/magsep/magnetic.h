@@ -112,7 +112,7 @@ typedef struct ms_magnetic_def {
                                   ///< pair force or interaction field between two evaluations that k may
                                   ///< allow, (0, 1); default 0.01
     int interaction_max_every;    ///< interaction_every = 0: the largest k, >= 1; default 16
-    ms_near_field near_field;     ///< near-field correction of close pairs of equal material (models
+    ms_near_field near_field;     ///< near-field correction of close pairs (models
                                   ///< cyclic and selfconsistent); default MS_NEAR_FIELD_NONE
     double near_field_range;      ///< pairs closer than this many diameters, r < range (r_i + r_j), are
                                   ///< corrected (at most cutoff - taper), >= 1; default 3

@@ -100,8 +100,9 @@ typedef struct ms_two_sphere_unequal {
 
 /// Exact forces and dipoles of two spheres of radii 1 and R (units of sphere 1's radius a_1) and
 /// susceptibilities chi1, chi2 at centre distance L >= 1 + R (docs/magnetics.md, "Unequal spheres:
-/// the exact pair and its table"). The order starts at 8 + c/sqrt(gap/min(1, R)) and is doubled
-/// until F and both A_1 change by less than tol. R = 1 and chi1 = chi2 gives ms_two_sphere_exact.
+/// the exact pair and its table"). The order (multipoles per sphere) starts at 8 + c/sqrt(gap/min(1, R))
+/// (c = 4 along, 2 across; at most 64) and is raised by 1.5 until F and both A_1 change by less than
+/// tol; at contact it converges for finite chi (about 96 for chi = 1, 200-730 for chi = 10 at 1e-7). R = 1 and chi1 = chi2 gives ms_two_sphere_exact.
 /// @return as ms_two_sphere_exact.
 MS_API ms_status ms_two_sphere_unequal_exact(double chi1, double chi2, double R, double L, double tol, int nmax,
                                              ms_two_sphere_unequal* out);

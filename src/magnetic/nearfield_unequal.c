@@ -135,14 +135,14 @@ void mag_nfu_table_eval(const mag_nfu_table* t, double ld, double R, double out[
 
 void mag_nfu_coefs(const double ex[6], double K1, double K2, double L, double R, double b1[2], double b2[2], double res[3])
 {
-    const double L3 = L * L * L, L4 = L3 * L, R3 = R * R * R;
-    b1[0] = ex[0] - K1 * (1.0 + 2.0 * ex[1] / L3);
-    b1[1] = ex[2] - K1 * (1.0 - ex[3] / L3);
-    b2[0] = ex[1] / R3 - K2 * (1.0 + 2.0 * ex[0] / L3);
-    b2[1] = ex[3] / R3 - K2 * (1.0 - ex[2] / L3);
-    res[0] = ex[4] - 24.0 * PI * ex[0] * ex[1] / L4;
-    res[1] = ex[5] + 12.0 * PI * ex[2] * ex[3] / L4;
-    res[2] = 2.0 * PI * (ex[0] + ex[1] - ex[2] - ex[3]) / L - 6.0 * PI * (ex[0] * ex[3] + ex[1] * ex[2]) / L4;
+    const double iL = 1.0 / L, iL3 = iL * iL * iL, iL4 = iL3 * iL, iR3 = 1.0 / (R * R * R);
+    b1[0] = ex[0] - K1 * (1.0 + 2.0 * ex[1] * iL3);
+    b1[1] = ex[2] - K1 * (1.0 - ex[3] * iL3);
+    b2[0] = ex[1] * iR3 - K2 * (1.0 + 2.0 * ex[0] * iL3);
+    b2[1] = ex[3] * iR3 - K2 * (1.0 - ex[2] * iL3);
+    res[0] = ex[4] - 24.0 * PI * ex[0] * ex[1] * iL4;
+    res[1] = ex[5] + 12.0 * PI * ex[2] * ex[3] * iL4;
+    res[2] = 2.0 * PI * (ex[0] + ex[1] - ex[2] - ex[3]) * iL - 6.0 * PI * (ex[0] * ex[3] + ex[1] * ex[2]) * iL4;
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -48,4 +48,18 @@ sed 's/^  model: cyclic$/  model: fixed/; s/^  cutoff: 4$/  cutoff: 4\n  near_fi
 run_cli bad3 check bad3.yaml
 expect_rc 2 "near_field with model fixed is refused"
 contains bad3.err "needs model: cyclic or selfconsistent" "near_field with model fixed: the reason"
+# the unequal-pair keys: the values run, bad ones are refused with the key and the value named
+sed 's/^  cutoff: 4$/  cutoff: 4\n  near_field: pair\n  near_field_unequal: mean_radius\n  near_field_ratio_max: 2.5/' none.yaml > uneq.yaml
+run_cli uneq check uneq.yaml
+expect_rc 0 "check with near_field_unequal: mean_radius, near_field_ratio_max: 2.5"
+sed 's/^  cutoff: 4$/  cutoff: 4\n  near_field: pair\n  near_field_unequal: average/' none.yaml > bad4.yaml
+run_cli bad4 check bad4.yaml
+expect_rc 2 "near_field_unequal: average is refused"
+contains bad4.err "bad4.yaml:" "bad near_field_unequal: the file is named"
+contains bad4.err "average" "bad near_field_unequal: the value is named"
+contains bad4.err "mean_radius" "bad near_field_unequal: the allowed values are listed"
+sed 's/^  cutoff: 4$/  cutoff: 4\n  near_field: pair\n  near_field_ratio_max: 0.5/' none.yaml > bad5.yaml
+run_cli bad5 check bad5.yaml
+expect_rc 2 "near_field_ratio_max: 0.5 is refused"
+contains bad5.err "near_field_ratio_max" "bad near_field_ratio_max: the key is named"
 finish
