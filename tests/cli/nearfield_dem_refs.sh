@@ -39,7 +39,7 @@ PY
 check "validate unequal-pair: ratio 1 is the exact equal pair with pair ($(cat up.txt))" grep -q ok up.txt
 
 # an unequal pair near contact: the exact unequal tables (pair) against the mean-radius model
-run_cli up2 validate unequal-pair --ratio 2 --chi 3 --ld 1.02 --csv
+run_cli up2 validate unequal-pair --ratio 2 --chi 1 --ld 1.02 --csv
 expect_rc 0 "validate unequal-pair --ratio 2"
 "$PY" - up2.out > up2.txt 2>&1 <<'PY'
 import csv, sys
