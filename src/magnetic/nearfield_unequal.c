@@ -74,7 +74,7 @@ ms_status mag_nfu_table_build(double chi1, double chi2, double ldmax, double rma
         v[0] = s.A1_par[0]; v[1] = s.A1_par[1] / (R * R * R); v[2] = s.A1_perp[0]; v[3] = s.A1_perp[1] / (R * R * R);
         v[4] = s.F_par; v[5] = s.F_perp;
         if (sq != MS_OK) {
-#pragma omp critical(nfu_build)
+#pragma omp critical // unnamed: a named one is a global symbol of the library (tools/check-exports.sh)
             if (bad < 0 || q < bad) bad = q;
         }
     }
