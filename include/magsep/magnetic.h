@@ -118,10 +118,14 @@ typedef struct ms_magnetic_def {
                                   ///< pair force or interaction field between two evaluations that k may
                                   ///< allow, (0, 1); default 0.01
     int interaction_max_every;    ///< interaction_every = 0: the largest k, >= 1; default 16
-    ms_near_field near_field;     ///< near-field correction of close pairs of equal material (models
+    ms_near_field near_field;     ///< near-field correction of close pairs (models
                                   ///< cyclic and selfconsistent); default MS_NEAR_FIELD_NONE
     double near_field_range;      ///< pairs closer than this many diameters, r < range (r_i + r_j), are
                                   ///< corrected (at most cutoff - taper), >= 1; default 3
+    double near_field_ratio_max;  ///< the largest radius ratio of the unequal pairs' exact tables (pairs
+                                  ///< beyond take it), >= 1; default 3
+    bool near_field_mean_radius;  ///< true: unequal pairs as two spheres of the mean radius (the model before
+                                  ///< the unequal tables; one material only); default false (the exact unequal pair)
 } ms_magnetic_def;
 
 /// The defaults listed in ms_magnetic_def.
