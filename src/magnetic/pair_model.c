@@ -30,6 +30,7 @@
 #include "magnetic/dense.h"
 
 #include <math.h>
+#include <stdbool.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -207,6 +208,23 @@ static ms_status resist_pair(double chi, double L, pm_res* q)
     return MS_OK;
 }
 
+// The pair (i, j), j < i, of the cluster d, for both models' pair lists: L, the centre distance in
+// radii, and e, the unit vector from j to i, when L < range (*close); spheres that overlap are an
+// error.
+static ms_status close_pair(const ms_cluster_def* d, int i, int j, double range, bool* close, double* L, double* e)
+{
+    const double a = d->radius[0];
+    double r2 = 0.0;
+    for (int c = 0; c < 3; c++) { e[c] = d->x[i][c] - d->x[j][c]; r2 += e[c] * e[c]; }
+    *L = sqrt(r2) / a;
+    *close = !(*L >= range);
+    if (!*close) return MS_OK;
+    if (*L < 2.0 * (1.0 - 1e-12))
+        return ms_error(MS_ERR_RANGE, "pair model: spheres %d and %d overlap (L/a = %g)", j, i, *L);
+    for (int c = 0; c < 3; c++) e[c] = e[c] / (*L * a);
+    return MS_OK;
+}
+
 // Adds to g the gradient in rho_i of Q(v) for the pair q, with par/perp values f, g and slopes.
 static void grad_q(const pm_res* q, const double* v, const double* val, const double* slope, double w, double* out)
 {
@@ -225,15 +243,13 @@ static ms_status resist_model(const ms_cluster_def* d, double range, ms_cluster_
     int np = 0;
     for (int i = 0; i < n; i++)
         for (int j = 0; j < i; j++) {
-            double e[3], r2 = 0.0;
-            for (int c = 0; c < 3; c++) { e[c] = d->x[i][c] - d->x[j][c]; r2 += e[c] * e[c]; }
-            const double L = sqrt(r2) / a;
-            if (L >= range) continue;
-            if (L < 2.0 * (1.0 - 1e-12))
-                return ms_error(MS_ERR_RANGE, "pair model: spheres %d and %d overlap (L/a = %g)", j, i, L);
+            double e[3], L;
+            bool close;
+            MS_TRY(close_pair(d, i, j, range, &close, &L, e));
+            if (!close) continue;
             pm_res* q = &P[np++];
             q->i = i; q->j = j; q->L = fmax(L, 2.0);
-            for (int c = 0; c < 3; c++) q->e[c] = e[c] / (L * a);
+            memcpy(q->e, e, sizeof q->e);
             MS_TRY(resist_pair(chi, q->L, q));
         }
     const size_t U = (size_t)(3 * n);
@@ -317,18 +333,16 @@ ms_status ms_cluster_pair_model(const ms_cluster_def* d, int kind, double range,
     int np = 0;
     for (int i = 0; i < n && kind != MS_PAIR_MODEL_DIPOLE; i++)
         for (int j = 0; j < i; j++) {
-            double e[3], r2 = 0.0;
-            for (int c = 0; c < 3; c++) { e[c] = d->x[i][c] - d->x[j][c]; r2 += e[c] * e[c]; }
-            const double L = sqrt(r2) / a;
-            if (L >= range) continue;
-            if (L < 2.0 * (1.0 - 1e-12))
-                return ms_error(MS_ERR_RANGE, "pair model: spheres %d and %d overlap (L/a = %g)", j, i, L);
+            double e[3], L;
+            bool close;
+            MS_TRY(close_pair(d, i, j, range, &close, &L, e));
+            if (!close) continue;
             ms_two_sphere t;
             ms_status st = ms_two_sphere_exact(chi, fmax(L, 2.0), L < 2.02 ? 1e-7 : 1e-10, 0, &t);
             if (st != MS_OK && !(st == MS_ERR_NOT_CONVERGED && t.rel_change < 1e-5)) return st;
             pm_pair* q = &P[np++];
             q->i = i; q->j = j; q->L = L;
-            for (int c = 0; c < 3; c++) q->e[c] = e[c] / (L * a);
+            memcpy(q->e, e, sizeof q->e);
             const double K = chi / (chi + 3.0), L3 = L * L * L, L4 = L3 * L;
             q->bpar = t.A1_par - K * (1.0 + 2.0 * t.A1_par / L3);
             q->bperp = t.A1_perp - K * (1.0 - t.A1_perp / L3);
