@@ -24,28 +24,7 @@
 #include "magsep/magnetic.h"
 #include "magsep/two_sphere.h"
 #include "test_util.h"
-
-static ms_material_def mat_magnetic(double chi, double Ms, int law)
-{
-    ms_material_def m;
-    memset(&m, 0, sizeof m);
-    snprintf(m.name, sizeof m.name, "mag");
-    m.density = 5000; m.youngs_modulus = 1e7; m.poisson_ratio = 0.3; m.restitution = 0.5; m.friction = 0.5;
-    m.chi = chi; m.Ms = Ms; m.magnetisation_law = law;
-    return m;
-}
-
-static ms_world* world_new(const ms_material_def* mats, int nmat, double h, bool periodic)
-{
-    ms_world_def def = ms_world_def_default();
-    for (int c = 0; c < 3; c++) { def.lo[c] = -h; def.hi[c] = h; def.periodic[c] = periodic; def.gravity[c] = 0.0; }
-    def.dt = 2e-6;
-    def.nmaterials = nmat; def.materials = mats;
-    ms_status st;
-    ms_world* w = ms_world_create(&def, &st);
-    assert_non_null(w);
-    return w;
-}
+#include "magnetic_world.h"
 
 // ---------------------------------------------------------------------------------------------
 // The table: cubic in log(L - 2 + g0), against the series at the midpoints between nodes.
@@ -91,7 +70,7 @@ typedef struct two_out { double F1[3], m1[3], m2[3]; } two_out;
 static void two_dem(double chi, double L, double alpha, ms_near_field nf, int law, double Ms, double H, two_out* o)
 {
     ms_material_def m = mat_magnetic(chi, Ms, law);
-    ms_world* w = world_new(&m, 1, 30.0, false);
+    ms_world* w = world_new(&m, 1, 30.0, NULL);
     int64_t id1, id2;
     double x1[3] = {0.1, -0.2, -0.5 * L + 0.3}, x2[3] = {0.1, -0.2, 0.5 * L + 0.3};
     assert_int_equal(ms_world_add_particle(w, x1, NULL, NULL, 1.0, 0, 0, &id1), MS_OK);
@@ -337,7 +316,7 @@ static void test_saturation_edge(void** state)
     (void)state;
     const double chi = 3.0, Ms = 4.8e5, vms = 4.0 / 3.0 * M_PI * Ms;
     ms_material_def m = mat_magnetic(chi, Ms, MS_MAGNETISATION_SATURATING);
-    ms_world* w = world_new(&m, 1, 320.0, false);
+    ms_world* w = world_new(&m, 1, 320.0, NULL);
     const double Ls[] = {2.0, 2.1}, als[] = {0.0, 0.4};
     const int nx = 40;
     int row = 0;
@@ -400,7 +379,7 @@ static void run_threads(int threads, ms_near_field nf, bool saturating, double* 
                                           : mat_magnetic(3.0, 0.0, MS_MAGNETISATION_LINEAR),
                                mat_magnetic(0.0, 0.0, MS_MAGNETISATION_LINEAR)};
     const double h = 1.5e-3;
-    ms_world* w = world_new(mats, 2, h, true);
+    ms_world* w = world_new(mats, 2, h, (const bool[3]){true, true, true});
     gsl_rng* g = gsl_rng_alloc(gsl_rng_mt19937);
     gsl_rng_set(g, 7);
     const int n = 400;
@@ -480,7 +459,7 @@ static void test_bad_def(void** state)
 {
     (void)state;
     ms_material_def m = mat_magnetic(3.0, 0.0, MS_MAGNETISATION_LINEAR);
-    ms_world* w = world_new(&m, 1, 1.0, false);
+    ms_world* w = world_new(&m, 1, 1.0, NULL);
     double x[3] = {0, 0, 0};
     assert_int_equal(ms_world_add_particle(w, x, NULL, NULL, 0.01, 0, 0, NULL), MS_OK);
     double H0[3] = {0, 0, 1};
