@@ -2,7 +2,8 @@
 # Each is a bash script in tests/cli/ that runs the built CLI ($MAGSEP) and reads its output
 # with tests/tools/vtk_read.py (/usr/bin/python3, stdlib only). Work folders go to
 # ${PROJECT_BINARY_DIR}/cli-work/<test>/ and are removed when the test passes.
-#   cli_bad_cases    tests/data/bad_cases/*.yaml: check and run exit 2 with the announced message
+#   cli_bad_cases_K  tests/data/bad_cases/*.yaml: check and run exit 2 with the announced message
+#                    (four shards, K = 0..3, each a quarter of the files, so that ctest -j runs them side by side)
 #   cli_help         --version, help topics, usage errors, --print-default | check
 #   cli_output       output folder of a completed run of tests/data/cases/settle-small.yaml
 #   cli_determinism  --threads 1, 2, 3 on tests/data/cases/threads.yaml: byte-identical output, every loop parallel
@@ -18,7 +19,7 @@ if(NOT MS_BASH)
   return()
 endif()
 
-foreach(t bad_cases help output determinism restart failure magnetic coupled examples sweep report hgms fieldmap nearfield nearfield_dem nearfield_wall_image bench_case products
+foreach(t help output determinism restart failure magnetic coupled examples sweep report hgms fieldmap nearfield nearfield_dem nearfield_wall_image bench_case products
         restart_drag restart_motion overlap)
   add_test(NAME cli_${t} COMMAND ${MS_BASH} ${PROJECT_SOURCE_DIR}/tests/cli/${t}.sh
            WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
@@ -38,9 +39,20 @@ foreach(t vtk_files batch paraview)
   set_tests_properties(cli_${t} PROPERTIES LABELS cli TIMEOUT 600 SKIP_RETURN_CODE 77
     ENVIRONMENT "MS_SOURCE_DIR=${PROJECT_SOURCE_DIR};MS_BINARY_DIR=${PROJECT_BINARY_DIR};MAGSEP=$<TARGET_FILE:magsep_cli>")
 endforeach()
-# These two start magsep 60-100 times each; on a loaded machine (every start loads PETSc and
-# gmsh) that takes longer than 300 s.
-set_tests_properties(cli_help cli_bad_cases PROPERTIES TIMEOUT 900)
+# About 180 starts of magsep in all (check and run of every file), each about 0.4 s of the dynamic
+# loader (PETSc, gmsh and their libraries); one test of 75 s was the tail of ctest -j2, four shards
+# of about 20 s balance.
+set(MS_BAD_CASE_SHARDS 4)
+math(EXPR last "${MS_BAD_CASE_SHARDS} - 1")
+foreach(k RANGE ${last})
+  add_test(NAME cli_bad_cases_${k} COMMAND ${MS_BASH} ${PROJECT_SOURCE_DIR}/tests/cli/bad_cases.sh ${k} ${MS_BAD_CASE_SHARDS}
+           WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+  set_tests_properties(cli_bad_cases_${k} PROPERTIES LABELS cli TIMEOUT 900
+    ENVIRONMENT "MS_SOURCE_DIR=${PROJECT_SOURCE_DIR};MS_BINARY_DIR=${PROJECT_BINARY_DIR};MAGSEP=$<TARGET_FILE:magsep_cli>")
+endforeach()
+# cli_help starts magsep 60-100 times; on a loaded machine (every start loads PETSc and gmsh)
+# that takes longer than 300 s.
+set_tests_properties(cli_help PROPERTIES TIMEOUT 900)
 # checkpoints, restarts, output folders (docs/reliability.md): ~60 short runs
 add_test(NAME cli_checkpoint COMMAND ${MS_BASH} ${PROJECT_SOURCE_DIR}/tests/cli/checkpoint.sh WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
 set_tests_properties(cli_checkpoint PROPERTIES LABELS cli TIMEOUT 900

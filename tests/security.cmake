@@ -26,8 +26,3 @@ if(MS_PYTHON3)
            --count 60 --seconds 60 --jobs 2 --seed 1 --work ${PROJECT_BINARY_DIR}/fuzz-work)
   set_tests_properties(fuzz_mutate PROPERTIES LABELS "${fuzz_labels}" TIMEOUT 300)
 endif()
-# cli_bad_cases runs `check` and `run` on every broken case (now also the tags, NUL byte, special
-# files and deep nesting): about 110 process starts of a few seconds each on a loaded machine.
-if(TEST cli_bad_cases)
-  set_tests_properties(cli_bad_cases PROPERTIES TIMEOUT 900)
-endif()

@@ -6,6 +6,13 @@
 #   magsep run FILE -o DIR -> exit 2, the same message, and DIR is not created
 # run from the cases folder so that FILE is just the basename. Plus two files that cannot be
 # kept there: one that does not exist and one of zero bytes.
+# Usage: bad_cases.sh [SHARD NSHARDS]: shard SHARD (0 .. NSHARDS-1) checks the case files whose
+# index in the sorted list is SHARD modulo NSHARDS; shard 0 also the valid base, the count and the
+# special files (tests/cli.cmake registers the shards as cli_bad_cases_0 .. _3, so that ctest -j
+# runs them side by side). No arguments: everything in one run.
+SHARD=${1:-0}
+NSHARDS=${2:-1}
+CLI_TEST_NAME=bad_cases${2:+_$SHARD}
 . "$(dirname "$0")/lib.sh"
 
 # check_one DIR FILE EXPECTED
@@ -26,14 +33,21 @@ check_one() {
     if [ -e "$out" ]; then fail "run $f: created the output folder $out"; else ok; fi
 }
 
-# The valid case that the broken ones are variants of.
-(cd "$CASES" && "$MAGSEP" check bad-case-base.yaml >"$WORK/base.out" 2>"$WORK/base.err")
-RC=$?
-expect_rc 0 "check bad-case-base.yaml (the valid base of the bad cases)"
-contains "$WORK/base.out" "bad-case-base.yaml: ok" "check bad-case-base.yaml"
+if [ "$SHARD" -eq 0 ]; then
+    # The valid case that the broken ones are variants of.
+    (cd "$CASES" && "$MAGSEP" check bad-case-base.yaml >"$WORK/base.out" 2>"$WORK/base.err")
+    RC=$?
+    expect_rc 0 "check bad-case-base.yaml (the valid base of the bad cases)"
+    contains "$WORK/base.out" "bad-case-base.yaml: ok" "check bad-case-base.yaml"
+    all=("$BAD_CASES"/*.yaml)
+    if [ "${#all[@]}" -ge 25 ]; then ok; else fail "only ${#all[@]} bad cases in $BAD_CASES (want >= 25)"; fi
+fi
 
 n=0
+idx=-1
 for path in "$BAD_CASES"/*.yaml; do
+    idx=$((idx + 1))
+    [ $((idx % NSHARDS)) -eq "$SHARD" ] || continue
     f=$(basename "$path")
     first=$(head -n 1 "$path")
     case "$first" in
@@ -50,7 +64,11 @@ for path in "$BAD_CASES"/*.yaml; do
     if [ "$lines" -eq 1 ]; then ok; else fail "check $f: $lines messages for one fault:"; sed 's/^/    | /' "$WORK/$(basename "$f" .yaml).check.err" >&2; fi
     n=$((n + 1))
 done
-if [ "$n" -ge 25 ]; then ok; else fail "only $n bad cases in $BAD_CASES (want >= 25)"; fi
+if [ "$n" -ge 1 ]; then ok; else fail "shard $SHARD of $NSHARDS: no bad case files"; fi
+if [ "$SHARD" -ne 0 ]; then
+    echo "$n bad case files checked (shard $SHARD of $NSHARDS)"
+    finish
+fi
 
 # A file that does not exist.
 check_one "$WORK" does_not_exist.yaml "magsep: error: does_not_exist.yaml: cannot open: No such file or directory"
@@ -71,5 +89,5 @@ RC=$?
 expect_rc 2 "check a_folder.yaml (a directory)"
 contains "$WORK/folder.err" "a_folder.yaml: is a folder, not a file" "check a_folder.yaml (a directory)"
 
-echo "$n bad case files checked"
+echo "$n bad case files checked (shard $SHARD of $NSHARDS)"
 finish

@@ -22,7 +22,8 @@ CASES="$MS_SOURCE_DIR/tests/data/cases"
 BAD_CASES="$MS_SOURCE_DIR/tests/data/bad_cases"
 SETTLE="$CASES/settle-small.yaml"
 
-TEST_NAME=$(basename "$0" .sh)
+# A script run in shards (tests/cli.cmake) names each shard CLI_TEST_NAME, for a work folder of its own.
+TEST_NAME=${CLI_TEST_NAME:-$(basename "$0" .sh)}
 WORK="$MS_BINARY_DIR/cli-work/$TEST_NAME"
 rm -rf "$WORK"
 mkdir -p "$WORK"
