@@ -76,6 +76,7 @@ if(MS_TESTS)
   pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
   include(tests/tests.cmake)
   include(tests/mpi.cmake)
+  include(tests/cost.cmake) # after every test is declared
 endif()
 
 include(cmake/install.cmake)
