@@ -9,6 +9,7 @@ ms_add_test(test_fem_polygon SOURCES tests/unit/test_fem_polygon.c) # polygon bo
 add_executable(test_fem_cli tests/unit/test_fem_cli.c app/fem_commands.c)
 target_link_libraries(test_fem_cli PRIVATE magsep_verify magsep)
 target_include_directories(test_fem_cli PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/src)
+ms_keep_modules(test_fem_cli)
 if(NOT MS_HAVE_FEM)
   return() # the solver is not built: the CLI runs would only report MS_ERR_UNSUPPORTED
 endif()

@@ -1,3 +1,13 @@
+# In a sanitizer tree every test program keeps the shared objects that its libraries dlclose
+# (tests/asan_keep_modules.c), so that LeakSanitizer names OpenMPI's components in the leak
+# reports and the suppressions of tests/lsan.supp match with the fast unwinder.
+function(ms_keep_modules name)
+  if(MS_SANITIZE)
+    target_sources(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/asan_keep_modules.c)
+    target_link_options(${name} PRIVATE -Wl,--export-dynamic-symbol=dlclose)
+  endif()
+endfunction()
+
 # ms_add_test(NAME SOURCES a.c b.c [OBJECTS objlib...] [LABELS l...] [ARGS ...])
 # A test executable links cmocka and either the given module object libraries (plus ms_core)
 # or, with no OBJECTS, the whole static library and the verification library.
@@ -16,6 +26,7 @@ function(ms_add_test name)
   else()
     target_link_libraries(${name} PRIVATE magsep_verify magsep PkgConfig::CMOCKA)
   endif()
+  ms_keep_modules(${name})
   add_test(NAME ${name} COMMAND ${name} ${T_ARGS} WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
   if(NOT T_LABELS)
     set(T_LABELS unit)
@@ -32,9 +43,8 @@ function(ms_add_test name)
 endfunction()
 
 # ASan build: tests that start PETSc (and so OpenMPI) check leaks with the suppressions of
-# tests/lsan.supp; the slow unwinder sees through OpenMPI's unloaded plug-ins to match them.
-set(MS_PETSC_ASAN_ENV "ASAN_OPTIONS=fast_unwind_on_malloc=0"
-    "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/lsan.supp:print_suppressions=0:fast_unwind_on_malloc=0")
+# tests/lsan.supp, which name OpenMPI's components since they stay loaded (ms_keep_modules).
+set(MS_PETSC_ASAN_ENV "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/lsan.supp:print_suppressions=0")
 
 foreach(frag core cfg vtk exact field dem io cli api magnetic fluid fem capture analysis validate sweep regress security)
   if(EXISTS ${PROJECT_SOURCE_DIR}/tests/${frag}.cmake)
