@@ -22,12 +22,15 @@ run: build
 	./$(BUILD)/magsep run $(CASE) -o $(OUT) --overwrite
 	./$(BUILD)/magsep report $(OUT)
 
-# Whole suite (Release), then the unit tests again under AddressSanitizer + UBSan.
+# Whole suite (Release), then the unit tests again under AddressSanitizer + UBSan. The sanitizer
+# tree is a Debug build (assertions on) at -O1, ASan's recommended level: every access is still
+# checked, and the unit tier runs in about half the time of -O0 (docs/reliability.md, "Test tiers
+# and their time").
 test: build test-asan
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) -LE validate
 
 test-asan: deps
-	cmake -S . -B $(SAN_BUILD) -DCMAKE_BUILD_TYPE=Debug -DMS_SANITIZE=ON -DMS_OPENMP=OFF
+	cmake -S . -B $(SAN_BUILD) -DCMAKE_BUILD_TYPE=Debug -DCMAKE_C_FLAGS_DEBUG="-g -O1" -DMS_SANITIZE=ON -DMS_OPENMP=OFF
 	cmake --build $(SAN_BUILD) -j $(JOBS)
 	cd $(SAN_BUILD) && ctest --output-on-failure -j $(JOBS) -L unit
 
