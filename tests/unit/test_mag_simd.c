@@ -132,6 +132,23 @@ static void cluster_run(double taper, int mode, bool no_jump, bool fused, run* o
     core_simd_set(-1);
 }
 
+// Largest |r1 - r0| over the quantity q (0 moment, 1 field, 2 force, 3 position: 3n entries each)
+// in *dmax, the largest magnitude of that quantity in the run ref (r0 or r1) in *scale; returns
+// how many of its entries differ bitwise.
+static size_t run_diff(const run* r0, const run* r1, const run* ref, int q, double* dmax, double* scale)
+{
+    size_t ndiff = 0;
+    *dmax = 0.0;
+    *scale = 0.0;
+    for (size_t k = 3 * r0->n * (size_t)q; k < 3 * r0->n * (size_t)(q + 1); k++) {
+        double d = fabs(r1->a[k] - r0->a[k]);
+        if (!(d <= *dmax)) *dmax = d;
+        if (fabs(ref->a[k]) > *scale) *scale = fabs(ref->a[k]);
+        ndiff += memcmp(&r1->a[k], &r0->a[k], sizeof(double)) != 0;
+    }
+    return ndiff;
+}
+
 static void paths(double taper)
 {
     run r[2];
@@ -140,13 +157,8 @@ static void paths(double taper)
     const char* what[4] = {"moment", "field", "force", "position"};
     size_t ndiff = 0;
     for (int q = 0; q < 4; q++) {
-        double dmax = 0.0, scale = 0.0;
-        for (size_t k = 3 * r[0].n * (size_t)q; k < 3 * r[0].n * (size_t)(q + 1); k++) {
-            double d = fabs(r[1].a[k] - r[0].a[k]);
-            if (!(d <= dmax)) dmax = d;
-            if (fabs(r[0].a[k]) > scale) scale = fabs(r[0].a[k]);
-            ndiff += memcmp(&r[1].a[k], &r[0].a[k], sizeof(double)) != 0;
-        }
+        double dmax, scale;
+        ndiff += run_diff(&r[0], &r[1], &r[0], q, &dmax, &scale);
         print_message("taper %.2g: %s: largest difference AVX2 - scalar %.3e (of %.3e)\n", taper, what[q], dmax, scale);
     }
     print_message("taper %.2g: AVX2 %s; %zu pairs, %zu far slots, %.2f cycles per step; %zu entries differ\n", taper,
@@ -171,12 +183,8 @@ static void test_jump_predictor(void** st)
     const char* what[4] = {"moment", "field", "force", "position"};
     double worst = 0.0;
     for (int q = 0; q < 3; q++) {
-        double dmax = 0.0, scale = 0.0;
-        for (size_t k = 3 * r[0].n * (size_t)q; k < 3 * r[0].n * (size_t)(q + 1); k++) {
-            double d = fabs(r[1].a[k] - r[0].a[k]);
-            if (!(d <= dmax)) dmax = d;
-            if (fabs(r[1].a[k]) > scale) scale = fabs(r[1].a[k]);
-        }
+        double dmax, scale;
+        run_diff(&r[0], &r[1], &r[1], q, &dmax, &scale);
         print_message("jump predictor: %s: largest difference to the plain warm start %.3e relative\n", what[q], dmax / scale);
         if (!(dmax / scale <= worst)) worst = dmax / scale;
     }
@@ -199,12 +207,8 @@ static void fused(double taper)
     const char* what[3] = {"moment", "field", "force"};
     double worst = 0.0;
     for (int q = 0; q < 3; q++) {
-        double dmax = 0.0, scale = 0.0;
-        for (size_t k = 3 * r[0].n * (size_t)q; k < 3 * r[0].n * (size_t)(q + 1); k++) {
-            double d = fabs(r[1].a[k] - r[0].a[k]);
-            if (!(d <= dmax)) dmax = d;
-            if (fabs(r[1].a[k]) > scale) scale = fabs(r[1].a[k]);
-        }
+        double dmax, scale;
+        run_diff(&r[0], &r[1], &r[1], q, &dmax, &scale);
         print_message("fused last cycle, taper %.2g: %s: largest difference to the separate force sweep %.3e relative\n",
                       taper, what[q], dmax / scale);
         if (!(dmax / scale <= worst)) worst = dmax / scale;
