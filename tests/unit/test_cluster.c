@@ -264,12 +264,10 @@ static void test_order_one_is_point_dipoles(void** state)
     }
 }
 
-// 7. The study models of a near-field correction (pair_model.c): an isolated oblique pair in an
-// oblique field is exact by construction (its radial, tangential and moment parts against the
-// general solution here), and without a correction the model is the series at order 1.
-static void test_pair_models(void** state)
+// The isolated pair of tests 7 and 8: unit spheres, chi 5, at L = 2.2 on an oblique line, in an
+// oblique field.
+static ms_cluster_def oblique_pair(void)
 {
-    (void)state;
     ms_cluster_def d;
     memset(&d, 0, sizeof d);
     d.n = 2;
@@ -277,6 +275,16 @@ static void test_pair_models(void** state)
     d.chi[0] = d.chi[1] = 5.0;
     d.x[0][0] = 0.3; d.x[1][0] = 0.3 + 1.2; d.x[1][1] = 0.9; d.x[1][2] = 1.6; // L = 2.2
     d.H0[0] = 0.2; d.H0[1] = -0.4; d.H0[2] = 0.9;
+    return d;
+}
+
+// 7. The study models of a near-field correction (pair_model.c): an isolated oblique pair in an
+// oblique field is exact by construction (its radial, tangential and moment parts against the
+// general solution here), and without a correction the model is the series at order 1.
+static void test_pair_models(void** state)
+{
+    (void)state;
+    ms_cluster_def d = oblique_pair();
     ms_cluster_result ex;
     ASSERT_OK(ms_cluster_exact(&d, 1e-10, 0, &ex));
     for (int kind = MS_PAIR_MODEL_PAIR; kind <= MS_PAIR_MODEL_HYBRID; kind++) {
@@ -317,13 +325,7 @@ static void test_pair_models(void** state)
 static void test_split_models(void** state)
 {
     (void)state;
-    ms_cluster_def d;
-    memset(&d, 0, sizeof d);
-    d.n = 2;
-    d.radius[0] = d.radius[1] = 1.0;
-    d.chi[0] = d.chi[1] = 5.0;
-    d.x[0][0] = 0.3; d.x[1][0] = 0.3 + 1.2; d.x[1][1] = 0.9; d.x[1][2] = 1.6; // L = 2.2
-    d.H0[0] = 0.2; d.H0[1] = -0.4; d.H0[2] = 0.9;
+    ms_cluster_def d = oblique_pair();
     ms_cluster_result ex, r;
     ASSERT_OK(ms_cluster_exact(&d, 1e-10, 0, &ex));
     const int kinds[] = {MS_PAIR_MODEL_RESIST, MS_PAIR_MODEL_SPLIT1, MS_PAIR_MODEL_SPLIT2, MS_PAIR_MODEL_SPLIT2_3B};
