@@ -220,26 +220,35 @@ static void test_immersed_plane_ghost(void** state)
 // Omega about its own axis) and a fixed outer pipe (R2), 2-D, against the closed form
 //   u_theta(r) = A r + B / r,  A = -Omega R1^2 / (R2^2 - R1^2),  B = Omega R1^2 R2^2 / (R2^2 - R1^2)
 // (the steady Navier-Stokes solution). The wall's surface velocity enters the reconstruction.
+// The Couette set-up of the moving-wall and cut-cell tests: an inner cylinder (radius R1, turning
+// at Om) and a fixed outer pipe (R2) in w[2], 2-D on [-0.55, 0.55]^2 with n^2 cells, density and
+// viscosity 1, the given immersed-boundary method.
+static ms_fluid_def couette_def(double R1, double R2, double Om, int n, ms_ibm_method method, ms_wall_def w[2])
+{
+    memset(w, 0, 2 * sizeof *w);
+    w[0].type = MS_WALL_CYLINDER; w[0].axis[2] = 1; w[0].radius = R1; w[0].angular_velocity = Om;
+    w[1].type = MS_WALL_CYLINDER; w[1].axis[2] = 1; w[1].radius = R2; w[1].inside = true;
+    ms_fluid_def d = ms_fluid_def_default();
+    d.solver = MS_FLUID_NAVIER_STOKES;
+    d.density = 1.0;
+    d.viscosity = 1.0;
+    d.lo[0] = d.lo[1] = -0.55; d.hi[0] = d.hi[1] = 0.55;
+    d.lo[2] = -0.05; d.hi[2] = 0.05;
+    d.cells[0] = d.cells[1] = n; d.cells[2] = 1;
+    d.nwalls = 2;
+    d.walls = w;
+    d.ibm_method = method;
+    return d;
+}
+
 static void immersed_couette(ms_ibm_method method, double err[2])
 {
-    const double R1 = 0.25, R2 = 0.5, Om = 1.0, nu = 1.0;
+    const double R1 = 0.25, R2 = 0.5, Om = 1.0;
     const double A = -Om * R1 * R1 / (R2 * R2 - R1 * R1), B = Om * R1 * R1 * R2 * R2 / (R2 * R2 - R1 * R1);
     for (int r = 0; r < 2; r++) {
         int n = r ? 48 : 24;
         ms_wall_def w[2];
-        memset(w, 0, sizeof w);
-        w[0].type = MS_WALL_CYLINDER; w[0].axis[2] = 1; w[0].radius = R1; w[0].angular_velocity = Om;
-        w[1].type = MS_WALL_CYLINDER; w[1].axis[2] = 1; w[1].radius = R2; w[1].inside = true;
-        ms_fluid_def d = ms_fluid_def_default();
-        d.solver = MS_FLUID_NAVIER_STOKES;
-        d.density = 1.0;
-        d.viscosity = nu;
-        d.lo[0] = d.lo[1] = -0.55; d.hi[0] = d.hi[1] = 0.55;
-        d.lo[2] = -0.05; d.hi[2] = 0.05;
-        d.cells[0] = d.cells[1] = n; d.cells[2] = 1;
-        d.nwalls = 2;
-        d.walls = w;
-        d.ibm_method = method;
+        ms_fluid_def d = couette_def(R1, R2, Om, n, method, w);
         ms_fluid* f = make(&d);
         run_to(f, 0.5, 0.005); // 8 diffusion times (R2 - R1)^2 / nu
         double h = 1.1 / n, e = 0;
@@ -347,19 +356,7 @@ static void test_cut_cell_divergence(void** state)
     NEED_SOLVER();
     const double R1 = 0.25, R2 = 0.5, Om = 1.0;
     ms_wall_def w[2];
-    memset(w, 0, sizeof w);
-    w[0].type = MS_WALL_CYLINDER; w[0].axis[2] = 1; w[0].radius = R1; w[0].angular_velocity = Om;
-    w[1].type = MS_WALL_CYLINDER; w[1].axis[2] = 1; w[1].radius = R2; w[1].inside = true;
-    ms_fluid_def d = ms_fluid_def_default();
-    d.solver = MS_FLUID_NAVIER_STOKES;
-    d.density = 1.0;
-    d.viscosity = 1.0;
-    d.lo[0] = d.lo[1] = -0.55; d.hi[0] = d.hi[1] = 0.55;
-    d.lo[2] = -0.05; d.hi[2] = 0.05;
-    d.cells[0] = d.cells[1] = 24; d.cells[2] = 1;
-    d.nwalls = 2;
-    d.walls = w;
-    d.ibm_method = MS_IBM_CUT_CELL;
+    ms_fluid_def d = couette_def(R1, R2, Om, 24, MS_IBM_CUT_CELL, w);
     ms_fluid* f = make(&d);
     run_to(f, 0.1, 0.005);
     const fl_grid* G = &f->g;
