@@ -65,6 +65,21 @@ run_case() {
     RC=$?
 }
 
+# restart_check CASE EVERY HALF WHAT: in the current folder, CASE with checkpoints every EVERY steps
+# (stats every 1e-5 s) run to its end (ckfull/) and to end_time HALF then on with --restart
+# (cksplit/): the restart exits 0 and the final particles are identical byte for byte.
+restart_check() {
+    local case=$1 every=$2 half=$3 what=$4
+    sed "s/^  stats_interval: .*/  stats_interval: 1.0e-5\n  checkpoint_every: $every/" "$case" > ck.yaml
+    sed "s/^  end_time: .*/  end_time: $half/" ck.yaml > ck-half.yaml
+    "$MAGSEP" run ck.yaml -o ckfull --quiet --threads 1 >/dev/null 2>&1
+    "$MAGSEP" run ck-half.yaml -o cksplit --quiet --threads 1 >/dev/null 2>&1
+    "$MAGSEP" run ck.yaml --restart cksplit --quiet --threads 1 >ckre.out 2>ckre.err
+    RC=$?
+    expect_rc 0 "restart with $what"
+    check "$what restart: final particles identical" cmp -s ckfull/particles_final.csv cksplit/particles_final.csv
+}
+
 # vtk_compare A.vtp B.vtp RELTOL: the points and every point-data array of two snapshots agree
 # (same names, types and tuple counts; each value within RELTOL relative, with a floor of RELTOL
 # times the array's largest magnitude for entries near zero). Prints "bitwise" or "within".

@@ -38,14 +38,7 @@ echo "touching pairs: $nb, mean |cos(bond, field)|: $cosm"
 check "chains form along the field (mean |cos| $cosm > 0.6, $nb bonds)" /usr/bin/python3 -c "import sys; sys.exit(not ($cosm > 0.6 and $nb > 20))"
 # restart: a magnetic run cut at T/2 and restarted equals the uninterrupted run bit for bit when
 # both write the same checkpoints (each checkpoint rebuilds the neighbour lists)
-sed 's/^  stats_interval: .*/  stats_interval: 1.0e-5\n  checkpoint_every: 1000/' chains.yaml > ck.yaml
-sed 's/^  end_time: .*/  end_time: 5.0e-5/' ck.yaml > ck-half.yaml
-"$MAGSEP" run ck.yaml -o ckfull --quiet --threads 1 >/dev/null 2>&1
-"$MAGSEP" run ck-half.yaml -o cksplit --quiet --threads 1 >/dev/null 2>&1
-"$MAGSEP" run ck.yaml --restart cksplit --quiet --threads 1 >ckre.out 2>ckre.err
-RC=$?
-expect_rc 0 "restart of a magnetic run"
-check "magnetic restart: final particles identical" cmp -s ckfull/particles_final.csv cksplit/particles_final.csv
+restart_check chains.yaml 1000 5.0e-5 "magnetic"
 check "magnetic restart: time series identical" cmp -s ckfull/timeseries.csv cksplit/timeseries.csv
 check "magnetic restart: checkpoint identical" cmp -s ckfull/checkpoint.bin cksplit/checkpoint.bin
 finish

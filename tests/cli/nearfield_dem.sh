@@ -21,14 +21,7 @@ expect_rc 0 "run with near_field: none"
 check "near_field pair changes the run" bash -c '! cmp -s out-none/particles_final.csv out-pair/particles_final.csv'
 check "pair-hybrid differs from pair" bash -c '! cmp -s out-pair/particles_final.csv out-pair-hybrid/particles_final.csv'
 # restart: cut at half time (checkpoints every 200 steps in both), the continued run is identical
-sed 's/^  stats_interval: .*/  stats_interval: 1.0e-5\n  checkpoint_every: 200/' pair.yaml > ck.yaml
-sed 's/^  end_time: .*/  end_time: 2.0e-5/' ck.yaml > ck-half.yaml
-"$MAGSEP" run ck.yaml -o ckfull --quiet --threads 1 >/dev/null 2>&1
-"$MAGSEP" run ck-half.yaml -o cksplit --quiet --threads 1 >/dev/null 2>&1
-"$MAGSEP" run ck.yaml --restart cksplit --quiet --threads 1 >ckre.out 2>ckre.err
-RC=$?
-expect_rc 0 "restart with near_field: pair"
-check "near_field restart: final particles identical" cmp -s ckfull/particles_final.csv cksplit/particles_final.csv
+restart_check pair.yaml 200 2.0e-5 "near_field: pair"
 # threads: 1 and 2 give the same particles
 "$MAGSEP" run pair.yaml -o out-pair-t2 --quiet --threads 2 >/dev/null 2>&1
 check "near_field pair: 1 and 2 threads identical" cmp -s out-pair/particles_final.csv out-pair-t2/particles_final.csv
