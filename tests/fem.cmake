@@ -23,11 +23,11 @@ add_test(NAME fem_cli_quick COMMAND test_fem_cli validate --case cylinder --quic
          WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
 set_tests_properties(fem_cli_quick PROPERTIES LABELS unit TIMEOUT 300)
 if(MS_SANITIZE)
-  # OpenMPI (under PETSc) leaves allocations behind at exit: suppressed (tests/tests.cmake)
-  # fem_cli_quick checks the solver path for leaks; test_fem (many solves) would take 4x longer
-  # with the slow unwinder the suppressions need, so it runs without leak checks
-  set_property(TEST fem_cli_quick APPEND PROPERTY ENVIRONMENT ${MS_PETSC_ASAN_ENV})
-  set_property(TEST test_fem APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+  # OpenMPI (under PETSc) and gmsh leave allocations behind at exit: suppressed (tests/tests.cmake);
+  # with the fast unwinder the leak checks cost little, so every FEM test has them
+  foreach(t fem_cli_quick test_fem)
+    set_property(TEST ${t} APPEND PROPERTY ENVIRONMENT ${MS_PETSC_ASAN_ENV})
+  endforeach()
 endif()
 # Current sources: 2D conductors (vector potential), 3D coils (Biot-Savart + reduced potential)
 ms_add_test(test_fem_coil SOURCES tests/unit/test_fem_coil.c TIMEOUT 300)
@@ -39,9 +39,8 @@ add_test(NAME validate_fem_magnet_3d COMMAND test_fem_magnet)
 set_tests_properties(validate_fem_magnet_3d PROPERTIES LABELS validate TIMEOUT 3600
   ENVIRONMENT "MS_MAGNET3D_VALIDATE=1;MS_TEST_FILTER=test_block_3d")
 if(MS_SANITIZE)
-  # PETSc/OpenMPI and gmsh leave allocations behind at exit; these FEM tests make many solves
-  # (like test_fem), so they run without leak checks rather than with the slow unwinder
+  # PETSc/OpenMPI and gmsh leave allocations behind at exit: suppressed, leaks checked (as test_fem)
   foreach(t test_fem_magnet test_fem_coil test_fem_polygon)
-    set_property(TEST ${t} APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+    set_property(TEST ${t} APPEND PROPERTY ENVIRONMENT ${MS_PETSC_ASAN_ENV})
   endforeach()
 endif()

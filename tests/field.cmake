@@ -20,6 +20,6 @@ add_test(NAME validate_rod_array COMMAND magsep_cli validate rod-array --quick -
 set_tests_properties(validate_rod_array PROPERTIES LABELS validate TIMEOUT 1800 ENVIRONMENT "OMP_WAIT_POLICY=passive")
 ms_add_test(test_magnet SOURCES tests/unit/test_magnet.c OBJECTS ms_field)
 if(MS_SANITIZE)
-  # the FEM cells start PETSc/OpenMPI and gmsh, which leave allocations behind at exit
-  set_property(TEST test_rod_array_fem APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+  # the FEM cells start PETSc/OpenMPI and gmsh, which leave allocations behind at exit: suppressed
+  set_property(TEST test_rod_array_fem APPEND PROPERTY ENVIRONMENT ${MS_PETSC_ASAN_ENV})
 endif()
