@@ -22,7 +22,8 @@ CASES="$MS_SOURCE_DIR/tests/data/cases"
 BAD_CASES="$MS_SOURCE_DIR/tests/data/bad_cases"
 SETTLE="$CASES/settle-small.yaml"
 
-TEST_NAME=$(basename "$0" .sh)
+# A script run in shards (tests/cli.cmake) names each shard CLI_TEST_NAME, for a work folder of its own.
+TEST_NAME=${CLI_TEST_NAME:-$(basename "$0" .sh)}
 WORK="$MS_BINARY_DIR/cli-work/$TEST_NAME"
 rm -rf "$WORK"
 mkdir -p "$WORK"
@@ -62,6 +63,21 @@ run_case() {
     local case=$1 dir=$2; shift 2
     "$MAGSEP" run "$case" -o "$dir" --quiet "$@" >"$dir.out" 2>"$dir.err"
     RC=$?
+}
+
+# restart_check CASE EVERY HALF WHAT: in the current folder, CASE with checkpoints every EVERY steps
+# (stats every 1e-5 s) run to its end (ckfull/) and to end_time HALF then on with --restart
+# (cksplit/): the restart exits 0 and the final particles are identical byte for byte.
+restart_check() {
+    local case=$1 every=$2 half=$3 what=$4
+    sed "s/^  stats_interval: .*/  stats_interval: 1.0e-5\n  checkpoint_every: $every/" "$case" > ck.yaml
+    sed "s/^  end_time: .*/  end_time: $half/" ck.yaml > ck-half.yaml
+    "$MAGSEP" run ck.yaml -o ckfull --quiet --threads 1 >/dev/null 2>&1
+    "$MAGSEP" run ck-half.yaml -o cksplit --quiet --threads 1 >/dev/null 2>&1
+    "$MAGSEP" run ck.yaml --restart cksplit --quiet --threads 1 >ckre.out 2>ckre.err
+    RC=$?
+    expect_rc 0 "restart with $what"
+    check "$what restart: final particles identical" cmp -s ckfull/particles_final.csv cksplit/particles_final.csv
 }
 
 # vtk_compare A.vtp B.vtp RELTOL: the points and every point-data array of two snapshots agree
