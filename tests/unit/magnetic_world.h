@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "magsep/dem.h"
+#include "magsep/magnetic.h"
 #include "test_util.h"
 
 static inline ms_material_def mat_magnetic(double chi, double Ms, int law)
@@ -36,6 +37,21 @@ static inline ms_world* world_new(const ms_material_def* mats, int nmat, double 
     ms_world* w = ms_world_create(&def, &st);
     assert_non_null(w);
     return w;
+}
+
+/// The dipole model of the comparisons with the exact pair (test_nearfield, test_nearfield_unequal):
+/// cyclic, mu_f 1 (forces in units of H^2 a^2), converged to 1e-13, every pair within cutoff
+/// diameters, the near-field correction nf.
+static inline ms_magnetic_def md_exact_pair(double cutoff, ms_near_field nf)
+{
+    ms_magnetic_def md = ms_magnetic_def_default();
+    md.model = MS_INTERACT_CYCLIC;
+    md.mu_f = 1.0;
+    md.tol = 1e-13;
+    md.max_cycles = 1000;
+    md.cutoff = cutoff;
+    md.near_field = nf;
+    return md;
 }
 
 #endif

@@ -77,13 +77,7 @@ static void two_dem(double chi, double L, double alpha, ms_near_field nf, int la
     assert_int_equal(ms_world_add_particle(w, x2, NULL, NULL, 1.0, 0, 0, &id2), MS_OK);
     double H0[3] = {H * sin(alpha), 0.0, H * cos(alpha)};
     ms_field* f = ms_field_uniform(H0);
-    ms_magnetic_def md = ms_magnetic_def_default();
-    md.model = MS_INTERACT_CYCLIC;
-    md.mu_f = 1.0;
-    md.tol = 1e-13;
-    md.max_cycles = 1000;
-    md.cutoff = 8.0;
-    md.near_field = nf;
+    ms_magnetic_def md = md_exact_pair(8.0, nf);
     ms_magnetic* mag = NULL;
     assert_int_equal(ms_magnetic_attach(w, &md, f, &mag), MS_OK);
     assert_int_equal(ms_world_step(w, 0), MS_OK);

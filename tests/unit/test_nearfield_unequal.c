@@ -21,6 +21,7 @@
 #include "magsep/magnetic.h"
 #include "magsep/two_sphere.h"
 #include "test_util.h"
+#include "magnetic_world.h"
 
 static const double PI = 3.14159265358979323846;
 
@@ -149,13 +150,7 @@ static void run_pairs(bool mean, double F1[NP][3], double m[NP][2][3])
     const double s = sqrt(0.5);
     double H0[3] = {s, 0.0, s};
     ms_field* f = ms_field_uniform(H0);
-    ms_magnetic_def md = ms_magnetic_def_default();
-    md.model = MS_INTERACT_CYCLIC;
-    md.mu_f = 1.0;
-    md.tol = 1e-13;
-    md.max_cycles = 1000;
-    md.cutoff = 12.0;
-    md.near_field = MS_NEAR_FIELD_PAIR;
+    ms_magnetic_def md = md_exact_pair(12.0, MS_NEAR_FIELD_PAIR);
     md.near_field_ratio_max = 2.0; // R = 1.7 and 1.5 between the ratio nodes
     md.near_field_mean_radius = mean;
     ms_magnetic* mag = NULL;
