@@ -380,12 +380,14 @@ ms_status mag_nf_prepare(ms_magnetic* M)
                 const double r = sqrt(dc[0] * dc[0] + dc[1] * dc[1] + dc[2] * dc[2]), rs = rad[i] + rad[j];
                 dc[3] = r;
                 const int a_ = r > 0.0 && r < rng * rs;
-                nf->act[c] = (uint8_t)a_;
+                // act 2: an unequal pair (radii or materials differ), whose record comes from
+                // nearfield_unequal.c, not from the equal table
+                nf->act[c] = (uint8_t)(a_ ? (nf->uq && (rad[i] != rad[j] || mat[i] != mat[j]) ? 2 : 1) : 0);
                 // one division for 1/r and 1/a: q = 1/(r rs), 1/r = q rs, L = r/a = 2 r^2 q
                 const double qd = 1.0 / (r * rs), L = 2.0 * r * r * qd;
                 irb[k] = qd * rs;
                 Lb[k] = L;
-                sb[k] = a_ && L >= 2.0 ? (nf_u(L - 2.0) - tab->u0) * idt : 0.0;
+                sb[k] = nf->act[c] == 1 && L >= 2.0 ? (nf_u(L - 2.0) - tab->u0) * idt : 0.0;
             }
             for (int k = 0; k < nb; k++) {
                 const int64_t c = c0 + k;
@@ -398,10 +400,9 @@ ms_status mag_nf_prepare(ms_magnetic* M)
                 const double Hl[3] = {0.5 * (H0[3 * i] + hs[3 * o]), 0.5 * (H0[3 * i + 1] + hs[3 * o + 1]),
                                       0.5 * (H0[3 * i + 2] + hs[3 * o + 2])};
                 const double he = Hl[0] * e[0] + Hl[1] * e[1] + Hl[2] * e[2];
-                if (nf->uq && (rad[i] != rad[j] || mat[i] != mat[j])) { // unequal pair: nearfield_unequal.c
+                if (nf->act[c] == 2) { // unequal pair: nearfield_unequal.c
                     double co2[2];
                     mag_nfu_record(nf->uq, w, mat[i], rad[i], mat[j], rad[j], dc[3], mu, co, co2);
-                    nf->act[c] = 2;
                     for (int q = 0; q < 3; q++) {
                         nf->u[3 * c + q] = co[0] * he * e[q] + co[1] * (Hl[q] - he * e[q]);
                         nf->u2[3 * c + q] = co2[0] * he * e[q] + co2[1] * (Hl[q] - he * e[q]);
