@@ -12,8 +12,10 @@
 #define CK_MAGIC "MAGSEPCK"
 // 3: CRC-32 trailer (core_afile_commit_checked), bounds on every count; 4: a file with saved
 // particle columns beyond the version-3 list (after the history records: per column its name,
-// bytes per particle and data). A file without such columns is written as version 3.
-#define CK_VERSION 4u
+// bytes per particle and data); 5: the run's overlap record (ck_overlap) at the end, so that a
+// restarted run's summary.json reports the whole run's largest overlaps and first warning. Every
+// file is written as version 5; versions 3 and 4 load with a fresh overlap record.
+#define CK_VERSION 5u
 #define CK_NAME 32
 
 // The particle columns of a version-3 file, in file order, with their bytes per particle. A
@@ -39,6 +41,13 @@ typedef struct ck_header {
     int64_t step, next_id, removed, inserted, builds;
     uint64_t fingerprint; // domain, walls and particle sets of the case
 } ck_header;
+
+// Version 5's last record: ms_overlap_stats without the threshold (a setting of the case, which a
+// restart may change), in fixed-size fields.
+typedef struct ck_overlap {
+    double max_particle, max_wall, time, overlap;
+    int64_t warned, step, id[2], material[2], wall;
+} ck_overlap;
 
 static uint64_t fnv(uint64_t h, const void* data, size_t n)
 {
@@ -88,7 +97,7 @@ ms_status dem_checkpoint_write(const ms_world* w, const dem_particles* p, const 
     memset(&h, 0, sizeof h);
     memcpy(h.magic, CK_MAGIC, 8);
     for (int k = 0; k < p->ncols; k++) h.ncols_ext += p->col[k].def.save && !in_v3(p->col[k].def.name);
-    h.version = h.ncols_ext ? 4u : 3u;
+    h.version = CK_VERSION;
     h.nmat = w->nmat; h.nsets = w->nsets; h.nwalls = w->nwalls; h.nuser_walls = w->nuser_walls;
     h.n = p->n;
     size_t nb = w->n_built < p->n ? w->n_built : p->n;
@@ -143,6 +152,10 @@ ms_status dem_checkpoint_write(const ms_world* w, const dem_particles* p, const 
         uint64_t row = c->row;
         W_ARR(name, sizeof name); W_ARR(&row, sizeof row); W_ARR(dem_col(p, k), c->row * n);
     }
+    const ms_overlap_stats* o = &w->overlaps; // global: every rank holds the same record
+    ck_overlap ov = {o->max_particle, o->max_wall, o->time, o->overlap, o->warned, o->step,
+                     {o->id[0], o->id[1]}, {o->material[0], o->material[1]}, o->wall};
+    W_ARR(&ov, sizeof ov);
     return core_afile_commit_checked(&af);
 fail:
     {
@@ -185,9 +198,9 @@ ms_status ms_world_load(ms_world* w, const char* path)
     ms_status st = MS_OK;
 #define BAD(...) do { st = ms_error(MS_ERR_INPUT, __VA_ARGS__); goto out; } while (0)
     if (!ck_get(&c, &h, sizeof h) || memcmp(h.magic, CK_MAGIC, 8) != 0) BAD("%s is not a magsep checkpoint", path);
-    if (h.version != 3u && h.version != CK_VERSION)
-        BAD("%s: checkpoint version %u, this magsep reads versions 3 and %u", path, h.version, CK_VERSION);
-    if ((h.version == 3u) != (h.ncols_ext == 0u) || h.ncols_ext > DEM_MAX_COLUMNS)
+    if (h.version < 3u || h.version > CK_VERSION)
+        BAD("%s: checkpoint version %u, this magsep reads versions 3 to %u", path, h.version, CK_VERSION);
+    if ((h.version == 3u && h.ncols_ext != 0u) || (h.version == 4u && h.ncols_ext == 0u) || h.ncols_ext > DEM_MAX_COLUMNS)
         BAD("%s: corrupt checkpoint: %u extra particle columns in a version %u file", path, h.ncols_ext, h.version);
     if (h.nmat != w->nmat || h.nsets != w->nsets || h.nuser_walls != w->nuser_walls)
         BAD("%s: the checkpoint was written for a case with %d materials, %d particle sets and %d walls; "
@@ -197,7 +210,8 @@ ms_status ms_world_load(ms_world* w, const char* path)
             "a restart may change numerics, output and material properties only", path);
     // the counts and scalars of the header, each against its range and the file's size
     const size_t rng_bytes = gsl_rng_size(w->rng);
-    const size_t fixed = sizeof(dem_set_state) * (size_t)w->nsets + rng_bytes;
+    const size_t tail = h.version >= 5u ? sizeof(ck_overlap) : 0; // the overlap record
+    const size_t fixed = sizeof(dem_set_state) * (size_t)w->nsets + rng_bytes + tail;
     const size_t left = len - c.pos;
     if (left < fixed || h.n > (left - fixed) / CK_PARTICLE_BYTES)
         BAD("%s: corrupt checkpoint: particle count %llu does not fit its %zu bytes", path, (unsigned long long)h.n, len);
@@ -258,6 +272,7 @@ ms_status ms_world_load(ms_world* w, const char* path)
             BAD("%s: corrupt checkpoint: particle %zu: %s out of range", path, i, bad);
         }
     }
+    ck_overlap ov = {0.0, 0.0, 0.0, 0.0, 0, -1, {-1, -1}, {-1, -1}, -1};
     {
         size_t nh = (size_t)(h.npairs_hist + h.nwall_hist);
         dem_hist_rec* hr = ms_alloc(sizeof(dem_hist_rec) * (nh + 1));
@@ -277,7 +292,16 @@ ms_status ms_world_load(ms_world* w, const char* path)
             if (q >= 0 && p->col[q].def.save) ck_get(&c, dem_col(p, q), row * n);
             else c.pos += row * n; // a column no module of this run keeps
         }
-        if (!bad && c.pos != c.len) bad = "size of the extra particle columns";
+        if (!bad && c.pos != c.len - tail) bad = "size of the extra particle columns";
+        if (!bad && tail) {
+            ck_get(&c, &ov, sizeof ov);
+            const int64_t nm = w->nmat, nw = w->def.nwalls;
+            if (!fin_ge0(ov.max_particle) || !fin_ge0(ov.max_wall) || !fin_ge0(ov.time) || !fin_ge0(ov.overlap) ||
+                (ov.warned != 0 && ov.warned != 1) || ov.step < -1 || ov.id[0] < -1 || ov.id[0] >= h.next_id ||
+                ov.id[1] < -1 || ov.id[1] >= h.next_id || ov.material[0] < -1 || ov.material[0] >= nm ||
+                ov.material[1] < -1 || ov.material[1] >= nm || ov.wall < -1 || ov.wall >= nw)
+                bad = "overlap record";
+        }
         for (size_t k = 0; k < nh && !bad; k++) {
             bool wall = k >= (size_t)h.npairs_hist;
             if (hr[k].a < 0 || hr[k].a >= h.next_id || hr[k].b < 0 || hr[k].b >= (wall ? w->nwalls : h.next_id) ||
@@ -293,6 +317,12 @@ ms_status ms_world_load(ms_world* w, const char* path)
         w->pending_hist = hr;
         w->npending_hist = (size_t)h.npairs_hist;
         w->npending_whist = (size_t)h.nwall_hist;
+    }
+    if (tail) { // version 5: the run's overlap record so far (versions 3 and 4: this run's start)
+        ms_overlap_stats* o = &w->overlaps;
+        o->max_particle = ov.max_particle; o->max_wall = ov.max_wall; o->time = ov.time; o->overlap = ov.overlap;
+        o->warned = ov.warned != 0; o->step = ov.step; o->wall = (int)ov.wall;
+        for (int k = 0; k < 2; k++) { o->id[k] = ov.id[k]; o->material[k] = (int)ov.material[k]; }
     }
     w->time = h.time; w->skin = h.skin; w->rmax = h.rmax; w->step = h.step;
     w->next_id = h.next_id; w->removed = h.removed; w->inserted = h.inserted; w->builds = h.builds;

@@ -84,6 +84,21 @@ check "soft: 2 threads give the same overlap record" [ "$(overlap_json soft)" = 
 n=$(grep -c "overlap by" soft2.err)
 check "soft --threads 2: one warning line (got $n)" [ "$n" = 1 ]
 
+# ---- a restart keeps the record -----------------------------------------------------------------
+# soft.yaml cut at 2.5 ms (after the warning at about 2.2 ms; checkpoints every 1000 steps) and
+# restarted to its end: the same record as the uninterrupted run, and no second warning line.
+sed -e 's/^  end_time: .*/  end_time: 0.0025/' soft.yaml > soft-half.yaml
+"$MAGSEP" run soft-half.yaml -o split --quiet --threads 1 >/dev/null 2>split.err
+RC=$?
+expect_rc 0 "run soft-half.yaml"
+check "soft-half: warned before the checkpoint" grep -q '"warned": true' split/summary.json
+"$MAGSEP" run soft.yaml --restart split --quiet --threads 1 >re.out 2>re.err
+RC=$?
+expect_rc 0 "restart soft.yaml"
+check "restart: the final particles of the uninterrupted run" cmp -s soft/particles_final.csv split/particles_final.csv
+check "restart: the uninterrupted run's overlap record" [ "$(overlap_json soft)" = "$(overlap_json split)" ]
+if grep -q "overlap by" re.err; then fail "restart: warned again: $(cat re.err)"; else ok; fi
+
 # ---- off, and a wall ---------------------------------------------------------------------------
 sed -e '/^  end_time: /a\  overlap_warning: 0' soft.yaml > off.yaml
 run_case off.yaml off --threads 1

@@ -3,15 +3,18 @@
 // int64 tag and a 3-vector, both functions of the particle id) are registered, one before and
 // one after particles exist, and after each of: growth past the initial capacity, a random
 // permutation (dem_particles_sort), removal (dem_particles_compact), stepping with list
-// rebuilds and re-sorting by cell, and a checkpoint round trip (format version 4, loaded into a
+// rebuilds and re-sorting by cell, and a checkpoint round trip (format version 5, loaded into a
 // world that registered the columns, and into one that did not), every particle's value must
 // still be the function of its id. (Migration between ranks: tests/mpi, mode `columns`.)
+// Files of the older versions 4 and 3 (made here from version-5 files by removing the overlap
+// record) still load, with the same particles and a fresh overlap record.
 #include <gsl/gsl_rng.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
 #include "dem/world.h"
+#include "magsep/internal/fileio.h"
 #include "test_util.h"
 
 static const dem_column_def TAG = {"test_tag", DEM_COL_I64, 1, true, DEM_COL_TRAVELS};
@@ -19,6 +22,31 @@ static const dem_column_def VEC = {"test_vec", DEM_COL_F64, 3, true, DEM_COL_TRA
 
 static int64_t tag_of(int64_t id) { return 7 * id + 3; }
 static double vec_of(int64_t id, int c) { return 0.25 * (double)id - (double)c + 1e-3; }
+
+// Rewrite the version-5 checkpoint at path as a file of an older version: the header's version
+// set, the overlap record (the last 88 bytes of the content) removed, the trailer made anew.
+static void downgrade(const char* path, uint32_t version)
+{
+    FILE* fp = fopen(path, "rb");
+    assert_non_null(fp);
+    fseek(fp, 0, SEEK_END);
+    long size = ftell(fp);
+    fseek(fp, 0, SEEK_SET);
+    unsigned char* b = malloc((size_t)size);
+    assert_int_equal(fread(b, 1, (size_t)size, fp), (size_t)size);
+    fclose(fp);
+    uint64_t len = (uint64_t)size - CORE_TRAILER_BYTES - 88; // the content without the record
+    memcpy(b + 8, &version, 4);
+    uint32_t crc = core_crc32(0, b, (size_t)len);
+    memcpy(b + len, "MSCRC32", 8);
+    memcpy(b + len + 8, &len, 8);
+    memcpy(b + len + 16, &crc, 4);
+    memset(b + len + 20, 0, 4);
+    fp = fopen(path, "wb");
+    assert_int_equal(fwrite(b, 1, (size_t)len + CORE_TRAILER_BYTES, fp), (size_t)len + CORE_TRAILER_BYTES);
+    fclose(fp);
+    free(b);
+}
 
 static ms_world* make_world(void)
 {
@@ -121,6 +149,11 @@ static void test_columns_survive(void** state)
     // checkpoint round trip
     char path[64];
     snprintf(path, sizeof path, "test_columns_%d.bin", (int)getpid());
+    // an overlap record (these beads never touch): version 5 keeps it
+    const ms_overlap_stats rec = {.max_particle = 0.07, .max_wall = 0.02, .threshold = w->overlaps.threshold,
+                                  .warned = true, .step = 11, .time = 2.5e-5, .overlap = 0.051, .id = {3, 8},
+                                  .material = {0, 0}, .wall = -1};
+    w->overlaps = rec;
     assert_int_equal(ms_world_save(w, path), MS_OK);
     FILE* fp = fopen(path, "rb");
     assert_non_null(fp);
@@ -129,7 +162,7 @@ static void test_columns_survive(void** state)
     fclose(fp);
     uint32_t version;
     memcpy(&version, head + 8, 4);
-    assert_int_equal(version, 4); // a file with extra columns is version 4
+    assert_int_equal(version, 5); // version 5 (the overlap record), here with extra columns
     ms_world* w2 = make_world();
     int kt2 = -1, kv2 = -1;
     assert_int_equal(dem_column_add(w2, &VEC, &kv2), MS_OK); // registered in another order
@@ -137,18 +170,49 @@ static void test_columns_survive(void** state)
     assert_int_equal(ms_world_load(w2, path), MS_OK);
     assert_int_equal(w2->p.n, w->p.n);
     check(w2, kt2, kv2, "after a checkpoint round trip");
+    ms_overlap_stats o2;
+    ms_world_overlap_get(w2, &o2);
+    assert_true(o2.max_particle == rec.max_particle && o2.max_wall == rec.max_wall && o2.warned && o2.step == rec.step &&
+                o2.time == rec.time && o2.overlap == rec.overlap && o2.id[0] == 3 && o2.id[1] == 8 &&
+                o2.material[0] == 0 && o2.material[1] == 0 && o2.wall == -1);
     // a world without the columns reads the same file (it skips them) and continues
     ms_world* w3 = make_world();
     assert_int_equal(ms_world_load(w3, path), MS_OK);
     assert_int_equal(w3->p.n, w->p.n);
     assert_int_equal(ms_world_step(w3, 1), MS_OK);
-    // a file without extra columns is version 3, as written before the table existed
+    // a file without extra columns is version 5 too (docs/architecture.md "Checkpoints")
     assert_int_equal(ms_world_save(w3, path), MS_OK);
     fp = fopen(path, "rb");
     assert_int_equal(fread(head, 1, 16, fp), 16);
     fclose(fp);
     memcpy(&version, head + 8, 4);
-    assert_int_equal(version, 3);
+    assert_int_equal(version, 5);
+    // the same state as version 4 and as version 3 files: both load, with a fresh overlap record
+    // (and a version-3 file with extra columns, or a version-4 one without, is refused)
+    w3->overlaps = rec; // the record the old files lack
+    for (uint32_t v = 3; v <= 4; v++) {
+        assert_int_equal(ms_world_save(w3, path), MS_OK);
+        downgrade(path, v);
+        ms_world* w4 = make_world();
+        assert_int_equal(ms_world_load(w4, path), v == 3 ? MS_OK : MS_ERR_INPUT);
+        if (v == 3) {
+            assert_int_equal(w4->p.n, w3->p.n);
+            assert_true(memcmp(w4->p.x, w3->p.x, sizeof(double) * 3 * w3->p.n) == 0);
+            ms_overlap_stats o4;
+            ms_world_overlap_get(w4, &o4);
+            assert_true(o4.max_particle == 0.0 && o4.max_wall == 0.0 && !o4.warned);
+        }
+        ms_world_destroy(&w4);
+    }
+    assert_int_equal(ms_world_save(w, path), MS_OK); // with the extra columns: version 4
+    downgrade(path, 4);
+    ms_world* w5 = make_world();
+    int kt5 = -1, kv5 = -1;
+    assert_int_equal(dem_column_add(w5, &TAG, &kt5), MS_OK);
+    assert_int_equal(dem_column_add(w5, &VEC, &kv5), MS_OK);
+    assert_int_equal(ms_world_load(w5, path), MS_OK);
+    check(w5, kt5, kv5, "after a version-4 file");
+    ms_world_destroy(&w5);
     unlink(path);
     ms_world_destroy(&w3);
     ms_world_destroy(&w2);
