@@ -211,13 +211,16 @@ typedef struct contact_in {
     int nmat;
     double dt;
     bool roll;
+    bool uni;       // one radius r0 and inverse mass im0 for every particle (dem_pairs.uniform)
+    double r0, im0;
 } contact_in;
 
 static contact_in contact_in_of(ms_world* w)
 {
     const dem_particles* p = &w->p;
     return (contact_in){p->x, p->v, p->w, p->radius, p->inv_mass, p->mass, p->material, w->coef, w->walls,
-                        w->wpairs.start, w->wpairs.wall, w->wpairs.hist, w->wpairs.seg, p->f, p->t, w->nmat, w->def.dt, w->any_rolling};
+                        w->wpairs.start, w->wpairs.wall, w->wpairs.hist, w->wpairs.seg, p->f, p->t, w->nmat, w->def.dt, w->any_rolling,
+                        w->pairs.uniform, w->pairs.r0, w->pairs.im0};
 }
 
 // d = x_j - x_i; returns |d|^2 and the contact distance r_i + r_j in *rs.
@@ -252,6 +255,29 @@ DEM_INLINE double pair_kernel_c(const contact_in* K, contact_eval eval, size_t i
     double fn;
     eval(c, rstar, mstar, dn, nv, vrel, K->dt, xi, F, U, &fn);
     return fn;
+}
+
+/// pair_kernel_c for a world of one radius r and inverse mass im (dem_pairs.uniform): rs = r + r,
+/// rstar = r r / rs and mstar = 1 / (im + im) are the caller's constants, computed by the same
+/// operations as pair_kernel_c, so that every value is bitwise the same. Returns dn (not dn / r:
+/// the caller divides the largest one, the same value since division by r > 0 is monotonic).
+DEM_INLINE double pair_kernel_u(const contact_in* K, contact_eval eval, size_t i, size_t j, const double d[3],
+                                double dist2, double rs, double r, double rstar, double mstar, const dem_pair_coef* c,
+                                double* xi, double F[3], double U[3])
+{
+    const double* om = K->om; const double* v = K->v;
+    double dist = sqrt(dist2);
+    double idist = 1.0 / dist;
+    double nv[3] = {d[0] * idist, d[1] * idist, d[2] * idist};
+    double dn = rs - dist;
+    double wsum[3] = {r * om[3 * i] + r * om[3 * j], r * om[3 * i + 1] + r * om[3 * j + 1],
+                      r * om[3 * i + 2] + r * om[3 * j + 2]};
+    double wxn[3];
+    cross3(wsum, nv, wxn);
+    double vrel[3] = {v[3 * i] - v[3 * j] + wxn[0], v[3 * i + 1] - v[3 * j + 1] + wxn[1], v[3 * i + 2] - v[3 * j + 2] + wxn[2]};
+    double fn;
+    eval(c, rstar, mstar, dn, nv, vrel, K->dt, xi, F, U, &fn);
+    return dn;
 }
 
 /// pair_kernel_c with the pair's coefficients looked up (returned in *cp).
@@ -458,7 +484,20 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
     // arrays in an omp simd loop and then fails to vectorise their accesses.) Two loops: every
     // entry with the same coefficients (a world of one particle material: the set is loop
     // invariant, no gathers of it), or each entry's own set.
-    if (!B->cmix) {
+    const bool uni = Kl.uni && !B->cmix;
+    if (uni) { // one radius, mass and coefficient set: R*, m*, r_i + r_j loop invariants, ovb = dn
+        const dem_pair_coef* restrict c0 = &Kl.coef[B->c[0]];
+        const double r = Kl.r0, rs0 = r + r, rstar = r * r / rs0, mstar = 1.0 / (Kl.im0 + Kl.im0);
+#pragma GCC ivdep
+        for (int q = 0; q < nb; q++) {
+            const double d[3] = {d0[q], d1[q], d2[q]};
+            double xi[3] = {x0[q], x1[q], x2[q]}, F[3], U[3];
+            ovb[q] = pair_kernel_u(&Kl, eval, (size_t)bi[q], (size_t)bj[q], d, dist2[q], rs0, r, rstar, mstar, c0, xi, F, U);
+            x0[q] = xi[0]; x1[q] = xi[1]; x2[q] = xi[2];
+            F0[q] = F[0]; F1[q] = F[1]; F2[q] = F[2];
+            U0[q] = U[0]; U1[q] = U[1]; U2[q] = U[2];
+        }
+    } else if (!B->cmix) {
         const dem_pair_coef* restrict c0 = &Kl.coef[B->c[0]];
 #pragma GCC ivdep
         for (int q = 0; q < nb; q++) {
@@ -483,7 +522,7 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
             U0[q] = U[0]; U1[q] = U[1]; U2[q] = U[2];
         }
     }
-    double mx = *maxov;
+    double mx = uni ? -INFINITY : *maxov; // (uni: the largest dn, divided by r0 below)
     double* restrict hist = P->hist; double* restrict fp = P->fpair; double* restrict up = P->upair;
     const int64_t* restrict bk = B->k;
     // one pass over the batch: the springs back into the list, the largest overlap, and the sums
@@ -506,7 +545,7 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
                 const double a0 = F0[q], a1 = F1[q], a2 = F2[q], u0 = U0[q], u1 = U1[q], u2 = U2[q];
                 fi0 += a0; fi1 += a1; fi2 += a2;
                 ti0 += r * u0; ti1 += r * u1; ti2 += r * u2;
-                const double rj = rad[j];
+                const double rj = uni ? r : rad[j]; // (uni: the same value)
                 f[3 * j] += -1.0 * a0; f[3 * j + 1] += -1.0 * a1; f[3 * j + 2] += -1.0 * a2;
                 t[3 * j] += rj * u0; t[3 * j + 1] += rj * u1; t[3 * j + 2] += rj * u2;
             }
@@ -521,6 +560,10 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
             fp[3 * k] = F0[q]; fp[3 * k + 1] = F1[q]; fp[3 * k + 2] = F2[q];
             up[3 * k] = U0[q]; up[3 * k + 1] = U1[q]; up[3 * k + 2] = U2[q];
         }
+    if (uni) { // max_q (dn_q / r0) = (max_q dn_q) / r0: division by r0 > 0 is monotonic
+        const double o = mx / Kl.r0;
+        mx = o > *maxov ? o : *maxov;
+    }
     *maxov = mx;
     B->nb = 0;
     B->cmix = 0;

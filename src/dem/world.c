@@ -349,10 +349,13 @@ static void kick(ms_world* w)
     }
 }
 
-// Half kick then drift, fused in one pass. Also measures the largest displacement since the
-// last list build (skin criterion), flags particles that left the domain through a
+// Half kick then drift, fused in one pass. pre: first the second half kick of the previous
+// step (deferred by ms_world_step, which then skips kick(): one pass over v, omega, f, t instead
+// of two; v = (v + a f) + a f is the same IEEE operations in the same order as kick() followed
+// by this loop, so the results are bitwise unchanged). Also measures the largest displacement
+// since the last list build (skin criterion), flags particles that left the domain through a
 // non-periodic side (returns how many) and detects non-finite positions.
-static size_t kick_drift(ms_world* w, bool* bad, double* max_disp2)
+static size_t kick_drift(ms_world* w, bool pre, bool* bad, double* max_disp2)
 {
     dem_particles* p = &w->p;
     const size_t n = p->n;
@@ -381,9 +384,15 @@ static size_t kick_drift(ms_world* w, bool* bad, double* max_disp2)
     for (size_t i = 0; i < n; i++) {
         MS_PAR_NOTE(DEM_KICK_DRIFT, i == 0);
         double a = h * im[i], b = h * ii[i];
-        double v0 = v[3 * i] + a * f[3 * i], v1 = v[3 * i + 1] + a * f[3 * i + 1], v2 = v[3 * i + 2] + a * f[3 * i + 2];
+        const double af0 = a * f[3 * i], af1 = a * f[3 * i + 1], af2 = a * f[3 * i + 2];
+        const double bt0 = b * t[3 * i], bt1 = b * t[3 * i + 1], bt2 = b * t[3 * i + 2];
+        double v0 = v[3 * i], v1 = v[3 * i + 1], v2 = v[3 * i + 2];
+        double w0 = om[3 * i], w1 = om[3 * i + 1], w2 = om[3 * i + 2];
+        if (pre) { v0 += af0; v1 += af1; v2 += af2; w0 += bt0; w1 += bt1; w2 += bt2; }
+        v0 += af0; v1 += af1; v2 += af2;
+        w0 += bt0; w1 += bt1; w2 += bt2;
         v[3 * i] = v0; v[3 * i + 1] = v1; v[3 * i + 2] = v2;
-        om[3 * i] += b * t[3 * i]; om[3 * i + 1] += b * t[3 * i + 1]; om[3 * i + 2] += b * t[3 * i + 2];
+        om[3 * i] = w0; om[3 * i + 1] = w1; om[3 * i + 2] = w2;
         double x0 = x[3 * i] + dt * v0, x1 = x[3 * i + 1] + dt * v1, x2 = x[3 * i + 2] + dt * v2;
         x[3 * i] = x0; x[3 * i + 1] = x1; x[3 * i + 2] = x2;
         double dd = x0 + x1 + x2;
@@ -422,11 +431,13 @@ ms_status ms_world_step(ms_world* w, int64_t nsteps)
         MS_TRY(dem_forces(w));
         w->step = 0;
     }
+    bool pending = false; // the last step's second half kick, deferred into kick_drift
     for (int64_t s = 0; s < nsteps; s++) {
         if (w->nsets) MS_TRY(insert_due(w));
         bool bad;
         double md2;
-        size_t out = kick_drift(w, &bad, &md2);
+        size_t out = kick_drift(w, pending, &bad, &md2);
+        pending = false;
         if (w->hooks.moved && !bad) { // e.g. product bins that take particles (docs/analysis.md)
             size_t sunk = 0;
             MS_TRY(w->hooks.moved(w->hooks.ctx, w, &sunk));
@@ -443,7 +454,10 @@ ms_status ms_world_step(ms_world* w, int64_t nsteps)
         w->step++;
         ms_status st = dem_forces(w);
         if (st != MS_OK) return st;
-        kick(w);
+        // deferred when the next step follows at once (no insertion before its kick-drift can
+        // see v); the last step of the call kicks, so v and omega are in step when it returns
+        if (s + 1 < nsteps && !w->nsets) pending = true;
+        else kick(w);
     }
     return MS_OK;
 }

@@ -30,8 +30,10 @@
 /// parallel loops.
 /// two: every third bead of a second material (another modulus and friction), so that the batched
 /// loop's batches mix coefficient sets (contact.c, batch_flush).
-typedef struct bed_opts { double rolling; bool periodic; size_t par_min; bool two; } bed_opts;
-static bed_opts bed_opt = {0.0, false, 0, false};
+/// mono: every bead of one size (1 mm), so that the batched loop takes R*, m* as constants
+/// (dem_pairs.uniform, contact.c batch_flush).
+typedef struct bed_opts { double rolling; bool periodic; size_t par_min; bool two; bool mono; } bed_opts;
+static bed_opts bed_opt = {0.0, false, 0, false, false};
 
 /// The state compared: x, v, omega, f, t of every particle.
 typedef struct state { size_t n, len; double* a; } state;
@@ -125,7 +127,7 @@ static ms_world* bed_make(ms_contact_law law)
                        0.5 * sp + lay * sp};
         double v[3] = {0.2 * u[2], 0.2 * u[3], -0.3 + 0.4 * u[4]};
         double om[3] = {40.0 * u[4], 40.0 * u[5], 40.0 * u[2]};
-        double rad = (k % 3 == 0) ? 1.2e-3 : 0.8e-3;
+        double rad = bed_opt.mono ? 1.0e-3 : (k % 3 == 0) ? 1.2e-3 : 0.8e-3;
         assert_int_equal(ms_world_add_particle(w, x, v, om, rad, bed_opt.two && k % 3 == 1 ? 2 : 0, 0, NULL), MS_OK);
     }
     return w;
@@ -135,6 +137,7 @@ static void contacts_paths(ms_contact_law law)
 {
     state s[2];
     size_t nc = 0;
+    double ovmax[2]; // the run's largest particle-particle overlap / smaller radius
     for (int mode = 0; mode < 2; mode++) {
         core_simd_set(mode);
         ms_world* w = bed_make(law);
@@ -143,15 +146,20 @@ static void contacts_paths(ms_contact_law law)
         ms_world_stats_get(w, &ws);
         nc = ws.contacts;
         assert_true(nc > 100); // the bed is packed: the batched loop had work
+        ms_overlap_stats o;
+        ms_world_overlap_get(w, &o);
+        ovmax[mode] = o.max_particle;
         state_take(w, &s[mode]);
         ms_world_destroy(&w);
     }
     core_simd_set(-1);
     double d = state_diff(&s[1], &s[0]);
-    print_message("contacts (%s%s), 400 beads, 4000 steps (%zu contacts at the end): AVX2 path %s; largest relative difference to the plain loop %.3e\n",
-                  law == MS_CONTACT_HOOKE ? "hooke" : "hertz-mindlin", bed_opt.two ? ", two bead materials" : "", nc, core_simd_avx2() ? "available" : "NOT available",
-                  d);
+    print_message("contacts (%s%s), 400 beads, 4000 steps (%zu contacts at the end): AVX2 path %s; largest relative difference to the plain loop %.3e; largest overlap %.17g against %.17g\n",
+                  law == MS_CONTACT_HOOKE ? "hooke" : "hertz-mindlin",
+                  bed_opt.two ? ", two bead materials" : bed_opt.mono ? ", one size" : "", nc,
+                  core_simd_avx2() ? "available" : "NOT available", d, ovmax[1], ovmax[0]);
     assert_true(d <= TOL);
+    assert_true(ovmax[1] == ovmax[0] && ovmax[0] > 0.0);
     free(s[0].a); free(s[1].a);
 }
 
@@ -167,6 +175,18 @@ static void test_contacts_two_materials(void** st)
     bed_opt.two = false;
 }
 static void test_contacts_hooke(void** st) { (void)st; contacts_paths(MS_CONTACT_HOOKE); }
+// One bead size: the batched loop's loop-invariant R*, m* and r_i + r_j, and its largest overlap
+// taken as (max dn) / r (contact.c, batch_flush), against the plain loop; exact, the overlap too.
+// Seen failing: m* taken as 1 / im (difference 1.35), the largest overlap not divided by r (4.1e-5
+// against 0.041).
+static void test_contacts_one_size(void** st)
+{
+    (void)st;
+    bed_opt.mono = true;
+    contacts_paths(MS_CONTACT_HERTZ_MINDLIN);
+    contacts_paths(MS_CONTACT_HOOKE);
+    bed_opt.mono = false;
+}
 
 /// One bed stepped with the direct sums (one thread) and with the slots (two threads, every loop
 /// parallel); returns the largest relative difference.
@@ -179,7 +199,7 @@ static double sums_paths(ms_contact_law law, double rolling, bool periodic, int 
 #ifdef MS_HAVE_OPENMP
         omp_set_num_threads(mode ? 2 : 1);
 #endif
-        bed_opt = (bed_opts){rolling, periodic, mode ? 1 : (size_t)1 << 40, false};
+        bed_opt = (bed_opts){rolling, periodic, mode ? 1 : (size_t)1 << 40, false, false};
         ms_world* w = bed_make(law);
         assert_int_equal(ms_world_step(w, steps), MS_OK);
         ms_world_stats ws;
@@ -189,7 +209,7 @@ static double sums_paths(ms_contact_law law, double rolling, bool periodic, int 
         state_take(w, &s[mode]);
         ms_world_destroy(&w);
     }
-    bed_opt = (bed_opts){0.0, false, 0, false};
+    bed_opt = (bed_opts){0.0, false, 0, false, false};
     core_simd_set(-1);
 #ifdef MS_HAVE_OPENMP
     omp_set_num_threads(1);
@@ -216,6 +236,7 @@ int main(void)
         cmocka_unit_test(test_contacts_hertz_mindlin),
         cmocka_unit_test(test_contacts_hooke),
         cmocka_unit_test(test_contacts_two_materials),
+        cmocka_unit_test(test_contacts_one_size),
         cmocka_unit_test(test_sums_direct_slots),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
