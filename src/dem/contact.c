@@ -211,7 +211,7 @@ typedef struct contact_in {
     int nmat;
     double dt;
     bool roll;
-    bool uni;       // one radius r0 and inverse mass im0 for every particle (dem_pairs.uniform)
+    bool uni;       // one radius r0, inverse mass im0 and material for every particle (dem_pairs.uniform)
     double r0, im0;
 } contact_in;
 
@@ -459,7 +459,8 @@ DEM_INLINE void full_segment(const contact_in* K, contact_eval eval, const dem_f
 typedef struct contact_batch {
     int nb;
     int32_t cmix;                         // nonzero: the entries' coefficient sets differ
-    int32_t i[CONTACT_VB], j[CONTACT_VB], c[CONTACT_VB]; // c: index of the pair's coefficients
+    int64_t i[CONTACT_VB], j[CONTACT_VB]; // (64-bit like the doubles: gcc then vectorises 4 lanes, not 8 with twice the registers)
+    int32_t c[CONTACT_VB];                // index of the pair's coefficients
     int64_t k[CONTACT_VB];
     double d0[CONTACT_VB], d1[CONTACT_VB], d2[CONTACT_VB], dist2[CONTACT_VB], rs[CONTACT_VB];
     double x0[CONTACT_VB], x1[CONTACT_VB], x2[CONTACT_VB]; // the springs, in and out
@@ -473,7 +474,7 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
 {
     const int nb = B->nb;
     const contact_in Kl = *K; // a local copy: the stores into B cannot change its pointers
-    const int32_t* restrict bi = B->i; const int32_t* restrict bj = B->j;
+    const int64_t* restrict bi = B->i; const int64_t* restrict bj = B->j;
     const double* restrict d0 = B->d0; const double* restrict d1 = B->d1; const double* restrict d2 = B->d2;
     const double* restrict dist2 = B->dist2; const double* restrict rs = B->rs;
     double* restrict x0 = B->x0; double* restrict x1 = B->x1; double* restrict x2 = B->x2;
@@ -484,14 +485,17 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
     // arrays in an omp simd loop and then fails to vectorise their accesses.) Two loops: every
     // entry with the same coefficients (a world of one particle material: the set is loop
     // invariant, no gathers of it), or each entry's own set.
-    const bool uni = Kl.uni && !B->cmix;
+    const bool uni = Kl.uni; // (then the batch has one coefficient set, B->c[0], and no springs, rs)
+    const int64_t* restrict bk = B->k;
+    double* restrict hist = P->hist;
     if (uni) { // one radius, mass and coefficient set: R*, m*, r_i + r_j loop invariants, ovb = dn
         const dem_pair_coef* restrict c0 = &Kl.coef[B->c[0]];
         const double r = Kl.r0, rs0 = r + r, rstar = r * r / rs0, mstar = 1.0 / (Kl.im0 + Kl.im0);
 #pragma GCC ivdep
         for (int q = 0; q < nb; q++) {
             const double d[3] = {d0[q], d1[q], d2[q]};
-            double xi[3] = {x0[q], x1[q], x2[q]}, F[3], U[3];
+            const size_t k = (size_t)bk[q];
+            double xi[3] = {hist[3 * k], hist[3 * k + 1], hist[3 * k + 2]}, F[3], U[3];
             ovb[q] = pair_kernel_u(&Kl, eval, (size_t)bi[q], (size_t)bj[q], d, dist2[q], rs0, r, rstar, mstar, c0, xi, F, U);
             x0[q] = xi[0]; x1[q] = xi[1]; x2[q] = xi[2];
             F0[q] = F[0]; F1[q] = F[1]; F2[q] = F[2];
@@ -523,8 +527,7 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
         }
     }
     double mx = uni ? -INFINITY : *maxov; // (uni: the largest dn, divided by r0 below)
-    double* restrict hist = P->hist; double* restrict fp = P->fpair; double* restrict up = P->upair;
-    const int64_t* restrict bk = B->k;
+    double* restrict fp = P->fpair; double* restrict up = P->upair;
     // one pass over the batch: the springs back into the list, the largest overlap, and the sums
     // (direct) or the slots
     if (direct) { // both members' sums, in pair order (the summation order of half_segment)
@@ -573,8 +576,10 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
 /// without rolling friction and with particle contacts on: the same springs, and the same sums
 /// (direct) or slots as CONTACT_LOOP(half_pairs).
 typedef void (*contact_flush)(const contact_in* K, contact_batch* restrict B, dem_pairs* P, bool direct, double* maxov);
+/// uni (K->uni, a constant at each call): the entries' coefficient index, r_i + r_j and springs
+/// are not stored (batch_flush takes the constants and reads the springs from the list).
 DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs* P, size_t i0, size_t i1, bool direct,
-                             size_t* contacts, double* maxov)
+                             bool uni, size_t* contacts, double* maxov)
 {
     const int64_t* restrict start = P->start;
     const int64_t* restrict jj = P->j;
@@ -586,6 +591,8 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
     contact_batch B;
     B.nb = 0;
     B.cmix = 0;
+    const double rs0 = K->r0 + K->r0;
+    if (uni) B.c[0] = i0 < i1 ? mat[i0] * nmat + mat[i0] : 0; // the one coefficient set
     for (size_t i = i0; i < i1; i++) {
         const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2], ri = rad[i];
         const int32_t ci = mat[i] * nmat;
@@ -597,15 +604,19 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
             // separation().
             const size_t j = (size_t)jj[k];
             const double d0 = x[3 * j] - xi0, d1 = x[3 * j + 1] - xi1, d2 = x[3 * j + 2] - xi2;
-            const double rs = ri + rad[j];
+            const double rs = uni ? rs0 : ri + rad[j]; // (uni: the same value)
             const double dist2 = d0 * d0 + d1 * d1 + d2 * d2;
             const bool t = dist2 < rs * rs;
             const int q = B.nb;
-            const int32_t c = ci + mat[j];
-            B.i[q] = (int32_t)i; B.j[q] = (int32_t)j; B.k[q] = k; B.c[q] = c;
-            B.cmix |= (c ^ B.c[0]) & -(int32_t)t; // (entry 0 is kept whenever q > 0)
-            B.d0[q] = d0; B.d1[q] = d1; B.d2[q] = d2; B.dist2[q] = dist2; B.rs[q] = rs;
-            B.x0[q] = hist[3 * k]; B.x1[q] = hist[3 * k + 1]; B.x2[q] = hist[3 * k + 2];
+            B.i[q] = (int64_t)i; B.j[q] = (int64_t)j; B.k[q] = k;
+            B.d0[q] = d0; B.d1[q] = d1; B.d2[q] = d2; B.dist2[q] = dist2;
+            if (!uni) {
+                const int32_t c = ci + mat[j];
+                B.c[q] = c;
+                B.cmix |= (c ^ B.c[0]) & -(int32_t)t; // (entry 0 is kept whenever q > 0)
+                B.rs[q] = rs;
+                B.x0[q] = hist[3 * k]; B.x1[q] = hist[3 * k + 1]; B.x2[q] = hist[3 * k + 2];
+            }
             const unsigned ended = (unsigned)touch[k] & (unsigned)!t; // (one test, not two: !t alone is the coin toss)
             if (ended) hist[3 * k] = hist[3 * k + 1] = hist[3 * k + 2] = 0.0; // contact just ended (rare): clear the spring once
             touch[k] = (uint8_t)t;
@@ -621,7 +632,7 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
 /// (gcc drops the vector loop when it is inlined into the OpenMP region), the parallel region
 /// in the function that carries the target (OpenMP outlines it before inlining).
 #define BATCHED_HALF_PAIRS(name, eval)                                                                  \
-    static CORE_AVX2 __attribute__((noinline)) void name##_flush(const contact_in* K, contact_batch* restrict B, \
+    static CORE_AVX2 __attribute__((noinline, optimize("no-tree-slp-vectorize"))) void name##_flush(const contact_in* K, contact_batch* restrict B, \
                                                                  dem_pairs* P, bool direct, double* maxov) \
     {                                                                                                  \
         batch_flush(K, eval, B, P, direct, maxov);                                                     \
@@ -636,14 +647,16 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
             for (size_t b = 0; b < nrb; b++) {                                                         \
                 MS_PAR_NOTE(DEM_PAIR_FORCES, b == 0);                                                  \
                 const size_t i0 = b * CONTACT_RB, i1 = i0 + CONTACT_RB < n ? i0 + CONTACT_RB : n;      \
-                batched_rows(&K, name##_flush, &w->pairs, i0, i1, true, &contacts, &maxov);            \
+                if (K.uni) batched_rows(&K, name##_flush, &w->pairs, i0, i1, true, true, &contacts, &maxov); \
+                else batched_rows(&K, name##_flush, &w->pairs, i0, i1, true, false, &contacts, &maxov); \
             }                                                                                          \
         else {                                                                                         \
             _Pragma("omp parallel for schedule(dynamic, 8) reduction(+ : contacts) reduction(max : maxov) if (DEM_PAR(w, n))") \
             for (size_t b = 0; b < nrb; b++) {                                                         \
                 MS_PAR_NOTE(DEM_PAIR_FORCES, b == 0);                                                  \
                 const size_t i0 = b * CONTACT_RB, i1 = i0 + CONTACT_RB < n ? i0 + CONTACT_RB : n;      \
-                batched_rows(&K, name##_flush, &w->pairs, i0, i1, false, &contacts, &maxov);           \
+                if (K.uni) batched_rows(&K, name##_flush, &w->pairs, i0, i1, false, true, &contacts, &maxov); \
+                else batched_rows(&K, name##_flush, &w->pairs, i0, i1, false, false, &contacts, &maxov); \
             }                                                                                          \
         }                                                                                              \
         s->contacts = contacts;                                                                        \

@@ -618,11 +618,11 @@ ms_status dem_serial_build(ms_world* w)
     st = dem_wall_candidates_build(w, &wt);
     if (st != MS_OK) goto done;
 
-    // 8. One size and mass for every particle (the batched pair loop's constants, contact.c).
+    // 8. One size, mass and material for every particle (the batched pair loop's constants, contact.c).
     {
-        const double* rad = p->radius; const double* im = p->inv_mass;
+        const double* rad = p->radius; const double* im = p->inv_mass; const int32_t* mat = p->material;
         bool u = m > 0;
-        for (size_t i = 1; i < m && u; i++) u = rad[i] == rad[0] && im[i] == im[0];
+        for (size_t i = 1; i < m && u; i++) u = rad[i] == rad[0] && im[i] == im[0] && mat[i] == mat[0];
         P->uniform = u;
         P->r0 = m ? rad[0] : 0.0;
         P->im0 = m ? im[0] : 0.0;

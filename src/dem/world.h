@@ -120,8 +120,9 @@ typedef struct dem_pairs {
     int64_t* tpair;     // npairs
     size_t tcap_nodes;
     size_t start_cap;
-    // set by the build: every owned and ghost particle has radius r0 and inverse mass im0 (bit
-    // for bit), so that the batched pair loop takes R*, m* and the contact distance as constants
+    // set by the build: every owned and ghost particle has radius r0, inverse mass im0 (bit for
+    // bit) and one material, so that the batched pair loop takes R*, m*, the contact distance
+    // and the coefficients as constants
     bool uniform;
     double r0, im0;
 } dem_pairs;
