@@ -70,9 +70,13 @@ static void CONTACT_LOOP(half_gather)(ms_world* w, dem_contact_sums* s)
     const bool slots = w->def.particle_contacts && !contact_direct(w, n);
     double maxov = 0.0;
     size_t wc = 0;
-#pragma omp parallel for schedule(static) reduction(max : maxov) reduction(+ : wc) if (DEM_PAR(w, m))
-    for (size_t i = 0; i < m; i++) {
-        MS_PAR_NOTE(DEM_GATHER, i == 0);
+    // direct: only the particles with wall candidates (wpairs.who, in increasing order)
+    const int64_t* restrict who = w->wpairs.who;
+    const size_t cnt = slots ? m : w->wpairs.nwho;
+#pragma omp parallel for schedule(static) reduction(max : maxov) reduction(+ : wc) if (DEM_PAR(w, cnt))
+    for (size_t e = 0; e < cnt; e++) {
+        MS_PAR_NOTE(DEM_GATHER, e == 0);
+        const size_t i = slots ? e : (size_t)who[e];
         const bool walls = i < n && K.wstart[i] < K.wstart[i + 1]; // (no candidates: nothing added)
         if (!slots && !walls) continue;
         double fi[3] = {f[3 * i], f[3 * i + 1], f[3 * i + 2]}, ti[3] = {t[3 * i], t[3 * i + 1], t[3 * i + 2]};

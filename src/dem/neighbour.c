@@ -456,8 +456,9 @@ ms_status dem_wall_candidates_build(ms_world* w, const dem_hist_table* wt)
     DEM_GROW(W->start, int64_t, W->start_cap, n + 1);
     const int nl = w->law_rows ? DEM_NLAWS : 1;
     if (w->law_rows) DEM_GROW(W->seg, int64_t, W->seg_cap, (size_t)DEM_NLAWS * n + 1);
+    DEM_GROW(W->who, int64_t, W->who_cap, n + 1);
     W->start[0] = 0;
-    size_t cnt = 0;
+    size_t cnt = 0, nwho = 0;
     for (size_t i = 0; i < n; i++) {
         for (int l = 0; l < nl; l++) {
             if (w->law_rows) W->seg[DEM_NLAWS * i + (size_t)l] = (int64_t)cnt;
@@ -484,9 +485,11 @@ ms_status dem_wall_candidates_build(ms_world* w, const dem_hist_table* wt)
             }
         }
         W->start[i + 1] = (int64_t)cnt;
+        if (W->start[i] < W->start[i + 1]) W->who[nwho++] = (int64_t)i;
     }
     if (w->law_rows) W->seg[DEM_NLAWS * n] = (int64_t)cnt;
     W->npairs = cnt;
+    W->nwho = nwho;
     return MS_OK;
 }
 

@@ -152,6 +152,8 @@ typedef struct dem_wall_pairs {
     double* hist;       // 3 npairs
     int64_t* seg;       // law rows (w->law_rows): DEM_NLAWS n + 1, see dem_law_rows
     size_t seg_cap;
+    int64_t* who;       // the owned particles with candidates, in increasing order (nwho of them)
+    size_t nwho, who_cap;
 } dem_wall_pairs;
 
 /// Internal wall: one shape (src/shape/shape.h); boxes used as containers are split into 6 planes.
