@@ -593,10 +593,12 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
     B.cmix = 0;
     const double rs0 = K->r0 + K->r0;
     if (uni) B.c[0] = i0 < i1 ? mat[i0] * nmat + mat[i0] : 0; // the one coefficient set
+    int nb = 0; // B.nb, held in a register (stored before each flush, which clears the batch)
     for (size_t i = i0; i < i1; i++) {
         const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2], ri = rad[i];
         const int32_t ci = mat[i] * nmat;
-        for (int64_t k = start[i]; k < start[i + 1]; k++) {
+        const int64_t k1 = start[i + 1]; // (held: the stores into the batch could alias it)
+        for (int64_t k = start[i]; k < k1; k++) {
             // Branch-free collection (the touching test is a coin toss in a bed: 2.3 of 3.5 list
             // pairs touch, and a mispredicted branch per pair cost a third of this loop,
             // bench/README.md): every pair is written into the next batch entry, and the entry
@@ -607,7 +609,7 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
             const double rs = uni ? rs0 : ri + rad[j]; // (uni: the same value)
             const double dist2 = d0 * d0 + d1 * d1 + d2 * d2;
             const bool t = dist2 < rs * rs;
-            const int q = B.nb;
+            const int q = nb;
             B.i[q] = (int64_t)i; B.j[q] = (int64_t)j; B.k[q] = k;
             B.d0[q] = d0; B.d1[q] = d1; B.d2[q] = d2; B.dist2[q] = dist2;
             if (!uni) {
@@ -620,12 +622,13 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
             const unsigned ended = (unsigned)touch[k] & (unsigned)!t; // (one test, not two: !t alone is the coin toss)
             if (ended) hist[3 * k] = hist[3 * k + 1] = hist[3 * k + 2] = 0.0; // contact just ended (rare): clear the spring once
             touch[k] = (uint8_t)t;
-            B.nb = q + (int)t;
-            if (B.nb == CONTACT_VB) { *contacts += (size_t)B.nb; flush(K, &B, P, direct, maxov); }
+            nb = q + (int)t;
+            if (nb == CONTACT_VB) { *contacts += (size_t)nb; B.nb = nb; flush(K, &B, P, direct, maxov); nb = 0; }
         }
     }
-    *contacts += (size_t)B.nb;
-    if (B.nb) flush(K, &B, P, direct, maxov);
+    *contacts += (size_t)nb;
+    B.nb = nb;
+    if (nb) flush(K, &B, P, direct, maxov);
 }
 
 /// The batched pair loop of law eval as AVX2 functions: the vector loop in a function of its own
