@@ -528,8 +528,15 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
     }
     double mx = uni ? -INFINITY : *maxov; // (uni: the largest dn, divided by r0 below)
     double* restrict fp = P->fpair; double* restrict up = P->upair;
-    // one pass over the batch: the springs back into the list, the largest overlap, and the sums
-    // (direct) or the slots
+    // the largest overlap, the springs back into the list, then the sums (direct) or the slots
+    // (three loops rather than one: the sums' loop keeps its running values in registers, and
+    // the largest overlap is a chain in a register, not through the stack)
+    for (int q = 0; q < nb; q++)
+        if (ovb[q] > mx) mx = ovb[q];
+    for (int q = 0; q < nb; q++) {
+        const size_t k = (size_t)bk[q];
+        hist[3 * k] = x0[q]; hist[3 * k + 1] = x1[q]; hist[3 * k + 2] = x2[q];
+    }
     if (direct) { // both members' sums, in pair order (the summation order of half_segment)
         double* restrict f = Kl.f; double* restrict t = Kl.t;
         const double* restrict rad = Kl.rad;
@@ -542,9 +549,7 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
             double fi0 = f[3 * i], fi1 = f[3 * i + 1], fi2 = f[3 * i + 2];
             double ti0 = t[3 * i], ti1 = t[3 * i + 1], ti2 = t[3 * i + 2];
             for (; q < nb && (size_t)bi[q] == i; q++) {
-                const size_t j = (size_t)bj[q], k = (size_t)bk[q];
-                hist[3 * k] = x0[q]; hist[3 * k + 1] = x1[q]; hist[3 * k + 2] = x2[q];
-                if (ovb[q] > mx) mx = ovb[q];
+                const size_t j = (size_t)bj[q];
                 const double a0 = F0[q], a1 = F1[q], a2 = F2[q], u0 = U0[q], u1 = U1[q], u2 = U2[q];
                 fi0 += a0; fi1 += a1; fi2 += a2;
                 ti0 += r * u0; ti1 += r * u1; ti2 += r * u2;
@@ -558,8 +563,6 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
     } else
         for (int q = 0; q < nb; q++) {
             const size_t k = (size_t)bk[q];
-            hist[3 * k] = x0[q]; hist[3 * k + 1] = x1[q]; hist[3 * k + 2] = x2[q];
-            if (ovb[q] > mx) mx = ovb[q];
             fp[3 * k] = F0[q]; fp[3 * k + 1] = F1[q]; fp[3 * k + 2] = F2[q];
             up[3 * k] = U0[q]; up[3 * k + 1] = U1[q]; up[3 * k + 2] = U2[q];
         }
