@@ -211,13 +211,16 @@ typedef struct contact_in {
     int nmat;
     double dt;
     bool roll;
+    bool uni;       // one radius r0, inverse mass im0 and material for every particle (dem_pairs.uniform)
+    double r0, im0;
 } contact_in;
 
 static contact_in contact_in_of(ms_world* w)
 {
     const dem_particles* p = &w->p;
     return (contact_in){p->x, p->v, p->w, p->radius, p->inv_mass, p->mass, p->material, w->coef, w->walls,
-                        w->wpairs.start, w->wpairs.wall, w->wpairs.hist, w->wpairs.seg, p->f, p->t, w->nmat, w->def.dt, w->any_rolling};
+                        w->wpairs.start, w->wpairs.wall, w->wpairs.hist, w->wpairs.seg, p->f, p->t, w->nmat, w->def.dt, w->any_rolling,
+                        w->pairs.uniform, w->pairs.r0, w->pairs.im0};
 }
 
 // d = x_j - x_i; returns |d|^2 and the contact distance r_i + r_j in *rs.
@@ -252,6 +255,29 @@ DEM_INLINE double pair_kernel_c(const contact_in* K, contact_eval eval, size_t i
     double fn;
     eval(c, rstar, mstar, dn, nv, vrel, K->dt, xi, F, U, &fn);
     return fn;
+}
+
+/// pair_kernel_c for a world of one radius r and inverse mass im (dem_pairs.uniform): rs = r + r,
+/// rstar = r r / rs and mstar = 1 / (im + im) are the caller's constants, computed by the same
+/// operations as pair_kernel_c, so that every value is bitwise the same. Returns dn (not dn / r:
+/// the caller divides the largest one, the same value since division by r > 0 is monotonic).
+DEM_INLINE double pair_kernel_u(const contact_in* K, contact_eval eval, size_t i, size_t j, const double d[3],
+                                double dist2, double rs, double r, double rstar, double mstar, const dem_pair_coef* c,
+                                double* xi, double F[3], double U[3])
+{
+    const double* om = K->om; const double* v = K->v;
+    double dist = sqrt(dist2);
+    double idist = 1.0 / dist;
+    double nv[3] = {d[0] * idist, d[1] * idist, d[2] * idist};
+    double dn = rs - dist;
+    double wsum[3] = {r * om[3 * i] + r * om[3 * j], r * om[3 * i + 1] + r * om[3 * j + 1],
+                      r * om[3 * i + 2] + r * om[3 * j + 2]};
+    double wxn[3];
+    cross3(wsum, nv, wxn);
+    double vrel[3] = {v[3 * i] - v[3 * j] + wxn[0], v[3 * i + 1] - v[3 * j + 1] + wxn[1], v[3 * i + 2] - v[3 * j + 2] + wxn[2]};
+    double fn;
+    eval(c, rstar, mstar, dn, nv, vrel, K->dt, xi, F, U, &fn);
+    return dn;
 }
 
 /// pair_kernel_c with the pair's coefficients looked up (returned in *cp).
@@ -433,7 +459,8 @@ DEM_INLINE void full_segment(const contact_in* K, contact_eval eval, const dem_f
 typedef struct contact_batch {
     int nb;
     int32_t cmix;                         // nonzero: the entries' coefficient sets differ
-    int32_t i[CONTACT_VB], j[CONTACT_VB], c[CONTACT_VB]; // c: index of the pair's coefficients
+    int64_t i[CONTACT_VB], j[CONTACT_VB]; // (64-bit like the doubles: gcc then vectorises 4 lanes, not 8 with twice the registers)
+    int32_t c[CONTACT_VB];                // index of the pair's coefficients
     int64_t k[CONTACT_VB];
     double d0[CONTACT_VB], d1[CONTACT_VB], d2[CONTACT_VB], dist2[CONTACT_VB], rs[CONTACT_VB];
     double x0[CONTACT_VB], x1[CONTACT_VB], x2[CONTACT_VB]; // the springs, in and out
@@ -447,7 +474,7 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
 {
     const int nb = B->nb;
     const contact_in Kl = *K; // a local copy: the stores into B cannot change its pointers
-    const int32_t* restrict bi = B->i; const int32_t* restrict bj = B->j;
+    const int64_t* restrict bi = B->i; const int64_t* restrict bj = B->j;
     const double* restrict d0 = B->d0; const double* restrict d1 = B->d1; const double* restrict d2 = B->d2;
     const double* restrict dist2 = B->dist2; const double* restrict rs = B->rs;
     double* restrict x0 = B->x0; double* restrict x1 = B->x1; double* restrict x2 = B->x2;
@@ -458,7 +485,23 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
     // arrays in an omp simd loop and then fails to vectorise their accesses.) Two loops: every
     // entry with the same coefficients (a world of one particle material: the set is loop
     // invariant, no gathers of it), or each entry's own set.
-    if (!B->cmix) {
+    const bool uni = Kl.uni; // (then the batch has one coefficient set, B->c[0], and no springs, rs)
+    const int64_t* restrict bk = B->k;
+    double* restrict hist = P->hist;
+    if (uni) { // one radius, mass and coefficient set: R*, m*, r_i + r_j loop invariants, ovb = dn
+        const dem_pair_coef* restrict c0 = &Kl.coef[B->c[0]];
+        const double r = Kl.r0, rs0 = r + r, rstar = r * r / rs0, mstar = 1.0 / (Kl.im0 + Kl.im0);
+#pragma GCC ivdep
+        for (int q = 0; q < nb; q++) {
+            const double d[3] = {d0[q], d1[q], d2[q]};
+            const size_t k = (size_t)bk[q];
+            double xi[3] = {hist[3 * k], hist[3 * k + 1], hist[3 * k + 2]}, F[3], U[3];
+            ovb[q] = pair_kernel_u(&Kl, eval, (size_t)bi[q], (size_t)bj[q], d, dist2[q], rs0, r, rstar, mstar, c0, xi, F, U);
+            x0[q] = xi[0]; x1[q] = xi[1]; x2[q] = xi[2];
+            F0[q] = F[0]; F1[q] = F[1]; F2[q] = F[2];
+            U0[q] = U[0]; U1[q] = U[1]; U2[q] = U[2];
+        }
+    } else if (!B->cmix) {
         const dem_pair_coef* restrict c0 = &Kl.coef[B->c[0]];
 #pragma GCC ivdep
         for (int q = 0; q < nb; q++) {
@@ -483,11 +526,17 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
             U0[q] = U[0]; U1[q] = U[1]; U2[q] = U[2];
         }
     }
-    double mx = *maxov;
-    double* restrict hist = P->hist; double* restrict fp = P->fpair; double* restrict up = P->upair;
-    const int64_t* restrict bk = B->k;
-    // one pass over the batch: the springs back into the list, the largest overlap, and the sums
-    // (direct) or the slots
+    double mx = uni ? -INFINITY : *maxov; // (uni: the largest dn, divided by r0 below)
+    double* restrict fp = P->fpair; double* restrict up = P->upair;
+    // the largest overlap, the springs back into the list, then the sums (direct) or the slots
+    // (three loops rather than one: the sums' loop keeps its running values in registers, and
+    // the largest overlap is a chain in a register, not through the stack)
+    for (int q = 0; q < nb; q++)
+        if (ovb[q] > mx) mx = ovb[q];
+    for (int q = 0; q < nb; q++) {
+        const size_t k = (size_t)bk[q];
+        hist[3 * k] = x0[q]; hist[3 * k + 1] = x1[q]; hist[3 * k + 2] = x2[q];
+    }
     if (direct) { // both members' sums, in pair order (the summation order of half_segment)
         double* restrict f = Kl.f; double* restrict t = Kl.t;
         const double* restrict rad = Kl.rad;
@@ -500,13 +549,11 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
             double fi0 = f[3 * i], fi1 = f[3 * i + 1], fi2 = f[3 * i + 2];
             double ti0 = t[3 * i], ti1 = t[3 * i + 1], ti2 = t[3 * i + 2];
             for (; q < nb && (size_t)bi[q] == i; q++) {
-                const size_t j = (size_t)bj[q], k = (size_t)bk[q];
-                hist[3 * k] = x0[q]; hist[3 * k + 1] = x1[q]; hist[3 * k + 2] = x2[q];
-                if (ovb[q] > mx) mx = ovb[q];
+                const size_t j = (size_t)bj[q];
                 const double a0 = F0[q], a1 = F1[q], a2 = F2[q], u0 = U0[q], u1 = U1[q], u2 = U2[q];
                 fi0 += a0; fi1 += a1; fi2 += a2;
                 ti0 += r * u0; ti1 += r * u1; ti2 += r * u2;
-                const double rj = rad[j];
+                const double rj = uni ? r : rad[j]; // (uni: the same value)
                 f[3 * j] += -1.0 * a0; f[3 * j + 1] += -1.0 * a1; f[3 * j + 2] += -1.0 * a2;
                 t[3 * j] += rj * u0; t[3 * j + 1] += rj * u1; t[3 * j + 2] += rj * u2;
             }
@@ -516,11 +563,13 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
     } else
         for (int q = 0; q < nb; q++) {
             const size_t k = (size_t)bk[q];
-            hist[3 * k] = x0[q]; hist[3 * k + 1] = x1[q]; hist[3 * k + 2] = x2[q];
-            if (ovb[q] > mx) mx = ovb[q];
             fp[3 * k] = F0[q]; fp[3 * k + 1] = F1[q]; fp[3 * k + 2] = F2[q];
             up[3 * k] = U0[q]; up[3 * k + 1] = U1[q]; up[3 * k + 2] = U2[q];
         }
+    if (uni) { // max_q (dn_q / r0) = (max_q dn_q) / r0: division by r0 > 0 is monotonic
+        const double o = mx / Kl.r0;
+        mx = o > *maxov ? o : *maxov;
+    }
     *maxov = mx;
     B->nb = 0;
     B->cmix = 0;
@@ -530,8 +579,10 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
 /// without rolling friction and with particle contacts on: the same springs, and the same sums
 /// (direct) or slots as CONTACT_LOOP(half_pairs).
 typedef void (*contact_flush)(const contact_in* K, contact_batch* restrict B, dem_pairs* P, bool direct, double* maxov);
+/// uni (K->uni, a constant at each call): the entries' coefficient index, r_i + r_j and springs
+/// are not stored (batch_flush takes the constants and reads the springs from the list).
 DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs* P, size_t i0, size_t i1, bool direct,
-                             size_t* contacts, double* maxov)
+                             bool uni, size_t* contacts, double* maxov)
 {
     const int64_t* restrict start = P->start;
     const int64_t* restrict jj = P->j;
@@ -543,10 +594,14 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
     contact_batch B;
     B.nb = 0;
     B.cmix = 0;
+    const double rs0 = K->r0 + K->r0;
+    if (uni) B.c[0] = i0 < i1 ? mat[i0] * nmat + mat[i0] : 0; // the one coefficient set
+    int nb = 0; // B.nb, held in a register (stored before each flush, which clears the batch)
     for (size_t i = i0; i < i1; i++) {
         const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2], ri = rad[i];
         const int32_t ci = mat[i] * nmat;
-        for (int64_t k = start[i]; k < start[i + 1]; k++) {
+        const int64_t k1 = start[i + 1]; // (held: the stores into the batch could alias it)
+        for (int64_t k = start[i]; k < k1; k++) {
             // Branch-free collection (the touching test is a coin toss in a bed: 2.3 of 3.5 list
             // pairs touch, and a mispredicted branch per pair cost a third of this loop,
             // bench/README.md): every pair is written into the next batch entry, and the entry
@@ -554,31 +609,36 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
             // separation().
             const size_t j = (size_t)jj[k];
             const double d0 = x[3 * j] - xi0, d1 = x[3 * j + 1] - xi1, d2 = x[3 * j + 2] - xi2;
-            const double rs = ri + rad[j];
+            const double rs = uni ? rs0 : ri + rad[j]; // (uni: the same value)
             const double dist2 = d0 * d0 + d1 * d1 + d2 * d2;
             const bool t = dist2 < rs * rs;
-            const int q = B.nb;
-            const int32_t c = ci + mat[j];
-            B.i[q] = (int32_t)i; B.j[q] = (int32_t)j; B.k[q] = k; B.c[q] = c;
-            B.cmix |= (c ^ B.c[0]) & -(int32_t)t; // (entry 0 is kept whenever q > 0)
-            B.d0[q] = d0; B.d1[q] = d1; B.d2[q] = d2; B.dist2[q] = dist2; B.rs[q] = rs;
-            B.x0[q] = hist[3 * k]; B.x1[q] = hist[3 * k + 1]; B.x2[q] = hist[3 * k + 2];
+            const int q = nb;
+            B.i[q] = (int64_t)i; B.j[q] = (int64_t)j; B.k[q] = k;
+            B.d0[q] = d0; B.d1[q] = d1; B.d2[q] = d2; B.dist2[q] = dist2;
+            if (!uni) {
+                const int32_t c = ci + mat[j];
+                B.c[q] = c;
+                B.cmix |= (c ^ B.c[0]) & -(int32_t)t; // (entry 0 is kept whenever q > 0)
+                B.rs[q] = rs;
+                B.x0[q] = hist[3 * k]; B.x1[q] = hist[3 * k + 1]; B.x2[q] = hist[3 * k + 2];
+            }
             const unsigned ended = (unsigned)touch[k] & (unsigned)!t; // (one test, not two: !t alone is the coin toss)
             if (ended) hist[3 * k] = hist[3 * k + 1] = hist[3 * k + 2] = 0.0; // contact just ended (rare): clear the spring once
             touch[k] = (uint8_t)t;
-            B.nb = q + (int)t;
-            if (B.nb == CONTACT_VB) { *contacts += (size_t)B.nb; flush(K, &B, P, direct, maxov); }
+            nb = q + (int)t;
+            if (nb == CONTACT_VB) { *contacts += (size_t)nb; B.nb = nb; flush(K, &B, P, direct, maxov); nb = 0; }
         }
     }
-    *contacts += (size_t)B.nb;
-    if (B.nb) flush(K, &B, P, direct, maxov);
+    *contacts += (size_t)nb;
+    B.nb = nb;
+    if (nb) flush(K, &B, P, direct, maxov);
 }
 
 /// The batched pair loop of law eval as AVX2 functions: the vector loop in a function of its own
 /// (gcc drops the vector loop when it is inlined into the OpenMP region), the parallel region
 /// in the function that carries the target (OpenMP outlines it before inlining).
 #define BATCHED_HALF_PAIRS(name, eval)                                                                  \
-    static CORE_AVX2 __attribute__((noinline)) void name##_flush(const contact_in* K, contact_batch* restrict B, \
+    static CORE_AVX2 __attribute__((noinline, optimize("no-tree-slp-vectorize"))) void name##_flush(const contact_in* K, contact_batch* restrict B, \
                                                                  dem_pairs* P, bool direct, double* maxov) \
     {                                                                                                  \
         batch_flush(K, eval, B, P, direct, maxov);                                                     \
@@ -593,14 +653,16 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
             for (size_t b = 0; b < nrb; b++) {                                                         \
                 MS_PAR_NOTE(DEM_PAIR_FORCES, b == 0);                                                  \
                 const size_t i0 = b * CONTACT_RB, i1 = i0 + CONTACT_RB < n ? i0 + CONTACT_RB : n;      \
-                batched_rows(&K, name##_flush, &w->pairs, i0, i1, true, &contacts, &maxov);            \
+                if (K.uni) batched_rows(&K, name##_flush, &w->pairs, i0, i1, true, true, &contacts, &maxov); \
+                else batched_rows(&K, name##_flush, &w->pairs, i0, i1, true, false, &contacts, &maxov); \
             }                                                                                          \
         else {                                                                                         \
             _Pragma("omp parallel for schedule(dynamic, 8) reduction(+ : contacts) reduction(max : maxov) if (DEM_PAR(w, n))") \
             for (size_t b = 0; b < nrb; b++) {                                                         \
                 MS_PAR_NOTE(DEM_PAIR_FORCES, b == 0);                                                  \
                 const size_t i0 = b * CONTACT_RB, i1 = i0 + CONTACT_RB < n ? i0 + CONTACT_RB : n;      \
-                batched_rows(&K, name##_flush, &w->pairs, i0, i1, false, &contacts, &maxov);           \
+                if (K.uni) batched_rows(&K, name##_flush, &w->pairs, i0, i1, false, true, &contacts, &maxov); \
+                else batched_rows(&K, name##_flush, &w->pairs, i0, i1, false, false, &contacts, &maxov); \
             }                                                                                          \
         }                                                                                              \
         s->contacts = contacts;                                                                        \

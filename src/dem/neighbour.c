@@ -456,8 +456,9 @@ ms_status dem_wall_candidates_build(ms_world* w, const dem_hist_table* wt)
     DEM_GROW(W->start, int64_t, W->start_cap, n + 1);
     const int nl = w->law_rows ? DEM_NLAWS : 1;
     if (w->law_rows) DEM_GROW(W->seg, int64_t, W->seg_cap, (size_t)DEM_NLAWS * n + 1);
+    DEM_GROW(W->who, int64_t, W->who_cap, n + 1);
     W->start[0] = 0;
-    size_t cnt = 0;
+    size_t cnt = 0, nwho = 0;
     for (size_t i = 0; i < n; i++) {
         for (int l = 0; l < nl; l++) {
             if (w->law_rows) W->seg[DEM_NLAWS * i + (size_t)l] = (int64_t)cnt;
@@ -484,9 +485,11 @@ ms_status dem_wall_candidates_build(ms_world* w, const dem_hist_table* wt)
             }
         }
         W->start[i + 1] = (int64_t)cnt;
+        if (W->start[i] < W->start[i + 1]) W->who[nwho++] = (int64_t)i;
     }
     if (w->law_rows) W->seg[DEM_NLAWS * n] = (int64_t)cnt;
     W->npairs = cnt;
+    W->nwho = nwho;
     return MS_OK;
 }
 
@@ -618,7 +621,17 @@ ms_status dem_serial_build(ms_world* w)
     st = dem_wall_candidates_build(w, &wt);
     if (st != MS_OK) goto done;
 
-    // 8. Remember positions for the skin criterion.
+    // 8. One size, mass and material for every particle (the batched pair loop's constants, contact.c).
+    {
+        const double* rad = p->radius; const double* im = p->inv_mass; const int32_t* mat = p->material;
+        bool u = m > 0;
+        for (size_t i = 1; i < m && u; i++) u = rad[i] == rad[0] && im[i] == im[0] && mat[i] == mat[0];
+        P->uniform = u;
+        P->r0 = m ? rad[0] : 0.0;
+        P->im0 = m ? im[0] : 0.0;
+    }
+
+    // 9. Remember positions for the skin criterion.
     st = dem_lists_built(w);
 done:
     dem_hist_free(&ht);

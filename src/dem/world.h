@@ -120,6 +120,11 @@ typedef struct dem_pairs {
     int64_t* tpair;     // npairs
     size_t tcap_nodes;
     size_t start_cap;
+    // set by the build: every owned and ghost particle has radius r0, inverse mass im0 (bit for
+    // bit) and one material, so that the batched pair loop takes R*, m*, the contact distance
+    // and the coefficients as constants
+    bool uniform;
+    double r0, im0;
 } dem_pairs;
 
 /// Uniform cell grid over owned + ghost particles, CSR via counting sort.
@@ -147,6 +152,8 @@ typedef struct dem_wall_pairs {
     double* hist;       // 3 npairs
     int64_t* seg;       // law rows (w->law_rows): DEM_NLAWS n + 1, see dem_law_rows
     size_t seg_cap;
+    int64_t* who;       // the owned particles with candidates, in increasing order (nwho of them)
+    size_t nwho, who_cap;
 } dem_wall_pairs;
 
 /// Internal wall: one shape (src/shape/shape.h); boxes used as containers are split into 6 planes.
