@@ -30,7 +30,7 @@ const char* const VALIDATE_TWO_SPHERE_HELP =
 
 const char* const BENCH_DIPOLE_HELP =
     "  dipole [--n N] [--phi PHI] [--cutoff C] [--chi X] [--threads T] [--taper W] [--model M]\n"
-    "         [--near-field K] [--separate-force] [--quadratic-predictor] [--steps S] [--repeats R] [--verbose]\n"
+    "         [--near-field K] [--separate-force] [--quadratic-predictor] [--single] [--steps S] [--repeats R] [--verbose]\n"
     "      N spheres (default 100000) at volume fraction PHI (0.1) in a periodic box and a uniform field,\n"
     "      chi X (1), cut-off C diameters (4), model M (cyclic; or selfconsistent), tol 1e-6, warm start;\n"
     "      every step moves the particles by 2e-4 d through the DEM integrator. Minimum of R (3) runs of\n"
@@ -39,7 +39,8 @@ const char* const BENCH_DIPOLE_HELP =
     "      digest: a hash of the final particle state, equal when the trajectories are bitwise equal).\n"
     "      --near-field K: magnetic.near_field none (default), pair or pair-hybrid (range 3 d).\n"
     "      --separate-force: magnetic.fused_force false (the forces by their own sweep after the cycles).\n"
-    "      --quadratic-predictor: magnetic.predictor quadratic (the warm start extrapolated from three steps, not two).\n";
+    "      --quadratic-predictor: magnetic.predictor quadratic (the warm start extrapolated from three steps, not two).\n"
+    "      --single: magnetic.precision single (the pair sweeps in single precision).\n";
 
 static const double LD[] = {1.0, 1.05, 1.1, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0};
 #define NLD ((int)(sizeof LD / sizeof LD[0]))
@@ -267,10 +268,11 @@ int bench_dipole(int argc, char** argv)
             i++;
         } else if (!strcmp(a, "--separate-force")) d.separate_force = true;
         else if (!strcmp(a, "--quadratic-predictor")) d.quadratic_predictor = true;
+        else if (!strcmp(a, "--single")) d.single_precision = true;
         else if (!strcmp(a, "--verbose")) verbose = 1;
         else {
             fprintf(stderr, "magsep bench dipole: unknown option '%s' (allowed: --n, --phi, --cutoff, --chi, --threads, "
-                            "--taper, --model, --near-field, --separate-force, --quadratic-predictor, --steps, --repeats, --verbose)\n", a);
+                            "--taper, --model, --near-field, --separate-force, --quadratic-predictor, --single, --steps, --repeats, --verbose)\n", a);
             return 2;
         }
     }

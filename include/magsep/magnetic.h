@@ -96,6 +96,10 @@ typedef struct ms_magnetic_def {
                                   ///< term exceeds the linear one; not with the jump predictor of the hard
                                   ///< cut-off, which keeps linear); default 0 (docs/magnetics.md, "Convergence
                                   ///< control": fewer cycles, no measured gain in time yet)
+    int precision;                ///< arithmetic of the pair sweeps (cycles and forces): 0 double, 1 single
+                                  ///< (records and per-pair terms in float, sums into the accumulators in
+                                  ///< double; moments within ~1e-7 relative of the double path, docs/magnetics.md
+                                  ///< "Single precision"); default 0
     bool fused_force;             ///< CYCLIC: when the change of the next cycle is predicted below tol,
                                   ///< that cycle also sums the pair forces of its input moments, and the
                                   ///< separate force sweep is skipped if it converges (forces off by

@@ -191,6 +191,7 @@ typedef struct ms_dipole_bench_def {
     ms_near_field near_field; ///< near-field correction of close pairs (default none; magnetic.near_field)
     bool separate_force;      ///< magnetic.fused_force false (default: the fused last cycle)
     bool quadratic_predictor; ///< magnetic.predictor quadratic (default: the magnetic module's default, linear)
+    bool single_precision;    ///< magnetic.precision single (default: double)
 } ms_dipole_bench_def;
 
 /// Results of the dipole benchmark (minimum over the repetitions for the times).

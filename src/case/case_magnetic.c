@@ -54,6 +54,7 @@ static void parse_def(cfg_doc* d, const cfg_node* mg, ms_magnetic_def* def, bool
 {
     static const char* onnc[] = {"warn", "stop", NULL};
     static const char* pred[] = {"linear", "quadratic", NULL};
+    static const char* prec[] = {"double", "single", NULL};
     *def = ms_magnetic_def_default();
     int model = (int)def->model;
     cfg_enum(d, mg, "model", ms_interaction_model_names, model, &model);
@@ -74,6 +75,7 @@ static void parse_def(cfg_doc* d, const cfg_node* mg, ms_magnetic_def* def, bool
     def->anderson_depth = (int)ad;
     cfg_bool(d, mg, "extrapolate", def->extrapolate, &def->extrapolate);
     cfg_enum(d, mg, "predictor", pred, def->predictor, &def->predictor);
+    cfg_enum(d, mg, "precision", prec, def->precision, &def->precision);
     cfg_bool(d, mg, "fused_force", def->fused_force, &def->fused_force);
     cfg_bool(d, mg, "rescue", def->rescue, &def->rescue);
     // the interaction clock: an integer k >= 1 or `auto` (def.interaction_every = 0)

@@ -152,6 +152,7 @@ ms_status ms_magnetic_bench(const ms_dipole_bench_def* d0, ms_dipole_bench_resul
         md.near_field = d.near_field;
         md.fused_force = !d.separate_force;
         if (d.quadratic_predictor) md.predictor = 1;
+        if (d.single_precision) md.precision = 1;
         st = ms_magnetic_attach(w, &md, field, &mag);
     }
     if (st == MS_OK) st = ms_world_step(w, 4); // lists, first full solve, warm-up

@@ -39,6 +39,7 @@ ms_magnetic_def ms_magnetic_def_default(void)
     d.rescue = true;
     d.extrapolate = true;
     d.predictor = 0;
+    d.precision = 0;
     d.fused_force = true;
     d.taper = 0.0;
     d.wall_image = false;
@@ -71,6 +72,8 @@ static ms_status check_def(const ms_magnetic_def* d)
         return ms_error(MS_ERR_INPUT, "magnetic: anderson_depth must be in 1 .. 16, got %d", d->anderson_depth);
     if (d->predictor != 0 && d->predictor != 1)
         return ms_error(MS_ERR_INPUT, "magnetic: predictor must be 0 (linear) or 1 (quadratic), got %d", d->predictor);
+    if (d->precision != 0 && d->precision != 1)
+        return ms_error(MS_ERR_INPUT, "magnetic: precision must be 0 (double) or 1 (single), got %d", d->precision);
     if (d->interaction_every < 0)
         return ms_error(MS_ERR_INPUT, "magnetic: interaction_every must be >= 1 (or 0: auto), got %d", d->interaction_every);
     if (!(d->interaction_tol > 0.0 && d->interaction_tol < 1.0))
@@ -184,10 +187,11 @@ static void mag_free(void* ctx)
     ms_free(M->fts, 0); ms_free(M->ftp, 0); ms_free(M->fslot, 0); ms_free(M->fslot2, 0);
     ms_free(M->acnt, 0); ms_free(M->astart, 0); ms_free(M->rc, 0); ms_free(M->rq, 0);
     for (int k = 0; k < 3; k++) ms_free(M->rn[k], 0);
+    for (int k = 0; k < 5; k++) ms_free(M->fr[k], 0);
     ms_free(M->rown, 0); ms_free(M->rdst, 0); ms_free(M->fact, 0); ms_free(M->gcnt, 0); ms_free(M->gftp, 0);
     ms_free(M->H0, 0); ms_free(M->G0, 0); ms_free(M->outside, 0); ms_free(M->magn, 0); ms_free(M->law, 0);
     ms_free(M->m0, 0); ms_free(M->ma, 0); ms_free(M->mb, 0); ms_free(M->h, 0);
-    ms_free(M->acc, 0); ms_free(M->acc2, 0); ms_free(M->img, 0); ms_free(M->m4, 0); ms_free(M->cact, 0); ms_free(M->jm, 0);
+    ms_free(M->acc, 0); ms_free(M->acc2, 0); ms_free(M->img, 0); ms_free(M->m4, 0); ms_free(M->m4f, 0); ms_free(M->cact, 0); ms_free(M->jm, 0);
     ms_free(M->dF, 0); ms_free(M->dG, 0); ms_free(M->fprev, 0); ms_free(M->gprev, 0);
     ms_free(M->blk, 0);
     mag_nf_free(M->nf);

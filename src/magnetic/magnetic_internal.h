@@ -149,6 +149,9 @@ struct ms_magnetic {
     double rold[MAG_QHIST]; // quadratic predictor: the ratio of changes from pass c + 1 to c + 2 of the latest
                             // solve since the topology that made pass c + 2 (0: none; mutual.c cycling)
     double* m4; size_t m4_cap; // 4 (n + ng): the input moments padded to one vector each (AVX2 sweeps)
+    // single precision (def.precision 1; pairs.c, "Single precision"): the records and the moments
+    float* fr[5]; size_t fr_cap[5]; // E (+ 8): the records n0, n1, n2, c, q rounded to float (rn, rc, rq unused)
+    float* m4f; size_t m4f_cap;     // 4 (n + ng): the input moments x 2^ks in float, padded to 4
     double* img;     // 4n wall image (def.wall_image): beta and d = x_image - x_i (beta = 0: none)
     // Anderson history (allocated on first use): depth columns of dF and dG, plus f, g of last
     int and_cap_depth;

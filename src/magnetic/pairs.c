@@ -132,6 +132,7 @@ ms_status mag_topology(ms_magnetic* M)
     const bool half = M->be->half;
     MS_TRY(mag_reserve_particles(M, n));
     MS_TRY(reserve_iterates(M, half ? n : n + p->ng));
+    if (M->def.precision == 1) MS_TRY(GROW(M->m4f, M->m4f_cap, 4 * ((half ? n : n + p->ng) + 1)));
     MS_TRY(GROW(M->fstart, M->fstart_cap, n + 1));
     MS_TRY(GROW(M->acnt, M->acnt_cap, n + 1));
     MS_TRY(GROW(M->astart, M->astart_cap, n + 1));
@@ -160,9 +161,13 @@ ms_status mag_topology(ms_magnetic* M)
         for (size_t i = 0; i < n; i++) fs[i + 1] += fs[i];
         const size_t E = (size_t)fs[n];
         MS_TRY(GROW(M->cj, M->cj_cap, E + 1));
-        for (int k = 0; k < 3; k++) MS_TRY(GROW(M->rn[k], M->rn_cap[k], E + 1));
-        MS_TRY(GROW(M->rc, M->rc_cap, E + 1));
-        MS_TRY(GROW(M->rq, M->rq_cap, E + 1));
+        if (M->def.precision == 1) // (8 more: the single rows load whole vectors of 8 and mask them)
+            for (int k = 0; k < 5; k++) MS_TRY(GROW(M->fr[k], M->fr_cap[k], E + 8));
+        else {
+            for (int k = 0; k < 3; k++) MS_TRY(GROW(M->rn[k], M->rn_cap[k], E + 1));
+            MS_TRY(GROW(M->rc, M->rc_cap, E + 1));
+            MS_TRY(GROW(M->rq, M->rq_cap, E + 1));
+        }
         MS_TRY(GROW(M->rown, M->rown_cap, E + 1));
         MS_TRY(GROW(M->rdst, M->rdst_cap, E + 1));
         MS_TRY(GROW(M->cact, M->cact_cap, E + 1));
@@ -259,6 +264,11 @@ typedef struct {
     double* restrict rq;
     int32_t* restrict rown;
     int32_t* restrict rdst;
+    float* restrict fn0; // def.precision 1: the records in float (rn0 .. rq unused); else NULL
+    float* restrict fn1;
+    float* restrict fn2;
+    float* restrict fc;
+    float* restrict fq;
     double cutoff, taper, cut0, itaper; // cut-off and taper (in r_i + r_j), cutoff - taper, 1/taper
     double xi0, xi1, xi2, ri;           // position and radius of i
     int64_t c0, c1, a0;                 // candidates c0 .. c1 of the row; its first record a0
@@ -281,6 +291,9 @@ static inline __attribute__((always_inline)) bool geom_row_begin(ms_magnetic* M,
     g->fact = M->fact; g->cact = M->cact;
     g->rn0 = M->rn[0]; g->rn1 = M->rn[1]; g->rn2 = M->rn[2];
     g->rc = M->rc; g->rq = M->rq; g->rown = M->rown; g->rdst = M->rdst;
+    const bool sp = M->def.precision == 1;
+    g->fn0 = sp ? M->fr[0] : NULL; g->fn1 = sp ? M->fr[1] : NULL; g->fn2 = sp ? M->fr[2] : NULL;
+    g->fc = sp ? M->fr[3] : NULL; g->fq = sp ? M->fr[4] : NULL;
     g->cutoff = M->def.cutoff; g->taper = M->def.taper;
     g->cut0 = g->cutoff - g->taper; g->itaper = g->taper > 0.0 ? 1.0 / g->taper : 0.0;
     g->xi0 = g->x[3 * i]; g->xi1 = g->x[3 * i + 1]; g->xi2 = g->x[3 * i + 2]; g->ri = g->rad[i];
@@ -296,9 +309,15 @@ static inline __attribute__((always_inline)) void geometry_store(ms_magnetic* M,
                                                                  double c, double iq, int active, int was,
                                                                  const double* restrict jump)
 {
-    g->rn0[a] = n0; g->rn1[a] = n1; g->rn2[a] = n2;
-    g->rc[a] = c;
-    g->rq[a] = iq;
+    if (g->fn0) { // single precision: the double values rounded (the AVX2 row rounds the same doubles)
+        g->fn0[a] = (float)n0; g->fn1[a] = (float)n1; g->fn2[a] = (float)n2;
+        g->fc[a] = (float)c;
+        g->fq[a] = (float)iq;
+    } else {
+        g->rn0[a] = n0; g->rn1[a] = n1; g->rn2[a] = n2;
+        g->rc[a] = c;
+        g->rq[a] = iq;
+    }
     g->rown[a] = own;
     g->rdst[a] = code;
     const bool far = half && code < 0;
@@ -471,6 +490,117 @@ static inline __attribute__((always_inline)) void field_force_pair(ms_magnetic* 
     const int32_t code = M->rdst[e];
     to_partner(acc, M->fslot, code, v0, v1, v2);
     to_partner(acc2, M->fslot2, code, F0, F1, F2);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Single precision (def.precision 1; docs/magnetics.md, "Single precision"). The geometry is
+// computed in double as above and its records rounded to float (20 bytes a pair instead of 40);
+// the moments enter as float, scaled by 2^ks (ks from the step's largest fixed moment, so that
+// the products of two moments stay far from float's underflow for any particle size; a power of
+// two: exact in both directions). Each pair's terms are float operations; the sum into i is taken
+// in 8 lanes, the pair at position k of the row (from its first record) in lane k mod 8, and the
+// lanes are reduced in double in a fixed tree (lane_sum8); each term to j is converted to double,
+// unscaled, and added to j's double accumulator (or stored in its far slot) in list order as in
+// double precision. The AVX2 row does these same IEEE operations in the same order (8 pairs a
+// vector, the last vector of a row masked), so both paths are bitwise equal (test_mag_single).
+
+/// The 8 lane sums of a single-precision row as a double, in the fixed order of the AVX2 row.
+static inline double lane_sum8(const float s[8])
+{
+    const double a0 = (double)s[0] + (double)s[4], a1 = (double)s[1] + (double)s[5];
+    const double a2 = (double)s[2] + (double)s[6], a3 = (double)s[3] + (double)s[7];
+    return (a0 + a2) + (a1 + a3);
+}
+
+/// The scale exponent ks of the single-precision moments: 2^ks times the largest fixed moment is
+/// in [1, 2) (mom_floor is 1e-12 of it), bounded so that 2^ks and 2^-2ks are normal doubles.
+static int single_scale(const ms_magnetic* M)
+{
+    const double m = M->mom_floor * 1e12;
+    if (!(m > 0.0) || !(m <= DBL_MAX)) return 0;
+    const int k = -ilogb(m);
+    return k < -300 ? -300 : k > 300 ? 300 : k;
+}
+
+/// m4f = float(2^ks mom), 4 per particle, for the owned particles and (full list) the ghosts.
+/// (m4f has room for them: mag_topology.)
+static void pad_single(ms_magnetic* M, const double* restrict mom, int ks)
+{
+    const size_t n = M->w->p.n, nm = M->be->half ? n : n + M->w->p.ng;
+    float* restrict m4f = M->m4f;
+    const double s = ldexp(1.0, ks);
+#pragma omp parallel for schedule(static) if (MAG_PAR(M, nm))
+    for (size_t i = 0; i < nm; i++) {
+        MS_PAR_NOTE(MAG_CLEAR, i == 0);
+        m4f[4 * i] = (float)(s * mom[3 * i]); m4f[4 * i + 1] = (float)(s * mom[3 * i + 1]);
+        m4f[4 * i + 2] = (float)(s * mom[3 * i + 2]); m4f[4 * i + 3] = 0.0f;
+    }
+}
+
+/// The targets and constants of a single-precision sweep: the fields into acc (and fslot),
+/// unscaled by ih = 2^-ks; the pair forces into facc (and ffslot), unscaled by iff = 2^-2ks, with
+/// the float prefactor c3 = 3 mu_f.
+typedef struct {
+    double* restrict acc;
+    double* restrict fslot;
+    double* restrict facc;
+    double* restrict ffslot;
+    float c3;
+    double ih, iff;
+} single_sweep;
+
+/// Row i of a single-precision sweep, scalar: per record the float terms of row_field (fld) and
+/// force_row (frc) in 8 lanes, the terms to j unscaled into the double accumulators.
+static inline __attribute__((always_inline)) void row_single(const ms_magnetic* M, bool half, size_t i, const float* restrict m4f,
+                                                             const single_sweep* S, bool fld, bool frc)
+{
+    const int64_t e0 = M->astart[i], e1 = e0 + M->acnt[i];
+    const float* restrict fn0 = M->fr[0];
+    const float* restrict fn1 = M->fr[1];
+    const float* restrict fn2 = M->fr[2];
+    const float* restrict fc = M->fr[3];
+    const float* restrict fq = M->fr[4];
+    const int32_t* restrict rown = M->rown;
+    const int32_t* restrict rdst = M->rdst;
+    const float mi0 = m4f[4 * i], mi1 = m4f[4 * i + 1], mi2 = m4f[4 * i + 2];
+    float h[3][8], f[3][8];
+    for (int l = 0; l < 8; l++) h[0][l] = h[1][l] = h[2][l] = f[0][l] = f[1][l] = f[2][l] = 0.0f;
+    for (int64_t e = e0; e < e1; e++) {
+        const int l = (int)((e - e0) & 7);
+        const float* mj = &m4f[4 * (size_t)rown[e]];
+        const float n0 = fn0[e], n1 = fn1[e], n2 = fn2[e], c = fc[e];
+        const float b = (n0 * mj[0] + n1 * mj[1]) + n2 * mj[2];
+        const float a = (n0 * mi0 + n1 * mi1) + n2 * mi2;
+        if (fld) {
+            const float so = 3.0f * b;
+            h[0][l] += c * (so * n0 - mj[0]);
+            h[1][l] += c * (so * n1 - mj[1]);
+            h[2][l] += c * (so * n2 - mj[2]);
+            if (half) {
+                const float si = 3.0f * a;
+                const float v0 = c * (si * n0 - mi0), v1 = c * (si * n1 - mi1), v2 = c * (si * n2 - mi2);
+                to_partner(S->acc, S->fslot, rdst[e], S->ih * (double)v0, S->ih * (double)v1, S->ih * (double)v2);
+            }
+        }
+        if (frc) {
+            const float pp = (mi0 * mj[0] + mi1 * mj[1]) + mi2 * mj[2];
+            const float cc = S->c3 * (c * fq[e]);
+            const float t = pp - 5.0f * (a * b);
+            const float F0 = cc * ((a * mj[0] + b * mi0) + t * n0);
+            const float F1 = cc * ((a * mj[1] + b * mi1) + t * n1);
+            const float F2 = cc * ((a * mj[2] + b * mi2) + t * n2);
+            f[0][l] -= F0; f[1][l] -= F1; f[2][l] -= F2;
+            if (half) to_partner(S->facc, S->ffslot, rdst[e], S->iff * (double)F0, S->iff * (double)F1, S->iff * (double)F2);
+        }
+    }
+    if (fld) {
+        double* ai = &S->acc[MAG_ACC_STRIDE * i];
+        ai[0] += S->ih * lane_sum8(h[0]); ai[1] += S->ih * lane_sum8(h[1]); ai[2] += S->ih * lane_sum8(h[2]);
+    }
+    if (frc) {
+        double* fi = &S->facc[MAG_ACC_STRIDE * i];
+        fi[0] += S->iff * lane_sum8(f[0]); fi[1] += S->iff * lane_sum8(f[1]); fi[2] += S->iff * lane_sum8(f[2]);
+    }
 }
 
 #if CORE_HAVE_AVX2
@@ -662,11 +792,19 @@ static CORE_AVX2 void row_geometry_avx2(ms_magnetic* M, size_t i, const double* 
         for (int k = 0; k < 4; k++) cact[e + k] = (uint8_t)((act >> k) & 1);
         if (act == 15 && (code[0] | code[1] | code[2] | code[3]) >= 0 && (!jump || was == 15)) {
             // the common case: four near pairs that interact, stored as vectors at a .. a + 3
-            _mm256_storeu_pd(&g.rn0[a], _mm256_mul_pd(D0, IQ));
-            _mm256_storeu_pd(&g.rn1[a], _mm256_mul_pd(D1, IQ));
-            _mm256_storeu_pd(&g.rn2[a], _mm256_mul_pd(D2, IQ));
-            _mm256_storeu_pd(&g.rc[a], C);
-            _mm256_storeu_pd(&g.rq[a], IQ);
+            if (g.fn0) { // single precision: the same doubles rounded
+                _mm_storeu_ps(&g.fn0[a], _mm256_cvtpd_ps(_mm256_mul_pd(D0, IQ)));
+                _mm_storeu_ps(&g.fn1[a], _mm256_cvtpd_ps(_mm256_mul_pd(D1, IQ)));
+                _mm_storeu_ps(&g.fn2[a], _mm256_cvtpd_ps(_mm256_mul_pd(D2, IQ)));
+                _mm_storeu_ps(&g.fc[a], _mm256_cvtpd_ps(C));
+                _mm_storeu_ps(&g.fq[a], _mm256_cvtpd_ps(IQ));
+            } else {
+                _mm256_storeu_pd(&g.rn0[a], _mm256_mul_pd(D0, IQ));
+                _mm256_storeu_pd(&g.rn1[a], _mm256_mul_pd(D1, IQ));
+                _mm256_storeu_pd(&g.rn2[a], _mm256_mul_pd(D2, IQ));
+                _mm256_storeu_pd(&g.rc[a], C);
+                _mm256_storeu_pd(&g.rq[a], IQ);
+            }
             const __m128i cv = _mm_loadu_si128((const __m128i*)&cj[e]);
             _mm_storeu_si128((__m128i*)&g.rown[a], cv);
             _mm_storeu_si128((__m128i*)&g.rdst[a], cv);
@@ -761,6 +899,124 @@ static CORE_AVX2 void field_force_row_avx2(ms_magnetic* M, size_t i, const doubl
     fi[0] += f0; fi[1] += f1; fi[2] += f2;
 }
 
+/// The eight float terms (v0, v1, v2) of a single-precision vector of pairs to their second
+/// particles (dst: their codes, nv of them valid): converted to double, times s, and added or
+/// stored as scatter4 does.
+static inline __attribute__((always_inline)) CORE_AVX2 void scatter8(double* restrict acc, double* restrict fslot,
+                                                                     const int32_t* restrict dst, int nv, __m256 v0, __m256 v1,
+                                                                     __m256 v2, __m256d s)
+{
+    const __m256 z = _mm256_setzero_ps();
+    const __m256 u0 = _mm256_unpacklo_ps(v0, v1), u1 = _mm256_unpackhi_ps(v0, v1);
+    const __m256 u2 = _mm256_unpacklo_ps(v2, z), u3 = _mm256_unpackhi_ps(v2, z);
+    const __m256 p0 = _mm256_shuffle_ps(u0, u2, _MM_SHUFFLE(1, 0, 1, 0)); // pairs 0 | 4
+    const __m256 p1 = _mm256_shuffle_ps(u0, u2, _MM_SHUFFLE(3, 2, 3, 2)); // pairs 1 | 5
+    const __m256 p2 = _mm256_shuffle_ps(u1, u3, _MM_SHUFFLE(1, 0, 1, 0)); // pairs 2 | 6
+    const __m256 p3 = _mm256_shuffle_ps(u1, u3, _MM_SHUFFLE(3, 2, 3, 2)); // pairs 3 | 7
+    scatter4(acc, fslot, dst[0], _mm256_mul_pd(_mm256_cvtps_pd(_mm256_castps256_ps128(p0)), s));
+    if (nv > 1) scatter4(acc, fslot, dst[1], _mm256_mul_pd(_mm256_cvtps_pd(_mm256_castps256_ps128(p1)), s));
+    if (nv > 2) scatter4(acc, fslot, dst[2], _mm256_mul_pd(_mm256_cvtps_pd(_mm256_castps256_ps128(p2)), s));
+    if (nv > 3) scatter4(acc, fslot, dst[3], _mm256_mul_pd(_mm256_cvtps_pd(_mm256_castps256_ps128(p3)), s));
+    if (nv > 4) scatter4(acc, fslot, dst[4], _mm256_mul_pd(_mm256_cvtps_pd(_mm256_extractf128_ps(p0, 1)), s));
+    if (nv > 5) scatter4(acc, fslot, dst[5], _mm256_mul_pd(_mm256_cvtps_pd(_mm256_extractf128_ps(p1, 1)), s));
+    if (nv > 6) scatter4(acc, fslot, dst[6], _mm256_mul_pd(_mm256_cvtps_pd(_mm256_extractf128_ps(p2, 1)), s));
+    if (nv > 7) scatter4(acc, fslot, dst[7], _mm256_mul_pd(_mm256_cvtps_pd(_mm256_extractf128_ps(p3, 1)), s));
+}
+
+/// row_single of the half list with AVX2: 8 records a vector (the last one of the row masked:
+/// its empty lanes hold zero records and i's own moment, and give terms of +-0 that leave the
+/// lane sums as they are and are not scattered), the partners' moments as 8 float vectors of 4
+/// transposed into components.
+static inline __attribute__((always_inline)) CORE_AVX2 void row_single_avx2(const ms_magnetic* M, size_t i,
+                                                                            const float* restrict m4f, const single_sweep* S,
+                                                                            bool fld, bool frc)
+{
+    static const int32_t masktab[16] = {-1, -1, -1, -1, -1, -1, -1, -1, 0, 0, 0, 0, 0, 0, 0, 0};
+    const int64_t e0 = M->astart[i], e1 = e0 + M->acnt[i];
+    const float* restrict fn0 = M->fr[0];
+    const float* restrict fn1 = M->fr[1];
+    const float* restrict fn2 = M->fr[2];
+    const float* restrict fc = M->fr[3];
+    const float* restrict fq = M->fr[4];
+    const int32_t* restrict rown = M->rown;
+    const int32_t* restrict rdst = M->rdst;
+    const __m128 mi = _mm_loadu_ps(&m4f[4 * i]);
+    const float mi0 = m4f[4 * i], mi1 = m4f[4 * i + 1], mi2 = m4f[4 * i + 2];
+    const __m256 MI0 = _mm256_set1_ps(mi0), MI1 = _mm256_set1_ps(mi1), MI2 = _mm256_set1_ps(mi2);
+    const __m256 three = _mm256_set1_ps(3.0f), five = _mm256_set1_ps(5.0f), C3 = _mm256_set1_ps(S->c3);
+    const __m256d IH = _mm256_set1_pd(S->ih), IF = _mm256_set1_pd(S->iff);
+    __m256 H0 = _mm256_setzero_ps(), H1 = H0, H2 = H0, G0 = H0, G1 = H0, G2 = H0;
+    for (int64_t e = e0; e < e1; e += 8) {
+        const int nv = e1 - e < 8 ? (int)(e1 - e) : 8;
+        __m256 N0 = _mm256_loadu_ps(&fn0[e]), N1 = _mm256_loadu_ps(&fn1[e]), N2 = _mm256_loadu_ps(&fn2[e]);
+        __m256 C = _mm256_loadu_ps(&fc[e]);
+        __m256 Q = frc ? _mm256_loadu_ps(&fq[e]) : C;
+        __m128 q[8];
+        if (nv == 8) {
+            for (int k = 0; k < 8; k++) q[k] = _mm_loadu_ps(&m4f[4 * (size_t)rown[e + k]]);
+        } else { // the row's last, partial vector (the record arrays have 8 entries of room)
+            const __m256 mk = _mm256_castsi256_ps(_mm256_loadu_si256((const __m256i*)&masktab[8 - nv]));
+            N0 = _mm256_and_ps(N0, mk); N1 = _mm256_and_ps(N1, mk); N2 = _mm256_and_ps(N2, mk);
+            C = _mm256_and_ps(C, mk); Q = _mm256_and_ps(Q, mk);
+            for (int k = 0; k < 8; k++) q[k] = k < nv ? _mm_loadu_ps(&m4f[4 * (size_t)rown[e + k]]) : mi;
+        }
+        const __m256 ta = _mm256_set_m128(q[4], q[0]), tb = _mm256_set_m128(q[5], q[1]);
+        const __m256 tc = _mm256_set_m128(q[6], q[2]), td = _mm256_set_m128(q[7], q[3]);
+        const __m256 t0 = _mm256_unpacklo_ps(ta, tb), t1 = _mm256_unpackhi_ps(ta, tb);
+        const __m256 t2 = _mm256_unpacklo_ps(tc, td), t3 = _mm256_unpackhi_ps(tc, td);
+        const __m256 M0 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(1, 0, 1, 0));
+        const __m256 M1 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(3, 2, 3, 2));
+        const __m256 M2 = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(1, 0, 1, 0));
+        const __m256 B = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(N0, M0), _mm256_mul_ps(N1, M1)), _mm256_mul_ps(N2, M2));
+        const __m256 A = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(N0, MI0), _mm256_mul_ps(N1, MI1)), _mm256_mul_ps(N2, MI2));
+        if (fld) {
+            const __m256 so = _mm256_mul_ps(three, B);
+            H0 = _mm256_add_ps(H0, _mm256_mul_ps(C, _mm256_sub_ps(_mm256_mul_ps(so, N0), M0)));
+            H1 = _mm256_add_ps(H1, _mm256_mul_ps(C, _mm256_sub_ps(_mm256_mul_ps(so, N1), M1)));
+            H2 = _mm256_add_ps(H2, _mm256_mul_ps(C, _mm256_sub_ps(_mm256_mul_ps(so, N2), M2)));
+            const __m256 si = _mm256_mul_ps(three, A);
+            scatter8(S->acc, S->fslot, &rdst[e], nv, _mm256_mul_ps(C, _mm256_sub_ps(_mm256_mul_ps(si, N0), MI0)),
+                     _mm256_mul_ps(C, _mm256_sub_ps(_mm256_mul_ps(si, N1), MI1)),
+                     _mm256_mul_ps(C, _mm256_sub_ps(_mm256_mul_ps(si, N2), MI2)), IH);
+        }
+        if (frc) {
+            const __m256 PP = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(MI0, M0), _mm256_mul_ps(MI1, M1)), _mm256_mul_ps(MI2, M2));
+            const __m256 CC = _mm256_mul_ps(C3, _mm256_mul_ps(C, Q));
+            const __m256 T = _mm256_sub_ps(PP, _mm256_mul_ps(five, _mm256_mul_ps(A, B)));
+            const __m256 F0 = _mm256_mul_ps(CC, _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(A, M0), _mm256_mul_ps(B, MI0)), _mm256_mul_ps(T, N0)));
+            const __m256 F1 = _mm256_mul_ps(CC, _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(A, M1), _mm256_mul_ps(B, MI1)), _mm256_mul_ps(T, N1)));
+            const __m256 F2 = _mm256_mul_ps(CC, _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(A, M2), _mm256_mul_ps(B, MI2)), _mm256_mul_ps(T, N2)));
+            G0 = _mm256_sub_ps(G0, F0); G1 = _mm256_sub_ps(G1, F1); G2 = _mm256_sub_ps(G2, F2);
+            scatter8(S->facc, S->ffslot, &rdst[e], nv, F0, F1, F2, IF);
+        }
+    }
+    float l[8];
+    if (fld) {
+        double* ai = &S->acc[MAG_ACC_STRIDE * i];
+        _mm256_storeu_ps(l, H0); ai[0] += S->ih * lane_sum8(l);
+        _mm256_storeu_ps(l, H1); ai[1] += S->ih * lane_sum8(l);
+        _mm256_storeu_ps(l, H2); ai[2] += S->ih * lane_sum8(l);
+    }
+    if (frc) {
+        double* fi = &S->facc[MAG_ACC_STRIDE * i];
+        _mm256_storeu_ps(l, G0); fi[0] += S->iff * lane_sum8(l);
+        _mm256_storeu_ps(l, G1); fi[1] += S->iff * lane_sum8(l);
+        _mm256_storeu_ps(l, G2); fi[2] += S->iff * lane_sum8(l);
+    }
+}
+static CORE_AVX2 void row_single_field_avx2(const ms_magnetic* M, size_t i, const float* m4f, const single_sweep* S)
+{
+    row_single_avx2(M, i, m4f, S, true, false);
+}
+static CORE_AVX2 void row_single_force_avx2(const ms_magnetic* M, size_t i, const float* m4f, const single_sweep* S)
+{
+    row_single_avx2(M, i, m4f, S, false, true);
+}
+static CORE_AVX2 void row_single_both_avx2(const ms_magnetic* M, size_t i, const float* m4f, const single_sweep* S)
+{
+    row_single_avx2(M, i, m4f, S, true, true);
+}
+
 /// The AVX2 rows run (half list, AVX2 built and chosen at run time): then m4 holds the moments
 /// mom (3 per particle) padded to MAG_ACC_STRIDE, for the n owned particles.
 static bool pad_moments(ms_magnetic* M, const double* restrict mom)
@@ -778,6 +1034,42 @@ static bool pad_moments(ms_magnetic* M, const double* restrict mom)
 }
 #endif
 
+/// A single-precision sweep after the geometry (geom): the fields of min into acc, fslot (fld)
+/// and its pair forces into facc, ffslot (frc), on the AVX2 rows where they run.
+static void sweep_single(ms_magnetic* M, bool geom, const double* min, bool fld, bool frc, double* acc, double* fslot,
+                         double* facc, double* ffslot)
+{
+    const size_t n = M->w->p.n;
+    const uint8_t* restrict mg = M->magn;
+    const int ks = single_scale(M);
+    const single_sweep S = {acc, fslot, facc, ffslot, (float)(3.0 * M->def.mu_f), ldexp(1.0, -ks), ldexp(1.0, -2 * ks)};
+    const single_sweep* Sp = &S;
+    if (fld || frc) pad_single(M, min, ks);
+    const float* m4f = M->m4f;
+    const bool half = M->be->half;
+#if CORE_HAVE_AVX2
+    if (half && core_simd_avx2()) {
+        if (fld && frc) MAG_CHUNK_PHASES(M, n, MAG_FORCE_ROWS, { if (geom) row_geometry_avx2(M, i, NULL); if (mg[i]) row_single_both_avx2(M, i, m4f, Sp); });
+        else if (fld) MAG_CHUNK_PHASES(M, n, MAG_ROWS, { if (geom) row_geometry_avx2(M, i, NULL); if (mg[i]) row_single_field_avx2(M, i, m4f, Sp); });
+        else if (frc) MAG_CHUNK_PHASES(M, n, MAG_FORCE_ROWS, { if (geom) row_geometry_avx2(M, i, NULL); if (mg[i]) row_single_force_avx2(M, i, m4f, Sp); });
+        else MAG_CHUNK_PHASES(M, n, MAG_ROWS, row_geometry_avx2(M, i, NULL));
+    } else
+#endif
+    if (half) {
+        if (fld && frc) MAG_CHUNK_PHASES(M, n, MAG_FORCE_ROWS, { if (geom) row_geometry(M, true, i, NULL); if (mg[i]) row_single(M, true, i, m4f, Sp, true, true); });
+        else if (fld) MAG_CHUNK_PHASES(M, n, MAG_ROWS, { if (geom) row_geometry(M, true, i, NULL); if (mg[i]) row_single(M, true, i, m4f, Sp, true, false); });
+        else if (frc) MAG_CHUNK_PHASES(M, n, MAG_FORCE_ROWS, { if (geom) row_geometry(M, true, i, NULL); if (mg[i]) row_single(M, true, i, m4f, Sp, false, true); });
+        else MAG_CHUNK_PHASES(M, n, MAG_ROWS, row_geometry(M, true, i, NULL));
+    } else {
+        if (fld && frc) MAG_CHUNK_PHASES(M, n, MAG_FORCE_ROWS, { if (geom) row_geometry(M, false, i, NULL); if (mg[i]) row_single(M, false, i, m4f, Sp, true, true); });
+        else if (fld) MAG_CHUNK_PHASES(M, n, MAG_ROWS, { if (geom) row_geometry(M, false, i, NULL); if (mg[i]) row_single(M, false, i, m4f, Sp, true, false); });
+        else if (frc) MAG_CHUNK_PHASES(M, n, MAG_FORCE_ROWS, { if (geom) row_geometry(M, false, i, NULL); if (mg[i]) row_single(M, false, i, m4f, Sp, false, true); });
+        else MAG_CHUNK_PHASES(M, n, MAG_ROWS, row_geometry(M, false, i, NULL));
+    }
+    if (geom && M->nfar) far_compact(M);
+    if (geom && half) M->cact_ok = true;
+}
+
 void mag_field_sweep(ms_magnetic* M, bool geom, bool field, const double* min)
 {
     const size_t n = M->w->p.n;
@@ -785,6 +1077,10 @@ void mag_field_sweep(ms_magnetic* M, bool geom, bool field, const double* min)
     double* restrict acc = M->acc;
     if (field) clear_sums(M);
     if (M->nent == 0) return;
+    if (M->def.precision == 1) {
+        sweep_single(M, geom, min, field, false, acc, M->fslot, NULL, NULL);
+        return;
+    }
     if (M->be->half) {
 #if CORE_HAVE_AVX2
         if (core_simd_avx2() && (!field || pad_moments(M, min))) {
@@ -867,6 +1163,10 @@ void mag_field_force_sweep(ms_magnetic* M, const double* min)
     clear_acc(M, acc);
     clear_acc(M, acc2);
     if (M->nent == 0) return;
+    if (M->def.precision == 1) {
+        sweep_single(M, false, min, true, true, acc, M->fslot, acc2, M->fslot2);
+        return;
+    }
 #if CORE_HAVE_AVX2
     if (pad_moments(M, min)) {
         const double* m4 = M->m4;
@@ -893,6 +1193,10 @@ void mag_force_sweep(ms_magnetic* M, const double* mom)
     const double c3 = 3.0 * M->def.mu_f;
     clear_sums(M);
     if (M->def.model == MS_INTERACT_NONE || M->nent == 0) return;
+    if (M->def.precision == 1) {
+        sweep_single(M, false, mom, false, true, NULL, NULL, acc, M->fslot);
+        return;
+    }
 #if CORE_HAVE_AVX2
     if (pad_moments(M, mom)) {
         const double* m4 = M->m4;

@@ -43,6 +43,10 @@ static size_t fused_vs_separate(ms_magnetic* M)
 }
 
 static int g_predictor = 0; // magnetic.predictor of cluster_run (the default: linear)
+static int g_precision = 0; // magnetic.precision of cluster_run (the default: double)
+static double g_scale = 1.0; // length scale of cluster_run's cluster (1: radii 6-15 um)
+static double g_tol = 1e-8;  // magnetic.tol of cluster_run
+static int g_steps = 30;     // steps of cluster_run
 
 static void cluster_run(double taper, int mode, bool no_jump, bool fused, run* out)
 {
@@ -53,13 +57,13 @@ static void cluster_run(double taper, int mode, bool no_jump, bool fused, run* o
     mat.friction = 0.5; mat.chi = 1.5; mat.magnetisation_law = MS_MAGNETISATION_LINEAR;
     snprintf(mat.name, sizeof mat.name, "mag");
     ms_world_def def = ms_world_def_default();
-    const double L[3] = {6e-4, 5e-4, 4.5e-4};
+    const double L[3] = {6e-4 * g_scale, 5e-4 * g_scale, 4.5e-4 * g_scale};
     const bool per[3] = {true, false, true};
     for (int c = 0; c < 3; c++) {
         def.lo[c] = -0.5 * L[c]; def.hi[c] = 0.5 * L[c]; def.periodic[c] = per[c]; def.gravity[c] = 0.0;
     }
-    def.dt = 1e-6;
-    def.skin = 3e-6;
+    def.dt = 1e-6 * g_scale; // (the motion per step in radii does not depend on the scale)
+    def.skin = 3e-6 * g_scale;
     def.nmaterials = 1; def.materials = &mat;
     ms_status st;
     ms_world* w = ms_world_create(&def, &st);
@@ -72,7 +76,7 @@ static void cluster_run(double taper, int mode, bool no_jump, bool fused, run* o
     while (placed < n) {
         double x[3], v[3];
         for (int c = 0; c < 3; c++) x[c] = def.lo[c] + L[c] * gsl_rng_uniform(g);
-        double r = 6e-6 + 9e-6 * gsl_rng_uniform(g) * gsl_rng_uniform(g);
+        double r = (6e-6 + 9e-6 * gsl_rng_uniform(g) * gsl_rng_uniform(g)) * g_scale;
         bool ok = true;
         for (int q = 0; q < placed && ok; q++) {
             double d2 = 0;
@@ -98,14 +102,15 @@ static void cluster_run(double taper, int mode, bool no_jump, bool fused, run* o
     md.model = MS_INTERACT_CYCLIC;
     md.cutoff = 3.0;
     md.taper = taper;
-    md.tol = 1e-8;
+    md.tol = g_tol;
     md.fused_force = fused;
     md.predictor = g_predictor;
+    md.precision = g_precision;
     ms_magnetic* mag = NULL;
     assert_int_equal(ms_magnetic_attach(w, &md, f, &mag), MS_OK);
     mag->no_jump = no_jump;
     int checked = 0;
-    for (int k = 0; k < 30; k++) {
+    for (int k = 0; k < g_steps; k++) {
         assert_int_equal(ms_world_step(w, 1), MS_OK);
         if (mag->fused_ok && checked < 3) { // the step took its forces from the fused cycle
             assert_int_equal(fused_vs_separate(mag), 0);
@@ -117,7 +122,7 @@ static void cluster_run(double taper, int mode, bool no_jump, bool fused, run* o
     out->fused = mag->t.fused_used;
     out->made = mag->t.fused_passes;
     out->steps = s.steps;
-    if (fused) assert_int_equal(checked, 3);
+    if (fused && g_steps >= 30) assert_int_equal(checked, 3);
     out->nfar = mag->nfar;
     out->pairs = s.pairs;
     out->cycles = (double)s.total_cycles / (double)s.steps;
@@ -233,6 +238,89 @@ static void test_fused_taper(void** st) { (void)st; fused(0.5); }
 static void test_paths_hard_cutoff(void** st) { (void)st; paths(0.0); }
 static void test_paths_taper(void** st) { (void)st; paths(0.5); }
 
+// Single precision (magnetic.precision single; src/magnetic/pairs.c "Single precision", issue 12):
+// the AVX2 rows (8 float pairs a vector, the last one of a row masked) against the scalar rows
+// that emulate their 8 lanes: bitwise equal, as for double precision (30 moving steps, far slots,
+// ghosts, tails of every length, the fused last cycle checked against the separate sweeps).
+static void single_paths(double taper)
+{
+    g_precision = 1;
+    g_tol = 1e-6;
+    run r[2];
+    for (int mode = 0; mode < 2; mode++) cluster_run(taper, mode, false, true, &r[mode]);
+    g_precision = 0;
+    g_tol = 1e-8;
+    const char* what[4] = {"moment", "field", "force", "position"};
+    size_t ndiff = 0;
+    for (int q = 0; q < 4; q++) {
+        double dmax, scale;
+        ndiff += run_diff(&r[0], &r[1], &r[0], q, &dmax, &scale);
+        print_message("single, taper %.2g: %s: largest difference AVX2 - scalar %.3e (of %.3e)\n", taper, what[q], dmax, scale);
+    }
+    print_message("single, taper %.2g: %.2f cycles per step, %lld of %lld steps fused; %zu entries differ\n", taper, r[0].cycles,
+                  (long long)r[0].fused, (long long)r[0].steps, ndiff);
+    assert_true(r[0].fused > r[0].steps / 2);
+    assert_int_equal(ndiff, 0);
+    free(r[0].a); free(r[1].a);
+}
+static void test_single_paths_hard_cutoff(void** st) { (void)st; single_paths(0.0); }
+static void test_single_paths_taper(void** st) { (void)st; single_paths(0.5); }
+
+/// Largest relative difference of particle vectors q (0 moment, 2 force) of r against ref: per
+/// particle |r - ref| / |ref| (moments), or against the largest |ref| (forces, whose net values
+/// can cancel to near zero).
+static double rel_err(const run* r, const run* ref, int q, bool per_particle)
+{
+    double big = 0.0, worst = 0.0;
+    const double* a = r->a + 3 * r->n * (size_t)q;
+    const double* b = ref->a + 3 * ref->n * (size_t)q;
+    for (size_t i = 0; i < r->n; i++) big = fmax(big, sqrt(b[3 * i] * b[3 * i] + b[3 * i + 1] * b[3 * i + 1] + b[3 * i + 2] * b[3 * i + 2]));
+    for (size_t i = 0; i < r->n; i++) {
+        const double d0 = a[3 * i] - b[3 * i], d1 = a[3 * i + 1] - b[3 * i + 1], d2 = a[3 * i + 2] - b[3 * i + 2];
+        const double nb = sqrt(b[3 * i] * b[3 * i] + b[3 * i + 1] * b[3 * i + 1] + b[3 * i + 2] * b[3 * i + 2]);
+        const double e = sqrt(d0 * d0 + d1 * d1 + d2 * d2) / (per_particle ? nb : big);
+        if (!(e <= worst)) worst = e;
+    }
+    return worst;
+}
+
+// The accuracy of single precision: the first solve of the cluster (from law(H0), many cycles, at
+// tol 1e-6) in single precision against the same solve in double precision converged to 1e-12
+// (the fixed point to round-off), at the same positions. The moments must be within 1e-6
+// relative of that reference for every particle (the issue's tolerance; the double path at tol
+// 1e-6 is shown beside it), the pair forces within 2e-6 of the largest force (measured: moments 3e-8,
+// forces 3e-7; without the scaling, 7e-6 at the small scale). At the length
+// scale of the tests (radii 6-15 um) and at 1e-3 of it (6-15 nm, moments ~1e-20 A m^2, whose
+// products underflow float without the scaling 2^ks of pairs.c).
+static void single_accuracy(double taper, double scale)
+{
+    run ref, dbl, sgl;
+    g_scale = scale;
+    g_steps = 1;
+    g_tol = 1e-12;
+    cluster_run(taper, -1, false, true, &ref);
+    g_tol = 1e-6;
+    cluster_run(taper, -1, false, true, &dbl);
+    g_precision = 1;
+    cluster_run(taper, -1, false, true, &sgl);
+    g_precision = 0; g_scale = 1.0; g_steps = 30; g_tol = 1e-8;
+    const double ms = rel_err(&sgl, &ref, 0, true), md = rel_err(&dbl, &ref, 0, true);
+    const double fs = rel_err(&sgl, &ref, 2, false), fd = rel_err(&dbl, &ref, 2, false);
+    print_message("single precision, taper %.2g, length scale %.0e: moments within %.3e relative of the converged double "
+                  "(double at tol 1e-6: %.3e); forces within %.3e of the largest (double %.3e); %.0f cycles (double %.0f)\n",
+                  taper, scale, ms, md, fs, fd, sgl.cycles, dbl.cycles);
+    assert_true(ms < 1e-6);
+    assert_true(fs < 2e-6);
+    free(ref.a); free(dbl.a); free(sgl.a);
+}
+static void test_single_accuracy(void** st)
+{
+    (void)st;
+    single_accuracy(0.0, 1.0);
+    single_accuracy(0.5, 1.0);
+    single_accuracy(0.0, 1e-3);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -241,6 +329,9 @@ int main(void)
         cmocka_unit_test(test_jump_predictor),
         cmocka_unit_test(test_fused_hard_cutoff),
         cmocka_unit_test(test_fused_taper),
+        cmocka_unit_test(test_single_paths_hard_cutoff),
+        cmocka_unit_test(test_single_paths_taper),
+        cmocka_unit_test(test_single_accuracy),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
