@@ -742,6 +742,17 @@ static CORE_AVX2 void force_row_avx2(ms_magnetic* M, size_t i, const double* res
 }
 
 
+/// The permutations that move the lanes of mask m (bit k: lane k kept) to the front in order:
+/// compact_pd[m] for 4 doubles (as 8 32-bit halves), compact_ps[m] for 4 floats or int32.
+static const int32_t compact_pd[16][8] = {
+    {0, 1, 2, 3, 4, 5, 6, 7}, {0, 1, 0, 1, 0, 1, 0, 1}, {2, 3, 0, 1, 0, 1, 0, 1}, {0, 1, 2, 3, 0, 1, 0, 1},
+    {4, 5, 0, 1, 0, 1, 0, 1}, {0, 1, 4, 5, 0, 1, 0, 1}, {2, 3, 4, 5, 0, 1, 0, 1}, {0, 1, 2, 3, 4, 5, 0, 1},
+    {6, 7, 0, 1, 0, 1, 0, 1}, {0, 1, 6, 7, 0, 1, 0, 1}, {2, 3, 6, 7, 0, 1, 0, 1}, {0, 1, 2, 3, 6, 7, 0, 1},
+    {4, 5, 6, 7, 0, 1, 0, 1}, {0, 1, 4, 5, 6, 7, 0, 1}, {2, 3, 4, 5, 6, 7, 0, 1}, {0, 1, 2, 3, 4, 5, 6, 7}};
+static const int32_t compact_ps[16][4] = {{0, 1, 2, 3}, {0, 0, 0, 0}, {1, 0, 0, 0}, {0, 1, 0, 0}, {2, 0, 0, 0}, {0, 2, 0, 0},
+                                          {1, 2, 0, 0}, {0, 1, 2, 0}, {3, 0, 0, 0}, {0, 3, 0, 0}, {1, 3, 0, 0}, {0, 1, 3, 0},
+                                          {2, 3, 0, 0}, {0, 2, 3, 0}, {1, 2, 3, 0}, {0, 1, 2, 3}};
+
 /// row_geometry of the half list with AVX2: four candidates per step (positions loaded as three
 /// lanes each and transposed; 1/sqrt(r2), the taper and the records in vectors), then each
 /// record stored at the next free place and kept when the pair interacts, as in row_geometry.
@@ -754,42 +765,56 @@ static CORE_AVX2 void row_geometry_avx2(ms_magnetic* M, size_t i, const double* 
     const int32_t* restrict cj = g.cj;
     uint8_t* restrict cact = g.cact;
     const int64_t c1 = g.c1;
-    const __m256i m3 = _mm256_set_epi64x(0, -1, -1, -1);
     const __m256d XI0 = _mm256_set1_pd(g.xi0), XI1 = _mm256_set1_pd(g.xi1), XI2 = _mm256_set1_pd(g.xi2), RI = _mm256_set1_pd(g.ri);
     const __m256d CUT = _mm256_set1_pd(g.cutoff), CUT0 = _mm256_set1_pd(g.cut0), ITAP = _mm256_set1_pd(g.itaper);
     const __m256d one = _mm256_set1_pd(1.0), half = _mm256_set1_pd(0.5), two = _mm256_set1_pd(2.0),
                   three = _mm256_set1_pd(3.0), k4pi = _mm256_set1_pd(MAG_INV_4PI), zero = _mm256_setzero_pd();
     const __m256d sign = _mm256_set1_pd(-0.0);
+    __m256d IS = one;     // the taper's 1/(r_i + r_j) of the last division
+    double rb_is = -1.0;  // the partner radius it belongs to when its four were equal (-1: none)
     int64_t a = g.a0, e = g.c0;
-    for (; e + 4 <= c1; e += 4) {
+    for (; e < c1; e += 4) {
+        // nv candidates (the row's last vector may hold 1 .. 3: its other lanes repeat the first
+        // candidate, are never active and never stored; the values of the others are those of
+        // the scalar body, so no scalar tail with its latency-bound sqrt and division is needed)
+        const int nv = c1 - e < 4 ? (int)(c1 - e) : 4;
         int32_t code[4], own[4];
         size_t pj[4];
         for (int k = 0; k < 4; k++) {
-            code[k] = cj[e + k];
+            code[k] = cj[e + (k < nv ? k : 0)];
             const bool far = code[k] < 0;
             pj[k] = far ? (size_t)g.farpos[-(int64_t)code[k] - 1] : (size_t)code[k];
             own[k] = far ? g.farown[-(int64_t)code[k] - 1] : code[k];
         }
         __m256d X0, X1, X2, Xq;
-        tr4(_mm256_maskload_pd(&x[3 * pj[0]], m3), _mm256_maskload_pd(&x[3 * pj[1]], m3),
-            _mm256_maskload_pd(&x[3 * pj[2]], m3), _mm256_maskload_pd(&x[3 * pj[3]], m3), &X0, &X1, &X2, &Xq);
+        // each position as a 2-lane and a 1-lane load (a masked 4-lane load is slow on some cores)
+#define MAG_XLOAD(q) _mm256_set_m128d(_mm_load_sd(&x[3 * (q) + 2]), _mm_loadu_pd(&x[3 * (q)]))
+        tr4(MAG_XLOAD(pj[0]), MAG_XLOAD(pj[1]), MAG_XLOAD(pj[2]), MAG_XLOAD(pj[3]), &X0, &X1, &X2, &Xq);
+#undef MAG_XLOAD
         const __m256d D0 = _mm256_sub_pd(X0, XI0), D1 = _mm256_sub_pd(X1, XI1), D2 = _mm256_sub_pd(X2, XI2);
         const __m256d R2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(D0, D0), _mm256_mul_pd(D1, D1)), _mm256_mul_pd(D2, D2));
         const __m256d RS = _mm256_add_pd(RI, _mm256_set_pd(rad[pj[3]], rad[pj[2]], rad[pj[1]], rad[pj[0]]));
         const __m256d cut = _mm256_mul_pd(CUT, RS);
         const int act = _mm256_movemask_pd(_mm256_and_pd(_mm256_cmp_pd(R2, _mm256_mul_pd(cut, cut), _CMP_LT_OQ),
-                                                         _mm256_cmp_pd(R2, zero, _CMP_GT_OQ)));
+                                                         _mm256_cmp_pd(R2, zero, _CMP_GT_OQ))) & ((1 << nv) - 1);
         const __m256d IQ = _mm256_div_pd(one, _mm256_sqrt_pd(R2));
         __m256d C = _mm256_mul_pd(k4pi, _mm256_mul_pd(_mm256_mul_pd(IQ, IQ), IQ));
         if (g.taper > 0.0) {
-            __m256d u = _mm256_mul_pd(_mm256_sub_pd(_mm256_mul_pd(_mm256_mul_pd(R2, IQ), _mm256_div_pd(one, RS)), CUT0), ITAP);
+            // 1/(r_i + r_j): one division per vector, unless the four partners have the radius of
+            // the last division's (monodisperse rows: one per row); the same value either way
+            const double rb = rad[pj[0]];
+            if (!(rad[pj[1]] == rb && rad[pj[2]] == rb && rad[pj[3]] == rb && rb == rb_is)) {
+                IS = _mm256_div_pd(one, RS);
+                rb_is = rad[pj[1]] == rb && rad[pj[2]] == rb && rad[pj[3]] == rb ? rb : -1.0;
+            }
+            __m256d u = _mm256_mul_pd(_mm256_sub_pd(_mm256_mul_pd(_mm256_mul_pd(R2, IQ), IS), CUT0), ITAP);
             u = _mm256_mul_pd(half, _mm256_add_pd(u, _mm256_andnot_pd(sign, u)));
             const __m256d sw = _mm256_sub_pd(one, _mm256_mul_pd(_mm256_mul_pd(u, u), _mm256_sub_pd(three, _mm256_mul_pd(two, u))));
             C = _mm256_mul_pd(sw, C);
         } else
             C = _mm256_mul_pd(one, C);
-        const int was = cact[e] | cact[e + 1] << 1 | cact[e + 2] << 2 | cact[e + 3] << 3;
-        for (int k = 0; k < 4; k++) cact[e + k] = (uint8_t)((act >> k) & 1);
+        int was = 0;
+        for (int k = 0; k < nv; k++) { was |= cact[e + k] << k; cact[e + k] = (uint8_t)((act >> k) & 1); }
         if (act == 15 && (code[0] | code[1] | code[2] | code[3]) >= 0 && (!jump || was == 15)) {
             // the common case: four near pairs that interact, stored as vectors at a .. a + 3
             if (g.fn0) { // single precision: the same doubles rounded
@@ -811,19 +836,54 @@ static CORE_AVX2 void row_geometry_avx2(ms_magnetic* M, size_t i, const double* 
             a += 4;
             continue;
         }
+        if (nv == 4 && (!jump || was == act)) {
+            // no jump to add: the interacting lanes' records compacted in their order (a
+            // permutation of the vectors; the records are row_geometry's values, bitwise), the
+            // far lanes marked (and, with the jump predictor, their far slots cleared) one by one.
+            // Like the fast path it stores whole vectors: the lanes past the kept ones lie within
+            // this row's candidates (a <= e) and are overwritten by the next records.
+            for (int k = 0; k < 4; k++)
+                if (code[k] < 0) {
+                    const size_t t = (size_t)(-(int64_t)code[k] - 1);
+                    g.fact[t] = (uint8_t)((act >> k) & 1);
+                    if (jump) { double* fs = &M->fslot[MAG_ACC_STRIDE * t]; fs[0] = fs[1] = fs[2] = 0.0; }
+                }
+            const __m256i P = _mm256_loadu_si256((const __m256i*)compact_pd[act]);
+            const __m128i P4 = _mm_loadu_si128((const __m128i*)compact_ps[act]);
+            const __m256d Y0 = _mm256_mul_pd(D0, IQ), Y1 = _mm256_mul_pd(D1, IQ), Y2 = _mm256_mul_pd(D2, IQ);
+            if (g.fn0) {
+                _mm_storeu_ps(&g.fn0[a], _mm_permutevar_ps(_mm256_cvtpd_ps(Y0), P4));
+                _mm_storeu_ps(&g.fn1[a], _mm_permutevar_ps(_mm256_cvtpd_ps(Y1), P4));
+                _mm_storeu_ps(&g.fn2[a], _mm_permutevar_ps(_mm256_cvtpd_ps(Y2), P4));
+                _mm_storeu_ps(&g.fc[a], _mm_permutevar_ps(_mm256_cvtpd_ps(C), P4));
+                _mm_storeu_ps(&g.fq[a], _mm_permutevar_ps(_mm256_cvtpd_ps(IQ), P4));
+            } else {
+#define MAG_PERM_PD(v) _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), P))
+                _mm256_storeu_pd(&g.rn0[a], MAG_PERM_PD(Y0));
+                _mm256_storeu_pd(&g.rn1[a], MAG_PERM_PD(Y1));
+                _mm256_storeu_pd(&g.rn2[a], MAG_PERM_PD(Y2));
+                _mm256_storeu_pd(&g.rc[a], MAG_PERM_PD(C));
+                _mm256_storeu_pd(&g.rq[a], MAG_PERM_PD(IQ));
+#undef MAG_PERM_PD
+            }
+            const __m128i cv = _mm_loadu_si128((const __m128i*)code), ov = _mm_loadu_si128((const __m128i*)own);
+            _mm_storeu_si128((__m128i*)&g.rown[a], _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(ov), P4)));
+            _mm_storeu_si128((__m128i*)&g.rdst[a], _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(cv), P4)));
+            a += __builtin_popcount((unsigned)act);
+            continue;
+        }
         double t0[4], t1[4], t2[4], tc[4], tq[4];
         _mm256_storeu_pd(t0, _mm256_mul_pd(D0, IQ));
         _mm256_storeu_pd(t1, _mm256_mul_pd(D1, IQ));
         _mm256_storeu_pd(t2, _mm256_mul_pd(D2, IQ));
         _mm256_storeu_pd(tc, C);
         _mm256_storeu_pd(tq, IQ);
-        for (int k = 0; k < 4; k++) { // row_geometry's records and jump terms, lane by lane in list order
+        for (int k = 0; k < nv; k++) { // row_geometry's records and jump terms, lane by lane in list order
             const int on = (act >> k) & 1;
             geometry_store(M, &g, true, i, a, code[k], own[k], t0[k], t1[k], t2[k], tc[k], tq[k], on, (was >> k) & 1, jump);
             a += on;
         }
     }
-    for (; e < c1; e++) a += geometry_record(M, &g, true, i, e, a, jump); // the tail: row_geometry's scalar body
     M->acnt[i] = (int32_t)(a - g.a0);
 }
 
