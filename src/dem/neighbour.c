@@ -228,15 +228,40 @@ static inline int64_t list_row(const ms_world* w, const dem_grid* g, double rang
     int64_t cnt = 0;
     if (!out) room = 0;
     const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2], ri = rad[i];
+    // Range lists: a neighbour cell none of whose points lies within i's reach (the largest cut
+    // of any pair of i: min(range, f (r_i + r_max)) + skin) holds no partner of i and is not
+    // scanned. The gap from x_i to the cell along each axis (0 for the own column) is shrunk by a
+    // margin of 1e-9 cell sizes against round-off in the cell assignment, so the skip is
+    // conservative: the list, and its order, are those of the full 27-cell scan (test_neighbour
+    // "range_list_pruned_equals_full").
+    double gq[3][3] = {{0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}}; // [axis][d + 1]: squared gap
+    double reach2 = INFINITY;
+    if (range > 0 && !w->no_range_prune) {
+        double reach = pf > 0 ? pf * (ri + w->rmax) : range;
+        reach = (reach < range ? reach : range) + skin;
+        reach2 = reach * reach;
+        const double xi[3] = {xi0, xi1, xi2};
+        const int cc3[3] = {cx, cy, cz};
+        for (int a = 0; a < 3; a++) {
+            const double lo = g->lo[a] + g->cs[a] * cc3[a], hi = lo + g->cs[a], m = 1e-9 * g->cs[a];
+            double gl = xi[a] - lo - m, gh = hi - xi[a] - m;
+            gl = gl > 0.0 ? gl : 0.0;
+            gh = gh > 0.0 ? gh : 0.0;
+            gq[a][0] = gl * gl;
+            gq[a][2] = gh * gh;
+        }
+    }
     for (int dz = -1; dz <= 1; dz++) {
         int z = cz + dz;
         if (z < 0 || z >= ncl[2]) continue;
         for (int dy = -1; dy <= 1; dy++) {
             int y = cy + dy;
             if (y < 0 || y >= ncl[1]) continue;
+            const double gyz = gq[2][dz + 1] + gq[1][dy + 1];
             for (int dx = -1; dx <= 1; dx++) {
                 int xx = cx + dx;
                 if (xx < 0 || xx >= ncl[0]) continue;
+                if (gyz + gq[0][dx + 1] >= reach2) continue;
                 int64_t cc = ((int64_t)z * ncl[1] + y) * ncl[0] + xx;
                 for (int64_t q = cstart[cc]; q < cstart[cc + 1]; q++) {
                     size_t k = (size_t)cidx[q];

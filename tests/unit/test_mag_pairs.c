@@ -179,11 +179,50 @@ static void test_per_pair_same_results(void** state)
     free(ref);
 }
 
+// The range list skips the neighbour cells beyond a particle's reach (src/dem/neighbour.c
+// list_row): the list, row by row and in its order, is the one of the full 27-cell scan, in boxes
+// with 0 to 3 periodic directions and with the single range (no per-pair factor) too.
+static void test_range_list_pruned(void** state)
+{
+    (void)state;
+    for (int trial = 0; trial < 5; trial++) {
+        const bool per[3] = {trial >= 1, trial >= 2, trial >= 3};
+        setup s;
+        setup_make(&s, 1200, per, 3.0, 31 + (uint64_t)trial, false);
+        ms_world* w = s.w;
+        if (trial == 4) w->range_factor = 0.0;
+        int64_t* ref[2] = {NULL, NULL};
+        size_t nref = 0;
+        for (int pass = 0; pass < 2; pass++) {
+            w->no_range_prune = pass == 1;
+            assert_int_equal(dem_neighbour_build(w), MS_OK);
+            const dem_particles* p = &w->p;
+            const size_t np = w->rpairs.npairs;
+            if (pass == 0) {
+                nref = np;
+                ref[0] = malloc(sizeof(int64_t) * (p->n + 1));
+                ref[1] = malloc(sizeof(int64_t) * (np + 1));
+                for (size_t i = 0; i <= p->n; i++) ref[0][i] = w->rpairs.start[i];
+                for (size_t k = 0; k < np; k++) ref[1][k] = p->id[w->rpairs.j[k]] * 4 + (w->rpairs.j[k] >= (int64_t)p->n);
+                continue;
+            }
+            print_message("trial %d: range list %zu pairs pruned, %zu scanning all cells\n", trial, nref, np);
+            assert_int_equal(np, nref);
+            for (size_t i = 0; i <= p->n; i++) assert_int_equal(w->rpairs.start[i], ref[0][i]);
+            for (size_t k = 0; k < np; k++)
+                assert_int_equal(p->id[w->rpairs.j[k]] * 4 + (w->rpairs.j[k] >= (int64_t)p->n), ref[1][k]);
+        }
+        free(ref[0]); free(ref[1]);
+        setup_free(&s);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_range_list_per_pair),
         cmocka_unit_test(test_per_pair_same_results),
+        cmocka_unit_test(test_range_list_pruned),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
