@@ -228,17 +228,20 @@ static inline int64_t list_row(const ms_world* w, const dem_grid* g, double rang
     int64_t cnt = 0;
     if (!out) room = 0;
     const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2], ri = rad[i];
-    // Range lists: a neighbour cell none of whose points lies within i's reach (the largest cut
-    // of any pair of i: min(range, f (r_i + r_max)) + skin) holds no partner of i and is not
-    // scanned. The gap from x_i to the cell along each axis (0 for the own column) is shrunk by a
+    // A neighbour cell none of whose points lies within i's reach (the largest cut of any pair
+    // of i: r_i + r_max + skin for contacts, min(range, f (r_i + r_max)) + skin for the range
+    // lists) holds no partner of i and is not scanned. The gap from x_i to the cell along each axis (0 for the own column) is shrunk by a
     // margin of 1e-9 cell sizes against round-off in the cell assignment, so the skip is
     // conservative: the list, and its order, are those of the full 27-cell scan (test_neighbour
     // "range_list_pruned_equals_full").
     double gq[3][3] = {{0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}}; // [axis][d + 1]: squared gap
     double reach2 = INFINITY;
-    if (range > 0 && !w->no_range_prune) {
-        double reach = pf > 0 ? pf * (ri + w->rmax) : range;
-        reach = (reach < range ? reach : range) + skin;
+    if (!w->no_range_prune) {
+        double reach = ri + w->rmax + skin;
+        if (range > 0) {
+            reach = pf > 0 ? pf * (ri + w->rmax) : range;
+            reach = (reach < range ? reach : range) + skin;
+        }
         reach2 = reach * reach;
         const double xi[3] = {xi0, xi1, xi2};
         const int cc3[3] = {cx, cy, cz};

@@ -311,7 +311,7 @@ struct ms_world {
     double rmax;            // largest radius present or to be inserted
     double range;           // neighbour range beyond contact (centre distance)
     double range_factor;    // > 0: the long-range list keeps a pair only within min(range, range_factor (r_i + r_j)) + skin
-    bool no_range_prune;    // tests: scan all 27 cells of the range lists (neighbour.c list_row; the list is the same)
+    bool no_range_prune;    // tests: scan all 27 cells in the list builds (neighbour.c list_row; the lists are the same)
     double* x_build;        // positions at the last build (3 n)
     size_t x_build_cap;
     bool need_rebuild;

@@ -179,9 +179,10 @@ static void test_per_pair_same_results(void** state)
     free(ref);
 }
 
-// The range list skips the neighbour cells beyond a particle's reach (src/dem/neighbour.c
-// list_row): the list, row by row and in its order, is the one of the full 27-cell scan, in boxes
-// with 0 to 3 periodic directions and with the single range (no per-pair factor) too.
+// The list builds skip the neighbour cells beyond a particle's reach (src/dem/neighbour.c
+// list_row): the range list and the contact list, row by row and in their order, are those of the
+// full 27-cell scan, in boxes with 0 to 3 periodic directions and with the single range (no
+// per-pair factor) too.
 static void test_range_list_pruned(void** state)
 {
     (void)state;
@@ -192,7 +193,8 @@ static void test_range_list_pruned(void** state)
         ms_world* w = s.w;
         if (trial == 4) w->range_factor = 0.0;
         int64_t* ref[2] = {NULL, NULL};
-        size_t nref = 0;
+        int64_t* cref[2] = {NULL, NULL};
+        size_t nref = 0, ncref = 0;
         for (int pass = 0; pass < 2; pass++) {
             w->no_range_prune = pass == 1;
             assert_int_equal(dem_neighbour_build(w), MS_OK);
@@ -204,15 +206,25 @@ static void test_range_list_pruned(void** state)
                 ref[1] = malloc(sizeof(int64_t) * (np + 1));
                 for (size_t i = 0; i <= p->n; i++) ref[0][i] = w->rpairs.start[i];
                 for (size_t k = 0; k < np; k++) ref[1][k] = p->id[w->rpairs.j[k]] * 4 + (w->rpairs.j[k] >= (int64_t)p->n);
+                ncref = w->pairs.npairs;
+                cref[0] = malloc(sizeof(int64_t) * (p->n + 1));
+                cref[1] = malloc(sizeof(int64_t) * (ncref + 1));
+                for (size_t i = 0; i <= p->n; i++) cref[0][i] = w->pairs.start[i];
+                for (size_t k = 0; k < ncref; k++) cref[1][k] = p->id[w->pairs.j[k]] * 4 + (w->pairs.j[k] >= (int64_t)p->n);
                 continue;
             }
+            print_message("trial %d: contact list %zu pairs pruned, %zu scanning all cells\n", trial, ncref, w->pairs.npairs);
+            assert_int_equal(w->pairs.npairs, ncref);
+            for (size_t i = 0; i <= p->n; i++) assert_int_equal(w->pairs.start[i], cref[0][i]);
+            for (size_t k = 0; k < ncref; k++)
+                assert_int_equal(p->id[w->pairs.j[k]] * 4 + (w->pairs.j[k] >= (int64_t)p->n), cref[1][k]);
             print_message("trial %d: range list %zu pairs pruned, %zu scanning all cells\n", trial, nref, np);
             assert_int_equal(np, nref);
             for (size_t i = 0; i <= p->n; i++) assert_int_equal(w->rpairs.start[i], ref[0][i]);
             for (size_t k = 0; k < np; k++)
                 assert_int_equal(p->id[w->rpairs.j[k]] * 4 + (w->rpairs.j[k] >= (int64_t)p->n), ref[1][k]);
         }
-        free(ref[0]); free(ref[1]);
+        free(ref[0]); free(ref[1]); free(cref[0]); free(cref[1]);
         setup_free(&s);
     }
 }
