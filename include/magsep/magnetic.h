@@ -100,6 +100,10 @@ typedef struct ms_magnetic_def {
                                   ///< that cycle also sums the pair forces of its input moments, and the
                                   ///< separate force sweep is skipped if it converges (forces off by
                                   ///< O(tol) relative); default true
+    bool active_set;              ///< CYCLIC, serial back-end: once at most a fraction of the particles
+                                  ///< still change by more than tol, a cycle moves only those and updates
+                                  ///< the fields of their partners incrementally (docs/magnetics.md,
+                                  ///< "Convergence control"); the same stopping test; default false
     double taper;                 ///< width of a smooth switch-off below the cut-off, in particle
                                   ///< diameters (r_i + r_j), 0 <= taper < cutoff: dipole tensor and pair
                                   ///< force are scaled by S = 1 - 3x^2 + 2x^3, x = (r - r_c + w)/w > 0;

@@ -75,6 +75,7 @@ static void parse_def(cfg_doc* d, const cfg_node* mg, ms_magnetic_def* def, bool
     cfg_bool(d, mg, "extrapolate", def->extrapolate, &def->extrapolate);
     cfg_enum(d, mg, "predictor", pred, def->predictor, &def->predictor);
     cfg_bool(d, mg, "fused_force", def->fused_force, &def->fused_force);
+    cfg_bool(d, mg, "active_set", def->active_set, &def->active_set);
     cfg_bool(d, mg, "rescue", def->rescue, &def->rescue);
     // the interaction clock: an integer k >= 1 or `auto` (def.interaction_every = 0)
     const cfg_node* ie = mg ? cfg_get(d, mg, "interaction_every") : NULL;

@@ -46,6 +46,7 @@
 #define MAG_INV_4PI 0.07957747154594766788 // 1/(4 pi)
 #define MAG_BLOCK 256 // particles per block of the deterministic reductions
 #define MAG_NQ 4      // outputs of a cycle: max relative change, change norm, max |m|, non-finite flag
+#define MAG_ACTIVE_FRACTION 0.125 // def.active_set: a cycle is sparse when at most this share of the particles is flagged (active.c)
 #define MAG_ACC_STRIDE 4 // doubles per particle of the accumulator and per far slot (x, y, z, padding): one vector
 
 /// Interacting pair e (records, structure of arrays): n = (x_j - x_i)/r in rn[0..2][e];
@@ -175,6 +176,19 @@ struct ms_magnetic {
     bool range_warned;
     bool outside_warned;       // the run was told once that particles left a field map
     struct mag_nf* nf;         // the near-field correction (def.near_field; nearfield.h), NULL without
+
+    // ---- the active set of the cycles (def.active_set; active.c) ----
+    bool act_on;               // this solve keeps the flags and pair sums below (serial back-end, CYCLIC)
+    uint8_t* act; uint8_t* act2; size_t act_cap, act2_cap; // n: 1 if the particle's last change exceeded tol (act2: next)
+    double* S; size_t S_cap;   // 3n: the pair sum at each particle of the current iterate (without the wall image)
+    double* D; size_t D_cap;   // 3n: the moment change of the active particles in a sparse cycle
+    double* dS; size_t dS_cap; // MAG_ACC_STRIDE n: the pair-sum changes of a sparse cycle; zero outside one
+    double* dfs; size_t dfs_cap; // MAG_ACC_STRIDE nfar: the far slots of a sparse cycle; zero outside one
+    int64_t dfs_builds;        // builds_seen for which dfs was zeroed (-1: never)
+    size_t nact;               // particles flagged in act
+    int64_t* cblk;             // per block: flagged particles (deterministic count)
+    size_t cblk_cap;
+    int64_t sparse_passes;     // sparse cycles made (statistics)
 };
 
 // dipole.c
@@ -251,6 +265,14 @@ static inline double mag_nf_weight(const mag_law* L, const double m[3], const do
 /// One step of the module; force_full: evaluate the interactions whatever the clock says.
 ms_status mag_evaluate(ms_magnetic* m, double* f, bool force_full);
 
+// active.c: the active set of the cycles (def.active_set)
+/// Room for the flags and sums of n particles and the zeroed sparse far slots of this topology.
+ms_status mag_active_reserve(ms_magnetic* M);
+/// A sparse cycle: the flagged particles take their last output as input, the pair sums of their
+/// partners change by T dm; every particle whose sum or input changed gets h and law(h) anew. Writes
+/// act2 (then swapped into act) and the cycle's statistics out as pass() does (mutual.c).
+void mag_active_pass(ms_magnetic* M, double out[MAG_NQ]);
+
 // pairs.c: candidates, geometry, the field and force sweeps over the pairs
 ms_status mag_reserve_particles(ms_magnetic* m, size_t n);
 /// Candidates from the back-end's pair list (at every list rebuild).
@@ -323,14 +345,22 @@ void mag_held_moments(ms_magnetic* m);
 /// relative change, weighted change norm, max |m|, non-finite flag); mi is the input moment.
 /// dm: the near-field moment correction D of the particle (nearfield.h; NULL: none), added as
 /// w D with w = mag_nf_weight(L, law(h), D).
-static inline void mag_finish_particle(const mag_law* L, const double h[3], const double* mi, double* mo, double floor,
-                                       double* q, const double* dm)
+static inline double mag_cycle_stats(const mag_law* L, const double* mi, const double* mo, double floor, double* q);
+static inline double mag_finish_particle(const mag_law* L, const double h[3], const double* mi, double* mo, double floor,
+                                         double* q, const double* dm)
 {
     mag_apply_law(L, h, mo);
     if (dm) {
         const double wn = mag_nf_weight(L, mo, dm);
         mo[0] += wn * dm[0]; mo[1] += wn * dm[1]; mo[2] += wn * dm[2];
     }
+    return mag_cycle_stats(L, mi, mo, floor, q);
+}
+
+/// The cycle statistics q of a particle whose input moment is mi and output mo (as
+/// mag_finish_particle); returns its relative change.
+static inline double mag_cycle_stats(const mag_law* L, const double* mi, const double* mo, double floor, double* q)
+{
     double d0 = mo[0] - mi[0], d1 = mo[1] - mi[1], d2 = mo[2] - mi[2];
     double dd = d0 * d0 + d1 * d1 + d2 * d2;
     double mm = mo[0] * mo[0] + mo[1] * mo[1] + mo[2] * mo[2];
@@ -341,6 +371,7 @@ static inline void mag_finish_particle(const mag_law* L, const double h[3], cons
     if (rel > q[0]) q[0] = rel;
     q[1] += dd / L->vchi;
     if (nm > q[2]) q[2] = nm;
+    return rel;
 }
 
 /// Grow *ptr (capacity *cap elements of elem bytes) to hold at least need elements (pairs.c).

@@ -88,33 +88,46 @@ static ms_status pass(ms_magnetic* M, pass_kind kind, double* restrict min, doub
         const double* restrict img = M->def.wall_image ? M->img : NULL;
         const double* restrict nfd = mag_nf_dm(M); // near-field moment corrections (NULL: none)
         double* restrict blk = M->blk;
+        // the active set (active.c): the pair sums and the flags of the particles still changing
+        double* restrict S = M->act_on ? M->S : NULL;
+        uint8_t* restrict act = M->act;
+        int64_t* restrict cblk = M->cblk;
+        const double tol = M->def.tol;
 #pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
         for (size_t b = 0; b < nb; b++) {
             MS_PAR_NOTE(MAG_REDUCE, b == 0);
             double q[MAG_NQ] = {0.0, 0.0, 0.0, 0.0};
+            int64_t cnt = 0;
             size_t i1 = (b + 1) * MAG_BLOCK < n ? (b + 1) * MAG_BLOCK : n;
             for (size_t i = b * MAG_BLOCK; i < i1; i++) {
                 double* hi = &hout[3 * i];
                 if (!mg[i]) { // non-magnetic: no moment, the applied field only
                     mout[3 * i] = mout[3 * i + 1] = mout[3 * i + 2] = 0.0;
                     hi[0] = H0[3 * i]; hi[1] = H0[3 * i + 1]; hi[2] = H0[3 * i + 2];
+                    if (S) act[i] = 0;
                     continue;
                 }
                 double s[3];
                 mag_gather(M, i, s);
+                if (S) { S[3 * i] = s[0]; S[3 * i + 1] = s[1]; S[3 * i + 2] = s[2]; }
                 if (img && img[4 * i] != 0.0) mag_image_field(&img[4 * i], &min[3 * i], s);
                 hi[0] = H0[3 * i] + s[0]; hi[1] = H0[3 * i + 1] + s[1]; hi[2] = H0[3 * i + 2] + s[2];
-                mag_finish_particle(&law[i], hi, &min[3 * i], &mout[3 * i], floor, q, nfd ? &nfd[3 * i] : NULL);
+                const double rel = mag_finish_particle(&law[i], hi, &min[3 * i], &mout[3 * i], floor, q, nfd ? &nfd[3 * i] : NULL);
+                if (S) { act[i] = !(rel < tol); cnt += act[i]; } // the complement of the stopping test
             }
             for (int k = 0; k < MAG_NQ; k++) blk[MAG_NQ * b + k] = q[k];
+            if (S) cblk[b] = cnt;
         }
+        size_t na = 0;
         for (size_t b = 0; b < nb; b++) {
             const double* q = &blk[MAG_NQ * b];
             if (q[0] > out[0]) out[0] = q[0];
             out[1] += q[1];
             if (q[2] > out[2]) out[2] = q[2];
             if (q[3] != 0.0) out[3] = 1.0;
+            if (S) na += (size_t)cblk[b];
         }
+        M->nact = na;
         M->t.cycle_passes++;
     }
     double dt = ms_wtime() - t0;
@@ -340,8 +353,15 @@ static solve_result cycling(ms_magnetic* M, double q[MAG_NQ], int* cycles, ms_st
         if (c < M->nqprev && M->qprev[c - 1] > 0.0) rate = M->qprev[c] / M->qprev[c - 1];
         else if (M->col_mprev2 >= 0 && c <= MAG_QHIST && M->rold[c - 1] > 0.0) rate = M->rold[c - 1];
         else if (lastq > 0.0) rate = q[0] / lastq;
-        fused = M->def.fused_force && rate > 0.0 && rate < 1.0 && q[0] * rate < M->def.tol;
         lastq = q[0];
+        // the active set (active.c): a sparse cycle once few particles still change
+        if (M->act_on && (double)M->nact <= MAG_ACTIVE_FRACTION * (double)M->w->p.n) {
+            fused = false;
+            mag_active_pass(M, q);
+            (*cycles)++;
+            continue;
+        }
+        fused = M->def.fused_force && rate > 0.0 && rate < 1.0 && q[0] * rate < M->def.tol;
         double* t = M->ma; M->ma = M->mb; M->mb = t;
         *st = pass(M, fused ? PASS_FIELD_FORCE : PASS_FIELD, M->ma, M->mb, M->h, q);
         if (*st != MS_OK) return SOLVE_DIVERGED;
@@ -379,6 +399,7 @@ static ms_status solve(ms_magnetic* M)
     M->st.residual = 0.0;
     M->fused_ok = false;
     M->nqcur = 0;
+    M->act_on = false;
 
     if (model == MS_INTERACT_FIXED) MS_TRY(pass(M, PASS_GEOMETRY, NULL, NULL, NULL, q));
     else if (model == MS_INTERACT_MULTI) {
@@ -391,6 +412,8 @@ static ms_status solve(ms_magnetic* M)
         result = M->mb; hres = M->h;
         M->st.residual = q[0];
     } else if (model == MS_INTERACT_CYCLIC || model == MS_INTERACT_SELFCONSISTENT) {
+        M->act_on = model == MS_INTERACT_CYCLIC && M->def.active_set && M->be->half;
+        if (M->act_on) MS_TRY(mag_active_reserve(M));
         // Initial guess: the last moments (extrapolated in time when possible), else law(H0).
         const double t = ms_world_time(w);
         double s = 0.0;

@@ -229,12 +229,99 @@ static void test_range_list_pruned(void** state)
     }
 }
 
+/// The field H0 + sum_j T_ij x_j at each particle, of the moments x (3 per particle), summed here by
+/// brute force over all pairs within cutoff (r_i + r_j) (minimum image; hard cut-off) into h.
+static void brute_field(const setup* s, double cutoff, const double* x, double* h)
+{
+    ms_particle_view v = ms_world_particles(s->w);
+    const double H0[3] = {2e3, -1e3, 8e3};
+    for (size_t i = 0; i < v.n; i++) {
+        double* hi = &h[3 * i];
+        hi[0] = H0[0]; hi[1] = H0[1]; hi[2] = H0[2];
+        for (size_t j = 0; j < v.n; j++) {
+            if (j == i) continue;
+            double d[3], r2 = 0.0;
+            for (int c = 0; c < 3; c++) {
+                d[c] = v.x[3 * j + c] - v.x[3 * i + c];
+                if (s->per[c]) d[c] -= s->L[c] * round(d[c] / s->L[c]);
+                r2 += d[c] * d[c];
+            }
+            const double rc = cutoff * (v.radius[i] + v.radius[j]);
+            if (r2 >= rc * rc) continue;
+            const double r = sqrt(r2), *m = &x[3 * j];
+            const double nm = (d[0] * m[0] + d[1] * m[1] + d[2] * m[2]) / r;
+            for (int c = 0; c < 3; c++) hi[c] += (3.0 * nm * d[c] / r - m[c]) / (4.0 * M_PI * r2 * r);
+        }
+    }
+}
+
+// The active set of the cycles (magnetic.active_set, src/magnetic/active.c), in a solve from the
+// fixed moments (1500 particles, tol 1e-8): sparse cycles run, and the local fields they update
+// incrementally are the fields of the final input moments x (the cycles' last input) to round-off,
+// by a brute-force sum; the converged moments are a fixed point |law(h(m)) - m| < tol |m| (brute
+// force) and agree with plain cycling's to a few tol.
+static void test_active_set(void** state)
+{
+    (void)state;
+    const bool per[3] = {true, false, true};
+    const double tol = 1e-8, cutoff = 3.0;
+    double* ref = NULL;
+    size_t nref = 0;
+    for (int pass = 0; pass < 2; pass++) {
+        setup s;
+        setup_make(&s, 1500, per, cutoff, 7, true);
+        s.mag->def.tol = tol;
+        s.mag->def.active_set = pass == 1;
+        assert_int_equal(ms_magnetic_evaluate(s.mag), MS_OK);
+        ms_particle_view v = ms_world_particles(s.w);
+        const size_t n = v.n;
+        double* h = malloc(sizeof(double) * 3 * n);
+        // the fixed point: the residual of the result m by brute force
+        brute_field(&s, cutoff, v.moment, h);
+        double res = 0.0;
+        for (size_t i = 0; i < n; i++) {
+            const double vchi = s.mag->law[i].vchi, *m = &v.moment[3 * i];
+            double dd = 0.0, mm = 0.0;
+            for (int c = 0; c < 3; c++) { dd += (vchi * h[3 * i + c] - m[c]) * (vchi * h[3 * i + c] - m[c]); mm += m[c] * m[c]; }
+            if (sqrt(dd / mm) > res) res = sqrt(dd / mm);
+        }
+        assert_true(res < tol);
+        if (pass == 0) {
+            nref = n;
+            ref = malloc(sizeof(double) * 3 * nref);
+            memcpy(ref, v.moment, sizeof(double) * 3 * nref);
+            print_message("plain cycling: fixed-point residual %.2e (tol %.0e)\n", res, tol);
+        } else {
+            // the incremental fields: hloc = H0 + T x of the last input x (M->ma)
+            brute_field(&s, cutoff, s.mag->ma, h);
+            double eh = 0.0, sh = 0.0, emax = 0.0, scale = 0.0;
+            for (size_t i = 0; i < 3 * n; i++) {
+                if (fabs(v.hloc[i] - h[i]) > eh) eh = fabs(v.hloc[i] - h[i]);
+                if (fabs(h[i]) > sh) sh = fabs(h[i]);
+                if (fabs(v.moment[i] - ref[i]) > emax) emax = fabs(v.moment[i] - ref[i]);
+                if (fabs(ref[i]) > scale) scale = fabs(ref[i]);
+            }
+            print_message("active set: %lld sparse cycles; fields against brute force %.2e of the largest; fixed-point "
+                          "residual %.2e; moments differ from plain cycling's by %.2e of the largest\n",
+                          (long long)s.mag->sparse_passes, eh / sh, res, emax / scale);
+            assert_int_equal(v.n, nref);
+            assert_true(s.mag->sparse_passes > 0);
+            assert_true(eh <= 1e-12 * sh);
+            assert_true(emax <= 5.0 * tol * scale);
+        }
+        free(h);
+        setup_free(&s);
+    }
+    free(ref);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_range_list_per_pair),
         cmocka_unit_test(test_per_pair_same_results),
         cmocka_unit_test(test_range_list_pruned),
+        cmocka_unit_test(test_active_set),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

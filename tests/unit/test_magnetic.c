@@ -728,6 +728,7 @@ static void test_periodic_images(void** state)
 // pairs, ghosts) stepped with 1, 2 and 3 threads gives bitwise identical moments, fields, forces
 // and positions, for every model. The threshold numerics.parallel_min_particles is lowered to 1
 // and the thread-use record (base.h ms_par_threads_used) proves that every loop ran on the team.
+static bool g_active_set = false; // run_threads: magnetic.active_set (src/magnetic/active.c)
 static void run_threads(int threads, ms_interaction_model model, double* out, size_t* nout, double taper, int every)
 {
 #ifdef MS_HAVE_OPENMP
@@ -741,6 +742,7 @@ static void run_threads(int threads, ms_interaction_model model, double* out, si
     md.model = model;
     md.taper = taper;
     md.interaction_every = every;
+    md.active_set = g_active_set;
     cluster c;
     cluster_make(&c, 1500, 6e-3, per, 3e-3, md, H0, NULL, 21, 6.0);
     c.w->def.parallel_min_particles = 1; // parallel regions even for this small system
@@ -767,6 +769,7 @@ static void run_threads(int threads, ms_interaction_model model, double* out, si
     *nout = k;
     ms_magnetic_stats st;
     ms_magnetic_stats_get(c.mag, &st);
+    if (g_active_set) assert_true(c.mag->sparse_passes > 0); // the sparse cycles ran
     if (model != MS_INTERACT_NONE) {
         assert_true(st.pairs > 1000);
         assert_true(c.mag->nfar > 0 && c.w->p.n > 2 * c.mag->chunk); // far pairs and several chunks
@@ -825,6 +828,15 @@ static void test_thread_independence(void** state)
     run_threads(2, MS_INTERACT_CYCLIC, b, &nb, 0.5, 0);
     assert_int_equal(na, nb);
     assert_memory_equal(a, b, sizeof(double) * na);
+    // the active set of the cycles (sparse cycles with their own scatter, active.c)
+    g_active_set = true;
+    run_threads(1, MS_INTERACT_CYCLIC, a, &na, 0.5, 1);
+    for (int t = 2; t <= 3; t++) {
+        run_threads(t, MS_INTERACT_CYCLIC, b, &nb, 0.5, 1);
+        assert_int_equal(na, nb);
+        assert_memory_equal(a, b, sizeof(double) * na);
+    }
+    g_active_set = false;
     free(a); free(b);
 }
 
