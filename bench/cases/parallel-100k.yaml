@@ -58,7 +58,6 @@ magnetic:
   model: cyclic                       # none | fixed | multi | cyclic | selfconsistent
   cutoff: 3                           # particle diameters
   taper: 0.5
-  active_set: true                    # sparse last cycles (docs/magnetics.md "Convergence control")
 analysis:
   bond_distance: 0.1                  # aggregates: gap below 0.1 diameters counts as a bond
 numerics:
