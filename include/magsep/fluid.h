@@ -155,6 +155,9 @@ typedef struct ms_coupling_def {
     int interval;            ///< DEM steps per fluid step, >= 1; default 10 (0 = adaptive, see max_interval)
     int max_interval;        ///< adaptive interval (interval = 0): at most this many DEM steps per fluid step; default 1000
     double max_drag_number;  ///< adaptive interval: keep dt_fluid max(sum beta)/(rho_f V_cell) at most this, > 0; default 1
+    int sample_every;        ///< DEM steps between a particle's evaluations of u_f, beta and the pressure force, held in
+                             ///< between (F = beta (u_f - v) with the current v), >= 1, dividing a fixed interval;
+                             ///< default 1 (every step; docs/fluid.md "Held coupling")
     ms_drag_scheme drag_scheme; ///< default MS_DRAG_EXPLICIT
     ms_drag_law drag;        ///< default MS_DRAG_SCHILLER_NAUMANN
     ms_voidage_model voidage;///< default MS_VOIDAGE_NONE

@@ -196,6 +196,12 @@ ms_status case_parse_fluid(cfg_doc* d, const cfg_node* fm, const char* case_dir,
         cfg_int(d, cp, "max_interval", 1000, 1, 1000000, &miv);
         c->max_interval = (int)miv;
         cfg_double(d, cp, "max_drag_number", 1.0, CFG_POSITIVE, "", &c->max_drag_number);
+        long se = 1; // held coupling (docs/fluid.md "Held coupling")
+        cfg_int(d, cp, "sample_every", 1, 1, 1000000, &se);
+        c->sample_every = (int)se;
+        if (se > 1 && (iv == 0 || iv % se != 0))
+            cfg_errorf_key(d, cp, "sample_every", "%ld DEM steps: allowed: a divisor of coupling.interval (%s)", se,
+                           iv == 0 ? "1 with interval: auto" : "the fluid advances every interval steps");
         if (iv != 0 && (cfg_has(d, cp, "max_interval") || cfg_has(d, cp, "max_drag_number")))
             cfg_errorf_key(d, cp, cfg_has(d, cp, "max_interval") ? "max_interval" : "max_drag_number",
                            "has no effect with a fixed interval (allowed with interval: auto)");

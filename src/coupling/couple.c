@@ -107,12 +107,12 @@ void cp_sample(const ms_fluid* f, const double x[3], double u[3], double* eps_ou
 }
 
 // The drag coefficient beta (F_drag = beta (u_f - v), kg/s) of a sphere of radius r at x moving
-// at v, with u_f and eps interpolated there; wv = u_f - v; with g, also the pressure gradient
-// there (ms_fluid_pressure_gradient).
-static inline double particle_beta(const ms_fluid* f, const double x[3], const double v[3], double r, double wv[3], double* g)
+// at v, with u_f and eps interpolated there; uf = u_f, wv = u_f - v; with g, also the pressure
+// gradient there (ms_fluid_pressure_gradient).
+static inline double particle_sample(const ms_fluid* f, const double x[3], const double v[3], double r, double uf[3], double wv[3],
+                                     double* g)
 {
     const ms_coupling_def* cd = &f->def.coupling;
-    double uf[3];
     double eps = 1.0;
     const bool want_eps = cd->voidage != MS_VOIDAGE_NONE;
     if (f->def.solver == MS_FLUID_NAVIER_STOKES) {
@@ -129,6 +129,45 @@ static inline double particle_beta(const ms_fluid* f, const double x[3], const d
     for (int c = 0; c < 3; c++) wv[c] = uf[c] - v[c];
     double wr = sqrt(wv[0] * wv[0] + wv[1] * wv[1] + wv[2] * wv[2]);
     return cp_drag_beta(cd->drag, cd->voidage, f->rho, f->mu, 2.0 * r, eps, wr);
+}
+
+static inline double particle_beta(const ms_fluid* f, const double x[3], const double v[3], double r, double wv[3], double* g)
+{
+    double uf[3];
+    return particle_sample(f, x, v, r, uf, wv, g);
+}
+
+// The fluid force on particle i at this step. Every step (hold NULL): sampled. Held coupling
+// (coupling.sample_every N > 1, docs/fluid.md "Held coupling"): u_f, beta and the pressure force
+// -V grad p_dyn are sampled at the evaluations with due (the first after each fluid advance and
+// every N steps after it) and for a particle never sampled (flag h[7] zero: inserted since), kept
+// in the particle's column h = {u_f, beta, F_p, flag}, and between samples the force is
+// beta (u_f - v) + F_p with the current v: the drag's response to the particle's own velocity
+// stays implicit in every step, only its dependence on the position (u_f, eps) and on Re is held.
+static inline void particle_force(const ms_fluid* f, const double x[3], const double v[3], double r, bool pforce, double* h,
+                                  bool due, double Fi[3])
+{
+    if (h && !due && h[7] != 0.0) {
+        const double b = h[3];
+        for (int c = 0; c < 3; c++) Fi[c] = b * (h[c] - v[c]) + h[4 + c];
+        return;
+    }
+    double uf[3], wv[3], g[3] = {0, 0, 0};
+    double b = particle_sample(f, x, v, r, uf, wv, pforce ? g : NULL);
+    Fi[0] = b * wv[0]; Fi[1] = b * wv[1]; Fi[2] = b * wv[2];
+    double fp[3] = {0, 0, 0};
+    if (pforce) {
+        double V = (4.0 / 3.0) * M_PI * r * r * r;
+        for (int c = 0; c < 3; c++) {
+            fp[c] = -V * g[c];
+            Fi[c] -= V * g[c];
+        }
+    }
+    if (!h) return;
+    h[0] = uf[0]; h[1] = uf[1]; h[2] = uf[2];
+    h[3] = b;
+    h[4] = fp[0]; h[5] = fp[1]; h[6] = fp[2];
+    h[7] = 1.0;
 }
 
 static ms_status force_term(void* ctx, ms_world* w, double* F, double* T)
@@ -169,17 +208,16 @@ static ms_status force_term(void* ctx, ms_world* w, double* F, double* T)
     const double* x = p->x;
     const double* v = p->v;
     const double* rad = p->radius;
+    double* hold = f->col_hold >= 0 ? dem_col(p, f->col_hold) : NULL;
+    // the first evaluation after a fluid advance (world steps 1, N + 1, ...: N divides the interval)
+    const int64_t N = cd->sample_every > 1 ? cd->sample_every : 1;
+    const bool due = w->step < 1 || (w->step - 1) % N == 0;
     int dcnt = 0; // stencil size: the same for every particle (4 cells in 2-D, 8 in 3-D)
 #pragma omp parallel for schedule(static) reduction(max : dcnt) if (DEM_PAR(w, n))
     for (size_t i = 0; i < n; i++) {
         MS_PAR_NOTE(FLUID_COUPLING, i == 0);
-        double wv[3], g[3] = {0, 0, 0};
-        double b = particle_beta(f, &x[3 * i], &v[3 * i], rad[i], wv, pforce ? g : NULL);
-        double Fi[3] = {b * wv[0], b * wv[1], b * wv[2]};
-        if (pforce) {
-            double V = (4.0 / 3.0) * M_PI * rad[i] * rad[i] * rad[i];
-            for (int c = 0; c < 3; c++) Fi[c] -= V * g[c];
-        }
+        double Fi[3];
+        particle_force(f, &x[3 * i], &v[3 * i], rad[i], pforce, hold ? &hold[8 * i] : NULL, due, Fi);
         for (int c = 0; c < 3; c++) {
             F[3 * i + c] += Fi[c];
             pf[3 * i + c] = Fi[c];
@@ -256,13 +294,24 @@ ms_status ms_fluid_attach(ms_world* w, const ms_fluid_def* def, ms_fluid** out)
     if (st != MS_OK) return st;
     if (d.solver == MS_FLUID_ANALYTIC && d.coupling.two_way)
         ms_log(MS_LOG_INFO, "fluid: an analytic flow is not changed by the particles (one-way coupling)");
+    const int se = d.coupling.sample_every;
+    if (se < 1 || (d.coupling.interval > 0 && d.coupling.interval % se != 0) || (d.coupling.interval == 0 && se != 1))
+        return ms_error(MS_ERR_INPUT, "fluid.coupling.sample_every = %d DEM steps with interval %s%d: allowed: an integer >= 1 "
+                        "that divides the interval (1 with interval: auto)", se, d.coupling.interval > 0 ? "" : "auto, ",
+                        d.coupling.interval);
     ms_fluid* f = ms_fluid_create(&d, &st);
     if (!f) return st;
     f->world_dt = w->def.dt;
     f->attached = true;
+    f->col_hold = -1;
     ms_force_term term = {"fluid", force_term, f, fl_fluid_free};
     st = ms_world_add_force_term(w, &term);
     if (st != MS_OK) { ms_fluid_destroy(&f); return st; }
+    if (se > 1) { // the held values travel with the particle and are checkpointed (a restart continues bitwise)
+        static const dem_column_def hold = {"fluid_hold", DEM_COL_F64, 8, true, DEM_COL_TRAVELS};
+        st = dem_column_add(w, &hold, &f->col_hold);
+        if (st != MS_OK) return st; // the world owns the fluid already (freed with it)
+    }
     fl_fluid_disown(f); // the world owns the fluid from here: ms_fluid_destroy only clears handles
     *out = f;
     return MS_OK;

@@ -27,6 +27,7 @@ ms_fluid_def ms_fluid_def_default(void)
     d.coupling.interval = 10;
     d.coupling.max_interval = 1000;
     d.coupling.max_drag_number = 1.0;
+    d.coupling.sample_every = 1;
     d.coupling.drag_scheme = MS_DRAG_EXPLICIT; // semi-implicit moves regress_hgms past its tolerance (docs/fluid.md)
     d.coupling.drag = MS_DRAG_SCHILLER_NAUMANN;
     d.coupling.voidage = MS_VOIDAGE_NONE;

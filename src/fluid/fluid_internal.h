@@ -189,6 +189,8 @@ struct ms_fluid {
     double* dep_w;        // and their weights (FL_CIC_MAX n), filled on the team, summed in particle order
     size_t dep_cap;       // particles the two hold
     double world_dt;      // DEM step of the attached world, s
+    int col_hold;         // coupling.sample_every > 1: the world's particle column of the held coupling (u_f, beta,
+                          // pressure force, sampled flag: 8 doubles per particle), else -1
     bool attached;
     double t_flow;        // attached: the world's time at the last force evaluation (pulsating analytic flows), s
 

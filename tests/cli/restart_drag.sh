@@ -5,16 +5,19 @@
 # (max_interval 37, so that the intervals do not divide the checkpoint step): the run to T equals
 # the run to T/2 continued with --restart, byte for byte (the impulse the implicit drag already
 # gave and the next coupling step are in the fluid state). A state saved with one scheme is refused
-# by a case with the other, with a message naming the key.
+# by a case with the other, with a message naming the key. And the held coupling (docs/fluid.md
+# "Held coupling": interval 14, sample_every 7, so that the restart at step 1000 continues with
+# the held values of step 995, which only the checkpoint's particle column holds).
 . "$(dirname "$0")/lib.sh"
 cd "$WORK" || exit 1
 
-for v in fixed auto; do
+for v in fixed auto held; do
     if [ $v = fixed ]; then C='  coupling: {interval: 10, drag_scheme: semi-implicit}'
+    elif [ $v = held ]; then C='  coupling: {interval: 14, sample_every: 7}'
     else C='  coupling: {interval: auto, max_interval: 37, drag_scheme: semi-implicit}'; fi
     sed "s|^  coupling: {interval: 10}|$C|" "$CASES/ckpt-small.yaml" >full-$v.yaml
     check "$v: ckpt-small.yaml still has the coupling line and end_time 4.0e-4" \
-        grep -q "drag_scheme: semi-implicit" full-$v.yaml
+        grep -q "drag_scheme: semi-implicit\|sample_every: 7" full-$v.yaml
     sed 's/^  end_time: 4.0e-4/  end_time: 2.0e-4/' full-$v.yaml >half-$v.yaml
     check "$v: the half case ends at 2e-4 s" grep -q '^  end_time: 2.0e-4' half-$v.yaml
     run_case full-$v.yaml full-$v --threads 1

@@ -332,6 +332,147 @@ static void test_sample_equals_interpolations(void** state)
     sample_case(false);
 }
 
+// Held coupling (coupling.sample_every, docs/fluid.md "Held coupling"). In a uniform stream with
+// Stokes drag u_f and beta do not depend on where the particle is or how fast it moves, so the
+// held force beta (u_f - v), taken with the current v, is the every-step force bit for bit: the
+// trajectories of sample_every 5 and 1 must be bitwise equal. Six spheres of different radii
+// (different beta), placed against the cell order and re-sorted at every list build (their
+// held values must travel with them), one inserted mid-run (never sampled: it must be sampled
+// at once), and against the closed form v = U (1 - exp(-t/tau)).
+static void held_run(int sample_every, double out_v[7][3], int64_t ids[7], bool* permuted)
+{
+    ms_material_def m = glass();
+    const double U = 0.02, d0 = 20e-6, tau0 = 2500 * d0 * d0 / (18 * 1e-3);
+    ms_world_def def = ms_world_def_default();
+    for (int c = 0; c < 3; c++) { def.lo[c] = 0; def.hi[c] = 2e-3; def.periodic[c] = true; def.gravity[c] = 0; }
+    def.fluid_density = 1000; def.fluid_viscosity = 1e-3; def.dt = tau0 / 400;
+    def.nmaterials = 1; def.materials = &m; def.sort_every = 1; def.particle_contacts = false;
+    ms_status st;
+    ms_world* w = ms_world_create(&def, &st);
+    assert_non_null(w);
+    for (int k = 0; k < 6; k++) { // the largest x first: the sort moves them
+        double x[3] = {1.9e-3 - 3e-4 * k, 1e-3 + 1e-4 * (k % 2), 1e-3};
+        double v0[3] = {0.0, 0.004 * (k % 3) - 0.004, 0.0};
+        assert_int_equal(ms_world_add_particle(w, x, v0, NULL, 0.5 * d0 * (1.0 + 0.3 * k), 0, 0, NULL), MS_OK);
+    }
+    ms_fluid_def fd = still_liquid();
+    fd.flow.velocity[0] = U;
+    fd.coupling.interval = 10;
+    fd.coupling.sample_every = sample_every;
+    ms_fluid* f = NULL;
+    assert_int_equal(ms_fluid_attach(w, &fd, &f), MS_OK);
+    assert_int_equal(ms_fluid_world_step(f, w, 37), MS_OK);
+    double x[3] = {1e-3, 1e-3, 1.5e-3};
+    assert_int_equal(ms_world_add_particle(w, x, NULL, NULL, 0.5 * d0, 0, 0, NULL), MS_OK);
+    assert_int_equal(ms_fluid_world_step(f, w, 1963), MS_OK);
+    ms_particle_view v = ms_world_particles(w);
+    assert_int_equal((int)v.n, 7);
+    *permuted = false;
+    for (size_t i = 0; i < v.n; i++) {
+        ids[i] = v.id[i];
+        if (v.id[i] != (int64_t)i) *permuted = true;
+        for (int c = 0; c < 3; c++) out_v[i][c] = v.v[3 * i + c];
+        const double r = v.radius[i], tau = 2500 * 4 * r * r / (18 * 1e-3);
+        const double t = v.id[i] == 6 ? ms_world_time(w) - 37 * def.dt : ms_world_time(w);
+        ASSERT_REL(v.v[3 * i], U * (1 - exp(-t / tau)), 3e-3); // velocity Verlet: error ~ dt / tau
+    }
+    ms_world_destroy(&w);
+    ms_fluid_destroy(&f);
+}
+
+static void test_held_coupling(void** state)
+{
+    (void)state;
+    double v1[7][3], v5[7][3];
+    int64_t id1[7], id5[7];
+    bool p1, p5;
+    held_run(1, v1, id1, &p1);
+    held_run(5, v5, id5, &p5);
+    assert_true(p1 && p5); // the sort did reorder the particles
+    for (int i = 0; i < 7; i++) {
+        assert_int_equal(id1[i], id5[i]);
+        for (int c = 0; c < 3; c++) assert_memory_equal(&v1[i][c], &v5[i][c], sizeof(double));
+    }
+    // sample_every must divide a fixed interval, and be 1 with interval: auto
+    ms_material_def m = glass();
+    ms_world* w = world_new(&m, 0.01, true, 0.0, 1e-6);
+    ms_fluid_def fd = still_liquid();
+    fd.coupling.sample_every = 3;
+    ms_fluid* f = NULL;
+    assert_int_equal(ms_fluid_attach(w, &fd, &f), MS_ERR_INPUT);
+    assert_non_null(strstr(ms_last_error(), "sample_every"));
+    fd.coupling.interval = 0;
+    fd.coupling.sample_every = 2;
+    assert_int_equal(ms_fluid_attach(w, &fd, &f), MS_ERR_INPUT);
+    assert_null(f);
+    ms_world_destroy(&w);
+}
+
+// Held coupling in a non-uniform flow (the potential flow past a cylinder): the fluid force on
+// a moving sphere at each step, against the every-step formula F = beta (u_f(x) - v) at the
+// position and half-step velocity the force term saw (recorded by the `moved` hook). At the
+// sampling steps (world steps 1, 6, 11, ... with sample_every 5) the two agree to round-off; in
+// between the held u_f lags the particle, so they differ, by about |grad u| |v| dt / |u_f - v|
+// per step since the sample (here ~1e-5), not more than 1e-3.
+typedef struct { double x[3], v[3]; } held_seen;
+static ms_status held_moved(void* ctx, ms_world* w, size_t* nrem)
+{
+    (void)nrem;
+    held_seen* s = ctx;
+    ms_particle_view v = ms_world_particles(w);
+    memcpy(s->x, v.x, sizeof s->x);
+    memcpy(s->v, v.v, sizeof s->v);
+    return MS_OK;
+}
+
+static void test_held_coupling_samples(void** state)
+{
+    (void)state;
+    ms_material_def m = glass();
+    const double d = 20e-6, tau = 2500 * d * d / (18 * 1e-3), U = 0.02;
+    ms_world* w = world_new(&m, 0.01, false, 0.0, tau / 400);
+    double x[3] = {0.0035, 0.0052, 0.005}, v0[3] = {0.02, 0.01, 0.0};
+    assert_int_equal(ms_world_add_particle(w, x, v0, NULL, 0.5 * d, 0, 0, NULL), MS_OK);
+    ms_fluid_def fd = still_liquid();
+    fd.flow.type = MS_FLOW_CYLINDER_POTENTIAL;
+    fd.flow.velocity[0] = U;
+    fd.flow.center[0] = 0.005; fd.flow.center[1] = 0.005; fd.flow.center[2] = 0.005;
+    fd.flow.axis[2] = 1.0;
+    fd.flow.radius = 1e-3;
+    fd.coupling.pressure_force = false;
+    fd.coupling.interval = 10;
+    fd.coupling.sample_every = 5;
+    ms_fluid* f = NULL;
+    assert_int_equal(ms_fluid_attach(w, &fd, &f), MS_OK);
+    held_seen seen;
+    ms_world_hooks hk = {NULL, NULL, held_moved, &seen};
+    ms_world_set_hooks(w, &hk);
+    assert_int_equal(ms_fluid_world_step(f, w, 1), MS_OK); // the first evaluations are samples
+    double dmax = 0, dsample = 0;
+    for (int s = 2; s <= 60; s++) {
+        assert_int_equal(ms_fluid_world_step(f, w, 1), MS_OK);
+        assert_int_equal((int)ms_world_step_count(w), s);
+        double u[3], F[3];
+        ms_fluid_velocity(f, seen.x, u);
+        ms_fluid_drag_force(MS_DRAG_STOKES, MS_VOIDAGE_NONE, 1000, 1e-3, d, 1.0, u, seen.v, F);
+        ms_fluid_stats st;
+        ms_fluid_stats_get(f, &st);
+        double e = 0, nF = 0;
+        for (int c = 0; c < 3; c++) { e += pow(st.coupling_force[c] - F[c], 2); nF += F[c] * F[c]; }
+        e = sqrt(e / nF);
+        if ((s - 1) % 5 == 0) dsample = e > dsample ? e : dsample;
+        else {
+            assert_true(e > 1e-9); // held: not the every-step value
+            dmax = e > dmax ? e : dmax;
+        }
+    }
+    print_message("held coupling: relative force difference %.2e at the samples, up to %.2e between\n", dsample, dmax);
+    ASSERT_ABS(dsample, 0, 1e-13);
+    ASSERT_ABS(dmax, 0, 1e-3);
+    ms_world_destroy(&w);
+    ms_fluid_destroy(&f);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -341,6 +482,8 @@ int main(void)
         cmocka_unit_test(test_momentum_two_way),
         cmocka_unit_test(test_wire_flow_from_wall),
         cmocka_unit_test(test_sample_equals_interpolations),
+        cmocka_unit_test(test_held_coupling),
+        cmocka_unit_test(test_held_coupling_samples),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
