@@ -62,7 +62,23 @@ enum {
     MS_PAIR_MODEL_SPLIT3 = 8, ///< ms_cluster_split with p = 3 (octupoles in the many-body solve)
     MS_PAIR_MODEL_SPLIT1_3B = 9,  ///< ms_cluster_split_3body with p = 1
     MS_PAIR_MODEL_SPLIT2_3B = 10, ///< ms_cluster_split_3body with p = 2
-    MS_PAIR_MODEL_SPLIT3_3B = 11  ///< ms_cluster_split_3body with p = 3
+    MS_PAIR_MODEL_SPLIT3_3B = 11, ///< ms_cluster_split_3body with p = 3
+    MS_PAIR_MODEL_MULTI1 = 12,    ///< the series at order p = 1 plus, per close pair, the exact pair minus the order-p pair, driven by H0
+    MS_PAIR_MODEL_MULTI2 = 13,    ///< the same with p = 2 (quadrupoles in the many-body series)
+    MS_PAIR_MODEL_MULTI3 = 14,    ///< the same with p = 3
+    MS_PAIR_MODEL_MULTI4 = 15,    ///< the same with p = 4
+    MS_PAIR_MODEL_MULTI1_GAP = 16, ///< MS_PAIR_MODEL_MULTI1 with the forces' remainder driven by the dipole field in the pair's gap
+    MS_PAIR_MODEL_MULTI2_GAP = 17, ///< the same with p = 2
+    MS_PAIR_MODEL_MULTI3_GAP = 18, ///< the same with p = 3
+    MS_PAIR_MODEL_MULTI4_GAP = 19, ///< the same with p = 4
+    MS_PAIR_MODEL_MULTI1_MOM = 20, ///< MS_PAIR_MODEL_MULTI1 with the forces' remainder driven by the field that gives the order-p pair its mean moment
+    MS_PAIR_MODEL_MULTI2_MOM = 21, ///< the same with p = 2
+    MS_PAIR_MODEL_MULTI3_MOM = 22, ///< the same with p = 3
+    MS_PAIR_MODEL_MULTI4_MOM = 23, ///< the same with p = 4
+    MS_PAIR_MODEL_MULTI1_MOMB = 24, ///< MS_PAIR_MODEL_MULTI1_MOM with the moments' remainder driven by the same field
+    MS_PAIR_MODEL_MULTI2_MOMB = 25, ///< the same with p = 2
+    MS_PAIR_MODEL_MULTI3_MOMB = 26, ///< the same with p = 3
+    MS_PAIR_MODEL_MULTI4_MOMB = 27  ///< the same with p = 4
 };
 
 /// Moments and forces of the study model kind for the cluster d (all radii and susceptibilities

@@ -393,7 +393,60 @@ static void test_split_models(void** state)
     assert_true(fabs(eF[3]) < 0.02 && fabs(eM[3]) < 0.002); // with the three-body term: within the targets
 }
 
-// 9. Bad input is refused with the status of multipole.c.
+// 9. The many-body series of order p plus the exact pair's remainder (pair_multi.c): an isolated
+// oblique pair in an oblique field is exact for every p and every drive (the general solution
+// here as the reference; for the moment-matched drive this needs the two-sphere series of order p
+// to be the cluster series of order p); without a close pair the model is the order-p series
+// itself; in the straight triplet along the field (chi = 10, L/d = 1.05, the coaxial series as the
+// reference) the H0-driven remainder is closer at p = 4 than at p = 1 and 2, and at p = 4 with
+// the moment-matched drive of forces and moments (multi-4-mom2) within the chain targets (2%, 1%),
+// which the H0 drive misses; its total moment is closer than with the moments' remainder driven
+// by H0 (multi-4-mom).
+static void test_multi_models(void** state)
+{
+    (void)state;
+    ms_cluster_def d = oblique_pair();
+    ms_cluster_result ex, r, s;
+    ASSERT_OK(ms_cluster_exact(&d, 1e-10, 0, &ex));
+    for (int kind = MS_PAIR_MODEL_MULTI1; kind <= MS_PAIR_MODEL_MULTI4_MOMB; kind++) {
+        ASSERT_OK(ms_cluster_pair_model(&d, kind, 0.0, &r));
+        for (int i = 0; i < 2; i++)
+            for (int a = 0; a < 3; a++) {
+                ASSERT_ABS(r.F[i][a], ex.F[i][a], 1e-7 * fabs(ex.F[0][1]));
+                ASSERT_ABS(r.m[i][a], ex.m[i][a], 1e-8 * 4.0 * PI);
+            }
+    }
+    for (int p = 1; p <= 4; p++) { // range 2.0001: no pair is close
+        ASSERT_OK(ms_cluster_series(&d, p, &s));
+        ASSERT_OK(ms_cluster_pair_model(&d, MS_PAIR_MODEL_MULTI1 + p - 1, 2.0001, &r));
+        for (int i = 0; i < 2; i++)
+            for (int a = 0; a < 3; a++) {
+                ASSERT_ABS(r.m[i][a], s.m[i][a], 1e-13 * 4.0 * PI);
+                ASSERT_ABS(r.F[i][a], s.F[i][a], 1e-13);
+            }
+    }
+    ms_coaxial_def c = ms_coaxial_chain(3, 2.1, 10.0, 0);
+    ms_coaxial_result cx;
+    ASSERT_OK(ms_coaxial_exact(&c, 1e-9, 0, &cx));
+    const double H0[3] = {0.0, 0.0, 1.0};
+    ms_cluster_def l = line_def(&c, H0);
+    double eF[4];
+    for (int p = 1; p <= 4; p++) {
+        ASSERT_OK(ms_cluster_pair_model(&l, MS_PAIR_MODEL_MULTI1 + p - 1, 0.0, &r));
+        eF[p - 1] = fabs(r.F[0][2] / cx.Fz[0] - 1.0);
+    }
+    assert_true(eF[3] < eF[0] && eF[3] < eF[1]);
+    assert_true(eF[3] > 0.02); // H0 drive: -3.6%
+    ASSERT_OK(ms_cluster_pair_model(&l, MS_PAIR_MODEL_MULTI4_MOMB, 0.0, &r));
+    const double Mx = 4.0 * PI * cx.A1_total;
+    assert_true(fabs(r.F[0][2] / cx.Fz[0] - 1.0) < 0.02);
+    const double eM2 = fabs((r.m[0][2] + r.m[1][2] + r.m[2][2]) / Mx - 1.0);
+    assert_true(eM2 < 0.01);
+    ASSERT_OK(ms_cluster_pair_model(&l, MS_PAIR_MODEL_MULTI4_MOM, 0.0, &r)); // the moments' remainder driven by H0: further off
+    assert_true(fabs((r.m[0][2] + r.m[1][2] + r.m[2][2]) / Mx - 1.0) > eM2);
+}
+
+// 10. Bad input is refused with the status of multipole.c.
 static void test_bad_input(void** state)
 {
     (void)state;
@@ -422,6 +475,7 @@ int main(void)
         cmocka_unit_test(test_order_one_is_point_dipoles),
         cmocka_unit_test(test_pair_models),
         cmocka_unit_test(test_split_models),
+        cmocka_unit_test(test_multi_models),
         cmocka_unit_test(test_bad_input),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
