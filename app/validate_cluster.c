@@ -29,8 +29,8 @@ const char* const VALIDATE_CLUSTER_HELP =
     "            force error |F_model - F_exact| / max(|F_exact|, 0.1 F_rms), F_rms the cluster's RMS force.\n"
     "            --model: default (magsep's model, the DEM code path) or a study model of a near-field\n"
     "            correction (docs/magnetics.md): dipole, pair, pair-local, pair-gap, pair-hybrid, pair-resist,\n"
-    "            split-1, split-2, split-3, split-1-3b, split-2-3b, split-3-3b, multi-P, multi-P-gap, multi-P-mom (P = 1 to 4)\n"
-    "            (equal spheres; not the DEM path).\n"
+    "            split-1, split-2, split-3, split-1-3b, split-2-3b, split-3-3b, multi-P, multi-P-gap, multi-P-mom,\n"
+    "            multi-P-mom2 (P = 1 to 4), multi-4-near1.25, multi-4-near1.5 (equal spheres; not the DEM path).\n"
     "            --near-field LIST: the DEM code path with magnetic.near_field each of the comma list (none, pair,\n"
     "            pair-hybrid; default none), one row each, on the same clusters and exact solutions; not with --model.\n"
     "            --csv: one row per sphere: sample,N,chi,sphere,Fx_exact,Fy_exact,Fz_exact,Fx_model,Fy_model,\n"
@@ -173,10 +173,12 @@ int app_parse_study_model(const char* cmd, const char* v, int* kind)
     else if (v && !strcmp(v, "split-1-3b")) *kind = MS_PAIR_MODEL_SPLIT1_3B;
     else if (v && !strcmp(v, "split-2-3b")) *kind = MS_PAIR_MODEL_SPLIT2_3B;
     else if (v && !strcmp(v, "split-3-3b")) *kind = MS_PAIR_MODEL_SPLIT3_3B;
+    else if (v && !strcmp(v, "multi-4-near1.25")) *kind = MS_PAIR_MODEL_MULTI4_NEAR125;
+    else if (v && !strcmp(v, "multi-4-near1.5")) *kind = MS_PAIR_MODEL_MULTI4_NEAR15;
     else if (v && !strncmp(v, "multi-", 6) && v[6] >= '1' && v[6] <= '4' && (!v[7] || !strcmp(v + 7, "-gap") || !strcmp(v + 7, "-mom") || !strcmp(v + 7, "-mom2")))
         *kind = (!v[7] ? MS_PAIR_MODEL_MULTI1 : v[8] == 'g' ? MS_PAIR_MODEL_MULTI1_GAP : v[11] ? MS_PAIR_MODEL_MULTI1_MOMB : MS_PAIR_MODEL_MULTI1_MOM) + (v[6] - '1');
     else {
-        fprintf(stderr, "magsep validate %s: option --model: bad value '%s' (allowed: default, dipole, pair, pair-local, pair-gap, pair-hybrid, pair-resist, split-1, split-2, split-3, split-1-3b, split-2-3b, split-3-3b, multi-P, multi-P-gap, multi-P-mom with P 1 to 4)\n",
+        fprintf(stderr, "magsep validate %s: option --model: bad value '%s' (allowed: default, dipole, pair, pair-local, pair-gap, pair-hybrid, pair-resist, split-1, split-2, split-3, split-1-3b, split-2-3b, split-3-3b, multi-P, multi-P-gap, multi-P-mom, multi-P-mom2 with P 1 to 4, multi-4-near1.25, multi-4-near1.5)\n",
                 cmd, v ? v : "");
         return 0;
     }

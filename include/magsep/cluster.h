@@ -78,7 +78,9 @@ enum {
     MS_PAIR_MODEL_MULTI1_MOMB = 24, ///< MS_PAIR_MODEL_MULTI1_MOM with the moments' remainder driven by the same field
     MS_PAIR_MODEL_MULTI2_MOMB = 25, ///< the same with p = 2
     MS_PAIR_MODEL_MULTI3_MOMB = 26, ///< the same with p = 3
-    MS_PAIR_MODEL_MULTI4_MOMB = 27  ///< the same with p = 4
+    MS_PAIR_MODEL_MULTI4_MOMB = 27, ///< the same with p = 4
+    MS_PAIR_MODEL_MULTI4_NEAR125 = 28, ///< MS_PAIR_MODEL_MULTI4_MOMB with the degrees above 1 coupled only between pairs closer than L/d = 1.25 (the others: dipoles, and the exact pair minus the dipole pair)
+    MS_PAIR_MODEL_MULTI4_NEAR15 = 29   ///< the same, pairs closer than L/d = 1.5
 };
 
 /// Moments and forces of the study model kind for the cluster d (all radii and susceptibilities

@@ -33,6 +33,7 @@
 #include "magsep/cluster.h"
 
 #include "magnetic/dense.h"
+#include "magnetic/pair_multi.h"
 
 #include <complex.h>
 #include <math.h>
@@ -195,7 +196,30 @@ static void coupling_add(const ms_cluster_def* d, int p, int i, int s, m2l_geo* 
 #undef CL_AT
 }
 
+// The order of the coupling between spheres i and s: p if their centres are closer than near x
+// their mean radius, 1 (the dipoles) otherwise (cluster_series_near).
+static int pair_order(const ms_cluster_def* d, int p, double near, int i, int s)
+{
+    if (near == INFINITY) return p;
+    double r2 = 0.0;
+    for (int c = 0; c < 3; c++) r2 += (d->x[i][c] - d->x[s][c]) * (d->x[i][c] - d->x[s][c]);
+    return sqrt(r2) < 0.5 * near * (d->radius[i] + d->radius[s]) ? p : 1;
+}
+
+static ms_status series_impl(const ms_cluster_def* d, int p, double near, ms_cluster_result* out);
+
 ms_status ms_cluster_series(const ms_cluster_def* d, int p, ms_cluster_result* out)
+{
+    return series_impl(d, p, INFINITY, out);
+}
+
+ms_status cluster_series_near(const ms_cluster_def* d, int p, double near, ms_cluster_result* out)
+{
+    if (!(near >= 0.0)) return ms_error(MS_ERR_INPUT, "cluster: near-pair distance %g (allowed: >= 0)", near);
+    return series_impl(d, p, near, out);
+}
+
+static ms_status series_impl(const ms_cluster_def* d, int p, double near, ms_cluster_result* out)
 {
     MS_TRY(check_def(d));
     if (!out) return ms_error(MS_ERR_INPUT, "cluster: NULL output");
@@ -226,7 +250,7 @@ ms_status ms_cluster_series(const ms_cluster_def* d, int p, ms_cluster_result* o
             if (k > 0) D.rhs[bi + ridx(1, k, 1)] = -g1 * cimag(l);
         }
         for (int s = 0; s < ns; s++)
-            if (s != i) coupling_add(d, p, i, s, &g, lnf, D.M, rs, cs, bi, (size_t)s * U1);
+            if (s != i) coupling_add(d, pair_order(d, p, near, i, s), i, s, &g, lnf, D.M, rs, cs, bi, (size_t)s * U1);
     }
     char what[96];
     snprintf(what, sizeof what, "%d spheres, order %d", ns, p);
@@ -256,10 +280,11 @@ ms_status ms_cluster_series(const ms_cluster_def* d, int p, ms_cluster_result* o
             if (s == i) continue;
             geo_set(&g, d->x[i], d->x[s]);
             const double complex* Os = O + (size_t)s * nO;
-            for (int j = 1; j <= p + 1; j++)
+            const int q = pair_order(d, p, near, i, s);
+            for (int j = 1; j <= q + 1; j++)
                 for (int k = 0; k <= j; k++) {
                     double complex acc = 0.0;
-                    for (int n = 1; n <= p; n++)
+                    for (int n = 1; n <= q; n++)
                         for (int m = -n; m <= n; m++) acc += m2l_coef(&g, lnf, j, k, n, m, 0.0) * Os[cidx(n, m)];
                     Li[cidx(j, k)] += acc;
                     if (k > 0) Li[cidx(j, -k)] = conj(Li[cidx(j, k)]);

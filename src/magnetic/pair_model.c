@@ -316,7 +316,7 @@ ms_status ms_cluster_pair_model(const ms_cluster_def* d, int kind, double range,
     if (!d || !out) return ms_error(MS_ERR_INPUT, "pair model: NULL argument");
     if (d->n < 1 || d->n > MS_CLUSTER_MAX)
         return ms_error(MS_ERR_INPUT, "pair model: %d spheres (allowed: 1 to %d)", d->n, MS_CLUSTER_MAX);
-    if (kind < MS_PAIR_MODEL_DIPOLE || kind > MS_PAIR_MODEL_MULTI4_MOMB)
+    if (kind < MS_PAIR_MODEL_DIPOLE || kind > MS_PAIR_MODEL_MULTI4_NEAR15)
         return ms_error(MS_ERR_INPUT, "pair model: unknown kind %d", kind);
     for (int i = 1; i < d->n; i++)
         if (d->radius[i] != d->radius[0] || d->chi[i] != d->chi[0])
@@ -326,10 +326,12 @@ ms_status ms_cluster_pair_model(const ms_cluster_def* d, int kind, double range,
     if (!(range >= 2.0)) range = 6.0;
     memset(out, 0, sizeof *out);
     if (kind == MS_PAIR_MODEL_RESIST) return resist_model(d, range, out);
-    if (kind >= MS_PAIR_MODEL_MULTI1_MOMB) return cluster_multi_model(d, kind - MS_PAIR_MODEL_MULTI1_MOMB + 1, 3, range, out);
-    if (kind >= MS_PAIR_MODEL_MULTI1_MOM) return cluster_multi_model(d, kind - MS_PAIR_MODEL_MULTI1_MOM + 1, 2, range, out);
-    if (kind >= MS_PAIR_MODEL_MULTI1_GAP) return cluster_multi_model(d, kind - MS_PAIR_MODEL_MULTI1_GAP + 1, 1, range, out);
-    if (kind >= MS_PAIR_MODEL_MULTI1) return cluster_multi_model(d, kind - MS_PAIR_MODEL_MULTI1 + 1, 0, range, out);
+    if (kind == MS_PAIR_MODEL_MULTI4_NEAR125) return cluster_multi_model(d, 4, 3, range, 2.5, out);
+    if (kind == MS_PAIR_MODEL_MULTI4_NEAR15) return cluster_multi_model(d, 4, 3, range, 3.0, out);
+    if (kind >= MS_PAIR_MODEL_MULTI1_MOMB) return cluster_multi_model(d, kind - MS_PAIR_MODEL_MULTI1_MOMB + 1, 3, range, INFINITY, out);
+    if (kind >= MS_PAIR_MODEL_MULTI1_MOM) return cluster_multi_model(d, kind - MS_PAIR_MODEL_MULTI1_MOM + 1, 2, range, INFINITY, out);
+    if (kind >= MS_PAIR_MODEL_MULTI1_GAP) return cluster_multi_model(d, kind - MS_PAIR_MODEL_MULTI1_GAP + 1, 1, range, INFINITY, out);
+    if (kind >= MS_PAIR_MODEL_MULTI1) return cluster_multi_model(d, kind - MS_PAIR_MODEL_MULTI1 + 1, 0, range, INFINITY, out);
     if (kind >= MS_PAIR_MODEL_SPLIT1_3B) return ms_cluster_split_3body(d, kind - MS_PAIR_MODEL_SPLIT1_3B + 1, range, 0, out);
     if (kind >= MS_PAIR_MODEL_SPLIT1) return ms_cluster_split(d, kind - MS_PAIR_MODEL_SPLIT1 + 1, range, 0, out);
     const int n = d->n;

@@ -71,12 +71,12 @@ static ms_status pair_remainder(const ms_cluster_def* d, int i, int j, const ms_
     return MS_OK;
 }
 
-ms_status cluster_multi_model(const ms_cluster_def* d, int p, int drive, double range, ms_cluster_result* out)
+ms_status cluster_multi_model(const ms_cluster_def* d, int p_near, int drive, double range, double near, ms_cluster_result* out)
 {
-    if (p < 1 || p > 8) return ms_error(MS_ERR_INPUT, "multi model: order p = %d (allowed: 1 to 8)", p);
+    if (p_near < 1 || p_near > 8) return ms_error(MS_ERR_INPUT, "multi model: order p = %d (allowed: 1 to 8)", p_near);
     const int n = d->n;
     const double a = d->radius[0], chi = d->chi[0];
-    MS_TRY(ms_cluster_series(d, p, out));
+    MS_TRY(cluster_series_near(d, p_near, near, out));
     double Fadd[MS_CLUSTER_MAX][3], madd[MS_CLUSTER_MAX][3];
     memset(Fadd, 0, sizeof Fadd);
     memset(madd, 0, sizeof madd);
@@ -89,6 +89,7 @@ ms_status cluster_multi_model(const ms_cluster_def* d, int p, int drive, double 
             if (L < 2.0 * (1.0 - 1e-12))
                 return ms_error(MS_ERR_RANGE, "multi model: spheres %d and %d overlap (L/a = %g)", j, i, L);
             for (int c = 0; c < 3; c++) e[c] /= L * a;
+            const int p = L < near ? p_near : 1; // the order at which this pair is coupled in the series
             ms_two_sphere t;
             ms_status st = ms_two_sphere_exact(chi, fmax(L, 2.0), L < 2.02 ? 1e-7 : 1e-10, 0, &t);
             if (st != MS_OK && !(st == MS_ERR_NOT_CONVERGED && t.rel_change < 1e-5)) return st;
@@ -123,6 +124,6 @@ ms_status cluster_multi_model(const ms_cluster_def* d, int p, int drive, double 
             out->m[i][c] += madd[i][c];
             out->F[i][c] += Fadd[i][c];
         }
-    out->order = p;
+    out->order = p_near;
     return MS_OK;
 }

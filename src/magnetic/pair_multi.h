@@ -8,6 +8,12 @@
 /// closer than range radii, the exact pair minus the order-p pair; the forces' remainder driven by
 /// H0 (drive 0), by the dipole field in the pair's gap (1) or by the uniform field that gives the
 /// order-p pair its mean moment (2). order is set to p.
-ms_status cluster_multi_model(const ms_cluster_def* d, int p, int drive, double range, ms_cluster_result* out);
+/// near: pairs closer than near radii couple at order p, the others at order 1 (the dipoles; their
+/// remainder is the exact pair minus the dipole pair); INFINITY: every pair at order p.
+ms_status cluster_multi_model(const ms_cluster_def* d, int p, int drive, double range, double near, ms_cluster_result* out);
+
+/// ms_cluster_series with the coupling of spheres farther apart than near x their mean radius
+/// truncated to the dipoles (cluster.c); near = INFINITY is ms_cluster_series.
+ms_status cluster_series_near(const ms_cluster_def* d, int p, double near, ms_cluster_result* out);
 
 #endif

@@ -396,7 +396,8 @@ static void test_split_models(void** state)
 // 9. The many-body series of order p plus the exact pair's remainder (pair_multi.c): an isolated
 // oblique pair in an oblique field is exact for every p and every drive (the general solution
 // here as the reference; for the moment-matched drive this needs the two-sphere series of order p
-// to be the cluster series of order p); without a close pair the model is the order-p series
+// to be the cluster series of order p), also where the higher degrees couple close pairs only
+// and the pair is coupled by its dipoles (the remainder then the exact minus the dipole pair); without a close pair the model is the order-p series
 // itself; in the straight triplet along the field (chi = 10, L/d = 1.05, the coaxial series as the
 // reference) the H0-driven remainder is closer at p = 4 than at p = 1 and 2, and at p = 4 with
 // the moment-matched drive of forces and moments (multi-4-mom2) within the chain targets (2%, 1%),
@@ -408,12 +409,24 @@ static void test_multi_models(void** state)
     ms_cluster_def d = oblique_pair();
     ms_cluster_result ex, r, s;
     ASSERT_OK(ms_cluster_exact(&d, 1e-10, 0, &ex));
-    for (int kind = MS_PAIR_MODEL_MULTI1; kind <= MS_PAIR_MODEL_MULTI4_MOMB; kind++) {
+    for (int kind = MS_PAIR_MODEL_MULTI1; kind <= MS_PAIR_MODEL_MULTI4_NEAR15; kind++) {
         ASSERT_OK(ms_cluster_pair_model(&d, kind, 0.0, &r));
         for (int i = 0; i < 2; i++)
             for (int a = 0; a < 3; a++) {
                 ASSERT_ABS(r.F[i][a], ex.F[i][a], 1e-7 * fabs(ex.F[0][1]));
                 ASSERT_ABS(r.m[i][a], ex.m[i][a], 1e-8 * 4.0 * PI);
+            }
+    }
+    ms_cluster_def w = d; // the pair at L = 2.6: coupled by dipoles only in multi-4-near1.25, at order 4 in multi-4-near1.5
+    for (int c = 0; c < 3; c++) w.x[1][c] = w.x[0][c] + (d.x[1][c] - d.x[0][c]) * (2.6 / 2.2);
+    ms_cluster_result ew;
+    ASSERT_OK(ms_cluster_exact(&w, 1e-10, 0, &ew));
+    for (int kind = MS_PAIR_MODEL_MULTI4_NEAR125; kind <= MS_PAIR_MODEL_MULTI4_NEAR15; kind++) {
+        ASSERT_OK(ms_cluster_pair_model(&w, kind, 0.0, &r));
+        for (int i = 0; i < 2; i++)
+            for (int a = 0; a < 3; a++) {
+                ASSERT_ABS(r.F[i][a], ew.F[i][a], 1e-7 * fabs(ew.F[0][1]));
+                ASSERT_ABS(r.m[i][a], ew.m[i][a], 1e-8 * 4.0 * PI);
             }
     }
     for (int p = 1; p <= 4; p++) { // range 2.0001: no pair is close
