@@ -74,6 +74,15 @@ assert e < 1e-3, e  # the pair's order P = 4 + 4/sqrt(gap/a) converges it to abo
 print("ok", e)
 PY
 check "validate cluster --model split-3-3b: an isolated pair is exact ($(cat ps.txt))" grep -q ok ps.txt
+run_cli pmu validate cluster --n 2 --chi 10 --samples 2 --model multi-4-mom2 --csv
+expect_rc 0 "validate cluster --model multi-4-mom2"
+"$PY" - pmu.out > pmu.txt 2>&1 <<'PY'
+import csv, sys
+e = max(float(r["rel_err"]) for r in csv.DictReader(open(sys.argv[1])))
+assert e < 1e-3, e  # the exact side is converged to 1e-4; the model's pair is exact by construction
+print("ok", e)
+PY
+check "validate cluster --model multi-4-mom2: an isolated pair is exact ($(cat pmu.txt))" grep -q ok pmu.txt
 run_cli badm validate cluster --model nope
 expect_rc 2 "validate cluster --model nope"
 contains badm.err "option --model: bad value 'nope'" "validate cluster --model nope message"
