@@ -18,8 +18,11 @@
 // order-p moments of every other sphere (pairs closer than 4 a; MS_PAIR_MODEL_MULTI1_GAP..4_GAP),
 // or the uniform field in which the order-p pair alone has the pair's mean order-p moment
 // mbar = (m_i + m_j)/2 of the many-body series: Hl = (mbar.e) e/(V A_par,p) + mbar_t/(V A_perp,p),
-// V = 4 pi a^3 (MS_PAIR_MODEL_MULTI1_MOM..4_MOM). The moments' remainder keeps H0 in every
-// variant (as in MS_PAIR_MODEL_HYBRID).
+// V = 4 pi a^3 (MS_PAIR_MODEL_MULTI1_MOM..4_MOM). The moments' remainder keeps H0 (as in
+// MS_PAIR_MODEL_HYBRID), but for MS_PAIR_MODEL_MULTI1_MOMB..4_MOMB, where the moment-matched field
+// drives it too (one pass from the series' moments). With near finite (MS_PAIR_MODEL_MULTI4_NEAR*)
+// only pairs closer than near radii couple their degrees above 1 in the series
+// (cluster_series_near); a pair coupled by its dipoles takes the exact minus the dipole pair.
 #include "magsep/cluster.h"
 #include "magsep/two_sphere.h"
 
