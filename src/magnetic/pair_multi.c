@@ -45,7 +45,7 @@ static void dip_field(const double* x, const double* y, const double* m, double*
 
 // The remainder of the pair (i, j) in the field Hl: moment dm (the same on both) and force dF on i.
 static ms_status pair_remainder(const ms_cluster_def* d, int i, int j, const ms_two_sphere* t, double L, const double* e,
-                           int p, const double* Hl, double* dm, double* dF)
+                              int p, const double* Hl, double* dm, double* dF)
 {
     const double a = d->radius[0];
     ms_cluster_def q;
