@@ -351,6 +351,9 @@ void fl_fluid_free(void* ctx)
         if (c == 0 && f->pghost) ms_free(f->pghost, 0);
         fl_free(&f->cutdiag[c]);
         fl_free(&f->aper[c]);
+        if (f->cc[c]) ms_free(f->cc[c], 0);
+        if (f->cck[c]) ms_free(f->cck[c], 0);
+        if (f->ccmark[c]) ms_free(f->ccmark[c], 0);
         if (f->wall[c]) ms_free(f->wall[c], 0);
         if (f->wnode[c]) ms_free(f->wnode[c], 0);
         if (f->wwgt[c]) ms_free(f->wwgt[c], 0);

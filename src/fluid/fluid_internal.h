@@ -76,6 +76,35 @@ typedef struct fl_cut_link {
     double coef, ub;
 } fl_cut_link;
 
+/// Cut-cell pressure (fluid.ibm.method: cut_cell): a face node m of a velocity component that
+/// enters the centroid-located face flux (docs/fluid.md section 4). On a cut face (0 < A < 1)
+/// the flux of the liquid part is A h u at its centroid, interpolated linearly along the face
+/// from the node and its neighbours towards the centroid,
+///   u_c = (1 - w[0] - w[1]) u(m) + w[0] u(p[0]) + w[1] u(p[1])   (np partners, 0..2),
+/// and the gradient that the projection applies at m is the adjoint of that divergence,
+///   G_m phi = sum_k gc[k] (phi(g[k]) - phi(g[k] - st)) / h,  sum_k gc[k] = 1,
+/// so that the Poisson operator D G stays symmetric and the projected field satisfies the
+/// centroid-flux divergence exactly. np = 0: m is only a partner of neighbouring cut faces.
+typedef struct fl_cc_node {
+    size_t m;
+    int np, ng;
+    size_t p[2];
+    double w[2];
+    size_t g[3];
+    double gc[3];
+} fl_cc_node;
+
+/// A term of the Poisson operator across an involved face f: its flux is
+/// sum k (phi(g) - phi(g - st)) / h over the entries of f (cut-cell centroid flux).
+typedef struct fl_cc_link {
+    size_t f, g;
+    double k;
+} fl_cc_link;
+
+/// Test hook: true makes the cut-cell method take the face flux at the face centre (the
+/// flux of earlier versions), for the convergence test that compares the two. Default false.
+extern bool fl_cut_face_centre_flux;
+
 /// A cell closed off by immersed solids (every face imposed): its pressure is set from
 /// neighbours that come earlier in the list (or are liquid cells).
 typedef struct fl_dead_cell {
@@ -156,6 +185,11 @@ struct ms_fluid {
     // each face of a component (its aperture, 1 away from solids) and the cells with an open face
     double* aper[3];
     uint8_t* cell_open;
+    fl_cc_node* cc[3];    // cut cell: the nodes of the centroid-located face flux (fl_cc_node; NULL otherwise)
+    size_t ncc[3];
+    fl_cc_link* cck[3];   // cut cell: the Poisson terms across the involved faces
+    size_t ncck[3];
+    uint8_t* ccmark[3];   // cut cell: 1 on the involved faces (their links come from cck), per node
     fl_dead_cell* dead;
     size_t ndead;
     uint8_t* solid_cell;  // cell centre inside a solid

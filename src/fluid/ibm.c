@@ -302,13 +302,15 @@ static ms_status cut_links_build(ms_fluid* f)
 // Cut-cell pressure (fluid.ibm.method: cut_cell): the liquid fraction of a segment from x
 // along axis t of length len, the crossings of the surface found by regula falsi on the signed
 // distance (exact for a straight segment that the surface crosses at most once).
-static double segment_fraction(const ms_fluid* f, const double x[3], int t, double len)
+// *mid (if not NULL): the midpoint of the liquid part, as a fraction of len from x.
+static double segment_fraction(const ms_fluid* f, const double x[3], int t, double len, double* mid)
 {
     double xa[3], xb[3];
     memcpy(xa, x, sizeof xa);
     memcpy(xb, x, sizeof xb);
     xb[t] += len;
     double ga = fl_sdf(f, xa, NULL), gb = fl_sdf(f, xb, NULL);
+    if (mid) *mid = 0.5;
     if (ga >= 0 && gb >= 0) return 1.0;
     if (ga <= 0 && gb <= 0) return 0.0;
     double t0 = 0, t1 = 1, g0 = ga, g1 = gb, tc = ga / (ga - gb);
@@ -322,6 +324,7 @@ static double segment_fraction(const ms_fluid* f, const double x[3], int t, doub
         if ((gc > 0) == (g0 > 0)) { t0 = tc; g0 = gc; g1 *= 0.5; }
         else { t1 = tc; g1 = gc; g0 *= 0.5; }
     }
+    if (mid) *mid = ga > 0 ? 0.5 * tc : 0.5 * (1.0 + tc);
     return ga > 0 ? tc : 1.0 - tc;
 }
 
@@ -359,7 +362,7 @@ static ms_status apertures_build(ms_fluid* f)
                             double xs[3] = {x[0], x[1], x[2]};
                             xs[ta] -= 0.5 * G->h[ta];
                             if (tb >= 0) xs[tb] += ((s + 0.5) / S - 0.5) * G->h[tb];
-                            a += segment_fraction(f, xs, ta, G->h[ta]);
+                            a += segment_fraction(f, xs, ta, G->h[ta], NULL);
                         }
                         a /= S;
                         if (a < 1e-6) a = 0; // (a sliver: a link of no weight)
@@ -392,6 +395,169 @@ static ms_status apertures_build(ms_fluid* f)
                 f->cell_open[m] = open;
             }
     return MS_OK;
+}
+
+bool fl_cut_face_centre_flux = false;
+
+// The centroid-located face flux of the cut-cell pressure (fl_cc_node, docs/fluid.md section 4).
+// The aperture-weighted divergence sum +-A u / h takes u at the face centre; on a cut face the
+// velocity varies across the face (no slip on the surface), and the flux of its liquid part is
+// A h u(x_c), x_c the liquid part's centroid: for u linear across the face (u = tau eta, eta the
+// distance to the surface) the centre value makes an O(h^2) error in each cut face's flux, of
+// the order of the flux itself, which the projection then imposes on the cells next to the
+// surface. Here u(x_c) is interpolated linearly along the face, from the node m towards its
+// neighbour p along each tangential axis a with weight |x_c - x_m|_a / h_a (Pi: u_c = Pi u).
+// The divergence is D u = S A Pi u / h (S the cell-face incidence), the projection's gradient
+// G = W Pi^T A S^T / h with W the inverse of the column sums of A Pi at each node (so that G is
+// consistent: the weights gc of each node sum to 1; with Pi = I it is the plain difference), and
+// the Poisson operator D G = S (A Pi W Pi^T A) S^T / h^2 is symmetric (CG). The involved faces
+// are interior and not on a periodic seam; a node that would be the partner of two cut faces
+// from opposite sides along one axis is dropped from both (so that the operator couples cells
+// at most one apart along each axis: a box stencil).
+static ms_status centroids_build(ms_fluid* f)
+{
+    const fl_grid* G = &f->g;
+    const int S = G->dim == 3 ? 4 : 1;
+    ms_status st = MS_OK;
+    int* slot = ms_alloc(sizeof(int) * G->size);
+    uint8_t* pdir = ms_calloc(G->size, 1); // bits 2a + (s > 0): partner of a cut face from that side
+    if (!slot || !pdir) { st = ms_error(MS_ERR_NOMEM, "fluid: out of memory"); goto done; }
+    for (int c = 0; c < G->dim && st == MS_OK; c++) {
+        const double* A = f->aper[c];
+        const uint8_t* mk = f->mask[c];
+        int ta = -1, tb = -1;
+        for (int a = 0; a < G->dim; a++)
+            if (a != c) { if (ta < 0) ta = a; else tb = a; }
+        const int tax[2] = {ta, tb};
+        // an upper bound of the cut rows: every node of the component with 0 < A < 1
+        size_t ncut = 0;
+        for (size_t m = 0; m < G->size; m++)
+            if (A[m] > 0 && A[m] < 1) ncut++;
+        fl_cc_node* rows = ms_calloc(3 * ncut + 1, sizeof(fl_cc_node));
+        if (!rows) { st = ms_error(MS_ERR_NOMEM, "fluid: out of memory"); break; }
+        size_t nrow = 0;
+        memset(pdir, 0, G->size);
+        // the cut faces and their partners (before the conflict rule); faces 1 .. n - 1 along c
+        for (int k = 0; k < G->n[2]; k++)
+            for (int j = 0; j < G->n[1]; j++)
+                for (int i = 0; i < G->n[0]; i++) {
+                    int id[3] = {i, j, k};
+                    if (id[c] == 0) continue; // boundary faces and the periodic seam: face-centre flux
+                    size_t m = fl_idx(G, i, j, k);
+                    if (!(A[m] > 0 && A[m] < 1)) continue;
+                    if (mk[m] != FL_FREE && mk[m] != FL_SOLID && mk[m] != FL_FORCED) continue;
+                    // the liquid part's centroid, relative to the face centre, in units of h
+                    double x[3], ca = 0, cb = 0, tot = 0;
+                    fl_node_pos(G, c, i, j, k, x);
+                    for (int s = 0; s < S; s++) {
+                        double xs[3] = {x[0], x[1], x[2]}, mid, yb = 0;
+                        xs[ta] -= 0.5 * G->h[ta];
+                        if (tb >= 0) { yb = (s + 0.5) / S - 0.5; xs[tb] += yb * G->h[tb]; }
+                        double fr = segment_fraction(f, xs, ta, G->h[ta], &mid);
+                        ca += fr * (mid - 0.5);
+                        cb += fr * yb;
+                        tot += fr;
+                    }
+                    if (!(tot > 0)) continue;
+                    const double off[2] = {ca / tot, cb / tot};
+                    fl_cc_node r = {.m = m};
+                    for (int q = 0; q < 2; q++) {
+                        int a = tax[q];
+                        if (a < 0 || fabs(off[q]) < 1e-12) continue;
+                        int sg = off[q] > 0 ? 1 : -1, ip = id[a] + sg;
+                        if (ip < 0 || ip >= G->n[a]) continue; // no partner beyond the box or a periodic seam
+                        size_t p = m + (size_t)(sg * G->st[a]);
+                        if (!(A[p] > 0) || (mk[p] != FL_FREE && mk[p] != FL_SOLID && mk[p] != FL_FORCED)) continue;
+                        r.p[r.np] = p;
+                        r.w[r.np] = fabs(off[q]);
+                        r.np++;
+                        pdir[p] |= (uint8_t)(1u << (2 * a + (sg > 0)));
+                    }
+                    if (r.np) rows[nrow++] = r;
+                }
+        // the conflict rule: a partner from both sides along one axis is dropped from both
+        size_t keep = 0;
+        for (size_t q = 0; q < nrow; q++) {
+            fl_cc_node* r = &rows[q];
+            int np = 0;
+            for (int e = 0; e < r->np; e++) {
+                size_t p = r->p[e];
+                int a = -1;
+                for (int b = 0; b < G->dim; b++)
+                    if ((ptrdiff_t)p - (ptrdiff_t)r->m == G->st[b] || (ptrdiff_t)r->m - (ptrdiff_t)p == G->st[b]) a = b;
+                if (((pdir[p] >> (2 * a)) & 3u) == 3u) continue;
+                r->p[np] = p;
+                r->w[np] = r->w[e];
+                np++;
+            }
+            r->np = np;
+            if (np) rows[keep++] = *r;
+        }
+        nrow = keep;
+        // the involved nodes: the cut rows, then their partners that are not cut rows themselves
+        for (size_t m = 0; m < G->size; m++) slot[m] = -1;
+        for (size_t q = 0; q < nrow; q++) slot[rows[q].m] = (int)q;
+        size_t nn = nrow;
+        for (size_t q = 0; q < nrow; q++)
+            for (int e = 0; e < rows[q].np; e++) {
+                size_t p = rows[q].p[e];
+                if (slot[p] < 0) { rows[nn] = (fl_cc_node){.m = p}; slot[p] = (int)nn++; }
+            }
+        // the columns of A Pi: node k gets (g, Pi_gk A_g) from every row g that reads it
+        for (size_t q = 0; q < nn; q++) {
+            fl_cc_node* r = &rows[q];
+            double own = 1.0;
+            for (int e = 0; e < r->np; e++) own -= r->w[e];
+            r->g[r->ng] = r->m;
+            r->gc[r->ng++] = own * A[r->m];
+        }
+        for (size_t q = 0; q < nrow; q++)
+            for (int e = 0; e < rows[q].np; e++) {
+                fl_cc_node* r = &rows[slot[rows[q].p[e]]];
+                if (r->ng >= 3) { st = ms_error(MS_ERR_INTERNAL, "fluid: cut-cell centroid flux: a node read by more than 2 cut faces"); break; }
+                r->g[r->ng] = rows[q].m;
+                r->gc[r->ng++] = rows[q].w[e] * A[rows[q].m];
+            }
+        if (st != MS_OK) { ms_free(rows, 0); break; }
+        for (size_t q = 0; q < nn; q++) {
+            fl_cc_node* r = &rows[q];
+            double sum = 0;
+            for (int e = 0; e < r->ng; e++) sum += r->gc[e];
+            for (int e = 0; e < r->ng; e++) r->gc[e] /= sum;
+        }
+        // the Poisson terms: K_fg = A_f sum_k Pi_fk c_kg over the involved faces f
+        fl_cc_link* K = ms_alloc((9 * nn + 1) * sizeof(fl_cc_link));
+        f->ccmark[c] = ms_calloc(G->size, 1);
+        if (!K || !f->ccmark[c]) { ms_free(rows, 0); if (K) ms_free(K, 0); st = ms_error(MS_ERR_NOMEM, "fluid: out of memory"); break; }
+        size_t nk = 0;
+        for (size_t q = 0; q < nn; q++) {
+            const fl_cc_node* r = &rows[q];
+            size_t k0 = nk;
+            double own = 1.0;
+            for (int e = 0; e < r->np; e++) own -= r->w[e];
+            for (int e = -1; e < r->np; e++) {
+                const fl_cc_node* kn = e < 0 ? r : &rows[slot[r->p[e]]];
+                const double pw = e < 0 ? own : r->w[e];
+                for (int t = 0; t < kn->ng; t++) {
+                    size_t g = kn->g[t];
+                    double v = A[r->m] * pw * kn->gc[t];
+                    size_t z = k0;
+                    while (z < nk && K[z].g != g) z++;
+                    if (z == nk) K[nk++] = (fl_cc_link){r->m, g, 0.0};
+                    K[z].k += v;
+                }
+            }
+            f->ccmark[c][r->m] = 1;
+        }
+        f->cc[c] = rows;
+        f->ncc[c] = nn;
+        f->cck[c] = K;
+        f->ncck[c] = nk;
+    }
+done:
+    if (slot) ms_free(slot, 0);
+    if (pdir) ms_free(pdir, 0);
+    return st;
 }
 
 ms_status fl_ibm_build(ms_fluid* f)
@@ -516,6 +682,7 @@ ms_status fl_ibm_build(ms_fluid* f)
     f->stats.ibm_nodes = f->nibm[0] + f->nibm[1] + f->nibm[2];
     if (st == MS_OK && f->def.ibm_method != MS_IBM_DIRECT_FORCING) st = cut_links_build(f);
     if (st == MS_OK && f->def.ibm_method == MS_IBM_CUT_CELL) st = apertures_build(f);
+    if (st == MS_OK && f->def.ibm_method == MS_IBM_CUT_CELL && !fl_cut_face_centre_flux) st = centroids_build(f);
     if (st == MS_OK && f->def.ibm_method != MS_IBM_DIRECT_FORCING) st = pressure_ghosts_build(f);
     if (st == MS_OK) st = dead_cells_build(f);
     return st;

@@ -3,7 +3,9 @@
 //   -L phi = -b   over all cells (those inside immersed solids included, see ibm.c),
 // or, with the cut-cell pressure (fluid.ibm.method: cut_cell), each link weighted by the
 // aperture A of the face it crosses (its liquid fraction, ibm.c): A = 0 drops the link (zero
-// normal gradient on the immersed surface), cells without an open link get phi = 0;
+// normal gradient on the immersed surface), cells without an open link get phi = 0, and the
+// flux across a cut face is taken at its liquid part's centroid (fl_cc_node: the terms K of the
+// faces involved, a symmetric operator on a box stencil);
 // L the 5/7-point Laplacian of the MAC grid, zero normal gradient at walls/slip walls/inlets,
 // phi = 0 on outlet faces (ghost = -phi), periodic axes wrapped by the DMDA. Without an outlet
 // the operator is singular: its null space (constants) is attached and removed from b.
@@ -53,6 +55,14 @@ ms_status fl_petsc_init(void) { return core_petsc_init("fluid"); }
         if (e_) return ms_error(MS_ERR_INTERNAL, "fluid: PETSc call %s failed (error %d)", #call, (int)e_); \
     } while (0)
 
+// The cell or face indices (i, j, k) of linear index m (fl_idx inverted).
+static void node_ids(const fl_grid* G, size_t m, int id[3])
+{
+    id[0] = (int)(m % (size_t)G->sx) - G->g[0];
+    id[1] = (int)((m / (size_t)G->sx) % (size_t)G->sy) - G->g[1];
+    id[2] = (int)(m / ((size_t)G->sx * (size_t)G->sy)) - G->g[2];
+}
+
 static ms_status assemble(ms_fluid* f, fl_poisson* P)
 {
     const fl_grid* G = &f->g;
@@ -68,6 +78,7 @@ static ms_status assemble(ms_fluid* f, fl_poisson* P)
                 PetscScalar val[7];
                 int nc = 1;
                 double diag = 0;
+                bool open = false;
                 int id[3] = {i, j, k};
                 const size_t m = fl_idx(G, i, j, k);
                 for (int d = 0; d < dim; d++)
@@ -77,6 +88,9 @@ static ms_status assemble(ms_fluid* f, fl_poisson* P)
                         // the face between this cell and the neighbour: m (s < 0) or m + st (s > 0)
                         const double w = ap[0] ? ap[d][m + (size_t)(s > 0 ? G->st[d] : 0)] : 1.0;
                         if (w == 0) continue; // closed by a solid: zero normal gradient
+                        open = true;
+                        // cut cell: an involved face of the centroid-located flux (its terms below)
+                        if (f->ccmark[d] && f->ccmark[d][m + (size_t)(s > 0 ? G->st[d] : 0)]) continue;
                         if (inside) {
                             int nid[3] = {i, j, k};
                             nid[d] = q;
@@ -88,12 +102,36 @@ static ms_status assemble(ms_fluid* f, fl_poisson* P)
                             diag += 2.0 * w * ih2[d];
                         }
                     }
-                if (diag == 0) diag = 1; // a cell closed off by solids (cut cell): phi = 0, its b is 0
+                if (!open) diag = 1; // a cell closed off by solids (cut cell): phi = 0, its b is 0
                 col[0] = row;
                 val[0] = diag;
                 // ADD: on a periodic axis of 2 cells both neighbours are the same cell
                 PCHK(MatSetValuesStencil(P->A, 1, &row, nc, col, val, ADD_VALUES));
             }
+    // cut cell: the centroid-located flux across the involved faces f (ibm.c centroids_build),
+    // sum_g K_fg (phi(g) - phi(g - st)) / h^2, added to the rows of the two cells of f:
+    // -L: row hi(f) = f gets +K at hi(g), -K at lo(g); row lo(f) = f - st the opposite
+    for (int c = 0; c < dim; c++)
+        for (size_t q = 0; q < f->ncck[c]; q++) {
+            const fl_cc_link* L = &f->cck[c][q];
+            int fid[3], gid[3];
+            node_ids(G, L->f, fid);
+            node_ids(G, L->g, gid);
+            for (int side = 0; side < 2; side++) { // 0: the cell above f (hi), 1: below (lo)
+                int rid[3] = {fid[0], fid[1], fid[2]};
+                if (side) rid[c]--;
+                if (rid[0] < P->xs || rid[0] >= P->xs + P->xm || rid[1] < P->ys || rid[1] >= P->ys + P->ym ||
+                    rid[2] < P->zs || rid[2] >= P->zs + P->zm) continue;
+                const double sg = side ? -1.0 : 1.0;
+                MatStencil row = {.k = rid[2], .j = rid[1], .i = rid[0], .c = 0}, col[2];
+                col[0] = (MatStencil){.k = gid[2], .j = gid[1], .i = gid[0], .c = 0};
+                gid[c]--;
+                col[1] = (MatStencil){.k = gid[2], .j = gid[1], .i = gid[0], .c = 0};
+                gid[c]++;
+                PetscScalar val[2] = {sg * L->k * ih2[c], -sg * L->k * ih2[c]};
+                PCHK(MatSetValuesStencil(P->A, 1, &row, 2, col, val, ADD_VALUES));
+            }
+        }
     PCHK(MatAssemblyBegin(P->A, MAT_FINAL_ASSEMBLY));
     PCHK(MatAssemblyEnd(P->A, MAT_FINAL_ASSEMBLY));
     return MS_OK;
@@ -124,10 +162,14 @@ ms_status fl_poisson_create(ms_fluid* f)
     }
     const PetscInt one = P->slab ? 1 : PETSC_DECIDE, all = P->slab ? nranks : PETSC_DECIDE;
     PetscErrorCode e;
+    // the centroid-located cut-cell flux couples cells diagonally (ibm.c): a box stencil
+    bool box = false;
+    for (int c = 0; c < 3; c++) box = box || f->ncck[c] > 0;
+    const DMDAStencilType stype = box ? DMDA_STENCIL_BOX : DMDA_STENCIL_STAR;
     if (G->dim == 2)
-        e = DMDACreate2d(comm, bt[0], bt[1], DMDA_STENCIL_STAR, G->n[0], G->n[1], one, all, 1, 1, NULL, own, &P->da);
+        e = DMDACreate2d(comm, bt[0], bt[1], stype, G->n[0], G->n[1], one, all, 1, 1, NULL, own, &P->da);
     else
-        e = DMDACreate3d(comm, bt[0], bt[1], bt[2], DMDA_STENCIL_STAR, G->n[0], G->n[1], G->n[2], one, one, all, 1, 1, NULL, NULL,
+        e = DMDACreate3d(comm, bt[0], bt[1], bt[2], stype, G->n[0], G->n[1], G->n[2], one, one, all, 1, 1, NULL, NULL,
                          own, &P->da);
     if (own) ms_free(own, 0);
     PCHK(e);

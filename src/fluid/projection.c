@@ -122,6 +122,20 @@ void fl_divergence(const ms_fluid* f, const double* const u[3], double* div)
                 div[m] = s;
             }
         }
+    // cut cell: the flux of a cut face at its liquid part's centroid (fl_cc_node), the
+    // difference from the face-centre value above
+    for (int d = 0; d < dim; d++)
+        for (size_t q = 0; q < f->ncc[d]; q++) {
+            const fl_cc_node* r = &f->cc[d][q];
+            if (!r->np) continue;
+            const size_t m = (size_t)((ptrdiff_t)r->m - f->sl.shift);
+            const double* ud = u[d];
+            double du = 0;
+            for (int e = 0; e < r->np; e++) du += r->w[e] * (ud[(size_t)((ptrdiff_t)r->p[e] - f->sl.shift)] - ud[m]);
+            du *= A[d][m] * ih[d];
+            div[m] -= du;           // face m is the low face of cell m
+            div[m - G->st[d]] += du; // and the high face of cell m - st (an interior face)
+        }
 }
 
 double fl_cfl_dt(const ms_fluid* f)
@@ -409,6 +423,17 @@ ms_status fl_ns_step(ms_fluid* f, double dt)
 #pragma omp parallel for schedule(static) if (N > FL_PAR_MIN)
         for (size_t q = q0; q < N; q++)
             if (fl_projected(f, c, q)) uc[q] -= s * (phi[q] - phi[q - sc]);
+        // cut cell: the adjoint of the centroid-located flux at the nodes it reads (fl_cc_node)
+        for (size_t q = 0; q < f->ncc[c]; q++) {
+            const fl_cc_node* r = &f->cc[c][q];
+            const size_t m = (size_t)((ptrdiff_t)r->m - f->sl.shift);
+            double gr = 0;
+            for (int e = 0; e < r->ng; e++) {
+                const size_t g = (size_t)((ptrdiff_t)r->g[e] - f->sl.shift);
+                gr += r->gc[e] * (phi[g] - phi[g - sc]);
+            }
+            uc[m] += s * ((phi[m] - phi[m - sc]) - gr);
+        }
         fl_fill_velocity(f, c, uc, false, t1);
     }
     {

@@ -19,6 +19,8 @@
 #define GHOST_SURFACE_TOL 3e-3 // measured 1.2e-3, 3.3e-4 at 20, 40 cells
 #define GHOST_COUETTE_TOL 8e-3 // measured 5.65e-3 at 48 cells
 #define STILL_PIPE_TOL 1e-7    // cut-cell pressure: measured 8.7e-9 (ghost cells 1.9e-4)
+#define CUT_COUETTE_SHEAR_TOL 5e-3 // centroid flux: measured 2.27e-3 at 48 cells (face-centre flux 1.54e-2)
+#define CUT_COUETTE_U_TOL 4e-3     // measured 1.41e-3 at 48 cells (face-centre flux 2.38e-2)
 
 #define NEED_SOLVER()                                                                   \
     do {                                                                                \
@@ -350,6 +352,41 @@ static void test_still_pipe_cut(void** state)
 // open cell (docs/fluid.md section 4), recomputed here from the apertures and the velocity,
 // for the rotating cylinder inside a pipe (Couette set-up above, 24^2 cells, 20 steps, no
 // outlet: the null space over the open cells).
+// The flux per unit area through face m of component a: A u at the face centre, or on a cut
+// face A u at its liquid part's centroid (fl_cc_node's interpolation weights).
+static double face_flux(const ms_fluid* f, int a, size_t m)
+{
+    double u = f->u[a][m];
+    for (size_t q = 0; q < f->ncc[a]; q++)
+        if (f->cc[a][q].m == m)
+            for (int e = 0; e < f->cc[a][q].np; e++) u += f->cc[a][q].w[e] * (f->u[a][f->cc[a][q].p[e]] - f->u[a][m]);
+    return f->aper[a][m] * u;
+}
+
+// The max over the open cells of |sum +-F / h| (face_flux), relative to Omega R1 / h; the
+// number of open cells and of cut faces (0 < A < 1).
+static double cut_divergence(const ms_fluid* f, double Om, double R1, int* nopen, int* ncut)
+{
+    const fl_grid* G = &f->g;
+    double dmax = 0;
+    *nopen = *ncut = 0;
+    for (int k = 0; k < G->n[2]; k++)
+        for (int j = 0; j < G->n[1]; j++)
+            for (int i = 0; i < G->n[0]; i++) {
+                size_t m = fl_idx(G, i, j, k);
+                if (!f->cell_open[m]) continue;
+                (*nopen)++;
+                double s = 0;
+                for (int a = 0; a < G->dim; a++) {
+                    size_t p = m + (size_t)G->st[a];
+                    s += (face_flux(f, a, p) - face_flux(f, a, m)) / G->h[a];
+                    if (f->aper[a][m] > 0 && f->aper[a][m] < 1) (*ncut)++;
+                }
+                if (fabs(s) > dmax) dmax = fabs(s);
+            }
+    return dmax * G->h[0] / (Om * R1);
+}
+
 static void test_cut_cell_divergence(void** state)
 {
     (void)state;
@@ -359,27 +396,112 @@ static void test_cut_cell_divergence(void** state)
     ms_fluid_def d = couette_def(R1, R2, Om, 24, MS_IBM_CUT_CELL, w);
     ms_fluid* f = make(&d);
     run_to(f, 0.1, 0.005);
-    const fl_grid* G = &f->g;
-    double dmax = 0, cut = 0;
-    int nopen = 0;
-    for (int j = 0; j < G->n[1]; j++)
-        for (int i = 0; i < G->n[0]; i++) {
-            size_t m = fl_idx(G, i, j, 0);
-            if (!f->cell_open[m]) continue;
-            nopen++;
-            double s = 0;
-            for (int a = 0; a < 2; a++) {
-                size_t p = m + (size_t)G->st[a];
-                s += (f->aper[a][p] * f->u[a][p] - f->aper[a][m] * f->u[a][m]) / G->h[a];
-                if (f->aper[a][m] > 0 && f->aper[a][m] < 1) cut++;
-            }
-            if (fabs(s) > dmax) dmax = fabs(s);
-        }
-    dmax *= G->h[0] / (Om * R1);
-    print_message("cut cells, Couette 24^2: %d open cells, %.0f cut faces, max |weighted divergence| h / (Omega R1) %.1e\n", nopen, cut, dmax);
+    int nopen, cut;
+    double dmax = cut_divergence(f, Om, R1, &nopen, &cut);
+    print_message("cut cells, Couette 24^2: %d open cells, %d cut faces, max |weighted divergence| h / (Omega R1) %.1e\n", nopen, cut, dmax);
     assert_true(cut > 20);
     assert_true(dmax < 1e-6);
     ms_fluid_destroy(&f);
+    // 3-D: the turning cylinder of finite length in a closed box of 20^3 cells, so that the faces
+    // cut by the rims of its ends have centroids off the centre along both tangential axes (two
+    // partners)
+    d = couette_def(R1, R2, Om, 20, MS_IBM_CUT_CELL, w);
+    d.lo[2] = -0.55; d.hi[2] = 0.55; d.cells[2] = 20;
+    w[0].length = 0.6; // its flat ends and their rims inside the box
+    d.nwalls = 1;      // the inner cylinder only, in the closed box
+    f = make(&d);
+    run_to(f, 0.02, 0.005);
+    int two = 0; // cut faces interpolated along both tangential axes
+    for (int c = 0; c < 3; c++)
+        for (size_t q = 0; q < f->ncc[c]; q++) two += f->cc[c][q].np == 2;
+    dmax = cut_divergence(f, Om, R1, &nopen, &cut);
+    print_message("cut cells, finite turning cylinder 20^3: %d open cells, %d cut faces (%d with two partners), max |weighted divergence| h / (Omega R1) %.1e\n",
+                  nopen, cut, two, dmax);
+    assert_true(two > 20);
+    assert_true(dmax < 1e-6);
+    ms_fluid_destroy(&f);
+}
+
+// Circular Couette flow with the cut-cell pressure (couette_def: inner cylinder R1 turning at
+// Omega inside a fixed pipe R2, nu = rho = 1), steady at t = 0.5 s (8 diffusion times), the time
+// step proportional to h (nu dt / h^2 = 2.4 at 24^2), against the closed form
+//   u_theta = A r + B / r,  wall shear on the inner cylinder r d(u_theta / r)/dr = -2 B / R1^2,
+//   p = A^2 r^2 / 2 + 2 A B ln r - B^2 / (2 r^2) + C.
+// Errors: eu the max over the liquid velocity nodes / (Omega R1); et the mean wall shear on the
+// inner cylinder evaluated as the cylinder validation does (ms_fluid_cylinder: probes at h and
+// 2 h along the normal, the one-sided parabola through the surface value), relative to 2 B / R1^2;
+// ep the max pressure error over the cells at least h from the walls (the constant removed by
+// the mean) / (Omega R1)^2.
+static void cut_couette(int n, double* eu, double* et, double* ep)
+{
+    const double R1 = 0.25, R2 = 0.5, Om = 1.0;
+    const double A = -Om * R1 * R1 / (R2 * R2 - R1 * R1), B = Om * R1 * R1 * R2 * R2 / (R2 * R2 - R1 * R1);
+    ms_wall_def w[2];
+    ms_fluid_def d = couette_def(R1, R2, Om, n, MS_IBM_CUT_CELL, w);
+    ms_fluid* f = make(&d);
+    run_to(f, 0.5, 0.005 * 24.0 / n);
+    const fl_grid* G = &f->g;
+    const double h = G->h[0];
+    double emax = 0;
+    for (int c = 0; c < 2; c++)
+        for (int j = 0; j <= G->n[1]; j++)
+            for (int i = 0; i <= G->n[0]; i++) {
+                size_t m = fl_idx(G, i, j, 0);
+                if (f->mask[c][m] != FL_FREE) continue;
+                double x[3];
+                fl_node_pos(G, c, i, j, 0, x);
+                double r = hypot(x[0], x[1]);
+                if (r <= R1 || r >= R2) continue;
+                double ut = A * r + B / r, ue = c == 0 ? -ut * x[1] / r : ut * x[0] / r;
+                emax = fmax(emax, fabs(f->u[c][m] - ue));
+            }
+    const int nth = 4 * (int)ceil(2 * M_PI * R1 / h);
+    double ts = 0;
+    for (int k = 0; k < nth; k++) {
+        double th = 2 * M_PI * (k + 0.5) / nth, nx = cos(th), ny = sin(th);
+        double x1[3] = {(R1 + h) * nx, (R1 + h) * ny, 0}, x2[3] = {(R1 + 2 * h) * nx, (R1 + 2 * h) * ny, 0}, u1[3], u2[3];
+        ms_fluid_velocity(f, x1, u1);
+        ms_fluid_velocity(f, x2, u2);
+        double t1 = -ny * u1[0] + nx * u1[1], t2 = -ny * u2[0] + nx * u2[1], us = Om * R1;
+        ts += (4 * t1 - t2 - 3 * us) / (2 * h) - us / R1; // r d(u/r)/dr = du/dr - u/r
+    }
+    ts /= nth;
+    double sum = 0, pm = 0;
+    int cnt = 0;
+    for (int pass = 0; pass < 2; pass++)
+        for (int j = 0; j < G->n[1]; j++)
+            for (int i = 0; i < G->n[0]; i++) {
+                double x[3];
+                fl_node_pos(G, 3, i, j, 0, x);
+                double r = hypot(x[0], x[1]);
+                if (r < R1 + h || r > R2 - h) continue;
+                double e = f->p[fl_idx(G, i, j, 0)] - (0.5 * A * A * r * r + 2 * A * B * log(r) - 0.5 * B * B / (r * r));
+                if (!pass) { sum += e; cnt++; }
+                else pm = fmax(pm, fabs(e - sum / cnt));
+            }
+    *eu = emax / (Om * R1);
+    *et = fabs(ts + 2 * B / (R1 * R1)) / (2 * B / (R1 * R1));
+    *ep = pm / (Om * Om * R1 * R1);
+    ms_fluid_destroy(&f);
+    print_message("cut cells (%s flux), Couette %d^2: velocity %.3e, wall shear %.3e, pressure %.3e\n",
+                  fl_cut_face_centre_flux ? "face-centre" : "centroid", n, *eu, *et, *ep);
+}
+
+// The centroid-located cut-face flux (docs/fluid.md section 4) makes the wall shear second order
+// (measured 1.28e-2, 2.27e-3, 4.75e-4 at 24, 48, 96 cells: order 2.5, 2.3; velocity 4.16e-3,
+// 1.41e-3, 3.75e-4). With the face-centre flux (fl_cut_face_centre_flux) it is first order
+// (2.71e-2, 1.54e-2, 9.00e-3: order 0.8; velocity 2.75e-2, 2.38e-2, 7.09e-3), and this test fails.
+static void test_cut_cell_couette_order(void** state)
+{
+    (void)state;
+    NEED_SOLVER();
+    double eu[2], et[2], ep[2];
+    cut_couette(24, &eu[0], &et[0], &ep[0]);
+    cut_couette(48, &eu[1], &et[1], &ep[1]);
+    print_message("  wall shear order %.2f, velocity order %.2f\n", log2(et[0] / et[1]), log2(eu[0] / eu[1]));
+    assert_true(et[1] < CUT_COUETTE_SHEAR_TOL);
+    assert_true(eu[1] < CUT_COUETTE_U_TOL);
+    assert_true(log2(et[0] / et[1]) > 1.6);
 }
 
 // A drum shell one cell thick cannot hold a ghost layer (liquid on both sides of its ghost
@@ -581,6 +703,7 @@ static void test_bad_defs(void** state)
 
 int main(void)
 {
+    if (getenv("MS_TEST_FILTER")) cmocka_set_test_filter(getenv("MS_TEST_FILTER"));
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_bad_defs),
         cmocka_unit_test(test_poiseuille_exact),
@@ -592,6 +715,7 @@ int main(void)
         cmocka_unit_test(test_ghost_thin_refused),
         cmocka_unit_test(test_still_pipe_cut),
         cmocka_unit_test(test_cut_cell_divergence),
+        cmocka_unit_test(test_cut_cell_couette_order),
         cmocka_unit_test(test_cavity_coarse),
         cmocka_unit_test(test_restart_and_output),
         cmocka_unit_test(test_threads),
