@@ -5,7 +5,7 @@
 // aperture A of the face it crosses (its liquid fraction, ibm.c): A = 0 drops the link (zero
 // normal gradient on the immersed surface), cells without an open link get phi = 0, and the
 // flux across a cut face is taken at its liquid part's centroid (fl_cc_node: the terms K of the
-// faces involved, a symmetric operator on a box stencil);
+// faces involved, a symmetric operator that couples diagonal neighbours next to the surface);
 // L the 5/7-point Laplacian of the MAC grid, zero normal gradient at walls/slip walls/inlets,
 // phi = 0 on outlet faces (ghost = -phi), periodic axes wrapped by the DMDA. Without an outlet
 // the operator is singular: its null space (constants) is attached and removed from b.
@@ -162,10 +162,12 @@ ms_status fl_poisson_create(ms_fluid* f)
     }
     const PetscInt one = P->slab ? 1 : PETSC_DECIDE, all = P->slab ? nranks : PETSC_DECIDE;
     PetscErrorCode e;
-    // the centroid-located cut-cell flux couples cells diagonally (ibm.c): a box stencil
+    // the centroid-located cut-cell flux couples cells diagonally next to the surface (ibm.c):
+    // on one rank those entries are added to the star stencil's matrix at its assembly (once;
+    // the box pattern's zeros cost the AMG); distributed, the box stencil (its ghost corners)
     bool box = false;
     for (int c = 0; c < 3; c++) box = box || f->ncck[c] > 0;
-    const DMDAStencilType stype = box ? DMDA_STENCIL_BOX : DMDA_STENCIL_STAR;
+    const DMDAStencilType stype = box && P->dist ? DMDA_STENCIL_BOX : DMDA_STENCIL_STAR;
     if (G->dim == 2)
         e = DMDACreate2d(comm, bt[0], bt[1], stype, G->n[0], G->n[1], one, all, 1, 1, NULL, own, &P->da);
     else
@@ -182,6 +184,7 @@ ms_status fl_poisson_create(ms_fluid* f)
             return ms_error(MS_ERR_INTERNAL, "fluid: the pressure grid's ownership is not the rank's slab");
     }
     PCHK(DMCreateMatrix(P->da, &P->A));
+    if (box && !P->dist) PCHK(MatSetOption(P->A, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE));
     MS_TRY(assemble(f, P));
     if (P->dist && !P->slab) {
         PCHK(DMDACreateNaturalVector(P->da, &P->nat));
