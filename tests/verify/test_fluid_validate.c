@@ -59,7 +59,10 @@ static void test_cylinder_2d1(void** state)
 // la inside the range, and cd and cl from the control-volume balance (second order from 10 to 30
 // cells per diameter) inside it; the surface-stress cd and dp within the margins they reach
 // (first order: 1.0% and 1.2% low at 30, docs/fluid.md section 9), cl 0.1% low. Ghost cells miss
-// la by 2.5% at 20 cells per diameter.
+// la by 2.5% at 20 cells per diameter. These margins were measured with the face-centre flux of
+// the cut faces; with the centroid-located flux (now) 30 cells per diameter has not been rerun:
+// at 20 the surface cd, dp, cl, la are 0.78%, 1.8%, 2.1%, 0.08% below the ranges and the
+// control-volume cl 0.01018 (face-centre flux 0.01057), docs/fluid.md section 9.
 static void test_cylinder_2d1_cut(void** state)
 {
     (void)state;
