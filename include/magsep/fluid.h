@@ -296,13 +296,16 @@ MS_API int ms_fluid_stats_row(const ms_fluid* f, char* buf, size_t len);
 /// rank holds the same fluid); every rank keeps the series and writes its DIR/fluid.pvd.
 MS_API ms_status ms_fluid_write(ms_fluid* f, const char* dir, double time, bool force);
 
-/// With ms_fluid_def.distributed under MPI: gather on every rank the arrays of the state that
-/// the ranks keep current only on their slabs (collective: call on every rank before
-/// ms_fluid_save, which rank 0 alone may call); no-op otherwise.
+/// Under MPI, before ms_fluid_save (collective: call on every rank): the reaction impulse that
+/// each rank holds for its own particles is summed onto rank 0, whose state is written; no-op
+/// otherwise.
 MS_API void ms_fluid_gather_state(ms_fluid* fluid);
 
 /// Write / read the fluid state (binary; same grid and model required) for restarts; f == NULL
-/// is a no-op (as for ms_fluid_write).
+/// is a no-op (as for ms_fluid_write). Under MPI call ms_fluid_save on every rank: rank 0 writes
+/// the file (and returns its status; the other ranks MS_OK); with ms_fluid_def.distributed the
+/// arrays kept per slab are gathered onto rank 0 inside it (collective). ms_fluid_load reads the
+/// whole file on every rank, and each rank keeps its slab's part.
 MS_API ms_status ms_fluid_save(const ms_fluid* f, const char* path);
 MS_API ms_status ms_fluid_load(ms_fluid* f, const char* path);
 /// After ms_fluid_load() for a restart: take the snapshots of an earlier DIR/fluid.pvd up to

@@ -131,9 +131,13 @@ void cp_source_from_impulse(ms_fluid* f, double T)
 {
     const fl_grid* G = &f->g;
     const size_t N = G->size;
+    // src and given are kept on the rank's slab (the whole grid unless distributed): local
+    // index q is the whole grid's q + shift (fluid_internal.h fl_slab)
+    const size_t NL = fl_sweep_size(f);
+    const ptrdiff_t sh = f->sl.shift;
     if (f->def.solver != MS_FLUID_NAVIER_STOKES) return;
     if (!(T > 0) || (!(f->acc_time > 0) && !f->given[0])) {
-        for (int c = 0; c < 3; c++) memset(f->src[c], 0, sizeof(double) * N);
+        for (int c = 0; c < G->dim; c++) memset(f->src[c], 0, sizeof(double) * NL);
         return;
     }
     // the impulse collected over the last interval is handed over during the next fluid time T;
@@ -148,14 +152,15 @@ void cp_source_from_impulse(ms_fluid* f, double T)
         double* src = f->src[c];
         const uint8_t* mk = f->mask[c];
         const ptrdiff_t sc = G->st[c];
-        for (size_t q = 0; q < N; q++) {
-            uint8_t t = mk[q];
-            src[q] = (t == FL_FREE || t == FL_FORCED) ? 0.5 * (a[q - sc] + a[q]) * s : 0.0;
+        for (size_t q = 0; q < NL; q++) {
+            const size_t m = (size_t)((ptrdiff_t)q + sh);
+            uint8_t t = mk[m];
+            src[q] = (t == FL_FREE || t == FL_FORCED) ? 0.5 * (a[m - sc] + a[m]) * s : 0.0;
         }
         if (f->given[c]) {
             double* gv = f->given[c];
-            for (size_t q = 0; q < N; q++) src[q] -= gv[q] * iT;
-            memset(gv, 0, sizeof(double) * N);
+            for (size_t q = 0; q < NL; q++) src[q] -= gv[q] * iT;
+            memset(gv, 0, sizeof(double) * NL);
         }
         memset(a, 0, sizeof(double) * N);
     }
@@ -178,16 +183,28 @@ void cp_deposit_drag(ms_fluid* f, const double x[3], double beta, const double v
 
 // The same spreading as the reaction impulse (smoothing, periodic wrap, nothing from beyond the
 // other faces, face = mean of the two cells): K and Q act where the particles' reaction goes.
-static void cells_to_faces(ms_fluid* f, double* a, int c, double ivol, double* out)
+// out: the whole grid's (slab false) or the rank's slab's (slab true, fluid_internal.h fl_slab).
+static void faces_of(const ms_fluid* f, const double* a, int c, double ivol, double* out, bool slab)
+{
+    const fl_grid* G = &f->g;
+    const size_t n = slab ? fl_sweep_size(f) : G->size;
+    const ptrdiff_t sh = slab ? f->sl.shift : 0;
+    const uint8_t* mk = f->mask[c];
+    const ptrdiff_t sc = G->st[c];
+    for (size_t q = 0; q < n; q++) {
+        const size_t m = (size_t)((ptrdiff_t)q + sh);
+        out[q] = mk[m] == FL_FREE ? 0.5 * (a[m - sc] + a[m]) * ivol : 0.0;
+    }
+}
+
+static void cells_to_faces(ms_fluid* f, double* a, int c, double ivol, double* out, bool slab)
 {
     const fl_grid* G = &f->g;
     if (cp_distributed()) ms_parallel_reduce(a, (int)G->size, 0);
     if (f->smooth_passes) cp_smooth(f, a, f->smooth_passes);
     fl_fill_cells(f, a, false, 0.0);
     fl_zero_ghosts(f, a);
-    const uint8_t* mk = f->mask[c];
-    const ptrdiff_t sc = G->st[c];
-    for (size_t q = 0; q < G->size; q++) out[q] = mk[q] == FL_FREE ? 0.5 * (a[q - sc] + a[q]) * ivol : 0.0;
+    faces_of(f, a, c, ivol, out, slab);
 }
 
 double cp_drag_faces(ms_fluid* f)
@@ -198,17 +215,12 @@ double cp_drag_faces(ms_fluid* f)
     if (f->kdrag[0]) {
         for (int c = 0; c < G->dim; c++) {
             memcpy(f->dscratch, f->qdrag[c], sizeof(double) * G->size); // the cell deposit
-            cells_to_faces(f, f->dscratch, c, ivol, f->qdrag[c]);
+            cells_to_faces(f, f->dscratch, c, ivol, f->qdrag[c], false); // (qdrag: the whole grid, the deposit's)
         }
-        // beta last: reduced and smoothed once, then averaged to the faces of each component
+        // beta last: reduced and smoothed once, then averaged to the faces of each component (kdrag per slab)
         for (int c = 0; c < G->dim; c++) {
-            if (c == 0) {
-                cells_to_faces(f, kb, c, ivol, f->kdrag[c]);
-            } else {
-                const uint8_t* mk = f->mask[c];
-                const ptrdiff_t sc = G->st[c];
-                for (size_t q = 0; q < G->size; q++) f->kdrag[c][q] = mk[q] == FL_FREE ? 0.5 * (kb[q - sc] + kb[q]) * ivol : 0.0;
-            }
+            if (c == 0) cells_to_faces(f, kb, c, ivol, f->kdrag[c], true);
+            else faces_of(f, kb, c, ivol, f->kdrag[c], true);
         }
         f->kdrag_valid = true;
     } else {

@@ -129,7 +129,7 @@ static ms_status initial_projection(ms_fluid* f)
     const size_t N = fl_sweep_size(f);
     double* uv[3];
     for (int c = 0; c < 3; c++) uv[c] = fl_v(f, f->u[c]);
-    double* phiv = fl_v(f, f->phi);
+    double* phiv = f->phi; // (per slab)
     fl_fill_all(f, 0.0);
     for (int c = 0; c < G->dim; c++)
         if (f->nibm[c]) {
@@ -146,7 +146,7 @@ static ms_status initial_projection(ms_fluid* f)
     }
     int its;
     double res;
-    memset(f->phi, 0, f->g.size * sizeof(double));
+    memset(f->phi, 0, f->gl.size * sizeof(double));
     MS_TRY(fl_poisson_solve(f, f->div, phiv, &its, &res));
     fl_fill_cells_slab(f, phiv, true, 0.0);
     for (int c = 0; c < G->dim; c++) {
@@ -158,13 +158,12 @@ static ms_status initial_projection(ms_fluid* f)
         fl_fill_velocity(f, c, u, false, 0.0);
         fl_slab_gather(f, f->u[c]);
     }
-    memset(f->phi, 0, f->g.size * sizeof(double));
+    memset(f->phi, 0, f->gl.size * sizeof(double));
     return MS_OK;
 }
 
 void ms_fluid_gather_state(ms_fluid* f)
 {
-    if (f && f->def.solver == MS_FLUID_NAVIER_STOKES) fl_slab_sync(f);
     if (f) cp_impulse_to_rank0(f, false); // the other ranks' reactions, into the state rank 0 writes
 }
 
@@ -209,17 +208,22 @@ static ms_status setup(ms_fluid* f)
         memcpy(f->walls, d->walls, sizeof(ms_wall_def) * (size_t)f->nwalls);
     }
     d->walls = f->walls;
-    // coupling fields (all solvers)
+    MS_TRY(fl_slab_init(f)); // the rank's slab (numerics.distributed_fluid under MPI), else the whole grid
+    // coupling fields (all solvers); the components along z only in 3-D (a 2-D flow has w = 0).
+    // The deposits (eps, acc_vol, acc_imp, acc_beta, the cell deposit qdrag) cover the whole
+    // grid; the face source src and the semi-implicit kdrag, given only the slab, which the
+    // step reads (docs/parallel.md "The distributed fluid")
+    const fl_grid* GL = &f->gl;
     if (!(f->eps = fl_alloc(G)) || !(f->acc_vol = fl_alloc(G)) || !(f->tmp = fl_alloc(G)))
         return ms_error(MS_ERR_NOMEM, "fluid: out of memory (%lld cells)", (long long)G->ncells);
-    for (int c = 0; c < 3; c++)
-        if (!(f->src[c] = fl_alloc(G)) || !(f->acc_imp[c] = fl_alloc(G))) return ms_error(MS_ERR_NOMEM, "fluid: out of memory");
+    for (int c = 0; c < G->dim; c++)
+        if (!(f->src[c] = fl_alloc(GL)) || !(f->acc_imp[c] = fl_alloc(G))) return ms_error(MS_ERR_NOMEM, "fluid: out of memory");
     for (size_t q = 0; q < G->size; q++) f->eps[q] = 1.0;
     // semi-implicit drag (two-way Navier-Stokes): coefficients and the impulse given
     if (d->solver == MS_FLUID_NAVIER_STOKES && d->coupling.two_way) {
         if (!(f->acc_beta = fl_alloc(G))) return ms_error(MS_ERR_NOMEM, "fluid: out of memory");
-        for (int c = 0; c < 3 && d->coupling.drag_scheme == MS_DRAG_SEMI_IMPLICIT; c++)
-            if (!(f->kdrag[c] = fl_alloc(G)) || !(f->qdrag[c] = fl_alloc(G)) || !(f->given[c] = fl_alloc(G)) ||
+        for (int c = 0; c < G->dim && d->coupling.drag_scheme == MS_DRAG_SEMI_IMPLICIT; c++)
+            if (!(f->kdrag[c] = fl_alloc(GL)) || !(f->qdrag[c] = fl_alloc(G)) || !(f->given[c] = fl_alloc(GL)) ||
                 (c == 0 && !(f->dscratch = fl_alloc(G))))
                 return ms_error(MS_ERR_NOMEM, "fluid: out of memory");
     }
@@ -228,7 +232,6 @@ static ms_status setup(ms_fluid* f)
     // smoothing: binomial passes, each of variance h^2/2 per axis
     f->smooth_passes = d->coupling.smoothing > 0 ? (int)ceil(2.0 * d->coupling.smoothing * d->coupling.smoothing / (hmin * hmin)) : 0;
     if (f->smooth_passes > 200) f->smooth_passes = 200;
-    MS_TRY(fl_slab_init(f)); // the rank's slab (numerics.distributed_fluid under MPI), else the whole grid
     if (d->solver == MS_FLUID_NAVIER_STOKES) {
         if (!ms_fluid_have_solver()) return fl_poisson_create(f); // the MS_ERR_UNSUPPORTED message
         MS_TRY(fl_ns_alloc(f));

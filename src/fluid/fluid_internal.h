@@ -262,8 +262,13 @@ void fl_slab_exchange(const ms_fluid* f, double* a);
 void fl_slab_gather(const ms_fluid* f, double* a);
 /// Sum of one value per rank, in rank order (deterministic); x itself when not distributed.
 double fl_slab_sum(const ms_fluid* f, double x);
-/// Gather the replicated arrays the step keeps per slab only between outputs (nprev, phi).
-void fl_slab_sync(ms_fluid* f);
+/// Gather an array kept per slab (of f->gl's size: nprev, phi, src, kdrag, given) onto rank 0's
+/// whole-grid array `whole` (f->g's size; read on rank 0 only): the layers of every slab and the
+/// ghost layers beyond the faces, as the whole grid would hold them (collective).
+void fl_slab_gather_root(const ms_fluid* f, const double* a, double* whole);
+/// Gather per-cell values (ncomp per cell, cell order i fastest) of each rank's own cell layers
+/// onto rank 0's array `whole` of all cells (collective).
+ms_status fl_slab_gather_cells_root(const ms_fluid* f, const double* own, int ncomp, double* whole);
 
 /// Whether the projection corrects node q of component c (q in the sweep's index space: the
 /// slab's with numerics.distributed_fluid, else the whole grid's): every node but Dirichlet

@@ -17,7 +17,23 @@ void fl_output_destroy(ms_fluid* f)
     f->series = NULL;
 }
 
-static ms_status write_vti(ms_fluid* f, const char* path)
+// The particle force density at the cells (the mean of each component's two faces) of the
+// rank's own cell layers, from the face source src kept on its slab (fluid_internal.h fl_slab;
+// the whole grid unless distributed), 3 per cell in cell order; frc holds them.
+static void cell_force(const ms_fluid* f, double* frc)
+{
+    const fl_grid* G = &f->gl;
+    size_t q = 0;
+    for (int k = 0; k < G->n[2]; k++)
+        for (int j = 0; j < G->n[1]; j++)
+            for (int i = 0; i < G->n[0]; i++, q++) {
+                const size_t m = fl_idx(G, i, j, k);
+                for (int c = 0; c < 3; c++) frc[3 * q + c] = c < G->dim ? 0.5 * (f->src[c][m] + f->src[c][m + G->st[c]]) : 0.0;
+            }
+}
+
+// frc_all: the distributed fluid's cell forces gathered on rank 0 (NULL: from src here).
+static ms_status write_vti(ms_fluid* f, const char* path, const double* frc_all)
 {
     const fl_grid* G = &f->g;
     const int n0 = G->n[0], n1 = G->n[1], n2 = G->n[2];
@@ -60,11 +76,6 @@ static ms_status write_vti(ms_fluid* f, const char* path)
                 }
                 for (int c = 0; c < 3; c++) vel[3 * q + c] = u[c];
                 ep[q] = f->eps[m];
-                for (int c = 0; c < 3; c++) {
-                    double s = 0;
-                    if (c < G->dim) s = 0.5 * (f->src[c][m] + f->src[c][m + G->st[c]]);
-                    frc[3 * q + c] = s;
-                }
                 so[q] = f->solid_cell ? f->solid_cell[m] : 0;
                 if (f->turb) {
                     tk[q] = fl_turb_k(f)[m];
@@ -72,6 +83,8 @@ static ms_status write_vti(ms_fluid* f, const char* path)
                     tn[q] = f->nut ? f->nut[m] : 0;
                 }
             }
+    if (frc_all) memcpy(frc, frc_all, nc * 3 * sizeof(double));
+    else cell_force(f, frc);
     // vorticity from the cell-centred velocity (central differences, one-sided at the edges)
     q = 0;
     for (int k = 0; k < n2; k++)
@@ -137,7 +150,26 @@ ms_status ms_fluid_write(ms_fluid* f, const char* dir, double time, bool force)
     // under mpirun every rank holds the same fluid (replicated, or gathered after each step) and
     // only rank 0's folder is the run's: the others keep the series' count, not the snapshot's
     // arrays (a rank's memory peak, docs/parallel.md "Memory per rank")
-    if (ms_parallel_rank() == 0) MS_TRY(write_vti(f, path));
+    // (the distributed fluid's particle forces come from the slabs: gathered onto rank 0 first)
+    const bool root = ms_parallel_rank() == 0;
+    double* frc_all = NULL;
+    if (f->sl.on) {
+        const size_t own = (size_t)f->gl.ncells * 3, all = root ? (size_t)f->g.ncells * 3 : 1;
+        double* mine = ms_alloc(own * sizeof(double));
+        frc_all = ms_alloc(all * sizeof(double));
+        if (!mine || !frc_all) {
+            if (mine) ms_free(mine, 0);
+            if (frc_all) ms_free(frc_all, 0);
+            return ms_error(MS_ERR_NOMEM, "fluid: out of memory (output)");
+        }
+        cell_force(f, mine);
+        ms_status st = fl_slab_gather_cells_root(f, mine, 3, frc_all);
+        ms_free(mine, 0);
+        if (st != MS_OK) { ms_free(frc_all, 0); return st; }
+    }
+    ms_status st = root ? write_vti(f, path, frc_all) : MS_OK;
+    if (frc_all) ms_free(frc_all, 0);
+    MS_TRY(st);
     MS_TRY(vtk_series_add(f->series, time, rel, 0));
     snprintf(path, sizeof path, "%s/fluid.pvd", dir);
     MS_TRY(vtk_series_write(f->series, path));
@@ -174,29 +206,60 @@ typedef struct fl_header {
     double next_output;
 } fl_header;
 
-// The arrays of the restart state, in file order (one list for saving and loading).
+// The arrays of the restart state, in file order (one list for saving and loading), each of
+// the whole grid's size in the file. slab[k]: the array is kept on the rank's slab (f->gl, the
+// whole grid unless distributed). NULL: a z component of a 2-D flow, which is not allocated
+// and is zero (the file keeps its place).
 enum { STATE_MAX = 24 };
-static int state_arrays(ms_fluid* f, double* arr[STATE_MAX])
+static int state_arrays(ms_fluid* f, double* arr[STATE_MAX], bool slab[STATE_MAX])
 {
     int na = 0;
-    arr[na++] = f->eps;
-    arr[na++] = f->acc_vol;
-    for (int c = 0; c < 3; c++) { arr[na++] = f->src[c]; arr[na++] = f->acc_imp[c]; }
-    for (int c = 0; c < 3; c++) if (f->given[c]) arr[na++] = f->given[c]; // semi-implicit drag: the impulse already given
+#define ADD(a, s) (slab[na] = (s), arr[na++] = (a))
+    ADD(f->eps, false);
+    ADD(f->acc_vol, false);
+    for (int c = 0; c < 3; c++) { ADD(f->src[c], true); ADD(f->acc_imp[c], false); }
+    if (f->given[0]) // semi-implicit drag: the impulse already given
+        for (int c = 0; c < 3; c++) ADD(f->given[c], true);
     if (f->def.solver == MS_FLUID_NAVIER_STOKES) {
-        for (int c = 0; c < 3; c++) { arr[na++] = f->u[c]; arr[na++] = f->nprev[c]; }
-        arr[na++] = f->p;
-        arr[na++] = f->phi;
-        if (f->turb) { arr[na++] = fl_turb_k(f); arr[na++] = fl_turb_eps(f); }
+        for (int c = 0; c < 3; c++) { ADD(f->u[c], false); ADD(f->nprev[c], true); }
+        ADD(f->p, false);
+        ADD(f->phi, true);
+        if (f->turb) { ADD(fl_turb_k(f), false); ADD(fl_turb_eps(f), false); }
     }
+#undef ADD
     return na;
+}
+
+// Write n zero doubles (the z components of a 2-D flow).
+static bool write_zeros(core_afile* af, size_t n)
+{
+    static const double zero[1024];
+    bool ok = true;
+    for (size_t k = 0; k < n && ok; k += 1024) ok = core_afile_write(af, zero, sizeof(double) * (n - k < 1024 ? n - k : 1024));
+    return ok;
 }
 
 ms_status ms_fluid_save(const ms_fluid* f, const char* path)
 {
     if (!f) return MS_OK;
+    // under mpirun every rank calls; rank 0 writes. With the distributed fluid the arrays kept
+    // per slab are gathered onto rank 0 one at a time (collective: every rank takes part in
+    // every gather, also when rank 0 cannot write)
+    const bool root = ms_parallel_rank() == 0;
+    if (!root && !f->sl.on) return MS_OK;
+    const size_t N = f->g.size;
+    double* arr[STATE_MAX];
+    bool slab[STATE_MAX];
+    int na = state_arrays((ms_fluid*)f, arr, slab);
+    double* whole = NULL; // rank 0: a slab array gathered
+    if (f->sl.on && root) whole = fl_alloc(&f->g);
+    if (!root) {
+        for (int k = 0; k < na; k++)
+            if (slab[k] && arr[k]) fl_slab_gather_root(f, arr[k], NULL);
+        return MS_OK;
+    }
     core_afile af;
-    MS_TRY(core_afile_open(&af, path));
+    ms_status st = f->sl.on && !whole ? MS_ERR_NOMEM : core_afile_open(&af, path);
     fl_header h;
     memset(&h, 0, sizeof h);
     memcpy(h.magic, MAGIC, 8);
@@ -212,11 +275,17 @@ ms_status ms_fluid_save(const ms_fluid* f, const char* path)
     h.step = f->step;
     h.out_index = f->out_index;
     h.next_output = f->next_output;
-    bool ok = core_afile_write(&af, &h, sizeof h);
-    const size_t N = f->g.size;
-    double* arr[STATE_MAX];
-    int na = state_arrays((ms_fluid*)f, arr);
-    for (int k = 0; k < na && ok; k++) ok = core_afile_write(&af, arr[k], sizeof(double) * N);
+    bool ok = st == MS_OK && core_afile_write(&af, &h, sizeof h);
+    for (int k = 0; k < na; k++) {
+        const double* a = arr[k];
+        if (a && slab[k] && f->sl.on) {
+            fl_slab_gather_root(f, a, whole); // (2-D: its k = 1 block stays zero, as the whole grid's)
+            a = whole;
+        }
+        if (ok) ok = a ? core_afile_write(&af, a, sizeof(double) * N) : write_zeros(&af, N);
+    }
+    if (whole) fl_free(&whole);
+    if (st != MS_OK) return st == MS_ERR_NOMEM ? ms_error(st, "fluid: out of memory (fluid state)") : st;
     return core_afile_commit_checked(&af); // (reports a failed write with its reason)
 }
 
@@ -230,7 +299,8 @@ ms_status ms_fluid_load(ms_fluid* f, const char* path)
     ms_status st = MS_OK;
     const size_t N = f->g.size;
     double* arr[STATE_MAX];
-    int na = state_arrays(f, arr);
+    bool slab[STATE_MAX];
+    int na = state_arrays(f, arr, slab);
     if (len < sizeof h || (memcpy(&h, buf, sizeof h), memcmp(h.magic, MAGIC, 8) != 0))
         st = ms_error(MS_ERR_INPUT, "%s is not a magsep fluid state of this version", path);
     else if (h.n[0] != f->g.n[0] || h.n[1] != f->g.n[1] || h.n[2] != f->g.n[2] || h.solver != (int)f->def.solver ||
@@ -247,7 +317,15 @@ ms_status ms_fluid_load(ms_fluid* f, const char* path)
              isnan(h.next_output) || (h.have_prev != 0 && h.have_prev != 1))
         st = ms_error(MS_ERR_INPUT, "%s: corrupt fluid state: time %g s, previous dt %g s, step %lld or output index %lld "
                       "out of range", path, h.t, h.dt_prev, (long long)h.step, (long long)h.out_index);
-    for (int k = 0; k < na && st == MS_OK; k++) memcpy(arr[k], buf + sizeof h + (size_t)k * N * sizeof(double), N * sizeof(double));
+    // (a slab array takes its slab's part of the whole grid's values: local q is the whole grid's
+    // q + shift, fluid_internal.h fl_slab; a z component of a 2-D flow is skipped)
+    const size_t NL = fl_sweep_size(f);
+    for (int k = 0; k < na && st == MS_OK; k++) {
+        const double* from = (const double*)(buf + sizeof h + (size_t)k * N * sizeof(double));
+        if (!arr[k]) continue;
+        if (slab[k] && f->sl.on) memcpy(arr[k], from + f->sl.shift, NL * sizeof(double));
+        else memcpy(arr[k], from, N * sizeof(double));
+    }
     ms_free(buf, len + CORE_TRAILER_BYTES);
     if (st != MS_OK) return st;
     f->t = h.t;

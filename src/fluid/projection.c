@@ -264,7 +264,7 @@ ms_status fl_ns_step(ms_fluid* f, double dt)
     double* uv[3];       // u in the slab's index space
     for (int c = 0; c < 3; c++) uv[c] = fl_v(f, f->u[c]);
     double* const pv = fl_v(f, f->p);
-    double* const phiv = fl_v(f, f->phi);
+    double* const phiv = f->phi; // (per slab: phi, nprev, src, kdrag, given)
     const size_t NS = fl_sweep_size(f);
     // the padded sweeps of the projection: layers 0 .. n along the slab axis (the halo is exchanged after)
     const size_t q0 = f->sl.on ? (size_t)G->g[f->sl.ax] * (size_t)G->st[f->sl.ax] : 0;
@@ -287,7 +287,7 @@ ms_status fl_ns_step(ms_fluid* f, double dt)
         const size_t* L = f->nodes[c];
         const size_t n = f->nnodes[c];
         double* N = f->rhs[c];
-        double* Np = fl_v(f, f->nprev[c]);
+        double* Np = f->nprev[c];
         double* const* u = uv;
 #pragma omp parallel for schedule(static) if (n > FL_PAR_MIN)
         for (size_t k = 0; k < n; k++) {
@@ -306,7 +306,7 @@ ms_status fl_ns_step(ms_fluid* f, double dt)
         double* R = f->rhs[c];
         const double* uc = uv[c];
         const double* p = pv;
-        const double* s = fl_v(f, f->src[c]);
+        const double* s = f->src[c];
         const ptrdiff_t sc = G->st[c];
         const double ihc = 1.0 / G->h[c];
         const double bf = f->def.body_force[c];
@@ -343,7 +343,7 @@ ms_status fl_ns_step(ms_fluid* f, double dt)
         }
         const double* K = NULL;
         if (semi) { // the drag source Q - K u^(n+1) (backward Euler): Q - K u^n here, K du in the operator
-            K = fl_v(f, f->kdrag[c]);
+            K = f->kdrag[c];
             const double* Q = fl_v(f, f->qdrag[c]);
 #pragma omp parallel for schedule(static) if (n > FL_PAR_MIN)
             for (size_t k = 0; k < n; k++) {
@@ -364,9 +364,9 @@ ms_status fl_ns_step(ms_fluid* f, double dt)
 #pragma omp parallel for schedule(static) if (n > FL_PAR_MIN)
         for (size_t k = 0; k < n; k++) uc[L[k]] += du[L[k]];
         if (semi) { // the impulse density the implicit drag gave, dt (Q - K u*) (the projection keeps the total)
-            const double* K = fl_v(f, f->kdrag[c]);
+            const double* K = f->kdrag[c];
             const double* Q = fl_v(f, f->qdrag[c]);
-            double* gv = fl_v(f, f->given[c]);
+            double* gv = f->given[c];
 #pragma omp parallel for schedule(static) if (n > FL_PAR_MIN)
             for (size_t k = 0; k < n; k++) {
                 size_t m = L[k];
@@ -427,11 +427,9 @@ ms_status fl_ns_step(ms_fluid* f, double dt)
         }
         fl_fill_cells_slab(f, pv, true, 0.0);
     }
-    if (f->sl.on) { // the replicated u and p (the coupling, the statistics, the output) and the drag impulse given
+    if (f->sl.on) { // the replicated u and p (the coupling, the statistics, the output)
         for (int c = 0; c < dim; c++) fl_slab_gather(f, f->u[c]);
         fl_slab_gather(f, f->p);
-        if (semi)
-            for (int c = 0; c < dim; c++) fl_slab_gather(f, f->given[c]);
     }
     f->t = t1;
     f->step++;
@@ -506,16 +504,18 @@ ms_status fl_wall_lists_build(ms_fluid* f)
 
 ms_status fl_ns_alloc(ms_fluid* f)
 {
-    // replicated (the whole grid g): u, nprev, p, phi, the masks; per slab (gl): the step's
-    // work arrays (docs/parallel.md "The distributed fluid")
+    // replicated (the whole grid g): u, p, the masks; per slab (gl): nprev, phi and the step's
+    // work arrays (docs/parallel.md "The distributed fluid"); the velocity arrays only for the
+    // components of the flow (2-D: x and y)
     const fl_grid* G = &f->g;
     const fl_grid* S = &f->gl;
     for (int c = 0; c < 3; c++) {
-        if (!(f->u[c] = fl_alloc(G)) || !(f->nprev[c] = fl_alloc(G)) || !(f->rhs[c] = fl_alloc(S)) || !(f->du[c] = fl_alloc(S)) ||
-            !(f->mask[c] = ms_calloc(G->size, 1)))
+        if (!(f->mask[c] = ms_calloc(G->size, 1))) return ms_error(MS_ERR_NOMEM, "fluid: out of memory (%lld cells)", (long long)G->ncells);
+        if (c >= G->dim) continue;
+        if (!(f->u[c] = fl_alloc(G)) || !(f->nprev[c] = fl_alloc(S)) || !(f->rhs[c] = fl_alloc(S)) || !(f->du[c] = fl_alloc(S)))
             return ms_error(MS_ERR_NOMEM, "fluid: out of memory (%lld cells)", (long long)G->ncells);
     }
-    if (!(f->p = fl_alloc(G)) || !(f->phi = fl_alloc(G)) || !(f->div = fl_alloc(S)))
+    if (!(f->p = fl_alloc(G)) || !(f->phi = fl_alloc(S)) || !(f->div = fl_alloc(S)))
         return ms_error(MS_ERR_NOMEM, "fluid: out of memory");
     for (int k = 0; k < 4; k++)
         if (!(f->work[k] = fl_alloc(S))) return ms_error(MS_ERR_NOMEM, "fluid: out of memory");

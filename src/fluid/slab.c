@@ -124,6 +124,39 @@ void fl_slab_gather(const ms_fluid* f, double* a)
     MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, a, S->cnt, S->dsp, MPI_DOUBLE, comm());
 }
 
+void fl_slab_gather_root(const ms_fluid* f, const double* a, double* whole)
+{
+    const fl_slab* S = &f->sl;
+    if (!S->on) return;
+    const int g = f->gl.g[S->ax];
+    const ptrdiff_t st = f->gl.st[S->ax];
+    // the layers this rank contributes (fl_slab_init), in its own index space: from -g on rank 0
+    // (the ghost layer below the first face), else from its first layer 0
+    const double* send = a + (ptrdiff_t)((S->rank == 0 ? 0 : g)) * st;
+    MPI_Gatherv(send, S->cnt[S->rank], MPI_DOUBLE, whole, S->cnt, S->dsp, MPI_DOUBLE, 0, comm());
+}
+
+ms_status fl_slab_gather_cells_root(const ms_fluid* f, const double* own, int ncomp, double* whole)
+{
+    const fl_slab* S = &f->sl;
+    if (!S->on) return MS_OK;
+    const fl_grid* G = &f->g;
+    const int N = G->n[S->ax];
+    const int per_layer = ncomp * (S->ax == 2 ? G->n[0] * G->n[1] : G->n[0]);
+    int* cnt = ms_alloc(2 * sizeof(int) * (size_t)S->size);
+    if (!cnt) return ms_error(MS_ERR_NOMEM, "fluid: out of memory (output)");
+    int* dsp = cnt + S->size;
+    for (int r = 0, off = 0; r < S->size; r++) {
+        const int nr = N / S->size + (r < N % S->size);
+        cnt[r] = nr * per_layer;
+        dsp[r] = off * per_layer;
+        off += nr;
+    }
+    MPI_Gatherv(own, cnt[S->rank], MPI_DOUBLE, whole, cnt, dsp, MPI_DOUBLE, 0, comm());
+    ms_free(cnt, 0);
+    return MS_OK;
+}
+
 double fl_slab_sum(const ms_fluid* f, double x)
 {
     const fl_slab* S = &f->sl;
@@ -147,12 +180,12 @@ void fl_slab_free(ms_fluid* f) { (void)f; }
 void fl_slab_exchange(const ms_fluid* f, double* a) { (void)f; (void)a; }
 void fl_slab_gather(const ms_fluid* f, double* a) { (void)f; (void)a; }
 double fl_slab_sum(const ms_fluid* f, double x) { (void)f; return x; }
+void fl_slab_gather_root(const ms_fluid* f, const double* a, double* whole) { (void)f; (void)a; (void)whole; }
+ms_status fl_slab_gather_cells_root(const ms_fluid* f, const double* own, int ncomp, double* whole)
+{
+    (void)f; (void)own; (void)ncomp; (void)whole;
+    return MS_OK;
+}
 
 #endif
 
-void fl_slab_sync(ms_fluid* f)
-{
-    if (!f->sl.on) return;
-    for (int c = 0; c < f->g.dim; c++) fl_slab_gather(f, f->nprev[c]);
-    fl_slab_gather(f, f->phi);
-}

@@ -494,7 +494,7 @@ static ms_status write_checkpoint_set(ms_world* w, ms_fluid* fl, run_ana* ana, t
     if (st == MS_OK) st = ms_world_save(w, path); // collective under MPI
     snprintf(path, sizeof path, "%s/fluid_state.bin", dir);
     if (st == MS_OK && fl) ms_fluid_gather_state(fl); // collective (numerics.distributed_fluid)
-    if (st == MS_OK && root) st = ms_fluid_save(fl, path); // no-op without a fluid solver
+    if (st == MS_OK) st = ms_fluid_save(fl, path); // rank 0 writes (collective with numerics.distributed_fluid); no-op without a fluid solver
     if (st == MS_OK) st = ts_sync(rows); // the live file holds exactly rows->buf now
     if (st == MS_OK) st = run_ana_write(ana, dir, true);
     if (st == MS_OK && root) {

@@ -165,7 +165,7 @@ static void momentum_two_way(ms_drag_scheme scheme)
     for (int k = 0; k < G->n[2]; k++)
         for (int j = 0; j < G->n[1]; j++)
             for (int i = 0; i < G->n[0]; i++)
-                for (int c = 0; c < 3; c++) {
+                for (int c = 0; c < G->dim; c++) { // (a 2-D flow keeps no z arrays)
                     size_t q = fl_idx(G, i, j, k);
                     Pq[c] += f->acc_imp[c][q];
                     // semi-implicit drag: less what the implicit part gave (docs/fluid.md; periodic: all faces free)
