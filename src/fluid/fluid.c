@@ -214,7 +214,7 @@ static ms_status setup(ms_fluid* f)
     // grid; the face source src and the semi-implicit kdrag, given only the slab, which the
     // step reads (docs/parallel.md "The distributed fluid")
     const fl_grid* GL = &f->gl;
-    if (!(f->eps = fl_alloc(G)) || !(f->acc_vol = fl_alloc(G)) || !(f->tmp = fl_alloc(G)))
+    if (!(f->eps = fl_alloc(G)) || !(f->acc_vol = fl_alloc(G)))
         return ms_error(MS_ERR_NOMEM, "fluid: out of memory (%lld cells)", (long long)G->ncells);
     for (int c = 0; c < G->dim; c++)
         if (!(f->src[c] = fl_alloc(GL)) || !(f->acc_imp[c] = fl_alloc(G))) return ms_error(MS_ERR_NOMEM, "fluid: out of memory");
@@ -232,6 +232,7 @@ static ms_status setup(ms_fluid* f)
     // smoothing: binomial passes, each of variance h^2/2 per axis
     f->smooth_passes = d->coupling.smoothing > 0 ? (int)ceil(2.0 * d->coupling.smoothing * d->coupling.smoothing / (hmin * hmin)) : 0;
     if (f->smooth_passes > 200) f->smooth_passes = 200;
+    if (f->smooth_passes && !(f->tmp = fl_alloc(G))) return ms_error(MS_ERR_NOMEM, "fluid: out of memory"); // (cp_smooth's scratch)
     if (d->solver == MS_FLUID_NAVIER_STOKES) {
         if (!ms_fluid_have_solver()) return fl_poisson_create(f); // the MS_ERR_UNSUPPORTED message
         MS_TRY(fl_ns_alloc(f));

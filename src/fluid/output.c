@@ -279,7 +279,9 @@ ms_status ms_fluid_save(const ms_fluid* f, const char* path)
     for (int k = 0; k < na; k++) {
         const double* a = arr[k];
         if (a && slab[k] && f->sl.on) {
-            fl_slab_gather_root(f, a, whole); // (2-D: its k = 1 block stays zero, as the whole grid's)
+            // (2-D: its k = 1 block stays zero, as the whole grid's; without it rank 0 cannot
+            // take part, and the others wait: an allocation failure is not a collective decision)
+            if (whole) fl_slab_gather_root(f, a, whole);
             a = whole;
         }
         if (ok) ok = a ? core_afile_write(&af, a, sizeof(double) * N) : write_zeros(&af, N);

@@ -39,13 +39,6 @@ ms_status fl_slab_init(ms_fluid* f)
         return ms_error(MS_ERR_UNSUPPORTED, "numerics.distributed_fluid: the %s immersed boundary is not distributed yet "
                                             "(fluid.ibm.method: direct_forcing, or numerics.distributed_fluid: false)",
                         f->def.ibm_method == MS_IBM_CUT_CELL ? "cut-cell" : "ghost-cell");
-    // a 3-D run (20 x 10 x 6 cells, periodic z, 3 ranks) hung with the ranks in different fluid
-    // steps (docs/parallel.md "The distributed fluid"): until that is found, 2-D grids with a
-    // non-periodic y axis only, the layout the tests check
-    if (G->dim == 3 || G->per[ax])
-        return ms_error(MS_ERR_UNSUPPORTED, "numerics.distributed_fluid: only 2-D grids (fluid.grid.cells[2] = 1) with a non-periodic y "
-                                            "axis are distributed yet (this grid: %d x %d x %d cells, y %s); use "
-                                            "numerics.distributed_fluid: false", G->n[0], G->n[1], G->n[2], G->per[1] ? "periodic" : "not periodic");
     if (N < 2 * size)
         return ms_error(MS_ERR_INPUT, "numerics.distributed_fluid: %d ranks need at least %d cells along %c (the grid has %d): "
                                       "use fewer ranks or a finer grid", size, 2 * size, "xyz"[ax], N);

@@ -6,7 +6,7 @@
 # multi model, with a wall image and with the near-field corrections pair and pair-hybrid, linear and saturating); a checkpoint written on 2 ranks restarts on 1 and on 4 ranks and continues as
 # the uninterrupted run.
 # Environment (CTest): TEST_MPI (the driver), MPIEXEC, MS_SOURCE_DIR, MS_BINARY_DIR.
-# Argument: traj | dipole | columns | checkpoint | cli | fluid | fem | localmap | faults
+# Argument: traj | dipole | columns | checkpoint | cli | fluid | fluid3d | fem | localmap | faults
 set -u
 : "${TEST_MPI:?}" "${MPIEXEC:?}" "${MS_SOURCE_DIR:?}" "${MS_BINARY_DIR:?}"
 export OMP_NUM_THREADS=1 OMP_WAIT_POLICY=passive
@@ -167,11 +167,82 @@ print(f"{b}: max |dx| {dx:.2e} m, |dv| {dv:.2e} m/s, fluid state {df:.2e} of its
 # 2.6e-12 at 1e-13 (the solver's tolerance, not the layout)
 ok = dx < 1e-12 and dv < 1e-9 and df < (2e-9 if "dist" in b else 1e-10)
 if not ok: print(f"FAIL: {b} differs from one rank by more than round-off")
-if "dist" in b:  # the slabs: fewer fluid bytes on every rank than the replicated fluid
+if "dist" in b:  # the slabs: fewer fluid bytes on every rank than the replicated fluid, fewer on more ranks
     ma = json.load(open(a + "/summary.json"))["memory"]["fluid_bytes"]["max"]
     mb = json.load(open(b + "/summary.json"))["memory"]["fluid_bytes"]["max"]
-    print(f"{b}: fluid bytes per rank {mb:.0f} (one rank {ma:.0f})")
-    if not mb < 0.9 * ma: print(f"FAIL: {b}: the slabs did not lower the fluid's bytes per rank"); ok = False
+    print(f"{b}: fluid bytes per rank {mb:.0f} (one rank {ma:.0f}, ratio {mb / ma:.3f})")
+    # measured: 0.741 on 2 ranks, 0.612 on 4 (the arrays only the step reads per slab, no z
+    # arrays in 2-D); 0.839 and 0.758 with u, nprev, p, phi and the coupling's src replicated
+    lim = {"dist2": 0.8, "dist4": 0.68}[b]
+    if not mb < lim * ma: print(f"FAIL: {b}: the slabs did not lower the fluid's bytes per rank below {lim} of one rank's"); ok = False
+sys.exit(0 if ok else 1)
+PY
+    done
+    ;;
+  fluid3d)
+    # numerics.distributed_fluid on a 3-D grid (slabs along z, the periodic z axis a ring of
+    # ranks) and on a 2-D grid with a periodic y axis: hgms-small without its FEM field on 20 x
+    # 10 x 6 cells, 3 ranks (2 layers each), and on 40 x 20 cells periodic in y, 2 ranks. Each
+    # run under `timeout` (a mismatched collective hangs, docs/parallel.md "The distributed
+    # fluid"); the slabs agree with the replicated fluid on the same ranks to the pressure
+    # solver's round-off, and keep fewer fluid bytes per rank
+    : "${MAGSEP:?}"
+    /usr/bin/python3 - "$MS_SOURCE_DIR/tests/data/cases/hgms-small.yaml" "$WORK" <<'PY'
+import sys
+s = open(sys.argv[1]).read()
+s = s.replace("wire, material: steel, center: [8.0e-4, 5.0e-4, 5.0e-5], axis: [0, 0, 1], radius: 1.5e-4, magnetic: true}",
+              "wire, material: steel, center: [8.0e-4, 5.0e-4, 5.0e-5], axis: [0, 0, 1], radius: 1.5e-4}")
+# a uniform applied field instead of the FEM solve (the fluid is the point)
+s = s[:s.index("\nfem:") + 1] + "field:\n  - {type: uniform, H: [8.0e4, 0, 0]}\n" + s[s.index("\nmagnetic:") + 1:]
+s = s.replace("  end_time: 2.0e-3", "  end_time: 3.0e-5").replace("      rate: 2.0e5", "      rate: 2.0e6")
+# a tight pressure tolerance: the slabs' DMDA and PETSc's own partition give the solver other
+# hierarchies, so the two agree to the tolerance (docs/parallel.md), and a fault shows above it
+s = s.replace("  solver: navier-stokes\n", "  solver: navier-stokes\n  pressure_tol: 1.0e-12\n")
+d3 = s.replace("grid: {cells: [40, 20, 1]}", "grid: {cells: [20, 10, 6]}")
+py = s.replace("periodic: [false, false, true]", "periodic: [false, true, true]").replace("    y_min: slip\n    y_max: slip\n", "")
+for name, t in (("d3", d3), ("py", py)):
+    open(f"{sys.argv[2]}/{name}_rep.yaml", "w").write(t)
+    open(f"{sys.argv[2]}/{name}.yaml", "w").write(t.replace("numerics:\n", "numerics:\n  distributed_fluid: true\n"))
+PY
+    grep -q "cells: \[20, 10, 6\]" "$WORK/d3.yaml" && grep -q "pressure_tol: 1.0e-12" "$WORK/py.yaml" && grep -q "distributed_fluid: true" "$WORK/d3.yaml" && grep -q "periodic: \[false, true, true\]" "$WORK/py.yaml" \
+      && ! grep -q "y_min" "$WORK/py.yaml" && ! grep -q "fem:" "$WORK/d3.yaml" || { echo "FAIL: hgms-small.yaml changed: update this test"; FAILS=$((FAILS + 1)); }
+    for c in "d3 3" "py 2"; do
+      read -r nm np <<< "$c"
+      for v in "$nm" "${nm}_rep"; do
+        timeout 300 "${MPI[@]}" -np "$np" "$MAGSEP" run "$WORK/$v.yaml" -o "$WORK/$v" --quiet --threads 1 \
+          || { echo "FAIL: magsep run $v.yaml -np $np (exit $?; 124: it hung)"; FAILS=$((FAILS + 1)); }
+      done
+      /usr/bin/python3 - "$WORK/${nm}_rep" "$WORK/$nm" <<'PY' || FAILS=$((FAILS + 1))
+import csv, json, struct, sys
+a, b = sys.argv[1], sys.argv[2]
+try:
+    pa = {r["id"]: r for r in csv.DictReader(open(a + "/particles_final.csv"))}
+    pb = {r["id"]: r for r in csv.DictReader(open(b + "/particles_final.csv"))}
+    fa, fb = open(a + "/fluid_state.bin", "rb").read(), open(b + "/fluid_state.bin", "rb").read()
+except OSError as e:
+    print(f"FAIL: {b}: {e}"); sys.exit(1)
+if set(pa) != set(pb) or len(pa) < 20:
+    print(f"FAIL: {b}: particle sets differ ({len(pa)} vs {len(pb)})"); sys.exit(1)
+dx = max(abs(float(pa[k][c]) - float(pb[k][c])) for k in pa for c in "xyz")
+# the arrays after the 96-byte header (n[3] at byte 8), before the 24-byte CRC trailer, each of
+# (n0 + 3)(n1 + 3)(n2 + 3) doubles in 3-D, (n0 + 3)(n1 + 3) 2 in 2-D, of which the k = 0 block is
+# the state (k = 1 is padding that no stencil reads, src/fluid/fluid_internal.h)
+n0, n1, n2 = struct.unpack_from("3i", fa, 8)
+size = (n0 + 3) * (n1 + 3) * (n2 + 3 if n2 > 1 else 2)
+blk = size if n2 > 1 else (n0 + 3) * (n1 + 3)
+na = (len(fa) - 96 - 24) // (8 * size)
+if len(fa) != len(fb) or na < 10 or (len(fa) - 96 - 24) % (8 * size):
+    print(f"FAIL: {b}: the fluid state's layout changed: update this test"); sys.exit(1)
+xa, xb = struct.unpack_from(f"{na * size}d", fa, 96), struct.unpack_from(f"{na * size}d", fb, 96)
+keep = [k * size + q for k in range(na) for q in range(blk)]
+scale = max(abs(xa[q]) for q in keep) or 1.0
+df = max(abs(xa[q] - xb[q]) for q in keep) / scale
+ma = json.load(open(a + "/summary.json"))["memory"]["fluid_bytes"]["max"]
+mb = json.load(open(b + "/summary.json"))["memory"]["fluid_bytes"]["max"]
+print(f"{b}: {len(pa)} particles, max |dx| {dx:.2e} m, fluid state {df:.2e} of its largest value, fluid bytes per rank {mb:.0f} (replicated {ma:.0f})")
+# (at fluid.pressure_tol 1e-8 the periodic 2-D case differed by 9.4e-9, the solver's tolerance)
+ok = dx < 1e-12 and df < 1e-10 and mb < 0.9 * ma
+if not ok: print(f"FAIL: {b}: differs from the replicated fluid by more than round-off, or keeps as many bytes")
 sys.exit(0 if ok else 1)
 PY
     done
