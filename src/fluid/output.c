@@ -162,6 +162,10 @@ ms_status ms_fluid_write(ms_fluid* f, const char* dir, double time, bool force)
             if (frc_all) ms_free(frc_all, 0);
             return ms_error(MS_ERR_NOMEM, "fluid: out of memory (output)");
         }
+        // the faces along the slab axis above the top layer are the upper neighbour's: their src
+        // (with the semi-implicit drag less the impulse given, which each rank holds for its own
+        // faces only) comes by the halo exchange
+        fl_slab_exchange(f, f->src[f->sl.ax]);
         cell_force(f, mine);
         ms_status st = fl_slab_gather_cells_root(f, mine, 3, frc_all);
         ms_free(mine, 0);
