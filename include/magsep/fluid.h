@@ -292,8 +292,9 @@ MS_API int ms_fluid_stats_row(const ms_fluid* f, char* buf, size_t len);
 /// void_fraction, particle_force, solid, divergence, vorticity; k, epsilon, nu_t with k-epsilon)
 /// and rewrite DIR/fluid.pvd. Writes when `force`, or when output is on and output_interval has
 /// passed since the last snapshot (every call when it is 0). Analytic flows write the flow
-/// sampled on the grid. No-op for MS_FLUID_NONE. Under MPI only rank 0 writes the .vti (every
-/// rank holds the same fluid); every rank keeps the series and writes its DIR/fluid.pvd.
+/// sampled on the grid. No-op for MS_FLUID_NONE. Under MPI call it on every rank: only rank 0
+/// writes the .vti (with ms_fluid_def.distributed the cells' particle force is gathered onto it
+/// from the slabs: collective); every rank keeps the series and writes its DIR/fluid.pvd.
 MS_API ms_status ms_fluid_write(ms_fluid* f, const char* dir, double time, bool force);
 
 /// Under MPI, before ms_fluid_save (collective: call on every rank): the reaction impulse that
