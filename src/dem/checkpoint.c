@@ -251,8 +251,10 @@ ms_status ms_world_load(ms_world* w, const char* path)
     st = dem_particles_reserve(p, n + 1);
     if (st != MS_OK) goto out;
     p->n = n; p->ng = 0;
-    for (int k = 0; k < p->ncols; k++) // registered columns the file may lack start at zero
-        if (p->col[k].def.save) memset(dem_col(p, k), 0, p->col[k].row * n);
+    // every registered column starts at zero (docs/architecture.md "Per-particle data"): the
+    // saved ones the file may lack, and the ones never saved, which would otherwise hold what
+    // the store's memory held before
+    for (int k = 0; k < p->ncols; k++) memset(dem_col(p, k), 0, p->col[k].row * n);
     for (int k = 0; k < NV3; k++) {
         const int q = dem_column_find(p, v3_cols[k].name);
         if (q >= 0) ck_get(&c, dem_col(p, q), v3_cols[k].row * n);
