@@ -7,7 +7,8 @@
 // world that registered the columns, and into one that did not), every particle's value must
 // still be the function of its id. (Migration between ranks: tests/mpi, mode `columns`.)
 // Files of the older versions 4 and 3 (made here from version-5 files by removing the overlap
-// record) still load, with the same particles and a fresh overlap record.
+// record) still load, with the same particles and a fresh overlap record. A column that is never
+// saved starts at zero after a load.
 #include <gsl/gsl_rng.h>
 #include <stdlib.h>
 #include <string.h>
@@ -19,6 +20,7 @@
 
 static const dem_column_def TAG = {"test_tag", DEM_COL_I64, 1, true, DEM_COL_TRAVELS};
 static const dem_column_def VEC = {"test_vec", DEM_COL_F64, 3, true, DEM_COL_TRAVELS};
+static const dem_column_def SCRATCH = {"test_scratch", DEM_COL_F64, 1, false, DEM_COL_TRAVELS}; // never saved
 
 static int64_t tag_of(int64_t id) { return 7 * id + 3; }
 static double vec_of(int64_t id, int c) { return 0.25 * (double)id - (double)c + 1e-3; }
@@ -213,6 +215,18 @@ static void test_columns_survive(void** state)
     assert_int_equal(ms_world_load(w5, path), MS_OK);
     check(w5, kt5, kv5, "after a version-4 file");
     ms_world_destroy(&w5);
+    // a column that is never saved starts at zero after a load, whatever the world held before
+    int ks = -1;
+    assert_int_equal(dem_column_add(w2, &SCRATCH, &ks), MS_OK);
+    double* sc = dem_col(&w2->p, ks);
+    for (size_t i = 0; i < w2->p.n; i++) sc[i] = 7.0;
+    assert_int_equal(ms_world_save(w2, path), MS_OK);
+    assert_int_equal(ms_world_load(w2, path), MS_OK);
+    sc = dem_col(&w2->p, ks);
+    size_t nonzero = 0;
+    for (size_t i = 0; i < w2->p.n; i++) nonzero += sc[i] != 0.0;
+    assert_int_equal(nonzero, 0);
+    check(w2, kt2, kv2, "after loading into the same world");
     unlink(path);
     ms_world_destroy(&w3);
     ms_world_destroy(&w2);
