@@ -164,9 +164,24 @@ ms_status ms_fluid_write(ms_fluid* f, const char* dir, double time, bool force)
         }
         // the faces along the slab axis above the top layer are the upper neighbour's: their src
         // (with the semi-implicit drag less the impulse given, which each rank holds for its own
-        // faces only) comes by the halo exchange
-        fl_slab_exchange(f, f->src[f->sl.ax]);
+        // faces only) comes by the halo exchange, for these cell values only (a periodic axis
+        // would wrap face 0 into the ghost layers that the fluid state holds as the whole grid's)
+        const size_t pl = f->sl.plane;
+        double* a = f->src[f->sl.ax];
+        double* lo = a, *hi = a + (size_t)(f->gl.n[f->sl.ax] + f->gl.g[f->sl.ax]) * pl; // layers -1; n, n + 1
+        double* keep = ms_alloc(3 * pl * sizeof(double));
+        if (!keep) {
+            ms_free(mine, 0);
+            ms_free(frc_all, 0);
+            return ms_error(MS_ERR_NOMEM, "fluid: out of memory (output)");
+        }
+        memcpy(keep, lo, pl * sizeof(double));
+        memcpy(keep + pl, hi, 2 * pl * sizeof(double));
+        fl_slab_exchange(f, a);
         cell_force(f, mine);
+        memcpy(lo, keep, pl * sizeof(double));
+        memcpy(hi, keep + pl, 2 * pl * sizeof(double));
+        ms_free(keep, 0);
         ms_status st = fl_slab_gather_cells_root(f, mine, 3, frc_all);
         ms_free(mine, 0);
         if (st != MS_OK) { ms_free(frc_all, 0); return st; }
