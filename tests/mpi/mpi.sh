@@ -173,7 +173,7 @@ if "dist" in b:  # the slabs: fewer fluid bytes on every rank than the replicate
     print(f"{b}: fluid bytes per rank {mb:.0f} (one rank {ma:.0f}, ratio {mb / ma:.3f})")
     # measured: 0.741 on 2 ranks, 0.612 on 4 (the arrays only the step reads per slab, no z
     # arrays in 2-D); 0.839 and 0.758 with u, nprev, p, phi and the coupling's src replicated
-    lim = {"dist2": 0.8, "dist4": 0.68}[b]
+    lim = {"dist2": 0.8, "dist4": 0.68}[b.rsplit("/", 1)[-1]]
     if not mb < lim * ma: print(f"FAIL: {b}: the slabs did not lower the fluid's bytes per rank below {lim} of one rank's"); ok = False
 sys.exit(0 if ok else 1)
 PY
