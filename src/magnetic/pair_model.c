@@ -44,8 +44,8 @@ typedef struct pm_pair {
     double Rpar, Rperp, Rt;         // force residuals [mu_f H^2 a^2]
 } pm_pair;
 
-// Dipole field at x of a moment m at y: (3 (m.e) e - m)/(4 pi r^3).
-static void dip_field(const double* x, const double* y, const double* m, double* H)
+// Adds the dipole field at x of a moment m at y: (3 (m.e) e - m)/(4 pi r^3) (also pair_multi.c).
+void pm_dip_field(const double* x, const double* y, const double* m, double* H)
 {
     double e[3], r2 = 0.0, me = 0.0;
     for (int c = 0; c < 3; c++) { e[c] = x[c] - y[c]; r2 += e[c] * e[c]; }
@@ -62,15 +62,15 @@ static void drive(const ms_cluster_def* d, int kind, const pm_pair* q, const dou
         double mid[3];
         for (int c = 0; c < 3; c++) mid[c] = 0.5 * (d->x[q->i][c] + d->x[q->j][c]);
         for (int k = 0; k < d->n; k++)
-            if (k != q->i && k != q->j) dip_field(mid, d->x[k], m + 3 * k, Hl);
+            if (k != q->i && k != q->j) pm_dip_field(mid, d->x[k], m + 3 * k, Hl);
         return;
     }
     if (kind != MS_PAIR_MODEL_LOCAL) return;
     double Hi[3] = {0, 0, 0}, Hj[3] = {0, 0, 0};
     for (int k = 0; k < d->n; k++)
         if (k != q->i && k != q->j) {
-            dip_field(d->x[q->i], d->x[k], m + 3 * k, Hi);
-            dip_field(d->x[q->j], d->x[k], m + 3 * k, Hj);
+            pm_dip_field(d->x[q->i], d->x[k], m + 3 * k, Hi);
+            pm_dip_field(d->x[q->j], d->x[k], m + 3 * k, Hj);
         }
     for (int c = 0; c < 3; c++) Hl[c] += 0.5 * (Hi[c] + Hj[c]);
 }
@@ -84,7 +84,7 @@ static void apply(const ms_cluster_def* d, int kind, const pm_pair* P, int np, c
         double H[3];
         for (int c = 0; c < 3; c++) H[c] = with_H0 ? d->H0[c] : 0.0;
         for (int j = 0; j < d->n; j++)
-            if (j != i) dip_field(d->x[i], d->x[j], m + 3 * j, H);
+            if (j != i) pm_dip_field(d->x[i], d->x[j], m + 3 * j, H);
         for (int c = 0; c < 3; c++) y[3 * i + c] = V * K * H[c];
     }
     for (int q = 0; q < np; q++) {

@@ -33,15 +33,6 @@
 
 static const double PI = 3.14159265358979323846;
 
-// Adds the dipole field at x of the moment m at y: (3 (m.e) e - m)/(4 pi r^3).
-static void dip_field(const double* x, const double* y, const double* m, double* H)
-{
-    double e[3], r2 = 0.0, me = 0.0;
-    for (int c = 0; c < 3; c++) { e[c] = x[c] - y[c]; r2 += e[c] * e[c]; }
-    const double r = sqrt(r2);
-    for (int c = 0; c < 3; c++) { e[c] /= r; me += m[c] * e[c]; }
-    for (int c = 0; c < 3; c++) H[c] += (3.0 * me * e[c] - m[c]) / (4.0 * PI * r2 * r);
-}
 
 // The remainder of the pair (i, j) in the field Hl: moment dm (the same on both) and force dF on i.
 static ms_status pair_remainder(const ms_cluster_def* d, int i, int j, const ms_two_sphere* t, double L, const double* e,
@@ -104,7 +95,7 @@ ms_status cluster_multi_model(const ms_cluster_def* d, int p_near, int drive, do
                     double mid[3];
                     for (int c = 0; c < 3; c++) mid[c] = 0.5 * (d->x[i][c] + d->x[j][c]);
                     for (int k = 0; k < n; k++)
-                        if (k != i && k != j) dip_field(mid, d->x[k], out->m[k], Hl);
+                        if (k != i && k != j) pm_dip_field(mid, d->x[k], out->m[k], Hl);
                 }
                 MS_TRY(pair_remainder(d, i, j, &t, L, e, p, Hl, NULL, dF));
             } else if (drive >= 2) { // forces driven by the uniform field that gives the order-p pair the pair's mean moment
