@@ -6,6 +6,25 @@
 
 static bool petsc_ours;
 
+// Run-to-run determinism under MPI (docs/parallel.md "Determinism"). PETSc's default PtAP for
+// MPIAIJ matrices ("nonscalable" in PETSc 3.18, MatPtAPNumeric_MPIAIJ_MPIAIJ) adds the product
+// rows owned by another rank through the matrix stash, which MatAssemblyEnd sums in the order
+// the messages arrive: with three or more ranks a row that two neighbours contribute to gets
+// its two parts in either order, and GAMG's coarse operators (the FEM solve, the 3-D pressure
+// solve) differ in the last bits between identical runs (measured: 268-270 linear iterations
+// of the hgms-small field on 4 ranks, the field map different in every run). "allatonce"
+// gathers the remote rows through a star forest into fixed slots and adds them in row order:
+// the same sums in every run. A -matptap_via the user gave (petsc_options) is left alone; one
+// rank has no MPIAIJ products and no option (the sequential PtAP knows no "allatonce").
+static void deterministic_products(void)
+{
+    PetscMPIInt size = 1;
+    if (MPI_Comm_size(PETSC_COMM_WORLD, &size) != MPI_SUCCESS || size < 2) return;
+    PetscBool set = PETSC_FALSE;
+    PetscOptionsHasName(NULL, NULL, "-matptap_via", &set);
+    if (!set) PetscOptionsSetValue(NULL, "-matptap_via", "allatonce");
+}
+
 static void petsc_fini(void)
 {
     if (petsc_ours) {
@@ -18,7 +37,10 @@ ms_status core_petsc_init(const char* who)
 {
     PetscBool done = PETSC_FALSE;
     PetscInitialized(&done);
-    if (done) return MS_OK;
+    if (done) {
+        deterministic_products();
+        return MS_OK;
+    }
     PetscOptionsSetValue(NULL, "-no_signal_handler", NULL);
     PetscOptionsSetValue(NULL, "-options_left", "no");
     PetscErrorCode ierr = PetscInitializeNoArguments();
@@ -26,5 +48,6 @@ ms_status core_petsc_init(const char* who)
     PetscPushErrorHandler(PetscReturnErrorHandler, NULL);
     petsc_ours = true;
     atexit(petsc_fini);
+    deterministic_products();
     return MS_OK;
 }

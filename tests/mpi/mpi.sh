@@ -4,9 +4,9 @@
 # particle is lost or duplicated and the momentum bookkeeping agrees (checked by test_mpi on
 # every run); the distributed dipole solve equals the serial one (also with the taper and the
 # multi model, with a wall image and with the near-field corrections pair and pair-hybrid, linear and saturating); a checkpoint written on 2 ranks restarts on 1 and on 4 ranks and continues as
-# the uninterrupted run.
+# the uninterrupted run; two identical 4-rank runs of a coupled case give the same bytes.
 # Environment (CTest): TEST_MPI (the driver), MPIEXEC, MS_SOURCE_DIR, MS_BINARY_DIR.
-# Argument: traj | dipole | columns | checkpoint | cli | fluid | fluid3d | fem | localmap | faults
+# Argument: traj | dipole | columns | checkpoint | cli | fluid | fluid3d | fem | localmap | faults | determinism
 set -u
 : "${TEST_MPI:?}" "${MPIEXEC:?}" "${MS_SOURCE_DIR:?}" "${MS_BINARY_DIR:?}"
 export OMP_NUM_THREADS=1 OMP_WAIT_POLICY=passive
@@ -394,7 +394,30 @@ PY
         echo "mpi faults: SKIP the full-disk check (cannot mount a tmpfs here)"
     fi
     ;;
-  *) echo "usage: mpi.sh traj|dipole|checkpoint|cli|restart|fluid|fem|localmap|faults"; exit 2 ;;
+  determinism)
+    # run to run on 4 ranks (docs/parallel.md "Determinism"): two identical runs of a coupled
+    # case (the FEM field solved on the 4 ranks, numerics.distributed_fluid) give the same bytes.
+    # PETSc's default PtAP summed the remote parts of GAMG's coarse operators in the order the
+    # messages arrived, so with 3 or more ranks the field map, then the particles and the fluid,
+    # differed in the last bits between runs (2 ranks were byte-identical: one neighbour).
+    # hgms-small with a coarser FEM mesh (1231 unknowns) and 200 steps: 3 particles
+    : "${MAGSEP:?}"
+    sed -e 's/^  end_time: .*/  end_time: 2.0e-5/' -e 's/^numerics:/numerics:\n  distributed_fluid: true/' \
+        -e 's/^  mesh: {h_max: 4.0e-4, h_body: 3.0e-5}/  mesh: {h_max: 4.0e-4, h_body: 6.0e-5}/' \
+        "$MS_SOURCE_DIR/tests/data/cases/hgms-small.yaml" > "$WORK/d.yaml"
+    grep -q "distributed_fluid: true" "$WORK/d.yaml" && grep -q "h_body: 6.0e-5" "$WORK/d.yaml" && grep -q "end_time: 2.0e-5" "$WORK/d.yaml" \
+      || { echo "FAIL: hgms-small.yaml changed: update this test"; FAILS=$((FAILS + 1)); }
+    for r in a b; do
+      timeout 300 "${MPI[@]}" -np 4 "$MAGSEP" run "$WORK/d.yaml" -o "$WORK/$r" --quiet --threads 1 \
+        || { echo "FAIL: magsep run -np 4, run $r (exit $?; 124: it hung)"; FAILS=$((FAILS + 1)); }
+    done
+    for f in field/field_map.csv checkpoint.bin fluid_state.bin particles_final.csv timeseries.csv; do
+      cmp "$WORK/a/$f" "$WORK/b/$f" || { echo "FAIL: two identical runs on 4 ranks: $f differs"; FAILS=$((FAILS + 1)); }
+    done
+    n=$(/usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['particles'])" "$WORK/a/summary.json" 2>/dev/null || echo 0)
+    [ "${n:-0}" -ge 1 ] || { echo "FAIL: no particle in the run: the test no longer covers the coupling"; FAILS=$((FAILS + 1)); }
+    ;;
+  *) echo "usage: mpi.sh traj|dipole|columns|checkpoint|cli|restart|fluid|fluid3d|fem|localmap|faults|determinism"; exit 2 ;;
 esac
 if [ "$FAILS" -eq 0 ]; then rm -rf "$WORK"; echo "mpi $1: passed"; else echo "mpi $1: $FAILS failure(s); files kept in $WORK"; fi
 [ "$FAILS" -eq 0 ]
