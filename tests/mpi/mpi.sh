@@ -6,7 +6,7 @@
 # multi model, with a wall image and with the near-field corrections pair and pair-hybrid, linear and saturating); a checkpoint written on 2 ranks restarts on 1 and on 4 ranks and continues as
 # the uninterrupted run; two identical 4-rank runs of a coupled case give the same bytes.
 # Environment (CTest): TEST_MPI (the driver), MPIEXEC, MS_SOURCE_DIR, MS_BINARY_DIR.
-# Argument: traj | dipole | columns | checkpoint | cli | fluid | fluid3d | fem | localmap | faults | determinism
+# Argument: traj | dipole | columns | checkpoint | cli | fluid | fluid3d | fem | localmap | faults | sample | determinism
 set -u
 : "${TEST_MPI:?}" "${MPIEXEC:?}" "${MS_SOURCE_DIR:?}" "${MS_BINARY_DIR:?}"
 export OMP_NUM_THREADS=1 OMP_WAIT_POLICY=passive
@@ -394,6 +394,75 @@ PY
         echo "mpi faults: SKIP the full-disk check (cannot mount a tmpfs here)"
     fi
     ;;
+  sample)
+    # fluid.coupling.sample_every > 1 under mpirun (docs/fluid.md "Held coupling"): the held u_f,
+    # beta and pressure force live in a particle column that travels with migrating particles,
+    # so 2 ranks agree with 1 rank to round-off as with every step sampled. hgms-small with a
+    # uniform field (no FEM solve), the feed tenfold (about 60 particles) and ten times faster,
+    # 300 steps, interval 10 sampled every 5 steps, with the replicated fluid and with
+    # numerics.distributed_fluid
+    : "${MAGSEP:?}"
+    /usr/bin/python3 - "$MS_SOURCE_DIR/tests/data/cases/hgms-small.yaml" "$WORK" <<'PY'
+import sys
+s = open(sys.argv[1]).read()
+s = s.replace("wire, material: steel, center: [8.0e-4, 5.0e-4, 5.0e-5], axis: [0, 0, 1], radius: 1.5e-4, magnetic: true}",
+              "wire, material: steel, center: [8.0e-4, 5.0e-4, 5.0e-5], axis: [0, 0, 1], radius: 1.5e-4}")
+s = s[:s.index("\nfem:") + 1] + "field:\n  - {type: uniform, H: [8.0e4, 0, 0]}\n" + s[s.index("\nmagnetic:") + 1:]
+s = s.replace("  end_time: 2.0e-3", "  end_time: 3.0e-5").replace("      rate: 2.0e5", "      rate: 2.0e6")
+# the water and the feed tenfold faster (0.5 m/s): particles cross the ranks' cut during the
+# run (4 migrations after the first decomposition, 2 of them between samples; at 0.05 m/s none)
+s = s.replace("velocity: [0.05, 0, 0]", "velocity: [0.5, 0, 0]")
+# (a tight pressure tolerance: the ranks' solves then agree far below the test's margins)
+s = s.replace("  solver: navier-stokes\n", "  solver: navier-stokes\n  pressure_tol: 1.0e-12\n")
+held = s.replace("  coupling: {interval: 10}", "  coupling: {interval: 10, sample_every: 5}")
+open(f"{sys.argv[2]}/every.yaml", "w").write(s)
+open(f"{sys.argv[2]}/held.yaml", "w").write(held)
+open(f"{sys.argv[2]}/held_d.yaml", "w").write(held.replace("numerics:\n", "numerics:\n  distributed_fluid: true\n"))
+PY
+    grep -q "sample_every: 5" "$WORK/held.yaml" && grep -q "distributed_fluid: true" "$WORK/held_d.yaml" && grep -q "pressure_tol: 1.0e-12" "$WORK/held.yaml" \
+      && [ "$(grep -c "velocity: \[0.5, 0, 0\]" "$WORK/held.yaml")" = 2 ] && ! grep -q "fem:" "$WORK/held.yaml" || { echo "FAIL: hgms-small.yaml changed: update this test"; FAILS=$((FAILS + 1)); }
+    for v in "held 1" "held 2" "held_d 2" "every 1"; do
+      read -r c np <<< "$v"
+      timeout 300 "${MPI[@]}" -np "$np" "$MAGSEP" run "$WORK/$c.yaml" -o "$WORK/${c}_np$np" --quiet --threads 1 \
+        || { echo "FAIL: magsep run $c.yaml -np $np (exit $?; 124: it hung)"; FAILS=$((FAILS + 1)); }
+    done
+    for b in held_np2 held_d_np2 every_np1; do
+      /usr/bin/python3 - "$WORK/held_np1" "$WORK/$b" <<'PY' || FAILS=$((FAILS + 1))
+import csv, struct, sys
+a, b = sys.argv[1], sys.argv[2]
+try:
+    pa = {r["id"]: r for r in csv.DictReader(open(a + "/particles_final.csv"))}
+    pb = {r["id"]: r for r in csv.DictReader(open(b + "/particles_final.csv"))}
+    fa, fb = open(a + "/fluid_state.bin", "rb").read(), open(b + "/fluid_state.bin", "rb").read()
+except OSError as e:
+    print(f"FAIL: {b}: {e}"); sys.exit(1)
+if set(pa) != set(pb) or len(pa) < 30:
+    print(f"FAIL: {b}: particle sets differ ({len(pa)} vs {len(pb)})"); sys.exit(1)
+dx = max(abs(float(pa[k][c]) - float(pb[k][c])) for k in pa for c in "xyz")
+dv = max(abs(float(pa[k][c]) - float(pb[k][c])) for k in pa for c in ("vx", "vy", "vz"))
+# the arrays after the 96-byte header (n[3] at byte 8), before the 24-byte CRC trailer, each of
+# (n0 + 3)(n1 + 3) 2 doubles in 2-D, of which the k = 0 block is the state (fluid_internal.h)
+n0, n1, n2 = struct.unpack_from("3i", fa, 8)
+size = (n0 + 3) * (n1 + 3) * 2
+blk = (n0 + 3) * (n1 + 3)
+na = (len(fa) - 96 - 24) // (8 * size)
+if n2 != 1 or len(fa) != len(fb) or na < 10 or (len(fa) - 96 - 24) % (8 * size):
+    print(f"FAIL: {b}: the fluid state's layout changed: update this test"); sys.exit(1)
+xa, xb = struct.unpack_from(f"{na * size}d", fa, 96), struct.unpack_from(f"{na * size}d", fb, 96)
+keep = [k * size + q for k in range(na) for q in range(blk)]
+scale = max(abs(xa[q]) for q in keep) or 1.0
+df = max(abs(xa[q] - xb[q]) for q in keep) / scale
+print(f"{b}: {len(pa)} particles, max |dx| {dx:.2e} m, |dv| {dv:.2e} m/s, fluid state {df:.2e} of its largest value")
+if b.endswith("every_np1"):  # the held coupling must change the run, or this test shows nothing
+    ok = dv > 1e-9
+    if not ok: print("FAIL: sample_every 5 gives the run of sample_every 1: the test no longer covers the held coupling")
+else:  # the tolerances of mpi_fluid (replicated fluid)
+    ok = dx < 1e-12 and dv < 1e-9 and df < 1e-10
+    if not ok: print(f"FAIL: {b}: sample_every 5 on 2 ranks differs from 1 rank by more than round-off")
+sys.exit(0 if ok else 1)
+PY
+    done
+    ;;
   determinism)
     # run to run on 4 ranks (docs/parallel.md "Determinism"): two identical runs of a coupled
     # case (the FEM field solved on the 4 ranks, numerics.distributed_fluid) give the same bytes.
@@ -417,7 +486,7 @@ PY
     n=$(/usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['particles'])" "$WORK/a/summary.json" 2>/dev/null || echo 0)
     [ "${n:-0}" -ge 1 ] || { echo "FAIL: no particle in the run: the test no longer covers the coupling"; FAILS=$((FAILS + 1)); }
     ;;
-  *) echo "usage: mpi.sh traj|dipole|columns|checkpoint|cli|restart|fluid|fluid3d|fem|localmap|faults|determinism"; exit 2 ;;
+  *) echo "usage: mpi.sh traj|dipole|columns|checkpoint|cli|restart|fluid|fluid3d|fem|localmap|faults|sample|determinism"; exit 2 ;;
 esac
 if [ "$FAILS" -eq 0 ]; then rm -rf "$WORK"; echo "mpi $1: passed"; else echo "mpi $1: $FAILS failure(s); files kept in $WORK"; fi
 [ "$FAILS" -eq 0 ]
