@@ -6,16 +6,17 @@
 
 static bool petsc_ours;
 
-// Run-to-run determinism under MPI (docs/parallel.md "Determinism"). PETSc's default PtAP for
+// Run-to-run determinism under MPI (docs/parallel.md "Run to run"). PETSc's default PtAP for
 // MPIAIJ matrices ("nonscalable" in PETSc 3.18, MatPtAPNumeric_MPIAIJ_MPIAIJ) adds the product
 // rows owned by another rank through the matrix stash, which MatAssemblyEnd sums in the order
 // the messages arrive: with three or more ranks a row that two neighbours contribute to gets
-// its two parts in either order, and GAMG's coarse operators (the FEM solve, the 3-D pressure
-// solve) differ in the last bits between identical runs (measured: 268-270 linear iterations
-// of the hgms-small field on 4 ranks, the field map different in every run). "allatonce"
-// gathers the remote rows through a star forest into fixed slots and adds them in row order:
-// the same sums in every run. A -matptap_via the user gave (petsc_options) is left alone; one
-// rank has no MPIAIJ products and no option (the sequential PtAP knows no "allatonce").
+// its two parts in either order, and GAMG's coarse operators differ in the last bits between
+// identical runs (measured on the FEM solve: 268-270 linear iterations of the hgms-small
+// field on 4 ranks, the field map different in every run; the 3-D pressure solve is GAMG
+// too). "allatonce" gathers the remote rows through a star forest into fixed slots and adds
+// them in row order: the same sums in every run. A -matptap_via the user gave (petsc_options)
+// is left alone; one rank has no MPIAIJ products and gets no option (the sequential PtAP knows
+// no "allatonce").
 static void deterministic_products(void)
 {
     PetscMPIInt size = 1;
