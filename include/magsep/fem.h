@@ -175,6 +175,9 @@ typedef struct ms_fem_map_def {
     int inside;        ///< grid points inside bodies: 0 = the slurry's field continued into the
                        ///< body (default: no jump for the spline to ring on near surfaces),
                        ///< 1 = the body's own field
+    int defer;         ///< 1: the solve does not sample the grid (no ms_fem_result_field or
+                       ///< ms_fem_write_map_csv then): ms_fem_result_field_local samples the part
+                       ///< of it a rank keeps, later. 0 (default): sampled in the solve
 } ms_fem_map_def;
 
 /// Problem definition. Build with ms_fem_def_default() and change what you need.
@@ -253,6 +256,14 @@ MS_API ms_status ms_fem_solve(const ms_fem_def* def, ms_fem_result** out);
 /// accurate in the slurry up to the surface; use a grid spacing about the local mesh size;
 /// with map.inside = 1 they take the body's own field. MS_ERR_INPUT if the def had no map grid.
 MS_API ms_status ms_fem_result_field(const ms_fem_result* r, ms_field** map);
+/// The same map for a distributed run whose ranks keep only their part of it (docs/parallel.md
+/// "The field map under MPI"): the result moves into the map (*r is NULL after, also on failure)
+/// and the map holds no coefficients until ms_parallel_local_field's first localisation builds
+/// the rank's block from the solution (every grid line sampled once, the same samples and, bit
+/// for bit, the same coefficients as ms_field_map_from_grid of the whole grid) and then frees the
+/// result. Before that every evaluation is outside the part kept (MS_ERR_RANGE). Works with or
+/// without the solve's samples (map.defer); MS_ERR_INPUT if the def had no map grid.
+MS_API ms_status ms_fem_result_field_local(ms_fem_result** r, ms_field** map);
 
 /// Write the mesh and fields as VTK XML UnstructuredGrid (.vtu). Points are the mesh nodes,
 /// duplicated where material regions meet so that the normal jump of H is kept. Point data:

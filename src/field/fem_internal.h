@@ -263,6 +263,8 @@ void fem_H_from_grad(const ms_fem_result* r, int region, const double g[3], cons
 ms_status fem_post_recover(ms_fem_result* r);
 /// Sample the recovered H on the def's map grid (fem_post.c).
 ms_status fem_post_sample_map(ms_fem_result* r);
+/// The def's map grid into the result, without sampling it (fem_post.c).
+void fem_post_map_grid(ms_fem_result* r);
 /// Element field H at a reference point of element e (A/m); also the physical point.
 void fem_elem_H(const ms_fem_result* r, int64_t e, const double xi[3], double H[3], double xq[3]);
 

@@ -470,7 +470,8 @@ static bool slurry_extension(const ms_fem_result* r, int body, const double x[3]
     return true;
 }
 
-ms_status fem_post_sample_map(ms_fem_result* r)
+// The def's map grid into the result (map_dims, map_n, map_origin, map_spacing).
+void fem_post_map_grid(ms_fem_result* r)
 {
     const ms_fem_map_def* G = &r->def.map;
     const int dim = r->mesh.dim;
@@ -480,33 +481,53 @@ ms_status fem_post_sample_map(ms_fem_result* r)
         r->map_origin[a] = a < dim ? G->origin[a] : 0;
         r->map_spacing[a] = a < dim ? G->spacing[a] : 1;
     }
+}
+
+// The sample at grid point (i, j, k): the recovered H, or inside a body (the default) the
+// slurry's field continued into it. False if the point is in no element.
+static bool sample_point(const ms_fem_result* r, size_t i, size_t j, size_t k, double H[3])
+{
+    const int dim = r->mesh.dim;
+    const double hg = fmax(r->map_spacing[0], fmax(r->map_spacing[1], dim == 3 ? r->map_spacing[2] : 0.0));
+    const bool extend = r->def.map.inside == 0;
+    double x[3] = {r->map_origin[0] + (double)i * r->map_spacing[0], r->map_origin[1] + (double)j * r->map_spacing[1],
+                   dim == 3 ? r->map_origin[2] + (double)k * r->map_spacing[2] : 0.0};
+    double xi[3];
+    H[0] = H[1] = H[2] = 0;
+    int64_t e = locate(r, x, xi);
+    if (e < 0) return false;
+    if (!extend || r->mesh.region[e] == 0 || !slurry_extension(r, r->mesh.region[e] - 1, x, hg, H)) rec_H(r, e, xi, H);
+    return true;
+}
+
+static ms_status sample_missing(const ms_fem_result* r, int64_t missing, size_t i, size_t j, size_t k)
+{
+    const int dim = r->map_dims;
+    return ms_error(MS_ERR_INTERNAL, "fem: %lld map grid points were not found in the mesh (first at %g, %g, %g m)", (long long)missing,
+                    r->map_origin[0] + (double)i * r->map_spacing[0], r->map_origin[1] + (double)j * r->map_spacing[1],
+                    dim == 3 ? r->map_origin[2] + (double)k * r->map_spacing[2] : 0.0);
+}
+
+ms_status fem_post_sample_map(ms_fem_result* r)
+{
+    fem_post_map_grid(r);
     size_t np = r->map_n[0] * r->map_n[1] * r->map_n[2];
     r->map_H = ms_alloc(sizeof(double) * 3 * np);
     if (!r->map_H) return ms_error(MS_ERR_NOMEM, "fem: out of memory (map, %zu points)", np);
     int64_t missing = 0;
     const int64_t npl = (int64_t)np;
-    const double hg = fmax(r->map_spacing[0], fmax(r->map_spacing[1], dim == 3 ? r->map_spacing[2] : 0.0));
-    const bool extend = r->def.map.inside == 0;
 #pragma omp parallel for schedule(dynamic, 256) reduction(+ : missing)
     for (int64_t p = 0; p < npl; p++) {
         size_t i = (size_t)p % r->map_n[0], j = ((size_t)p / r->map_n[0]) % r->map_n[1], k = (size_t)p / (r->map_n[0] * r->map_n[1]);
-        double x[3] = {r->map_origin[0] + (double)i * r->map_spacing[0], r->map_origin[1] + (double)j * r->map_spacing[1],
-                       dim == 3 ? r->map_origin[2] + (double)k * r->map_spacing[2] : 0.0};
-        double xi[3], H[3] = {0, 0, 0};
-        int64_t e = locate(r, x, xi);
-        if (e < 0) missing++;
-        else if (!extend || r->mesh.region[e] == 0 || !slurry_extension(r, r->mesh.region[e] - 1, x, hg, H)) rec_H(r, e, xi, H);
-        for (int a = 0; a < 3; a++) r->map_H[3 * (size_t)p + a] = H[a];
+        if (!sample_point(r, i, j, k, r->map_H + 3 * (size_t)p)) missing++;
     }
     if (missing) {
         for (size_t p = 0; p < np; p++) {
             size_t i = p % r->map_n[0], j = (p / r->map_n[0]) % r->map_n[1], k = p / (r->map_n[0] * r->map_n[1]);
             double x[3] = {r->map_origin[0] + (double)i * r->map_spacing[0], r->map_origin[1] + (double)j * r->map_spacing[1],
-                           dim == 3 ? r->map_origin[2] + (double)k * r->map_spacing[2] : 0.0};
+                           r->map_dims == 3 ? r->map_origin[2] + (double)k * r->map_spacing[2] : 0.0};
             double xi[3];
-            if (locate(r, x, xi) < 0)
-                return ms_error(MS_ERR_INTERNAL, "fem: %lld map grid points were not found in the mesh (first at %g, %g, %g m)",
-                                (long long)missing, x[0], x[1], x[2]);
+            if (locate(r, x, xi) < 0) return sample_missing(r, missing, i, j, k);
         }
     }
     return MS_OK;
@@ -519,6 +540,41 @@ ms_status ms_fem_result_field(const ms_fem_result* r, ms_field** map)
     if (!r->map_H) return ms_error(MS_ERR_INPUT, "fem: the definition had no map grid (map cells)");
     ms_fieldmap_outside pol = r->def.map.outside == 1 ? MS_FIELDMAP_CLAMP : r->def.map.outside == 2 ? MS_FIELDMAP_FLAG : MS_FIELDMAP_ZERO;
     return ms_field_map_from_grid(r->map_dims, r->map_n, r->map_origin, r->map_spacing, r->map_H, pol, map);
+}
+
+// The x line (j, k) of the map grid, sampled from the solution as fem_post_sample_map does
+// (the same samples, bit for bit): the rows of a map built per block (field_map_defer).
+static ms_status fem_map_row(void* ctx, size_t j, size_t k, double* H)
+{
+    const ms_fem_result* r = ctx;
+    int64_t missing = 0;
+    size_t first = 0;
+    for (size_t i = 0; i < r->map_n[0]; i++)
+        if (!sample_point(r, i, j, k, H + 3 * i) && !missing++) first = i;
+    return missing ? sample_missing(r, missing, first, j, k) : MS_OK;
+}
+
+static void fem_map_release(void* ctx)
+{
+    ms_fem_result* r = ctx;
+    ms_fem_result_destroy(&r);
+}
+
+ms_status ms_fem_result_field_local(ms_fem_result** rp, ms_field** map)
+{
+    if (!rp || !*rp || !map) return ms_error(MS_ERR_INPUT, "fem: NULL argument");
+    *map = NULL;
+    ms_fem_result* r = *rp;
+    const ms_fem_map_def* G = &r->def.map;
+    if (!(G->cells[0] || G->cells[1] || (r->mesh.dim == 3 && G->cells[2])))
+        return ms_error(MS_ERR_INPUT, "fem: the definition had no map grid (map cells)");
+    *rp = NULL; // the map owns the result from here, also on failure
+    fem_post_map_grid(r);
+    ms_free(r->map_H, sizeof(double) * 3 * r->map_n[0] * r->map_n[1] * r->map_n[2]); // the rows are sampled again
+    r->map_H = NULL;
+    ms_fieldmap_outside pol = G->outside == 1 ? MS_FIELDMAP_CLAMP : G->outside == 2 ? MS_FIELDMAP_FLAG : MS_FIELDMAP_ZERO;
+    const field_map_rows rows = {fem_map_row, fem_map_release, r};
+    return field_map_defer(r->map_dims, r->map_n, r->map_origin, r->map_spacing, pol, &rows, map);
 }
 
 ms_status ms_fem_eval(const ms_fem_result* r, size_t n, const double* x, double* H, int recovered)

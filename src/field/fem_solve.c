@@ -409,7 +409,8 @@ static ms_status solve_keep(fem_solver* c)
     c->S.psi = NULL;
     double t0 = ms_wtime();
     ms_status st = fem_post_recover(r);
-    if (st == MS_OK && (d->map.cells[0] || d->map.cells[1] || (d->dim == 3 && d->map.cells[2]))) st = fem_post_sample_map(r);
+    if (st == MS_OK && (d->map.cells[0] || d->map.cells[1] || (d->dim == 3 && d->map.cells[2])))
+        st = d->map.defer ? (fem_post_map_grid(r), MS_OK) : fem_post_sample_map(r); // deferred: ms_fem_result_field_local
     c->T->t_sampling = ms_wtime() - t0;
     return st;
 }

@@ -70,6 +70,28 @@ void field_map_set_block(ms_field* f, const size_t a[3], const size_t b[3], doub
 /// (no second copy: the start-up peak of a distributed run, docs/parallel.md "The field map under
 /// MPI"); the coefficients are moved, not recomputed.
 ms_status field_map_shrink_block(ms_field* f, const size_t a[3], const size_t b[3]);
+/// The samples of a map built per block (field_map_defer): row(ctx, j, k, H) writes the n[0]
+/// samples (A/m, 3 components each, x fastest) of the grid line along x at (j, k) into H; it is
+/// called from several threads at once (OpenMP builds). release(ctx), if not NULL, is called
+/// once when the samples are no longer needed (after the block is built, or with the map).
+typedef struct field_map_rows {
+    ms_status (*row)(void* ctx, size_t j, size_t k, double* H);
+    void (*release)(void* ctx);
+    void* ctx;
+} field_map_rows;
+/// A map of the grid (dims, n, origin, spacing as ms_field_map_from_grid) that holds no
+/// coefficients yet (every evaluation is outside the part kept, FIELD_OUT_LOCAL) until
+/// field_map_build_block gives it a block, computed from the samples of `rows` (taken over, also
+/// on failure): a distributed run's rank builds only its block, never the whole map
+/// (docs/parallel.md "The field map under MPI"). The coefficients are bitwise those of the
+/// whole map ms_field_map_from_grid builds from the same samples.
+ms_status field_map_defer(int dims, const size_t n[3], const double origin[3], const double spacing[3],
+                          ms_fieldmap_outside outside, const field_map_rows* rows, ms_field** out);
+/// True if f is a map of field_map_defer whose block is not built yet.
+bool field_map_deferred(const ms_field* f);
+/// Build the block [a, b) of a deferred map from its samples (every x line of the grid is read
+/// once), then release the samples.
+ms_status field_map_build_block(ms_field* f, const size_t a[3], const size_t b[3]);
 /// Bytes of coefficients kept by the maps of f (f itself or the parts of a sum).
 size_t field_map_bytes(const ms_field* f);
 

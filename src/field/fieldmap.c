@@ -49,6 +49,9 @@ typedef struct map_field {
     size_t a[3], b[3];
     double* coef;
     size_t coef_bytes;
+    // a map of field_map_defer before its block is built: the samples, read then (field.h)
+    bool deferred;
+    field_map_rows rows;
     ms_fieldmap_info info;       // what it holds (ms_field_map_info)
 } map_field;
 
@@ -146,9 +149,12 @@ static int map_eval1(const ms_field* f, const double x[3], double H[3], double G
     return out;
 }
 
+static void map_release_rows(map_field* mp);
+
 static void map_destroy(ms_field* f)
 {
     map_field* mp = (map_field*)f;
+    map_release_rows(mp);
     ms_free(mp->coef, mp->coef_bytes);
     ms_free(mp, sizeof *mp);
 }
@@ -296,65 +302,82 @@ static void spline_line(const double* f, size_t N, double* c, double* M, double*
     c[N + 1] = 6.0 * f[N - 1] - 4.0 * c[N] - c[N - 1];
 }
 
-// Apply the 1D filter along `axis` to a 3-component array of dims din; the output has dims din
-// with din[axis] + 2.
-static ms_status spline_pass(const double* in, const size_t din[3], int axis, double* out)
+// Filter lines along one axis and keep the coefficients [lo, hi) of each (the whole line:
+// [0, N + 2)). Line (p, q), p < np, q < nq, reads its N samples from src + 3 (p ip + q iq) at
+// stride 3 is (with rows: the x line (p, q) of the grid, checked finite) and writes its kept
+// coefficients to dst + 3 (p op + q oq) at stride 3 os. src and dst may be one array, in place,
+// when every line writes only where it alone reads: a line is read whole before it is written.
+// A block's coefficients are those of the whole map's lines: the same arithmetic on the same
+// values (docs/parallel.md "The field map under MPI").
+static ms_status spline_lines(const double* src, size_t N, size_t np, size_t nq, size_t ip, size_t iq, size_t is,
+                              double* dst, size_t op, size_t oq, size_t os, size_t lo, size_t hi, const field_map_rows* rows)
 {
-    size_t dout[3] = {din[0], din[1], din[2]};
-    dout[axis] += 2;
-    const size_t sin[3] = {1, din[0], din[0] * din[1]};
-    const size_t sout[3] = {1, dout[0], dout[0] * dout[1]};
-    const int b = axis == 0 ? 1 : 0, c = axis == 2 ? 1 : 2;
-    const size_t N = din[axis], nb = din[b], nlines = din[b] * din[c];
+    const size_t nlines = np * nq;
     int fail = 0;
+    char why[512] = "";
 #ifdef MS_HAVE_OPENMP
 #pragma omp parallel if (nlines * N > 20000)
 #endif
     {
-        size_t wbytes = (6 * N + 2) * sizeof(double);
+        size_t wbytes = ((rows ? 9 : 6) * N + 2) * sizeof(double);
         double* wk = ms_alloc(wbytes);
         double* fl[3] = {NULL, NULL, NULL};
-        double *cl = NULL, *M = NULL, *cp = NULL;
+        double *cl = NULL, *M = NULL, *cp = NULL, *row = NULL;
         if (wk) {
             fl[0] = wk, fl[1] = wk + N, fl[2] = wk + 2 * N;
             M = wk + 3 * N, cp = wk + 4 * N, cl = wk + 5 * N;  // cl has N + 2
+            row = wk + 6 * N + 2;                              // 3 N: an x line of rows
         }
 #ifdef MS_HAVE_OPENMP
 #pragma omp for schedule(static)
 #endif
         for (size_t L = 0; L < nlines; L++) {
-            if (!wk) {
+            int bad = wk ? 0 : MS_ERR_NOMEM;
+            const size_t p = L % np, q = L / np;
+            const double* s = src ? src + 3 * (p * ip + q * iq) : NULL;
+            size_t step = is;
+            if (!bad && rows) {
+                ms_status rs = rows->row(rows->ctx, p, q, row);
+                for (size_t i = 0; rs == MS_OK && i < 3 * N; i++)
+                    if (!isfinite(row[i]))
+                        rs = ms_error(MS_ERR_NAN, "field map: sample (%zu, %zu, %zu) component %c is %g", i / 3, p, q, "xyz"[i % 3], row[i]);
+                if (rs != MS_OK) bad = (int)rs;
+                s = row;
+                step = 1;
+            }
+            if (bad) {
 #ifdef MS_HAVE_OPENMP
-#pragma omp atomic write
+#pragma omp critical(ms_spline_fail)
 #endif
-                fail = 1;
+                if (!fail) {
+                    fail = bad;
+                    if (bad != MS_ERR_NOMEM) snprintf(why, sizeof why, "%s", ms_last_error()); // (per thread)
+                }
                 continue;
             }
-            size_t p = L % nb, q = L / nb;
-            const double* src = in + 3 * (p * sin[b] + q * sin[c]);
-            double* dst = out + 3 * (p * sout[b] + q * sout[c]);
             for (size_t i = 0; i < N; i++)
-                for (int k = 0; k < 3; k++) fl[k][i] = src[3 * i * sin[axis] + (size_t)k];
+                for (int k = 0; k < 3; k++) fl[k][i] = s[3 * i * step + (size_t)k];
+            double* d = dst + 3 * (p * op + q * oq);
             for (int k = 0; k < 3; k++) {
                 spline_line(fl[k], N, cl, M, cp);
-                for (size_t i = 0; i < N + 2; i++) dst[3 * i * sout[axis] + (size_t)k] = cl[i];
+                for (size_t i = lo; i < hi; i++) d[3 * (i - lo) * os + (size_t)k] = cl[i];
             }
         }
         ms_free(wk, wbytes);
     }
-    if (fail) return ms_error(MS_ERR_NOMEM, "field map: out of memory in the spline prefilter");
+    if (fail == MS_ERR_NOMEM) return ms_error(MS_ERR_NOMEM, "field map: out of memory in the spline prefilter");
+    if (fail) return ms_error((ms_status)fail, "%s", why); // the row's message, from the thread that read it
     return MS_OK;
 }
 
-ms_status ms_field_map_from_grid(int dims, const size_t n[3], const double origin[3],
-                                 const double spacing[3], const double* H,
-                                 ms_fieldmap_outside outside, ms_field** out)
+// The map of a grid (checked), without coefficients: a = b = 0, nothing kept.
+static ms_status map_new(int dims, const size_t n[3], const double origin[3], const double spacing[3],
+                         ms_fieldmap_outside outside, map_field** out)
 {
-    if (!out) return ms_error(MS_ERR_INPUT, "ms_field_map_from_grid: out is NULL");
     *out = NULL;
     if (dims != 2 && dims != 3)
         return ms_error(MS_ERR_INPUT, "ms_field_map_from_grid: dims must be 2 or 3 (got %d)", dims);
-    if (!n || !origin || !spacing || !H)
+    if (!n || !origin || !spacing)
         return ms_error(MS_ERR_INPUT, "ms_field_map_from_grid: NULL argument");
     if (outside != MS_FIELDMAP_ZERO && outside != MS_FIELDMAP_CLAMP && outside != MS_FIELDMAP_FLAG)
         return ms_error(MS_ERR_INPUT, "ms_field_map_from_grid: bad outside policy %d", (int)outside);
@@ -376,13 +399,6 @@ ms_status ms_field_map_from_grid(int dims, const size_t n[3], const double origi
         total *= nn[d];
         mtotal *= mm[d];
     }
-    for (size_t p = 0; p < total; p++)
-        for (int k = 0; k < 3; k++)
-            if (!isfinite(H[3 * p + (size_t)k])) {
-                size_t i = p % nn[0], j = (p / nn[0]) % nn[1], l = p / (nn[0] * nn[1]);
-                return ms_error(MS_ERR_NAN, "field map: sample (%zu, %zu, %zu) component %c is %g",
-                                i, j, l, axn[k], H[3 * p + (size_t)k]);
-            }
     map_field* mp = ms_calloc(1, sizeof *mp);
     if (!mp) return ms_error(MS_ERR_NOMEM, "field map: out of memory");
     field_init(&mp->base, &map_ops);
@@ -391,8 +407,6 @@ ms_status ms_field_map_from_grid(int dims, const size_t n[3], const double origi
     for (int d = 0; d < 3; d++) {
         mp->n[d] = nn[d];
         mp->m[d] = mm[d];
-        mp->a[d] = 0;
-        mp->b[d] = mm[d];
         if (d < dims) {
             mp->lo[d] = origin[d];
             mp->h[d] = spacing[d];
@@ -402,25 +416,6 @@ ms_status ms_field_map_from_grid(int dims, const size_t n[3], const double origi
             mp->lo[d] = -INFINITY;
             mp->hi[d] = INFINITY;
         }
-    }
-    // Passes: (n0,n1,n2) -x-> (m0,n1,n2) -y-> (m0,m1,n2) [-z-> (m0,m1,m2)].
-    size_t d1[3] = {mm[0], nn[1], nn[2]}, d2[3] = {mm[0], mm[1], nn[2]};
-    size_t b1 = 3 * d1[0] * d1[1] * d1[2] * sizeof(double);
-    size_t b2 = 3 * d2[0] * d2[1] * d2[2] * sizeof(double);
-    mp->coef_bytes = mtotal * sizeof(double);
-    double* t1 = ms_alloc(b1);
-    double* t2 = dims == 3 ? ms_alloc(b2) : NULL;
-    mp->coef = ms_alloc(mp->coef_bytes);
-    ms_status st = MS_OK;
-    if (!t1 || !mp->coef || (dims == 3 && !t2)) st = ms_error(MS_ERR_NOMEM, "field map: out of memory");
-    if (st == MS_OK) st = spline_pass(H, nn, 0, t1);
-    if (st == MS_OK) st = spline_pass(t1, d1, 1, dims == 3 ? t2 : mp->coef);
-    if (st == MS_OK && dims == 3) st = spline_pass(t2, d2, 2, mp->coef);
-    ms_free(t1, b1);
-    ms_free(t2, b2);
-    if (st != MS_OK) {
-        map_destroy(&mp->base);
-        return st;
     }
     ms_fieldmap_info* in = &mp->info;
     in->dims = dims;
@@ -434,8 +429,120 @@ ms_status ms_field_map_from_grid(int dims, const size_t n[3], const double origi
         in->hi[d] = mp->hi[d];
         in->h[d] = d < dims ? mp->h[d] : 0.0;
     }
+    *out = mp;
+    return MS_OK;
+}
+
+// The coefficients of the block [a, b) (inside [0, m)) from the samples H (the whole grid) or
+// rows, in one array and no scratch: the x pass filters every x line of the samples and keeps
+// the block's w0 = b0 - a0 columns, [3 ((i - a0) + w0 (j + P1 k))] with P1 = max(n1, w1); the y
+// pass then filters each column (i, k) in place (it reads its n1 values, then writes its w1);
+// in 3-D the z pass each (i, j) along k likewise (P2 = max(n2, w2) planes); the rows are then
+// compacted to the block's layout and the storage shrunk. So a block needs every sample (every
+// x line) but holds only its w0 columns: the whole map (a = 0, b = m) holds exactly its
+// coefficients, and a block its own plus, where w1 < n1, its columns' other rows.
+static ms_status map_build(map_field* mp, const double* H, const field_map_rows* rows, const size_t a[3], const size_t b[3])
+{
+    const size_t* n = mp->n;
+    size_t w[3];
+    for (int d = 0; d < 3; d++) {
+        if (b[d] <= a[d] || b[d] > mp->m[d])
+            return ms_error(MS_ERR_INTERNAL, "field map: the block [%zu, %zu) along %c is not inside [0, %zu)", a[d], b[d], "xyz"[d], mp->m[d]);
+        w[d] = b[d] - a[d];
+    }
+    const size_t P1 = n[1] > w[1] ? n[1] : w[1], P2 = n[2] > w[2] ? n[2] : w[2];
+    const size_t bytes = 3 * w[0] * P1 * P2 * sizeof(double), kept = 3 * w[0] * w[1] * w[2] * sizeof(double);
+    double* c = ms_alloc(bytes);
+    if (!c) return ms_error(MS_ERR_NOMEM, "field map: out of memory (%zu bytes of coefficients)", bytes);
+    const size_t pl = w[0] * P1; // a plane k, in points
+    // x: lines (j, k) of the grid -> columns a0 .. b0 - 1
+    ms_status st = spline_lines(H, n[0], n[1], n[2], n[0], n[0] * n[1], 1, c, w[0], pl, 1, a[0], b[0], rows);
+    // y: columns (i, k), in place
+    if (st == MS_OK) st = spline_lines(c, n[1], w[0], n[2], 1, pl, w[0], c, 1, pl, w[0], a[1], b[1], NULL);
+    // z: columns (i, j), in place
+    if (st == MS_OK && mp->dims == 3) st = spline_lines(c, n[2], w[0], w[1], 1, w[0], pl, c, 1, w[0], pl, a[2], b[2], NULL);
+    if (st != MS_OK) {
+        ms_free(c, bytes);
+        return st;
+    }
+    // rows (j, k) from 3 w0 (j + P1 k) to 3 w0 (j + w1 k): never forward (w1 <= P1), so in
+    // increasing order each row is read before a later one overwrites it
+    const size_t row = 3 * w[0];
+    for (size_t k = 0; P1 != w[1] && k < w[2]; k++)
+        for (size_t j = 0; j < w[1]; j++) memmove(c + row * (j + w[1] * k), c + row * (j + P1 * k), row * sizeof(double));
+    size_t cb = bytes;
+    if (kept < bytes) {
+        double* q = ms_realloc(c, bytes, kept); // shrinks: in place, or the old storage stays valid
+        if (q) {
+            c = q;
+            cb = kept;
+        }
+    }
+    field_map_set_block(&mp->base, a, b, c, cb);
+    return MS_OK;
+}
+
+static void map_release_rows(map_field* mp)
+{
+    if (mp->deferred && mp->rows.release) mp->rows.release(mp->rows.ctx);
+    mp->deferred = false;
+    memset(&mp->rows, 0, sizeof mp->rows);
+}
+
+ms_status ms_field_map_from_grid(int dims, const size_t n[3], const double origin[3],
+                                 const double spacing[3], const double* H,
+                                 ms_fieldmap_outside outside, ms_field** out)
+{
+    if (!out) return ms_error(MS_ERR_INPUT, "ms_field_map_from_grid: out is NULL");
+    *out = NULL;
+    if (!H) return ms_error(MS_ERR_INPUT, "ms_field_map_from_grid: NULL argument");
+    map_field* mp = NULL;
+    MS_TRY(map_new(dims, n, origin, spacing, outside, &mp));
+    const size_t total = mp->n[0] * mp->n[1] * mp->n[2];
+    for (size_t p = 0; p < total; p++)
+        for (int k = 0; k < 3; k++)
+            if (!isfinite(H[3 * p + (size_t)k])) {
+                size_t i = p % mp->n[0], j = (p / mp->n[0]) % mp->n[1], l = p / (mp->n[0] * mp->n[1]);
+                map_destroy(&mp->base);
+                return ms_error(MS_ERR_NAN, "field map: sample (%zu, %zu, %zu) component %c is %g",
+                                i, j, l, "xyz"[k], H[3 * p + (size_t)k]);
+            }
+    const size_t a[3] = {0, 0, 0};
+    ms_status st = map_build(mp, H, NULL, a, mp->m);
+    if (st != MS_OK) {
+        map_destroy(&mp->base);
+        return st;
+    }
     *out = &mp->base;
     return MS_OK;
+}
+
+ms_status field_map_defer(int dims, const size_t n[3], const double origin[3], const double spacing[3],
+                          ms_fieldmap_outside outside, const field_map_rows* rows, ms_field** out)
+{
+    *out = NULL;
+    map_field* mp = NULL;
+    ms_status st = rows && rows->row ? map_new(dims, n, origin, spacing, outside, &mp)
+                                     : ms_error(MS_ERR_INPUT, "field_map_defer: no rows");
+    if (st != MS_OK) {
+        if (rows && rows->release) rows->release(rows->ctx);
+        return st;
+    }
+    mp->rows = *rows;
+    mp->deferred = true;
+    *out = &mp->base;
+    return MS_OK;
+}
+
+bool field_map_deferred(const ms_field* f) { return field_is_map(f) && ((const map_field*)f)->deferred; }
+
+ms_status field_map_build_block(ms_field* f, const size_t a[3], const size_t b[3])
+{
+    if (!field_map_deferred(f)) return ms_error(MS_ERR_INTERNAL, "field_map_build_block: not a deferred map");
+    map_field* mp = (map_field*)f;
+    ms_status st = map_build(mp, NULL, &mp->rows, a, b);
+    map_release_rows(mp); // built or failed: the samples are not read again
+    return st;
 }
 
 // ---- file reading ------------------------------------------------------------------------------

@@ -197,8 +197,18 @@ ms_status par_maps_localise(ms_par* P, ms_world* w)
         // move when the block misses what the box needs, or is more than 5/4 of what it keeps
         // (the whole map before the first decomposition; a box that shrank)
         int moves = !blk_contains(&cur, &nd) || 4 * blk_vol(&cur) > 5 * blk_vol(&nw);
-        MAP_TRY(MPI_Allreduce(MPI_IN_PLACE, &moves, 1, MPI_INT, MPI_MAX, P->comm), "MPI_Allreduce");
-        if (!moves) continue;
+        // a map built per block (field_map_defer: a FEM map, ms_fem_result_field_local) holds
+        // nothing until now: each rank builds its block from the samples, with no message
+        const int deferred = field_map_deferred(f);
+        int q[3] = {moves, deferred, !deferred};
+        MAP_TRY(MPI_Allreduce(MPI_IN_PLACE, q, 3, MPI_INT, MPI_MAX, P->comm), "MPI_Allreduce");
+        if (q[1] && q[2]) return ms_error(MS_ERR_INTERNAL, "field map %d is built per block on some ranks only", k);
+        if (deferred) {
+            MS_TRY(ms_parallel_agree(field_map_build_block(f, nw.a, nw.b), true));
+            P->map_moves++;
+            continue;
+        }
+        if (!q[0]) continue;
         MS_TRY(map_move(P, f, &nw));
         P->map_moves++;
 #ifdef __GLIBC__
@@ -211,8 +221,20 @@ ms_status par_maps_localise(ms_par* P, ms_world* w)
 ms_status ms_parallel_local_field(ms_world* w, ms_field* f)
 {
     ms_par* P = (ms_par*)w->par;
-    if (!P || !f) return MS_OK; // not distributed: the world keeps the whole map
+    if (!f) return MS_OK;
     if (w->step >= 0) return ms_error(MS_ERR_INPUT, "ms_parallel_local_field: call before the first step");
+    if (!P) { // not distributed: the world keeps the whole map (a map built per block builds it whole)
+        for (int k = 0; k < ms_field_part_count(f); k++) {
+            ms_field* q = (ms_field*)ms_field_part(f, k);
+            size_t a[3], b[3], m[3];
+            if (field_map_deferred(q)) {
+                field_map_block(q, a, b, m);
+                for (int d = 0; d < 3; d++) a[d] = 0;
+                MS_TRY(field_map_build_block(q, a, m));
+            }
+        }
+        return MS_OK;
+    }
     for (int k = 0; k < ms_field_part_count(f); k++) {
         ms_field* q = (ms_field*)ms_field_part(f, k); // the parts belong to f, which the caller lets us change
         if (!field_is_map(q)) continue;

@@ -602,7 +602,7 @@ static ms_status run_open(run_state* s)
     return st;
 }
 
-static ms_status run_write_fem(run_state* s);
+static ms_status run_write_fem(run_state* s, bool part);
 
 // The FEM field (solved, and its files written, before the other modules take their memory), the
 // magnetic and the fluid module.
@@ -611,10 +611,16 @@ static ms_status run_attach(run_state* s)
     const ms_case* c = s->c;
     if (c->fem) {
         ms_log(MS_LOG_INFO, "solving the FEM field (%s) ...", c->fem->dim == 2 ? "2-D cross-section" : "3-D");
+        // under MPI with numerics.local_field_map each rank builds only its part of the map, from
+        // the solution, at the first decomposition; rank 0 alone samples the whole grid, for
+        // field_map.csv (docs/parallel.md "The field map under MPI")
+        const bool part = c->local_field_map && ms_parallel_size() > 1 && c->magnetic && c->magnetic->enabled;
+        ms_fem_def d = *c->fem;
+        if (part && ms_parallel_rank() > 0) d.map.defer = 1;
         int64_t b0 = ms_bytes_allocated();
-        ms_status st = ms_fem_solve(c->fem, &s->fem);
+        ms_status st = ms_fem_solve(&d, &s->fem);
         s->mem.fem = ms_bytes_allocated() - b0;
-        if (st == MS_OK) st = ms_fem_result_field(s->fem, &s->fem_map);
+        if (st == MS_OK && !part) st = ms_fem_result_field(s->fem, &s->fem_map);
         if (st != MS_OK) return st;
         const ms_fem_stats* fs = ms_fem_result_stats(s->fem);
         s->fem_stats = *fs;
@@ -622,7 +628,8 @@ static ms_status run_attach(run_state* s)
         ms_log(MS_LOG_INFO, "FEM field: %lld unknowns, %d linear iterations, %d nonlinear iterations, %.2f s",
                (long long)fs->dofs, fs->linear_iterations, fs->nonlinear_iterations,
                fs->t_mesh + fs->t_assembly + fs->t_solve + fs->t_sampling);
-        MS_TRY(run_write_fem(s));
+        MS_TRY(run_write_fem(s, part));
+        if (part) MS_TRY(ms_fem_result_field_local(&s->fem, &s->fem_map)); // (the map owns the result now)
     }
     if (c->magnetic && c->magnetic->enabled) {
         ms_field* f = s->fem_map ? s->fem_map : c->magnetic->field;
@@ -721,20 +728,24 @@ static ms_status run_write_inputs(run_state* s)
 // The FEM field's files (field/fem.vtu, field/field_map.csv), written as soon as it is solved;
 // then the FEM mesh, solution and samples are released (the run reads its map), before the fluid
 // and the particles take their memory: the start-up peak of a rank holds the map, not the FEM
-// result besides it (docs/parallel.md "Memory per rank").
-static ms_status run_write_fem(run_state* s)
+// result besides it (docs/parallel.md "Memory per rank"). With `part` (the map built per rank
+// from the solution, which it keeps until then) only rank 0 writes them and has the samples.
+static ms_status run_write_fem(run_state* s, bool part)
 {
     const char* dir = s->dir;
     char path[4400];
-    vtk_set_compression(s->c->output.compress); // (as every VTK file of the run: `output.compress`)
-    snprintf(path, sizeof path, "%s/field", dir);
-    ms_status st = core_mkdir_p(path);
-    snprintf(path, sizeof path, "%s/field/fem.vtu", dir);
-    if (st == MS_OK) st = ms_fem_write_vtu(s->fem, path);
-    snprintf(path, sizeof path, "%s/field/field_map.csv", dir);
-    if (st == MS_OK) st = ms_fem_write_map_csv(s->fem, path);
-    ms_fem_result_destroy(&s->fem);
-    return st;
+    ms_status st = MS_OK;
+    if (!part || ms_parallel_rank() == 0) {
+        vtk_set_compression(s->c->output.compress); // (as every VTK file of the run: `output.compress`)
+        snprintf(path, sizeof path, "%s/field", dir);
+        st = core_mkdir_p(path);
+        snprintf(path, sizeof path, "%s/field/fem.vtu", dir);
+        if (st == MS_OK) st = ms_fem_write_vtu(s->fem, path);
+        snprintf(path, sizeof path, "%s/field/field_map.csv", dir);
+        if (st == MS_OK) st = ms_fem_write_map_csv(s->fem, path);
+    }
+    if (!part) ms_fem_result_destroy(&s->fem);
+    return ms_parallel_agree(st, true); // a rank that failed to write stops them all
 }
 
 // The time-step warning and the output schedule in steps.

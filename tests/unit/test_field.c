@@ -1191,6 +1191,88 @@ static void test_map_block(void** state)
     }
 }
 
+// A map built per block (field_map_defer, a distributed run's FEM map, docs/parallel.md "The
+// field map under MPI") from the rows of the samples: each block's coefficients equal, bit for
+// bit, the same block of the whole map of the same samples (the block needs every x line but
+// computes only its columns), the samples are released once, and before its block is built the
+// map holds nothing (every point is outside its part).
+typedef struct rows_ctx { const double* H; size_t n0, n1; int calls, released; size_t nan_row; } rows_ctx;
+static ms_status grid_row(void* ctx, size_t j, size_t k, double* H)
+{
+    rows_ctx* r = ctx;
+#pragma omp atomic
+    r->calls++;
+    memcpy(H, r->H + 3 * r->n0 * (j + r->n1 * k), 3 * r->n0 * sizeof(double));
+    if (j + r->n1 * k == r->nan_row) H[4] = NAN;
+    return MS_OK;
+}
+static void grid_release(void* ctx) { ((rows_ctx*)ctx)->released++; }
+
+static void test_map_deferred_block(void** state)
+{
+    (void)state;
+    for (int dims = 2; dims <= 3; dims++) {
+        const size_t n[3] = {14, 11, dims == 3 ? 9 : 1};
+        const double o[3] = {-0.4, 0.2, -0.5}, h[3] = {0.1, 0.12, 0.15};
+        double* Hs = sample_grid(NULL, wavy_field, dims, n, o, h);
+        ms_field* whole = NULL;
+        assert_int_equal(ms_field_map_from_grid(dims, n, o, h, Hs, MS_FIELDMAP_CLAMP, &whole), MS_OK);
+        size_t wa[3], wb[3], m[3];
+        const double* wc = field_map_block(whole, wa, wb, m);
+        // blocks: a middle slab along x; cut along y only (rows w1 < n1: compacted); cut along z
+        // only (3-D); a corner; the whole map
+        const size_t blocks[5][6] = {{3, 0, 0, 9, m[1], m[2]}, {0, 2, 0, m[0], 6, m[2]}, {0, 0, dims == 3 ? 1 : 0, m[0], m[1], dims == 3 ? 5 : 1},
+                                     {m[0] - 4, m[1] - 5, 0, m[0], m[1], dims == 3 ? 4 : 1}, {0, 0, 0, m[0], m[1], m[2]}};
+        for (int t = 0; t < 5; t++) {
+            const size_t* a = blocks[t];
+            const size_t* b = blocks[t] + 3;
+            rows_ctx rc = {Hs, n[0], n[1], 0, 0, (size_t)-1};
+            const field_map_rows rows = {grid_row, grid_release, &rc};
+            ms_field* part = NULL;
+            assert_int_equal(field_map_defer(dims, n, o, h, MS_FIELDMAP_CLAMP, &rows, &part), MS_OK);
+            assert_true(field_map_deferred(part));
+            assert_int_equal(field_map_bytes(part), 0);
+            const double x0[3] = {0.1, 0.5, 0.0};
+            double H[3], G[9];
+            assert_int_equal(ms_field_eval(part, 1, x0, H, G, NULL), MS_ERR_RANGE);
+            ms_status bs = field_map_build_block(part, a, b);
+            if (bs != MS_OK) fprintf(stderr, "block %d: %s\n", t, ms_last_error());
+            assert_int_equal(bs, MS_OK);
+            assert_false(field_map_deferred(part));
+            assert_int_equal(rc.released, 1);
+            assert_int_equal(rc.calls, (int)(n[1] * n[2])); // every x line, once
+            size_t pa[3], pb[3];
+            const double* pc = field_map_block(part, pa, pb, NULL);
+            const size_t w0 = b[0] - a[0], w1 = b[1] - a[1];
+            assert_int_equal(field_map_bytes(part), 3 * w0 * w1 * (b[2] - a[2]) * sizeof(double));
+            size_t diff = 0;
+            for (size_t k = a[2]; k < b[2]; k++)
+                for (size_t j = a[1]; j < b[1]; j++)
+                    diff += memcmp(pc + 3 * ((j - a[1]) * w0 + (k - a[2]) * w0 * w1), wc + 3 * (a[0] + m[0] * (j + m[1] * k)),
+                                   3 * w0 * sizeof(double)) != 0;
+            assert_int_equal(diff, 0);
+            assert_int_equal(field_map_build_block(part, a, b), MS_ERR_INTERNAL); // built once
+            ms_field_destroy(&part);
+            assert_int_equal(rc.released, 1);
+        }
+        // a NaN sample: an error naming it; a map destroyed unbuilt releases its samples
+        rows_ctx rc = {Hs, n[0], n[1], 0, 0, 2};
+        const field_map_rows rows = {grid_row, grid_release, &rc};
+        ms_field* part = NULL;
+        assert_int_equal(field_map_defer(dims, n, o, h, MS_FIELDMAP_CLAMP, &rows, &part), MS_OK);
+        assert_int_equal(field_map_build_block(part, blocks[0], blocks[0] + 3), MS_ERR_NAN);
+        assert_non_null(strstr(ms_last_error(), "sample (1, 2, 0) component y is nan"));
+        assert_int_equal(rc.released, 1);
+        ms_field_destroy(&part);
+        rc.released = 0;
+        assert_int_equal(field_map_defer(dims, n, o, h, MS_FIELDMAP_CLAMP, &rows, &part), MS_OK);
+        ms_field_destroy(&part);
+        assert_int_equal(rc.released, 1);
+        ms_field_destroy(&whole);
+        free(Hs);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1209,6 +1291,7 @@ int main(void)
         cmocka_unit_test_setup(test_map_malformed, reseed),
         cmocka_unit_test_setup(test_determinism, reseed),
         cmocka_unit_test_setup(test_map_block, reseed),
+        cmocka_unit_test_setup(test_map_deferred_block, reseed),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
