@@ -12,6 +12,12 @@
 //                                    With LOCAL and more than one rank: each rank keeps less than
 //                                    the whole map, the parts moved, and a point outside a rank's
 //                                    part is an error (MS_ERR_RANGE), never a value
+//   femmap CASE STEPS                the case's FEM field: the map each rank builds from the
+//                                    solution for its part only (ms_fem_result_field_local)
+//                                    against the whole map of the same solution, bitwise, at
+//                                    points over the part and at the particles after STEPS; no
+//                                    whole map on a rank (the first step's memory peak), and the
+//                                    FEM result freed once the part is built
 // Every mode checks that no particle is lost or duplicated (ids unique, count = inserted -
 // removed) and that the momentum of the gathered particles equals the reduced statistics.
 #include <math.h>
@@ -25,6 +31,7 @@
 #include "case/case_magnetic.h"
 #include "magsep/magsep.h"
 #include "magsep/parallel.h"
+#include "magsep/fem.h"
 
 static int fails;
 #define CHECK(c, ...) do { if (!(c)) { fprintf(stderr, "rank %d: FAIL: ", ms_parallel_rank()); fprintf(stderr, __VA_ARGS__); fputc('\n', stderr); fails++; } } while (0)
@@ -312,12 +319,75 @@ int main(int argc, char** argv)
         write_state(&s, argv[5]);
         sim_close(&s);
         ms_field_destroy(&map);
+    } else if (!strcmp(mode, "femmap") && argc == 4) {
+        ms_log_set_level(MS_LOG_WARN);
+        TRY(ms_case_load(cs, stderr, &s.c));
+        ms_status st;
+        s.w = ms_world_create(&s.c->world, &st);
+        if (!s.w) { fprintf(stderr, "world: %s\n", ms_last_error()); exit(1); }
+        TRY(ms_parallel_attach(s.w, 0));
+        if (!s.c->fem) { fprintf(stderr, "femmap: the case has no fem section\n"); exit(1); }
+        ms_fem_result* r = NULL;
+        TRY(ms_fem_solve(s.c->fem, &r));
+        ms_field *whole = NULL, *part = NULL;
+        TRY(ms_fem_result_field(r, &whole));
+        const size_t wbytes = field_map_bytes(whole);
+        TRY(ms_fem_result_field_local(&r, &part)); // takes the result (and frees its samples)
+        CHECK(r == NULL && field_map_deferred(part), "the map did not take the FEM result");
+        TRY(ms_magnetic_attach(s.w, &s.c->magnetic->def, part, &s.mag));
+        TRY(ms_parallel_local_field(s.w, part));
+        core_bytes_peak_reset();
+        const int64_t b0 = ms_bytes_allocated();
+        TRY(ms_world_step(s.w, 0)); // the first decomposition: each rank builds its part
+        const double rise = (double)(ms_bytes_peak() - b0);
+        const size_t pbytes = field_map_bytes(part);
+        CHECK(!field_map_deferred(part), "the part was not built at the first step");
+        // the part and what its build needs, no whole map beside it (the in-place prefilter)
+        CHECK(rise < (double)pbytes + 0.1 * (double)wbytes, "the first step's memory peak rose by %.0f bytes for a part of %zu bytes (the whole map "
+              "has %zu)", rise, pbytes, wbytes);
+        TRY(ms_world_step(s.w, atol(argv[3])));
+        size_t a[3], b[3], m[3];
+        field_map_block(part, a, b, m);
+        double lo[3], hi[3];
+        TRY(ms_field_map_extent(whole, lo, hi));
+        enum { NQ = 2000 };
+        static double xq[3 * NQ], Hw[3 * NQ], Hp[3 * NQ], Gw[9 * NQ], Gp[9 * NQ];
+        uint64_t seed = 12345 + (uint64_t)ms_parallel_rank();
+        for (int i = 0; i < NQ; i++)
+            for (int d = 0; d < 3; d++) {
+                seed = seed * 6364136223846793005ULL + 1442695040888963407ULL;
+                double u = (double)(seed >> 11) * 0x1.0p-53;
+                if (d == 2) { xq[3 * i + d] = 5e-5; continue; } // a 2-D map
+                const double hd = (hi[d] - lo[d]) / (double)(m[d] - 3); // the cells a .. b - 4 of the part
+                xq[3 * i + d] = lo[d] + hd * ((double)a[d] + 0.999 * u * (double)(b[d] - 3 - a[d]));
+            }
+        TRY(ms_field_eval(whole, NQ, xq, Hw, Gw, NULL));
+        TRY(ms_field_eval(part, NQ, xq, Hp, Gp, NULL));
+        CHECK(!memcmp(Hw, Hp, sizeof Hw) && !memcmp(Gw, Gp, sizeof Gw), "the part's field differs from the whole map's");
+        // and at the owned particles, as the magnetic step reads it
+        const ms_particle_view v = ms_world_particles(s.w);
+        const size_t np = v.n < NQ ? v.n : NQ;
+        if (np) {
+            TRY(ms_field_eval(whole, np, v.x, Hw, Gw, NULL));
+            TRY(ms_field_eval(part, np, v.x, Hp, Gp, NULL));
+            CHECK(!memcmp(Hw, Hp, 3 * np * sizeof(double)) && !memcmp(Gw, Gp, 9 * np * sizeof(double)), "the field at the particles differs");
+        }
+        double t[3] = {(double)pbytes, rise, (double)np};
+        ms_parallel_reduce(t, 3, 1);
+        if (ms_parallel_rank() == 0)
+            printf("femmap, %d ranks: the largest part %.0f of %zu bytes, its first step's peak +%.0f bytes; up to %.0f particles "
+                   "compared\n", ms_parallel_size(), t[0], wbytes, t[1], t[2]);
+        ms_world_destroy(&s.w);
+        ms_magnetic_destroy(&s.mag);
+        ms_field_destroy(&part);
+        ms_field_destroy(&whole);
+        ms_case_free(&s.c);
     } else {
         fprintf(stderr, "test_mpi: bad mode or arguments\n");
         return 2;
     }
     double f = fails;
     ms_parallel_reduce(&f, 1, 0);
-    ms_parallel_finalize();
+    // MPI is finalised at exit (ms_parallel_init registers it), after PETSc (the femmap mode solves a FEM field)
     return f > 0 ? 1 : 0;
 }
