@@ -92,6 +92,9 @@ bool field_map_deferred(const ms_field* f);
 /// Build the block [a, b) of a deferred map from its samples (every x line of the grid is read
 /// once), then release the samples.
 ms_status field_map_build_block(ms_field* f, const size_t a[3], const size_t b[3]);
+/// Build every deferred map of f (f itself or the parts of a sum) whole: a run that is not
+/// distributed keeps the whole map.
+ms_status field_maps_build_whole(ms_field* f);
 /// Bytes of coefficients kept by the maps of f (f itself or the parts of a sum).
 size_t field_map_bytes(const ms_field* f);
 

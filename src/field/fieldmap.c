@@ -17,6 +17,11 @@
 // O(h^4) in H and O(h^3) in grad H everywhere, boundary cells included. grad H is the analytic
 // derivative of the interpolant (one 4x4x4 stencil gives H and all nine derivatives).
 //
+// The tridiagonal solves are global along each line (a coefficient depends on every sample of
+// its line), so a block of coefficients (a distributed run's part, docs/parallel.md "The field
+// map under MPI") needs every sample; map_build filters whole lines and keeps the block's part,
+// in one array, in place, with the arithmetic of the whole map: the same bits.
+//
 // Units: coordinates in m, H in A/m; B maps are converted with H = B / mu_f.
 // A file's NaN points and its points inside bodies are replaced by the slurry field continued
 // from outside before the prefilter (fieldmap_fill.c, docs/magnetics.md section 5.1).
@@ -535,6 +540,16 @@ ms_status field_map_defer(int dims, const size_t n[3], const double origin[3], c
 }
 
 bool field_map_deferred(const ms_field* f) { return field_is_map(f) && ((const map_field*)f)->deferred; }
+
+ms_status field_maps_build_whole(ms_field* f)
+{
+    for (int k = 0; f && k < ms_field_part_count(f); k++) {
+        ms_field* q = (ms_field*)ms_field_part(f, k); // (the parts belong to f)
+        const size_t a[3] = {0, 0, 0};
+        if (field_map_deferred(q)) MS_TRY(field_map_build_block(q, a, ((const map_field*)q)->m));
+    }
+    return MS_OK;
+}
 
 ms_status field_map_build_block(ms_field* f, const size_t a[3], const size_t b[3])
 {

@@ -22,6 +22,10 @@
 // The old blocks of all ranks cover the whole coefficient grid (the boxes tile space), so the
 // new block is always complete; the receiver checks that it is. The coefficients are copied,
 // never recomputed, so a distributed run evaluates bitwise the same field as one rank.
+// A FEM map (field_map_defer, ms_fem_result_field_local) holds no block before the first
+// localisation: there each rank builds the block of its box widened by one skin from the FEM
+// solution (fieldmap.c: the whole map's arithmetic on the same samples, so the same bits), with
+// no message, and no rank ever holds the whole map.
 #include <limits.h>
 #include <mpi.h>
 #include <string.h>
@@ -222,19 +226,8 @@ ms_status ms_parallel_local_field(ms_world* w, ms_field* f)
 {
     ms_par* P = (ms_par*)w->par;
     if (!f) return MS_OK;
+    if (!P) return field_maps_build_whole(f); // not distributed: the world keeps the whole map
     if (w->step >= 0) return ms_error(MS_ERR_INPUT, "ms_parallel_local_field: call before the first step");
-    if (!P) { // not distributed: the world keeps the whole map (a map built per block builds it whole)
-        for (int k = 0; k < ms_field_part_count(f); k++) {
-            ms_field* q = (ms_field*)ms_field_part(f, k);
-            size_t a[3], b[3], m[3];
-            if (field_map_deferred(q)) {
-                field_map_block(q, a, b, m);
-                for (int d = 0; d < 3; d++) a[d] = 0;
-                MS_TRY(field_map_build_block(q, a, m));
-            }
-        }
-        return MS_OK;
-    }
     for (int k = 0; k < ms_field_part_count(f); k++) {
         ms_field* q = (ms_field*)ms_field_part(f, k); // the parts belong to f, which the caller lets us change
         if (!field_is_map(q)) continue;

@@ -2,6 +2,7 @@
 #include <string.h>
 
 #include "dem/world.h"
+#include "field/field.h"
 #include "magsep/parallel.h"
 
 ms_status ms_parallel_init(int* argc, char*** argv, bool force)
@@ -33,4 +34,5 @@ ms_status ms_parallel_gather(const ms_world* w, ms_gathered** g, ms_particle_vie
     return MS_OK;
 }
 void ms_parallel_gather_free(ms_gathered** g) { if (g) *g = NULL; }
-ms_status ms_parallel_local_field(ms_world* w, ms_field* f) { (void)w; (void)f; return MS_OK; }
+// not distributed: the world keeps the whole map (a FEM map built per block is built whole)
+ms_status ms_parallel_local_field(ms_world* w, ms_field* f) { (void)w; return field_maps_build_whole(f); }

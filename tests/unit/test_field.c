@@ -1255,6 +1255,28 @@ static void test_map_deferred_block(void** state)
             ms_field_destroy(&part);
             assert_int_equal(rc.released, 1);
         }
+        // in a sum, built whole (a run that is not distributed): the whole map's field, bitwise
+        {
+            rows_ctx rc = {Hs, n[0], n[1], 0, 0, (size_t)-1};
+            const field_map_rows rows = {grid_row, grid_release, &rc};
+            ms_field* part = NULL;
+            assert_int_equal(field_map_defer(dims, n, o, h, MS_FIELDMAP_CLAMP, &rows, &part), MS_OK);
+            const double Hb[3] = {0, 0, 0};
+            ms_field* parts[2] = {ms_field_uniform(Hb), part};
+            ms_field* sum = ms_field_sum(parts, 2);
+            assert_int_equal(field_maps_build_whole(sum), MS_OK);
+            assert_int_equal(rc.released, 1);
+            assert_int_equal(field_map_bytes(sum), field_map_bytes(whole));
+            enum { NW = 200 };
+            double x[3 * NW], H1[3 * NW], H2[3 * NW], G1[9 * NW], G2[9 * NW];
+            for (int i = 0; i < NW; i++)
+                for (int d = 0; d < 3; d++) x[3 * i + d] = urange(o[d] - 0.1, o[d] + (double)n[d] * h[d]);
+            assert_int_equal(ms_field_eval(whole, NW, x, H1, G1, NULL), MS_OK);
+            assert_int_equal(ms_field_eval(sum, NW, x, H2, G2, NULL), MS_OK);
+            assert_memory_equal(H1, H2, sizeof H1);
+            assert_memory_equal(G1, G2, sizeof G1);
+            ms_field_destroy(&sum);
+        }
         // a NaN sample: an error naming it; a map destroyed unbuilt releases its samples
         rows_ctx rc = {Hs, n[0], n[1], 0, 0, 2};
         const field_map_rows rows = {grid_row, grid_release, &rc};
