@@ -48,6 +48,17 @@ MS_API ms_status ms_cluster_series(const ms_cluster_def* d, int p, ms_cluster_re
 ///         values and rel_change), MS_ERR_NOMEM, MS_ERR_NAN.
 MS_API ms_status ms_cluster_exact(const ms_cluster_def* d, double tol, int pmax, ms_cluster_result* out);
 
+/// Reference that reaches contact (docs/magnetics.md, "6d. Exact reference to contact"), equal
+/// spheres only: the series at order p plus, for every pair closer than L/d = 3, the exact
+/// two-sphere solution minus the same pair at order p, for p = 8, 10, ...; the last two orders
+/// extrapolated with the closest pair's own truncation error, until forces and moments change by
+/// less than tol relative to the largest force and the largest moment. tol <= 0: 1e-3; pmax <= 0:
+/// the largest order whose matrix stays under about 1 GB (22 for 10 spheres, at least 12).
+/// Without a pair closer than L/d = 3 it is ms_cluster_exact().
+/// @return MS_OK, MS_ERR_INPUT (unequal spheres, pmax < 12), MS_ERR_RANGE (overlap),
+///         MS_ERR_NOT_CONVERGED (out filled with the last values and rel_change), MS_ERR_NOMEM, MS_ERR_NAN.
+MS_API ms_status ms_cluster_contact(const ms_cluster_def* d, double tol, int pmax, ms_cluster_result* out);
+
 /// Study models of a near-field correction (src/magnetic/pair_model.c; docs/magnetics.md,
 /// "Near-field corrections: what has been measured"), for equal spheres only.
 enum {

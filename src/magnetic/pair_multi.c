@@ -34,6 +34,14 @@
 static const double PI = 3.14159265358979323846;
 
 
+// The exact pair at centre distance L (radii): to 1e-10, 1e-7 closer than L/d = 1.01 (where the
+// series converges only slowly; a last change below 1e-5 is accepted).
+static ms_status exact_pair(double chi, double L, ms_two_sphere* t)
+{
+    const ms_status st = ms_two_sphere_exact(chi, fmax(L, 2.0), L < 2.02 ? 1e-7 : 1e-10, 0, t);
+    return st == MS_ERR_NOT_CONVERGED && t->rel_change < 1e-5 ? MS_OK : st;
+}
+
 // The remainder of the pair (i, j) in the field Hl: moment dm (the same on both) and force dF on i.
 static ms_status pair_remainder(const ms_cluster_def* d, int i, int j, const ms_two_sphere* t, double L, const double* e,
                               int p, const double* Hl, double* dm, double* dF)
@@ -65,9 +73,20 @@ static ms_status pair_remainder(const ms_cluster_def* d, int i, int j, const ms_
     return MS_OK;
 }
 
+static ms_status multi_impl(const ms_cluster_def* d, int p_near, int drive, double range, double near,
+                            const ms_two_sphere* tab, ms_cluster_result* out);
+
 ms_status cluster_multi_model(const ms_cluster_def* d, int p_near, int drive, double range, double near, ms_cluster_result* out)
 {
     if (p_near < 1 || p_near > 8) return ms_error(MS_ERR_INPUT, "multi model: order p = %d (allowed: 1 to 8)", p_near);
+    return multi_impl(d, p_near, drive, range, near, NULL, out);
+}
+
+// The model at order p_near; tab (NULL: solved here) holds the exact pair of spheres (i, j),
+// j < i, at tab[i n + j] for the pairs closer than range.
+static ms_status multi_impl(const ms_cluster_def* d, int p_near, int drive, double range, double near,
+                            const ms_two_sphere* tab, ms_cluster_result* out)
+{
     const int n = d->n;
     const double a = d->radius[0], chi = d->chi[0];
     MS_TRY(cluster_series_near(d, p_near, near, out));
@@ -85,8 +104,8 @@ ms_status cluster_multi_model(const ms_cluster_def* d, int p_near, int drive, do
             for (int c = 0; c < 3; c++) e[c] /= L * a;
             const int p = L < near ? p_near : 1; // the order at which this pair is coupled in the series
             ms_two_sphere t;
-            ms_status st = ms_two_sphere_exact(chi, fmax(L, 2.0), L < 2.02 ? 1e-7 : 1e-10, 0, &t);
-            if (st != MS_OK && !(st == MS_ERR_NOT_CONVERGED && t.rel_change < 1e-5)) return st;
+            if (tab) t = tab[i * n + j];
+            else MS_TRY(exact_pair(chi, L, &t));
             double dm[3], dF[3], Hl[3];
             MS_TRY(pair_remainder(d, i, j, &t, L, e, p, d->H0, dm, drive ? NULL : dF));
             if (drive == 1) { // forces driven by the field in the gap (no sphere can sit at the midpoint of a pair closer than 4 a)
@@ -120,4 +139,134 @@ ms_status cluster_multi_model(const ms_cluster_def* d, int p_near, int drive, do
         }
     out->order = p_near;
     return MS_OK;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reference to contact (docs/magnetics.md, "6d. Exact reference to contact"): the same split used
+// as a solver. H(p) = the series at order p plus, for every pair closer than L/d = 3, the exact
+// pair minus the order-p pair, the forces' remainder driven by the dipole field in the pair's gap
+// (drive 1 above). H(p) -> the exact solution as p grows (both the series and the order-p pair
+// converge to their exact values), and what is left of H(p)'s error is the part of the close
+// pairs' truncation error that the uniform-field pair does not carry. That part decays at the
+// rate of the closest pair's own truncation error along its line of centres, which at contact
+// is slow for large chi (the order-p pair's error falls by only about 0.78 per two degrees at
+// chi = 10). So the orders go up in steps of two and the last two are extrapolated with that
+// pair's own error sequence, g(p) = F_par,exact - F_par,p (the pair alone, field along its line;
+// moments likewise with A_par): if H(p) = H + c g(p),
+//   X(p) = H(p) + (H(p) - H(p-2)) g(p) / (g(p-2) - g(p)),
+// a Richardson step whose ratio is the pair's, not a fitted power. Converged when X changes by
+// less than tol (relative to the largest force and the largest moment). Equal spheres only.
+
+// Largest change between two solutions relative to the largest force and the largest moment.
+static double sol_change(const ms_cluster_result* a, const ms_cluster_result* b, int n)
+{
+    double fs = 0.0, ms = 0.0, df = 0.0, dm = 0.0;
+    for (int i = 0; i < n; i++)
+        for (int c = 0; c < 3; c++) {
+            fs = fmax(fs, fabs(b->F[i][c]));
+            ms = fmax(ms, fabs(b->m[i][c]));
+            df = fmax(df, fabs(a->F[i][c] - b->F[i][c]));
+            dm = fmax(dm, fabs(a->m[i][c] - b->m[i][c]));
+        }
+    return fmax(fs > 0.0 ? df / fs : df, ms > 0.0 ? dm / ms : dm);
+}
+
+// X = H1 + (H1 - H0) r, r = g1/(g0 - g1) for the forces and rm for the moments.
+static void extrapolate(const ms_cluster_result* h0, const ms_cluster_result* h1, double r, double rm, int n,
+                        ms_cluster_result* x)
+{
+    *x = *h1;
+    for (int i = 0; i < n; i++)
+        for (int c = 0; c < 3; c++) {
+            x->F[i][c] += (h1->F[i][c] - h0->F[i][c]) * r;
+            x->m[i][c] += (h1->m[i][c] - h0->m[i][c]) * rm;
+        }
+}
+
+ms_status ms_cluster_contact(const ms_cluster_def* d, double tol, int pmax, ms_cluster_result* out)
+{
+    if (!d || !out) return ms_error(MS_ERR_INPUT, "cluster contact: NULL %s", d ? "output" : "definition");
+    if (d->n < 1 || d->n > MS_CLUSTER_MAX)
+        return ms_error(MS_ERR_INPUT, "cluster contact: %d spheres (allowed: 1 to %d)", d->n, MS_CLUSTER_MAX);
+    for (int i = 1; i < d->n; i++)
+        if (d->radius[i] != d->radius[0] || d->chi[i] != d->chi[0])
+            return ms_error(MS_ERR_INPUT, "cluster contact: sphere %d (radius %g, chi %g) differs from sphere 0 (radius %g, "
+                            "chi %g) (allowed: equal spheres)", i, d->radius[i], d->chi[i], d->radius[0], d->chi[0]);
+    if (!(tol > 0.0)) tol = 1e-3;
+    const int n = d->n;
+    if (pmax <= 0) {
+        pmax = 1;
+        while (pmax < 64 && (size_t)n * (size_t)(pmax + 1) * (size_t)(pmax + 3) <= 5800) pmax++;
+    }
+    if (pmax > 64) pmax = 64;
+    if (pmax < 12) return ms_error(MS_ERR_INPUT, "cluster contact: largest order %d (allowed: 12 to 64)", pmax);
+    const double a = d->radius[0], chi = d->chi[0], range = 6.0;
+    // The exact pairs, once (pairs at the same distance share one solution: at contact, all).
+    ms_two_sphere* tab = ms_alloc((size_t)n * (size_t)n * sizeof(ms_two_sphere));
+    if (!tab) return ms_error(MS_ERR_NOMEM, "cluster contact: no memory for %d pairs", n * (n - 1) / 2);
+    ms_status st = MS_OK;
+    double Lmin = INFINITY;
+    for (int i = 0; i < n && st == MS_OK; i++)
+        for (int j = 0; j < i && st == MS_OK; j++) {
+            double r2 = 0.0;
+            for (int c = 0; c < 3; c++) r2 += (d->x[i][c] - d->x[j][c]) * (d->x[i][c] - d->x[j][c]);
+            const double L = sqrt(r2) / a;
+            if (L < 2.0 * (1.0 - 1e-12)) {
+                st = ms_error(MS_ERR_RANGE, "cluster contact: spheres %d and %d overlap (L/a = %g)", j, i, L);
+                break;
+            }
+            Lmin = fmin(Lmin, L);
+            if (!(L < range)) continue;
+            int same = -1;
+            for (int i2 = 0; i2 <= i && same < 0; i2++)
+                for (int j2 = 0; j2 < i2 && same < 0 && (i2 < i || j2 < j); j2++) {
+                    double s2 = 0.0;
+                    for (int c = 0; c < 3; c++) s2 += (d->x[i2][c] - d->x[j2][c]) * (d->x[i2][c] - d->x[j2][c]);
+                    if (s2 == r2) same = i2 * n + j2;
+                }
+            if (same >= 0) tab[i * n + j] = tab[same];
+            else st = exact_pair(chi, L, &tab[i * n + j]);
+        }
+    if (st != MS_OK || !(Lmin < range)) { // no close pair: the plain series converges fast
+        ms_free(tab, (size_t)n * (size_t)n * sizeof(ms_two_sphere));
+        MS_TRY(st);
+        return ms_cluster_exact(d, tol, pmax, out);
+    }
+    ms_two_sphere g_ex;
+    st = exact_pair(chi, Lmin, &g_ex);
+    ms_cluster_result h0, h1, x0, x1;
+    double g0 = 0.0, gm0 = 0.0;
+    int p = 8, have_x = 0;
+    if (st == MS_OK) st = multi_impl(d, p - 2, 1, range, INFINITY, tab, &h0);
+    if (st == MS_OK) st = ms_two_sphere_series(chi, Lmin, 0, p - 2, &g0, &gm0);
+    g0 = g_ex.F_par - g0;
+    gm0 = g_ex.A1_par - gm0;
+    for (; st == MS_OK; p += 2) {
+        if (p > pmax) {
+            *out = x0;
+            st = ms_error(MS_ERR_NOT_CONVERGED, "cluster contact: not converged to %g with order %d (last change %.3g; closest "
+                          "pair L/d = %.4g, chi = %g)", tol, p - 2, x0.rel_change, 0.5 * Lmin, chi);
+            break;
+        }
+        double g1, gm1;
+        st = multi_impl(d, p, 1, range, INFINITY, tab, &h1);
+        if (st == MS_OK) st = ms_two_sphere_series(chi, Lmin, 0, p, &g1, &gm1);
+        if (st != MS_OK) break;
+        g1 = g_ex.F_par - g1;
+        gm1 = g_ex.A1_par - gm1;
+        // No extrapolation where the pair has already converged (the ratio would be noise).
+        const double sf = 1e-9 * fabs(g_ex.F_par) + 1e-300, sm = 1e-9 * fabs(g_ex.A1_par) + 1e-300;
+        const double r = fabs(g0 - g1) > sf ? g1 / (g0 - g1) : 0.0, rm = fabs(gm0 - gm1) > sm ? gm1 / (gm0 - gm1) : 0.0;
+        extrapolate(&h0, &h1, r, rm, n, &x1);
+        x1.order = p;
+        x1.rel_change = have_x ? sol_change(&x0, &x1, n) : INFINITY;
+        x0 = x1;
+        h0 = h1;
+        g0 = g1;
+        gm0 = gm1;
+        if (have_x && x1.rel_change < tol) { *out = x1; break; }
+        have_x = 1;
+    }
+    ms_free(tab, (size_t)n * (size_t)n * sizeof(ms_two_sphere));
+    return st;
 }
