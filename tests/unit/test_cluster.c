@@ -459,7 +459,42 @@ static void test_multi_models(void** state)
     assert_true(fabs((r.m[0][2] + r.m[1][2] + r.m[2][2]) / Mx - 1.0) > eM2);
 }
 
-// 10. Bad input is refused with the status of multipole.c.
+// 10. The reference to contact (ms_cluster_contact) against the coaxial solver, an independent
+// formulation that reaches contact by its own orders (up to 1024 multipoles per sphere): a chain
+// of 4 touching spheres, chi = 10 along the field (the slowest case: the order-p pair's error
+// falls by only 0.78 per two degrees) and across, chi = 3 along. Every sphere's force within
+// 0.2 % of the largest force (the reference stops when its extrapolated forces change by less
+// than 1e-3 of the largest force, and what is left is 1-2 times that last change: measured
+// 0.11 %, while the unextrapolated split converged to the same tolerance is 0.2-0.3 % off),
+// the total moment within 1e-4 (measured 2e-5). Unequal spheres are refused.
+static void test_contact_reference(void** state)
+{
+    (void)state;
+    const struct { double chi; int m; } cs[] = {{10.0, 0}, {10.0, 1}, {3.0, 0}};
+    for (size_t k = 0; k < sizeof cs / sizeof cs[0]; k++) {
+        ms_coaxial_def c = ms_coaxial_chain(4, 2.0, cs[k].chi, cs[k].m);
+        ms_coaxial_result cx;
+        ASSERT_OK(ms_coaxial_exact(&c, 1e-8, 0, &cx));
+        const double H0[3] = {cs[k].m ? 1.0 : 0.0, 0.0, cs[k].m ? 0.0 : 1.0};
+        ms_cluster_def l = line_def(&c, H0);
+        ms_cluster_result r;
+        ASSERT_OK(ms_cluster_contact(&l, 1e-3, 0, &r));
+        double fs = 0.0, M = 0.0;
+        for (int i = 0; i < 4; i++) fs = fmax(fs, fabs(cx.Fz[i]));
+        for (int i = 0; i < 4; i++) {
+            ASSERT_ABS(r.F[i][2], cx.Fz[i], 2e-3 * fs);
+            M += r.m[i][cs[k].m ? 0 : 2];
+        }
+        ASSERT_REL(M, 4.0 * PI * cx.A1_total, 1e-4);
+    }
+    ms_cluster_def u = line_def(&(ms_coaxial_def){.n = 2, .z = {-1.0, 1.0}, .chi = 3.0}, (const double[3]){0.0, 0.0, 1.0});
+    u.radius[1] = 1.5;
+    u.x[1][2] = 1.5;
+    ms_cluster_result r;
+    assert_int_equal(ms_cluster_contact(&u, 0, 0, &r), MS_ERR_INPUT);
+}
+
+// 11. Bad input is refused with the status of multipole.c.
 static void test_bad_input(void** state)
 {
     (void)state;
@@ -489,6 +524,7 @@ int main(void)
         cmocka_unit_test(test_pair_models),
         cmocka_unit_test(test_split_models),
         cmocka_unit_test(test_multi_models),
+        cmocka_unit_test(test_contact_reference),
         cmocka_unit_test(test_bad_input),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
