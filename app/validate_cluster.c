@@ -22,15 +22,19 @@ const char* const VALIDATE_CLUSTER_HELP =
     "          [--near-field-range R] [--csv]\n"
     "            S (default 20) random clusters of N (default 10, 2 to 10) equal spheres of radius a, each\n"
     "            sphere attached to a random earlier one at a surface gap drawn in [G, 2G] diameters\n"
-    "            (default G = 0.05; at least G to every other sphere), in a unit field of random direction;\n"
-    "            chi 1, 3 and 10 unless --chi (0 < X <= 10); random numbers from seed K (default 1).\n"
+    "            (default G = 0.05, 0.01 <= G <= 1; at least G to every other sphere), in a unit field of random\n"
+    "            direction; chi 1, 3 and 10 unless --chi (0 < X <= 10); random numbers from seed K (default 1).\n"
     "            Exact multipole solution (to 1e-4) vs magsep's default model through the DEM code path.\n"
+    "            --gap 0: touching clusters, each sphere touching the one it is attached to (and no closer than\n"
+    "            contact to the others), against the reference to contact (docs/magnetics.md section 6d, to\n"
+    "            1e-3; a case it cannot converge stops the run with exit status 1).\n"
     "            Prints the distribution (RMS, median, 90th percentile, max) of the per-sphere relative\n"
     "            force error |F_model - F_exact| / max(|F_exact|, 0.1 F_rms), F_rms the cluster's RMS force.\n"
     "            --model: default (magsep's model, the DEM code path) or a study model of a near-field\n"
     "            correction (docs/magnetics.md): dipole, pair, pair-local, pair-gap, pair-hybrid, pair-resist,\n"
     "            split-1, split-2, split-3, split-1-3b, split-2-3b, split-3-3b, multi-P, multi-P-gap, multi-P-mom,\n"
-    "            multi-P-mom2 (P = 1 to 4), multi-4-near1.25, multi-4-near1.5 (equal spheres; not the DEM path).\n"
+    "            multi-P-mom2 (P = 1 to 4), multi-4-near1.25, multi-4-near1.5 (equal spheres; not the DEM path);\n"
+    "            contact: the reference to contact itself (docs/magnetics.md section 6d), to check it.\n"
     "            --near-field LIST: the DEM code path with magnetic.near_field each of the comma list (none, pair,\n"
     "            pair-hybrid; default none), one row each, on the same clusters and exact solutions; not with --model.\n"
     "            --csv: one row per sphere: sample,N,chi,sphere,Fx_exact,Fy_exact,Fz_exact,Fx_model,Fy_model,\n"
@@ -175,10 +179,11 @@ int app_parse_study_model(const char* cmd, const char* v, int* kind)
     else if (v && !strcmp(v, "split-3-3b")) *kind = MS_PAIR_MODEL_SPLIT3_3B;
     else if (v && !strcmp(v, "multi-4-near1.25")) *kind = MS_PAIR_MODEL_MULTI4_NEAR125;
     else if (v && !strcmp(v, "multi-4-near1.5")) *kind = MS_PAIR_MODEL_MULTI4_NEAR15;
+    else if (v && !strcmp(v, "contact")) *kind = MS_PAIR_MODEL_CONTACT;
     else if (v && !strncmp(v, "multi-", 6) && v[6] >= '1' && v[6] <= '4' && (!v[7] || !strcmp(v + 7, "-gap") || !strcmp(v + 7, "-mom") || !strcmp(v + 7, "-mom2")))
         *kind = (!v[7] ? MS_PAIR_MODEL_MULTI1 : v[8] == 'g' ? MS_PAIR_MODEL_MULTI1_GAP : v[11] ? MS_PAIR_MODEL_MULTI1_MOMB : MS_PAIR_MODEL_MULTI1_MOM) + (v[6] - '1');
     else {
-        fprintf(stderr, "magsep validate %s: option --model: bad value '%s' (allowed: default, dipole, pair, pair-local, pair-gap, pair-hybrid, pair-resist, split-1, split-2, split-3, split-1-3b, split-2-3b, split-3-3b, multi-P, multi-P-gap, multi-P-mom, multi-P-mom2 with P 1 to 4, multi-4-near1.25, multi-4-near1.5)\n",
+        fprintf(stderr, "magsep validate %s: option --model: bad value '%s' (allowed: default, dipole, pair, pair-local, pair-gap, pair-hybrid, pair-resist, split-1, split-2, split-3, split-1-3b, split-2-3b, split-3-3b, multi-P, multi-P-gap, multi-P-mom, multi-P-mom2 with P 1 to 4, multi-4-near1.25, multi-4-near1.5, contact)\n",
                 cmd, v ? v : "");
         return 0;
     }
@@ -259,7 +264,11 @@ int validate_cluster(int argc, char** argv)
             }
             i++;
         } else if (!strcmp(a, "--gap")) {
-            if (!app_parse_double(a, v, 0.01, 1.0, &G)) return 2;
+            if (v && !strcmp(v, "0")) G = 0.0; // touching clusters
+            else if (!app_parse_double(a, v, 0.01, 1.0, &G)) {
+                fprintf(stderr, "magsep validate cluster: option --gap: or 0 for touching clusters\n");
+                return 2;
+            }
             i++;
         } else if (!strcmp(a, "--model")) {
             if (!app_parse_study_model("cluster", v, &model)) return 2;
@@ -300,7 +309,7 @@ int validate_cluster(int argc, char** argv)
         printf("Random clusters of %d equal spheres (radius a), surface gaps from %g to %g diameters to a neighbour,\n"
                "uniform field of random direction; seed %.0f. Force errors of magsep's default model (through the\n"
                "DEM code path, or the study model of --model) against the exact multipole solution\n"
-               "(docs/magnetics.md section 6c).\n"
+               "(docs/magnetics.md section 6c; with --gap 0 the reference to contact of section 6d).\n"
                "per sphere: |F_model - F_exact| / max(|F_exact|, 0.1 F_rms); cluster: |dF| / |F| over all spheres;\n"
                "moment: relative error of the cluster's total moment; order: the exact solution's largest multipole\n"
                "order (and its largest last change); dipole check: largest |F_model - F_series(order 1)| / F_rms,\n"
@@ -320,11 +329,14 @@ int validate_cluster(int argc, char** argv)
                 break;
             }
             ms_cluster_result ex;
-            ms_status st = ms_cluster_exact(&d, 1e-4, 0, &ex);
-            if (st == MS_ERR_NOT_CONVERGED && ex.rel_change < 1e-3) st = MS_OK; // reported below
+            ms_status st;
+            if (G > 0.0) {
+                st = ms_cluster_exact(&d, 1e-4, 0, &ex);
+                if (st == MS_ERR_NOT_CONVERGED && ex.rel_change < 1e-3) st = MS_OK; // reported below
+            } else st = ms_cluster_contact(&d, 1e-3, 0, &ex);
             if (st != MS_OK) {
-                fprintf(stderr, "magsep: validate cluster: exact solution (sample %d, chi = %g): %s\n", k, chis[c],
-                        ms_last_error());
+                fprintf(stderr, "magsep: validate cluster: %s (sample %d, N = %d, chi = %g, seed %.0f): %s\n",
+                        G > 0.0 ? "exact solution" : "reference to contact", k, n, chis[c], seedd, ms_last_error());
                 rc = 1;
                 break;
             }

@@ -91,7 +91,8 @@ enum {
     MS_PAIR_MODEL_MULTI3_MOMB = 26, ///< the same with p = 3
     MS_PAIR_MODEL_MULTI4_MOMB = 27, ///< the same with p = 4
     MS_PAIR_MODEL_MULTI4_NEAR125 = 28, ///< MS_PAIR_MODEL_MULTI4_MOMB with the degrees above 1 coupled only between pairs closer than L/d = 1.25 (the others: dipoles, and the exact pair minus the dipole pair)
-    MS_PAIR_MODEL_MULTI4_NEAR15 = 29   ///< the same, pairs closer than L/d = 1.5
+    MS_PAIR_MODEL_MULTI4_NEAR15 = 29,  ///< the same, pairs closer than L/d = 1.5
+    MS_PAIR_MODEL_CONTACT = 30         ///< not a model: the reference to contact, ms_cluster_contact() to 1e-3 (to check it against the other references)
 };
 
 /// Moments and forces of the study model kind for the cluster d (all radii and susceptibilities

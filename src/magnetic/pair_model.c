@@ -316,7 +316,7 @@ ms_status ms_cluster_pair_model(const ms_cluster_def* d, int kind, double range,
     if (!d || !out) return ms_error(MS_ERR_INPUT, "pair model: NULL argument");
     if (d->n < 1 || d->n > MS_CLUSTER_MAX)
         return ms_error(MS_ERR_INPUT, "pair model: %d spheres (allowed: 1 to %d)", d->n, MS_CLUSTER_MAX);
-    if (kind < MS_PAIR_MODEL_DIPOLE || kind > MS_PAIR_MODEL_MULTI4_NEAR15)
+    if (kind < MS_PAIR_MODEL_DIPOLE || kind > MS_PAIR_MODEL_CONTACT)
         return ms_error(MS_ERR_INPUT, "pair model: unknown kind %d", kind);
     for (int i = 1; i < d->n; i++)
         if (d->radius[i] != d->radius[0] || d->chi[i] != d->chi[0])
@@ -326,6 +326,7 @@ ms_status ms_cluster_pair_model(const ms_cluster_def* d, int kind, double range,
     if (!(range >= 2.0)) range = 6.0;
     memset(out, 0, sizeof *out);
     if (kind == MS_PAIR_MODEL_RESIST) return resist_model(d, range, out);
+    if (kind == MS_PAIR_MODEL_CONTACT) return ms_cluster_contact(d, 1e-3, 0, out);
     if (kind == MS_PAIR_MODEL_MULTI4_NEAR125) return cluster_multi_model(d, 4, 3, range, 2.5, out);
     if (kind == MS_PAIR_MODEL_MULTI4_NEAR15) return cluster_multi_model(d, 4, 3, range, 3.0, out);
     if (kind >= MS_PAIR_MODEL_MULTI1_MOMB) return cluster_multi_model(d, kind - MS_PAIR_MODEL_MULTI1_MOMB + 1, 3, range, INFINITY, out);
