@@ -18,7 +18,7 @@
 #include "validate_magnetic.h"
 
 const char* const VALIDATE_CLUSTER_HELP =
-    "  cluster [--n N] [--chi X] [--samples S] [--seed K] [--gap G] [--model M] [--near-field LIST]\n"
+    "  cluster [--n N] [--chi X] [--samples S] [--seed K] [--gap G] [--model LIST] [--near-field LIST]\n"
     "          [--near-field-range R] [--csv]\n"
     "            S (default 20) random clusters of N (default 10, 2 to 10) equal spheres of radius a, each\n"
     "            sphere attached to a random earlier one at a surface gap drawn in [G, 2G] diameters\n"
@@ -27,18 +27,22 @@ const char* const VALIDATE_CLUSTER_HELP =
     "            Exact multipole solution (to 1e-4) vs magsep's default model through the DEM code path.\n"
     "            --gap 0: touching clusters, each sphere touching the one it is attached to (and no closer than\n"
     "            contact to the others), against the reference to contact (docs/magnetics.md section 6d, to\n"
-    "            1e-3; a case it cannot converge stops the run with exit status 1).\n"
+    "            1e-3, accepted up to a last change of 5e-3, printed; a case it cannot bring under 5e-3 stops\n"
+    "            the run with exit status 1).\n"
     "            Prints the distribution (RMS, median, 90th percentile, max) of the per-sphere relative\n"
     "            force error |F_model - F_exact| / max(|F_exact|, 0.1 F_rms), F_rms the cluster's RMS force.\n"
-    "            --model: default (magsep's model, the DEM code path) or a study model of a near-field\n"
+    "            --model LIST: default (magsep's model, the DEM code path) or a comma list of at most 4 study\n"
+    "            models of a near-field\n"
     "            correction (docs/magnetics.md): dipole, pair, pair-local, pair-gap, pair-hybrid, pair-resist,\n"
     "            split-1, split-2, split-3, split-1-3b, split-2-3b, split-3-3b, multi-P, multi-P-gap, multi-P-mom,\n"
     "            multi-P-mom2 (P = 1 to 4), multi-4-near1.25, multi-4-near1.5 (equal spheres; not the DEM path);\n"
     "            contact: the reference to contact itself (docs/magnetics.md section 6d), to check it.\n"
     "            --near-field LIST: the DEM code path with magnetic.near_field each of the comma list (none, pair,\n"
-    "            pair-hybrid; default none), one row each, on the same clusters and exact solutions; not with --model.\n"
+    "            pair-hybrid; default none), one row each, on the same clusters and exact solutions; with --model\n"
+    "            the study models' rows follow.\n"
     "            --csv: one row per sphere: sample,N,chi,sphere,Fx_exact,Fy_exact,Fz_exact,Fx_model,Fy_model,\n"
-    "            Fz_model,rel_err (forces in mu_f H0^2 a^2); with --near-field a last column near_field.\n"
+    "            Fz_model,rel_err (forces in mu_f H0^2 a^2); with --near-field or several models a last column\n"
+    "            near_field (the near_field value or the model's name).\n"
     "            --near-field-range R: magnetic.near_field_range of those runs (diameters, default 3).\n";
 
 // splitmix64: a small deterministic generator, the same stream on every platform.
@@ -236,7 +240,9 @@ static double quantile(const double* v, int n, double q)
 int validate_cluster(int argc, char** argv)
 {
     double chis[3] = {1.0, 3.0, 10.0}, G = 0.05;
-    int nchi = 3, n = 10, samples = 20, csv = 0, model = -1, nnf = 1, nf_given = 0;
+    int nchi = 3, n = 10, samples = 20, csv = 0, nnf = 1, nf_given = 0, nmod = 0;
+    int models[4] = {-1, -1, -1, -1}; // --model LIST: study models, rows after the --near-field ones
+    char mnames[4][24];
     ms_near_field nfs[3] = {MS_NEAR_FIELD_NONE, MS_NEAR_FIELD_NONE, MS_NEAR_FIELD_NONE};
     double seedd = 1.0;
     for (int i = 0; i < argc; i++) {
@@ -271,7 +277,29 @@ int validate_cluster(int argc, char** argv)
             }
             i++;
         } else if (!strcmp(a, "--model")) {
-            if (!app_parse_study_model("cluster", v, &model)) return 2;
+            char buf[128];
+            if (!v || strlen(v) >= sizeof buf) {
+                fprintf(stderr, "magsep validate cluster: option --model: needs a model or a comma list of at most 4\n");
+                return 2;
+            }
+            snprintf(buf, sizeof buf, "%s", v);
+            nmod = 0;
+            for (char *save = NULL, *t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
+                if (nmod >= 4 || strlen(t) >= sizeof mnames[0]) {
+                    fprintf(stderr, "magsep validate cluster: option --model: '%s' in '%s' (allowed: a comma list of at most 4 models)\n", t, v);
+                    return 2;
+                }
+                if (!app_parse_study_model("cluster", t, &models[nmod])) return 2;
+                snprintf(mnames[nmod], sizeof mnames[nmod], "%s", t);
+                nmod++;
+            }
+            if (nmod == 1 && models[0] < 0) nmod = 0; // default: the DEM code path
+            else
+                for (int k = 0; k < nmod; k++)
+                    if (models[k] < 0) {
+                        fprintf(stderr, "magsep validate cluster: option --model: 'default' cannot be in a list (use --near-field none)\n");
+                        return 2;
+                    }
             i++;
         } else if (!strcmp(a, "--near-field")) {
             if (!parse_near_field_list(v, nfs, &nnf)) return 2;
@@ -288,11 +316,9 @@ int validate_cluster(int argc, char** argv)
             return 2;
         }
     }
-    if (nf_given && model >= 0) {
-        fprintf(stderr, "magsep validate cluster: --near-field (the DEM code path) and --model (a study model) exclude each other\n");
-        return 2;
-    }
-    const size_t cap = (size_t)samples * (size_t)n * (size_t)nnf, scap = (size_t)samples * (size_t)nnf;
+    if (nmod > 0 && !nf_given) nnf = 0; // study models only
+    const int nvar = nnf + nmod, label = nf_given || nmod > 1; // rows per sphere; the near_field column
+    const size_t cap = (size_t)samples * (size_t)n * (size_t)nvar, scap = (size_t)samples * (size_t)nvar;
     double* err = ms_alloc(cap * sizeof(double));
     double* cerr = ms_alloc(scap * sizeof(double));
     double* merr = ms_alloc(scap * sizeof(double));
@@ -304,7 +330,7 @@ int validate_cluster(int argc, char** argv)
         return 1;
     }
     int rc = 0;
-    if (csv) printf("sample,N,chi,sphere,Fx_exact,Fy_exact,Fz_exact,Fx_model,Fy_model,Fz_model,rel_err%s\n", nf_given ? ",near_field" : "");
+    if (csv) printf("sample,N,chi,sphere,Fx_exact,Fy_exact,Fz_exact,Fx_model,Fy_model,Fz_model,rel_err%s\n", label ? ",near_field" : "");
     else
         printf("Random clusters of %d equal spheres (radius a), surface gaps from %g to %g diameters to a neighbour,\n"
                "uniform field of random direction; seed %.0f. Force errors of magsep's default model (through the\n"
@@ -319,7 +345,7 @@ int validate_cluster(int argc, char** argv)
                n, G, 2.0 * G, seedd);
     for (int c = 0; c < nchi && rc == 0; c++) {
         uint64_t s = (uint64_t)seedd * 0x100000001B3ull + (uint64_t)(c + 1);
-        int ne[3] = {0, 0, 0}, pmax = 0;
+        int ne[7] = {0, 0, 0, 0, 0, 0, 0}, pmax = 0;
         double worst_change = 0.0, dipole_check = 0.0;
         for (int k = 0; k < samples && rc == 0; k++) {
             ms_cluster_def d;
@@ -333,7 +359,12 @@ int validate_cluster(int argc, char** argv)
             if (G > 0.0) {
                 st = ms_cluster_exact(&d, 1e-4, 0, &ex);
                 if (st == MS_ERR_NOT_CONVERGED && ex.rel_change < 1e-3) st = MS_OK; // reported below
-            } else st = ms_cluster_contact(&d, 1e-3, 0, &ex);
+            } else {
+                st = ms_cluster_contact(&d, 1e-3, 0, &ex);
+                // what is left is 1-2 times the last change (docs/magnetics.md section 6d): 5e-3 keeps
+                // the reference within about 1 % of the largest force, reported in the order column
+                if (st == MS_ERR_NOT_CONVERGED && ex.rel_change < 5e-3) st = MS_OK;
+            }
             if (st != MS_OK) {
                 fprintf(stderr, "magsep: validate cluster: %s (sample %d, N = %d, chi = %g, seed %.0f): %s\n",
                         G > 0.0 ? "exact solution" : "reference to contact", k, n, chis[c], seedd, ms_last_error());
@@ -350,12 +381,12 @@ int validate_cluster(int argc, char** argv)
                 rc = 1;
                 break;
             }
-            for (int q = 0; q < nnf && rc == 0; q++) {
+            for (int q = 0; q < nvar && rc == 0; q++) {
                 double F[MS_CLUSTER_MAX][3], m[MS_CLUSTER_MAX][3];
-                if (model < 0) st = app_dem_cluster(&d, 0.0, nfs[q], F, m);
+                if (q < nnf) st = app_dem_cluster(&d, 0.0, nfs[q], F, m);
                 else {
                     ms_cluster_result pm;
-                    st = ms_cluster_pair_model(&d, model, 0.0, &pm);
+                    st = ms_cluster_pair_model(&d, models[q - nnf], 0.0, &pm);
                     memcpy(F, pm.F, sizeof pm.F);
                     memcpy(m, pm.m, sizeof pm.m);
                 }
@@ -372,7 +403,7 @@ int validate_cluster(int argc, char** argv)
                         M[a] += m[i][a];
                         Mx[a] += ex.m[i][a];
                     }
-                if (nfs[q] == MS_NEAR_FIELD_NONE)
+                if (q < nnf ? nfs[q] == MS_NEAR_FIELD_NONE : models[q - nnf] == MS_PAIR_MODEL_DIPOLE)
                     for (int i = 0; i < n; i++)
                         for (int a = 0; a < 3; a++) dipole_check = fmax(dipole_check, fabs(F[i][a] - dip.F[i][a]) / sqrt(f2 / n));
                 const double frms = sqrt(f2 / n);
@@ -388,7 +419,7 @@ int validate_cluster(int argc, char** argv)
                     if (csv) {
                         printf("%d,%d,%g,%d,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.6g", k, n, chis[c], i, ex.F[i][0], ex.F[i][1],
                                ex.F[i][2], F[i][0], F[i][1], F[i][2], e);
-                        if (nf_given) printf(",%s", ms_near_field_name(nfs[q]));
+                        if (label) printf(",%s", q < nnf ? ms_near_field_name(nfs[q]) : mnames[q - nnf]);
                         printf("\n");
                     }
                 }
@@ -398,7 +429,7 @@ int validate_cluster(int argc, char** argv)
             }
         }
         if (rc || csv) continue;
-        for (int q = 0; q < nnf; q++) {
+        for (int q = 0; q < nvar; q++) {
             double* eq = err + (size_t)q * (size_t)samples * (size_t)n;
             const double* cq = cerr + (size_t)q * samples;
             const double* mq = merr + (size_t)q * samples;
@@ -412,11 +443,11 @@ int validate_cluster(int argc, char** argv)
             }
             qsort(eq, (size_t)nq, sizeof(double), cmp_double);
             printf("  %-4g %-11s %7d |                    %7.2f%% %7.2f%% %7.2f%% %7.2f%% | %10.2f%% | %9.2f%% %6.2f%% | %2d (change %.1e) | ",
-                   chis[c], model < 0 ? ms_near_field_name(nfs[q]) : "(--model)", samples, 100 * sqrt(rms / nq),
+                   chis[c], q < nnf ? ms_near_field_name(nfs[q]) : mnames[q - nnf], samples, 100 * sqrt(rms / nq),
                    100 * quantile(eq, nq, 0.5), 100 * quantile(eq, nq, 0.9), 100 * eq[nq - 1], 100 * sqrt(crms / samples),
                    100 * sqrt(mrms / samples), 100 * mmax, pmax, worst_change);
             // a corrected model is not the dipole series
-            if (model <= MS_PAIR_MODEL_DIPOLE && nfs[q] == MS_NEAR_FIELD_NONE) printf("%.1e\n", dipole_check);
+            if (q < nnf ? nfs[q] == MS_NEAR_FIELD_NONE : models[q - nnf] == MS_PAIR_MODEL_DIPOLE) printf("%.1e\n", dipole_check);
             else printf("-\n");
         }
     }

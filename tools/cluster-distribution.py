@@ -3,17 +3,19 @@
 exact N-sphere multipole solution, from the CSV files of
 
   magsep validate cluster --n 10 --chi X --samples S --gap G --seed K \\
-      --near-field none,pair,pair-hybrid --csv > FILE
+      --near-field none,pair,pair-hybrid [--model multi-4-mom2,...] --csv > FILE
 
 (one file per seed and chi, so that a long study can stop at any time and keep what it has;
 docs/validation.md, "Near-field correction: random clusters"). Prints a markdown table per chi
 and model: clusters, spheres, median, 90th percentile (linear interpolation, as validate cluster),
-max and RMS of rel_err = |F_model - F_exact| / max(|F_exact|, 0.1 F_rms). Standard library only.
+max and RMS of rel_err = |F_model - F_exact| / max(|F_exact|, 0.1 F_rms) (study models of --model
+after the DEM rows; empty files, from a run stopped early, are skipped). Standard library only.
 
   /usr/bin/python3 tools/cluster-distribution.py out/cluster/*.csv
 """
 import csv
 import math
+import os
 import sys
 
 
@@ -28,13 +30,15 @@ def main(paths):
         sys.exit("usage: cluster-distribution.py FILE.csv ...")
     err, clusters = {}, {}
     for p in paths:
+        if os.path.getsize(p) == 0:
+            continue
         for r in csv.DictReader(open(p)):
             if "near_field" not in r:
                 sys.exit("%s: no near_field column (run validate cluster with --near-field)" % p)
             key = (float(r["chi"]), r["near_field"])
             err.setdefault(key, []).append(float(r["rel_err"]))
             clusters.setdefault(key, set()).add((p, r["sample"]))
-    order = {"none": 0, "pair": 1, "pair-hybrid": 2}
+    order = {"none": 0, "pair": 1, "pair-hybrid": 2, "multi-2-mom2": 3, "multi-3-mom2": 4, "multi-4-mom2": 5}
     print("| chi | near_field | clusters | spheres | median | 90th percentile | max | RMS |")
     print("|---|---|---|---|---|---|---|---|")
     for key in sorted(err, key=lambda k: (k[0], order.get(k[1], 9))):

@@ -215,7 +215,7 @@ ms_status ms_cluster_contact(const ms_cluster_def* d, double tol, int pmax, ms_c
                 st = ms_error(MS_ERR_RANGE, "cluster contact: spheres %d and %d overlap (L/a = %g)", j, i, L);
                 break;
             }
-            Lmin = fmin(Lmin, L);
+            Lmin = fmin(Lmin, fmax(L, 2.0)); // touching to rounding
             if (!(L < range)) continue;
             int same = -1;
             for (int i2 = 0; i2 <= i && same < 0; i2++)

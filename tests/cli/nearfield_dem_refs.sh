@@ -22,6 +22,26 @@ print("ok", e)
 PY
 check "validate cluster --near-field: an isolated pair is exact in the DEM path ($(cat nf.txt))" grep -q ok nf.txt
 
+# --gap 0: a touching pair against the reference to contact (docs/magnetics.md 6d; for an isolated
+# pair it is the exact two-sphere solution to rounding, which the cluster solver of 6c at 1e-3 is
+# not: 1e-5 off), study models in a list after the DEM rows: multi-4-mom2
+# (built on the exact pair) exact, the point dipoles (none, and the study model dipole: the same
+# physics) far off at contact
+run_cli tp validate cluster --n 2 --chi 10 --samples 1 --gap 0 --near-field none --model multi-4-mom2,dipole --csv
+expect_rc 0 "validate cluster --gap 0 --model multi-4-mom2,dipole"
+"$PY" - tp.out > tp.txt 2>&1 <<'PY'
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+e = {m: max(float(r["rel_err"]) for r in rows if r["near_field"] == m) for m in ("none", "multi-4-mom2", "dipole")}
+assert len(rows) == 6, len(rows)
+assert e["multi-4-mom2"] < 1e-8 and e["none"] > 0.3 and abs(e["dipole"] - e["none"]) < 1e-6, e
+print("ok", e)
+PY
+check "validate cluster --gap 0: a touching pair, exact with multi-4-mom2 ($(cat tp.txt))" grep -q ok tp.txt
+run_cli bad5 validate cluster --gap 0.005
+expect_rc 2 "validate cluster --gap 0.005"
+contains bad5.err "or 0 for touching clusters" "validate cluster --gap 0.005 message"
+
 run_cli up validate unequal-pair --ratio 1 --chi 3 --ld 1.1 --csv
 expect_rc 0 "validate unequal-pair --ratio 1"
 check "validate unequal-pair: CSV header" test "$(head -1 up.out)" = "ratio,chi,L_over_d,field,Fr_exact,Ft_exact,Fr_none,Ft_none,Fr_pair,Ft_pair,err_none,err_pair,merr_none,merr_pair,order,change,chi2,Fr_mean,Ft_mean,err_mean,merr_mean"
@@ -55,9 +75,9 @@ check "validate unequal-pair: ratio 2 exact with the unequal tables, not with th
 run_cli bad1 validate cluster --near-field pair,nope
 expect_rc 2 "validate cluster --near-field pair,nope"
 contains bad1.err "option --near-field: bad value 'nope'" "validate cluster --near-field nope message"
-run_cli bad2 validate cluster --near-field pair --model pair
-expect_rc 2 "validate cluster --near-field with --model"
-contains bad2.err "exclude each other" "validate cluster --near-field with --model message"
+run_cli bad2 validate cluster --near-field pair --model multi-2-mom2,nope
+expect_rc 2 "validate cluster --model multi-2-mom2,nope"
+contains bad2.err "option --model: bad value 'nope'" "validate cluster --model list message"
 run_cli bad3 validate unequal-pair --ratio 0.5
 expect_rc 2 "validate unequal-pair --ratio 0.5"
 run_cli bad4 validate unequal-pair --ld 0.99
