@@ -30,7 +30,7 @@ const char* const VALIDATE_TWO_SPHERE_HELP =
 
 const char* const BENCH_DIPOLE_HELP =
     "  dipole [--n N] [--phi PHI] [--cutoff C] [--chi X] [--threads T] [--taper W] [--model M]\n"
-    "         [--near-field K] [--separate-force] [--quadratic-predictor] [--single] [--steps S] [--repeats R] [--verbose]\n"
+    "         [--near-field K] [--separate-force] [--quadratic-predictor] [--single] [--active-set] [--steps S] [--repeats R] [--verbose]\n"
     "      N spheres (default 100000) at volume fraction PHI (0.1) in a periodic box and a uniform field,\n"
     "      chi X (1), cut-off C diameters (4), model M (cyclic; or selfconsistent), tol 1e-6, warm start;\n"
     "      every step moves the particles by 2e-4 d through the DEM integrator. Minimum of R (3) runs of\n"
@@ -40,7 +40,8 @@ const char* const BENCH_DIPOLE_HELP =
     "      --near-field K: magnetic.near_field none (default), pair or pair-hybrid (range 3 d).\n"
     "      --separate-force: magnetic.fused_force false (the forces by their own sweep after the cycles).\n"
     "      --quadratic-predictor: magnetic.predictor quadratic (the warm start extrapolated from three steps, not two).\n"
-    "      --single: magnetic.precision single (the pair sweeps in single precision).\n";
+    "      --single: magnetic.precision single (the pair sweeps in single precision).\n"
+    "      --active-set: magnetic.active_set true (sparse cycles once few particles still change).\n";
 
 static const double LD[] = {1.0, 1.05, 1.1, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0};
 #define NLD ((int)(sizeof LD / sizeof LD[0]))
@@ -269,10 +270,11 @@ int bench_dipole(int argc, char** argv)
         } else if (!strcmp(a, "--separate-force")) d.separate_force = true;
         else if (!strcmp(a, "--quadratic-predictor")) d.quadratic_predictor = true;
         else if (!strcmp(a, "--single")) d.single_precision = true;
+        else if (!strcmp(a, "--active-set")) d.active_set = true;
         else if (!strcmp(a, "--verbose")) verbose = 1;
         else {
             fprintf(stderr, "magsep bench dipole: unknown option '%s' (allowed: --n, --phi, --cutoff, --chi, --threads, "
-                            "--taper, --model, --near-field, --separate-force, --quadratic-predictor, --single, --steps, --repeats, --verbose)\n", a);
+                            "--taper, --model, --near-field, --separate-force, --quadratic-predictor, --single, --active-set, --steps, --repeats, --verbose)\n", a);
             return 2;
         }
     }
@@ -288,8 +290,9 @@ int bench_dipole(int argc, char** argv)
     if (verbose)
         fprintf(stderr, "  threads=%d box=%.4g m  per pair: tensor+first cycle %.2f ns, further cycle %.2f ns, force %.2f ns; "
                         "whole DEM step %.4g particle steps/s; list rebuilds %lld; fused last cycles: %lld made, %lld used, "
-                        "in %lld steps\n", r.threads, r.box, r.ns_per_pair_tensor,
+                        "in %lld steps; sparse cycles %lld, %.1f particles recomputed each\n", r.threads, r.box, r.ns_per_pair_tensor,
                 r.ns_per_pair_cycle, r.ns_per_pair_force, r.dem_particle_steps_per_s, (long long)r.list_builds,
-                (long long)r.fused_made, (long long)r.fused_used, (long long)r.solves);
+                (long long)r.fused_made, (long long)r.fused_used, (long long)r.solves,
+                (long long)r.sparse_passes, r.sparse_touched);
     return 0;
 }

@@ -192,6 +192,7 @@ typedef struct ms_dipole_bench_def {
     bool separate_force;      ///< magnetic.fused_force false (default: the fused last cycle)
     bool quadratic_predictor; ///< magnetic.predictor quadratic (default: the magnetic module's default, linear)
     bool single_precision;    ///< magnetic.precision single (default: double)
+    bool active_set;          ///< magnetic.active_set true (default: false)
 } ms_dipole_bench_def;
 
 /// Results of the dipole benchmark (minimum over the repetitions for the times).
@@ -210,6 +211,8 @@ typedef struct ms_dipole_bench_result {
     int64_t list_builds;            ///< neighbour-list rebuilds during the timed steps (all repeats)
     int64_t solves;                 ///< magnetic steps of the whole run (warm-up included)
     int64_t fused_made, fused_used; ///< of them: fused last cycles made, and whose forces were used
+    int64_t sparse_passes;          ///< sparse cycles of the active set (all steps)
+    double sparse_touched;          ///< particles recomputed per sparse cycle (mean; 0 without one)
     int ranks;                      ///< MPI ranks (1 when serial)
     double bytes_per_step;          ///< bytes sent per timed step, all ranks (ghosts, moments, rebuilds)
     uint64_t digest;                ///< ms_world_digest of the final state (serial runs)

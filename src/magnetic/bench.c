@@ -153,6 +153,7 @@ ms_status ms_magnetic_bench(const ms_dipole_bench_def* d0, ms_dipole_bench_resul
         md.fused_force = !d.separate_force;
         if (d.quadratic_predictor) md.predictor = 1;
         if (d.single_precision) md.precision = 1;
+        md.active_set = d.active_set;
         st = ms_magnetic_attach(w, &md, field, &mag);
     }
     if (st == MS_OK) st = ms_world_step(w, 4); // lists, first full solve, warm-up
@@ -214,6 +215,8 @@ ms_status ms_magnetic_bench(const ms_dipole_bench_def* d0, ms_dipole_bench_resul
         r->solves = s.steps;
         r->fused_made = mag->t.fused_passes;
         r->fused_used = mag->t.fused_used;
+        r->sparse_passes = mag->sparse_passes;
+        r->sparse_touched = mag->sparse_passes ? (double)mag->sparse_touched / (double)mag->sparse_passes : 0.0;
         r->digest = ms_world_digest(w);
     }
     ms_world_destroy(&w);

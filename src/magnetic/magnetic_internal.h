@@ -185,13 +185,19 @@ struct ms_magnetic {
     uint8_t* act; uint8_t* act2; size_t act_cap, act2_cap; // n: 1 if the particle's last change exceeded tol (act2: next)
     double* S; size_t S_cap;   // 3n: the pair sum at each particle of the current iterate (without the wall image)
     double* D; size_t D_cap;   // 3n: the moment change of the active particles in a sparse cycle
-    double* dS; size_t dS_cap; // MAG_ACC_STRIDE n: the pair-sum changes of a sparse cycle; zero outside one
-    double* dfs; size_t dfs_cap; // MAG_ACC_STRIDE nfar: the far slots of a sparse cycle; zero outside one
-    int64_t dfs_builds;        // builds_seen for which dfs was zeroed (-1: never)
+    // the transposed record index of this step's geometry (built at the solve's first sparse cycle):
+    // the records whose SECOND particle is k are trec[tstart[k] .. tstart[k + 1]), ascending, with
+    // their rows (first particles) in trow
+    int64_t* tstart; size_t tstart_cap; // n + 1
+    int64_t* trec; size_t trec_cap;     // records E
+    int32_t* trow; size_t trow_cap;     // E
+    bool tix_ok;               // the index belongs to this solve's geometry
+    uint8_t* tch; size_t tch_cap; // n: 1 while a sparse cycle recomputes the particle (zero outside one)
     size_t nact;               // particles flagged in act
     int64_t* cblk;             // per block: flagged particles (deterministic count)
     size_t cblk_cap;
     int64_t sparse_passes;     // sparse cycles made (statistics)
+    int64_t sparse_touched;    // particles recomputed by the sparse cycles (statistics)
 };
 
 // dipole.c
@@ -375,6 +381,42 @@ static inline double mag_cycle_stats(const mag_law* L, const double* mi, const d
     q[1] += dd / L->vchi;
     if (nm > q[2]) q[2] = nm;
     return rel;
+}
+
+/// The constants of a cycle's per-particle finish (mag_cycle_finish): the applied field, the laws,
+/// the wall images (NULL: none), the near-field moment corrections (NULL: none) and the floor.
+typedef struct mag_finish_ctx {
+    const double* H0; const mag_law* law; const double* img; const double* nfd; double floor;
+} mag_finish_ctx;
+
+/// The end of a cycle at owned magnetic particle i, whose pair sum is s (without the wall image)
+/// and input moment mi: h = H0 + s (+ the wall image's field of mi) into hi, mo = law(h) (+ the
+/// near-field correction) and the statistics q; returns the relative change. The one finish of
+/// the dense cycle (mutual.c pass) and the sparse one (active.c).
+static inline double mag_cycle_finish(const mag_finish_ctx* c, size_t i, double s[3], const double* mi, double* mo,
+                                      double* hi, double q[MAG_NQ])
+{
+    if (c->img && c->img[4 * i] != 0.0) mag_image_field(&c->img[4 * i], mi, s);
+    hi[0] = c->H0[3 * i] + s[0]; hi[1] = c->H0[3 * i + 1] + s[1]; hi[2] = c->H0[3 * i + 2] + s[2];
+    return mag_finish_particle(&c->law[i], hi, mi, mo, c->floor, q, c->nfd ? &c->nfd[3 * i] : NULL);
+}
+
+/// The cycle's outputs from the per-block statistics blk (MAG_NQ per block, nb blocks) in block
+/// order: max relative change, change norm (sum), max |m|, non-finite flag; and, when cblk is not
+/// NULL, the sum of its per-block counts (else 0).
+static inline size_t mag_reduce_blocks(const double* blk, const int64_t* cblk, size_t nb, double out[MAG_NQ])
+{
+    out[0] = out[1] = out[2] = out[3] = 0.0;
+    size_t na = 0;
+    for (size_t b = 0; b < nb; b++) {
+        const double* q = &blk[MAG_NQ * b];
+        if (q[0] > out[0]) out[0] = q[0];
+        out[1] += q[1];
+        if (q[2] > out[2]) out[2] = q[2];
+        if (q[3] != 0.0) out[3] = 1.0;
+        if (cblk) na += (size_t)cblk[b];
+    }
+    return na;
 }
 
 /// Grow *ptr (capacity *cap elements of elem bytes) to hold at least need elements (pairs.c).

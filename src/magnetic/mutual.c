@@ -83,10 +83,8 @@ static ms_status pass(ms_magnetic* M, pass_kind kind, double* restrict min, doub
     if (field) {
         const uint8_t* restrict mg = M->magn;
         const double* restrict H0 = M->H0;
-        const mag_law* restrict law = M->law;
-        const double floor = M->mom_floor;
-        const double* restrict img = M->def.wall_image ? M->img : NULL;
-        const double* restrict nfd = mag_nf_dm(M); // near-field moment corrections (NULL: none)
+        // near-field moment corrections: mag_nf_dm (NULL: none)
+        const mag_finish_ctx fc = {H0, M->law, M->def.wall_image ? M->img : NULL, mag_nf_dm(M), M->mom_floor};
         double* restrict blk = M->blk;
         // the active set (active.c): the pair sums and the flags of the particles still changing
         double* restrict S = M->act_on ? M->S : NULL;
@@ -110,24 +108,13 @@ static ms_status pass(ms_magnetic* M, pass_kind kind, double* restrict min, doub
                 double s[3];
                 mag_gather(M, i, s);
                 if (S) { S[3 * i] = s[0]; S[3 * i + 1] = s[1]; S[3 * i + 2] = s[2]; }
-                if (img && img[4 * i] != 0.0) mag_image_field(&img[4 * i], &min[3 * i], s);
-                hi[0] = H0[3 * i] + s[0]; hi[1] = H0[3 * i + 1] + s[1]; hi[2] = H0[3 * i + 2] + s[2];
-                const double rel = mag_finish_particle(&law[i], hi, &min[3 * i], &mout[3 * i], floor, q, nfd ? &nfd[3 * i] : NULL);
+                const double rel = mag_cycle_finish(&fc, i, s, &min[3 * i], &mout[3 * i], hi, q);
                 if (S) { act[i] = !(rel < tol); cnt += act[i]; } // the complement of the stopping test
             }
             for (int k = 0; k < MAG_NQ; k++) blk[MAG_NQ * b + k] = q[k];
             if (S) cblk[b] = cnt;
         }
-        size_t na = 0;
-        for (size_t b = 0; b < nb; b++) {
-            const double* q = &blk[MAG_NQ * b];
-            if (q[0] > out[0]) out[0] = q[0];
-            out[1] += q[1];
-            if (q[2] > out[2]) out[2] = q[2];
-            if (q[3] != 0.0) out[3] = 1.0;
-            if (S) na += (size_t)cblk[b];
-        }
-        M->nact = na;
+        M->nact = mag_reduce_blocks(blk, S ? cblk : NULL, nb, out);
         M->t.cycle_passes++;
     }
     double dt = ms_wtime() - t0;
@@ -412,7 +399,7 @@ static ms_status solve(ms_magnetic* M)
         result = M->mb; hres = M->h;
         M->st.residual = q[0];
     } else if (model == MS_INTERACT_CYCLIC || model == MS_INTERACT_SELFCONSISTENT) {
-        M->act_on = model == MS_INTERACT_CYCLIC && M->def.active_set && M->be->half;
+        M->act_on = model == MS_INTERACT_CYCLIC && M->def.active_set && M->be->half && M->def.precision == 0;
         if (M->act_on) MS_TRY(mag_active_reserve(M));
         // Initial guess: the last moments (extrapolated in time when possible), else law(H0).
         const double t = ms_world_time(w);

@@ -301,11 +301,14 @@ static void test_active_set(void** state)
                 if (fabs(v.moment[i] - ref[i]) > emax) emax = fabs(v.moment[i] - ref[i]);
                 if (fabs(ref[i]) > scale) scale = fabs(ref[i]);
             }
-            print_message("active set: %lld sparse cycles; fields against brute force %.2e of the largest; fixed-point "
-                          "residual %.2e; moments differ from plain cycling's by %.2e of the largest\n",
-                          (long long)s.mag->sparse_passes, eh / sh, res, emax / scale);
+            print_message("active set: %lld sparse cycles recomputing %.1f of %zu particles each; fields against brute "
+                          "force %.2e of the largest; fixed-point residual %.2e; moments differ from plain cycling's by "
+                          "%.2e of the largest\n", (long long)s.mag->sparse_passes,
+                          (double)s.mag->sparse_touched / (double)s.mag->sparse_passes, n, eh / sh, res, emax / scale);
             assert_int_equal(v.n, nref);
             assert_true(s.mag->sparse_passes > 0);
+            // a sparse cycle recomputes only the flagged particles and their partners (active.c)
+            assert_true(s.mag->sparse_touched > 0 && s.mag->sparse_touched < s.mag->sparse_passes * (int64_t)n / 2);
             assert_true(eh <= 1e-12 * sh);
             assert_true(emax <= 5.0 * tol * scale);
         }
