@@ -12,16 +12,18 @@
 //
 // Cost: a sparse cycle touches only the records of the particles it recomputes, the set
 // N(A) = A and the partners of A. A record lies in the row of its first particle; for the
-// partners in the other direction the solve's first sparse cycle builds the TRANSPOSED record
-// index of this step's geometry (a counting sort of the records by their second particle, one
-// pass over rown), so that each particle k of N(A) gathers
-//   dS_k = sum_{e in row k, j = rown[e] in A} T_e D_j + sum_{e in trans(k), i = row(e) in A} T_e D_i
+// partners in the other direction the first sparse cycle of a topology (list build) builds the
+// TRANSPOSED candidate index (a counting sort of the candidates by their second particle), so
+// that each particle k of N(A) gathers
+//   dS_k = sum_{e in row k, j = rown[e] in A} T_e D_j + sum_{c in trans(k), i = row(c) in A} T_e(c) D_i
 // (T_e is even in n: the same tensor for both directions), in that fixed order, D = y - x of the
-// flagged particles. Each particle sums its own change (a gather, no scatter), so the sums have a
-// fixed order and the results are bitwise independent of the thread count. A periodic ghost's
-// record names its owner (rown), so ghosts need nothing of their own. Besides the records of
-// N(A), a sparse cycle costs one pass over the particles' flags and statistics. Serial back-end
-// (half list), double precision only.
+// flagged particles. The record e(c) of an interacting candidate c of row i is astart[i] plus the
+// number of interacting candidates of row i before c (the geometry's flags cact), counted only
+// for the few candidates whose row is flagged. Each particle sums its own change (a gather, no
+// scatter), so the sums have a fixed order and the results are bitwise independent of the thread
+// count. A periodic ghost's candidate names its owner, so ghosts need nothing of their own.
+// Besides the records of N(A), a sparse cycle costs one pass over the particles' flags and
+// statistics. Serial back-end (half list), double precision only.
 #include <string.h>
 
 #include "magnetic/magnetic_internal.h"
@@ -37,39 +39,54 @@ ms_status mag_active_reserve(ms_magnetic* M)
     const size_t nb = (n + MAG_BLOCK - 1) / MAG_BLOCK + 1;
     MS_TRY(GROW(M->cblk, M->cblk_cap, nb));
     MS_TRY(GROW(M->tstart, M->tstart_cap, n + 2));
-    MS_TRY(GROW(M->trec, M->trec_cap, M->nent + 1)); // the records are at most the candidates
+    MS_TRY(GROW(M->tcand, M->tcand_cap, M->nent + 1));
     MS_TRY(GROW(M->trow, M->trow_cap, M->nent + 1));
     const size_t tch_old = M->tch_cap;
     MS_TRY(GROW(M->tch, M->tch_cap, n + 1));
     if (M->tch_cap != tch_old) memset(M->tch, 0, M->tch_cap);
-    M->tix_ok = false; // built at this solve's first sparse cycle
     return MS_OK;
 }
 
-/// The transposed record index of this step's geometry: a counting sort of the records by their
-/// second particle rown[e], rows in order, so the records of each particle are ascending.
+/// The owner of candidate c's second particle (a near code is an owned position, a far one names
+/// its slot).
+static inline int32_t cand_owner(const ms_magnetic* M, int64_t c)
+{
+    const int32_t code = M->cj[c];
+    return code >= 0 ? code : M->farown[-(int64_t)code - 1];
+}
+
+/// The transposed candidate index of this topology: a counting sort of the candidates by the
+/// owner of their second particle, rows in order, so the candidates of each owner are ascending.
 static void build_transpose(ms_magnetic* M)
 {
     const size_t n = M->w->p.n;
-    const int64_t* restrict astart = M->astart;
-    const int32_t* restrict acnt = M->acnt;
-    const int32_t* restrict rown = M->rown;
+    const int64_t* restrict fs = M->fstart;
     int64_t* restrict ts = M->tstart;
-    int64_t* restrict trec = M->trec;
+    int64_t* restrict tc = M->tcand;
     int32_t* restrict trow = M->trow;
     memset(ts, 0, sizeof(int64_t) * (n + 1));
     for (size_t i = 0; i < n; i++)
-        for (int64_t e = astart[i], e1 = e + acnt[i]; e < e1; e++) ts[rown[e] + 1]++;
+        for (int64_t c = fs[i]; c < fs[i + 1]; c++) ts[cand_owner(M, c) + 1]++;
     for (size_t k = 0; k < n; k++) ts[k + 1] += ts[k];
-    for (size_t i = 0; i < n; i++) // ts[k] runs from the start of k's records to the start of k + 1's
-        for (int64_t e = astart[i], e1 = e + acnt[i]; e < e1; e++) {
-            const int64_t t = ts[rown[e]]++;
-            trec[t] = e;
+    for (size_t i = 0; i < n; i++) // ts[k] runs from the start of k's candidates to the start of k + 1's
+        for (int64_t c = fs[i]; c < fs[i + 1]; c++) {
+            const int64_t t = ts[cand_owner(M, c)]++;
+            tc[t] = c;
             trow[t] = (int32_t)i;
         }
     for (size_t k = n; k > 0; k--) ts[k] = ts[k - 1];
     ts[0] = 0;
-    M->tix_ok = true;
+    M->tix_builds = M->builds_seen;
+}
+
+/// The record of interacting candidate c of row i: the row's first record plus the interacting
+/// candidates before c (the geometry keeps the rows' records in candidate order).
+static inline int64_t cand_record(const ms_magnetic* M, size_t i, int64_t c)
+{
+    const uint8_t* restrict ca = M->cact;
+    int64_t e = M->astart[i];
+    for (int64_t q = M->fstart[i]; q < c; q++) e += ca[q];
+    return e;
 }
 
 /// The term T d of the moment change d at the other particle of record e: c (3 (n.d) n - d).
@@ -87,6 +104,7 @@ static inline void tensor_apply(const ms_magnetic* M, int64_t e, const double* d
 static inline void sparse_gather(const ms_magnetic* M, size_t k, double s[3])
 {
     const uint8_t* restrict act = M->act;
+    const uint8_t* restrict ca = M->cact;
     const double* restrict D = M->D;
     const int32_t* restrict rown = M->rown;
     double h0 = 0.0, h1 = 0.0, h2 = 0.0, v[3];
@@ -98,8 +116,9 @@ static inline void sparse_gather(const ms_magnetic* M, size_t k, double s[3])
     }
     for (int64_t t = M->tstart[k], t1 = M->tstart[k + 1]; t < t1; t++) {
         const int32_t i = M->trow[t];
-        if (!act[i]) continue;
-        tensor_apply(M, M->trec[t], &D[3 * (size_t)i], v);
+        const int64_t c = M->tcand[t];
+        if (!act[i] || !ca[c]) continue;
+        tensor_apply(M, cand_record(M, (size_t)i, c), &D[3 * (size_t)i], v);
         h0 += v[0]; h1 += v[1]; h2 += v[2];
     }
     s[0] = h0; s[1] = h1; s[2] = h2;
@@ -118,7 +137,7 @@ void mag_active_pass(ms_magnetic* M, double out[MAG_NQ])
     double* restrict D = M->D;
     double* restrict S = M->S;
     double t0 = ms_wtime();
-    if (!M->tix_ok) build_transpose(M);
+    if (M->tix_builds != M->builds_seen) build_transpose(M);
     // 1. the flagged particles move to their last output
 #pragma omp parallel for schedule(static) if (MAG_PAR_LIGHT(M, n))
     for (size_t i = 0; i < n; i++) {
@@ -132,17 +151,21 @@ void mag_active_pass(ms_magnetic* M, double out[MAG_NQ])
     const int32_t* restrict acnt = M->acnt;
     const int32_t* restrict rown = M->rown;
     const int64_t* restrict ts = M->tstart;
+    const int64_t* restrict tcand = M->tcand;
     const int32_t* restrict trow = M->trow;
+    const uint8_t* restrict ca = M->cact;
     for (size_t i = 0; i < n; i++) {
         if (!act[i]) continue;
         tch[i] = 1;
         for (int64_t e = astart[i], e1 = e + acnt[i]; e < e1; e++) tch[rown[e]] = 1;
-        for (int64_t t = ts[i], t1 = ts[i + 1]; t < t1; t++) tch[trow[t]] = 1;
+        for (int64_t t = ts[i], t1 = ts[i + 1]; t < t1; t++) if (ca[tcand[t]]) tch[trow[t]] = 1;
     }
     // 3. per particle: a recomputed one gathers the change of its pair sum and gets h and law(h)
     //    anew; the others keep their input and output; the statistics of every particle, the
     //    new flags
-    const mag_finish_ctx fc = {M->H0, M->law, M->def.wall_image ? M->img : NULL, mag_nf_dm(M), M->mom_floor};
+    const double* restrict H0 = M->H0;
+    const double* restrict img = M->def.wall_image ? M->img : NULL;
+    const double* restrict nfd = mag_nf_dm(M);
     const mag_law* restrict law = M->law;
     const double floor = M->mom_floor, tol = M->def.tol;
     double* restrict hout = M->h;
@@ -167,7 +190,7 @@ void mag_active_pass(ms_magnetic* M, double out[MAG_NQ])
                 double* Si = &S[3 * i];
                 Si[0] += s[0]; Si[1] += s[1]; Si[2] += s[2];
                 s[0] = Si[0]; s[1] = Si[1]; s[2] = Si[2];
-                rel = mag_cycle_finish(&fc, i, s, &x[3 * i], &y[3 * i], &hout[3 * i], q);
+                rel = mag_cycle_finish(H0, law, img, nfd, floor, i, s, &x[3 * i], &y[3 * i], &hout[3 * i], q);
                 touched++;
             } else
                 rel = mag_cycle_stats(&law[i], &x[3 * i], &y[3 * i], floor, q);

@@ -135,6 +135,7 @@ ms_status ms_magnetic_attach(ms_world* w, const ms_magnetic_def* d, const ms_fie
     M->def = *d;
     M->field = applied;
     M->builds_seen = -1;
+    M->tix_builds = -1;
     M->t_last = M->t_prev = M->t_prev2 = -INFINITY;
     // the module's particle columns (docs/architecture.md, "Per-particle data"): moment, hloc,
     // fmag saved in checkpoints and sent with a migrating particle (ghost moments are refreshed
@@ -196,7 +197,7 @@ static void mag_free(void* ctx)
     ms_free(M->dF, 0); ms_free(M->dG, 0); ms_free(M->fprev, 0); ms_free(M->gprev, 0);
     ms_free(M->blk, 0);
     ms_free(M->act, 0); ms_free(M->act2, 0); ms_free(M->S, 0); ms_free(M->D, 0);
-    ms_free(M->tstart, 0); ms_free(M->trec, 0); ms_free(M->trow, 0); ms_free(M->tch, 0);
+    ms_free(M->tstart, 0); ms_free(M->tcand, 0); ms_free(M->trow, 0); ms_free(M->tch, 0);
     ms_free(M->cblk, 0);
     mag_nf_free(M->nf);
     ms_free(M, sizeof *M);

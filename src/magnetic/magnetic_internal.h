@@ -185,13 +185,13 @@ struct ms_magnetic {
     uint8_t* act; uint8_t* act2; size_t act_cap, act2_cap; // n: 1 if the particle's last change exceeded tol (act2: next)
     double* S; size_t S_cap;   // 3n: the pair sum at each particle of the current iterate (without the wall image)
     double* D; size_t D_cap;   // 3n: the moment change of the active particles in a sparse cycle
-    // the transposed record index of this step's geometry (built at the solve's first sparse cycle):
-    // the records whose SECOND particle is k are trec[tstart[k] .. tstart[k + 1]), ascending, with
+    // the transposed candidate index of this topology (built at its first sparse cycle): the
+    // candidates whose SECOND particle is k are tcand[tstart[k] .. tstart[k + 1]), ascending, with
     // their rows (first particles) in trow
     int64_t* tstart; size_t tstart_cap; // n + 1
-    int64_t* trec; size_t trec_cap;     // records E
+    int64_t* tcand; size_t tcand_cap;   // candidates E
     int32_t* trow; size_t trow_cap;     // E
-    bool tix_ok;               // the index belongs to this solve's geometry
+    int64_t tix_builds;        // builds_seen of the index (-1: none)
     uint8_t* tch; size_t tch_cap; // n: 1 while a sparse cycle recomputes the particle (zero outside one)
     size_t nact;               // particles flagged in act
     int64_t* cblk;             // per block: flagged particles (deterministic count)
@@ -383,22 +383,19 @@ static inline double mag_cycle_stats(const mag_law* L, const double* mi, const d
     return rel;
 }
 
-/// The constants of a cycle's per-particle finish (mag_cycle_finish): the applied field, the laws,
-/// the wall images (NULL: none), the near-field moment corrections (NULL: none) and the floor.
-typedef struct mag_finish_ctx {
-    const double* H0; const mag_law* law; const double* img; const double* nfd; double floor;
-} mag_finish_ctx;
-
 /// The end of a cycle at owned magnetic particle i, whose pair sum is s (without the wall image)
-/// and input moment mi: h = H0 + s (+ the wall image's field of mi) into hi, mo = law(h) (+ the
-/// near-field correction) and the statistics q; returns the relative change. The one finish of
-/// the dense cycle (mutual.c pass) and the sparse one (active.c).
-static inline double mag_cycle_finish(const mag_finish_ctx* c, size_t i, double s[3], const double* mi, double* mo,
-                                      double* hi, double q[MAG_NQ])
+/// and input moment mi: h = H0 + s (+ the wall image's field of mi; img NULL: none) into hi,
+/// mo = law(h) (+ the near-field correction nfd; NULL: none) and the statistics q; returns the
+/// relative change. The one finish of the dense cycle (mutual.c pass) and the sparse one
+/// (active.c); the callers pass their hoisted pointers, so the loop keeps them in registers.
+static inline __attribute__((always_inline)) double mag_cycle_finish(const double* H0, const mag_law* law,
+                                                                     const double* img, const double* nfd, double floor,
+                                                                     size_t i, double s[3], const double* mi,
+                                                                     double* mo, double* hi, double q[MAG_NQ])
 {
-    if (c->img && c->img[4 * i] != 0.0) mag_image_field(&c->img[4 * i], mi, s);
-    hi[0] = c->H0[3 * i] + s[0]; hi[1] = c->H0[3 * i + 1] + s[1]; hi[2] = c->H0[3 * i + 2] + s[2];
-    return mag_finish_particle(&c->law[i], hi, mi, mo, c->floor, q, c->nfd ? &c->nfd[3 * i] : NULL);
+    if (img && img[4 * i] != 0.0) mag_image_field(&img[4 * i], mi, s);
+    hi[0] = H0[3 * i] + s[0]; hi[1] = H0[3 * i + 1] + s[1]; hi[2] = H0[3 * i + 2] + s[2];
+    return mag_finish_particle(&law[i], hi, mi, mo, floor, q, nfd ? &nfd[3 * i] : NULL);
 }
 
 /// The cycle's outputs from the per-block statistics blk (MAG_NQ per block, nb blocks) in block

@@ -83,8 +83,10 @@ static ms_status pass(ms_magnetic* M, pass_kind kind, double* restrict min, doub
     if (field) {
         const uint8_t* restrict mg = M->magn;
         const double* restrict H0 = M->H0;
-        // near-field moment corrections: mag_nf_dm (NULL: none)
-        const mag_finish_ctx fc = {H0, M->law, M->def.wall_image ? M->img : NULL, mag_nf_dm(M), M->mom_floor};
+        const mag_law* restrict law = M->law;
+        const double floor = M->mom_floor;
+        const double* restrict img = M->def.wall_image ? M->img : NULL;
+        const double* restrict nfd = mag_nf_dm(M); // near-field moment corrections (NULL: none)
         double* restrict blk = M->blk;
         // the active set (active.c): the pair sums and the flags of the particles still changing
         double* restrict S = M->act_on ? M->S : NULL;
@@ -108,7 +110,7 @@ static ms_status pass(ms_magnetic* M, pass_kind kind, double* restrict min, doub
                 double s[3];
                 mag_gather(M, i, s);
                 if (S) { S[3 * i] = s[0]; S[3 * i + 1] = s[1]; S[3 * i + 2] = s[2]; }
-                const double rel = mag_cycle_finish(&fc, i, s, &min[3 * i], &mout[3 * i], hi, q);
+                const double rel = mag_cycle_finish(H0, law, img, nfd, floor, i, s, &min[3 * i], &mout[3 * i], hi, q);
                 if (S) { act[i] = !(rel < tol); cnt += act[i]; } // the complement of the stopping test
             }
             for (int k = 0; k < MAG_NQ; k++) blk[MAG_NQ * b + k] = q[k];

@@ -205,6 +205,7 @@ ms_status mag_topology(ms_magnetic* M)
     M->ng_topo = p->ng;
     M->hist = 0; // the extrapolation needs two evaluations with this topology
     M->cact_ok = false; // the candidates' states of the last geometry belong to the old list
+    M->tix_builds = -1; // the active set's transposed index belongs to the old list (active.c)
     M->jm_ok = false;
     M->nqprev = 0; // the fused cycle's prediction restarts too (a checkpoint forces a build: restarts repeat it)
     memset(M->rold, 0, sizeof M->rold);
