@@ -318,6 +318,25 @@ static void test_active_set(void** state)
     free(ref);
 }
 
+// The active set runs in double precision only (its sparse cycles read the double records): with
+// magnetic.precision single the cycles stay dense (mutual.c solve) and the solve still converges.
+static void test_active_set_single(void** state)
+{
+    (void)state;
+    const bool per[3] = {true, false, true};
+    setup s;
+    setup_make(&s, 1500, per, 3.0, 7, true);
+    s.mag->def.tol = 1e-8;
+    s.mag->def.active_set = true;
+    s.mag->def.precision = 1;
+    assert_int_equal(ms_magnetic_evaluate(s.mag), MS_OK);
+    assert_int_equal(s.mag->sparse_passes, 0);
+    ms_magnetic_stats st;
+    ms_magnetic_stats_get(s.mag, &st);
+    assert_true(st.cycles > 2 && st.residual < 1e-8);
+    setup_free(&s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -325,6 +344,7 @@ int main(void)
         cmocka_unit_test(test_per_pair_same_results),
         cmocka_unit_test(test_range_list_pruned),
         cmocka_unit_test(test_active_set),
+        cmocka_unit_test(test_active_set_single),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
