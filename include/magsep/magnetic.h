@@ -104,7 +104,7 @@ typedef struct ms_magnetic_def {
                                   ///< that cycle also sums the pair forces of its input moments, and the
                                   ///< separate force sweep is skipped if it converges (forces off by
                                   ///< O(tol) relative); default true
-    bool active_set;              ///< CYCLIC, serial back-end: once at most a fraction of the particles
+    bool active_set;              ///< CYCLIC, serial back-end, double precision: once at most a fraction of the particles
                                   ///< still change by more than tol, a cycle moves only those and updates
                                   ///< the fields of their partners incrementally (docs/magnetics.md,
                                   ///< "Convergence control"); the same stopping test; default false
