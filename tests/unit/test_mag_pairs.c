@@ -301,11 +301,14 @@ static void test_active_set(void** state)
                 if (fabs(v.moment[i] - ref[i]) > emax) emax = fabs(v.moment[i] - ref[i]);
                 if (fabs(ref[i]) > scale) scale = fabs(ref[i]);
             }
-            print_message("active set: %lld sparse cycles; fields against brute force %.2e of the largest; fixed-point "
-                          "residual %.2e; moments differ from plain cycling's by %.2e of the largest\n",
-                          (long long)s.mag->sparse_passes, eh / sh, res, emax / scale);
+            print_message("active set: %lld sparse cycles recomputing %.1f of %zu particles each; fields against brute "
+                          "force %.2e of the largest; fixed-point residual %.2e; moments differ from plain cycling's by "
+                          "%.2e of the largest\n", (long long)s.mag->sparse_passes,
+                          (double)s.mag->sparse_touched / (double)s.mag->sparse_passes, n, eh / sh, res, emax / scale);
             assert_int_equal(v.n, nref);
             assert_true(s.mag->sparse_passes > 0);
+            // a sparse cycle recomputes only the flagged particles and their partners (active.c)
+            assert_true(s.mag->sparse_touched > 0 && s.mag->sparse_touched < s.mag->sparse_passes * (int64_t)n / 2);
             assert_true(eh <= 1e-12 * sh);
             assert_true(emax <= 5.0 * tol * scale);
         }
@@ -315,6 +318,25 @@ static void test_active_set(void** state)
     free(ref);
 }
 
+// The active set runs in double precision only (its sparse cycles read the double records): with
+// magnetic.precision single the cycles stay dense (mutual.c solve) and the solve still converges.
+static void test_active_set_single(void** state)
+{
+    (void)state;
+    const bool per[3] = {true, false, true};
+    setup s;
+    setup_make(&s, 1500, per, 3.0, 7, true);
+    s.mag->def.tol = 1e-8;
+    s.mag->def.active_set = true;
+    s.mag->def.precision = 1;
+    assert_int_equal(ms_magnetic_evaluate(s.mag), MS_OK);
+    assert_int_equal(s.mag->sparse_passes, 0);
+    ms_magnetic_stats st;
+    ms_magnetic_stats_get(s.mag, &st);
+    assert_true(st.cycles > 2 && st.residual < 1e-8);
+    setup_free(&s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -322,6 +344,7 @@ int main(void)
         cmocka_unit_test(test_per_pair_same_results),
         cmocka_unit_test(test_range_list_pruned),
         cmocka_unit_test(test_active_set),
+        cmocka_unit_test(test_active_set_single),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
