@@ -3,8 +3,9 @@
 # "magsep against LIGGGHTS"), one thread each, run alternately R times (best of R reported, the
 # machine may be shared):
 #   bench/liggghts/run.sh [MAGSEP_BINARY] [LAYERS] [R]
-# N = 400 LAYERS spheres (20 x 20 per layer); both settle SETTLE steps (env, default 12000; magsep
-# stops earlier once the bed is at rest) and time STEPS steps (default 1000). LIGGGHTS: Debian
+# N = 400 LAYERS spheres (20 x 20 per layer); both settle until the bed is at rest (kinetic energy
+# below 1e-4 m g d per sphere), at most SETTLE steps (env, default 60000), and time STEPS steps
+# (default 1000). LIGGGHTS: Debian
 # package liggghts (`tools/install-deps.sh --bench`), dem-settle.in, "Loop time" of the timed run.
 # Prints both particle-steps per second and the ratio magsep / LIGGGHTS.
 set -euo pipefail
@@ -12,7 +13,7 @@ here=$(cd "$(dirname "$0")" && pwd)
 bin=${1:-$here/../../build/magsep}
 layers=${2:-20}
 reps=${3:-3}
-settle=${SETTLE:-12000}
+settle=${SETTLE:-60000}
 steps=${STEPS:-1000}
 n=$((400 * layers))
 command -v liggghts >/dev/null || { echo "run.sh: liggghts not found (apt-get install liggghts, or tools/install-deps.sh --bench)" >&2; exit 1; }
