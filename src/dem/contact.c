@@ -575,17 +575,54 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
     B->cmix = 0;
 }
 
+// Near pairs. In a bed the list holds ~3.5 pairs per particle of which ~2.3 touch; most of the
+// others are farther from contact than the particles move in many steps. So the batched loop,
+// when it scans the whole list (NEAR_MAKE), also writes the list indices of the pairs closer
+// than g = near_gap beyond contact (|d| < r_i + r_j + g, tested as |d|^2 < (r_i + r_j + g)^2)
+// into nk, row i at [start[i], nend[i]), in list order; later evaluations (NEAR_USE) visit only
+// those. A skipped pair had |d_f| >= r_i + r_j + g at the filter; since then each particle moved
+// at most near_moved (the sum over the drifts of dt |v|max and the rounding, world.c), so
+// |d| >= r_i + r_j + g - 2 near_moved, and it cannot touch while 2 near_moved + m < g (the margin
+// m = 1e-9 (2 r_max + skin) covers the rounding of the distances). A skipped pair is not
+// touching at the filter (g > 0), so its touch flag and spring are already zero, the values the
+// whole scan would leave; the touching pairs, their order and the batches are the same: the
+// results are bitwise those of the whole scan (test_simd_paths "near_pairs"). The filter is made
+// again when the bound runs out or the list is built again; not at all while the last step's
+// increment would let it last fewer than NEAR_MIN_LIFE steps (fast particles: no gain).
+#define NEAR_GAP_SKIN 0.25  // g / skin
+#define NEAR_MIN_LIFE 8.0
+enum { NEAR_NONE = 0, NEAR_MAKE = 1, NEAR_USE = 2 };
+
+static inline double near_margin(const ms_world* w) { return 1e-9 * (2.0 * w->rmax + w->skin); }
+
+/// NEAR_USE if the near pairs are valid, NEAR_MAKE if a filter is worth making (its gap set in
+/// P->near_gap), else NEAR_NONE.
+static int near_mode(const ms_world* w, dem_pairs* P)
+{
+    if (w->no_near_list) return NEAR_NONE;
+    const double m = near_margin(w);
+    if (P->near_ok && 2.0 * P->near_moved + m < P->near_gap) return NEAR_USE;
+    const double g = NEAR_GAP_SKIN * w->skin;
+    if (!(2.0 * NEAR_MIN_LIFE * P->near_step + m < g)) return NEAR_NONE;
+    P->near_gap = g;
+    return NEAR_MAKE;
+}
+
 /// Rows [i0, i1) of the pair loop of half lists (serial mode) in batches, for a world of one law
 /// without rolling friction and with particle contacts on: the same springs, and the same sums
 /// (direct) or slots as CONTACT_LOOP(half_pairs).
 typedef void (*contact_flush)(const contact_in* K, contact_batch* restrict B, dem_pairs* P, bool direct, double* maxov);
 /// uni (K->uni, a constant at each call): the entries' coefficient index, r_i + r_j and springs
 /// are not stored (batch_flush takes the constants and reads the springs from the list).
+/// near (a constant): NEAR_NONE scans the whole list, NEAR_MAKE too and filters the near pairs,
+/// NEAR_USE visits the near pairs only ("Near pairs" above).
 DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs* P, size_t i0, size_t i1, bool direct,
-                             bool uni, size_t* contacts, double* maxov)
+                             bool uni, int near, size_t* contacts, double* maxov)
 {
     const int64_t* restrict start = P->start;
     const int64_t* restrict jj = P->j;
+    int64_t* restrict nk = P->nk; int64_t* restrict nend = P->nend;
+    const double gap = P->near_gap, ng0 = K->r0 + K->r0 + gap, ng20 = ng0 * ng0;
     double* restrict hist = P->hist;
     uint8_t* restrict touch = P->touch;
     const double* restrict x = K->x; const double* restrict rad = K->rad;
@@ -600,8 +637,10 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
     for (size_t i = i0; i < i1; i++) {
         const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2], ri = rad[i];
         const int32_t ci = mat[i] * nmat;
-        const int64_t k1 = start[i + 1]; // (held: the stores into the batch could alias it)
-        for (int64_t k = start[i]; k < k1; k++) {
+        const int64_t e0 = start[i], e1 = near == NEAR_USE ? nend[i] : start[i + 1]; // (held: the stores into the batch could alias them)
+        int64_t nn = e0; // NEAR_MAKE: the next near entry of the row
+        for (int64_t e = e0; e < e1; e++) {
+            const int64_t k = near == NEAR_USE ? nk[e] : e;
             // Branch-free collection (the touching test is a coin toss in a bed: 2.3 of 3.5 list
             // pairs touch, and a mispredicted branch per pair cost a third of this loop,
             // bench/README.md): every pair is written into the next batch entry, and the entry
@@ -625,9 +664,15 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
             const unsigned ended = (unsigned)touch[k] & (unsigned)!t; // (one test, not two: !t alone is the coin toss)
             if (ended) hist[3 * k] = hist[3 * k + 1] = hist[3 * k + 2] = 0.0; // contact just ended (rare): clear the spring once
             touch[k] = (uint8_t)t;
+            if (near == NEAR_MAKE) { // (branch-free like the batch entry)
+                const double g = uni ? ng0 : rs + gap;
+                nk[nn] = k;
+                nn += dist2 < (uni ? ng20 : g * g);
+            }
             nb = q + (int)t;
             if (nb == CONTACT_VB) { *contacts += (size_t)nb; B.nb = nb; flush(K, &B, P, direct, maxov); nb = 0; }
         }
+        if (near == NEAR_MAKE) nend[i] = nn;
     }
     *contacts += (size_t)nb;
     B.nb = nb;
@@ -643,28 +688,43 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
     {                                                                                                  \
         batch_flush(K, eval, B, P, direct, maxov);                                                     \
     }                                                                                                  \
+    static CORE_AVX2 void name##_rows(const contact_in* K, dem_pairs* P, size_t i0, size_t i1, bool direct, \
+                                      int near, size_t* contacts, double* maxov)                     \
+    {                                                                                                  \
+        if (K->uni) {                                                                                  \
+            if (near == NEAR_USE) batched_rows(K, name##_flush, P, i0, i1, direct, true, NEAR_USE, contacts, maxov); \
+            else if (near == NEAR_MAKE) batched_rows(K, name##_flush, P, i0, i1, direct, true, NEAR_MAKE, contacts, maxov); \
+            else batched_rows(K, name##_flush, P, i0, i1, direct, true, NEAR_NONE, contacts, maxov);  \
+        } else {                                                                                       \
+            if (near == NEAR_USE) batched_rows(K, name##_flush, P, i0, i1, direct, false, NEAR_USE, contacts, maxov); \
+            else if (near == NEAR_MAKE) batched_rows(K, name##_flush, P, i0, i1, direct, false, NEAR_MAKE, contacts, maxov); \
+            else batched_rows(K, name##_flush, P, i0, i1, direct, false, NEAR_NONE, contacts, maxov); \
+        }                                                                                              \
+    }                                                                                                  \
     static CORE_AVX2 void name(ms_world* w, dem_contact_sums* s, bool direct)                          \
     {                                                                                                  \
         const contact_in K = contact_in_of(w);                                                         \
+        dem_pairs* P = &w->pairs;                                                                      \
         const size_t n = w->p.n, nrb = (n + CONTACT_RB - 1) / CONTACT_RB;                              \
+        const int near = near_mode(w, P);                                                              \
         size_t contacts = 0;                                                                           \
         double maxov = 0.0;                                                                            \
         if (direct) /* one thread, the blocks in order */                                             \
             for (size_t b = 0; b < nrb; b++) {                                                         \
                 MS_PAR_NOTE(DEM_PAIR_FORCES, b == 0);                                                  \
                 const size_t i0 = b * CONTACT_RB, i1 = i0 + CONTACT_RB < n ? i0 + CONTACT_RB : n;      \
-                if (K.uni) batched_rows(&K, name##_flush, &w->pairs, i0, i1, true, true, &contacts, &maxov); \
-                else batched_rows(&K, name##_flush, &w->pairs, i0, i1, true, false, &contacts, &maxov); \
+                name##_rows(&K, P, i0, i1, true, near, &contacts, &maxov);                             \
             }                                                                                          \
         else {                                                                                         \
             _Pragma("omp parallel for schedule(dynamic, 8) reduction(+ : contacts) reduction(max : maxov) if (DEM_PAR(w, n))") \
             for (size_t b = 0; b < nrb; b++) {                                                         \
                 MS_PAR_NOTE(DEM_PAIR_FORCES, b == 0);                                                  \
                 const size_t i0 = b * CONTACT_RB, i1 = i0 + CONTACT_RB < n ? i0 + CONTACT_RB : n;      \
-                if (K.uni) batched_rows(&K, name##_flush, &w->pairs, i0, i1, false, true, &contacts, &maxov); \
-                else batched_rows(&K, name##_flush, &w->pairs, i0, i1, false, false, &contacts, &maxov); \
+                name##_rows(&K, P, i0, i1, false, near, &contacts, &maxov);                            \
             }                                                                                          \
         }                                                                                              \
+        if (near == NEAR_MAKE) { P->near_ok = true; P->near_moved = 0.0; P->near_filters++; }          \
+        if (near == NEAR_USE) P->near_steps++;                                                         \
         s->contacts = contacts;                                                                        \
         s->max_overlap = maxov;                                                                        \
     }

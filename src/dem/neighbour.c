@@ -38,6 +38,9 @@ static ms_status pairs_reserve(dem_pairs* P, size_t np, bool rolling)
     int64_t* tp = ms_realloc(P->tpair, sizeof(int64_t) * P->cap, sizeof(int64_t) * nc);
     if (!tp) return ms_error(MS_ERR_NOMEM, "out of memory (pair list)");
     P->tpair = tp;
+    int64_t* nk = ms_realloc(P->nk, sizeof(int64_t) * P->cap, sizeof(int64_t) * nc);
+    if (!nk) return ms_error(MS_ERR_NOMEM, "out of memory (pair list)");
+    P->nk = nk;
     P->cap = nc;
     return MS_OK;
 }
@@ -574,8 +577,12 @@ ms_status dem_serial_build(ms_world* w)
         size_t nc = n + 1 + n / 2 + 16;
         int64_t* q = ms_realloc(P->start, sizeof(int64_t) * P->start_cap, sizeof(int64_t) * nc);
         if (!q) { st = ms_error(MS_ERR_NOMEM, "out of memory (pair list)"); goto done; }
-        P->start = q; P->start_cap = nc;
+        P->start = q;
+        int64_t* ne = ms_realloc(P->nend, sizeof(int64_t) * P->start_cap, sizeof(int64_t) * nc);
+        if (!ne) { st = ms_error(MS_ERR_NOMEM, "out of memory (pair list)"); goto done; }
+        P->nend = ne; P->start_cap = nc;
     }
+    P->near_ok = false; // a new list: the batched loop filters it again (contact.c "Near pairs")
     // 4. Contact half list: count, prefix sum, fill.
     const int64_t* id = p->id;
     int64_t* start = P->start;

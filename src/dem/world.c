@@ -2,6 +2,7 @@
 //   v(t + dt/2) = v(t) + dt/2 F(t)/m;  x(t + dt) = x(t) + dt v(t + dt/2);
 //   F(t + dt) from x(t + dt) and v(t + dt/2);  v(t + dt) = v(t + dt/2) + dt/2 F(t + dt)/m
 // and the same for the angular velocity with I = (2/5) m r^2 (spheres: no orientation needed).
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -184,6 +185,7 @@ void ms_world_destroy(ms_world** pw)
     dem_pairs* P = &w->pairs;
     ms_free(P->start, 0); ms_free(P->j, 0); ms_free(P->jid, 0); ms_free(P->touch, 0); ms_free(P->hist, 0); ms_free(P->fpair, 0); ms_free(P->upair, 0);
     ms_free(P->rpair_i, 0); ms_free(P->rpair_j, 0); ms_free(P->tstart, 0); ms_free(P->tpair, 0);
+    ms_free(P->nk, 0); ms_free(P->nend, 0);
     ms_free(w->wpairs.start, 0); ms_free(w->wpairs.wall, 0); ms_free(w->wpairs.hist, 0); ms_free(w->wpairs.who, 0);
     ms_free(P->seg, 0); ms_free(w->wpairs.seg, 0); ms_free(w->oc.seg, 0);
     ms_free(w->x_build, 0);
@@ -354,8 +356,9 @@ static void kick(ms_world* w)
 // of two; v = (v + a f) + a f is the same IEEE operations in the same order as kick() followed
 // by this loop, so the results are bitwise unchanged). Also measures the largest displacement
 // since the last list build (skin criterion), flags particles that left the domain through a
-// non-periodic side (returns how many) and detects non-finite positions.
-static size_t kick_drift(ms_world* w, bool pre, bool* bad, double* max_disp2)
+// non-periodic side (returns how many) and detects non-finite positions. *max_v2: the largest
+// |v|^2 of the drift (the near pairs' displacement bound, contact.c "Near pairs").
+static size_t kick_drift(ms_world* w, bool pre, bool* bad, double* max_disp2, double* max_v2)
 {
     dem_particles* p = &w->p;
     const size_t n = p->n;
@@ -379,8 +382,8 @@ static size_t kick_drift(ms_world* w, bool pre, bool* bad, double* max_disp2)
     uint8_t* restrict fl = p->flags;
     size_t out = 0;
     int nan = 0;
-    double md = 0.0;
-#pragma omp parallel for schedule(static) reduction(+ : out) reduction(| : nan) reduction(max : md) if (DEM_PAR_LIGHT(w, n))
+    double md = 0.0, mv = 0.0;
+#pragma omp parallel for schedule(static) reduction(+ : out) reduction(| : nan) reduction(max : md, mv) if (DEM_PAR_LIGHT(w, n))
     for (size_t i = 0; i < n; i++) {
         MS_PAR_NOTE(DEM_KICK_DRIFT, i == 0);
         double a = h * im[i], b = h * ii[i];
@@ -395,6 +398,8 @@ static size_t kick_drift(ms_world* w, bool pre, bool* bad, double* max_disp2)
         om[3 * i] = w0; om[3 * i + 1] = w1; om[3 * i + 2] = w2;
         double x0 = x[3 * i] + dt * v0, x1 = x[3 * i + 1] + dt * v1, x2 = x[3 * i + 2] + dt * v2;
         x[3 * i] = x0; x[3 * i + 1] = x1; x[3 * i + 2] = x2;
+        const double vv = v0 * v0 + v1 * v1 + v2 * v2;
+        mv = vv > mv ? vv : mv;
         double dd = x0 + x1 + x2;
         if (chk) {
             double d0 = x0 - xb[3 * i], d1 = x1 - xb[3 * i + 1], d2 = x2 - xb[3 * i + 2];
@@ -409,6 +414,7 @@ static size_t kick_drift(ms_world* w, bool pre, bool* bad, double* max_disp2)
     }
     *bad = nan != 0 || (chk && !isfinite(md));
     *max_disp2 = chk ? md : 0.0;
+    *max_v2 = mv;
     return out;
 }
 
@@ -423,6 +429,23 @@ static ms_status nan_error(ms_world* w)
     return ms_error(MS_ERR_NAN, "non-finite value at step %lld", (long long)w->step);
 }
 
+// The near pairs' bound (contact.c "Near pairs"): no particle moved farther than dt |v|max in
+// this drift (x += dt v), plus the rounding of the position update (a few ulps of the largest
+// coordinate) and of the bound itself (the factor 1 + 1e-12). A NaN |v| makes the bound infinite.
+static void near_moved(ms_world* w, double max_v2)
+{
+    double xa = 0.0; // (periodic ghosts lie up to a list range beyond the domain: twice its extent)
+    for (int c = 0; c < 3; c++) {
+        const double a = fabs(w->def.lo[c]) > fabs(w->def.hi[c]) ? fabs(w->def.lo[c]) : fabs(w->def.hi[c]);
+        xa = a > xa ? a : xa;
+    }
+    xa = 2.0 * xa + 4.0 * w->rmax + w->skin;
+    double s = w->def.dt * sqrt(max_v2) * (1.0 + 1e-12) + 8.0 * DBL_EPSILON * xa;
+    if (!(s < INFINITY)) s = INFINITY;
+    w->pairs.near_step = s;
+    w->pairs.near_moved += s;
+}
+
 ms_status ms_world_step(ms_world* w, int64_t nsteps)
 {
     if (w->step < 0) { // first call: insert what is due at t = 0, build, evaluate forces
@@ -435,9 +458,10 @@ ms_status ms_world_step(ms_world* w, int64_t nsteps)
     for (int64_t s = 0; s < nsteps; s++) {
         if (w->nsets) MS_TRY(insert_due(w));
         bool bad;
-        double md2;
-        size_t out = kick_drift(w, pending, &bad, &md2);
+        double md2, mv2;
+        size_t out = kick_drift(w, pending, &bad, &md2, &mv2);
         pending = false;
+        near_moved(w, mv2);
         if (w->hooks.moved && !bad) { // e.g. product bins that take particles (docs/analysis.md)
             size_t sunk = 0;
             MS_TRY(w->hooks.moved(w->hooks.ctx, w, &sunk));

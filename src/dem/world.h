@@ -125,6 +125,17 @@ typedef struct dem_pairs {
     // and the coefficients as constants
     bool uniform;
     double r0, im0;
+    // The near pairs (contact.c, "Near pairs"): the list pairs that were closer than near_gap
+    // beyond contact when the batched loop last filtered them, row i at [start[i], nend[i]) of
+    // nk (their list indices, in list order). A skipped pair cannot touch while two particles'
+    // displacements since the filter, each at most near_moved, cannot close its gap.
+    int64_t* nk;         // npairs (capacity cap)
+    int64_t* nend;       // n (capacity start_cap)
+    bool near_ok;        // nk, nend hold a filter of the current list (cleared by every build)
+    double near_gap;     // the filter's gap, m
+    double near_moved;   // bound on any particle's displacement since the filter, m (world.c kick_drift)
+    double near_step;    // the last step's increment of near_moved, m
+    size_t near_filters, near_steps; // filters made, force evaluations over the near pairs (tests)
 } dem_pairs;
 
 /// Uniform cell grid over owned + ghost particles, CSR via counting sort.
@@ -319,6 +330,7 @@ struct ms_world {
     double range;           // neighbour range beyond contact (centre distance)
     double range_factor;    // > 0: the long-range list keeps a pair only within min(range, range_factor (r_i + r_j)) + skin
     bool no_range_prune;    // tests: scan all 27 cells in the list builds (neighbour.c list_row; the lists are the same)
+    bool no_near_list;      // tests: the batched pair loop always scans the whole list (contact.c "Near pairs"; the same results)
     double* x_build;        // positions at the last build (3 n)
     size_t x_build_cap;
     bool need_rebuild;

@@ -11,6 +11,9 @@
 // thread against the per-pair slots of two (parallel_min_particles 0), on the batched and the
 // plain loop, with rolling friction and with periodic ghosts; expected exact (TOL_SUMS = 0). The
 // slot gather's own-row and second-member passes swapped fails it (7e-13 after 2000 steps).
+// The batched loop's near pairs (contact.c "Near pairs"): the same beds stepped with the near
+// pairs and with the whole list scanned at every step (ms_world.no_near_list), one and two
+// threads, one and two sizes; expected exact, and the near pairs used for most evaluations.
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -20,6 +23,7 @@
 #endif
 
 #include "core/simd.h"
+#include "dem/world.h"
 #include "magsep/dem.h"
 #include "test_util.h"
 
@@ -230,6 +234,54 @@ static void test_sums_direct_slots(void** st)
     assert_true(sums_paths(MS_CONTACT_HERTZ_MINDLIN, 0.0, true, -1, 2000) <= TOL_SUMS);  // ghosts
 }
 
+/// The bed stepped with (near = 1) and without the near pairs; the largest relative difference.
+static double near_paths(ms_contact_law law, bool mono, int threads, int steps)
+{
+    state s[2];
+    size_t filters = 0, uses = 0, nc = 0;
+#ifdef MS_HAVE_OPENMP
+    omp_set_num_threads(threads);
+#endif
+    core_simd_set(1);
+    for (int near = 0; near < 2; near++) {
+        bed_opt = (bed_opts){0.0, false, threads > 1 ? 1 : (size_t)1 << 40, false, mono};
+        ms_world* w = bed_make(law);
+        w->no_near_list = !near;
+        assert_int_equal(ms_world_step(w, steps), MS_OK);
+        ms_world_stats ws;
+        ms_world_stats_get(w, &ws);
+        nc = ws.contacts;
+        assert_true(nc > 20);
+        if (near) { filters = w->pairs.near_filters; uses = w->pairs.near_steps; }
+        else assert_true(w->pairs.near_filters == 0 && w->pairs.near_steps == 0);
+        state_take(w, &s[near]);
+        ms_world_destroy(&w);
+    }
+    bed_opt = (bed_opts){0.0, false, 0, false, false};
+    core_simd_set(-1);
+#ifdef MS_HAVE_OPENMP
+    omp_set_num_threads(1);
+#endif
+    double d = state_diff(&s[1], &s[0]);
+    print_message("near pairs (%s, %s, %d thread(s)), %d steps, %zu contacts: %zu filters, %zu evaluations over the near "
+                  "pairs; against the whole list %.3e\n", law == MS_CONTACT_HOOKE ? "hooke" : "hertz-mindlin",
+                  mono ? "one size" : "two sizes", threads, steps, nc, filters, uses, d);
+    if (core_simd_avx2()) { // (the near pairs are the batched loop's)
+        assert_true(filters > 1);
+        assert_true(uses > (size_t)steps / 2);
+    }
+    free(s[0].a); free(s[1].a);
+    return d;
+}
+
+static void test_near_pairs(void** st)
+{
+    (void)st;
+    assert_true(near_paths(MS_CONTACT_HERTZ_MINDLIN, true, 1, 4000) <= TOL_SUMS);
+    assert_true(near_paths(MS_CONTACT_HERTZ_MINDLIN, false, 1, 4000) <= TOL_SUMS);
+    assert_true(near_paths(MS_CONTACT_HOOKE, true, 2, 2000) <= TOL_SUMS);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -238,6 +290,7 @@ int main(void)
         cmocka_unit_test(test_contacts_two_materials),
         cmocka_unit_test(test_contacts_one_size),
         cmocka_unit_test(test_sums_direct_slots),
+        cmocka_unit_test(test_near_pairs),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
