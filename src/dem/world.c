@@ -11,7 +11,12 @@
 #include <omp.h>
 #endif
 
+#include "core/simd.h"
 #include "dem/world.h"
+
+#if CORE_HAVE_AVX2
+#include <immintrin.h>
+#endif
 
 double dem_size_min_estimate(const ms_size_def* s);
 
@@ -351,6 +356,79 @@ static void kick(ms_world* w)
     }
 }
 
+#if CORE_HAVE_AVX2
+// kick_drift's loop over the particles [0, 4 nb4) as AVX2 vectors: the xyz columns of 4 particles
+// are 12 doubles, 3 vectors; the per-particle factors h/m and h/I are spread over them by
+// permutes ([a0 a0 a0 a1], [a1 a1 a2 a2], [a2 a3 a3 a3]). Every value is the same IEEE operation
+// as in the scalar loop (no fused multiply-adds: -ffp-contract=off, no FMA target), and the
+// per-particle sums |d|^2, |v|^2 and x0 + x1 + x2 are taken in the scalar loop's order from the
+// vectors' lanes: bitwise the same results (test_simd_paths "kick_drift"). The domain test is
+// one vector compare per bound; a block with a particle outside repeats it per particle.
+static CORE_AVX2 void kick_drift_avx2(size_t nb4, bool pre, bool chk, bool par, double h, double dt, const double lo[3],
+                                      const double hi[3], double* restrict x, double* restrict v, double* restrict om,
+                                      const double* restrict f, const double* restrict t, const double* restrict im,
+                                      const double* restrict ii, const double* restrict xb, uint8_t* restrict fl,
+                                      size_t* out_, int* nan_, double* md_, double* mv_)
+{
+    size_t out = 0;
+    int nan = 0;
+    double md = 0.0, mv = 0.0;
+    const double lo0 = lo[0], lo1 = lo[1], lo2 = lo[2], hi0 = hi[0], hi1 = hi[1], hi2 = hi[2];
+#pragma omp parallel for schedule(static) reduction(+ : out) reduction(| : nan) reduction(max : md, mv) if (par)
+    for (size_t b = 0; b < nb4; b++) {
+        MS_PAR_NOTE(DEM_KICK_DRIFT, b == 0);
+        const size_t i = 4 * b, o = 12 * b;
+        const __m256d H = _mm256_set1_pd(h), DT = _mm256_set1_pd(dt);
+        const __m256d L[3] = {_mm256_setr_pd(lo0, lo1, lo2, lo0), _mm256_setr_pd(lo1, lo2, lo0, lo1),
+                              _mm256_setr_pd(lo2, lo0, lo1, lo2)};
+        const __m256d U[3] = {_mm256_setr_pd(hi0, hi1, hi2, hi0), _mm256_setr_pd(hi1, hi2, hi0, hi1),
+                              _mm256_setr_pd(hi2, hi0, hi1, hi2)};
+        const __m256d a = _mm256_mul_pd(H, _mm256_loadu_pd(&im[i])), c = _mm256_mul_pd(H, _mm256_loadu_pd(&ii[i]));
+        const __m256d A[3] = {_mm256_permute4x64_pd(a, 0x40), _mm256_permute4x64_pd(a, 0xA5), _mm256_permute4x64_pd(a, 0xFE)};
+        const __m256d C[3] = {_mm256_permute4x64_pd(c, 0x40), _mm256_permute4x64_pd(c, 0xA5), _mm256_permute4x64_pd(c, 0xFE)};
+        double xs[12], ds[12], vs[12];
+        __m256d outside = _mm256_setzero_pd();
+        for (int q = 0; q < 3; q++) {
+            const size_t e = o + 4 * (size_t)q;
+            const __m256d af = _mm256_mul_pd(A[q], _mm256_loadu_pd(&f[e]));
+            const __m256d bt = _mm256_mul_pd(C[q], _mm256_loadu_pd(&t[e]));
+            __m256d vq = _mm256_loadu_pd(&v[e]), wq = _mm256_loadu_pd(&om[e]);
+            if (pre) { vq = _mm256_add_pd(vq, af); wq = _mm256_add_pd(wq, bt); }
+            vq = _mm256_add_pd(vq, af);
+            wq = _mm256_add_pd(wq, bt);
+            _mm256_storeu_pd(&v[e], vq);
+            _mm256_storeu_pd(&om[e], wq);
+            const __m256d xq = _mm256_add_pd(_mm256_loadu_pd(&x[e]), _mm256_mul_pd(DT, vq));
+            _mm256_storeu_pd(&x[e], xq);
+            _mm256_storeu_pd(&xs[4 * q], xq);
+            _mm256_storeu_pd(&vs[4 * q], _mm256_mul_pd(vq, vq));
+            if (chk) {
+                const __m256d d = _mm256_sub_pd(xq, _mm256_loadu_pd(&xb[e]));
+                _mm256_storeu_pd(&ds[4 * q], _mm256_mul_pd(d, d));
+            }
+            outside = _mm256_or_pd(outside, _mm256_or_pd(_mm256_cmp_pd(xq, L[q], _CMP_LT_OQ), _mm256_cmp_pd(xq, U[q], _CMP_GT_OQ)));
+        }
+        for (int p = 0; p < 4; p++) {
+            const double vv = vs[3 * p] + vs[3 * p + 1] + vs[3 * p + 2];
+            mv = vv > mv ? vv : mv;
+            const double* s3 = chk ? &ds[3 * p] : &xs[3 * p];
+            const double dd = s3[0] + s3[1] + s3[2];
+            nan |= !(dd == dd);
+            md = dd > md ? dd : md;
+        }
+        if (_mm256_movemask_pd(outside)) // (rare) which particles of the block left the domain
+            for (int p = 0; p < 4; p++) {
+                const double x0 = xs[3 * p], x1 = xs[3 * p + 1], x2 = xs[3 * p + 2];
+                if ((x0 < lo0) | (x0 > hi0) | (x1 < lo1) | (x1 > hi1) | (x2 < lo2) | (x2 > hi2)) {
+                    fl[i + (size_t)p] |= DEM_FLAG_REMOVE;
+                    out++;
+                }
+            }
+    }
+    *out_ = out; *nan_ = nan; *md_ = md; *mv_ = mv;
+}
+#endif
+
 // Half kick then drift, fused in one pass. pre: first the second half kick of the previous
 // step (deferred by ms_world_step, which then skips kick(): one pass over v, omega, f, t instead
 // of two; v = (v + a f) + a f is the same IEEE operations in the same order as kick() followed
@@ -383,8 +461,15 @@ static size_t kick_drift(ms_world* w, bool pre, bool* bad, double* max_disp2, do
     size_t out = 0;
     int nan = 0;
     double md = 0.0, mv = 0.0;
-#pragma omp parallel for schedule(static) reduction(+ : out) reduction(| : nan) reduction(max : md, mv) if (DEM_PAR_LIGHT(w, n))
-    for (size_t i = 0; i < n; i++) {
+    size_t i0 = 0; // the scalar loop's first particle (after the vector blocks)
+#if CORE_HAVE_AVX2
+    if (core_simd_avx2() && n >= 4) {
+        kick_drift_avx2(n / 4, pre, chk, DEM_PAR_LIGHT(w, n), h, dt, lo, hi, x, v, om, f, t, im, ii, xb, fl, &out, &nan, &md, &mv);
+        i0 = 4 * (n / 4);
+    }
+#endif
+#pragma omp parallel for schedule(static) reduction(+ : out) reduction(| : nan) reduction(max : md, mv) if (DEM_PAR_LIGHT(w, n - i0))
+    for (size_t i = i0; i < n; i++) {
         MS_PAR_NOTE(DEM_KICK_DRIFT, i == 0);
         double a = h * im[i], b = h * ii[i];
         const double af0 = a * f[3 * i], af1 = a * f[3 * i + 1], af2 = a * f[3 * i + 2];
