@@ -2,6 +2,7 @@
 //   v(t + dt/2) = v(t) + dt/2 F(t)/m;  x(t + dt) = x(t) + dt v(t + dt/2);
 //   F(t + dt) from x(t + dt) and v(t + dt/2);  v(t + dt) = v(t + dt/2) + dt/2 F(t + dt)/m
 // and the same for the angular velocity with I = (2/5) m r^2 (spheres: no orientation needed).
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -10,7 +11,12 @@
 #include <omp.h>
 #endif
 
+#include "core/simd.h"
 #include "dem/world.h"
+
+#if CORE_HAVE_AVX2
+#include <immintrin.h>
+#endif
 
 double dem_size_min_estimate(const ms_size_def* s);
 
@@ -184,6 +190,7 @@ void ms_world_destroy(ms_world** pw)
     dem_pairs* P = &w->pairs;
     ms_free(P->start, 0); ms_free(P->j, 0); ms_free(P->jid, 0); ms_free(P->touch, 0); ms_free(P->hist, 0); ms_free(P->fpair, 0); ms_free(P->upair, 0);
     ms_free(P->rpair_i, 0); ms_free(P->rpair_j, 0); ms_free(P->tstart, 0); ms_free(P->tpair, 0);
+    ms_free(P->nk, 0); ms_free(P->nend, 0);
     ms_free(w->wpairs.start, 0); ms_free(w->wpairs.wall, 0); ms_free(w->wpairs.hist, 0); ms_free(w->wpairs.who, 0);
     ms_free(P->seg, 0); ms_free(w->wpairs.seg, 0); ms_free(w->oc.seg, 0);
     ms_free(w->x_build, 0);
@@ -349,13 +356,87 @@ static void kick(ms_world* w)
     }
 }
 
+#if CORE_HAVE_AVX2
+// kick_drift's loop over the particles [0, 4 nb4) as AVX2 vectors: the xyz columns of 4 particles
+// are 12 doubles, 3 vectors; the per-particle factors h/m and h/I are spread over them by
+// permutes ([a0 a0 a0 a1], [a1 a1 a2 a2], [a2 a3 a3 a3]). Every value is the same IEEE operation
+// as in the scalar loop (no fused multiply-adds: -ffp-contract=off, no FMA target), and the
+// per-particle sums |d|^2, |v|^2 and x0 + x1 + x2 are taken in the scalar loop's order from the
+// vectors' lanes: bitwise the same results (test_simd_paths "kick_drift"). The domain test is
+// one vector compare per bound; a block with a particle outside repeats it per particle.
+static CORE_AVX2 void kick_drift_avx2(size_t nb4, bool pre, bool chk, bool par, double h, double dt, const double lo[3],
+                                      const double hi[3], double* restrict x, double* restrict v, double* restrict om,
+                                      const double* restrict f, const double* restrict t, const double* restrict im,
+                                      const double* restrict ii, const double* restrict xb, uint8_t* restrict fl,
+                                      size_t* out_, int* nan_, double* md_, double* mv_)
+{
+    size_t out = 0;
+    int nan = 0;
+    double md = 0.0, mv = 0.0;
+    const double lo0 = lo[0], lo1 = lo[1], lo2 = lo[2], hi0 = hi[0], hi1 = hi[1], hi2 = hi[2];
+#pragma omp parallel for schedule(static) reduction(+ : out) reduction(| : nan) reduction(max : md, mv) if (par)
+    for (size_t b = 0; b < nb4; b++) {
+        MS_PAR_NOTE(DEM_KICK_DRIFT, b == 0);
+        const size_t i = 4 * b, o = 12 * b;
+        const __m256d H = _mm256_set1_pd(h), DT = _mm256_set1_pd(dt);
+        const __m256d L[3] = {_mm256_setr_pd(lo0, lo1, lo2, lo0), _mm256_setr_pd(lo1, lo2, lo0, lo1),
+                              _mm256_setr_pd(lo2, lo0, lo1, lo2)};
+        const __m256d U[3] = {_mm256_setr_pd(hi0, hi1, hi2, hi0), _mm256_setr_pd(hi1, hi2, hi0, hi1),
+                              _mm256_setr_pd(hi2, hi0, hi1, hi2)};
+        const __m256d a = _mm256_mul_pd(H, _mm256_loadu_pd(&im[i])), c = _mm256_mul_pd(H, _mm256_loadu_pd(&ii[i]));
+        const __m256d A[3] = {_mm256_permute4x64_pd(a, 0x40), _mm256_permute4x64_pd(a, 0xA5), _mm256_permute4x64_pd(a, 0xFE)};
+        const __m256d C[3] = {_mm256_permute4x64_pd(c, 0x40), _mm256_permute4x64_pd(c, 0xA5), _mm256_permute4x64_pd(c, 0xFE)};
+        double xs[12], ds[12], vs[12];
+        __m256d outside = _mm256_setzero_pd();
+        for (int q = 0; q < 3; q++) {
+            const size_t e = o + 4 * (size_t)q;
+            const __m256d af = _mm256_mul_pd(A[q], _mm256_loadu_pd(&f[e]));
+            const __m256d bt = _mm256_mul_pd(C[q], _mm256_loadu_pd(&t[e]));
+            __m256d vq = _mm256_loadu_pd(&v[e]), wq = _mm256_loadu_pd(&om[e]);
+            if (pre) { vq = _mm256_add_pd(vq, af); wq = _mm256_add_pd(wq, bt); }
+            vq = _mm256_add_pd(vq, af);
+            wq = _mm256_add_pd(wq, bt);
+            _mm256_storeu_pd(&v[e], vq);
+            _mm256_storeu_pd(&om[e], wq);
+            const __m256d xq = _mm256_add_pd(_mm256_loadu_pd(&x[e]), _mm256_mul_pd(DT, vq));
+            _mm256_storeu_pd(&x[e], xq);
+            _mm256_storeu_pd(&xs[4 * q], xq);
+            _mm256_storeu_pd(&vs[4 * q], _mm256_mul_pd(vq, vq));
+            if (chk) {
+                const __m256d d = _mm256_sub_pd(xq, _mm256_loadu_pd(&xb[e]));
+                _mm256_storeu_pd(&ds[4 * q], _mm256_mul_pd(d, d));
+            }
+            outside = _mm256_or_pd(outside, _mm256_or_pd(_mm256_cmp_pd(xq, L[q], _CMP_LT_OQ), _mm256_cmp_pd(xq, U[q], _CMP_GT_OQ)));
+        }
+        for (int p = 0; p < 4; p++) {
+            const double vv = vs[3 * p] + vs[3 * p + 1] + vs[3 * p + 2];
+            mv = vv > mv ? vv : mv;
+            const double* s3 = chk ? &ds[3 * p] : &xs[3 * p];
+            const double dd = s3[0] + s3[1] + s3[2];
+            nan |= !(dd == dd);
+            md = dd > md ? dd : md;
+        }
+        if (_mm256_movemask_pd(outside)) // (rare) which particles of the block left the domain
+            for (int p = 0; p < 4; p++) {
+                const double x0 = xs[3 * p], x1 = xs[3 * p + 1], x2 = xs[3 * p + 2];
+                if ((x0 < lo0) | (x0 > hi0) | (x1 < lo1) | (x1 > hi1) | (x2 < lo2) | (x2 > hi2)) {
+                    fl[i + (size_t)p] |= DEM_FLAG_REMOVE;
+                    out++;
+                }
+            }
+    }
+    *out_ = out; *nan_ = nan; *md_ = md; *mv_ = mv;
+}
+#endif
+
 // Half kick then drift, fused in one pass. pre: first the second half kick of the previous
 // step (deferred by ms_world_step, which then skips kick(): one pass over v, omega, f, t instead
 // of two; v = (v + a f) + a f is the same IEEE operations in the same order as kick() followed
 // by this loop, so the results are bitwise unchanged). Also measures the largest displacement
 // since the last list build (skin criterion), flags particles that left the domain through a
-// non-periodic side (returns how many) and detects non-finite positions.
-static size_t kick_drift(ms_world* w, bool pre, bool* bad, double* max_disp2)
+// non-periodic side (returns how many) and detects non-finite positions. *max_v2: the largest
+// |v|^2 of the drift (the near pairs' displacement bound, contact.c "Near pairs").
+static size_t kick_drift(ms_world* w, bool pre, bool* bad, double* max_disp2, double* max_v2)
 {
     dem_particles* p = &w->p;
     const size_t n = p->n;
@@ -379,9 +460,16 @@ static size_t kick_drift(ms_world* w, bool pre, bool* bad, double* max_disp2)
     uint8_t* restrict fl = p->flags;
     size_t out = 0;
     int nan = 0;
-    double md = 0.0;
-#pragma omp parallel for schedule(static) reduction(+ : out) reduction(| : nan) reduction(max : md) if (DEM_PAR_LIGHT(w, n))
-    for (size_t i = 0; i < n; i++) {
+    double md = 0.0, mv = 0.0;
+    size_t i0 = 0; // the scalar loop's first particle (after the vector blocks)
+#if CORE_HAVE_AVX2
+    if (core_simd_avx2() && n >= 4) {
+        kick_drift_avx2(n / 4, pre, chk, DEM_PAR_LIGHT(w, n), h, dt, lo, hi, x, v, om, f, t, im, ii, xb, fl, &out, &nan, &md, &mv);
+        i0 = 4 * (n / 4);
+    }
+#endif
+#pragma omp parallel for schedule(static) reduction(+ : out) reduction(| : nan) reduction(max : md, mv) if (DEM_PAR_LIGHT(w, n - i0))
+    for (size_t i = i0; i < n; i++) {
         MS_PAR_NOTE(DEM_KICK_DRIFT, i == 0);
         double a = h * im[i], b = h * ii[i];
         const double af0 = a * f[3 * i], af1 = a * f[3 * i + 1], af2 = a * f[3 * i + 2];
@@ -395,6 +483,8 @@ static size_t kick_drift(ms_world* w, bool pre, bool* bad, double* max_disp2)
         om[3 * i] = w0; om[3 * i + 1] = w1; om[3 * i + 2] = w2;
         double x0 = x[3 * i] + dt * v0, x1 = x[3 * i + 1] + dt * v1, x2 = x[3 * i + 2] + dt * v2;
         x[3 * i] = x0; x[3 * i + 1] = x1; x[3 * i + 2] = x2;
+        const double vv = v0 * v0 + v1 * v1 + v2 * v2;
+        mv = vv > mv ? vv : mv;
         double dd = x0 + x1 + x2;
         if (chk) {
             double d0 = x0 - xb[3 * i], d1 = x1 - xb[3 * i + 1], d2 = x2 - xb[3 * i + 2];
@@ -409,6 +499,7 @@ static size_t kick_drift(ms_world* w, bool pre, bool* bad, double* max_disp2)
     }
     *bad = nan != 0 || (chk && !isfinite(md));
     *max_disp2 = chk ? md : 0.0;
+    *max_v2 = mv;
     return out;
 }
 
@@ -423,6 +514,23 @@ static ms_status nan_error(ms_world* w)
     return ms_error(MS_ERR_NAN, "non-finite value at step %lld", (long long)w->step);
 }
 
+// The near pairs' bound (contact.c "Near pairs"): no particle moved farther than dt |v|max in
+// this drift (x += dt v), plus the rounding of the position update (a few ulps of the largest
+// coordinate) and of the bound itself (the factor 1 + 1e-12). A NaN |v| makes the bound infinite.
+static void near_moved(ms_world* w, double max_v2)
+{
+    double xa = 0.0; // (periodic ghosts lie up to a list range beyond the domain: twice its extent)
+    for (int c = 0; c < 3; c++) {
+        const double a = fabs(w->def.lo[c]) > fabs(w->def.hi[c]) ? fabs(w->def.lo[c]) : fabs(w->def.hi[c]);
+        xa = a > xa ? a : xa;
+    }
+    xa = 2.0 * xa + 4.0 * w->rmax + w->skin;
+    double s = w->def.dt * sqrt(max_v2) * (1.0 + 1e-12) + 8.0 * DBL_EPSILON * xa;
+    if (!(s < INFINITY)) s = INFINITY;
+    w->pairs.near_step = s;
+    w->pairs.near_moved += s;
+}
+
 ms_status ms_world_step(ms_world* w, int64_t nsteps)
 {
     if (w->step < 0) { // first call: insert what is due at t = 0, build, evaluate forces
@@ -435,9 +543,10 @@ ms_status ms_world_step(ms_world* w, int64_t nsteps)
     for (int64_t s = 0; s < nsteps; s++) {
         if (w->nsets) MS_TRY(insert_due(w));
         bool bad;
-        double md2;
-        size_t out = kick_drift(w, pending, &bad, &md2);
+        double md2, mv2;
+        size_t out = kick_drift(w, pending, &bad, &md2, &mv2);
         pending = false;
+        near_moved(w, mv2);
         if (w->hooks.moved && !bad) { // e.g. product bins that take particles (docs/analysis.md)
             size_t sunk = 0;
             MS_TRY(w->hooks.moved(w->hooks.ctx, w, &sunk));

@@ -11,6 +11,10 @@
 // thread against the per-pair slots of two (parallel_min_particles 0), on the batched and the
 // plain loop, with rolling friction and with periodic ghosts; expected exact (TOL_SUMS = 0). The
 // slot gather's own-row and second-member passes swapped fails it (7e-13 after 2000 steps).
+// The batched loop's near pairs (contact.c "Near pairs"): the same beds stepped with the near
+// pairs and with the whole list scanned at every step (ms_world.no_near_list), one and two
+// threads, one and two sizes; expected exact, and the near pairs used for most evaluations.
+// Kick-drift's AVX2 blocks against its scalar loop (test_kick_drift); expected exact.
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -20,6 +24,7 @@
 #endif
 
 #include "core/simd.h"
+#include "dem/world.h"
 #include "magsep/dem.h"
 #include "test_util.h"
 
@@ -230,6 +235,104 @@ static void test_sums_direct_slots(void** st)
     assert_true(sums_paths(MS_CONTACT_HERTZ_MINDLIN, 0.0, true, -1, 2000) <= TOL_SUMS);  // ghosts
 }
 
+/// The bed stepped with (near = 1) and without the near pairs; the largest relative difference.
+static double near_paths(ms_contact_law law, bool mono, int threads, int steps)
+{
+    state s[2];
+    size_t filters = 0, uses = 0, nc = 0;
+#ifdef MS_HAVE_OPENMP
+    omp_set_num_threads(threads);
+#endif
+    core_simd_set(1);
+    for (int near = 0; near < 2; near++) {
+        bed_opt = (bed_opts){0.0, false, threads > 1 ? 1 : (size_t)1 << 40, false, mono};
+        ms_world* w = bed_make(law);
+        w->no_near_list = !near;
+        assert_int_equal(ms_world_step(w, steps), MS_OK);
+        ms_world_stats ws;
+        ms_world_stats_get(w, &ws);
+        nc = ws.contacts;
+        assert_true(nc > 20);
+        if (near) { filters = w->pairs.near_filters; uses = w->pairs.near_steps; }
+        else assert_true(w->pairs.near_filters == 0 && w->pairs.near_steps == 0);
+        state_take(w, &s[near]);
+        ms_world_destroy(&w);
+    }
+    bed_opt = (bed_opts){0.0, false, 0, false, false};
+    core_simd_set(-1);
+#ifdef MS_HAVE_OPENMP
+    omp_set_num_threads(1);
+#endif
+    double d = state_diff(&s[1], &s[0]);
+    print_message("near pairs (%s, %s, %d thread(s)), %d steps, %zu contacts: %zu filters, %zu evaluations over the near "
+                  "pairs; against the whole list %.3e\n", law == MS_CONTACT_HOOKE ? "hooke" : "hertz-mindlin",
+                  mono ? "one size" : "two sizes", threads, steps, nc, filters, uses, d);
+    if (core_simd_avx2()) { // (the near pairs are the batched loop's)
+        assert_true(filters > 1);
+        assert_true(uses > (size_t)steps / 2);
+    }
+    free(s[0].a); free(s[1].a);
+    return d;
+}
+
+static void test_near_pairs(void** st)
+{
+    (void)st;
+    assert_true(near_paths(MS_CONTACT_HERTZ_MINDLIN, true, 1, 4000) <= TOL_SUMS);
+    assert_true(near_paths(MS_CONTACT_HERTZ_MINDLIN, false, 1, 4000) <= TOL_SUMS);
+    assert_true(near_paths(MS_CONTACT_HOOKE, true, 2, 2000) <= TOL_SUMS);
+}
+
+/// Kick-drift (world.c): its AVX2 blocks of 4 particles against the scalar loop. 403 spheres
+/// (blocks and a scalar tail) in a box without walls, spread at random with random velocities and
+/// spins: many leave the domain through each side (removed), the rest collide; expected exact and
+/// the same number removed. Seen failing with the second factor permute wrong ([a1 a1 a2 a1]) and
+/// with the lower domain bound not tested in the vector compare.
+static void test_kick_drift(void** st)
+{
+    (void)st;
+    state s[2];
+    size_t left[2];
+    for (int mode = 0; mode < 2; mode++) {
+        core_simd_set(mode);
+        static ms_material_def mat;
+        memset(&mat, 0, sizeof mat);
+        strcpy(mat.name, "beads");
+        mat.density = 2500; mat.youngs_modulus = 1e7; mat.poisson_ratio = 0.3; mat.restitution = 0.5; mat.friction = 0.3;
+        ms_world_def def = ms_world_def_default();
+        for (int c = 0; c < 3; c++) { def.lo[c] = -0.01; def.hi[c] = 0.01; }
+        def.dt = 5e-6;
+        def.skin = 0.2e-3;
+        def.nmaterials = 1; def.materials = &mat;
+        ms_status e;
+        ms_world* w = ms_world_create(&def, &e);
+        assert_non_null(w);
+        unsigned r = 777;
+        for (int k = 0; k < 403; k++) {
+            double u[9];
+            for (int c = 0; c < 9; c++) { r = r * 1103515245u + 12345u; u[c] = (double)(r >> 8) / 16777216.0 - 0.5; }
+            const int ix = k % 8, iy = (k / 8) % 8, iz = k / 64; // a jittered 2.5 mm lattice
+            double x[3] = {-8.75e-3 + 2.5e-3 * ix + 0.4e-3 * u[0], -8.75e-3 + 2.5e-3 * iy + 0.4e-3 * u[1],
+                           -8.75e-3 + 2.5e-3 * iz + 0.4e-3 * u[2]};
+            double v[3] = {2.0 * u[3], 2.0 * u[4], 2.0 * u[5]}, om[3] = {100.0 * u[6], 100.0 * u[7], 100.0 * u[8]};
+            assert_int_equal(ms_world_add_particle(w, x, v, om, k % 2 ? 0.5e-3 : 0.4e-3, 0, 0, NULL), MS_OK);
+        }
+        assert_int_equal(ms_world_step(w, 2000), MS_OK);
+        ms_world_stats ws;
+        ms_world_stats_get(w, &ws);
+        left[mode] = ws.particles;
+        state_take(w, &s[mode]);
+        ms_world_destroy(&w);
+    }
+    core_simd_set(-1);
+    double d = state_diff(&s[1], &s[0]);
+    print_message("kick-drift: 403 spheres, 2000 steps, %zu and %zu left in the domain; AVX2 against the scalar loop %.3e\n",
+                  left[1], left[0], d);
+    assert_true(left[0] == left[1] && left[0] < 390 && left[0] > 10);
+    assert_true(d <= TOL_SUMS);
+    free(s[0].a); free(s[1].a);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -238,6 +341,8 @@ int main(void)
         cmocka_unit_test(test_contacts_two_materials),
         cmocka_unit_test(test_contacts_one_size),
         cmocka_unit_test(test_sums_direct_slots),
+        cmocka_unit_test(test_near_pairs),
+        cmocka_unit_test(test_kick_drift),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
