@@ -209,6 +209,8 @@ typedef struct ms_fluid_def {
                                   ///< 0 = 0.07 x the smallest box edge
     bool immersed_walls;          ///< attach: the world's walls become immersed solids; default true
     ms_ibm_method ibm_method;     ///< immersed-boundary treatment; default MS_IBM_DIRECT_FORCING
+    bool ibm_quadratic_links;     ///< MS_IBM_CUT_CELL only: quadratic (Shortley-Weller) instead of linear links from the
+                                  ///< liquid nodes to the surface in the viscous operator (docs/fluid.md section 4); default false
     int nwalls;                   ///< immersed solids (create: read and copied)
     const ms_wall_def* walls;
     double pressure_tol;          ///< relative residual of the pressure solve; default 1e-8

@@ -237,6 +237,9 @@ ms_status case_parse_fluid(cfg_doc* d, const cfg_node* fm, const char* case_dir,
         int im = MS_IBM_DIRECT_FORCING;
         cfg_enum(d, ibm, "method", ms_ibm_method_names, MS_IBM_DIRECT_FORCING, &im);
         out->ibm_method = (ms_ibm_method)im;
+        cfg_bool(d, ibm, "quadratic_links", false, &out->ibm_quadratic_links);
+        if (out->ibm_quadratic_links && im != MS_IBM_CUT_CELL)
+            cfg_errorf_key(d, ibm, "quadratic_links", "quadratic_links: true needs method: cut_cell (method is %s)", ms_ibm_method_names[im]);
         cfg_finish_map(d, ibm);
     }
     cfg_double(d, fm, "pressure_tol", 1e-8, cfg_interval(0.0, true, 1.0, true), "", &out->pressure_tol);

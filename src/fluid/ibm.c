@@ -276,6 +276,15 @@ static ms_status cut_links_build(ms_fluid* f)
                                     L->d = a;
                                     L->coef = 1.0 / t;
                                     L->ub = 0;
+                                    L->sw = 0;
+                                    L->kd = L->coef - 1.0;
+                                    // cut cell, quadratic_links: the parabola through u(m - s), u(m) and the
+                                    // surface value [Shortley & Weller 1938], unless the opposite
+                                    // neighbour is not liquid too (a gap of one node: the linear link)
+                                    if (f->def.ibm_method == MS_IBM_CUT_CELL && f->def.ibm_quadratic_links && mk[m - (size_t)(sg * G->st[a])] == FL_FREE) {
+                                        L->sw = (1.0 - t) / (1.0 + t);
+                                        L->kd = 2.0 * (L->coef - 1.0);
+                                    }
                                     if (f->ibm_moving) {
                                         int which;
                                         double v[3];
@@ -284,7 +293,7 @@ static ms_status cut_links_build(ms_fluid* f)
                                         sdf_nearest(f, x, NULL, &which);
                                         if (which >= 0) { shape_velocity(&f->shapes[which], x, v); L->ub = v[c]; }
                                     }
-                                    f->cutdiag[c][m] += (L->coef - 1.0) / (G->h[a] * G->h[a]);
+                                    f->cutdiag[c][m] += L->kd / (G->h[a] * G->h[a]);
                                 }
                                 cnt++;
                             }

@@ -204,7 +204,7 @@ static void helm_apply(ms_fluid* f, int c, double* x, double* q, double alpha, c
         }
         // ghost-cell links into solids: u(m + s) -> coef ub + (1 - coef) u(m), ub fixed in time
         const fl_cut_link* C = f->cut[c];
-        for (size_t k = 0; k < f->ncut[c]; k++) q[C[k].m] += an * ih2[C[k].d] * (C[k].coef - 1.0) * x[C[k].m];
+        for (size_t k = 0; k < f->ncut[c]; k++) q[C[k].m] += an * ih2[C[k].d] * C[k].kd * x[C[k].m];
         for (size_t k = 0; k < f->nwnode[c]; k++) q[f->wnode[c][k]] *= f->wwgt[c][k];
     }
 }
@@ -338,6 +338,9 @@ ms_status fl_ns_step(ms_fluid* f, double dt)
             for (size_t k = 0; k < f->ncut[c]; k++) {
                 size_t m = C[k].m;
                 double g = C[k].coef * C[k].ub + (1.0 - C[k].coef) * uc[m];
+                // the quadratic link (cut cell): its off-diagonal part explicit, its diagonal
+                // part -(coef - 1) u(m) here and in the implicit operator (kd)
+                if (C[k].sw > 0) g += C[k].sw * (uc[m - C[k].s] + C[k].coef * C[k].ub) - (C[k].coef - 1.0) * uc[m];
                 R[m] += dt * nu * ih2[C[k].d] * (g - uc[m + C[k].s]);
             }
             const fl_wall_entry* W = f->wall[c];

@@ -3,7 +3,7 @@
 # (10 cells per diameter, seconds) with the ghost-cell immersed boundary and surface-stress forces.
 # Tolerances from the convergence study of docs/fluid.md section 9 (at 10 cells per D cd is 7 %
 # and la 8 % below the published ranges, the two force evaluations 4.7 % apart); a bad --ibm value
-# is refused.
+# is refused, and so is --quadratic-links without --ibm cut_cell.
 source "$(dirname "$0")/lib.sh"
 
 if ! "$MAGSEP" validate couette --n 8 --csv >"$WORK/probe.out" 2>"$WORK/probe.err"; then
@@ -20,4 +20,7 @@ check "surface stress and control volume agree within 6 %" awk -v r="$(row cd)" 
 run_cli "$WORK/bad" validate cylinder --case 2D-1 --ibm body_fitted
 expect_rc 2 "bad --ibm"
 contains "$WORK/bad.err" "allowed: direct_forcing, ghost_cell, cut_cell" "bad --ibm message"
+run_cli "$WORK/ql" validate cylinder --case 2D-1 --ibm ghost_cell --quadratic-links
+expect_rc 2 "--quadratic-links without cut_cell"
+contains "$WORK/ql.err" "needs --ibm cut_cell" "--quadratic-links message"
 finish

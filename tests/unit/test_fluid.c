@@ -350,6 +350,12 @@ static void test_case_keys(void** state)
     snprintf(buf, sizeof buf, "%s  ibm: {method: cut_cell}\n", ns);
     parse(buf, &c, NULL);
     assert_int_equal(c.ibm_method, MS_IBM_CUT_CELL);
+    assert_false(c.ibm_quadratic_links);
+    snprintf(buf, sizeof buf, "%s  ibm: {method: cut_cell, quadratic_links: true}\n", ns);
+    parse(buf, &c, NULL);
+    assert_true(c.ibm_quadratic_links);
+    snprintf(buf, sizeof buf, "%s  ibm: {method: ghost_cell, quadratic_links: true}\n", ns);
+    parse(buf, &c, "needs method: cut_cell"); // the links are the cut cells' only
     snprintf(buf, sizeof buf, "%s  ibm: {method: body_fitted}\n", ns);
     parse(buf, &c, "cut_cell"); // the message lists the allowed methods
     snprintf(buf, sizeof buf, "%s  ibm: {metod: ghost_cell}\n", ns);

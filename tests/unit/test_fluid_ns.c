@@ -21,6 +21,8 @@
 #define STILL_PIPE_TOL 1e-7    // cut-cell pressure: measured 8.7e-9 (ghost cells 1.9e-4)
 #define CUT_COUETTE_SHEAR_TOL 5e-3 // centroid flux: measured 2.27e-3 at 48 cells (face-centre flux 1.54e-2)
 #define CUT_COUETTE_U_TOL 4e-3     // measured 1.41e-3 at 48 cells (face-centre flux 2.38e-2)
+#define CUT_COUETTE_P_TOL 0.08     // quadratic links: measured 0.067 of (Omega R1)^2 at 48 cells (linear links 0.093)
+#define CUT_COUETTE_QU_TOL 1.3e-3  // quadratic links: measured 1.08e-3 of Omega R1 at 48 cells (linear links 1.41e-3)
 
 #define NEED_SOLVER()                                                                   \
     do {                                                                                \
@@ -432,12 +434,13 @@ static void test_cut_cell_divergence(void** state)
 // 2 h along the normal, the one-sided parabola through the surface value), relative to 2 B / R1^2;
 // ep the max pressure error over the cells at least h from the walls (the constant removed by
 // the mean) / (Omega R1)^2.
-static void cut_couette(int n, double* eu, double* et, double* ep)
+static void cut_couette(int n, bool quadratic, double* eu, double* et, double* ep)
 {
     const double R1 = 0.25, R2 = 0.5, Om = 1.0;
     const double A = -Om * R1 * R1 / (R2 * R2 - R1 * R1), B = Om * R1 * R1 * R2 * R2 / (R2 * R2 - R1 * R1);
     ms_wall_def w[2];
     ms_fluid_def d = couette_def(R1, R2, Om, n, MS_IBM_CUT_CELL, w);
+    d.ibm_quadratic_links = quadratic;
     ms_fluid* f = make(&d);
     run_to(f, 0.5, 0.005 * 24.0 / n);
     const fl_grid* G = &f->g;
@@ -483,8 +486,8 @@ static void cut_couette(int n, double* eu, double* et, double* ep)
     *et = fabs(ts + 2 * B / (R1 * R1)) / (2 * B / (R1 * R1));
     *ep = pm / (Om * Om * R1 * R1);
     ms_fluid_destroy(&f);
-    print_message("cut cells (%s flux), Couette %d^2: velocity %.3e, wall shear %.3e, pressure %.3e\n",
-                  fl_cut_face_centre_flux ? "face-centre" : "centroid", n, *eu, *et, *ep);
+    print_message("cut cells (%s flux, %s links), Couette %d^2: velocity %.3e, wall shear %.3e, pressure %.3e\n",
+                  fl_cut_face_centre_flux ? "face-centre" : "centroid", quadratic ? "quadratic" : "linear", n, *eu, *et, *ep);
 }
 
 // The centroid-located cut-face flux (docs/fluid.md section 4) makes the wall shear second order
@@ -496,12 +499,34 @@ static void test_cut_cell_couette_order(void** state)
     (void)state;
     NEED_SOLVER();
     double eu[2], et[2], ep[2];
-    cut_couette(24, &eu[0], &et[0], &ep[0]);
-    cut_couette(48, &eu[1], &et[1], &ep[1]);
-    print_message("  wall shear order %.2f, velocity order %.2f\n", log2(et[0] / et[1]), log2(eu[0] / eu[1]));
+    cut_couette(24, false, &eu[0], &et[0], &ep[0]);
+    cut_couette(48, false, &eu[1], &et[1], &ep[1]);
+    print_message("  wall shear order %.2f, velocity order %.2f, pressure order %.2f\n", log2(et[0] / et[1]), log2(eu[0] / eu[1]),
+                  log2(ep[0] / ep[1]));
     assert_true(et[1] < CUT_COUETTE_SHEAR_TOL);
     assert_true(eu[1] < CUT_COUETTE_U_TOL);
     assert_true(log2(et[0] / et[1]) > 1.6);
+}
+
+// The pressure of circular Couette flow with the cut cells' quadratic viscous links
+// (fluid.ibm.quadratic_links, docs/fluid.md section 4): in the steady state the pressure gradient
+// at the liquid nodes next to the surface balances their discrete viscous term, so that the O(1)
+// truncation error of the linear links there enters the pressure (a layer of 3-4 cells, first
+// order); the quadratic links' is O(h). Measured, the max pressure error a cell or more from the
+// walls / (Omega R1)^2 at 24, 48, 96 cells: quadratic 0.201, 0.067, 0.031 (orders 1.58, 1.11),
+// linear 0.195, 0.093, 0.070 (1.07, 0.41); velocity 3.25e-3, 1.08e-3, 2.63e-4 (linear 4.16e-3,
+// 1.41e-3, 3.75e-4). With the linear links (quadratic = false below) both pressure assertions fail.
+static void test_cut_cell_couette_pressure(void** state)
+{
+    (void)state;
+    NEED_SOLVER();
+    double eu[2], et[2], ep[2];
+    cut_couette(24, true, &eu[0], &et[0], &ep[0]);
+    cut_couette(48, true, &eu[1], &et[1], &ep[1]);
+    print_message("  pressure order %.2f, velocity order %.2f\n", log2(ep[0] / ep[1]), log2(eu[0] / eu[1]));
+    assert_true(ep[1] < CUT_COUETTE_P_TOL);
+    assert_true(log2(ep[0] / ep[1]) > 1.3);
+    assert_true(eu[1] < CUT_COUETTE_QU_TOL);
 }
 
 // A drum shell one cell thick cannot hold a ghost layer (liquid on both sides of its ghost
@@ -716,6 +741,7 @@ int main(void)
         cmocka_unit_test(test_still_pipe_cut),
         cmocka_unit_test(test_cut_cell_divergence),
         cmocka_unit_test(test_cut_cell_couette_order),
+        cmocka_unit_test(test_cut_cell_couette_pressure),
         cmocka_unit_test(test_cavity_coarse),
         cmocka_unit_test(test_restart_and_output),
         cmocka_unit_test(test_threads),
