@@ -280,10 +280,10 @@ static inline int64_t list_row(const ms_world* w, const dem_grid* g, double rang
                         cut = (cut < range ? cut : range) + skin;
                         cut2 = cut * cut;
                     }
-                    if (d2 < cut2) {
-                        if (cnt < room) out[cnt] = (int64_t)k;
-                        cnt++;
-                    }
+                    // without a branch on the test (about 1 in 10 candidates passes, unpredictably):
+                    // k is stored at the next free place either way and kept if it passes
+                    if (cnt < room) out[cnt] = (int64_t)k;
+                    cnt += d2 < cut2;
                 }
             }
         }
@@ -314,7 +314,7 @@ void dem_list_pass(const ms_world* w, const dem_grid* g, double range, bool full
     for (size_t i = 0; i < n; i++) {
         MS_PAR_NOTE(DEM_LIST, i == 0);
         if (!pass) start[i + 1] = list_row(w, g, range, full, i, NULL, 0);
-        else list_row(w, g, range, full, i, &jout[start[i]], INT64_MAX);
+        else list_row(w, g, range, full, i, &jout[start[i]], start[i + 1] - start[i]); // room: the row's own length (list_row stores at cnt < room only)
     }
 }
 
