@@ -352,7 +352,7 @@ static ms_status spline_lines(const double* src, size_t N, size_t np, size_t nq,
             }
             if (bad) {
 #ifdef MS_HAVE_OPENMP
-#pragma omp critical(ms_spline_fail)
+#pragma omp critical
 #endif
                 if (!fail) {
                     fail = bad;
