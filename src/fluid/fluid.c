@@ -69,6 +69,8 @@ static ms_status check_def(const ms_fluid_def* d)
     if (d->nwalls < 0 || (d->nwalls > 0 && !d->walls)) return ms_error(MS_ERR_INPUT, "fluid: bad wall list");
     if (d->ibm_method != MS_IBM_DIRECT_FORCING && d->ibm_method != MS_IBM_GHOST_CELL && d->ibm_method != MS_IBM_CUT_CELL)
         return ms_error(MS_ERR_INPUT, "fluid.ibm.method: unknown method %d (allowed: direct_forcing, ghost_cell, cut_cell)", (int)d->ibm_method);
+    if (d->ibm_quadratic_links && d->ibm_method != MS_IBM_CUT_CELL)
+        return ms_error(MS_ERR_INPUT, "fluid.ibm.quadratic_links: true needs fluid.ibm.method: cut_cell (method is %s)", ms_ibm_method_names[d->ibm_method]);
     if (d->ibm_method != MS_IBM_DIRECT_FORCING && d->turbulence != MS_TURB_LAMINAR)
         return ms_error(MS_ERR_INPUT, "fluid.ibm.method: %s is implemented for laminar flow only (turbulence: laminar); use direct_forcing with k-epsilon",
                         d->ibm_method == MS_IBM_CUT_CELL ? "cut_cell" : "ghost_cell");

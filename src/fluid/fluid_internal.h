@@ -69,11 +69,12 @@ typedef struct fl_wall_entry {
 /// value ub at the crossing (a fraction theta = 1 / coef of the spacing from m) [Gibou et al.,
 /// JCP 176 (2002) 205]: u(m + s) -> coef ub + (1 - coef) u(m). Only the diagonal changes: the
 /// implicit viscous operator stays symmetric.
-/// With the cut-cell pressure and fluid.ibm.quadratic_links the link is quadratic instead (Shortley & Weller 1938: the parabola
-/// through u(m - s), u(m) and ub), u(m + s) -> coef ub + (1 - coef) u(m) + sw (u(m - s) + coef ub)
-/// - (coef - 1) u(m), sw = (1 - theta) / (1 + theta) (0: the linear link); its diagonal part
-/// stays in the implicit operator (kd = 2 (coef - 1), the linear link's coef - 1), the rest
-/// is explicit, so that CG still applies (docs/fluid.md section 4).
+/// With the cut-cell pressure and fluid.ibm.quadratic_links the link is quadratic instead
+/// (Shortley & Weller, J. Appl. Phys. 9 (1938) 334: the parabola through u(m - s), u(m) and ub),
+///   u(m + s) -> coef ub + (1 - coef) u(m) + sw (u(m - s) + coef ub) - (coef - 1) u(m),
+/// sw = (1 - theta) / (1 + theta) (0: the linear link); its diagonal part stays in the implicit
+/// operator (kd = 2 (coef - 1); the linear link's kd = coef - 1), the rest is explicit, so that
+/// CG still applies (docs/fluid.md section 4).
 typedef struct fl_cut_link {
     size_t m;
     ptrdiff_t s;

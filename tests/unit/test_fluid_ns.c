@@ -524,6 +524,15 @@ static void test_cut_cell_couette_pressure(void** state)
     cut_couette(24, true, &eu[0], &et[0], &ep[0]);
     cut_couette(48, true, &eu[1], &et[1], &ep[1]);
     print_message("  pressure order %.2f, velocity order %.2f\n", log2(ep[0] / ep[1]), log2(eu[0] / eu[1]));
+    // the links are the cut cells' only: refused with another method
+    ms_wall_def w[2];
+    ms_fluid_def d = couette_def(0.25, 0.5, 1.0, 24, MS_IBM_GHOST_CELL, w);
+    d.ibm_quadratic_links = true;
+    ms_status st;
+    ms_fluid* f = ms_fluid_create(&d, &st);
+    assert_null(f);
+    assert_int_equal(st, MS_ERR_INPUT);
+    assert_non_null(strstr(ms_last_error(), "needs fluid.ibm.method: cut_cell"));
     assert_true(ep[1] < CUT_COUETTE_P_TOL);
     assert_true(log2(ep[0] / ep[1]) > 1.3);
     assert_true(eu[1] < CUT_COUETTE_QU_TOL);

@@ -62,11 +62,14 @@ static void test_cylinder_2d1(void** state)
 // la by 2.5% at 20 cells per diameter. With the centroid-located flux of the cut faces
 // (docs/fluid.md section 9) at 30: surface cd 0.29% and dp 0.96% below, cl and la inside, the
 // control-volume cd inside and its cl 0.01037, 0.3% below (face-centre flux 0.01061): its
-// margin is 0.5%.
+// margin is 0.5%. The surface margins were tightened from 1.5% (cd, dp) and 1% (cl) to those
+// values: cd 0.5% and dp 1.1%, so that the face-centre flux (cd 1.0%, dp 1.16% below) fails,
+// cl 0.5% (measured inside). (The default cut cells, fluid.ibm.quadratic_links off, give the
+// same digits as then: 2D-1 at 10 cells per D compared.)
 static void test_cylinder_2d1_cut(void** state)
 {
     (void)state;
-    const double margin[4] = {0.015, 0.01, 0.015, 0.001}; // cd, cl, dp, la (surface stress)
+    const double margin[4] = {0.005, 0.005, 0.011, 0.001}; // cd, cl, dp, la (surface stress)
     ms_cylinder_result r = cylinder(1, MS_IBM_CUT_CELL, 30, margin);
     for (int k = 0; k < 2; k++) { // cd, cl from the control volume
         print_message("  %-7s %10.5f (control volume)\n", r.name[k], r.alt_value[k]);
