@@ -290,9 +290,9 @@ int bench_dipole(int argc, char** argv)
     if (verbose)
         fprintf(stderr, "  threads=%d box=%.4g m  per pair: tensor+first cycle %.2f ns, further cycle %.2f ns, force %.2f ns; "
                         "whole DEM step %.4g particle steps/s; list rebuilds %lld; fused last cycles: %lld made, %lld used, "
-                        "in %lld steps; sparse cycles %lld, %.1f particles recomputed each\n", r.threads, r.box, r.ns_per_pair_tensor,
+                        "in %lld steps; sparse cycles %lld, %.1f particles recomputed each, %lld blocks kept\n", r.threads, r.box, r.ns_per_pair_tensor,
                 r.ns_per_pair_cycle, r.ns_per_pair_force, r.dem_particle_steps_per_s, (long long)r.list_builds,
                 (long long)r.fused_made, (long long)r.fused_used, (long long)r.solves,
-                (long long)r.sparse_passes, r.sparse_touched);
+                (long long)r.sparse_passes, r.sparse_touched, (long long)r.sparse_skipped);
     return 0;
 }

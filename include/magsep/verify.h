@@ -213,6 +213,7 @@ typedef struct ms_dipole_bench_result {
     int64_t fused_made, fused_used; ///< of them: fused last cycles made, and whose forces were used
     int64_t sparse_passes;          ///< sparse cycles of the active set (all steps)
     double sparse_touched;          ///< particles recomputed per sparse cycle (mean; 0 without one)
+    int64_t sparse_skipped;         ///< blocks of 256 particles whose statistics the sparse cycles kept (all steps)
     int ranks;                      ///< MPI ranks (1 when serial)
     double bytes_per_step;          ///< bytes sent per timed step, all ranks (ghosts, moments, rebuilds)
     uint64_t digest;                ///< ms_world_digest of the final state (serial runs)

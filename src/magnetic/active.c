@@ -22,8 +22,11 @@
 // for the few candidates whose row is flagged. Each particle sums its own change (a gather, no
 // scatter), so the sums have a fixed order and the results are bitwise independent of the thread
 // count. A periodic ghost's candidate names its owner, so ghosts need nothing of their own.
-// Besides the records of N(A), a sparse cycle costs one pass over the particles' flags and
-// statistics. Serial back-end (half list), double precision only.
+// Besides the records of N(A), a sparse cycle costs two byte scans of the flags and the
+// statistics of the blocks (MAG_BLOCK particles) that hold a particle of N(A); a block without
+// one keeps the statistics of the last cycle in blk (its inputs and outputs did not change, and
+// none of them is flagged), bitwise what recomputing them gives. Serial back-end (half list),
+// double precision only.
 #include <string.h>
 
 #include "magnetic/magnetic_internal.h"
@@ -44,6 +47,9 @@ ms_status mag_active_reserve(ms_magnetic* M)
     const size_t tch_old = M->tch_cap;
     MS_TRY(GROW(M->tch, M->tch_cap, n + 1));
     if (M->tch_cap != tch_old) memset(M->tch, 0, M->tch_cap);
+    const size_t tb_old = M->tblk_cap;
+    MS_TRY(GROW(M->tblk, M->tblk_cap, nb));
+    if (M->tblk_cap != tb_old) memset(M->tblk, 0, M->tblk_cap);
     return MS_OK;
 }
 
@@ -154,11 +160,14 @@ void mag_active_pass(ms_magnetic* M, double out[MAG_NQ])
     const int64_t* restrict tcand = M->tcand;
     const int32_t* restrict trow = M->trow;
     const uint8_t* restrict ca = M->cact;
+    uint8_t* restrict tblk = M->tblk;
     for (size_t i = 0; i < n; i++) {
         if (!act[i]) continue;
         tch[i] = 1;
-        for (int64_t e = astart[i], e1 = e + acnt[i]; e < e1; e++) tch[rown[e]] = 1;
-        for (int64_t t = ts[i], t1 = ts[i + 1]; t < t1; t++) if (ca[tcand[t]]) tch[trow[t]] = 1;
+        tblk[i / MAG_BLOCK] = 1;
+        for (int64_t e = astart[i], e1 = e + acnt[i]; e < e1; e++) { tch[rown[e]] = 1; tblk[(size_t)rown[e] / MAG_BLOCK] = 1; }
+        for (int64_t t = ts[i], t1 = ts[i + 1]; t < t1; t++)
+            if (ca[tcand[t]]) { tch[trow[t]] = 1; tblk[(size_t)trow[t] / MAG_BLOCK] = 1; }
     }
     // 3. per particle: a recomputed one gathers the change of its pair sum and gets h and law(h)
     //    anew; the others keep their input and output; the statistics of every particle, the
@@ -171,13 +180,20 @@ void mag_active_pass(ms_magnetic* M, double out[MAG_NQ])
     double* restrict hout = M->h;
     double* restrict blk = M->blk;
     int64_t* restrict cblk = M->cblk;
-    int64_t touched = 0;
-#pragma omp parallel for schedule(static) if (MAG_PAR(M, n)) reduction(+ : touched)
+    int64_t touched = 0, skipped = 0;
+#pragma omp parallel for schedule(static) if (MAG_PAR(M, n)) reduction(+ : touched, skipped)
     for (size_t b = 0; b < nb; b++) {
         MS_PAR_NOTE(MAG_REDUCE, b == 0);
+        size_t i1 = (b + 1) * MAG_BLOCK < n ? (b + 1) * MAG_BLOCK : n;
+        if (!tblk[b] && !M->no_block_skip) { // no particle of the block changes: its statistics (blk) are the last cycle's
+            memset(&act2[b * MAG_BLOCK], 0, i1 - b * MAG_BLOCK); // and none is flagged (all below tol)
+            cblk[b] = 0;
+            skipped++;
+            continue;
+        }
+        tblk[b] = 0;
         double q[MAG_NQ] = {0.0, 0.0, 0.0, 0.0};
         int64_t cnt = 0;
-        size_t i1 = (b + 1) * MAG_BLOCK < n ? (b + 1) * MAG_BLOCK : n;
         for (size_t i = b * MAG_BLOCK; i < i1; i++) {
             act2[i] = 0;
             const bool redo = tch[i] != 0;
@@ -205,6 +221,7 @@ void mag_active_pass(ms_magnetic* M, double out[MAG_NQ])
     M->nact = na;
     M->sparse_passes++;
     M->sparse_touched += touched;
+    M->sparse_skipped += skipped;
     M->t.cycle_passes++;
     M->t.cycle += ms_wtime() - t0;
 }

@@ -217,6 +217,7 @@ ms_status ms_magnetic_bench(const ms_dipole_bench_def* d0, ms_dipole_bench_resul
         r->fused_used = mag->t.fused_used;
         r->sparse_passes = mag->sparse_passes;
         r->sparse_touched = mag->sparse_passes ? (double)mag->sparse_touched / (double)mag->sparse_passes : 0.0;
+        r->sparse_skipped = mag->sparse_skipped;
         r->digest = ms_world_digest(w);
     }
     ms_world_destroy(&w);

@@ -197,7 +197,7 @@ static void mag_free(void* ctx)
     ms_free(M->dF, 0); ms_free(M->dG, 0); ms_free(M->fprev, 0); ms_free(M->gprev, 0);
     ms_free(M->blk, 0);
     ms_free(M->act, 0); ms_free(M->act2, 0); ms_free(M->S, 0); ms_free(M->D, 0);
-    ms_free(M->tstart, 0); ms_free(M->tcand, 0); ms_free(M->trow, 0); ms_free(M->tch, 0);
+    ms_free(M->tstart, 0); ms_free(M->tcand, 0); ms_free(M->trow, 0); ms_free(M->tch, 0); ms_free(M->tblk, 0);
     ms_free(M->cblk, 0);
     mag_nf_free(M->nf);
     ms_free(M, sizeof *M);

@@ -193,11 +193,14 @@ struct ms_magnetic {
     int32_t* trow; size_t trow_cap;     // E
     int64_t tix_builds;        // builds_seen of the index (-1: none)
     uint8_t* tch; size_t tch_cap; // n: 1 while a sparse cycle recomputes the particle (zero outside one)
+    bool no_block_skip;        // tests: the sparse cycles recompute the statistics of every block
+    uint8_t* tblk; size_t tblk_cap; // blocks: 1 while a sparse cycle recomputes a particle of the block (zero outside one)
     size_t nact;               // particles flagged in act
     int64_t* cblk;             // per block: flagged particles (deterministic count)
     size_t cblk_cap;
     int64_t sparse_passes;     // sparse cycles made (statistics)
     int64_t sparse_touched;    // particles recomputed by the sparse cycles (statistics)
+    int64_t sparse_skipped;    // blocks whose statistics the sparse cycles kept (statistics)
 };
 
 // dipole.c

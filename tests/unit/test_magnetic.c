@@ -729,6 +729,7 @@ static void test_periodic_images(void** state)
 // and positions, for every model. The threshold numerics.parallel_min_particles is lowered to 1
 // and the thread-use record (base.h ms_par_threads_used) proves that every loop ran on the team.
 static bool g_active_set = false; // run_threads: magnetic.active_set (src/magnetic/active.c)
+static bool g_no_block_skip = false; // run_threads: the sparse cycles recompute every block's statistics
 static void run_threads(int threads, ms_interaction_model model, double* out, size_t* nout, double taper, int every)
 {
 #ifdef MS_HAVE_OPENMP
@@ -745,6 +746,7 @@ static void run_threads(int threads, ms_interaction_model model, double* out, si
     md.active_set = g_active_set;
     cluster c;
     cluster_make(&c, 1500, 6e-3, per, 3e-3, md, H0, NULL, 21, 6.0);
+    c.mag->no_block_skip = g_no_block_skip;
     c.w->def.parallel_min_particles = 1; // parallel regions even for this small system
     ms_par_reset();
     ms_particle_view v = ms_world_particles(c.w);
@@ -770,6 +772,11 @@ static void run_threads(int threads, ms_interaction_model model, double* out, si
     ms_magnetic_stats st;
     ms_magnetic_stats_get(c.mag, &st);
     if (g_active_set) assert_true(c.mag->sparse_passes > 0); // the sparse cycles ran
+    if (g_active_set) {
+        print_message("active set, %d threads: %lld sparse cycles, %lld blocks kept\n", threads, (long long)c.mag->sparse_passes,
+                      (long long)c.mag->sparse_skipped);
+        assert_true(g_no_block_skip ? c.mag->sparse_skipped == 0 : c.mag->sparse_skipped > 0); // blocks kept, or not
+    }
     if (model != MS_INTERACT_NONE) {
         assert_true(st.pairs > 1000);
         assert_true(c.mag->nfar > 0 && c.w->p.n > 2 * c.mag->chunk); // far pairs and several chunks
@@ -836,6 +843,12 @@ static void test_thread_independence(void** state)
         assert_int_equal(na, nb);
         assert_memory_equal(a, b, sizeof(double) * na);
     }
+    // the blocks whose statistics a sparse cycle keeps: bitwise what recomputing them gives
+    g_no_block_skip = true;
+    run_threads(2, MS_INTERACT_CYCLIC, b, &nb, 0.5, 1);
+    g_no_block_skip = false;
+    assert_int_equal(na, nb);
+    assert_memory_equal(a, b, sizeof(double) * na);
     g_active_set = false;
     free(a); free(b);
 }
