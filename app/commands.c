@@ -384,6 +384,7 @@ static int bench_case(int argc, char** argv)
                         "steps %.3f s; %.1f parallel loops per step, %.1f of them on a team)\n",
                 (long long)r.interaction_steps, (long long)r.steps, r.interaction_every, r.interaction_change_max,
                 r.interaction_change_mean, r.cpu_seconds, r.regions_per_step, r.parallel_regions_per_step);
+        fprintf(stderr, "  (state digest %016llx: equal digests, bitwise equal particle states)\n", (unsigned long long)r.digest);
     }
     ms_case_free(&c);
     return 0;

@@ -131,6 +131,7 @@ typedef struct ms_bench_case_result {
                                     ///< on a shared machine a steadier measure of the work than the wall time
     double regions_per_step;        ///< executions of the recorded parallel loops (base.h MS_PAR_REGION_LIST) per timed step
     double parallel_regions_per_step; ///< of which on a team of more than one thread (each a fork and a join)
+    uint64_t digest;                ///< ms_world_digest of the state after the timed steps (serial runs: equal digests, bitwise equal runs)
 } ms_bench_case_result;
 
 /// Set a case up as ms_run() does (FEM field, magnetic module, fluid, insertion), step it untimed

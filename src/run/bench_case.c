@@ -114,6 +114,7 @@ ms_status ms_bench_case(const ms_case* c, const ms_bench_case_def* d, ms_bench_c
     r->interaction_every = m1.interaction_every;
     r->interaction_change_max = chg_max;
     r->interaction_change_mean = r->interaction_steps > 0 ? (m1.interaction_change_sum - m0.interaction_change_sum) / (double)r->interaction_steps : 0.0;
+    r->digest = ms_world_digest(w);
 out:
     ms_world_destroy(&w); // first: the world calls the fluid and the magnetic module
     ms_fluid_destroy(&fl);

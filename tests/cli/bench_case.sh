@@ -41,6 +41,20 @@ check "interacting pairs present ($pairs)" test "$pairs" -gt 0
 check "pairs per particle equal the normal run's ($bppp, $rppp)" test "$bppp" = "$rppp"
 check "cycles per step equal the normal run's ($bcyc, $rcyc)" test "$bcyc" = "$rcyc"
 
+# The state digest (stderr): the same on 2 threads (results do not depend on the thread count),
+# and another one after one step fewer (it is the state after the timed steps, not a constant).
+run_cli bench2 bench case "$CASES/hgms-small.yaml" --steps $STEPS --start $START --threads 2
+expect_rc 0 "bench case hgms-small, 2 threads"
+run_cli bench19 bench case "$CASES/hgms-small.yaml" --steps $((STEPS - 1)) --start $START --threads 1
+expect_rc 0 "bench case hgms-small, one step fewer"
+d1=$(grep -o 'state digest [0-9a-f]*' bench.err | awk '{print $3}')
+d2=$(grep -o 'state digest [0-9a-f]*' bench2.err | awk '{print $3}')
+d19=$(grep -o 'state digest [0-9a-f]*' bench19.err | awk '{print $3}')
+echo "digests: 1 thread $d1, 2 threads $d2, one step fewer $d19"
+check "a 16-digit digest ($d1)" test "${#d1}" -eq 16
+check "the same digest on 2 threads ($d1, $d2)" test "$d1" = "$d2"
+check "another digest one step earlier ($d19)" test -n "$d19" -a "$d1" != "$d19"
+
 run_cli bad bench case "$CASES/hgms-small.yaml" --steps 0
 expect_rc 2 "--steps 0"
 contains bad.err "--steps" "the message names the option"
