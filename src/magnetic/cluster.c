@@ -318,8 +318,9 @@ done:
     return st;
 }
 
-// Largest change between two solutions relative to the largest force and the largest moment.
-static double change(const ms_cluster_result* a, const ms_cluster_result* b, int n)
+// Largest change between two solutions relative to the largest force and the largest moment
+// (also the contact reference's convergence test, pair_multi.c).
+double cluster_sol_change(const ms_cluster_result* a, const ms_cluster_result* b, int n)
 {
     double fs = 0.0, ms = 0.0, df = 0.0, dm = 0.0;
     for (int i = 0; i < n; i++)
@@ -364,7 +365,7 @@ ms_status ms_cluster_exact(const ms_cluster_def* d, double tol, int pmax, ms_clu
         int p2 = p + (p / 3 > 2 ? p / 3 : 2);
         if (p2 > pmax) p2 = pmax;
         MS_TRY(ms_cluster_series(d, p2, &r1));
-        r1.rel_change = change(&r0, &r1, d->n);
+        r1.rel_change = cluster_sol_change(&r0, &r1, d->n);
         r0 = r1;
         p = p2;
         if (r0.rel_change < tol) { *out = r0; return MS_OK; }

@@ -157,20 +157,6 @@ static ms_status multi_impl(const ms_cluster_def* d, int p_near, int drive, doub
 // a Richardson step whose ratio is the pair's, not a fitted power. Converged when X changes by
 // less than tol (relative to the largest force and the largest moment). Equal spheres only.
 
-// Largest change between two solutions relative to the largest force and the largest moment.
-static double sol_change(const ms_cluster_result* a, const ms_cluster_result* b, int n)
-{
-    double fs = 0.0, ms = 0.0, df = 0.0, dm = 0.0;
-    for (int i = 0; i < n; i++)
-        for (int c = 0; c < 3; c++) {
-            fs = fmax(fs, fabs(b->F[i][c]));
-            ms = fmax(ms, fabs(b->m[i][c]));
-            df = fmax(df, fabs(a->F[i][c] - b->F[i][c]));
-            dm = fmax(dm, fabs(a->m[i][c] - b->m[i][c]));
-        }
-    return fmax(fs > 0.0 ? df / fs : df, ms > 0.0 ? dm / ms : dm);
-}
-
 // X = H1 + (H1 - H0) r, r = g1/(g0 - g1) for the forces and rm for the moments.
 static void extrapolate(const ms_cluster_result* h0, const ms_cluster_result* h1, double r, double rm, int n,
                         ms_cluster_result* x)
@@ -259,7 +245,7 @@ ms_status ms_cluster_contact(const ms_cluster_def* d, double tol, int pmax, ms_c
         const double r = fabs(g0 - g1) > sf ? g1 / (g0 - g1) : 0.0, rm = fabs(gm0 - gm1) > sm ? gm1 / (gm0 - gm1) : 0.0;
         extrapolate(&h0, &h1, r, rm, n, &x1);
         x1.order = p;
-        x1.rel_change = have_x ? sol_change(&x0, &x1, n) : INFINITY;
+        x1.rel_change = have_x ? cluster_sol_change(&x0, &x1, n) : INFINITY;
         x0 = x1;
         h0 = h1;
         g0 = g1;

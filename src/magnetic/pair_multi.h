@@ -16,6 +16,10 @@ ms_status cluster_multi_model(const ms_cluster_def* d, int p, int drive, double 
 /// truncated to the dipoles (cluster.c); near = INFINITY is ms_cluster_series.
 ms_status cluster_series_near(const ms_cluster_def* d, int p, double near, ms_cluster_result* out);
 
+/// Largest change between two solutions of n spheres, relative to b's largest force component
+/// and largest moment component (cluster.c).
+double cluster_sol_change(const ms_cluster_result* a, const ms_cluster_result* b, int n);
+
 /// Adds to H the dipole field at x of the moment m at y (pair_model.c).
 void pm_dip_field(const double* x, const double* y, const double* m, double* H);
 
