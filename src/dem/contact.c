@@ -232,13 +232,28 @@ DEM_INLINE double separation(const contact_in* K, size_t i, size_t j, double d[3
     return dot3(d, d);
 }
 
+/// The contact law of pair (i, j) given its unit normal nv, overlap dn, wsum = r_i w_i + r_j w_j and
+/// the effective radius and mass: the relative surface velocity, then eval. Returns |F_n|.
+DEM_INLINE double pair_law(const contact_in* K, contact_eval eval, size_t i, size_t j, const double nv[3], double dn,
+                           const double wsum[3], double rstar, double mstar, const dem_pair_coef* c, double* xi,
+                           double F[3], double U[3])
+{
+    const double* v = K->v;
+    double wxn[3];
+    cross3(wsum, nv, wxn);
+    double vrel[3] = {v[3 * i] - v[3 * j] + wxn[0], v[3 * i + 1] - v[3 * j + 1] + wxn[1], v[3 * i + 2] - v[3 * j + 2] + wxn[2]};
+    double fn;
+    eval(c, rstar, mstar, dn, nv, vrel, K->dt, xi, F, U, &fn);
+    return fn;
+}
+
 /// The contact of particle i with partner j, from i's side (d = x_j - x_i, dist2 = |d|^2 < rs^2):
 /// the force on i in F, n x F_t in U, i's spring xi updated. Returns |F_n|, the pair's
 /// coefficients in *cp and the overlap / smaller radius in *ov.
 DEM_INLINE double pair_kernel_c(const contact_in* K, contact_eval eval, size_t i, size_t j, const double d[3], double dist2,
                                 double rs, const dem_pair_coef* c, double* xi, double F[3], double U[3], double* ov)
 {
-    const double* rad = K->rad; const double* om = K->om; const double* v = K->v;
+    const double* rad = K->rad; const double* om = K->om;
     double dist = sqrt(dist2);
     double idist = 1.0 / dist;
     double nv[3] = {d[0] * idist, d[1] * idist, d[2] * idist};
@@ -249,12 +264,7 @@ DEM_INLINE double pair_kernel_c(const contact_in* K, contact_eval eval, size_t i
     double mstar = 1.0 / (K->im[i] + K->im[j]);
     double wsum[3] = {rad[i] * om[3 * i] + rad[j] * om[3 * j], rad[i] * om[3 * i + 1] + rad[j] * om[3 * j + 1],
                       rad[i] * om[3 * i + 2] + rad[j] * om[3 * j + 2]};
-    double wxn[3];
-    cross3(wsum, nv, wxn);
-    double vrel[3] = {v[3 * i] - v[3 * j] + wxn[0], v[3 * i + 1] - v[3 * j + 1] + wxn[1], v[3 * i + 2] - v[3 * j + 2] + wxn[2]};
-    double fn;
-    eval(c, rstar, mstar, dn, nv, vrel, K->dt, xi, F, U, &fn);
-    return fn;
+    return pair_law(K, eval, i, j, nv, dn, wsum, rstar, mstar, c, xi, F, U);
 }
 
 /// pair_kernel_c for a world of one radius r and inverse mass im (dem_pairs.uniform): rs = r + r,
@@ -265,18 +275,14 @@ DEM_INLINE double pair_kernel_u(const contact_in* K, contact_eval eval, size_t i
                                 double dist2, double rs, double r, double rstar, double mstar, const dem_pair_coef* c,
                                 double* xi, double F[3], double U[3])
 {
-    const double* om = K->om; const double* v = K->v;
+    const double* om = K->om;
     double dist = sqrt(dist2);
     double idist = 1.0 / dist;
     double nv[3] = {d[0] * idist, d[1] * idist, d[2] * idist};
     double dn = rs - dist;
     double wsum[3] = {r * om[3 * i] + r * om[3 * j], r * om[3 * i + 1] + r * om[3 * j + 1],
                       r * om[3 * i + 2] + r * om[3 * j + 2]};
-    double wxn[3];
-    cross3(wsum, nv, wxn);
-    double vrel[3] = {v[3 * i] - v[3 * j] + wxn[0], v[3 * i + 1] - v[3 * j + 1] + wxn[1], v[3 * i + 2] - v[3 * j + 2] + wxn[2]};
-    double fn;
-    eval(c, rstar, mstar, dn, nv, vrel, K->dt, xi, F, U, &fn);
+    (void)pair_law(K, eval, i, j, nv, dn, wsum, rstar, mstar, c, xi, F, U);
     return dn;
 }
 
