@@ -19,6 +19,22 @@ MPI=("$MPIEXEC" --oversubscribe)
 FAILS=0
 run() { local np=$1; shift; "${MPI[@]}" -np "$np" "$TEST_MPI" "$@" || { echo "FAIL: -np $np $*"; FAILS=$((FAILS + 1)); }; }
 cmp_state() { python3 "$CMP" "$1" "$2" 1e-10 || FAILS=$((FAILS + 1)); }
+# hgms-small for the fluid's MPI tests (fluid3d, sample), written to $1: the wire not magnetic, a
+# uniform applied field instead of the FEM solve (the fluid is the point), 3e-5 s with a tenfold
+# feed rate, and a tight pressure tolerance (the ranks' and slabs' solver hierarchies differ, so
+# runs agree to the tolerance, docs/parallel.md, and a fault shows above it)
+hgms_uniform() {
+    /usr/bin/python3 - "$MS_SOURCE_DIR/tests/data/cases/hgms-small.yaml" "$1" <<'PY'
+import sys
+s = open(sys.argv[1]).read()
+s = s.replace("wire, material: steel, center: [8.0e-4, 5.0e-4, 5.0e-5], axis: [0, 0, 1], radius: 1.5e-4, magnetic: true}",
+              "wire, material: steel, center: [8.0e-4, 5.0e-4, 5.0e-5], axis: [0, 0, 1], radius: 1.5e-4}")
+s = s[:s.index("\nfem:") + 1] + "field:\n  - {type: uniform, H: [8.0e4, 0, 0]}\n" + s[s.index("\nmagnetic:") + 1:]
+s = s.replace("  end_time: 2.0e-3", "  end_time: 3.0e-5").replace("      rate: 2.0e5", "      rate: 2.0e6")
+s = s.replace("  solver: navier-stokes\n", "  solver: navier-stokes\n  pressure_tol: 1.0e-12\n")
+open(sys.argv[2], "w").write(s)
+PY
+}
 case "$1" in
   traj)
     for np in 1 2 4; do run "$np" traj "$CASE" 1000 "$WORK/np$np.txt"; done
@@ -187,17 +203,10 @@ PY
     # fluid"); the slabs agree with the replicated fluid on the same ranks to the pressure
     # solver's round-off, and keep fewer fluid bytes per rank
     : "${MAGSEP:?}"
-    /usr/bin/python3 - "$MS_SOURCE_DIR/tests/data/cases/hgms-small.yaml" "$WORK" <<'PY'
+    hgms_uniform "$WORK/uniform.yaml"
+    /usr/bin/python3 - "$WORK/uniform.yaml" "$WORK" <<'PY'
 import sys
 s = open(sys.argv[1]).read()
-s = s.replace("wire, material: steel, center: [8.0e-4, 5.0e-4, 5.0e-5], axis: [0, 0, 1], radius: 1.5e-4, magnetic: true}",
-              "wire, material: steel, center: [8.0e-4, 5.0e-4, 5.0e-5], axis: [0, 0, 1], radius: 1.5e-4}")
-# a uniform applied field instead of the FEM solve (the fluid is the point)
-s = s[:s.index("\nfem:") + 1] + "field:\n  - {type: uniform, H: [8.0e4, 0, 0]}\n" + s[s.index("\nmagnetic:") + 1:]
-s = s.replace("  end_time: 2.0e-3", "  end_time: 3.0e-5").replace("      rate: 2.0e5", "      rate: 2.0e6")
-# a tight pressure tolerance: the slabs' DMDA and PETSc's own partition give the solver other
-# hierarchies, so the two agree to the tolerance (docs/parallel.md), and a fault shows above it
-s = s.replace("  solver: navier-stokes\n", "  solver: navier-stokes\n  pressure_tol: 1.0e-12\n")
 d3 = s.replace("grid: {cells: [40, 20, 1]}", "grid: {cells: [20, 10, 6]}")
 py = s.replace("periodic: [false, false, true]", "periodic: [false, true, true]").replace("    y_min: slip\n    y_max: slip\n", "")
 for name, t in (("d3", d3), ("py", py)):
@@ -411,18 +420,13 @@ PY
     # 300 steps, interval 10 sampled every 5 steps, with the replicated fluid and with
     # numerics.distributed_fluid
     : "${MAGSEP:?}"
-    /usr/bin/python3 - "$MS_SOURCE_DIR/tests/data/cases/hgms-small.yaml" "$WORK" <<'PY'
+    hgms_uniform "$WORK/uniform.yaml"
+    /usr/bin/python3 - "$WORK/uniform.yaml" "$WORK" <<'PY'
 import sys
 s = open(sys.argv[1]).read()
-s = s.replace("wire, material: steel, center: [8.0e-4, 5.0e-4, 5.0e-5], axis: [0, 0, 1], radius: 1.5e-4, magnetic: true}",
-              "wire, material: steel, center: [8.0e-4, 5.0e-4, 5.0e-5], axis: [0, 0, 1], radius: 1.5e-4}")
-s = s[:s.index("\nfem:") + 1] + "field:\n  - {type: uniform, H: [8.0e4, 0, 0]}\n" + s[s.index("\nmagnetic:") + 1:]
-s = s.replace("  end_time: 2.0e-3", "  end_time: 3.0e-5").replace("      rate: 2.0e5", "      rate: 2.0e6")
 # the water and the feed tenfold faster (0.5 m/s): particles cross the ranks' cut during the
 # run (4 migrations after the first decomposition, 2 of them between samples; at 0.05 m/s none)
 s = s.replace("velocity: [0.05, 0, 0]", "velocity: [0.5, 0, 0]")
-# (a tight pressure tolerance: the ranks' solves then agree far below the test's margins)
-s = s.replace("  solver: navier-stokes\n", "  solver: navier-stokes\n  pressure_tol: 1.0e-12\n")
 held = s.replace("  coupling: {interval: 10}", "  coupling: {interval: 10, sample_every: 5}")
 open(f"{sys.argv[2]}/every.yaml", "w").write(s)
 open(f"{sys.argv[2]}/held.yaml", "w").write(held)
