@@ -498,6 +498,22 @@ PY
     done
     n=$(/usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['particles'])" "$WORK/a/summary.json" 2>/dev/null || echo 0)
     [ "${n:-0}" -ge 1 ] || { echo "FAIL: no particle in the run: the test no longer covers the coupling"; FAILS=$((FAILS + 1)); }
+    # the 3-D pressure solve (GAMG, src/fluid/poisson.c) on 3 ranks: slabs along z of 2 layers,
+    # the middle rank has two neighbours, so a coarse row can get remote parts from both (with
+    # PETSc's default PtAP the fluid state and the checkpoint differed between runs: seen).
+    # hgms-small with a uniform field (no FEM solve) on 20 x 10 x 6 cells, 100 steps
+    hgms_uniform "$WORK/u.yaml"
+    sed -e 's/grid: {cells: \[40, 20, 1\]}/grid: {cells: [20, 10, 6]}/' -e 's/^  end_time: .*/  end_time: 1.0e-5/' \
+        -e 's/^numerics:/numerics:\n  distributed_fluid: true/' "$WORK/u.yaml" > "$WORK/d3.yaml"
+    grep -q "cells: \[20, 10, 6\]" "$WORK/d3.yaml" && grep -q "distributed_fluid: true" "$WORK/d3.yaml" && grep -q "end_time: 1.0e-5" "$WORK/d3.yaml" \
+      || { echo "FAIL: hgms-small.yaml changed: update this test"; FAILS=$((FAILS + 1)); }
+    for r in a3 b3; do
+      timeout 300 "${MPI[@]}" -np 3 "$MAGSEP" run "$WORK/d3.yaml" -o "$WORK/$r" --quiet --threads 1 \
+        || { echo "FAIL: magsep run -np 3 (3-D fluid), run $r (exit $?; 124: it hung)"; FAILS=$((FAILS + 1)); }
+    done
+    for f in checkpoint.bin fluid_state.bin particles_final.csv timeseries.csv; do
+      cmp "$WORK/a3/$f" "$WORK/b3/$f" || { echo "FAIL: two identical 3-D fluid runs on 3 ranks: $f differs"; FAILS=$((FAILS + 1)); }
+    done
     ;;
   *) echo "usage: mpi.sh traj|dipole|columns|checkpoint|cli|restart|fluid|fluid3d|fem|localmap|faults|sample|determinism"; exit 2 ;;
 esac
