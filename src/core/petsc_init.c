@@ -1,5 +1,6 @@
 #include "core/petsc_init.h"
 
+#include <dlfcn.h>
 #include <petscsys.h>
 #include <stdbool.h>
 #include <stdlib.h>
@@ -26,6 +27,25 @@ static void deterministic_products(void)
     if (!set) PetscOptionsSetValue(NULL, "-matptap_via", "allatonce");
 }
 
+// One BLAS thread (docs/parallel.md "The BLAS library's threads"). PETSc's vector operations
+// call BLAS; the OpenBLAS that Debian links (libopenblas0-pthread) splits a level-1 call of more
+// than 10000 entries (a dot product or an axpy of the pressure solve on a grid of 128 x 80
+// cells) over as many threads as the machine has cores, whatever --threads says. That makes
+// the results depend on the machine: the partial sums of a dot product are added in another
+// grouping (the 1e3-particle benchmark's digest differs between OPENBLAS_NUM_THREADS=1 and 2),
+// and after each call the worker spins in sched_yield on the other core for a while, which
+// doubled the processor time of that benchmark on one thread and took the core that a second
+// OpenMP thread needed. So, unless the user set OPENBLAS_NUM_THREADS, BLAS runs on the caller's
+// thread. Looked up at run time: other BLAS libraries (reference BLAS, BLIS) have no such
+// function and nothing is done.
+static void blas_one_thread(void)
+{
+    if (getenv("OPENBLAS_NUM_THREADS")) return; // the user's choice
+    void (*set_threads)(int) = NULL;
+    *(void**)&set_threads = dlsym(RTLD_DEFAULT, "openblas_set_num_threads"); // (POSIX's cast of an object pointer to a function)
+    if (set_threads) set_threads(1);
+}
+
 static void petsc_fini(void)
 {
     if (petsc_ours) {
@@ -40,6 +60,7 @@ ms_status core_petsc_init(const char* who)
     PetscInitialized(&done);
     if (done) {
         deterministic_products();
+        blas_one_thread();
         return MS_OK;
     }
     PetscOptionsSetValue(NULL, "-no_signal_handler", NULL);
@@ -50,5 +71,6 @@ ms_status core_petsc_init(const char* who)
     petsc_ours = true;
     atexit(petsc_fini);
     deterministic_products();
+    blas_one_thread();
     return MS_OK;
 }

@@ -18,6 +18,9 @@
 
 /// Loops over fewer items than this run on one thread.
 #define FL_PAR_MIN 65536
+/// 2-D grids of at most this many cells solve the pressure on one rank by a sparse LU
+/// factorisation (poisson.c; larger ones and 3-D grids by algebraic multigrid).
+#define FL_DIRECT_MAX_CELLS 65536
 
 typedef struct fl_grid {
     int n[3];        // cells per axis (n[2] = 1 in 2-D)
@@ -325,6 +328,9 @@ static inline bool fl_projected(const ms_fluid* f, int c, size_t q)
 
 // poisson.c
 ms_status fl_poisson_create(ms_fluid* f);
+/// Whether the pressure solve's default preconditioner is the direct one (a sparse LU,
+/// factored once): one rank, a 2-D grid of at most FL_DIRECT_MAX_CELLS cells, an outlet.
+bool fl_poisson_direct(const ms_fluid* f, int nranks);
 /// Solve L phi = b (b and phi cell fields in the slab's index space; Neumann walls, Dirichlet 0
 /// outlets, periodic).
 ms_status fl_poisson_solve(ms_fluid* f, const double* b, double* phi, int* its, double* res);

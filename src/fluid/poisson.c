@@ -63,6 +63,14 @@ static void node_ids(const fl_grid* G, size_t m, int id[3])
     id[2] = (int)(m / ((size_t)G->sx * (size_t)G->sy)) - G->g[2];
 }
 
+bool fl_poisson_direct(const ms_fluid* f, int nranks)
+{
+    // the LU factors of the 5-point operator in nested-dissection order hold O(n log n) entries
+    // in 2-D (37 per cell at 128 x 80: 7.5 times the operator; 36 MB at 256 x 256 by that
+    // growth); 3-D grids fill far more and keep the AMG
+    return nranks == 1 && f->g.dim == 2 && f->g.ncells <= FL_DIRECT_MAX_CELLS && !f->singular;
+}
+
 static ms_status assemble(ms_fluid* f, fl_poisson* P)
 {
     const fl_grid* G = &f->g;
@@ -221,10 +229,20 @@ ms_status fl_poisson_create(ms_fluid* f)
     PCHK(KSPGetPC(P->ksp, &pc));
     // default preconditioner, measured on these grids (bench/README-fluid.md): hypre BoomerAMG
     // in 2-D (about half the time of GAMG), PETSc's GAMG in 3-D (about a third of BoomerAMG's
-    // time with default settings); GAMG when PETSc was built without hypre
+    // time with default settings); GAMG when PETSc was built without hypre. A 2-D grid of at
+    // most FL_DIRECT_MAX_CELLS cells on one rank with an outlet (a regular operator) gets a
+    // sparse LU factorisation instead (PETSc's own, nested-dissection ordering), computed once
+    // here since the operator never changes: every solve is then a forward and a backward
+    // substitution, and CG stops after one iteration at round-off (docs/fluid.md "Pressure
+    // solver"; bench/README.md "Small cases on both cores (branch smallcase)": 3-8x less time
+    // in the pressure solve of the default case and of the 128 x 80 grid).
     PetscBool hypre = PETSC_FALSE;
     PCHK(PetscHasExternalPackage("hypre", &hypre));
-    if (hypre && G->dim == 2) {
+    if (fl_poisson_direct(f, nranks)) {
+        PCHK(PCSetType(pc, PCLU));
+        PCHK(PCFactorSetMatOrderingType(pc, MATORDERINGND));
+        PCHK(PCFactorSetFill(pc, 8.0)); // the fill measured at 128 x 80 (7.5): one allocation
+    } else if (hypre && G->dim == 2) {
         PCHK(PCSetType(pc, PCHYPRE));
         PCHK(PCHYPRESetType(pc, "boomeramg"));
     } else {
@@ -336,6 +354,11 @@ void fl_poisson_destroy(fl_poisson** pp)
 #else // no PETSc: analytic flows and the coupling only
 
 bool ms_fluid_have_solver(void) { return false; }
+bool fl_poisson_direct(const ms_fluid* f, int nranks)
+{
+    (void)f; (void)nranks;
+    return false;
+}
 ms_status fl_petsc_init(void) { return MS_ERR_UNSUPPORTED; }
 ms_status fl_poisson_create(ms_fluid* f)
 {
