@@ -2,10 +2,13 @@
 # Parallel efficiency of the coupled step, 1 against 2 threads (bench/README.md "Small cases on
 # both cores"): bench/cases/parallel-100k.yaml with 1e3, 1e4 and 1e5 particles at the same volume
 # fraction (the insertion box scaled with the count), and the built-in default case from t = 8 ms.
-# usage: bench/par-efficiency.sh MAGSEP [REPEATS] [LABEL]   (prints one line per run)
+# usage: bench/par-efficiency.sh MAGSEP [REPEATS] [LABEL] [PARALLEL_MIN]   (prints one line per run)
+# PARALLEL_MIN: passed as --parallel-min to every run (numerics.parallel_min_particles; default:
+# the case's), to measure whether a lower threshold pays at 322 and 1000 particles
 # Lines: LABEL case threads wall_s cpu_s mean_particles parallel_loops_per_step loops_on_a_team
 set -u
-bin=$1; reps=${2:-2}; label=${3:-run}
+bin=$1; reps=${2:-2}; label=${3:-run}; pmin=()
+[ -n "${4:-}" ] && pmin=(--parallel-min "$4")
 src=$(cd "$(dirname "$0")" && pwd)
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
@@ -17,7 +20,7 @@ grep -q "count: 1000$" "$tmp/p1k.yaml" && grep -q "2.95e-4, 2.7e-3" "$tmp/p1k.ya
 grep -q "2.95e-4, 4.5e-3" "$tmp/p10k.yaml" || { echo "par-efficiency: could not derive the 1e4 case" >&2; exit 1; }
 one() { # name file start steps threads
     local out
-    out=$("$bin" bench case "$2" --start "$3" --steps "$4" --threads "$5" 2>&1)
+    out=$("$bin" bench case "$2" --start "$3" --steps "$4" --threads "$5" "${pmin[@]}" 2>&1)
     local wall cpu np loops
     wall=$(echo "$out" | grep -o "timed steps [0-9.]* s" | head -1 | grep -o "[0-9.]*")
     cpu=$(echo "$out" | grep -o "processor time of the timed steps [0-9.]* s" | grep -o "[0-9.]*")
