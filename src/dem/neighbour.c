@@ -10,7 +10,12 @@
 #include <omp.h>
 #endif
 
+#include "core/simd.h"
 #include "dem/history.h"
+
+#if CORE_HAVE_AVX2
+#include <immintrin.h>
+#endif
 
 // ---------------------------------------------------------------------------------------------
 static ms_status pairs_reserve(dem_pairs* P, size_t np, bool rolling)
@@ -210,33 +215,160 @@ static ms_status sort_by_cell(ms_world* w, double rc)
 // owned-ghost with id_i < id_ghost (no self images); rows come in a fixed order (cells, then
 // index). Full lists (ordered mode) hold every partner but i's own images, each row sorted by
 // partner id.
+
+// The constants of one list row, shared by its candidate runs (list_cands, list_cands_avx2).
+typedef struct {
+    const double* restrict x;
+    const double* restrict rad;
+    const int64_t* restrict id;
+    const int64_t* restrict cidx;
+    size_t n, i;
+    bool full;
+    int kind;                 // 0: contact cut r_i + r_k + skin; 1: per-pair range cut; 2: single range
+    double xi0, xi1, xi2, ri, skin, range, pf, rcut2;
+    int64_t idi;
+} list_row_c;
+
+// The candidates cidx[q0 .. q1) of row i (one run of neighbour cells, in scan order): each
+// partner that passes is stored at out[cnt] while cnt < room; returns the new count. Without a
+// branch on the distance test (about 1 in 10 candidates passes, unpredictably): k is stored at
+// the next free place either way and kept if it passes.
+static inline __attribute__((always_inline)) int64_t list_cands(const list_row_c* L, int64_t q0, int64_t q1, int64_t* out,
+                                                               int64_t room, int64_t cnt)
+{
+    const double* restrict x = L->x;
+    const double* restrict rad = L->rad;
+    const int64_t* restrict id = L->id;
+    const int64_t* restrict cidx = L->cidx;
+    const size_t n = L->n, i = L->i;
+    const bool full = L->full;
+    const int kind = L->kind;
+    const double xi0 = L->xi0, xi1 = L->xi1, xi2 = L->xi2, ri = L->ri, skin = L->skin, range = L->range, pf = L->pf;
+    const double rcut2 = L->rcut2;
+    const int64_t idi = L->idi;
+    for (int64_t q = q0; q < q1; q++) {
+        size_t k = (size_t)cidx[q];
+        if (full) { if (id[k] == idi) continue; } // itself or its own periodic image
+        else if (k < n) { if (k <= i) continue; }
+        else if (id[k] <= idi) continue;
+        double ddx = x[3 * k] - xi0, ddy = x[3 * k + 1] - xi1, ddz = x[3 * k + 2] - xi2;
+        double d2 = ddx * ddx + ddy * ddy + ddz * ddz;
+        double cut2 = rcut2;
+        if (kind == 0) { double cut = ri + rad[k] + skin; cut2 = cut * cut; }
+        else if (kind == 1) {
+            double cut = pf * (ri + rad[k]);
+            cut = (cut < range ? cut : range) + skin;
+            cut2 = cut * cut;
+        }
+        if (cnt < room) out[cnt] = (int64_t)k;
+        cnt += d2 < cut2;
+    }
+    return cnt;
+}
+
+#if CORE_HAVE_AVX2
+// The lanes of mask m (bit k: lane k kept) moved to the front in order, for 4 int64 (as 8 32-bit halves).
+static const int32_t list_compact[16][8] = {
+    {0, 1, 2, 3, 4, 5, 6, 7}, {0, 1, 0, 1, 0, 1, 0, 1}, {2, 3, 0, 1, 0, 1, 0, 1}, {0, 1, 2, 3, 0, 1, 0, 1},
+    {4, 5, 0, 1, 0, 1, 0, 1}, {0, 1, 4, 5, 0, 1, 0, 1}, {2, 3, 4, 5, 0, 1, 0, 1}, {0, 1, 2, 3, 4, 5, 0, 1},
+    {6, 7, 0, 1, 0, 1, 0, 1}, {0, 1, 6, 7, 0, 1, 0, 1}, {2, 3, 6, 7, 0, 1, 0, 1}, {0, 1, 2, 3, 6, 7, 0, 1},
+    {4, 5, 6, 7, 0, 1, 0, 1}, {0, 1, 4, 5, 6, 7, 0, 1}, {2, 3, 4, 5, 6, 7, 0, 1}, {0, 1, 2, 3, 4, 5, 6, 7}};
+
+// list_cands with AVX2 (docs/architecture.md, "Vector kernels"): four candidates a step, their
+// positions and radii gathered, the same IEEE operations as list_cands in the same order (no
+// fused multiply-adds; min_pd(a, b) is a < b ? a : b), the passing partners packed to the front
+// in candidate order and stored at out[cnt]: the same row, bit for bit (test_mag_pairs
+// "range_list_pruned"). The tail of fewer than four candidates runs list_cands.
+static CORE_AVX2 __attribute__((noinline)) int64_t list_cands_avx2(const list_row_c* L, int64_t q0, int64_t q1, int64_t* out,
+                                                                  int64_t room, int64_t cnt)
+{
+    const __m256d xi0 = _mm256_set1_pd(L->xi0), xi1 = _mm256_set1_pd(L->xi1), xi2 = _mm256_set1_pd(L->xi2);
+    const __m256d ri = _mm256_set1_pd(L->ri), skin = _mm256_set1_pd(L->skin), range = _mm256_set1_pd(L->range);
+    const __m256d pf = _mm256_set1_pd(L->pf), rcut2 = _mm256_set1_pd(L->rcut2);
+    const __m256i iv = _mm256_set1_epi64x((int64_t)L->i), nv = _mm256_set1_epi64x((int64_t)L->n);
+    const __m256i idi = _mm256_set1_epi64x(L->idi);
+    const long long* idp = (const long long*)L->id;
+    int64_t q = q0;
+    for (; q + 4 <= q1; q += 4) {
+        const __m256i k = _mm256_loadu_si256((const __m256i*)&L->cidx[q]);
+        __m256i keep;
+        if (L->full) {
+            const __m256i idk = _mm256_i64gather_epi64(idp, k, 8);
+            keep = _mm256_xor_si256(_mm256_cmpeq_epi64(idk, idi), _mm256_set1_epi64x(-1));
+        } else {
+            const __m256i own = _mm256_cmpgt_epi64(nv, k); // k < n
+            keep = _mm256_and_si256(own, _mm256_cmpgt_epi64(k, iv));
+            if (_mm256_movemask_pd(_mm256_castsi256_pd(own)) != 15) { // ghosts: id[k] > id[i]
+                const __m256i gh = _mm256_xor_si256(own, _mm256_set1_epi64x(-1));
+                const __m256i idk = _mm256_mask_i64gather_epi64(_mm256_setzero_si256(), idp, k, gh, 8);
+                keep = _mm256_or_si256(keep, _mm256_and_si256(gh, _mm256_cmpgt_epi64(idk, idi)));
+            }
+        }
+        const int km = _mm256_movemask_pd(_mm256_castsi256_pd(keep));
+        if (!km) continue;
+        const __m256i k3 = _mm256_add_epi64(k, _mm256_add_epi64(k, k));
+        const __m256d ddx = _mm256_sub_pd(_mm256_i64gather_pd(L->x, k3, 8), xi0);
+        const __m256d ddy = _mm256_sub_pd(_mm256_i64gather_pd(L->x + 1, k3, 8), xi1);
+        const __m256d ddz = _mm256_sub_pd(_mm256_i64gather_pd(L->x + 2, k3, 8), xi2);
+        const __m256d d2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(ddx, ddx), _mm256_mul_pd(ddy, ddy)), _mm256_mul_pd(ddz, ddz));
+        __m256d cut2 = rcut2;
+        if (L->kind == 0) {
+            const __m256d cut = _mm256_add_pd(_mm256_add_pd(ri, _mm256_i64gather_pd(L->rad, k, 8)), skin);
+            cut2 = _mm256_mul_pd(cut, cut);
+        } else if (L->kind == 1) {
+            const __m256d c0 = _mm256_mul_pd(pf, _mm256_add_pd(ri, _mm256_i64gather_pd(L->rad, k, 8)));
+            const __m256d cut = _mm256_add_pd(_mm256_min_pd(c0, range), skin);
+            cut2 = _mm256_mul_pd(cut, cut);
+        }
+        const int m = km & _mm256_movemask_pd(_mm256_cmp_pd(d2, cut2, _CMP_LT_OQ));
+        if (!m) continue;
+        const __m256i packed = _mm256_permutevar8x32_epi32(k, _mm256_loadu_si256((const __m256i*)list_compact[m]));
+        const int pc = __builtin_popcount((unsigned)m);
+        if (cnt + 4 <= room) _mm256_storeu_si256((__m256i*)&out[cnt], packed);
+        else if (cnt < room) {
+            int64_t t[4];
+            _mm256_storeu_si256((__m256i*)t, packed);
+            for (int a = 0; a < pc && cnt + a < room; a++) out[cnt + a] = t[a];
+        }
+        cnt += pc;
+    }
+    return list_cands(L, q, q1, out, room, cnt);
+}
+#endif
+
 // Row i of a list: its partners in grid and scan order, written to out[0 .. room) (nothing when
 // out is NULL); returns the row's length, also past room. Full rows are then sorted by partner id
-// when they fit.
-static inline int64_t list_row(const ms_world* w, const dem_grid* g, double range, bool full, size_t i, int64_t* out, int64_t room)
+// when they fit. The scanned cells of one (dz, dy) line are consecutive in x, so their candidates
+// are one run of the grid's index (one call of list_cands, or of list_cands_avx2 when vec).
+static inline int64_t list_row(const ms_world* w, const dem_grid* g, double range, bool full, size_t i, int64_t* out, int64_t room,
+                               bool vec)
 {
     const dem_particles* p = &w->p;
-    const size_t n = p->n;
     const double skin = w->skin;
     const double* restrict x = p->x;
     const double* restrict rad = p->radius;
     const int64_t* restrict id = p->id;
     const int64_t* restrict cstart = g->start;
-    const int64_t* restrict cidx = g->idx;
     const int* ncl = g->nc;
-    const double rcut2 = (range + skin) * (range + skin);
     const double pf = range > 0 ? w->range_factor : 0.0;
     int64_t c = g->cof[i];
     int cx = (int)(c % ncl[0]), cy = (int)((c / ncl[0]) % ncl[1]), cz = (int)(c / ((int64_t)ncl[0] * ncl[1]));
     int64_t cnt = 0;
     if (!out) room = 0;
     const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2], ri = rad[i];
+    const list_row_c L = {.x = x, .rad = rad, .id = id, .cidx = g->idx, .n = p->n, .i = i, .full = full,
+                          .kind = range <= 0 ? 0 : (pf > 0 ? 1 : 2), .xi0 = xi0, .xi1 = xi1, .xi2 = xi2, .ri = ri,
+                          .skin = skin, .range = range, .pf = pf, .rcut2 = (range + skin) * (range + skin), .idi = id[i]};
+#if !CORE_HAVE_AVX2
+    (void)vec;
+#endif
     // A neighbour cell none of whose points lies within i's reach (the largest cut of any pair
     // of i: r_i + r_max + skin for contacts, min(range, f (r_i + r_max)) + skin for the range
     // lists) holds no partner of i and is not scanned. The gap from x_i to the cell along each axis (0 for the own column) is shrunk by a
     // margin of 1e-9 cell sizes against round-off in the cell assignment, so the skip is
-    // conservative: the list, and its order, are those of the full 27-cell scan (test_neighbour
-    // "range_list_pruned_equals_full").
+    // conservative: the list, and its order, are those of the full 27-cell scan (test_mag_pairs
+    // "range_list_pruned"). The skipped cells of a line are at its ends (the own column has gap 0),
+    // so the scanned ones stay consecutive.
     double gq[3][3] = {{0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}}; // [axis][d + 1]: squared gap
     double reach2 = INFINITY;
     if (!w->no_range_prune) {
@@ -264,31 +396,21 @@ static inline int64_t list_row(const ms_world* w, const dem_grid* g, double rang
             int y = cy + dy;
             if (y < 0 || y >= ncl[1]) continue;
             const double gyz = gq[2][dz + 1] + gq[1][dy + 1];
+            int x0 = ncl[0], x1 = -1; // the scanned cells of this line: x0 .. x1
             for (int dx = -1; dx <= 1; dx++) {
                 int xx = cx + dx;
                 if (xx < 0 || xx >= ncl[0]) continue;
                 if (gyz + gq[0][dx + 1] >= reach2) continue;
-                int64_t cc = ((int64_t)z * ncl[1] + y) * ncl[0] + xx;
-                for (int64_t q = cstart[cc]; q < cstart[cc + 1]; q++) {
-                    size_t k = (size_t)cidx[q];
-                    if (full) { if (id[k] == id[i]) continue; } // itself or its own periodic image
-                    else if (k < n) { if (k <= i) continue; }
-                    else if (id[k] <= id[i]) continue;
-                    double ddx = x[3 * k] - xi0, ddy = x[3 * k + 1] - xi1, ddz = x[3 * k + 2] - xi2;
-                    double d2 = ddx * ddx + ddy * ddy + ddz * ddz;
-                    double cut2 = rcut2;
-                    if (range <= 0) { double cut = ri + rad[k] + skin; cut2 = cut * cut; }
-                    else if (pf > 0) {
-                        double cut = pf * (ri + rad[k]);
-                        cut = (cut < range ? cut : range) + skin;
-                        cut2 = cut * cut;
-                    }
-                    // without a branch on the test (about 1 in 10 candidates passes, unpredictably):
-                    // k is stored at the next free place either way and kept if it passes
-                    if (cnt < room) out[cnt] = (int64_t)k;
-                    cnt += d2 < cut2;
-                }
+                if (xx < x0) x0 = xx;
+                x1 = xx;
             }
+            if (x1 < x0) continue;
+            const int64_t cl = ((int64_t)z * ncl[1] + y) * ncl[0];
+            const int64_t q0 = cstart[cl + x0], q1 = cstart[cl + x1 + 1];
+#if CORE_HAVE_AVX2
+            if (vec) { cnt = list_cands_avx2(&L, q0, q1, out, room, cnt); continue; }
+#endif
+            cnt = list_cands(&L, q0, q1, out, room, cnt);
         }
     }
     if (full && cnt <= room) { // insertion sort of the row by partner id (rows are short)
@@ -313,11 +435,12 @@ static inline int64_t list_row(const ms_world* w, const dem_grid* g, double rang
 void dem_list_pass(const ms_world* w, const dem_grid* g, double range, bool full, int pass, int64_t* start, int64_t* jout)
 {
     const size_t n = w->p.n;
+    const bool vec = core_simd_avx2();
 #pragma omp parallel for schedule(dynamic, DEM_LIST_BLOCK) if (DEM_PAR(w, n))
     for (size_t i = 0; i < n; i++) {
         MS_PAR_NOTE(DEM_LIST, i == 0);
-        if (!pass) start[i + 1] = list_row(w, g, range, full, i, NULL, 0);
-        else list_row(w, g, range, full, i, &jout[start[i]], start[i + 1] - start[i]); // room: the row's own length (list_row stores at cnt < room only)
+        if (!pass) start[i + 1] = list_row(w, g, range, full, i, NULL, 0, vec);
+        else list_row(w, g, range, full, i, &jout[start[i]], start[i + 1] - start[i], vec); // room: the row's own length (list_row stores at cnt < room only)
     }
 }
 
@@ -333,6 +456,7 @@ ms_status dem_list_count(ms_world* w, const dem_grid* g, double range, bool full
     const size_t n = w->p.n;
     const size_t nb = (n + DEM_LIST_BLOCK - 1) / DEM_LIST_BLOCK;
     const bool par = DEM_PAR(w, n);
+    const bool vec = core_simd_avx2();
     int team = 1;
 #ifdef MS_HAVE_OPENMP
     if (par) team = omp_get_max_threads();
@@ -356,7 +480,7 @@ ms_status dem_list_count(ms_world* w, const dem_grid* g, double range, bool full
             const size_t i1 = (b + 1) * DEM_LIST_BLOCK < n ? (b + 1) * DEM_LIST_BLOCK : n;
             for (size_t i = b * DEM_LIST_BLOCK; i < i1; i++) {
                 int64_t room = full_ ? 0 : end - cur;
-                int64_t cnt = list_row(w, g, range, full, i, room > 0 ? &stash[cur] : NULL, room);
+                int64_t cnt = list_row(w, g, range, full, i, room > 0 ? &stash[cur] : NULL, room, vec);
                 if (cnt > room && !full_) { // a new chunk for the block so far and this row
                     const int64_t have = cur - bstart, need = have + cnt + chunk;
                     int64_t at;
@@ -370,7 +494,7 @@ ms_status dem_list_count(ms_world* w, const dem_grid* g, double range, bool full
                         bstart = at;
                         cur = at + have;
                         end = at + need;
-                        cnt = list_row(w, g, range, full, i, &stash[cur], end - cur);
+                        cnt = list_row(w, g, range, full, i, &stash[cur], end - cur, vec);
                     }
                 }
                 start[i + 1] = cnt;

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/simd.h"
 #include "field/field.h"
 #include "magnetic/magnetic_internal.h"
 #include "magsep/magnetic.h"
@@ -182,7 +183,8 @@ static void test_per_pair_same_results(void** state)
 // The list builds skip the neighbour cells beyond a particle's reach (src/dem/neighbour.c
 // list_row): the range list and the contact list, row by row and in their order, are those of the
 // full 27-cell scan, in boxes with 0 to 3 periodic directions and with the single range (no
-// per-pair factor) too.
+// per-pair factor) too. Both scans are also run on the scalar candidate loop (list_cands) and on
+// its AVX2 version (list_cands_avx2, where the CPU has it): four lists, the same.
 static void test_range_list_pruned(void** state)
 {
     (void)state;
@@ -195,8 +197,9 @@ static void test_range_list_pruned(void** state)
         int64_t* ref[2] = {NULL, NULL};
         int64_t* cref[2] = {NULL, NULL};
         size_t nref = 0, ncref = 0;
-        for (int pass = 0; pass < 2; pass++) {
-            w->no_range_prune = pass == 1;
+        for (int pass = 0; pass < 4; pass++) {
+            w->no_range_prune = (pass & 1) == 1;
+            core_simd_set(pass >= 2 ? 0 : -1);
             assert_int_equal(dem_neighbour_build(w), MS_OK);
             const dem_particles* p = &w->p;
             const size_t np = w->rpairs.npairs;
@@ -213,17 +216,20 @@ static void test_range_list_pruned(void** state)
                 for (size_t k = 0; k < ncref; k++) cref[1][k] = p->id[w->pairs.j[k]] * 4 + (w->pairs.j[k] >= (int64_t)p->n);
                 continue;
             }
-            print_message("trial %d: contact list %zu pairs pruned, %zu scanning all cells\n", trial, ncref, w->pairs.npairs);
+            print_message("trial %d, %s: contact list %zu pairs pruned, %zu %s\n", trial, pass >= 2 ? "scalar" : "vector", ncref,
+                          w->pairs.npairs, pass & 1 ? "scanning all cells" : "pruned");
             assert_int_equal(w->pairs.npairs, ncref);
             for (size_t i = 0; i <= p->n; i++) assert_int_equal(w->pairs.start[i], cref[0][i]);
             for (size_t k = 0; k < ncref; k++)
                 assert_int_equal(p->id[w->pairs.j[k]] * 4 + (w->pairs.j[k] >= (int64_t)p->n), cref[1][k]);
-            print_message("trial %d: range list %zu pairs pruned, %zu scanning all cells\n", trial, nref, np);
+            print_message("trial %d, %s: range list %zu pairs pruned, %zu %s\n", trial, pass >= 2 ? "scalar" : "vector", nref, np,
+                          pass & 1 ? "scanning all cells" : "pruned");
             assert_int_equal(np, nref);
             for (size_t i = 0; i <= p->n; i++) assert_int_equal(w->rpairs.start[i], ref[0][i]);
             for (size_t k = 0; k < np; k++)
                 assert_int_equal(p->id[w->rpairs.j[k]] * 4 + (w->rpairs.j[k] >= (int64_t)p->n), ref[1][k]);
         }
+        core_simd_set(-1);
         free(ref[0]); free(ref[1]); free(cref[0]); free(cref[1]);
         setup_free(&s);
     }
