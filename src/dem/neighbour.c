@@ -217,10 +217,16 @@ static ms_status sort_by_cell(ms_world* w, double rc)
 // partner id.
 
 // The constants of one list row, shared by its candidate runs (list_cands, list_cands_avx2).
+// The candidates are read from the build's copy of the grid in cell order (list_soa): position
+// q of a run holds the point cidx[q] with its coordinates xs, ys, zs, radius rs and id ids[q], so
+// a run is read as consecutive memory.
 typedef struct {
-    const double* restrict x;
-    const double* restrict rad;
-    const int64_t* restrict id;
+    const double* restrict xs;
+    const double* restrict ys;
+    const double* restrict zs;
+    const double* restrict rs;
+    const int64_t* restrict ids;
+    const int64_t* restrict ks;   // the points, cidx[q], again in the copy (read past a run by the vector loop)
     const int64_t* restrict cidx;
     size_t n, i;
     bool full;
@@ -229,16 +235,56 @@ typedef struct {
     int64_t idi;
 } list_row_c;
 
-// The candidates cidx[q0 .. q1) of row i (one run of neighbour cells, in scan order): each
-// partner that passes is stored at out[cnt] while cnt < room; returns the new count. Without a
-// branch on the distance test (about 1 in 10 candidates passes, unpredictably): k is stored at
-// the next free place either way and kept if it passes.
+ms_status dem_list_soa(ms_world* w, const dem_grid* g)
+{
+    const int64_t nq = g->start[(int64_t)g->nc[0] * g->nc[1] * g->nc[2]];
+    const size_t need = (nq > 0 ? (size_t)nq : 0) + 4; // 4: the padding of a last vector
+    if (need > w->lsoa_cap) {
+        const size_t nc = need + need / 2 + 16;
+        double* q = ms_realloc(w->lsoa, sizeof(double) * 4 * w->lsoa_cap, sizeof(double) * 4 * nc);
+        if (!q) return ms_error(MS_ERR_NOMEM, "out of memory (neighbour lists)");
+        w->lsoa = q;
+        int64_t* qi = ms_realloc(w->lsoa_id, sizeof(int64_t) * 2 * w->lsoa_cap, sizeof(int64_t) * 2 * nc);
+        if (!qi) return ms_error(MS_ERR_NOMEM, "out of memory (neighbour lists)");
+        w->lsoa_id = qi;
+        w->lsoa_cap = nc;
+    }
+    const size_t cap = w->lsoa_cap;
+    const double* restrict x = w->p.x;
+    const double* restrict rad = w->p.radius;
+    const int64_t* restrict id = w->p.id;
+    const int64_t* restrict idx = g->idx;
+    double* restrict xs = w->lsoa;
+    int64_t* restrict ids = w->lsoa_id;
+#pragma omp parallel for schedule(static) if (DEM_PAR_LIGHT(w, (size_t)nq))
+    for (int64_t q = 0; q < nq; q++) {
+        const size_t k = (size_t)idx[q];
+        xs[q] = x[3 * k];
+        xs[cap + (size_t)q] = x[3 * k + 1];
+        xs[2 * cap + (size_t)q] = x[3 * k + 2];
+        xs[3 * cap + (size_t)q] = rad[k];
+        ids[q] = id[k];
+        ids[cap + (size_t)q] = (int64_t)k;
+    }
+    for (size_t q = (size_t)(nq > 0 ? nq : 0); q < (size_t)(nq > 0 ? nq : 0) + 4; q++) { // the padding a last vector reads (masked)
+        xs[q] = xs[cap + q] = xs[2 * cap + q] = xs[3 * cap + q] = 0.0;
+        ids[q] = ids[cap + q] = 0;
+    }
+    return MS_OK;
+}
+
+// The candidates q0 .. q1 of row i (one run of neighbour cells, in scan order): each partner
+// that passes is stored at out[cnt] while cnt < room; returns the new count. Without a branch on
+// the distance test (about 1 in 10 candidates passes, unpredictably): k is stored at the next
+// free place either way and kept if it passes.
 static inline __attribute__((always_inline)) int64_t list_cands(const list_row_c* L, int64_t q0, int64_t q1, int64_t* out,
                                                                int64_t room, int64_t cnt)
 {
-    const double* restrict x = L->x;
-    const double* restrict rad = L->rad;
-    const int64_t* restrict id = L->id;
+    const double* restrict xs = L->xs;
+    const double* restrict ys = L->ys;
+    const double* restrict zs = L->zs;
+    const double* restrict rs = L->rs;
+    const int64_t* restrict ids = L->ids;
     const int64_t* restrict cidx = L->cidx;
     const size_t n = L->n, i = L->i;
     const bool full = L->full;
@@ -248,15 +294,15 @@ static inline __attribute__((always_inline)) int64_t list_cands(const list_row_c
     const int64_t idi = L->idi;
     for (int64_t q = q0; q < q1; q++) {
         size_t k = (size_t)cidx[q];
-        if (full) { if (id[k] == idi) continue; } // itself or its own periodic image
+        if (full) { if (ids[q] == idi) continue; } // itself or its own periodic image
         else if (k < n) { if (k <= i) continue; }
-        else if (id[k] <= idi) continue;
-        double ddx = x[3 * k] - xi0, ddy = x[3 * k + 1] - xi1, ddz = x[3 * k + 2] - xi2;
+        else if (ids[q] <= idi) continue;
+        double ddx = xs[q] - xi0, ddy = ys[q] - xi1, ddz = zs[q] - xi2;
         double d2 = ddx * ddx + ddy * ddy + ddz * ddz;
         double cut2 = rcut2;
-        if (kind == 0) { double cut = ri + rad[k] + skin; cut2 = cut * cut; }
+        if (kind == 0) { double cut = ri + rs[q] + skin; cut2 = cut * cut; }
         else if (kind == 1) {
-            double cut = pf * (ri + rad[k]);
+            double cut = pf * (ri + rs[q]);
             cut = (cut < range ? cut : range) + skin;
             cut2 = cut * cut;
         }
@@ -274,11 +320,11 @@ static const int32_t list_compact[16][8] = {
     {6, 7, 0, 1, 0, 1, 0, 1}, {0, 1, 6, 7, 0, 1, 0, 1}, {2, 3, 6, 7, 0, 1, 0, 1}, {0, 1, 2, 3, 6, 7, 0, 1},
     {4, 5, 6, 7, 0, 1, 0, 1}, {0, 1, 4, 5, 6, 7, 0, 1}, {2, 3, 4, 5, 6, 7, 0, 1}, {0, 1, 2, 3, 4, 5, 6, 7}};
 
-// list_cands with AVX2 (docs/architecture.md, "Vector kernels"): four candidates a step, their
-// positions and radii gathered, the same IEEE operations as list_cands in the same order (no
-// fused multiply-adds; min_pd(a, b) is a < b ? a : b), the passing partners packed to the front
-// in candidate order and stored at out[cnt]: the same row, bit for bit (test_mag_pairs
-// "range_list_pruned"). The tail of fewer than four candidates runs list_cands.
+// list_cands with AVX2 (docs/architecture.md, "Vector kernels"): four consecutive candidates a
+// step, the same IEEE operations as list_cands in the same order (no fused multiply-adds;
+// min_pd(a, b) is a < b ? a : b), the passing partners packed to the front in candidate order
+// and stored at out[cnt]: the same row, bit for bit (test_mag_pairs "range_list_pruned"). A last
+// vector of fewer than four candidates is masked (list_soa pads the copy by 4).
 static CORE_AVX2 __attribute__((noinline)) int64_t list_cands_avx2(const list_row_c* L, int64_t q0, int64_t q1, int64_t* out,
                                                                   int64_t room, int64_t cnt)
 {
@@ -286,58 +332,52 @@ static CORE_AVX2 __attribute__((noinline)) int64_t list_cands_avx2(const list_ro
     const __m256d ri = _mm256_set1_pd(L->ri), skin = _mm256_set1_pd(L->skin), range = _mm256_set1_pd(L->range);
     const __m256d pf = _mm256_set1_pd(L->pf), rcut2 = _mm256_set1_pd(L->rcut2);
     const __m256i iv = _mm256_set1_epi64x((int64_t)L->i), nv = _mm256_set1_epi64x((int64_t)L->n);
-    const __m256i idi = _mm256_set1_epi64x(L->idi);
-    const long long* idp = (const long long*)L->id;
-    int64_t q = q0;
-    for (; q + 4 <= q1; q += 4) {
-        const __m256i k = _mm256_loadu_si256((const __m256i*)&L->cidx[q]);
+    const __m256i idi = _mm256_set1_epi64x(L->idi), ones = _mm256_set1_epi64x(-1);
+    const bool full = L->full;
+    const int kind = L->kind;
+    const __m256i lane = _mm256_set_epi64x(3, 2, 1, 0);
+    for (int64_t q = q0; q < q1; q += 4) {
+        const __m256i k = _mm256_loadu_si256((const __m256i*)&L->ks[q]);
+        const __m256i idk = _mm256_loadu_si256((const __m256i*)&L->ids[q]);
         __m256i keep;
-        if (L->full) {
-            const __m256i idk = _mm256_i64gather_epi64(idp, k, 8);
-            keep = _mm256_xor_si256(_mm256_cmpeq_epi64(idk, idi), _mm256_set1_epi64x(-1));
-        } else {
-            const __m256i own = _mm256_cmpgt_epi64(nv, k); // k < n
-            keep = _mm256_and_si256(own, _mm256_cmpgt_epi64(k, iv));
-            if (_mm256_movemask_pd(_mm256_castsi256_pd(own)) != 15) { // ghosts: id[k] > id[i]
-                const __m256i gh = _mm256_xor_si256(own, _mm256_set1_epi64x(-1));
-                const __m256i idk = _mm256_mask_i64gather_epi64(_mm256_setzero_si256(), idp, k, gh, 8);
-                keep = _mm256_or_si256(keep, _mm256_and_si256(gh, _mm256_cmpgt_epi64(idk, idi)));
-            }
+        if (full) keep = _mm256_xor_si256(_mm256_cmpeq_epi64(idk, idi), ones);
+        else { // owned: k > i; ghost: id[k] > id[i]
+            const __m256i own = _mm256_cmpgt_epi64(nv, k);
+            keep = _mm256_blendv_epi8(_mm256_cmpgt_epi64(idk, idi), _mm256_cmpgt_epi64(k, iv), own);
         }
-        const int km = _mm256_movemask_pd(_mm256_castsi256_pd(keep));
-        if (!km) continue;
-        const __m256i k3 = _mm256_add_epi64(k, _mm256_add_epi64(k, k));
-        const __m256d ddx = _mm256_sub_pd(_mm256_i64gather_pd(L->x, k3, 8), xi0);
-        const __m256d ddy = _mm256_sub_pd(_mm256_i64gather_pd(L->x + 1, k3, 8), xi1);
-        const __m256d ddz = _mm256_sub_pd(_mm256_i64gather_pd(L->x + 2, k3, 8), xi2);
+        // the lanes q + l < q1 (a last vector reads into the next run or the padding)
+        keep = _mm256_and_si256(keep, _mm256_cmpgt_epi64(_mm256_set1_epi64x(q1 - q), lane));
+        const __m256d ddx = _mm256_sub_pd(_mm256_loadu_pd(&L->xs[q]), xi0);
+        const __m256d ddy = _mm256_sub_pd(_mm256_loadu_pd(&L->ys[q]), xi1);
+        const __m256d ddz = _mm256_sub_pd(_mm256_loadu_pd(&L->zs[q]), xi2);
         const __m256d d2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(ddx, ddx), _mm256_mul_pd(ddy, ddy)), _mm256_mul_pd(ddz, ddz));
         __m256d cut2 = rcut2;
-        if (L->kind == 0) {
-            const __m256d cut = _mm256_add_pd(_mm256_add_pd(ri, _mm256_i64gather_pd(L->rad, k, 8)), skin);
+        if (kind == 0) {
+            const __m256d cut = _mm256_add_pd(_mm256_add_pd(ri, _mm256_loadu_pd(&L->rs[q])), skin);
             cut2 = _mm256_mul_pd(cut, cut);
-        } else if (L->kind == 1) {
-            const __m256d c0 = _mm256_mul_pd(pf, _mm256_add_pd(ri, _mm256_i64gather_pd(L->rad, k, 8)));
+        } else if (kind == 1) {
+            const __m256d c0 = _mm256_mul_pd(pf, _mm256_add_pd(ri, _mm256_loadu_pd(&L->rs[q])));
             const __m256d cut = _mm256_add_pd(_mm256_min_pd(c0, range), skin);
             cut2 = _mm256_mul_pd(cut, cut);
         }
-        const int m = km & _mm256_movemask_pd(_mm256_cmp_pd(d2, cut2, _CMP_LT_OQ));
-        if (!m) continue;
+        // without a branch on the tests (as list_cands): the packed lanes are stored either way
+        const int m = _mm256_movemask_pd(_mm256_and_pd(_mm256_castsi256_pd(keep), _mm256_cmp_pd(d2, cut2, _CMP_LT_OQ)));
         const __m256i packed = _mm256_permutevar8x32_epi32(k, _mm256_loadu_si256((const __m256i*)list_compact[m]));
         const int pc = __builtin_popcount((unsigned)m);
         if (cnt + 4 <= room) _mm256_storeu_si256((__m256i*)&out[cnt], packed);
         else if (cnt < room) {
             int64_t t[4];
             _mm256_storeu_si256((__m256i*)t, packed);
-            for (int a = 0; a < pc && cnt + a < room; a++) out[cnt + a] = t[a];
+            for (int c = 0; c < pc && cnt + c < room; c++) out[cnt + c] = t[c];
         }
         cnt += pc;
     }
-    return list_cands(L, q, q1, out, room, cnt);
+    return cnt;
 }
 #endif
 
-// Row i of a list: its partners in grid and scan order, written to out[0 .. room) (nothing when
-// out is NULL); returns the row's length, also past room. Full rows are then sorted by partner id
+// Row i of a list (w->lsoa: list_soa of g): its partners in grid and scan order, written to
+// out[0 .. room) (nothing when out is NULL); returns the row's length, also past room. Full rows are then sorted by partner id
 // when they fit. The scanned cells of one (dz, dy) line are consecutive in x, so their candidates
 // are one run of the grid's index (one call of list_cands, or of list_cands_avx2 when vec).
 static inline int64_t list_row(const ms_world* w, const dem_grid* g, double range, bool full, size_t i, int64_t* out, int64_t room,
@@ -356,7 +396,8 @@ static inline int64_t list_row(const ms_world* w, const dem_grid* g, double rang
     int64_t cnt = 0;
     if (!out) room = 0;
     const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2], ri = rad[i];
-    const list_row_c L = {.x = x, .rad = rad, .id = id, .cidx = g->idx, .n = p->n, .i = i, .full = full,
+    const size_t cap = w->lsoa_cap;
+    const list_row_c L = {.xs = w->lsoa, .ys = w->lsoa + cap, .zs = w->lsoa + 2 * cap, .rs = w->lsoa + 3 * cap, .ids = w->lsoa_id, .ks = w->lsoa_id + cap, .cidx = g->idx, .n = p->n, .i = i, .full = full,
                           .kind = range <= 0 ? 0 : (pf > 0 ? 1 : 2), .xi0 = xi0, .xi1 = xi1, .xi2 = xi2, .ri = ri,
                           .skin = skin, .range = range, .pf = pf, .rcut2 = (range + skin) * (range + skin), .idi = id[i]};
 #if !CORE_HAVE_AVX2
@@ -432,16 +473,18 @@ static inline int64_t list_row(const ms_world* w, const dem_grid* g, double rang
 // owned-ghost with id_i < id_ghost (no self images); rows come in a fixed order (cells, then
 // index). Full lists (ordered mode) hold every partner but i's own images, each row sorted by
 // partner id.
-void dem_list_pass(const ms_world* w, const dem_grid* g, double range, bool full, int pass, int64_t* start, int64_t* jout)
+ms_status dem_list_pass(ms_world* w, const dem_grid* g, double range, bool full, int pass, int64_t* start, int64_t* jout)
 {
     const size_t n = w->p.n;
     const bool vec = core_simd_avx2();
+    MS_TRY(dem_list_soa(w, g));
 #pragma omp parallel for schedule(dynamic, DEM_LIST_BLOCK) if (DEM_PAR(w, n))
     for (size_t i = 0; i < n; i++) {
         MS_PAR_NOTE(DEM_LIST, i == 0);
         if (!pass) start[i + 1] = list_row(w, g, range, full, i, NULL, 0, vec);
         else list_row(w, g, range, full, i, &jout[start[i]], start[i + 1] - start[i], vec); // room: the row's own length (list_row stores at cnt < room only)
     }
+    return MS_OK;
 }
 
 // The count pass that keeps its rows (bench/README.md "List builds"): each thread takes chunks
@@ -457,6 +500,7 @@ ms_status dem_list_count(ms_world* w, const dem_grid* g, double range, bool full
     const size_t nb = (n + DEM_LIST_BLOCK - 1) / DEM_LIST_BLOCK;
     const bool par = DEM_PAR(w, n);
     const bool vec = core_simd_avx2();
+    MS_TRY(dem_list_soa(w, g));
     int team = 1;
 #ifdef MS_HAVE_OPENMP
     if (par) team = omp_get_max_threads();
@@ -507,12 +551,11 @@ ms_status dem_list_count(ms_world* w, const dem_grid* g, double range, bool full
     return MS_OK;
 }
 
-void dem_list_fill(ms_world* w, const dem_grid* g, double range, bool full, const int64_t* start, int64_t* jout)
+ms_status dem_list_fill(ms_world* w, const dem_grid* g, double range, bool full, const int64_t* start, int64_t* jout)
 {
     const size_t n = w->p.n;
     if (!w->lstash_ok) {
-        dem_list_pass(w, g, range, full, 1, (int64_t*)start, jout);
-        return;
+        return dem_list_pass(w, g, range, full, 1, (int64_t*)start, jout);
     }
     const size_t nb = (n + DEM_LIST_BLOCK - 1) / DEM_LIST_BLOCK;
     const int64_t* restrict stash = w->lstash;
@@ -523,6 +566,7 @@ void dem_list_fill(ms_world* w, const dem_grid* g, double range, bool full, cons
         if (len > 0) memcpy(&jout[start[i0]], &stash[boff[b]], sizeof(int64_t) * (size_t)len);
     }
     w->lstash_ok = false;
+    return MS_OK;
 }
 
 static ms_status range_list_build(ms_world* w)
@@ -536,7 +580,7 @@ static ms_status range_list_build(ms_world* w)
     for (size_t i = 0; i < n; i++) R->start[i + 1] += R->start[i];
     size_t np = (size_t)R->start[n];
     DEM_GROW(R->j, int64_t, R->cap, np + 1);
-    dem_list_fill(w, &w->rgrid, w->range, false, R->start, R->j);
+    MS_TRY(dem_list_fill(w, &w->rgrid, w->range, false, R->start, R->j));
     R->npairs = np;
     return MS_OK;
 }
@@ -716,7 +760,8 @@ ms_status dem_serial_build(ms_world* w)
     for (size_t i = 0; i < n; i++) start[i + 1] += start[i];
     st = pairs_reserve(P, (size_t)start[n], w->any_rolling);
     if (st != MS_OK) goto done;
-    dem_list_fill(w, &w->grid, 0.0, false, start, P->j);
+    st = dem_list_fill(w, &w->grid, 0.0, false, start, P->j);
+    if (st != MS_OK) goto done;
     P->npairs = (size_t)start[n];
     if (w->law_rows) { // several laws: each row by law (world.h), before the history is carried
         st = dem_law_rows(w, n, start, P->j, &P->seg, &P->seg_cap);

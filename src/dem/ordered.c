@@ -125,7 +125,7 @@ static ms_status full_list_build(ms_world* w, dem_grid* g, double range, dem_ful
 {
     const size_t n = w->p.n;
     DEM_GROW(L->start, int64_t, L->start_cap, n + 1);
-    dem_list_pass(w, g, range, true, 0, L->start, NULL);
+    MS_TRY(dem_list_pass(w, g, range, true, 0, L->start, NULL));
     L->start[0] = 0;
     for (size_t i = 0; i < n; i++) L->start[i + 1] += L->start[i];
     size_t ne = (size_t)L->start[n];
@@ -144,7 +144,7 @@ static ms_status full_list_build(ms_world* w, dem_grid* g, double range, dem_ful
         }
         L->cap = nc;
     }
-    dem_list_pass(w, g, range, true, 1, L->start, L->j);
+    MS_TRY(dem_list_pass(w, g, range, true, 1, L->start, L->j));
     L->n = ne;
     return MS_OK;
 }

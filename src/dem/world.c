@@ -196,6 +196,8 @@ void ms_world_destroy(ms_world** pw)
     ms_free(w->x_build, 0);
     ms_free(w->lstash, 0);
     ms_free(w->lstash_block, 0);
+    ms_free(w->lsoa, 0);
+    ms_free(w->lsoa_id, 0);
     dem_grid* gs[2] = {&w->grid, &w->rgrid};
     for (int k = 0; k < 2; k++) { ms_free(gs[k]->start, 0); ms_free(gs[k]->idx, 0); ms_free(gs[k]->cof, 0); }
     ms_free(w->rpairs.start, 0); ms_free(w->rpairs.j, 0);

@@ -349,6 +349,12 @@ struct ms_world {
     int64_t* lstash_block;  // where each block of DEM_LIST_BLOCK rows starts in lstash
     size_t lstash_block_cap;
     bool lstash_ok;         // the last count kept every row
+    // the list builds' copy of the scanned grid in its cell order (neighbour.c dem_list_soa), at
+    // index q of the grid's idx: x, y, z, radius (lsoa, each lsoa_cap doubles), the id and the
+    // point idx[q] (lsoa_id, each lsoa_cap), 4 zero entries after the last
+    double* lsoa;
+    int64_t* lsoa_id;
+    size_t lsoa_cap;
 
     gsl_rng* rng;
     dem_set_state* set_state;
@@ -460,8 +466,11 @@ ms_status dem_reduce(ms_world* w, double* v, int k, int op);
 double dem_pair_cut_max(const ms_world* w);
 /// MS_ERR_INPUT unless every periodic length exceeds 2 rc.
 ms_status dem_periodic_check(const ms_world* w, double rc);
+/// The list sweeps' copy of grid g in its cell order (w->lsoa, w->lsoa_id: positions, radii,
+/// ids, points), made by dem_list_pass and dem_list_count at their start.
+ms_status dem_list_soa(ms_world* w, const dem_grid* g);
 /// One pass (0 count, 1 fill) of a half (serial) or full (ordered, rows by partner id) list.
-void dem_list_pass(const ms_world* w, const dem_grid* g, double range, bool full, int pass, int64_t* start, int64_t* jout);
+ms_status dem_list_pass(ms_world* w, const dem_grid* g, double range, bool full, int pass, int64_t* start, int64_t* jout);
 /// Rows per block of the list sweeps (the dynamic schedule's chunk).
 #define DEM_LIST_BLOCK 256
 /// dem_list_pass's pass 0 (start[i + 1] = the count of row i), keeping the rows found in
@@ -470,7 +479,7 @@ void dem_list_pass(const ms_world* w, const dem_grid* g, double range, bool full
 /// dem_list_pass, bit for bit, whatever the thread count.
 ms_status dem_list_count(ms_world* w, const dem_grid* g, double range, bool full, int64_t* start, size_t guess);
 /// dem_list_pass's pass 1 after dem_list_count and the prefix sum of start.
-void dem_list_fill(ms_world* w, const dem_grid* g, double range, bool full, const int64_t* start, int64_t* jout);
+ms_status dem_list_fill(ms_world* w, const dem_grid* g, double range, bool full, const int64_t* start, int64_t* jout);
 ms_status dem_grid_build(const double* x, size_t m, double rc, dem_grid* g);
 void dem_wrap_periodic(ms_world* w);
 ms_status dem_sort_by_cell(ms_world* w, double rc);

@@ -132,12 +132,12 @@ static void test_list_count_keeps_rows(void** state)
             const double range = list ? w->range : 0.0;
             int64_t* s0 = calloc((size_t)n + 1, sizeof(int64_t));
             int64_t* s1 = calloc((size_t)n + 1, sizeof(int64_t));
-            dem_list_pass(w, g, range, false, 0, s0, NULL);
+            assert_int_equal(dem_list_pass(w, g, range, false, 0, s0, NULL), MS_OK);
             for (int i = 0; i < n; i++) s0[i + 1] += s0[i];
             const size_t np = (size_t)s0[n];
             int64_t* j0 = malloc(sizeof(int64_t) * np);
             int64_t* j1 = malloc(sizeof(int64_t) * np);
-            dem_list_pass(w, g, range, false, 1, s0, j0);
+            assert_int_equal(dem_list_pass(w, g, range, false, 1, s0, j0), MS_OK);
             for (int pass = 0; pass < 2; pass++) { // guess 0 (the first list of the world: too small), then np
                 assert_int_equal(dem_list_count(w, g, range, false, s1, pass ? np : 0), MS_OK);
                 print_message("team %d %s list, guess %zu: %zu pairs, rows kept: %d\n", team, list ? "range" : "contact",
@@ -145,7 +145,7 @@ static void test_list_count_keeps_rows(void** state)
                 assert_int_equal(w->lstash_ok, pass == 1 || list == 0);
                 for (int i = 0; i < n; i++) s1[i + 1] += s1[i];
                 memset(j1, 0xff, sizeof(int64_t) * np);
-                dem_list_fill(w, g, range, false, s1, j1);
+                assert_int_equal(dem_list_fill(w, g, range, false, s1, j1), MS_OK);
                 assert_memory_equal(s0, s1, sizeof(int64_t) * ((size_t)n + 1));
                 assert_memory_equal(j0, j1, sizeof(int64_t) * np);
             }

@@ -184,7 +184,23 @@ static void test_per_pair_same_results(void** state)
 // list_row): the range list and the contact list, row by row and in their order, are those of the
 // full 27-cell scan, in boxes with 0 to 3 periodic directions and with the single range (no
 // per-pair factor) too. Both scans are also run on the scalar candidate loop (list_cands) and on
-// its AVX2 version (list_cands_avx2, where the CPU has it): four lists, the same.
+// its AVX2 version (list_cands_avx2, where the CPU has it): four lists, the same. So are the full
+// range lists of the ordered mode (every partner, rows by partner id) from the same grid, and each
+// full row holds at least the partners of the half row.
+static int64_t* full_range_codes(ms_world* w, int64_t** start_out)
+{
+    const dem_particles* p = &w->p;
+    int64_t* start = malloc(sizeof(int64_t) * (p->n + 1));
+    assert_int_equal(dem_list_pass(w, &w->rgrid, w->range, true, 0, start, NULL), MS_OK);
+    start[0] = 0;
+    for (size_t i = 0; i < p->n; i++) start[i + 1] += start[i];
+    int64_t* j = malloc(sizeof(int64_t) * ((size_t)start[p->n] + 1));
+    assert_int_equal(dem_list_pass(w, &w->rgrid, w->range, true, 1, start, j), MS_OK);
+    for (int64_t k = 0; k < start[p->n]; k++) j[k] = p->id[j[k]] * 4 + (j[k] >= (int64_t)p->n);
+    *start_out = start;
+    return j;
+}
+
 static void test_range_list_pruned(void** state)
 {
     (void)state;
@@ -196,6 +212,7 @@ static void test_range_list_pruned(void** state)
         if (trial == 4) w->range_factor = 0.0;
         int64_t* ref[2] = {NULL, NULL};
         int64_t* cref[2] = {NULL, NULL};
+        int64_t *fstart0 = NULL, *fj0 = NULL;
         size_t nref = 0, ncref = 0;
         for (int pass = 0; pass < 4; pass++) {
             w->no_range_prune = (pass & 1) == 1;
@@ -203,6 +220,21 @@ static void test_range_list_pruned(void** state)
             assert_int_equal(dem_neighbour_build(w), MS_OK);
             const dem_particles* p = &w->p;
             const size_t np = w->rpairs.npairs;
+            int64_t* fstart = NULL;
+            int64_t* fj = full_range_codes(w, &fstart);
+            for (size_t i = 0; i < p->n; i++) // each half row's partners are in the full row (sorted by id)
+                for (int64_t k = w->rpairs.start[i]; k < w->rpairs.start[i + 1]; k++) {
+                    const int64_t code = p->id[w->rpairs.j[k]] * 4 + (w->rpairs.j[k] >= (int64_t)p->n);
+                    bool found = false;
+                    for (int64_t q = fstart[i]; q < fstart[i + 1] && !found; q++) found = fj[q] == code;
+                    assert_true(found);
+                }
+            if (pass == 0) { fstart0 = fstart; fj0 = fj; }
+            else {
+                for (size_t i = 0; i <= p->n; i++) assert_int_equal(fstart[i], fstart0[i]);
+                for (int64_t k = 0; k < fstart[p->n]; k++) assert_int_equal(fj[k], fj0[k]);
+                free(fstart); free(fj);
+            }
             if (pass == 0) {
                 nref = np;
                 ref[0] = malloc(sizeof(int64_t) * (p->n + 1));
@@ -230,6 +262,9 @@ static void test_range_list_pruned(void** state)
                 assert_int_equal(p->id[w->rpairs.j[k]] * 4 + (w->rpairs.j[k] >= (int64_t)p->n), ref[1][k]);
         }
         core_simd_set(-1);
+        print_message("trial %d: full range list %lld entries, half list %zu\n", trial, (long long)fstart0[w->p.n], nref);
+        if (trial == 0) assert_int_equal(fstart0[w->p.n], 2 * (int64_t)nref); // no ghosts: each pair twice
+        free(fstart0); free(fj0);
         free(ref[0]); free(ref[1]); free(cref[0]); free(cref[1]);
         setup_free(&s);
     }
