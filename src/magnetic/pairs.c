@@ -97,29 +97,38 @@ static ms_status scan(ms_magnetic* M, const int64_t* rs, const int64_t* rj, bool
     const dem_particles* p = &w->p;
     const size_t n = p->n, C = M->chunk;
     const bool half = M->be->half;
-    const uint8_t* mg = M->magn;
+    const uint8_t* restrict mg = M->magn;
+    const int64_t* restrict gsrc = p->ghost_src;
+    int64_t* restrict fstart = M->fstart;
+    int32_t* restrict cj = M->cj;
+    int64_t own = 0; // the counts in locals, the far slots' arrays grown only when full
     size_t e = 0, s = 0;
     for (size_t i = 0; i < n; i++) {
         if (!mg[i]) continue;
+        int64_t cnt = 0;
         for (int64_t k = rs[i]; k < rs[i + 1]; k++) {
             const size_t j = (size_t)rj[k];
             // the owner of a periodic ghost (half list); a ghost of another rank is its own code
-            const size_t o = j < n || !half ? j : (size_t)p->ghost_src[j];
+            const size_t o = j < n || !half ? j : (size_t)gsrc[j];
             if (!(o < n ? mg[o] : w->materials[p->material[o]].chi > 0.0)) continue;
             if (!fill) {
-                M->fstart[i + 1]++;
-                if (half && j < n) { hist[ceil_log2(j - i)]++; (*owned)++; }
+                cnt++;
+                if (half && j < n) { hist[ceil_log2(j - i)]++; own++; }
             } else if (half && (j >= n || j / C > i / C + 1)) {
-                MS_TRY(GROW(M->farpos, M->farpos_cap, s + 1));
-                MS_TRY(GROW(M->farown, M->farown_cap, s + 1));
+                if (s >= M->farpos_cap || s >= M->farown_cap) {
+                    MS_TRY(GROW(M->farpos, M->farpos_cap, s + 1));
+                    MS_TRY(GROW(M->farown, M->farown_cap, s + 1));
+                }
                 M->farpos[s] = (int32_t)j;
                 M->farown[s] = (int32_t)o;
                 M->fts[o + 1]++;
-                M->cj[e++] = -(int32_t)(s + 1);
+                cj[e++] = -(int32_t)(s + 1);
                 s++;
-            } else M->cj[e++] = (int32_t)j;
+            } else cj[e++] = (int32_t)j;
         }
+        if (!fill) fstart[i + 1] += cnt;
     }
+    if (!fill) *owned += own;
     if (fill) M->nfar = s;
     return MS_OK;
 }
