@@ -36,8 +36,12 @@ static inline void cross3(const double* a, const double* b, double* c)
 static inline void add3(double* a, const double* b) { a[0] += b[0]; a[1] += b[1]; a[2] += b[2]; }
 
 /// A contact law's force evaluation (see hertz_mindlin for the arguments).
+/// slide: NULL for the whole law; else the law without the Coulomb cap, and *slide = 1 if the
+/// cap applies (the spring, F, U are then not the law's: the caller evaluates the contact again
+/// with NULL), 0 if not (then every output is bitwise the whole law's).
 typedef void (*contact_eval)(const dem_pair_coef* c, double rstar, double mstar, double dn, const double n[3],
-                             const double vrel[3], double dt, double xi[3], double F[3], double U[3], double* fn_mag);
+                             const double vrel[3], double dt, double xi[3], double F[3], double U[3], double* fn_mag,
+                             int64_t* slide);
 
 // ---------------------------------------------------------------------------------------------
 // Hertz-Mindlin, the first contact model.
@@ -46,8 +50,12 @@ typedef void (*contact_eval)(const dem_pair_coef* c, double rstar, double mstar,
 /// tangent plane (keeping its length) and advanced by v_t dt; F_t = -st xi - ct v_t, capped at
 /// mu |fn| (gross sliding: the spring then carries the capped force alone). Returns the force on
 /// i (normal part -fn n) in F, u = n x F_t, |fn| in *fn_mag.
+/// slide (a constant at each call): as in contact_eval; without the cap the test of gross sliding is
+/// all that is left of it (one square root and two divisions per contact fewer: in a bed at rest
+/// almost no contact slides).
 DEM_INLINE void tangential(const dem_pair_coef* c, double fn, double st, double ct, const double n[3], double vt0,
-                           double vt1, double vt2, double dt, double xi[3], double F[3], double u[3], double* fn_mag)
+                           double vt1, double vt2, double dt, double xi[3], double F[3], double u[3], double* fn_mag,
+                           int64_t* slide)
 {
     // Rotate the spring into the current tangent plane, keeping its length. Written without
     // branches (every candidate value computed, the result selected) so that the batched pair
@@ -69,14 +77,17 @@ DEM_INLINE void tangential(const dem_pair_coef* c, double fn, double st, double 
     const double ftm2 = f0 * f0 + f1 * f1 + f2 * f2;
     const double lim = c->mu * fabs(fn);
     // gross sliding: cap the force, let the spring carry it alone
-    const bool slide = ftm2 > lim * lim;
-    const double sc = lim / sqrt(ftm2);
-    const double g0 = f0 * sc, g1 = f1 * sc, g2 = f2 * sc;
-    f0 = slide ? g0 : f0; f1 = slide ? g1 : f1; f2 = slide ? g2 : f2;
-    const double is = -1.0 / st;
-    const double y0 = f0 * is, y1 = f1 * is, y2 = f2 * is;
-    const bool carry = slide & (st > 0);
-    x0 = carry ? y0 : x0; x1 = carry ? y1 : x1; x2 = carry ? y2 : x2;
+    const bool sliding = ftm2 > lim * lim;
+    if (slide) *slide = sliding; // (the capped values are left to the whole law)
+    else {
+        const double sc = lim / sqrt(ftm2);
+        const double g0 = f0 * sc, g1 = f1 * sc, g2 = f2 * sc;
+        f0 = sliding ? g0 : f0; f1 = sliding ? g1 : f1; f2 = sliding ? g2 : f2;
+        const double is = -1.0 / st;
+        const double y0 = f0 * is, y1 = f1 * is, y2 = f2 * is;
+        const bool carry = sliding & (st > 0);
+        x0 = carry ? y0 : x0; x1 = carry ? y1 : x1; x2 = carry ? y2 : x2;
+    }
     xi[0] = x0; xi[1] = x1; xi[2] = x2;
     F[0] = -fn * n[0] + f0;
     F[1] = -fn * n[1] + f1;
@@ -93,14 +104,15 @@ DEM_INLINE void tangential(const dem_pair_coef* c, double fn, double st, double 
 /// sqrt(S m*) is evaluated as sqrt(2 E*) sqrt(sqrt(R* dn) m*), sharing one square root between
 /// the normal and the tangential damping.
 DEM_INLINE void hertz_mindlin(const dem_pair_coef* c, double rstar, double mstar, double dn, const double n[3],
-                              const double vrel[3], double dt, double xi[3], double F[3], double u[3], double* fn_mag)
+                              const double vrel[3], double dt, double xi[3], double F[3], double u[3], double* fn_mag,
+                              int64_t* slide)
 {
     double vn = dot3(vrel, n);
     double vt0 = vrel[0] - vn * n[0], vt1 = vrel[1] - vn * n[1], vt2 = vrel[2] - vn * n[2];
     double sr = sqrt(rstar * dn);
     double q = sqrt(sr * mstar);
     double fn = (4.0 / 3.0) * c->estar * sr * dn + c->cn * q * vn;
-    tangential(c, fn, 8.0 * c->gstar * sr, c->ct * q, n, vt0, vt1, vt2, dt, xi, F, u, fn_mag);
+    tangential(c, fn, 8.0 * c->gstar * sr, c->ct * q, n, vt0, vt1, vt2, dt, xi, F, u, fn_mag, slide);
 }
 
 // E*, G* of the pair [Thornton 2013], the damping factor from the restitution e, the frictions.
@@ -140,14 +152,15 @@ static double hm_energy(const dem_pair_coef* c, double rstar, double dn)
 //   restitution coefficient e and lasts t_c = pi / (w0 sqrt(1 - zeta^2)), w0 = sqrt(k_n / m*).
 
 DEM_INLINE void hooke(const dem_pair_coef* c, double rstar, double mstar, double dn, const double n[3],
-                      const double vrel[3], double dt, double xi[3], double F[3], double u[3], double* fn_mag)
+                      const double vrel[3], double dt, double xi[3], double F[3], double u[3], double* fn_mag,
+                      int64_t* slide)
 {
     (void)rstar;
     double vn = dot3(vrel, n);
     double vt0 = vrel[0] - vn * n[0], vt1 = vrel[1] - vn * n[1], vt2 = vrel[2] - vn * n[2];
     double q = sqrt(mstar);
     double fn = c->kn * dn + c->cn * q * vn;
-    tangential(c, fn, c->kt, c->ct * q, n, vt0, vt1, vt2, dt, xi, F, u, fn_mag);
+    tangential(c, fn, c->kt, c->ct * q, n, vt0, vt1, vt2, dt, xi, F, u, fn_mag, slide);
 }
 
 static void hooke_coef(const ms_material_def* A, const ms_material_def* B, const ms_pair_def* pd, dem_pair_coef* c)
@@ -175,10 +188,11 @@ static double hooke_energy(const dem_pair_coef* c, double rstar, double dn)
 // its coefficients, one branch per contact. The world's own mixed-law loops run each law's
 // segment of a row with that law's evaluation instead (docs/architecture.md).
 DEM_INLINE void mixed_reference(const dem_pair_coef* c, double rstar, double mstar, double dn, const double n[3],
-                           const double vrel[3], double dt, double xi[3], double F[3], double u[3], double* fn_mag)
+                           const double vrel[3], double dt, double xi[3], double F[3], double u[3], double* fn_mag,
+                           int64_t* slide)
 {
-    if (c->law == MS_CONTACT_HOOKE) hooke(c, rstar, mstar, dn, n, vrel, dt, xi, F, u, fn_mag);
-    else hertz_mindlin(c, rstar, mstar, dn, n, vrel, dt, xi, F, u, fn_mag);
+    if (c->law == MS_CONTACT_HOOKE) hooke(c, rstar, mstar, dn, n, vrel, dt, xi, F, u, fn_mag, slide);
+    else hertz_mindlin(c, rstar, mstar, dn, n, vrel, dt, xi, F, u, fn_mag, slide);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -236,14 +250,14 @@ DEM_INLINE double separation(const contact_in* K, size_t i, size_t j, double d[3
 /// the effective radius and mass: the relative surface velocity, then eval. Returns |F_n|.
 DEM_INLINE double pair_law(const contact_in* K, contact_eval eval, size_t i, size_t j, const double nv[3], double dn,
                            const double wsum[3], double rstar, double mstar, const dem_pair_coef* c, double* xi,
-                           double F[3], double U[3])
+                           double F[3], double U[3], int64_t* slide)
 {
     const double* v = K->v;
     double wxn[3];
     cross3(wsum, nv, wxn);
     double vrel[3] = {v[3 * i] - v[3 * j] + wxn[0], v[3 * i + 1] - v[3 * j + 1] + wxn[1], v[3 * i + 2] - v[3 * j + 2] + wxn[2]};
     double fn;
-    eval(c, rstar, mstar, dn, nv, vrel, K->dt, xi, F, U, &fn);
+    eval(c, rstar, mstar, dn, nv, vrel, K->dt, xi, F, U, &fn, slide);
     return fn;
 }
 
@@ -251,7 +265,8 @@ DEM_INLINE double pair_law(const contact_in* K, contact_eval eval, size_t i, siz
 /// the force on i in F, n x F_t in U, i's spring xi updated. Returns |F_n|, the pair's
 /// coefficients in *cp and the overlap / smaller radius in *ov.
 DEM_INLINE double pair_kernel_c(const contact_in* K, contact_eval eval, size_t i, size_t j, const double d[3], double dist2,
-                                double rs, const dem_pair_coef* c, double* xi, double F[3], double U[3], double* ov)
+                                double rs, const dem_pair_coef* c, double* xi, double F[3], double U[3], double* ov,
+                                int64_t* slide)
 {
     const double* rad = K->rad; const double* om = K->om;
     double dist = sqrt(dist2);
@@ -264,7 +279,7 @@ DEM_INLINE double pair_kernel_c(const contact_in* K, contact_eval eval, size_t i
     double mstar = 1.0 / (K->im[i] + K->im[j]);
     double wsum[3] = {rad[i] * om[3 * i] + rad[j] * om[3 * j], rad[i] * om[3 * i + 1] + rad[j] * om[3 * j + 1],
                       rad[i] * om[3 * i + 2] + rad[j] * om[3 * j + 2]};
-    return pair_law(K, eval, i, j, nv, dn, wsum, rstar, mstar, c, xi, F, U);
+    return pair_law(K, eval, i, j, nv, dn, wsum, rstar, mstar, c, xi, F, U, slide);
 }
 
 /// pair_kernel_c for a world of one radius r and inverse mass im (dem_pairs.uniform): rs = r + r,
@@ -273,7 +288,7 @@ DEM_INLINE double pair_kernel_c(const contact_in* K, contact_eval eval, size_t i
 /// the caller divides the largest one, the same value since division by r > 0 is monotonic).
 DEM_INLINE double pair_kernel_u(const contact_in* K, contact_eval eval, size_t i, size_t j, const double d[3],
                                 double dist2, double rs, double r, double rstar, double mstar, const dem_pair_coef* c,
-                                double* xi, double F[3], double U[3])
+                                double* xi, double F[3], double U[3], int64_t* slide)
 {
     const double* om = K->om;
     double dist = sqrt(dist2);
@@ -282,7 +297,7 @@ DEM_INLINE double pair_kernel_u(const contact_in* K, contact_eval eval, size_t i
     double dn = rs - dist;
     double wsum[3] = {r * om[3 * i] + r * om[3 * j], r * om[3 * i + 1] + r * om[3 * j + 1],
                       r * om[3 * i + 2] + r * om[3 * j + 2]};
-    (void)pair_law(K, eval, i, j, nv, dn, wsum, rstar, mstar, c, xi, F, U);
+    (void)pair_law(K, eval, i, j, nv, dn, wsum, rstar, mstar, c, xi, F, U, slide);
     return dn;
 }
 
@@ -292,7 +307,7 @@ DEM_INLINE double pair_kernel(const contact_in* K, contact_eval eval, size_t i, 
 {
     const dem_pair_coef* c = &K->coef[K->mat[i] * K->nmat + K->mat[j]];
     *cp = c;
-    return pair_kernel_c(K, eval, i, j, d, dist2, rs, c, xi, F, U, ov);
+    return pair_kernel_c(K, eval, i, j, d, dist2, rs, c, xi, F, U, ov, NULL);
 }
 
 /// pair_kernel, raising *maxov to the overlap / smaller radius and counting the contact.
@@ -327,7 +342,7 @@ DEM_INLINE void wall_contact(const contact_in* K, contact_eval eval, size_t i, c
     double vrel[3] = {K->v[3 * i] + wxn[0] - vw[0], K->v[3 * i + 1] + wxn[1] - vw[1], K->v[3 * i + 2] + wxn[2] - vw[2]};
     const dem_pair_coef* c = &K->coef[K->mat[i] * K->nmat + wl->material];
     double Fw[3], Uw[3], fn;
-    eval(c, r, K->mass[i], dn, nv, vrel, K->dt, xi, Fw, Uw, &fn);
+    eval(c, r, K->mass[i], dn, nv, vrel, K->dt, xi, Fw, Uw, &fn, NULL);
     add3(F, Fw);
     add3(U, Uw);
     if (K->roll) {
@@ -450,6 +465,23 @@ DEM_INLINE void full_segment(const contact_in* K, contact_eval eval, const dem_f
     }
 }
 
+// The sliding contacts of a batch through the whole law again (batch_flush): kept out of line so
+// that the loop over the few flagged entries stays a scalar loop (no masked vector copy of the law).
+static __attribute__((noinline)) double slide_again_u(const contact_in* K, contact_eval eval, size_t i, size_t j,
+                                                      const double d[3], double dist2, double rs, double r,
+                                                      double rstar, double mstar, const dem_pair_coef* c, double* xi,
+                                                      double F[3], double U[3])
+{
+    return pair_kernel_u(K, eval, i, j, d, dist2, rs, r, rstar, mstar, c, xi, F, U, NULL);
+}
+static __attribute__((noinline)) void slide_again_c(const contact_in* K, contact_eval eval, size_t i, size_t j,
+                                                    const double d[3], double dist2, double rs, const dem_pair_coef* c,
+                                                    double* xi, double F[3], double U[3])
+{
+    double ov;
+    (void)pair_kernel_c(K, eval, i, j, d, dist2, rs, c, xi, F, U, &ov, NULL);
+}
+
 // ---------------------------------------------------------------------------------------------
 // The batched pair loop (half lists, one contact law, no rolling friction): AVX2 (src/core/simd.h).
 // A list row has only a few contacts (about 2.3 in a settled bed), too few for vectors, so the
@@ -494,6 +526,12 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
     const bool uni = Kl.uni; // (then the batch has one coefficient set, B->c[0], and no springs, rs)
     const int64_t* restrict bk = B->k;
     double* restrict hist = P->hist;
+    // The two loops of one coefficient set run the law without the Coulomb cap (contact_eval's
+    // slide) and flag the contacts that slide; those few are evaluated again with the whole law,
+    // from the springs still in the list (written back below), so every value is bitwise that of
+    // the whole law: the vector loop saves a square root and two divisions per contact.
+    int64_t slb[CONTACT_VB];
+    bool any = false;
     if (uni) { // one radius, mass and coefficient set: R*, m*, r_i + r_j loop invariants, ovb = dn
         const dem_pair_coef* restrict c0 = &Kl.coef[B->c[0]];
         const double r = Kl.r0, rs0 = r + r, rstar = r * r / rs0, mstar = 1.0 / (Kl.im0 + Kl.im0);
@@ -502,23 +540,48 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
             const double d[3] = {d0[q], d1[q], d2[q]};
             const size_t k = (size_t)bk[q];
             double xi[3] = {hist[3 * k], hist[3 * k + 1], hist[3 * k + 2]}, F[3], U[3];
-            ovb[q] = pair_kernel_u(&Kl, eval, (size_t)bi[q], (size_t)bj[q], d, dist2[q], rs0, r, rstar, mstar, c0, xi, F, U);
+            ovb[q] = pair_kernel_u(&Kl, eval, (size_t)bi[q], (size_t)bj[q], d, dist2[q], rs0, r, rstar, mstar, c0, xi, F, U,
+                                   &slb[q]);
             x0[q] = xi[0]; x1[q] = xi[1]; x2[q] = xi[2];
             F0[q] = F[0]; F1[q] = F[1]; F2[q] = F[2];
             U0[q] = U[0]; U1[q] = U[1]; U2[q] = U[2];
         }
+        for (int q = 0; q < nb; q++) any |= slb[q] != 0;
+        if (any)
+            for (int q = 0; q < nb; q++) {
+                if (!slb[q]) continue;
+                const double d[3] = {d0[q], d1[q], d2[q]};
+                const size_t k = (size_t)bk[q];
+                double xi[3] = {hist[3 * k], hist[3 * k + 1], hist[3 * k + 2]}, F[3], U[3];
+                (void)slide_again_u(&Kl, eval, (size_t)bi[q], (size_t)bj[q], d, dist2[q], rs0, r, rstar, mstar, c0, xi, F, U);
+                x0[q] = xi[0]; x1[q] = xi[1]; x2[q] = xi[2];
+                F0[q] = F[0]; F1[q] = F[1]; F2[q] = F[2];
+                U0[q] = U[0]; U1[q] = U[1]; U2[q] = U[2];
+            }
     } else if (!B->cmix) {
         const dem_pair_coef* restrict c0 = &Kl.coef[B->c[0]];
 #pragma GCC ivdep
         for (int q = 0; q < nb; q++) {
             const double d[3] = {d0[q], d1[q], d2[q]};
             double xi[3] = {x0[q], x1[q], x2[q]}, F[3], U[3], ov;
-            (void)pair_kernel_c(&Kl, eval, (size_t)bi[q], (size_t)bj[q], d, dist2[q], rs[q], c0, xi, F, U, &ov);
+            (void)pair_kernel_c(&Kl, eval, (size_t)bi[q], (size_t)bj[q], d, dist2[q], rs[q], c0, xi, F, U, &ov, &slb[q]);
             ovb[q] = ov;
             x0[q] = xi[0]; x1[q] = xi[1]; x2[q] = xi[2];
             F0[q] = F[0]; F1[q] = F[1]; F2[q] = F[2];
             U0[q] = U[0]; U1[q] = U[1]; U2[q] = U[2];
         }
+        for (int q = 0; q < nb; q++) any |= slb[q] != 0;
+        if (any)
+            for (int q = 0; q < nb; q++) {
+                if (!slb[q]) continue;
+                const double d[3] = {d0[q], d1[q], d2[q]};
+                const size_t k = (size_t)bk[q];
+                double xi[3] = {hist[3 * k], hist[3 * k + 1], hist[3 * k + 2]}, F[3], U[3];
+                (void)slide_again_c(&Kl, eval, (size_t)bi[q], (size_t)bj[q], d, dist2[q], rs[q], c0, xi, F, U);
+                x0[q] = xi[0]; x1[q] = xi[1]; x2[q] = xi[2];
+                F0[q] = F[0]; F1[q] = F[1]; F2[q] = F[2];
+                U0[q] = U[0]; U1[q] = U[1]; U2[q] = U[2];
+            }
     } else {
 #pragma GCC ivdep
         for (int q = 0; q < nb; q++) {
@@ -689,22 +752,29 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
 /// (gcc drops the vector loop when it is inlined into the OpenMP region), the parallel region
 /// in the function that carries the target (OpenMP outlines it before inlining).
 #define BATCHED_HALF_PAIRS(name, eval)                                                                  \
-    static CORE_AVX2 __attribute__((noinline, optimize("no-tree-slp-vectorize"))) void name##_flush(const contact_in* K, contact_batch* restrict B, \
+    static CORE_AVX2 __attribute__((noinline, optimize("no-tree-slp-vectorize"))) void name##_flush_d(const contact_in* K, contact_batch* restrict B, \
                                                                  dem_pairs* P, bool direct, double* maxov) \
     {                                                                                                  \
-        batch_flush(K, eval, B, P, direct, maxov);                                                     \
+        batch_flush(K, eval, B, P, true, maxov);                                                       \
+    }                                                                                                  \
+    static CORE_AVX2 __attribute__((noinline, optimize("no-tree-slp-vectorize"))) void name##_flush_s(const contact_in* K, contact_batch* restrict B, \
+                                                                 dem_pairs* P, bool direct, double* maxov) \
+    {                                                                                                  \
+        batch_flush(K, eval, B, P, false, maxov);                                                      \
     }                                                                                                  \
     static CORE_AVX2 void name##_rows(const contact_in* K, dem_pairs* P, size_t i0, size_t i1, bool direct, \
                                       int near, size_t* contacts, double* maxov)                     \
     {                                                                                                  \
+        /* the flush of one thread (direct sums) or of slots, each compiled for its case */            \
+        const contact_flush flush = direct ? name##_flush_d : name##_flush_s;                         \
         if (K->uni) {                                                                                  \
-            if (near == NEAR_USE) batched_rows(K, name##_flush, P, i0, i1, direct, true, NEAR_USE, contacts, maxov); \
-            else if (near == NEAR_MAKE) batched_rows(K, name##_flush, P, i0, i1, direct, true, NEAR_MAKE, contacts, maxov); \
-            else batched_rows(K, name##_flush, P, i0, i1, direct, true, NEAR_NONE, contacts, maxov);  \
+            if (near == NEAR_USE) batched_rows(K, flush, P, i0, i1, direct, true, NEAR_USE, contacts, maxov); \
+            else if (near == NEAR_MAKE) batched_rows(K, flush, P, i0, i1, direct, true, NEAR_MAKE, contacts, maxov); \
+            else batched_rows(K, flush, P, i0, i1, direct, true, NEAR_NONE, contacts, maxov);  \
         } else {                                                                                       \
-            if (near == NEAR_USE) batched_rows(K, name##_flush, P, i0, i1, direct, false, NEAR_USE, contacts, maxov); \
-            else if (near == NEAR_MAKE) batched_rows(K, name##_flush, P, i0, i1, direct, false, NEAR_MAKE, contacts, maxov); \
-            else batched_rows(K, name##_flush, P, i0, i1, direct, false, NEAR_NONE, contacts, maxov); \
+            if (near == NEAR_USE) batched_rows(K, flush, P, i0, i1, direct, false, NEAR_USE, contacts, maxov); \
+            else if (near == NEAR_MAKE) batched_rows(K, flush, P, i0, i1, direct, false, NEAR_MAKE, contacts, maxov); \
+            else batched_rows(K, flush, P, i0, i1, direct, false, NEAR_NONE, contacts, maxov); \
         }                                                                                              \
     }                                                                                                  \
     static CORE_AVX2 void name(ms_world* w, dem_contact_sums* s, bool direct)                          \
