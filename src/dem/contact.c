@@ -36,12 +36,8 @@ static inline void cross3(const double* a, const double* b, double* c)
 static inline void add3(double* a, const double* b) { a[0] += b[0]; a[1] += b[1]; a[2] += b[2]; }
 
 /// A contact law's force evaluation (see hertz_mindlin for the arguments).
-/// slide: NULL for the whole law; else the law without the Coulomb cap, and *slide = 1 if the
-/// cap applies (the spring, F, U are then not the law's: the caller evaluates the contact again
-/// with NULL), 0 if not (then every output is bitwise the whole law's).
 typedef void (*contact_eval)(const dem_pair_coef* c, double rstar, double mstar, double dn, const double n[3],
-                             const double vrel[3], double dt, double xi[3], double F[3], double U[3], double* fn_mag,
-                             int64_t* slide);
+                             const double vrel[3], double dt, double xi[3], double F[3], double U[3], double* fn_mag);
 
 // ---------------------------------------------------------------------------------------------
 // Hertz-Mindlin, the first contact model.
@@ -50,12 +46,8 @@ typedef void (*contact_eval)(const dem_pair_coef* c, double rstar, double mstar,
 /// tangent plane (keeping its length) and advanced by v_t dt; F_t = -st xi - ct v_t, capped at
 /// mu |fn| (gross sliding: the spring then carries the capped force alone). Returns the force on
 /// i (normal part -fn n) in F, u = n x F_t, |fn| in *fn_mag.
-/// slide (a constant at each call): as in contact_eval; without the cap the test of gross sliding is
-/// all that is left of it (one square root and two divisions per contact fewer: in a bed at rest
-/// almost no contact slides).
 DEM_INLINE void tangential(const dem_pair_coef* c, double fn, double st, double ct, const double n[3], double vt0,
-                           double vt1, double vt2, double dt, double xi[3], double F[3], double u[3], double* fn_mag,
-                           int64_t* slide)
+                           double vt1, double vt2, double dt, double xi[3], double F[3], double u[3], double* fn_mag)
 {
     // Rotate the spring into the current tangent plane, keeping its length. Written without
     // branches (every candidate value computed, the result selected) so that the batched pair
@@ -77,17 +69,14 @@ DEM_INLINE void tangential(const dem_pair_coef* c, double fn, double st, double 
     const double ftm2 = f0 * f0 + f1 * f1 + f2 * f2;
     const double lim = c->mu * fabs(fn);
     // gross sliding: cap the force, let the spring carry it alone
-    const bool sliding = ftm2 > lim * lim;
-    if (slide) *slide = sliding; // (the capped values are left to the whole law)
-    else {
-        const double sc = lim / sqrt(ftm2);
-        const double g0 = f0 * sc, g1 = f1 * sc, g2 = f2 * sc;
-        f0 = sliding ? g0 : f0; f1 = sliding ? g1 : f1; f2 = sliding ? g2 : f2;
-        const double is = -1.0 / st;
-        const double y0 = f0 * is, y1 = f1 * is, y2 = f2 * is;
-        const bool carry = sliding & (st > 0);
-        x0 = carry ? y0 : x0; x1 = carry ? y1 : x1; x2 = carry ? y2 : x2;
-    }
+    const bool slide = ftm2 > lim * lim;
+    const double sc = lim / sqrt(ftm2);
+    const double g0 = f0 * sc, g1 = f1 * sc, g2 = f2 * sc;
+    f0 = slide ? g0 : f0; f1 = slide ? g1 : f1; f2 = slide ? g2 : f2;
+    const double is = -1.0 / st;
+    const double y0 = f0 * is, y1 = f1 * is, y2 = f2 * is;
+    const bool carry = slide & (st > 0);
+    x0 = carry ? y0 : x0; x1 = carry ? y1 : x1; x2 = carry ? y2 : x2;
     xi[0] = x0; xi[1] = x1; xi[2] = x2;
     F[0] = -fn * n[0] + f0;
     F[1] = -fn * n[1] + f1;
@@ -104,15 +93,14 @@ DEM_INLINE void tangential(const dem_pair_coef* c, double fn, double st, double 
 /// sqrt(S m*) is evaluated as sqrt(2 E*) sqrt(sqrt(R* dn) m*), sharing one square root between
 /// the normal and the tangential damping.
 DEM_INLINE void hertz_mindlin(const dem_pair_coef* c, double rstar, double mstar, double dn, const double n[3],
-                              const double vrel[3], double dt, double xi[3], double F[3], double u[3], double* fn_mag,
-                              int64_t* slide)
+                              const double vrel[3], double dt, double xi[3], double F[3], double u[3], double* fn_mag)
 {
     double vn = dot3(vrel, n);
     double vt0 = vrel[0] - vn * n[0], vt1 = vrel[1] - vn * n[1], vt2 = vrel[2] - vn * n[2];
     double sr = sqrt(rstar * dn);
     double q = sqrt(sr * mstar);
     double fn = (4.0 / 3.0) * c->estar * sr * dn + c->cn * q * vn;
-    tangential(c, fn, 8.0 * c->gstar * sr, c->ct * q, n, vt0, vt1, vt2, dt, xi, F, u, fn_mag, slide);
+    tangential(c, fn, 8.0 * c->gstar * sr, c->ct * q, n, vt0, vt1, vt2, dt, xi, F, u, fn_mag);
 }
 
 // E*, G* of the pair [Thornton 2013], the damping factor from the restitution e, the frictions.
@@ -152,15 +140,14 @@ static double hm_energy(const dem_pair_coef* c, double rstar, double dn)
 //   restitution coefficient e and lasts t_c = pi / (w0 sqrt(1 - zeta^2)), w0 = sqrt(k_n / m*).
 
 DEM_INLINE void hooke(const dem_pair_coef* c, double rstar, double mstar, double dn, const double n[3],
-                      const double vrel[3], double dt, double xi[3], double F[3], double u[3], double* fn_mag,
-                      int64_t* slide)
+                      const double vrel[3], double dt, double xi[3], double F[3], double u[3], double* fn_mag)
 {
     (void)rstar;
     double vn = dot3(vrel, n);
     double vt0 = vrel[0] - vn * n[0], vt1 = vrel[1] - vn * n[1], vt2 = vrel[2] - vn * n[2];
     double q = sqrt(mstar);
     double fn = c->kn * dn + c->cn * q * vn;
-    tangential(c, fn, c->kt, c->ct * q, n, vt0, vt1, vt2, dt, xi, F, u, fn_mag, slide);
+    tangential(c, fn, c->kt, c->ct * q, n, vt0, vt1, vt2, dt, xi, F, u, fn_mag);
 }
 
 static void hooke_coef(const ms_material_def* A, const ms_material_def* B, const ms_pair_def* pd, dem_pair_coef* c)
@@ -188,11 +175,10 @@ static double hooke_energy(const dem_pair_coef* c, double rstar, double dn)
 // its coefficients, one branch per contact. The world's own mixed-law loops run each law's
 // segment of a row with that law's evaluation instead (docs/architecture.md).
 DEM_INLINE void mixed_reference(const dem_pair_coef* c, double rstar, double mstar, double dn, const double n[3],
-                           const double vrel[3], double dt, double xi[3], double F[3], double u[3], double* fn_mag,
-                           int64_t* slide)
+                           const double vrel[3], double dt, double xi[3], double F[3], double u[3], double* fn_mag)
 {
-    if (c->law == MS_CONTACT_HOOKE) hooke(c, rstar, mstar, dn, n, vrel, dt, xi, F, u, fn_mag, slide);
-    else hertz_mindlin(c, rstar, mstar, dn, n, vrel, dt, xi, F, u, fn_mag, slide);
+    if (c->law == MS_CONTACT_HOOKE) hooke(c, rstar, mstar, dn, n, vrel, dt, xi, F, u, fn_mag);
+    else hertz_mindlin(c, rstar, mstar, dn, n, vrel, dt, xi, F, u, fn_mag);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -250,14 +236,14 @@ DEM_INLINE double separation(const contact_in* K, size_t i, size_t j, double d[3
 /// the effective radius and mass: the relative surface velocity, then eval. Returns |F_n|.
 DEM_INLINE double pair_law(const contact_in* K, contact_eval eval, size_t i, size_t j, const double nv[3], double dn,
                            const double wsum[3], double rstar, double mstar, const dem_pair_coef* c, double* xi,
-                           double F[3], double U[3], int64_t* slide)
+                           double F[3], double U[3])
 {
     const double* v = K->v;
     double wxn[3];
     cross3(wsum, nv, wxn);
     double vrel[3] = {v[3 * i] - v[3 * j] + wxn[0], v[3 * i + 1] - v[3 * j + 1] + wxn[1], v[3 * i + 2] - v[3 * j + 2] + wxn[2]};
     double fn;
-    eval(c, rstar, mstar, dn, nv, vrel, K->dt, xi, F, U, &fn, slide);
+    eval(c, rstar, mstar, dn, nv, vrel, K->dt, xi, F, U, &fn);
     return fn;
 }
 
@@ -265,8 +251,7 @@ DEM_INLINE double pair_law(const contact_in* K, contact_eval eval, size_t i, siz
 /// the force on i in F, n x F_t in U, i's spring xi updated. Returns |F_n|, the pair's
 /// coefficients in *cp and the overlap / smaller radius in *ov.
 DEM_INLINE double pair_kernel_c(const contact_in* K, contact_eval eval, size_t i, size_t j, const double d[3], double dist2,
-                                double rs, const dem_pair_coef* c, double* xi, double F[3], double U[3], double* ov,
-                                int64_t* slide)
+                                double rs, const dem_pair_coef* c, double* xi, double F[3], double U[3], double* ov)
 {
     const double* rad = K->rad; const double* om = K->om;
     double dist = sqrt(dist2);
@@ -279,7 +264,7 @@ DEM_INLINE double pair_kernel_c(const contact_in* K, contact_eval eval, size_t i
     double mstar = 1.0 / (K->im[i] + K->im[j]);
     double wsum[3] = {rad[i] * om[3 * i] + rad[j] * om[3 * j], rad[i] * om[3 * i + 1] + rad[j] * om[3 * j + 1],
                       rad[i] * om[3 * i + 2] + rad[j] * om[3 * j + 2]};
-    return pair_law(K, eval, i, j, nv, dn, wsum, rstar, mstar, c, xi, F, U, slide);
+    return pair_law(K, eval, i, j, nv, dn, wsum, rstar, mstar, c, xi, F, U);
 }
 
 /// pair_kernel_c for a world of one radius r and inverse mass im (dem_pairs.uniform): rs = r + r,
@@ -288,7 +273,7 @@ DEM_INLINE double pair_kernel_c(const contact_in* K, contact_eval eval, size_t i
 /// the caller divides the largest one, the same value since division by r > 0 is monotonic).
 DEM_INLINE double pair_kernel_u(const contact_in* K, contact_eval eval, size_t i, size_t j, const double d[3],
                                 double dist2, double rs, double r, double rstar, double mstar, const dem_pair_coef* c,
-                                double* xi, double F[3], double U[3], int64_t* slide)
+                                double* xi, double F[3], double U[3])
 {
     const double* om = K->om;
     double dist = sqrt(dist2);
@@ -297,7 +282,7 @@ DEM_INLINE double pair_kernel_u(const contact_in* K, contact_eval eval, size_t i
     double dn = rs - dist;
     double wsum[3] = {r * om[3 * i] + r * om[3 * j], r * om[3 * i + 1] + r * om[3 * j + 1],
                       r * om[3 * i + 2] + r * om[3 * j + 2]};
-    (void)pair_law(K, eval, i, j, nv, dn, wsum, rstar, mstar, c, xi, F, U, slide);
+    (void)pair_law(K, eval, i, j, nv, dn, wsum, rstar, mstar, c, xi, F, U);
     return dn;
 }
 
@@ -307,7 +292,7 @@ DEM_INLINE double pair_kernel(const contact_in* K, contact_eval eval, size_t i, 
 {
     const dem_pair_coef* c = &K->coef[K->mat[i] * K->nmat + K->mat[j]];
     *cp = c;
-    return pair_kernel_c(K, eval, i, j, d, dist2, rs, c, xi, F, U, ov, NULL);
+    return pair_kernel_c(K, eval, i, j, d, dist2, rs, c, xi, F, U, ov);
 }
 
 /// pair_kernel, raising *maxov to the overlap / smaller radius and counting the contact.
@@ -342,7 +327,7 @@ DEM_INLINE void wall_contact(const contact_in* K, contact_eval eval, size_t i, c
     double vrel[3] = {K->v[3 * i] + wxn[0] - vw[0], K->v[3 * i + 1] + wxn[1] - vw[1], K->v[3 * i + 2] + wxn[2] - vw[2]};
     const dem_pair_coef* c = &K->coef[K->mat[i] * K->nmat + wl->material];
     double Fw[3], Uw[3], fn;
-    eval(c, r, K->mass[i], dn, nv, vrel, K->dt, xi, Fw, Uw, &fn, NULL);
+    eval(c, r, K->mass[i], dn, nv, vrel, K->dt, xi, Fw, Uw, &fn);
     add3(F, Fw);
     add3(U, Uw);
     if (K->roll) {
@@ -465,23 +450,6 @@ DEM_INLINE void full_segment(const contact_in* K, contact_eval eval, const dem_f
     }
 }
 
-// The sliding contacts of a batch through the whole law again (batch_flush): kept out of line so
-// that the loop over the few flagged entries stays a scalar loop (no masked vector copy of the law).
-static __attribute__((noinline)) double slide_again_u(const contact_in* K, contact_eval eval, size_t i, size_t j,
-                                                      const double d[3], double dist2, double rs, double r,
-                                                      double rstar, double mstar, const dem_pair_coef* c, double* xi,
-                                                      double F[3], double U[3])
-{
-    return pair_kernel_u(K, eval, i, j, d, dist2, rs, r, rstar, mstar, c, xi, F, U, NULL);
-}
-static __attribute__((noinline)) void slide_again_c(const contact_in* K, contact_eval eval, size_t i, size_t j,
-                                                    const double d[3], double dist2, double rs, const dem_pair_coef* c,
-                                                    double* xi, double F[3], double U[3])
-{
-    double ov;
-    (void)pair_kernel_c(K, eval, i, j, d, dist2, rs, c, xi, F, U, &ov, NULL);
-}
-
 // ---------------------------------------------------------------------------------------------
 // The batched pair loop (half lists, one contact law, no rolling friction): AVX2 (src/core/simd.h).
 // A list row has only a few contacts (about 2.3 in a settled bed), too few for vectors, so the
@@ -507,8 +475,9 @@ typedef struct contact_batch {
 
 /// The contacts of batch B through eval (vector loop), then their springs and slots stored; the
 /// largest overlap / smaller radius into *maxov.
+/// direct and uni (K->uni) are constants at each call: each flush is compiled for its case.
 DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batch* restrict B, dem_pairs* P, bool direct,
-                            double* maxov)
+                            bool uni, double* maxov)
 {
     const int nb = B->nb;
     const contact_in Kl = *K; // a local copy: the stores into B cannot change its pointers
@@ -523,15 +492,9 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
     // arrays in an omp simd loop and then fails to vectorise their accesses.) Two loops: every
     // entry with the same coefficients (a world of one particle material: the set is loop
     // invariant, no gathers of it), or each entry's own set.
-    const bool uni = Kl.uni; // (then the batch has one coefficient set, B->c[0], and no springs, rs)
+    // (uni: the batch has one coefficient set, B->c[0], and no springs, rs)
     const int64_t* restrict bk = B->k;
     double* restrict hist = P->hist;
-    // The two loops of one coefficient set run the law without the Coulomb cap (contact_eval's
-    // slide) and flag the contacts that slide; those few are evaluated again with the whole law,
-    // from the springs still in the list (written back below), so every value is bitwise that of
-    // the whole law: the vector loop saves a square root and two divisions per contact.
-    int64_t slb[CONTACT_VB];
-    bool any = false;
     if (uni) { // one radius, mass and coefficient set: R*, m*, r_i + r_j loop invariants, ovb = dn
         const dem_pair_coef* restrict c0 = &Kl.coef[B->c[0]];
         const double r = Kl.r0, rs0 = r + r, rstar = r * r / rs0, mstar = 1.0 / (Kl.im0 + Kl.im0);
@@ -540,48 +503,23 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
             const double d[3] = {d0[q], d1[q], d2[q]};
             const size_t k = (size_t)bk[q];
             double xi[3] = {hist[3 * k], hist[3 * k + 1], hist[3 * k + 2]}, F[3], U[3];
-            ovb[q] = pair_kernel_u(&Kl, eval, (size_t)bi[q], (size_t)bj[q], d, dist2[q], rs0, r, rstar, mstar, c0, xi, F, U,
-                                   &slb[q]);
+            ovb[q] = pair_kernel_u(&Kl, eval, (size_t)bi[q], (size_t)bj[q], d, dist2[q], rs0, r, rstar, mstar, c0, xi, F, U);
             x0[q] = xi[0]; x1[q] = xi[1]; x2[q] = xi[2];
             F0[q] = F[0]; F1[q] = F[1]; F2[q] = F[2];
             U0[q] = U[0]; U1[q] = U[1]; U2[q] = U[2];
         }
-        for (int q = 0; q < nb; q++) any |= slb[q] != 0;
-        if (any)
-            for (int q = 0; q < nb; q++) {
-                if (!slb[q]) continue;
-                const double d[3] = {d0[q], d1[q], d2[q]};
-                const size_t k = (size_t)bk[q];
-                double xi[3] = {hist[3 * k], hist[3 * k + 1], hist[3 * k + 2]}, F[3], U[3];
-                (void)slide_again_u(&Kl, eval, (size_t)bi[q], (size_t)bj[q], d, dist2[q], rs0, r, rstar, mstar, c0, xi, F, U);
-                x0[q] = xi[0]; x1[q] = xi[1]; x2[q] = xi[2];
-                F0[q] = F[0]; F1[q] = F[1]; F2[q] = F[2];
-                U0[q] = U[0]; U1[q] = U[1]; U2[q] = U[2];
-            }
     } else if (!B->cmix) {
         const dem_pair_coef* restrict c0 = &Kl.coef[B->c[0]];
 #pragma GCC ivdep
         for (int q = 0; q < nb; q++) {
             const double d[3] = {d0[q], d1[q], d2[q]};
             double xi[3] = {x0[q], x1[q], x2[q]}, F[3], U[3], ov;
-            (void)pair_kernel_c(&Kl, eval, (size_t)bi[q], (size_t)bj[q], d, dist2[q], rs[q], c0, xi, F, U, &ov, &slb[q]);
+            (void)pair_kernel_c(&Kl, eval, (size_t)bi[q], (size_t)bj[q], d, dist2[q], rs[q], c0, xi, F, U, &ov);
             ovb[q] = ov;
             x0[q] = xi[0]; x1[q] = xi[1]; x2[q] = xi[2];
             F0[q] = F[0]; F1[q] = F[1]; F2[q] = F[2];
             U0[q] = U[0]; U1[q] = U[1]; U2[q] = U[2];
         }
-        for (int q = 0; q < nb; q++) any |= slb[q] != 0;
-        if (any)
-            for (int q = 0; q < nb; q++) {
-                if (!slb[q]) continue;
-                const double d[3] = {d0[q], d1[q], d2[q]};
-                const size_t k = (size_t)bk[q];
-                double xi[3] = {hist[3 * k], hist[3 * k + 1], hist[3 * k + 2]}, F[3], U[3];
-                (void)slide_again_c(&Kl, eval, (size_t)bi[q], (size_t)bj[q], d, dist2[q], rs[q], c0, xi, F, U);
-                x0[q] = xi[0]; x1[q] = xi[1]; x2[q] = xi[2];
-                F0[q] = F[0]; F1[q] = F[1]; F2[q] = F[2];
-                U0[q] = U[0]; U1[q] = U[1]; U2[q] = U[2];
-            }
     } else {
 #pragma GCC ivdep
         for (int q = 0; q < nb; q++) {
@@ -600,11 +538,23 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
     // the largest overlap, the springs back into the list, then the sums (direct) or the slots
     // (three loops rather than one: the sums' loop keeps its running values in registers, and
     // the largest overlap is a chain in a register, not through the stack)
-    for (int q = 0; q < nb; q++)
-        if (ovb[q] > mx) mx = ovb[q];
+    // The largest overlap in four chains: the same value as one chain in list order, since every
+    // ovb is a number (a touching pair has dist2 < rs^2, finite) and none is -0 (dn = rs - dist
+    // is +0 when they are equal), so the maximum of the set does not depend on the order.
+    {
+        double m0 = mx, m1 = mx, m2 = mx, m3 = mx;
+        int q = 0;
+        for (; q + 4 <= nb; q += 4) {
+            m0 = ovb[q] > m0 ? ovb[q] : m0; m1 = ovb[q + 1] > m1 ? ovb[q + 1] : m1;
+            m2 = ovb[q + 2] > m2 ? ovb[q + 2] : m2; m3 = ovb[q + 3] > m3 ? ovb[q + 3] : m3;
+        }
+        for (; q < nb; q++) m0 = ovb[q] > m0 ? ovb[q] : m0;
+        m0 = m1 > m0 ? m1 : m0; m2 = m3 > m2 ? m3 : m2;
+        mx = m2 > m0 ? m2 : m0;
+    }
     for (int q = 0; q < nb; q++) {
-        const size_t k = (size_t)bk[q];
-        hist[3 * k] = x0[q]; hist[3 * k + 1] = x1[q]; hist[3 * k + 2] = x2[q];
+        double* restrict h = &hist[3 * (size_t)bk[q]];
+        h[0] = x0[q]; h[1] = x1[q]; h[2] = x2[q];
     }
     if (direct) { // both members' sums, in pair order (the summation order of half_segment)
         double* restrict f = Kl.f; double* restrict t = Kl.t;
@@ -619,12 +569,13 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
             double ti0 = t[3 * i], ti1 = t[3 * i + 1], ti2 = t[3 * i + 2];
             for (; q < nb && (size_t)bi[q] == i; q++) {
                 const size_t j = (size_t)bj[q];
+                double* restrict fj = &f[3 * j]; double* restrict tj = &t[3 * j];
                 const double a0 = F0[q], a1 = F1[q], a2 = F2[q], u0 = U0[q], u1 = U1[q], u2 = U2[q];
                 fi0 += a0; fi1 += a1; fi2 += a2;
                 ti0 += r * u0; ti1 += r * u1; ti2 += r * u2;
                 const double rj = uni ? r : rad[j]; // (uni: the same value)
-                f[3 * j] += -1.0 * a0; f[3 * j + 1] += -1.0 * a1; f[3 * j + 2] += -1.0 * a2;
-                t[3 * j] += rj * u0; t[3 * j + 1] += rj * u1; t[3 * j + 2] += rj * u2;
+                fj[0] += -1.0 * a0; fj[1] += -1.0 * a1; fj[2] += -1.0 * a2;
+                tj[0] += rj * u0; tj[1] += rj * u1; tj[2] += rj * u2;
             }
             f[3 * i] = fi0; f[3 * i + 1] = fi1; f[3 * i + 2] = fi2;
             t[3 * i] = ti0; t[3 * i + 1] = ti1; t[3 * i + 2] = ti2;
@@ -751,22 +702,25 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
 /// The batched pair loop of law eval as AVX2 functions: the vector loop in a function of its own
 /// (gcc drops the vector loop when it is inlined into the OpenMP region), the parallel region
 /// in the function that carries the target (OpenMP outlines it before inlining).
+/// One flush of law eval for direct sums or slots, one size or several (batch_flush), an AVX2
+/// function of its own (the vector loop is dropped when gcc inlines it into the OpenMP region).
+#define BATCH_FLUSH(fname, eval, direct, uni)                                                           \
+    static CORE_AVX2 __attribute__((noinline, optimize("no-tree-slp-vectorize"))) void fname(              \
+        const contact_in* K, contact_batch* restrict B, dem_pairs* P, bool direct_, double* maxov)        \
+    {                                                                                                  \
+        batch_flush(K, eval, B, P, direct, uni, maxov);                                                \
+    }
 #define BATCHED_HALF_PAIRS(name, eval)                                                                  \
-    static CORE_AVX2 __attribute__((noinline, optimize("no-tree-slp-vectorize"))) void name##_flush_d(const contact_in* K, contact_batch* restrict B, \
-                                                                 dem_pairs* P, bool direct, double* maxov) \
-    {                                                                                                  \
-        batch_flush(K, eval, B, P, true, maxov);                                                       \
-    }                                                                                                  \
-    static CORE_AVX2 __attribute__((noinline, optimize("no-tree-slp-vectorize"))) void name##_flush_s(const contact_in* K, contact_batch* restrict B, \
-                                                                 dem_pairs* P, bool direct, double* maxov) \
-    {                                                                                                  \
-        batch_flush(K, eval, B, P, false, maxov);                                                      \
-    }                                                                                                  \
+    BATCH_FLUSH(name##_flush_du, eval, true, true)                                                     \
+    BATCH_FLUSH(name##_flush_su, eval, false, true)                                                    \
+    BATCH_FLUSH(name##_flush_dp, eval, true, false)                                                    \
+    BATCH_FLUSH(name##_flush_sp, eval, false, false)                                                   \
     static CORE_AVX2 void name##_rows(const contact_in* K, dem_pairs* P, size_t i0, size_t i1, bool direct, \
                                       int near, size_t* contacts, double* maxov)                     \
     {                                                                                                  \
-        /* the flush of one thread (direct sums) or of slots, each compiled for its case */            \
-        const contact_flush flush = direct ? name##_flush_d : name##_flush_s;                         \
+        /* the flush of direct sums (one thread) or of slots, of one size or several */               \
+        const contact_flush flush = K->uni ? (direct ? name##_flush_du : name##_flush_su)              \
+                                           : (direct ? name##_flush_dp : name##_flush_sp);             \
         if (K->uni) {                                                                                  \
             if (near == NEAR_USE) batched_rows(K, flush, P, i0, i1, direct, true, NEAR_USE, contacts, maxov); \
             else if (near == NEAR_MAKE) batched_rows(K, flush, P, i0, i1, direct, true, NEAR_MAKE, contacts, maxov); \
