@@ -24,6 +24,10 @@
 #include "core/simd.h"
 #include "dem/world.h"
 
+#if CORE_HAVE_AVX2
+#include <immintrin.h>
+#endif
+
 #define DEM_INLINE static inline __attribute__((always_inline))
 
 static inline double dot3(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
@@ -473,10 +477,118 @@ typedef struct contact_batch {
     double F0[CONTACT_VB], F1[CONTACT_VB], F2[CONTACT_VB], U0[CONTACT_VB], U1[CONTACT_VB], U2[CONTACT_VB];
 } contact_batch;
 
+#if CORE_HAVE_AVX2
+// Hertz-Mindlin on four contacts of a one-size batch in AVX2 intrinsics: pair_kernel_u with
+// hertz_mindlin, every operation the scalar one in the same order (no fused multiply-adds), so
+// each lane is bitwise the scalar contact (test_simd_paths). What it does that gcc's vector loop
+// does not: each lane's records of x, y, z (v, omega, the spring) come in as one masked 4-double
+// load each and are combined (v_i - v_j, r w_i + r w_j) before a 4 x 4 transpose, instead of
+// 15 values inserted lane by lane; the springs go back to the list from the transpose.
+#define HM_RECS(m, a0, a1, a2, a3, X, Y, Z)                                                             \
+    do {                                                                                               \
+        const __m256d t0_ = _mm256_unpacklo_pd(a0, a1), t1_ = _mm256_unpackhi_pd(a0, a1);              \
+        const __m256d t2_ = _mm256_unpacklo_pd(a2, a3), t3_ = _mm256_unpackhi_pd(a2, a3);              \
+        X = _mm256_permute2f128_pd(t0_, t2_, 0x20);                                                    \
+        Y = _mm256_permute2f128_pd(t1_, t3_, 0x20);                                                    \
+        Z = _mm256_permute2f128_pd(t0_, t2_, 0x31);                                                    \
+    } while (0)
+
+DEM_INLINE CORE_AVX2 void hm_block4_u(const contact_in* restrict K, const dem_pair_coef* restrict c, const int64_t* bi,
+                                      const int64_t* bj, const int64_t* bk, const double* d0, const double* d1,
+                                      const double* d2, const double* dist2, double rs, double r, double rstar,
+                                      double mstar, double* restrict hist, double* F0, double* F1, double* F2,
+                                      double* U0, double* U1, double* U2, double* ov)
+{
+    const double* restrict v = K->v; const double* restrict om = K->om;
+    const __m256i m3 = _mm256_setr_epi64x(-1, -1, -1, 0);
+    const __m256d R = _mm256_set1_pd(r), sgn = _mm256_set1_pd(-0.0);
+    __m256d W[4], D[4], H[4];
+    for (int l = 0; l < 4; l++) {
+        const size_t i = (size_t)bi[l], j = (size_t)bj[l], k = (size_t)bk[l];
+        W[l] = _mm256_add_pd(_mm256_mul_pd(R, _mm256_maskload_pd(&om[3 * i], m3)),
+                             _mm256_mul_pd(R, _mm256_maskload_pd(&om[3 * j], m3)));
+        D[l] = _mm256_sub_pd(_mm256_maskload_pd(&v[3 * i], m3), _mm256_maskload_pd(&v[3 * j], m3));
+        H[l] = _mm256_maskload_pd(&hist[3 * k], m3);
+    }
+    __m256d ws0, ws1, ws2, dv0, dv1, dv2, x0, x1, x2;
+    HM_RECS(m, W[0], W[1], W[2], W[3], ws0, ws1, ws2);
+    HM_RECS(m, D[0], D[1], D[2], D[3], dv0, dv1, dv2);
+    HM_RECS(m, H[0], H[1], H[2], H[3], x0, x1, x2);
+    // pair_kernel_u: the normal, the overlap
+    const __m256d dist = _mm256_sqrt_pd(_mm256_loadu_pd(dist2));
+    const __m256d idist = _mm256_div_pd(_mm256_set1_pd(1.0), dist);
+    const __m256d n0 = _mm256_mul_pd(_mm256_loadu_pd(d0), idist), n1 = _mm256_mul_pd(_mm256_loadu_pd(d1), idist),
+                  n2 = _mm256_mul_pd(_mm256_loadu_pd(d2), idist);
+    const __m256d dn = _mm256_sub_pd(_mm256_set1_pd(rs), dist);
+    // pair_law: v_rel = (v_i - v_j) + wsum x n
+    const __m256d vr0 = _mm256_add_pd(dv0, _mm256_sub_pd(_mm256_mul_pd(ws1, n2), _mm256_mul_pd(ws2, n1)));
+    const __m256d vr1 = _mm256_add_pd(dv1, _mm256_sub_pd(_mm256_mul_pd(ws2, n0), _mm256_mul_pd(ws0, n2)));
+    const __m256d vr2 = _mm256_add_pd(dv2, _mm256_sub_pd(_mm256_mul_pd(ws0, n1), _mm256_mul_pd(ws1, n0)));
+    // hertz_mindlin
+    const __m256d vn = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(vr0, n0), _mm256_mul_pd(vr1, n1)), _mm256_mul_pd(vr2, n2));
+    const __m256d vt0 = _mm256_sub_pd(vr0, _mm256_mul_pd(vn, n0)), vt1 = _mm256_sub_pd(vr1, _mm256_mul_pd(vn, n1)),
+                  vt2 = _mm256_sub_pd(vr2, _mm256_mul_pd(vn, n2));
+    const __m256d sr = _mm256_sqrt_pd(_mm256_mul_pd(_mm256_set1_pd(rstar), dn));
+    const __m256d q = _mm256_sqrt_pd(_mm256_mul_pd(sr, _mm256_set1_pd(mstar)));
+    const __m256d fn = _mm256_add_pd(_mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd((4.0 / 3.0) * c->estar), sr), dn),
+                                     _mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd(c->cn), q), vn));
+    const __m256d st = _mm256_mul_pd(_mm256_set1_pd(8.0 * c->gstar), sr);
+    const __m256d ct = _mm256_mul_pd(_mm256_set1_pd(c->ct), q);
+    // tangential: the spring rotated into the tangent plane (length kept), advanced by v_t dt
+    const __m256d xn = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(x0, n0), _mm256_mul_pd(x1, n1)), _mm256_mul_pd(x2, n2));
+    const __m256d l0 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(x0, x0), _mm256_mul_pd(x1, x1)), _mm256_mul_pd(x2, x2));
+    const __m256d p0 = _mm256_sub_pd(x0, _mm256_mul_pd(xn, n0)), p1 = _mm256_sub_pd(x1, _mm256_mul_pd(xn, n1)),
+                  p2 = _mm256_sub_pd(x2, _mm256_mul_pd(xn, n2));
+    const __m256d l1 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(p0, p0), _mm256_mul_pd(p1, p1)), _mm256_mul_pd(p2, p2));
+    const __m256d sq = _mm256_sqrt_pd(_mm256_div_pd(l0, l1));
+    const __m256d proj = _mm256_cmp_pd(xn, _mm256_setzero_pd(), _CMP_NEQ_UQ);
+    const __m256d keep = _mm256_cmp_pd(l1, _mm256_setzero_pd(), _CMP_GT_OQ);
+    const __m256d DT = _mm256_set1_pd(K->dt);
+    x0 = _mm256_add_pd(_mm256_blendv_pd(x0, _mm256_blendv_pd(p0, _mm256_mul_pd(p0, sq), keep), proj), _mm256_mul_pd(vt0, DT));
+    x1 = _mm256_add_pd(_mm256_blendv_pd(x1, _mm256_blendv_pd(p1, _mm256_mul_pd(p1, sq), keep), proj), _mm256_mul_pd(vt1, DT));
+    x2 = _mm256_add_pd(_mm256_blendv_pd(x2, _mm256_blendv_pd(p2, _mm256_mul_pd(p2, sq), keep), proj), _mm256_mul_pd(vt2, DT));
+    const __m256d nst = _mm256_xor_pd(st, sgn);
+    __m256d f0 = _mm256_sub_pd(_mm256_mul_pd(nst, x0), _mm256_mul_pd(ct, vt0));
+    __m256d f1 = _mm256_sub_pd(_mm256_mul_pd(nst, x1), _mm256_mul_pd(ct, vt1));
+    __m256d f2 = _mm256_sub_pd(_mm256_mul_pd(nst, x2), _mm256_mul_pd(ct, vt2));
+    const __m256d ftm2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(f0, f0), _mm256_mul_pd(f1, f1)), _mm256_mul_pd(f2, f2));
+    const __m256d lim = _mm256_mul_pd(_mm256_set1_pd(c->mu), _mm256_andnot_pd(sgn, fn));
+    // gross sliding: cap the force, let the spring carry it alone
+    const __m256d slide = _mm256_cmp_pd(ftm2, _mm256_mul_pd(lim, lim), _CMP_GT_OQ);
+    const __m256d sc = _mm256_div_pd(lim, _mm256_sqrt_pd(ftm2));
+    f0 = _mm256_blendv_pd(f0, _mm256_mul_pd(f0, sc), slide);
+    f1 = _mm256_blendv_pd(f1, _mm256_mul_pd(f1, sc), slide);
+    f2 = _mm256_blendv_pd(f2, _mm256_mul_pd(f2, sc), slide);
+    const __m256d is = _mm256_div_pd(_mm256_set1_pd(-1.0), st);
+    const __m256d carry = _mm256_and_pd(slide, _mm256_cmp_pd(st, _mm256_setzero_pd(), _CMP_GT_OQ));
+    x0 = _mm256_blendv_pd(x0, _mm256_mul_pd(f0, is), carry);
+    x1 = _mm256_blendv_pd(x1, _mm256_mul_pd(f1, is), carry);
+    x2 = _mm256_blendv_pd(x2, _mm256_mul_pd(f2, is), carry);
+    const __m256d nfn = _mm256_xor_pd(fn, sgn);
+    _mm256_storeu_pd(F0, _mm256_add_pd(_mm256_mul_pd(nfn, n0), f0));
+    _mm256_storeu_pd(F1, _mm256_add_pd(_mm256_mul_pd(nfn, n1), f1));
+    _mm256_storeu_pd(F2, _mm256_add_pd(_mm256_mul_pd(nfn, n2), f2));
+    _mm256_storeu_pd(U0, _mm256_sub_pd(_mm256_mul_pd(n1, f2), _mm256_mul_pd(n2, f1)));
+    _mm256_storeu_pd(U1, _mm256_sub_pd(_mm256_mul_pd(n2, f0), _mm256_mul_pd(n0, f2)));
+    _mm256_storeu_pd(U2, _mm256_sub_pd(_mm256_mul_pd(n0, f1), _mm256_mul_pd(n1, f0)));
+    _mm256_storeu_pd(ov, dn);
+    // the springs back into the list: (x, y) of each lane from the two unpacks, z from x2
+    const __m256d t0 = _mm256_unpacklo_pd(x0, x1), t1 = _mm256_unpackhi_pd(x0, x1);
+    const __m128d zl = _mm256_castpd256_pd128(x2), zh = _mm256_extractf128_pd(x2, 1);
+    double* h0 = &hist[3 * (size_t)bk[0]]; double* h1 = &hist[3 * (size_t)bk[1]];
+    double* h2 = &hist[3 * (size_t)bk[2]]; double* h3 = &hist[3 * (size_t)bk[3]];
+    _mm_storeu_pd(h0, _mm256_castpd256_pd128(t0)); _mm_store_sd(h0 + 2, zl);
+    _mm_storeu_pd(h1, _mm256_castpd256_pd128(t1)); _mm_storeh_pd(h1 + 2, zl);
+    _mm_storeu_pd(h2, _mm256_extractf128_pd(t0, 1)); _mm_store_sd(h2 + 2, zh);
+    _mm_storeu_pd(h3, _mm256_extractf128_pd(t1, 1)); _mm_storeh_pd(h3 + 2, zh);
+}
+#undef HM_RECS
+#endif
+
 /// The contacts of batch B through eval (vector loop), then their springs and slots stored; the
 /// largest overlap / smaller radius into *maxov.
 /// direct and uni (K->uni) are constants at each call: each flush is compiled for its case.
-DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batch* restrict B, dem_pairs* P, bool direct,
+DEM_INLINE CORE_AVX2 void batch_flush(const contact_in* K, contact_eval eval, contact_batch* restrict B, dem_pairs* P, bool direct,
                             bool uni, double* maxov)
 {
     const int nb = B->nb;
@@ -495,11 +607,31 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
     // (uni: the batch has one coefficient set, B->c[0], and no springs, rs)
     const int64_t* restrict bk = B->k;
     double* restrict hist = P->hist;
+    bool springs_stored = false; // (by the intrinsics blocks)
     if (uni) { // one radius, mass and coefficient set: R*, m*, r_i + r_j loop invariants, ovb = dn
         const dem_pair_coef* restrict c0 = &Kl.coef[B->c[0]];
         const double r = Kl.r0, rs0 = r + r, rstar = r * r / rs0, mstar = 1.0 / (Kl.im0 + Kl.im0);
+        int q0 = 0;
+#if CORE_HAVE_AVX2
+        if (eval == hertz_mindlin) { // blocks of four in intrinsics, the springs stored by them
+            for (; q0 + 4 <= nb; q0 += 4)
+                hm_block4_u(&Kl, c0, &bi[q0], &bj[q0], &bk[q0], &d0[q0], &d1[q0], &d2[q0], &dist2[q0], rs0, r, rstar,
+                            mstar, hist, &F0[q0], &F1[q0], &F2[q0], &U0[q0], &U1[q0], &U2[q0], &ovb[q0]);
+            for (int q = q0; q < nb; q++) {
+                const double d[3] = {d0[q], d1[q], d2[q]};
+                double* h = &hist[3 * (size_t)bk[q]];
+                double xi[3] = {h[0], h[1], h[2]}, F[3], U[3];
+                ovb[q] = pair_kernel_u(&Kl, eval, (size_t)bi[q], (size_t)bj[q], d, dist2[q], rs0, r, rstar, mstar, c0, xi, F, U);
+                h[0] = xi[0]; h[1] = xi[1]; h[2] = xi[2];
+                F0[q] = F[0]; F1[q] = F[1]; F2[q] = F[2];
+                U0[q] = U[0]; U1[q] = U[1]; U2[q] = U[2];
+            }
+            q0 = nb;
+            springs_stored = true;
+        }
+#endif
 #pragma GCC ivdep
-        for (int q = 0; q < nb; q++) {
+        for (int q = q0; q < nb; q++) {
             const double d[3] = {d0[q], d1[q], d2[q]};
             const size_t k = (size_t)bk[q];
             double xi[3] = {hist[3 * k], hist[3 * k + 1], hist[3 * k + 2]}, F[3], U[3];
@@ -552,10 +684,11 @@ DEM_INLINE void batch_flush(const contact_in* K, contact_eval eval, contact_batc
         m0 = m1 > m0 ? m1 : m0; m2 = m3 > m2 ? m3 : m2;
         mx = m2 > m0 ? m2 : m0;
     }
-    for (int q = 0; q < nb; q++) {
-        double* restrict h = &hist[3 * (size_t)bk[q]];
-        h[0] = x0[q]; h[1] = x1[q]; h[2] = x2[q];
-    }
+    if (!springs_stored)
+        for (int q = 0; q < nb; q++) {
+            double* restrict h = &hist[3 * (size_t)bk[q]];
+            h[0] = x0[q]; h[1] = x1[q]; h[2] = x2[q];
+        }
     if (direct) { // both members' sums, in pair order (the summation order of half_segment)
         double* restrict f = Kl.f; double* restrict t = Kl.t;
         const double* restrict rad = Kl.rad;
