@@ -484,7 +484,7 @@ typedef struct contact_batch {
 // does not: each lane's records of x, y, z (v, omega, the spring) come in as one masked 4-double
 // load each and are combined (v_i - v_j, r w_i + r w_j) before a 4 x 4 transpose, instead of
 // 15 values inserted lane by lane; the springs go back to the list from the transpose.
-#define HM_RECS(m, a0, a1, a2, a3, X, Y, Z)                                                             \
+#define HM_RECS(a0, a1, a2, a3, X, Y, Z)                                                                \
     do {                                                                                               \
         const __m256d t0_ = _mm256_unpacklo_pd(a0, a1), t1_ = _mm256_unpackhi_pd(a0, a1);              \
         const __m256d t2_ = _mm256_unpacklo_pd(a2, a3), t3_ = _mm256_unpackhi_pd(a2, a3);              \
@@ -511,9 +511,9 @@ DEM_INLINE CORE_AVX2 void hm_block4_u(const contact_in* restrict K, const dem_pa
         H[l] = _mm256_maskload_pd(&hist[3 * k], m3);
     }
     __m256d ws0, ws1, ws2, dv0, dv1, dv2, x0, x1, x2;
-    HM_RECS(m, W[0], W[1], W[2], W[3], ws0, ws1, ws2);
-    HM_RECS(m, D[0], D[1], D[2], D[3], dv0, dv1, dv2);
-    HM_RECS(m, H[0], H[1], H[2], H[3], x0, x1, x2);
+    HM_RECS(W[0], W[1], W[2], W[3], ws0, ws1, ws2);
+    HM_RECS(D[0], D[1], D[2], D[3], dv0, dv1, dv2);
+    HM_RECS(H[0], H[1], H[2], H[3], x0, x1, x2);
     // pair_kernel_u: the normal, the overlap
     const __m256d dist = _mm256_sqrt_pd(_mm256_loadu_pd(dist2));
     const __m256d idist = _mm256_div_pd(_mm256_set1_pd(1.0), dist);
