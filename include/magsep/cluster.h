@@ -52,8 +52,10 @@ MS_API ms_status ms_cluster_exact(const ms_cluster_def* d, double tol, int pmax,
 /// spheres only: the series at order p plus, for every pair closer than L/d = 3, the exact
 /// two-sphere solution minus the same pair at order p, for p = 8, 10, ...; the last two orders
 /// extrapolated with the closest pair's own truncation error, until forces and moments change by
-/// less than tol relative to the largest force and the largest moment. tol <= 0: 1e-3; pmax <= 0:
-/// the largest order whose matrix stays under about 1 GB (22 for 10 spheres, at least 12).
+/// less than tol relative to the largest force and the largest moment; where that has not happened
+/// by pmax, the least-squares fit of the same model over the last five orders, converged if it
+/// changed by less than tol at pmax. tol <= 0: 1e-3; pmax <= 0: the largest order whose matrix
+/// stays under about 1 GB (22 for 10 spheres, at least 12).
 /// Without a pair closer than L/d = 3 it is ms_cluster_exact().
 /// @return MS_OK, MS_ERR_INPUT (unequal spheres, pmax < 12), MS_ERR_RANGE (overlap),
 ///         MS_ERR_NOT_CONVERGED (out filled with the last values and rel_change), MS_ERR_NOMEM, MS_ERR_NAN.

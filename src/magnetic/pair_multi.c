@@ -33,6 +33,9 @@
 
 static const double PI = 3.14159265358979323846;
 
+// Orders in the contact reference's least-squares fit (ms_cluster_contact), p - 8 to p.
+enum { CT_WINDOW = 5 };
+
 
 // The exact pair at centre distance L (radii): to 1e-10, 1e-7 closer than L/d = 1.01 (where the
 // series converges only slowly; a last change below 1e-5 is accepted).
@@ -156,6 +159,14 @@ static ms_status multi_impl(const ms_cluster_def* d, int p_near, int drive, doub
 //   X(p) = H(p) + (H(p) - H(p-2)) g(p) / (g(p-2) - g(p)),
 // a Richardson step whose ratio is the pair's, not a fitted power. Converged when X changes by
 // less than tol (relative to the largest force and the largest moment). Equal spheres only.
+// In a chain H(p)'s error is c g(p) almost exactly and X(p) settles fast. In a random touching
+// cluster it is not: H(p) approaches its limit with an error smaller than a chain's but with
+// parts that are not c g(p) and change sign from order to order (spheres touching two or three
+// others at angles), and the Richardson step multiplies those by 1 + g(p)/(g(p-2) - g(p)), 4-5 at
+// chi = 10, so X(p) keeps changing by 3-5 times H(p)'s change (docs/magnetics.md 6d). Where X has
+// not settled by pmax, the result is instead the least-squares fit of H(q) = X + c g(q) over the
+// last CT_WINDOW orders (the same model, the sign-changing parts averaged rather than amplified),
+// with its own change from the previous order's fit as rel_change.
 
 // X = H1 + (H1 - H0) r, r = g1/(g0 - g1) for the forces and rm for the moments.
 static void extrapolate(const ms_cluster_result* h0, const ms_cluster_result* h1, double r, double rm, int n,
@@ -166,6 +177,44 @@ static void extrapolate(const ms_cluster_result* h0, const ms_cluster_result* h1
         for (int c = 0; c < 3; c++) {
             x->F[i][c] += (h1->F[i][c] - h0->F[i][c]) * r;
             x->m[i][c] += (h1->m[i][c] - h0->m[i][c]) * rm;
+        }
+}
+
+// The fit of H(q) = X + c g(q) by least squares over the orders q of the window (k of them, the
+// last at h[k-1]), component by component, the forces with g and the moments with gm; with k = 2
+// it is the Richardson step X = H(p) + (H(p) - H(p-2)) g(p)/(g(p-2) - g(p)). Where g spans less
+// than its noise (the pair has converged) X is the last H.
+static void extrapolate_ls(const ms_cluster_result* h, const double* g, const double* gm, int k, double sf, double sm, int n,
+                           ms_cluster_result* x)
+{
+    *x = h[k - 1];
+    double wf[CT_WINDOW], wm[CT_WINDOW]; // X = sum_q w_q H(q)
+    for (int t = 0; t < 2; t++) {
+        const double* gg = t ? gm : g;
+        double* w = t ? wm : wf;
+        double s1 = 0.0, s2 = 0.0, lo = INFINITY, hi = -INFINITY;
+        for (int q = 0; q < k; q++) {
+            s1 += gg[q];
+            s2 += gg[q] * gg[q];
+            lo = fmin(lo, gg[q]);
+            hi = fmax(hi, gg[q]);
+        }
+        const double det = k * s2 - s1 * s1;
+        if (!(hi - lo > (t ? sm : sf)) || !(det > 0.0)) {
+            for (int q = 0; q < k; q++) w[q] = q == k - 1 ? 1.0 : 0.0;
+            continue;
+        }
+        for (int q = 0; q < k; q++) w[q] = (s2 - s1 * gg[q]) / det;
+    }
+    for (int i = 0; i < n; i++)
+        for (int c = 0; c < 3; c++) {
+            double f = 0.0, m = 0.0;
+            for (int q = 0; q < k; q++) {
+                f += wf[q] * h[q].F[i][c];
+                m += wm[q] * h[q].m[i][c];
+            }
+            x->F[i][c] = f;
+            x->m[i][c] = m;
         }
 }
 
@@ -220,36 +269,47 @@ ms_status ms_cluster_contact(const ms_cluster_def* d, double tol, int pmax, ms_c
     }
     ms_two_sphere g_ex;
     st = exact_pair(chi, Lmin, &g_ex);
-    ms_cluster_result h0, h1, x0, x1;
-    double g0 = 0.0, gm0 = 0.0;
-    int p = 8, have_x = 0;
-    if (st == MS_OK) st = multi_impl(d, p - 2, 1, range, INFINITY, tab, &h0);
-    if (st == MS_OK) st = ms_two_sphere_series(chi, Lmin, 0, p - 2, &g0, &gm0);
-    g0 = g_ex.F_par - g0;
-    gm0 = g_ex.A1_par - gm0;
-    for (; st == MS_OK; p += 2) {
+    // The window of the last CT_WINDOW orders: H(q), g(q), gm(q), oldest first.
+    ms_cluster_result hw[CT_WINDOW], x0, x1, l0, l1;
+    double gw[CT_WINDOW], gmw[CT_WINDOW];
+    int nw = 0, have_x = 0;
+    const double sf = 1e-9 * fabs(g_ex.F_par) + 1e-300, sm = 1e-9 * fabs(g_ex.A1_par) + 1e-300;
+    for (int p = 6; st == MS_OK; p += 2) {
         if (p > pmax) {
-            *out = x0;
-            st = ms_error(MS_ERR_NOT_CONVERGED, "cluster contact: not converged to %g with order %d (last change %.3g; closest "
-                          "pair L/d = %.4g, chi = %g)", tol, p - 2, x0.rel_change, 0.5 * Lmin, chi);
+            // The Richardson step has not settled: the fit over the last orders (see above).
+            *out = l0;
+            if (l0.rel_change < tol) break;
+            st = ms_error(MS_ERR_NOT_CONVERGED, "cluster contact: not converged to %g with order %d (last change %.3g of the "
+                          "fit over orders %d to %d, %.3g of the Richardson step; closest pair L/d = %.4g, chi = %g)", tol, p - 2,
+                          l0.rel_change, p - 2 * nw, p - 2, x0.rel_change, 0.5 * Lmin, chi);
             break;
         }
+        if (nw == CT_WINDOW) { // drop the oldest order
+            memmove(hw, hw + 1, (CT_WINDOW - 1) * sizeof hw[0]);
+            memmove(gw, gw + 1, (CT_WINDOW - 1) * sizeof gw[0]);
+            memmove(gmw, gmw + 1, (CT_WINDOW - 1) * sizeof gmw[0]);
+            nw--;
+        }
         double g1, gm1;
-        st = multi_impl(d, p, 1, range, INFINITY, tab, &h1);
+        st = multi_impl(d, p, 1, range, INFINITY, tab, &hw[nw]);
         if (st == MS_OK) st = ms_two_sphere_series(chi, Lmin, 0, p, &g1, &gm1);
         if (st != MS_OK) break;
-        g1 = g_ex.F_par - g1;
-        gm1 = g_ex.A1_par - gm1;
+        gw[nw] = g_ex.F_par - g1;
+        gmw[nw] = g_ex.A1_par - gm1;
+        nw++;
+        if (nw < 2) continue;
+        const double g0 = gw[nw - 2], gm0 = gmw[nw - 2];
+        g1 = gw[nw - 1];
+        gm1 = gmw[nw - 1];
         // No extrapolation where the pair has already converged (the ratio would be noise).
-        const double sf = 1e-9 * fabs(g_ex.F_par) + 1e-300, sm = 1e-9 * fabs(g_ex.A1_par) + 1e-300;
         const double r = fabs(g0 - g1) > sf ? g1 / (g0 - g1) : 0.0, rm = fabs(gm0 - gm1) > sm ? gm1 / (gm0 - gm1) : 0.0;
-        extrapolate(&h0, &h1, r, rm, n, &x1);
-        x1.order = p;
+        extrapolate(&hw[nw - 2], &hw[nw - 1], r, rm, n, &x1);
+        extrapolate_ls(hw, gw, gmw, nw, sf, sm, n, &l1);
+        x1.order = l1.order = p;
         x1.rel_change = have_x ? cluster_sol_change(&x0, &x1, n) : INFINITY;
+        l1.rel_change = have_x ? cluster_sol_change(&l0, &l1, n) : INFINITY;
         x0 = x1;
-        h0 = h1;
-        g0 = g1;
-        gm0 = gm1;
+        l0 = l1;
         if (have_x && x1.rel_change < tol) { *out = x1; break; }
         have_x = 1;
     }

@@ -494,7 +494,44 @@ static void test_contact_reference(void** state)
     assert_int_equal(ms_cluster_contact(&u, 0, 0, &r), MS_ERR_INPUT);
 }
 
-// 11. Bad input is refused with the status of multipole.c.
+// 11. The contact reference in a bent touching cluster (chi = 10; sphere 1 touching 0 and 2 at
+// a right angle, sphere 3 touching 0 out of the plane), where the Richardson step does not settle
+// (docs/magnetics.md 6d; measured: its last change 4.9e-3 at order 16, 1.9e-3 at 22): at pmax = 16
+// the least-squares fit over orders 8..16 is returned (last change 1.04e-3, so converged to
+// 2e-3), and it is within twice that change (measured 1.0e-3) of the same reference carried to
+// order 22 (the fit over 14..22, last change 4.1e-4). Fails with the Richardson value returned at
+// pmax (not converged) and with a window of two orders (the Richardson step again).
+static void test_contact_bent(void** state)
+{
+    (void)state;
+    ms_cluster_def d;
+    memset(&d, 0, sizeof d);
+    d.n = 4;
+    const double x[4][3] = {{0, 0, 0}, {2, 0, 0}, {2, 2, 0}, {0, 0, 2}};
+    memcpy(d.x, x, sizeof x);
+    for (int i = 0; i < 4; i++) { d.radius[i] = 1.0; d.chi[i] = 10.0; }
+    const double h[3] = {0.3, 0.5, 0.8};
+    for (int c = 0; c < 3; c++) d.H0[c] = h[c] / sqrt(0.98);
+    ms_cluster_result lo, hi;
+    ASSERT_OK(ms_cluster_contact(&d, 2e-3, 16, &lo));
+    assert_int_equal(lo.order, 16);
+    assert_int_equal(ms_cluster_contact(&d, 1e-5, 22, &hi), MS_ERR_NOT_CONVERGED); // the last values
+    assert_true(hi.rel_change < 1e-3);
+    double fs = 0.0, ms = 0.0, df = 0.0, dm = 0.0;
+    for (int i = 0; i < 4; i++)
+        for (int c = 0; c < 3; c++) {
+            fs = fmax(fs, fabs(hi.F[i][c]));
+            ms = fmax(ms, fabs(hi.m[i][c]));
+            df = fmax(df, fabs(lo.F[i][c] - hi.F[i][c]));
+            dm = fmax(dm, fabs(lo.m[i][c] - hi.m[i][c]));
+        }
+    printf("  bent cluster: change %.3e at order %d, %.3e at %d; difference: forces %.3e, moments %.3e\n", lo.rel_change,
+           lo.order, hi.rel_change, hi.order, df / fs, dm / ms);
+    assert_true(df / fs < 2.0 * lo.rel_change);
+    assert_true(dm / ms < 2.0 * lo.rel_change);
+}
+
+// 12. Bad input is refused with the status of multipole.c.
 static void test_bad_input(void** state)
 {
     (void)state;
@@ -525,6 +562,7 @@ int main(void)
         cmocka_unit_test(test_split_models),
         cmocka_unit_test(test_multi_models),
         cmocka_unit_test(test_contact_reference),
+        cmocka_unit_test(test_contact_bent),
         cmocka_unit_test(test_bad_input),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
