@@ -18,12 +18,13 @@ const char* APP_HELP_VALIDATE_FLUID =
     "            steady state; u on the vertical and v on the horizontal centreline against Ghia,\n"
     "            Ghia & Shin (1982). CSV: re,line,coordinate,computed,reference\n"
     "  cylinder --case 2D-1|2D-2 [--cells-per-diameter N] [--ibm direct_forcing|ghost_cell|cut_cell]\n"
-    "            [--quadratic-links] [--csv]\n"
+    "            [--quadratic-links] [--merge-cells] [--csv]\n"
     "            Schaefer & Turek (1996) channel flow around a cylinder (immersed boundary);\n"
     "            2D-1 (Re 20): cd, cl, dp, la; 2D-2 (Re 100): st, cd_max, cl_max, dp. N a multiple of 10\n"
     "            (defaults 50 and 20); --ibm the immersed-boundary method (default direct_forcing; forces\n"
     "            from a control volume, with ghost_cell and cut_cell from the surface stress);\n"
-    "            --quadratic-links: cut_cell with fluid.ibm.quadratic_links. CSV:\n"
+    "            --quadratic-links: cut_cell with fluid.ibm.quadratic_links; --merge-cells: cut_cell with\n"
+    "            fluid.ibm.merge_cells. CSV:\n"
     "            case,ibm,cells_per_diameter,quantity,computed,reference_low,reference_high,other_force_evaluation\n";
 
 const char* APP_HELP_BENCH_FLUID =
@@ -74,7 +75,7 @@ int app_validate_cavity(int argc, char** argv)
 
 int app_validate_cylinder(int argc, char** argv)
 {
-    int cs = 0, csv = 0, ql = 0;
+    int cs = 0, csv = 0, ql = 0, mc = 0;
     ms_ibm_method im = MS_IBM_DIRECT_FORCING;
     long n = 0;
     for (int i = 0; i < argc; i++) {
@@ -82,6 +83,7 @@ int app_validate_cylinder(int argc, char** argv)
         const char* v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--csv")) csv = 1;
         else if (!strcmp(a, "--quadratic-links")) ql = 1;
+        else if (!strcmp(a, "--merge-cells")) mc = 1;
         else if (!strcmp(a, "--ibm")) {
             if (v && !strcmp(v, "direct_forcing")) im = MS_IBM_DIRECT_FORCING;
             else if (v && !strcmp(v, "ghost_cell")) im = MS_IBM_GHOST_CELL;
@@ -99,7 +101,7 @@ int app_validate_cylinder(int argc, char** argv)
             if (n % 10) { fprintf(stderr, "magsep validate cylinder: --cells-per-diameter must be a multiple of 10\n"); return 2; }
             i++;
         } else {
-            fprintf(stderr, "magsep validate cylinder: unknown option '%s' (allowed: --case 2D-1|2D-2, --cells-per-diameter N, --ibm direct_forcing|ghost_cell|cut_cell, --quadratic-links, --csv)\n", a);
+            fprintf(stderr, "magsep validate cylinder: unknown option '%s' (allowed: --case 2D-1|2D-2, --cells-per-diameter N, --ibm direct_forcing|ghost_cell|cut_cell, --quadratic-links, --merge-cells, --csv)\n", a);
             return 2;
         }
     }
@@ -107,7 +109,8 @@ int app_validate_cylinder(int argc, char** argv)
     if (!need_solver()) return 1;
     ms_cylinder_result r;
     if (ql && im != MS_IBM_CUT_CELL) { fprintf(stderr, "magsep validate cylinder: --quadratic-links needs --ibm cut_cell\n"); return 2; }
-    if (ms_fluid_cylinder_links(cs, (int)n, im, ql != 0, &r) != MS_OK) { fprintf(stderr, "magsep: error: %s\n", ms_last_error()); return 1; }
+    if (mc && im != MS_IBM_CUT_CELL) { fprintf(stderr, "magsep validate cylinder: --merge-cells needs --ibm cut_cell\n"); return 2; }
+    if (ms_fluid_cylinder_opts(cs, (int)n, im, ql != 0, mc != 0, &r) != MS_OK) { fprintf(stderr, "magsep: error: %s\n", ms_last_error()); return 1; }
     const char* name = cs == 1 ? "2D-1" : "2D-2";
     if (csv) {
         printf("case,ibm,cells_per_diameter,quantity,computed,reference_low,reference_high,other_force_evaluation\n");
@@ -120,7 +123,7 @@ int app_validate_cylinder(int argc, char** argv)
     printf("Schaefer & Turek (1996) benchmark %s (Re %d): channel 2.2 x 0.41, cylinder D = 0.1 as an immersed\n"
            "boundary (%s), %d cells per diameter; t = %.2f s, %lld steps, %.1f s (%.2f ms per step)\n"
            "forces from the %s (the %s in the last column)\n",
-           name, cs == 1 ? 20 : 100, ql ? "cut_cell, quadratic links" : ms_ibm_method_names[im], r.cells_per_diameter, r.time, (long long)r.steps, r.wall_seconds,
+           name, cs == 1 ? 20 : 100, ql && mc ? "cut_cell, quadratic links, merged cells" : ql ? "cut_cell, quadratic links" : mc ? "cut_cell, merged cells" : ms_ibm_method_names[im], r.cells_per_diameter, r.time, (long long)r.steps, r.wall_seconds,
            1e3 * r.seconds_per_step, surf ? "surface stress" : "control-volume momentum balance", surf ? "control volume" : "surface stress");
     printf("  quantity      computed    reference range   inside   other force evaluation\n");
     for (int k = 0; k < r.nq; k++) {

@@ -211,6 +211,8 @@ typedef struct ms_fluid_def {
     ms_ibm_method ibm_method;     ///< immersed-boundary treatment; default MS_IBM_DIRECT_FORCING
     bool ibm_quadratic_links;     ///< MS_IBM_CUT_CELL only: quadratic (Shortley-Weller) instead of linear links from the
                                   ///< liquid nodes to the surface in the viscous operator (docs/fluid.md section 4); default false
+    bool ibm_merge_cells;         ///< MS_IBM_CUT_CELL only: the open cut cells whose centre lies in a solid share the pressure
+                                  ///< of a liquid neighbour (cell merging, docs/fluid.md section 4; one rank only); default false
     int nwalls;                   ///< immersed solids (create: read and copied)
     const ms_wall_def* walls;
     double pressure_tol;          ///< relative residual of the pressure solve; default 1e-8

@@ -262,6 +262,9 @@ MS_API ms_status ms_fluid_cylinder(int case_id, int cells_per_diameter, ms_ibm_m
 /// ms_fluid_cylinder with the cut cells' quadratic viscous links (ms_fluid_def ibm_quadratic_links; method cut_cell).
 MS_API ms_status ms_fluid_cylinder_links(int case_id, int cells_per_diameter, ms_ibm_method method, bool quadratic_links,
                                          ms_cylinder_result* r);
+/// ms_fluid_cylinder_links, and with merge_cells the cut cells merged (ms_fluid_def ibm_merge_cells; method cut_cell).
+MS_API ms_status ms_fluid_cylinder_opts(int case_id, int cells_per_diameter, ms_ibm_method method, bool quadratic_links,
+                                        bool merge_cells, ms_cylinder_result* r);
 
 /// Circular Couette flow: a rotating inner body (radius R1 = 0.25 m, Omega = 1 rad/s about z)
 /// inside a fixed pipe (R2 = 0.5 m), nu = 1 m^2/s, 2-D on n x n cells over [-0.55, 0.55]^2, run

@@ -240,6 +240,9 @@ ms_status case_parse_fluid(cfg_doc* d, const cfg_node* fm, const char* case_dir,
         cfg_bool(d, ibm, "quadratic_links", false, &out->ibm_quadratic_links);
         if (out->ibm_quadratic_links && im != MS_IBM_CUT_CELL)
             cfg_errorf_key(d, ibm, "quadratic_links", "quadratic_links: true needs method: cut_cell (method is %s)", ms_ibm_method_names[im]);
+        cfg_bool(d, ibm, "merge_cells", false, &out->ibm_merge_cells);
+        if (out->ibm_merge_cells && im != MS_IBM_CUT_CELL)
+            cfg_errorf_key(d, ibm, "merge_cells", "merge_cells: true needs method: cut_cell (method is %s)", ms_ibm_method_names[im]);
         cfg_finish_map(d, ibm);
     }
     cfg_double(d, fm, "pressure_tol", 1e-8, cfg_interval(0.0, true, 1.0, true), "", &out->pressure_tol);

@@ -71,6 +71,8 @@ static ms_status check_def(const ms_fluid_def* d)
         return ms_error(MS_ERR_INPUT, "fluid.ibm.method: unknown method %d (allowed: direct_forcing, ghost_cell, cut_cell)", (int)d->ibm_method);
     if (d->ibm_quadratic_links && d->ibm_method != MS_IBM_CUT_CELL)
         return ms_error(MS_ERR_INPUT, "fluid.ibm.quadratic_links: true needs fluid.ibm.method: cut_cell (method is %s)", ms_ibm_method_names[d->ibm_method]);
+    if (d->ibm_merge_cells && d->ibm_method != MS_IBM_CUT_CELL)
+        return ms_error(MS_ERR_INPUT, "fluid.ibm.merge_cells: true needs fluid.ibm.method: cut_cell (method is %s)", ms_ibm_method_names[d->ibm_method]);
     if (d->ibm_method != MS_IBM_DIRECT_FORCING && d->turbulence != MS_TURB_LAMINAR)
         return ms_error(MS_ERR_INPUT, "fluid.ibm.method: %s is implemented for laminar flow only (turbulence: laminar); use direct_forcing with k-epsilon",
                         d->ibm_method == MS_IBM_CUT_CELL ? "cut_cell" : "ghost_cell");
@@ -367,6 +369,9 @@ void fl_fluid_free(void* ctx)
         if (f->solid_nodes[c]) ms_free(f->solid_nodes[c], 0);
         if (f->solid_u[c]) ms_free(f->solid_u[c], 0);
         if (c == 0 && f->dead) ms_free(f->dead, 0);
+        if (c == 0 && f->merge) ms_free(f->merge, 0);
+        if (c == 0 && f->merge_to) ms_free(f->merge_to, 0);
+        if (c == 0 && f->mface) ms_free(f->mface, 0);
     }
     fl_free(&f->p); fl_free(&f->phi); fl_free(&f->div);
     for (int k = 0; k < 4; k++) fl_free(&f->work[k]);

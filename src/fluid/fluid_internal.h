@@ -111,6 +111,16 @@ typedef struct fl_cc_link {
 /// flux of earlier versions), for the convergence test that compares the two. Default false.
 extern bool fl_cut_face_centre_flux;
 
+/// Cut-cell merging (fluid.ibm.merge_cells): an open cell s whose centre lies in a solid is
+/// merged with a liquid neighbour m across the face node `face` of component c (m = s + sg st_c):
+/// one pressure unknown for both (the Poisson rows summed, phi(s) = phi(m)), and after the
+/// projection the face's velocity takes up the divergence left in s (a = its aperture).
+typedef struct fl_merge {
+    size_t s, m, face;
+    int c, sg;
+    double a;
+} fl_merge;
+
 /// A cell closed off by immersed solids (every face imposed): its pressure is set from
 /// neighbours that come earlier in the list (or are liquid cells).
 typedef struct fl_dead_cell {
@@ -196,6 +206,10 @@ struct ms_fluid {
     fl_cc_link* cck[3];   // cut cell: the Poisson terms across the involved faces
     size_t ncck[3];
     uint8_t* ccmark[3];   // cut cell: 1 on the involved faces (their links come from cck), per node
+    fl_merge* merge;      // cut cell, merge_cells: the merged cells (NULL otherwise)
+    size_t nmerge, nunmerged; // merged cells; small cells left unmerged (no face to merge across)
+    size_t* merge_to;     // per cell: the cell whose pressure unknown it takes (itself unless merged; NULL: none)
+    uint8_t* mface;       // per node, bit c: a face of component c inside a merged cell (NULL: none)
     fl_dead_cell* dead;
     size_t ndead;
     uint8_t* solid_cell;  // cell centre inside a solid

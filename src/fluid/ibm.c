@@ -455,6 +455,7 @@ static ms_status centroids_build(ms_fluid* f)
                     size_t m = fl_idx(G, i, j, k);
                     if (!(A[m] > 0 && A[m] < 1)) continue;
                     if (mk[m] != FL_FREE && mk[m] != FL_SOLID && mk[m] != FL_FORCED) continue;
+                    if (f->mface && (f->mface[m] >> c & 1u)) continue; // inside a merged cell (merges_build)
                     // the liquid part's centroid, relative to the face centre, in units of h
                     double x[3], ca = 0, cb = 0, tot = 0;
                     fl_node_pos(G, c, i, j, k, x);
@@ -477,6 +478,7 @@ static ms_status centroids_build(ms_fluid* f)
                         if (ip < 0 || ip >= G->n[a]) continue; // no partner beyond the box or a periodic seam
                         size_t p = m + (size_t)(sg * G->st[a]);
                         if (!(A[p] > 0) || (mk[p] != FL_FREE && mk[p] != FL_SOLID && mk[p] != FL_FORCED)) continue;
+                        if (f->mface && (f->mface[p] >> c & 1u)) continue;
                         r.p[r.np] = p;
                         r.w[r.np] = fabs(off[q]);
                         r.np++;
@@ -567,6 +569,64 @@ done:
     if (slot) ms_free(slot, 0);
     if (pdir) ms_free(pdir, 0);
     return st;
+}
+
+// Cut-cell merging (fluid.ibm.merge_cells, docs/fluid.md section 4). An open cell whose centre
+// lies in a solid holds a small liquid part; its pressure is set by the momentum equation of its
+// one or two liquid face nodes, which their stiff viscous links to the surface hold, so that it is
+// weakly determined and drifts. It is merged with a liquid neighbour (the small cell and its
+// neighbour one control volume, one pressure) [Ye, Mittal, Udaykumar & Shyy, J. Comput. Phys. 156
+// (1999) 209]: the neighbour across the open interior face of largest aperture whose centre is in
+// the liquid. That face, inside the merged volume, keeps the face-centre flux A u / h (it is
+// neither a cut row nor a partner of the centroid-located flux: f->mface, read by
+// centroids_build), so that the divergence the projection leaves in the small cell can be moved
+// onto it. A small cell without such a face stays as it is (counted in nunmerged).
+static ms_status merges_build(ms_fluid* f)
+{
+    const fl_grid* G = &f->g;
+    size_t cnt = 0;
+    for (int pass = 0; pass < 2; pass++) {
+        size_t nm = 0, left = 0;
+        for (int k = 0; k < G->n[2]; k++)
+            for (int j = 0; j < G->n[1]; j++)
+                for (int i = 0; i < G->n[0]; i++) {
+                    const size_t m = fl_idx(G, i, j, k);
+                    if (!f->cell_open[m] || !f->solid_cell[m]) continue;
+                    int id[3] = {i, j, k};
+                    fl_merge best = {.s = m, .a = 0};
+                    for (int d = 0; d < G->dim; d++)
+                        for (int sg = -1; sg <= 1; sg += 2) {
+                            const int q = id[d] + sg;
+                            if (q < 0 || q >= G->n[d]) continue; // interior faces only (no seam, no boundary)
+                            const size_t face = m + (size_t)(sg > 0 ? G->st[d] : 0), nb = sg > 0 ? m + G->st[d] : m - G->st[d];
+                            const double a = f->aper[d][face];
+                            if (f->solid_cell[nb] || !f->cell_open[nb]) continue;
+                            const uint8_t t = f->mask[d][face];
+                            if (t != FL_FREE && t != FL_SOLID && t != FL_FORCED) continue;
+                            if (!(a > best.a)) continue;
+                            best = (fl_merge){.s = m, .m = nb, .face = face, .c = d, .sg = sg, .a = a};
+                        }
+                    if (best.a > 0) {
+                        if (pass) f->merge[nm] = best;
+                        nm++;
+                    } else left++;
+                }
+        if (!pass) {
+            cnt = nm;
+            f->merge = ms_alloc((cnt + 1) * sizeof(fl_merge));
+            f->merge_to = ms_alloc(G->size * sizeof(size_t));
+            f->mface = ms_calloc(G->size, 1);
+            if (!f->merge || !f->merge_to || !f->mface) return ms_error(MS_ERR_NOMEM, "fluid: out of memory");
+            f->nunmerged = left;
+        }
+    }
+    f->nmerge = cnt;
+    for (size_t m = 0; m < G->size; m++) f->merge_to[m] = m;
+    for (size_t q = 0; q < cnt; q++) {
+        f->merge_to[f->merge[q].s] = f->merge[q].m;
+        f->mface[f->merge[q].face] |= (uint8_t)(1u << f->merge[q].c);
+    }
+    return MS_OK;
 }
 
 ms_status fl_ibm_build(ms_fluid* f)
@@ -691,6 +751,7 @@ ms_status fl_ibm_build(ms_fluid* f)
     f->stats.ibm_nodes = f->nibm[0] + f->nibm[1] + f->nibm[2];
     if (st == MS_OK && f->def.ibm_method != MS_IBM_DIRECT_FORCING) st = cut_links_build(f);
     if (st == MS_OK && f->def.ibm_method == MS_IBM_CUT_CELL) st = apertures_build(f);
+    if (st == MS_OK && f->def.ibm_method == MS_IBM_CUT_CELL && f->def.ibm_merge_cells) st = merges_build(f);
     if (st == MS_OK && f->def.ibm_method == MS_IBM_CUT_CELL && !fl_cut_face_centre_flux) st = centroids_build(f);
     if (st == MS_OK && f->def.ibm_method != MS_IBM_DIRECT_FORCING) st = pressure_ghosts_build(f);
     if (st == MS_OK) st = dead_cells_build(f);

@@ -63,6 +63,29 @@ static void node_ids(const fl_grid* G, size_t m, int id[3])
     id[2] = (int)(m / ((size_t)G->sx * (size_t)G->sy)) - G->g[2];
 }
 
+// Cut-cell merging (fl_merge): the entries of a merged cell's row go to its partner's row and
+// those of its column to its partner's column (P^T A P, P the prolongation that gives both cells
+// the partner's unknown: still symmetric); the merged cell's own row is the identity (b = 0).
+static void merged_stencil(const ms_fluid* f, MatStencil* s)
+{
+    if (!f->merge_to) return;
+    const fl_grid* G = &f->g;
+    const size_t m = fl_idx(G, (int)s->i, (int)s->j, (int)s->k), t = f->merge_to[m];
+    if (t == m) return;
+    int id[3];
+    node_ids(G, t, id);
+    s->i = id[0];
+    s->j = id[1];
+    s->k = id[2];
+}
+
+static PetscErrorCode set_values(const ms_fluid* f, Mat A, MatStencil row, int nc, MatStencil* col, const PetscScalar* val)
+{
+    merged_stencil(f, &row);
+    for (int q = 0; q < nc; q++) merged_stencil(f, &col[q]);
+    return MatSetValuesStencil(A, 1, &row, nc, col, val, ADD_VALUES);
+}
+
 static ms_status assemble(ms_fluid* f, fl_poisson* P)
 {
     const fl_grid* G = &f->g;
@@ -106,7 +129,7 @@ static ms_status assemble(ms_fluid* f, fl_poisson* P)
                 col[0] = row;
                 val[0] = diag;
                 // ADD: on a periodic axis of 2 cells both neighbours are the same cell
-                PCHK(MatSetValuesStencil(P->A, 1, &row, nc, col, val, ADD_VALUES));
+                PCHK(set_values(f, P->A, row, nc, col, val));
             }
     // cut cell: the centroid-located flux across the involved faces f (ibm.c centroids_build),
     // sum_g K_fg (phi(g) - phi(g - st)) / h^2, added to the rows of the two cells of f:
@@ -129,9 +152,16 @@ static ms_status assemble(ms_fluid* f, fl_poisson* P)
                 col[1] = (MatStencil){.k = gid[2], .j = gid[1], .i = gid[0], .c = 0};
                 gid[c]++;
                 PetscScalar val[2] = {sg * L->k * ih2[c], -sg * L->k * ih2[c]};
-                PCHK(MatSetValuesStencil(P->A, 1, &row, 2, col, val, ADD_VALUES));
+                PCHK(set_values(f, P->A, row, 2, col, val));
             }
         }
+    for (size_t q = 0; q < f->nmerge; q++) { // the merged cells' own rows: phi = 0 (set to the partner's after the solve)
+        int id[3];
+        node_ids(G, f->merge[q].s, id);
+        MatStencil row = {.k = id[2], .j = id[1], .i = id[0], .c = 0};
+        PetscScalar one = 1.0;
+        PCHK(MatSetValuesStencil(P->A, 1, &row, 1, &row, &one, ADD_VALUES));
+    }
     PCHK(MatAssemblyBegin(P->A, MAT_FINAL_ASSEMBLY));
     PCHK(MatAssemblyEnd(P->A, MAT_FINAL_ASSEMBLY));
     return MS_OK;
@@ -161,6 +191,9 @@ ms_status fl_poisson_create(ms_fluid* f)
         for (int r = 0; r < nranks; r++) own[r] = N / nranks + (r < N % nranks);
     }
     const PetscInt one = P->slab ? 1 : PETSC_DECIDE, all = P->slab ? nranks : PETSC_DECIDE;
+    if (f->merge_to && (P->dist || P->slab))
+        return ms_error(MS_ERR_INPUT, "fluid.ibm.merge_cells: true runs on one rank only (a merged cell's matrix entries reach two cells, "
+                        "beyond the distributed pressure solve's stencil); run without mpirun or set fluid.ibm.merge_cells: false");
     PetscErrorCode e;
     // the centroid-located cut-cell flux couples cells diagonally next to the surface (ibm.c):
     // on one rank those entries are added to the star stencil's matrix at its assembly (once;
@@ -184,7 +217,7 @@ ms_status fl_poisson_create(ms_fluid* f)
             return ms_error(MS_ERR_INTERNAL, "fluid: the pressure grid's ownership is not the rank's slab");
     }
     PCHK(DMCreateMatrix(P->da, &P->A));
-    if (box && !P->dist) PCHK(MatSetOption(P->A, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE));
+    if ((box || f->merge_to) && !P->dist) PCHK(MatSetOption(P->A, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE));
     MS_TRY(assemble(f, P));
     if (P->dist && !P->slab) {
         PCHK(DMDACreateNaturalVector(P->da, &P->nat));
@@ -202,7 +235,10 @@ ms_status fl_poisson_create(ms_fluid* f)
         size_t q = 0;
         for (int k = (int)P->zs; k < (int)(P->zs + P->zm); k++)
             for (int j = (int)P->ys; j < (int)(P->ys + P->ym); j++)
-                for (int i = (int)P->xs; i < (int)(P->xs + P->xm); i++, q++) zz[q] = f->cell_open[fl_idx(G, i, j, k)] ? 1.0 : 0.0;
+                for (int i = (int)P->xs; i < (int)(P->xs + P->xm); i++, q++) {
+                    const size_t m = fl_idx(G, i, j, k);
+                    zz[q] = f->cell_open[m] && (!f->merge_to || f->merge_to[m] == m) ? 1.0 : 0.0; // (merged cells: decoupled)
+                }
         PCHK(VecRestoreArray(z, &zz));
         PCHK(VecNormalize(z, &zn));
         PCHK(MatNullSpaceCreate(comm, PETSC_FALSE, 1, &z, &P->ns));
@@ -253,6 +289,16 @@ ms_status fl_poisson_solve(ms_fluid* f, const double* b, double* phi, int* its, 
                 xx[q] = phi[m + (size_t)i];
             }
         }
+    // cut-cell merging (one rank: q = the cell's natural index): the merged cell's b goes to its partner's row
+    for (size_t e = 0; e < f->nmerge; e++) {
+        int is[3], im[3];
+        node_ids(G, f->merge[e].s, is);
+        node_ids(G, f->merge[e].m, im);
+        const size_t qs = (size_t)is[0] + (size_t)G->n[0] * ((size_t)is[1] + (size_t)G->n[1] * (size_t)is[2]);
+        const size_t qm = (size_t)im[0] + (size_t)G->n[0] * ((size_t)im[1] + (size_t)G->n[1] * (size_t)im[2]);
+        xb[qm] += xb[qs];
+        xb[qs] = 0;
+    }
     PCHK(VecRestoreArray(P->b, &xb));
     PCHK(VecRestoreArray(P->x, &xx));
     PetscReal bn = 0;
@@ -311,6 +357,7 @@ ms_status fl_poisson_solve(ms_fluid* f, const double* b, double* phi, int* its, 
             for (int i = 0; i < G->n[0]; i++, q++) phi[m + (size_t)i] = xx[q];
         }
     PCHK(VecRestoreArray(full, &xx));
+    for (size_t e = 0; e < f->nmerge; e++) phi[f->merge[e].s] = phi[f->merge[e].m];
     return MS_OK;
 }
 

@@ -449,11 +449,22 @@ ms_status fl_ns_step(ms_fluid* f, double dt)
         const double cr = f->rot_pressure ? 0.5 * f->nu * dt : 0.0;
 #pragma omp parallel for schedule(static) if (N > FL_PAR_MIN)
         for (size_t q = q0; q < N; q++) p[q] += phi[q] - cr * b[q];
+        for (size_t q = 0; q < f->nmerge; q++) p[f->merge[q].s] = p[f->merge[q].m]; // cut-cell merging: one pressure
         if (f->ndead || f->npghost) {
             fl_slab_gather(f, f->p); // (the cells filled read neighbours beyond the halo)
             fl_ibm_pressure_fill(f, f->p);
         }
         fl_fill_cells_slab(f, pv, true, 0.0);
+    }
+    if (f->nmerge) {
+        // cut-cell merging: the projection made the merged pair's summed divergence vanish; the
+        // face between the two takes up what is left in the merged cell (its flux is A u / h
+        // alone: ibm.c merges_build), so that both vanish (f->div holds the divergence before it)
+        fl_divergence(f, (const double* const*)uv, f->div);
+        for (size_t q = 0; q < f->nmerge; q++) {
+            const fl_merge* M = &f->merge[q];
+            uv[M->c][M->face] -= (double)M->sg * f->div[M->s] * G->h[M->c] / M->a;
+        }
     }
     if (f->sl.on) { // the replicated u and p (the coupling, the statistics, the output)
         for (int c = 0; c < dim; c++) fl_slab_gather(f, f->u[c]);

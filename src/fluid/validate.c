@@ -216,10 +216,16 @@ ms_status ms_fluid_cylinder(int case_id, int npd, ms_ibm_method method, ms_cylin
 
 ms_status ms_fluid_cylinder_links(int case_id, int npd, ms_ibm_method method, bool quadratic_links, ms_cylinder_result* r)
 {
+    return ms_fluid_cylinder_opts(case_id, npd, method, quadratic_links, false, r);
+}
+
+ms_status ms_fluid_cylinder_opts(int case_id, int npd, ms_ibm_method method, bool quadratic_links, bool merge_cells, ms_cylinder_result* r)
+{
     memset(r, 0, sizeof *r);
     if (case_id != 1 && case_id != 2) return ms_error(MS_ERR_INPUT, "cylinder: the case must be 2D-1 or 2D-2");
     if (method != MS_IBM_DIRECT_FORCING && method != MS_IBM_GHOST_CELL && method != MS_IBM_CUT_CELL) return ms_error(MS_ERR_INPUT, "cylinder: unknown immersed-boundary method %d", (int)method);
     if (quadratic_links && method != MS_IBM_CUT_CELL) return ms_error(MS_ERR_INPUT, "cylinder: the quadratic links need the immersed-boundary method cut_cell");
+    if (merge_cells && method != MS_IBM_CUT_CELL) return ms_error(MS_ERR_INPUT, "cylinder: cell merging needs the immersed-boundary method cut_cell");
     if (npd <= 0) npd = case_id == 1 ? 50 : 20;
     if (npd % 10 != 0 || npd > 200) return ms_error(MS_ERR_INPUT, "cylinder: cells per diameter must be a multiple of 10 (the channel is 4.1 diameters wide), up to 200");
     double t0 = ms_wtime();
@@ -250,6 +256,7 @@ ms_status ms_fluid_cylinder_links(int case_id, int npd, ms_ibm_method method, bo
     d.cfl = case_id == 1 ? 0.5 : 0.4;
     d.ibm_method = method;
     d.ibm_quadratic_links = quadratic_links;
+    d.ibm_merge_cells = merge_cells;
     const bool surf = method != MS_IBM_DIRECT_FORCING; // the force evaluation reported as value[]
     ms_status st;
     ms_fluid* f = ms_fluid_create(&d, &st);

@@ -3,7 +3,7 @@
 # (10 cells per diameter, seconds) with the ghost-cell immersed boundary and surface-stress forces.
 # Tolerances from the convergence study of docs/fluid.md section 9 (at 10 cells per D cd is 7 %
 # and la 8 % below the published ranges, the two force evaluations 4.7 % apart); a bad --ibm value
-# is refused, and so is --quadratic-links without --ibm cut_cell.
+# is refused, and so are --quadratic-links and --merge-cells without --ibm cut_cell.
 source "$(dirname "$0")/lib.sh"
 
 if ! "$MAGSEP" validate couette --n 8 --csv >"$WORK/probe.out" 2>"$WORK/probe.err"; then
@@ -23,4 +23,7 @@ contains "$WORK/bad.err" "allowed: direct_forcing, ghost_cell, cut_cell" "bad --
 run_cli "$WORK/ql" validate cylinder --case 2D-1 --ibm ghost_cell --quadratic-links
 expect_rc 2 "--quadratic-links without cut_cell"
 contains "$WORK/ql.err" "needs --ibm cut_cell" "--quadratic-links message"
+run_cli "$WORK/mc" validate cylinder --case 2D-1 --ibm direct_forcing --merge-cells
+expect_rc 2 "--merge-cells without cut_cell"
+contains "$WORK/mc.err" "--merge-cells needs --ibm cut_cell" "--merge-cells message"
 finish

@@ -356,6 +356,12 @@ static void test_case_keys(void** state)
     assert_true(c.ibm_quadratic_links);
     snprintf(buf, sizeof buf, "%s  ibm: {method: ghost_cell, quadratic_links: true}\n", ns);
     parse(buf, &c, "needs method: cut_cell"); // the links are the cut cells' only
+    assert_false(c.ibm_merge_cells);
+    snprintf(buf, sizeof buf, "%s  ibm: {method: cut_cell, merge_cells: true}\n", ns);
+    parse(buf, &c, NULL);
+    assert_true(c.ibm_merge_cells);
+    snprintf(buf, sizeof buf, "%s  ibm: {method: direct_forcing, merge_cells: true}\n", ns);
+    parse(buf, &c, "merge_cells: true needs method: cut_cell"); // cut cells only
     snprintf(buf, sizeof buf, "%s  ibm: {method: body_fitted}\n", ns);
     parse(buf, &c, "cut_cell"); // the message lists the allowed methods
     snprintf(buf, sizeof buf, "%s  ibm: {metod: ghost_cell}\n", ns);

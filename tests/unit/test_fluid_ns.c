@@ -23,6 +23,8 @@
 #define CUT_COUETTE_U_TOL 4e-3     // measured 1.41e-3 at 48 cells (face-centre flux 2.38e-2)
 #define CUT_COUETTE_P_TOL 0.08     // quadratic links: measured 0.067 of (Omega R1)^2 at 48 cells (linear links 0.093)
 #define CUT_COUETTE_QU_TOL 1.3e-3  // quadratic links: measured 1.08e-3 of Omega R1 at 48 cells (linear links 1.41e-3)
+#define CUT_MERGE_SMALL_P_TOL 3.0  // merged cells: measured 1.73 of (Omega R1)^2 at 48 cells (unmerged 8.43)
+#define CUT_MERGE_U_TOL 1e-2       // merged cells: measured 6.99e-3 of Omega R1 at 48 cells, at a face inside a merged cell (unmerged 1.08e-3)
 
 #define NEED_SOLVER()                                                                   \
     do {                                                                                \
@@ -434,13 +436,14 @@ static void test_cut_cell_divergence(void** state)
 // 2 h along the normal, the one-sided parabola through the surface value), relative to 2 B / R1^2;
 // ep the max pressure error over the cells at least h from the walls (the constant removed by
 // the mean) / (Omega R1)^2.
-static void cut_couette(int n, bool quadratic, double* eu, double* et, double* ep)
+static void cut_couette_m(int n, bool quadratic, bool merge, double* eu, double* et, double* ep, double* es)
 {
     const double R1 = 0.25, R2 = 0.5, Om = 1.0;
     const double A = -Om * R1 * R1 / (R2 * R2 - R1 * R1), B = Om * R1 * R1 * R2 * R2 / (R2 * R2 - R1 * R1);
     ms_wall_def w[2];
     ms_fluid_def d = couette_def(R1, R2, Om, n, MS_IBM_CUT_CELL, w);
     d.ibm_quadratic_links = quadratic;
+    d.ibm_merge_cells = merge;
     ms_fluid* f = make(&d);
     run_to(f, 0.5, 0.005 * 24.0 / n);
     const fl_grid* G = &f->g;
@@ -482,13 +485,42 @@ static void cut_couette(int n, bool quadratic, double* eu, double* et, double* e
                 if (!pass) { sum += e; cnt++; }
                 else pm = fmax(pm, fabs(e - sum / cnt));
             }
+    // the open cut cells whose centre lies in a solid (inside the inner cylinder or beyond the pipe)
+    double sm = 0;
+    for (int j = 0; j < G->n[1]; j++)
+        for (int i = 0; i < G->n[0]; i++) {
+            size_t m = fl_idx(G, i, j, 0);
+            if (!f->cell_open[m] || !f->solid_cell[m]) continue;
+            double x[3];
+            fl_node_pos(G, 3, i, j, 0, x);
+            double r = hypot(x[0], x[1]);
+            double e = f->p[m] - (0.5 * A * A * r * r + 2 * A * B * log(r) - 0.5 * B * B / (r * r));
+            sm = fmax(sm, fabs(e - sum / cnt));
+        }
+    if (es) *es = sm / (Om * Om * R1 * R1);
+    if (merge) { // every small cell merged, and the weighted divergence vanishes in every open cell (merged or not)
+        double* dv = calloc(G->size, sizeof(double));
+        assert_non_null(dv);
+        fl_divergence(f, (const double* const*)f->u, dv);
+        double dm = 0;
+        for (size_t m = 0; m < G->size; m++)
+            if (f->cell_open[m]) dm = fmax(dm, fabs(dv[m]) * h / (Om * R1));
+        free(dv);
+        print_message("  merged cells %zu (left unmerged %zu), max |weighted divergence| h / (Omega R1) %.1e\n", f->nmerge, f->nunmerged, dm);
+        assert_true(f->nmerge > 0);
+        assert_true(f->nunmerged == 0);
+        assert_true(dm < 1e-8);
+    }
     *eu = emax / (Om * R1);
     *et = fabs(ts + 2 * B / (R1 * R1)) / (2 * B / (R1 * R1));
     *ep = pm / (Om * Om * R1 * R1);
     ms_fluid_destroy(&f);
-    print_message("cut cells (%s flux, %s links), Couette %d^2: velocity %.3e, wall shear %.3e, pressure %.3e\n",
-                  fl_cut_face_centre_flux ? "face-centre" : "centroid", quadratic ? "quadratic" : "linear", n, *eu, *et, *ep);
+    print_message("cut cells (%s flux, %s links%s), Couette %d^2: velocity %.3e, wall shear %.3e, pressure %.3e, small cells %.3e\n",
+                  fl_cut_face_centre_flux ? "face-centre" : "centroid", quadratic ? "quadratic" : "linear", merge ? ", merged" : "", n, *eu, *et,
+                  *ep, sm / (Om * Om * R1 * R1));
 }
+
+static void cut_couette(int n, bool quadratic, double* eu, double* et, double* ep) { cut_couette_m(n, quadratic, false, eu, et, ep, NULL); }
 
 // The centroid-located cut-face flux (docs/fluid.md section 4) makes the wall shear second order
 // (measured 1.28e-2, 2.27e-3, 4.75e-4 at 24, 48, 96 cells: order 2.5, 2.3; velocity 4.16e-3,
@@ -536,6 +568,33 @@ static void test_cut_cell_couette_pressure(void** state)
     assert_true(ep[1] < CUT_COUETTE_P_TOL);
     assert_true(log2(ep[0] / ep[1]) > 1.3);
     assert_true(eu[1] < CUT_COUETTE_QU_TOL);
+}
+
+// Cut-cell merging (fluid.ibm.merge_cells, docs/fluid.md section 4): the open cut cells whose
+// centre lies in a solid share the pressure of a liquid neighbour. Without it their pressure is
+// weakly determined (set by the momentum equation of their one or two liquid face nodes) and
+// drifts: measured, the max pressure error over those cells / (Omega R1)^2 at 24, 48 cells with
+// the quadratic links 4.60, 8.43 unmerged, 1.14, 1.73 merged (cut_couette_m: against the closed
+// form, the constant of the cells >= h from the walls removed). Without the merging
+// (merge = false below) the pressure assertion fails; without the face that takes up the merged
+// cell's divergence (projection.c) the divergence assertion in cut_couette_m does.
+static void test_cut_cell_merge(void** state)
+{
+    (void)state;
+    NEED_SOLVER();
+    double eu, et, ep, es;
+    cut_couette_m(48, true, true, &eu, &et, &ep, &es);
+    assert_true(es < CUT_MERGE_SMALL_P_TOL);
+    assert_true(eu < CUT_MERGE_U_TOL);
+    // cut cells only: refused with another method
+    ms_wall_def w[2];
+    ms_fluid_def d = couette_def(0.25, 0.5, 1.0, 24, MS_IBM_GHOST_CELL, w);
+    d.ibm_merge_cells = true;
+    ms_status st;
+    ms_fluid* f = ms_fluid_create(&d, &st);
+    assert_null(f);
+    assert_int_equal(st, MS_ERR_INPUT);
+    assert_non_null(strstr(ms_last_error(), "merge_cells: true needs fluid.ibm.method: cut_cell"));
 }
 
 // A drum shell one cell thick cannot hold a ghost layer (liquid on both sides of its ghost
@@ -751,6 +810,7 @@ int main(void)
         cmocka_unit_test(test_cut_cell_divergence),
         cmocka_unit_test(test_cut_cell_couette_order),
         cmocka_unit_test(test_cut_cell_couette_pressure),
+        cmocka_unit_test(test_cut_cell_merge),
         cmocka_unit_test(test_cavity_coarse),
         cmocka_unit_test(test_restart_and_output),
         cmocka_unit_test(test_threads),
