@@ -1,7 +1,7 @@
 // Long validations of the fluid solver (label validate, minutes each; `make validate`):
 //   lid-driven cavity at 128^2 against Ghia, Ghia & Shin (1982) for Re 100 and 1000;
 //   Schaefer & Turek (1996) 2D-1 (steady, Re 20) and 2D-2 (periodic, Re 100), and 2D-1 with the
-//   cut-cell pressure at 30 cells per diameter.
+//   cut-cell pressure at 30 cells per diameter, and with the cut cells merged at 20.
 // Tolerances are those this solver reaches at these resolutions (docs/fluid.md, "Validation"):
 // the cavity within 0.015 (Re 100) and 0.03 (Re 1000) of the tabulated velocities; 2D-1 inside
 // or within 0.5-5% of the published ranges; 2D-2 the Strouhal number within 1% of its range and the
@@ -30,13 +30,13 @@ static void cavity(int re, double tol)
 static void test_cavity_100(void** state) { (void)state; cavity(100, 0.015); }
 static void test_cavity_1000(void** state) { (void)state; cavity(1000, 0.03); }
 
-static ms_cylinder_result cylinder(int cs, ms_ibm_method method, int npd, const double* margin)
+static ms_cylinder_result cylinder_opts(int cs, ms_ibm_method method, int npd, bool merge, const double* margin)
 {
     if (!ms_fluid_have_solver()) skip();
     ms_cylinder_result r;
-    if (ms_fluid_cylinder(cs, npd, method, &r) != MS_OK) fail_msg("%s", ms_last_error());
-    print_message("cylinder 2D-%d (%s), %d cells per diameter (t = %.2f, %lld steps, %.0f s)\n", cs, ms_ibm_method_names[method],
-                  r.cells_per_diameter, r.time, (long long)r.steps, r.wall_seconds);
+    if (ms_fluid_cylinder_opts(cs, npd, method, false, merge, &r) != MS_OK) fail_msg("%s", ms_last_error());
+    print_message("cylinder 2D-%d (%s%s), %d cells per diameter (t = %.2f, %lld steps, %.0f s)\n", cs, ms_ibm_method_names[method],
+                  merge ? ", merged cells" : "", r.cells_per_diameter, r.time, (long long)r.steps, r.wall_seconds);
     for (int k = 0; k < r.nq; k++) {
         double mid = 0.5 * (r.ref_low[k] + r.ref_high[k]);
         bool in = r.value[k] >= r.ref_low[k] && r.value[k] <= r.ref_high[k];
@@ -46,6 +46,11 @@ static ms_cylinder_result cylinder(int cs, ms_ibm_method method, int npd, const 
         if (margin[k] == margin[k]) assert_true(off <= margin[k]); // NAN: reported only
     }
     return r;
+}
+
+static ms_cylinder_result cylinder(int cs, ms_ibm_method method, int npd, const double* margin)
+{
+    return cylinder_opts(cs, method, npd, false, margin);
 }
 
 static void test_cylinder_2d1(void** state)
@@ -77,6 +82,18 @@ static void test_cylinder_2d1_cut(void** state)
     }
 }
 
+// The cut cells merged (fluid.ibm.merge_cells, docs/fluid.md section 4 "Cell merging") at 20
+// cells per diameter (1702 steps), measured 2026-12-18: la 0.08446 inside, cd 5.5513 (0.34%
+// below), cl 0.01022 (1.7%), dp 0.11514 (1.8%); the control-volume cd 5.5921. Unmerged at 20
+// (docs/validation.md): la 0.08413 (0.08% below) and cd 5.5267 (0.78%), so that both la's and
+// cd's margins fail without the merging.
+static void test_cylinder_2d1_cut_merged(void** state)
+{
+    (void)state;
+    const double margin[4] = {0.005, 0.025, 0.02, 0.0}; // cd, cl, dp, la (surface stress)
+    cylinder_opts(1, MS_IBM_CUT_CELL, 20, true, margin);
+}
+
 static void test_cylinder_2d2(void** state)
 {
     (void)state;
@@ -91,6 +108,7 @@ int main(int argc, char** argv)
         cmocka_unit_test(test_cavity_1000),
         cmocka_unit_test(test_cylinder_2d1),
         cmocka_unit_test(test_cylinder_2d1_cut),
+        cmocka_unit_test(test_cylinder_2d1_cut_merged),
         cmocka_unit_test(test_cylinder_2d2),
     };
     if (argc > 1) cmocka_set_test_filter(argv[1]);
