@@ -70,7 +70,10 @@ static void merged_stencil(const ms_fluid* f, MatStencil* s)
 {
     if (!f->merge_to) return;
     const fl_grid* G = &f->g;
-    const size_t m = fl_idx(G, (int)s->i, (int)s->j, (int)s->k), t = f->merge_to[m];
+    int w[3] = {(int)s->i, (int)s->j, (int)s->k}; // a neighbour across a periodic seam: its cell
+    for (int d = 0; d < G->dim; d++)
+        if (G->per[d]) w[d] = (w[d] + G->n[d]) % G->n[d];
+    const size_t m = fl_idx(G, w[0], w[1], w[2]), t = f->merge_to[m];
     if (t == m) return;
     int id[3];
     node_ids(G, t, id);

@@ -586,9 +586,25 @@ static void test_cut_cell_merge(void** state)
     cut_couette_m(48, true, true, &eu, &et, &ep, &es);
     assert_true(es < CUT_MERGE_SMALL_P_TOL);
     assert_true(eu < CUT_MERGE_U_TOL);
-    // cut cells only: refused with another method
+    // 3-D, closed box (the null space without the merged cells): test_cut_cell_divergence's
+    // finite turning cylinder, merged; the weighted divergence vanishes in every open cell
     ms_wall_def w[2];
-    ms_fluid_def d = couette_def(0.25, 0.5, 1.0, 24, MS_IBM_GHOST_CELL, w);
+    ms_fluid_def d = couette_def(0.25, 0.5, 1.0, 20, MS_IBM_CUT_CELL, w);
+    d.lo[2] = -0.55; d.hi[2] = 0.55; d.cells[2] = 20;
+    w[0].length = 0.6;
+    d.nwalls = 1;
+    d.ibm_merge_cells = true;
+    ms_fluid* f3 = make(&d);
+    run_to(f3, 0.02, 0.005);
+    int nopen, cut;
+    double dmax = cut_divergence(f3, 1.0, 0.25, &nopen, &cut);
+    print_message("merged cut cells, finite turning cylinder 20^3: %zu merged (%zu left), max |weighted divergence| h / (Omega R1) %.1e\n",
+                  f3->nmerge, f3->nunmerged, dmax);
+    assert_true(f3->nmerge > 0);
+    assert_true(dmax < 1e-6);
+    ms_fluid_destroy(&f3);
+    // cut cells only: refused with another method
+    d = couette_def(0.25, 0.5, 1.0, 24, MS_IBM_GHOST_CELL, w);
     d.ibm_merge_cells = true;
     ms_status st;
     ms_fluid* f = ms_fluid_create(&d, &st);
