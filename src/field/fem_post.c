@@ -554,6 +554,53 @@ static ms_status fem_map_row(void* ctx, size_t j, size_t k, double* H)
     return missing ? sample_missing(r, missing, first, j, k) : MS_OK;
 }
 
+ms_status fem_result_map_grid(const ms_fem_result* r, int* dims, size_t n[3], double origin[3], double spacing[3],
+                             ms_fieldmap_outside* outside)
+{
+    const ms_fem_map_def* G = &r->def.map;
+    if (!(G->cells[0] || G->cells[1] || (r->mesh.dim == 3 && G->cells[2])))
+        return ms_error(MS_ERR_INPUT, "fem: the definition had no map grid (map cells)");
+    ms_fem_result* w = (ms_fem_result*)r; // (the grid's description only)
+    fem_post_map_grid(w);
+    *dims = r->map_dims;
+    for (int a = 0; a < 3; a++) { n[a] = r->map_n[a]; origin[a] = r->map_origin[a]; spacing[a] = r->map_spacing[a]; }
+    *outside = G->outside == 1 ? MS_FIELDMAP_CLAMP : G->outside == 2 ? MS_FIELDMAP_FLAG : MS_FIELDMAP_ZERO;
+    return MS_OK;
+}
+
+ms_status fem_result_sample_lines(const ms_fem_result* r, size_t L0, size_t L1, double* H, size_t pitch)
+{
+    int64_t missing = 0, first = -1, nonfinite = -1;
+    const int64_t nl = (int64_t)(L1 - L0);
+#pragma omp parallel for schedule(dynamic, 4) reduction(+ : missing)
+    for (int64_t q = 0; q < nl; q++) {
+        const size_t L = L0 + (size_t)q;
+        double* h = H + 3 * pitch * (size_t)q;
+        for (size_t i = 0; i < r->map_n[0]; i++) {
+            if (!sample_point(r, i, L % r->map_n[1], L / r->map_n[1], h + 3 * i)) {
+                missing++;
+#pragma omp critical
+                if (first < 0 || (int64_t)(i + r->map_n[0] * L) < first) first = (int64_t)(i + r->map_n[0] * L);
+            }
+            for (int c = 0; c < 3; c++)
+                if (!isfinite(h[3 * i + (size_t)c])) {
+#pragma omp critical
+                    if (nonfinite < 0 || (int64_t)(i + r->map_n[0] * L) < nonfinite) nonfinite = (int64_t)(i + r->map_n[0] * L);
+                }
+        }
+    }
+    if (missing) {
+        const size_t p = (size_t)first;
+        return sample_missing(r, missing, p % r->map_n[0], (p / r->map_n[0]) % r->map_n[1], p / (r->map_n[0] * r->map_n[1]));
+    }
+    if (nonfinite >= 0) {
+        const size_t p = (size_t)nonfinite;
+        return ms_error(MS_ERR_NAN, "fem: the map sample (%zu, %zu, %zu) is not finite", p % r->map_n[0], (p / r->map_n[0]) % r->map_n[1],
+                        p / (r->map_n[0] * r->map_n[1]));
+    }
+    return MS_OK;
+}
+
 static void fem_map_release(void* ctx)
 {
     ms_fem_result* r = ctx;
@@ -573,7 +620,7 @@ ms_status ms_fem_result_field_local(ms_fem_result** rp, ms_field** map)
     ms_free(r->map_H, sizeof(double) * 3 * r->map_n[0] * r->map_n[1] * r->map_n[2]); // the rows are sampled again
     r->map_H = NULL;
     ms_fieldmap_outside pol = G->outside == 1 ? MS_FIELDMAP_CLAMP : G->outside == 2 ? MS_FIELDMAP_FLAG : MS_FIELDMAP_ZERO;
-    const field_map_rows rows = {fem_map_row, fem_map_release, r};
+    const field_map_rows rows = {fem_map_row, fem_map_release, r, NULL};
     return field_map_defer(r->map_dims, r->map_n, r->map_origin, r->map_spacing, pol, &rows, map);
 }
 
@@ -715,23 +762,32 @@ ms_status ms_fem_write_msh(const ms_fem_result* r, const char* path)
     return core_afile_commit(&af);
 }
 
+void fem_map_csv_header(FILE* f, int dims) { fputs(dims == 3 ? "x,y,z,Hx,Hy,Hz\n" : "x,y,Hx,Hy,Hz\n", f); }
+
+void fem_map_csv_lines(FILE* f, int dims, const size_t n[3], const double origin[3], const double spacing[3], size_t L0,
+                       size_t L1, const double* H, size_t pitch)
+{
+    const bool d3 = dims == 3;
+    for (size_t L = L0; L < L1; L++) {
+        const size_t j = L % n[1], k = L / n[1];
+        const double y = origin[1] + (double)j * spacing[1], z = origin[2] + (double)k * spacing[2];
+        const double* h = H + 3 * pitch * (L - L0);
+        for (size_t i = 0; i < n[0]; i++, h += 3) {
+            double x = origin[0] + (double)i * spacing[0];
+            if (d3) fprintf(f, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", x, y, z, h[0], h[1], h[2]);
+            else fprintf(f, "%.17g,%.17g,%.17g,%.17g,%.17g\n", x, y, h[0], h[1], h[2]);
+        }
+    }
+}
+
 ms_status ms_fem_write_map_csv(const ms_fem_result* r, const char* path)
 {
     if (!r || !path) return ms_error(MS_ERR_INPUT, "fem: NULL argument");
     if (!r->map_H) return ms_error(MS_ERR_INPUT, "fem: the definition had no map grid (map cells)");
     core_afile af;
     MS_TRY(core_afile_open(&af, path));
-    FILE* f = af.fp;
-    bool d3 = r->map_dims == 3;
-    fputs(d3 ? "x,y,z,Hx,Hy,Hz\n" : "x,y,Hx,Hy,Hz\n", f);
-    size_t np = r->map_n[0] * r->map_n[1] * r->map_n[2];
-    for (size_t p = 0; p < np; p++) {
-        size_t i = p % r->map_n[0], j = (p / r->map_n[0]) % r->map_n[1], k = p / (r->map_n[0] * r->map_n[1]);
-        double x = r->map_origin[0] + (double)i * r->map_spacing[0], y = r->map_origin[1] + (double)j * r->map_spacing[1];
-        const double* H = r->map_H + 3 * p;
-        if (d3) fprintf(f, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", x, y, r->map_origin[2] + (double)k * r->map_spacing[2], H[0], H[1], H[2]);
-        else fprintf(f, "%.17g,%.17g,%.17g,%.17g,%.17g\n", x, y, H[0], H[1], H[2]);
-    }
+    fem_map_csv_header(af.fp, r->map_dims);
+    fem_map_csv_lines(af.fp, r->map_dims, r->map_n, r->map_origin, r->map_spacing, 0, r->map_n[1] * r->map_n[2], r->map_H, r->map_n[0]);
     return core_afile_commit(&af);
 }
 

@@ -8,7 +8,9 @@
 #include <stdatomic.h>
 #include <stdbool.h>
 #include <stddef.h>
+#include <stdio.h>
 
+#include "magsep/fem.h"
 #include "magsep/field.h"
 
 // ---- module-internal ---------------------------------------------------------------------------
@@ -74,10 +76,16 @@ ms_status field_map_shrink_block(ms_field* f, const size_t a[3], const size_t b[
 /// samples (A/m, 3 components each, x fastest) of the grid line along x at (j, k) into H; it is
 /// called from several threads at once (OpenMP builds). release(ctx), if not NULL, is called
 /// once when the samples are no longer needed (after the block is built, or with the map).
+/// Or, with xpass instead of row (a map sampled by parts, src/parallel/localmap.c): xpass(ctx,
+/// c, a0, b0, P1) writes the x pass of the block's columns: for every grid line (j, k) the x
+/// coefficients a0 .. b0 - 1 of the line's 1-D prefilter (field_map_xfilter_lines) at
+/// c + 3 (b0 - a0) (j + P1 k). It is collective under MPI (every rank calls it once), with c NULL
+/// on a rank that could not allocate (it then takes part and fails on every rank).
 typedef struct field_map_rows {
     ms_status (*row)(void* ctx, size_t j, size_t k, double* H);
     void (*release)(void* ctx);
     void* ctx;
+    ms_status (*xpass)(void* ctx, double* c, size_t a0, size_t b0, size_t P1);
 } field_map_rows;
 /// A map of the grid (dims, n, origin, spacing as ms_field_map_from_grid) that holds no
 /// coefficients yet (every evaluation is outside the part kept, FIELD_OUT_LOCAL) until
@@ -87,6 +95,22 @@ typedef struct field_map_rows {
 /// whole map ms_field_map_from_grid builds from the same samples.
 ms_status field_map_defer(int dims, const size_t n[3], const double origin[3], const double spacing[3],
                           ms_fieldmap_outside outside, const field_map_rows* rows, ms_field** out);
+/// The 1-D prefilter along x of nlines grid lines of n0 samples each, in place: line q holds its
+/// n0 samples (3 components each) at lines + 3 (n0 + 2) q on entry and its n0 + 2 B-spline
+/// coefficients there on return (the x pass of the whole map's build, the same arithmetic).
+ms_status field_map_xfilter_lines(size_t n0, size_t nlines, double* lines);
+/// The map grid of a FEM result's definition (as ms_fem_result_field's map) and its outside policy.
+ms_status fem_result_map_grid(const ms_fem_result* r, int* dims, size_t n[3], double origin[3], double spacing[3],
+                             ms_fieldmap_outside* outside);
+/// The samples of the map grid's x lines L0 .. L1 - 1 (line L = j + n1 k) from the FEM solution,
+/// as ms_fem_result_field's map samples them (the same bits): line L's n0 points (3 components
+/// each) at H + 3 pitch (L - L0). An error names the first point outside the mesh or not finite.
+ms_status fem_result_sample_lines(const ms_fem_result* r, size_t L0, size_t L1, double* H, size_t pitch);
+/// field_map.csv (ms_fem_write_map_csv): the column header, then the points of lines L0 .. L1 - 1
+/// (samples at H + 3 pitch (L - L0), as fem_result_sample_lines).
+void fem_map_csv_header(FILE* f, int dims);
+void fem_map_csv_lines(FILE* f, int dims, const size_t n[3], const double origin[3], const double spacing[3], size_t L0,
+                       size_t L1, const double* H, size_t pitch);
 /// True if f is a map of field_map_defer whose block is not built yet.
 bool field_map_deferred(const ms_field* f);
 /// Build the block [a, b) of a deferred map from its samples (every x line of the grid is read

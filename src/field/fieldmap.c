@@ -458,10 +458,14 @@ static ms_status map_build(map_field* mp, const double* H, const field_map_rows*
     const size_t P1 = n[1] > w[1] ? n[1] : w[1], P2 = n[2] > w[2] ? n[2] : w[2];
     const size_t bytes = 3 * w[0] * P1 * P2 * sizeof(double), kept = 3 * w[0] * w[1] * w[2] * sizeof(double);
     double* c = ms_alloc(bytes);
-    if (!c) return ms_error(MS_ERR_NOMEM, "field map: out of memory (%zu bytes of coefficients)", bytes);
+    const bool xpass = rows && rows->xpass;
+    if (!c && !xpass) return ms_error(MS_ERR_NOMEM, "field map: out of memory (%zu bytes of coefficients)", bytes);
     const size_t pl = w[0] * P1; // a plane k, in points
-    // x: lines (j, k) of the grid -> columns a0 .. b0 - 1
-    ms_status st = spline_lines(H, n[0], n[1], n[2], n[0], n[0] * n[1], 1, c, w[0], pl, 1, a[0], b[0], rows);
+    // x: lines (j, k) of the grid -> columns a0 .. b0 - 1 (or from the parts' x pass, collective:
+    // called also without c)
+    ms_status st = xpass ? rows->xpass(rows->ctx, c, a[0], b[0], P1)
+                         : spline_lines(H, n[0], n[1], n[2], n[0], n[0] * n[1], 1, c, w[0], pl, 1, a[0], b[0], rows);
+    if (!c) return st != MS_OK ? st : ms_error(MS_ERR_INTERNAL, "field map: the x pass went on without the block");
     // y: columns (i, k), in place
     if (st == MS_OK) st = spline_lines(c, n[1], w[0], n[2], 1, pl, w[0], c, 1, pl, w[0], a[1], b[1], NULL);
     // z: columns (i, j), in place
@@ -527,7 +531,7 @@ ms_status field_map_defer(int dims, const size_t n[3], const double origin[3], c
 {
     *out = NULL;
     map_field* mp = NULL;
-    ms_status st = rows && rows->row ? map_new(dims, n, origin, spacing, outside, &mp)
+    ms_status st = rows && (rows->row || rows->xpass) ? map_new(dims, n, origin, spacing, outside, &mp)
                                      : ms_error(MS_ERR_INPUT, "field_map_defer: no rows");
     if (st != MS_OK) {
         if (rows && rows->release) rows->release(rows->ctx);
@@ -537,6 +541,12 @@ ms_status field_map_defer(int dims, const size_t n[3], const double origin[3], c
     mp->deferred = true;
     *out = &mp->base;
     return MS_OK;
+}
+
+ms_status field_map_xfilter_lines(size_t n0, size_t nlines, double* lines)
+{
+    // each line is copied out before its coefficients are written over it (spline_lines)
+    return spline_lines(lines, n0, nlines, 1, n0 + 2, 0, 1, lines, n0 + 2, 0, 1, 0, n0 + 2, NULL);
 }
 
 bool field_map_deferred(const ms_field* f) { return field_is_map(f) && ((const map_field*)f)->deferred; }

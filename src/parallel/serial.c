@@ -36,3 +36,10 @@ ms_status ms_parallel_gather(const ms_world* w, ms_gathered** g, ms_particle_vie
 void ms_parallel_gather_free(ms_gathered** g) { if (g) *g = NULL; }
 // not distributed: the world keeps the whole map (a FEM map built per block is built whole)
 ms_status ms_parallel_local_field(ms_world* w, ms_field* f) { (void)w; return field_maps_build_whole(f); }
+ms_status ms_parallel_fem_map(ms_world* w, ms_fem_result** r, const char* csv, ms_field** map)
+{
+    (void)w; (void)csv;
+    if (map) *map = NULL;
+    if (r) ms_fem_result_destroy(r);
+    return ms_error(MS_ERR_UNSUPPORTED, "ms_parallel_fem_map: built without MPI (-DMS_MPI=OFF)");
+}

@@ -611,12 +611,12 @@ static ms_status run_attach(run_state* s)
     const ms_case* c = s->c;
     if (c->fem) {
         ms_log(MS_LOG_INFO, "solving the FEM field (%s) ...", c->fem->dim == 2 ? "2-D cross-section" : "3-D");
-        // under MPI with numerics.local_field_map each rank builds only its part of the map, from
-        // the solution, at the first decomposition; rank 0 alone samples the whole grid, for
-        // field_map.csv (docs/parallel.md "The field map under MPI")
+        // under MPI with numerics.local_field_map each rank samples its share of the map grid's
+        // lines (rank 0 writes field_map.csv from them all) and builds only its part of the map,
+        // at the first decomposition (docs/parallel.md "The field map under MPI")
         const bool part = c->local_field_map && ms_parallel_size() > 1 && c->magnetic && c->magnetic->enabled;
         ms_fem_def d = *c->fem;
-        if (part && ms_parallel_rank() > 0) d.map.defer = 1;
+        if (part) d.map.defer = 1;
         int64_t b0 = ms_bytes_allocated();
         ms_status st = ms_fem_solve(&d, &s->fem);
         s->mem.fem = ms_bytes_allocated() - b0;
@@ -629,7 +629,11 @@ static ms_status run_attach(run_state* s)
                (long long)fs->dofs, fs->linear_iterations, fs->nonlinear_iterations,
                fs->t_mesh + fs->t_assembly + fs->t_solve + fs->t_sampling);
         MS_TRY(run_write_fem(s, part));
-        if (part) MS_TRY(ms_fem_result_field_local(&s->fem, &s->fem_map)); // (the map owns the result now)
+        if (part) {
+            char path[4400];
+            if (ms_parallel_rank() == 0) snprintf(path, sizeof path, "%s/field/field_map.csv", s->dir);
+            MS_TRY(ms_parallel_fem_map(s->w, &s->fem, ms_parallel_rank() == 0 ? path : NULL, &s->fem_map)); // (frees the result)
+        }
     }
     if (c->magnetic && c->magnetic->enabled) {
         ms_field* f = s->fem_map ? s->fem_map : c->magnetic->field;
@@ -728,8 +732,8 @@ static ms_status run_write_inputs(run_state* s)
 // The FEM field's files (field/fem.vtu, field/field_map.csv), written as soon as it is solved;
 // then the FEM mesh, solution and samples are released (the run reads its map), before the fluid
 // and the particles take their memory: the start-up peak of a rank holds the map, not the FEM
-// result besides it (docs/parallel.md "Memory per rank"). With `part` (the map built per rank
-// from the solution, which it keeps until then) only rank 0 writes them and has the samples.
+// result besides it (docs/parallel.md "Memory per rank"). With `part` (the map sampled by parts,
+// ms_parallel_fem_map, which writes field_map.csv) rank 0 writes fem.vtu here.
 static ms_status run_write_fem(run_state* s, bool part)
 {
     const char* dir = s->dir;
@@ -742,7 +746,7 @@ static ms_status run_write_fem(run_state* s, bool part)
         snprintf(path, sizeof path, "%s/field/fem.vtu", dir);
         if (st == MS_OK) st = ms_fem_write_vtu(s->fem, path);
         snprintf(path, sizeof path, "%s/field/field_map.csv", dir);
-        if (st == MS_OK) st = ms_fem_write_map_csv(s->fem, path);
+        if (st == MS_OK && !part) st = ms_fem_write_map_csv(s->fem, path);
     }
     if (!part) ms_fem_result_destroy(&s->fem);
     return ms_parallel_agree(st, true); // a rank that failed to write stops them all

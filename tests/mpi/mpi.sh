@@ -301,7 +301,7 @@ PY
       "$MS_SOURCE_DIR/tests/data/cases/hgms-small.yaml" > "$WORK/femmap.yaml"
     grep -q "cells: \[400, 200\]" "$WORK/femmap.yaml" && grep -q "spacing: \[5.0e-6, 5.0e-6\]" "$WORK/femmap.yaml" \
       || { echo "FAIL: hgms-small.yaml changed: update this test"; FAILS=$((FAILS + 1)); }
-    for np in 1 2; do run "$np" femmap "$WORK/femmap.yaml" 200; done
+    for np in 1 2 4; do run "$np" femmap "$WORK/femmap.yaml" 200 "$WORK"; done
     # `mpirun -np P magsep run` of a FEM-map case (hgms-small without its fluid): numerics.local_field_map
     # on and off give the same checkpoint bytes; summary.json "memory" shows the smaller part
     : "${MAGSEP:?}"

@@ -12,12 +12,14 @@
 //                                    With LOCAL and more than one rank: each rank keeps less than
 //                                    the whole map, the parts moved, and a point outside a rank's
 //                                    part is an error (MS_ERR_RANGE), never a value
-//   femmap CASE STEPS                the case's FEM field: the map each rank builds from the
-//                                    solution for its part only (ms_fem_result_field_local)
-//                                    against the whole map of the same solution, bitwise, at
-//                                    points over the part and at the particles after STEPS; no
-//                                    whole map on a rank (the first step's memory peak), and the
-//                                    FEM result freed once the part is built
+//   femmap CASE STEPS DIR            the case's FEM field: the map each rank builds from the
+//                                    lines the ranks sampled (ms_parallel_fem_map) for its part
+//                                    only, against the whole map of the same solution, bitwise,
+//                                    at points over the part and at the particles after STEPS;
+//                                    field_map.csv written from the ranks' lines (DIR/split.csv)
+//                                    byte for byte ms_fem_write_map_csv's (DIR/whole.csv); no
+//                                    rank samples more than its share of the lines, and none
+//                                    holds the whole map (the first step's memory peak)
 // Every mode checks that no particle is lost or duplicated (ids unique, count = inserted -
 // removed) and that the momentum of the gathered particles equals the reduced statistics.
 #include <math.h>
@@ -38,6 +40,28 @@ static int fails;
 #define TRY(call) do { ms_status s_ = (call); if (s_ != MS_OK) { fprintf(stderr, "rank %d: %s: %s\n", ms_parallel_rank(), #call, ms_last_error()); exit(1); } } while (0)
 
 typedef struct sim { ms_case* c; ms_world* w; ms_magnetic* mag; } sim;
+
+// The bytes of file path (malloc'ed, NULL if unreadable).
+static char* read_all(const char* path, size_t* n)
+{
+    FILE* f = fopen(path, "rb");
+    if (!f) return NULL;
+    char* b = NULL;
+    size_t cap = 0;
+    *n = 0;
+    for (;;) {
+        if (*n == cap) {
+            char* q = realloc(b, cap = 2 * cap + 65536);
+            if (!q) { free(b); fclose(f); return NULL; }
+            b = q;
+        }
+        size_t k = fread(b + *n, 1, cap - *n, f);
+        *n += k;
+        if (!k) break;
+    }
+    fclose(f);
+    return b;
+}
 
 static void sim_open(sim* s, const char* path, bool distribute)
 {
@@ -319,7 +343,7 @@ int main(int argc, char** argv)
         write_state(&s, argv[5]);
         sim_close(&s);
         ms_field_destroy(&map);
-    } else if (!strcmp(mode, "femmap") && argc == 4) {
+    } else if (!strcmp(mode, "femmap") && argc == 5) {
         ms_log_set_level(MS_LOG_WARN);
         TRY(ms_case_load(cs, stderr, &s.c));
         ms_status st;
@@ -332,8 +356,28 @@ int main(int argc, char** argv)
         ms_field *whole = NULL, *part = NULL;
         TRY(ms_fem_result_field(r, &whole));
         const size_t wbytes = field_map_bytes(whole);
-        TRY(ms_fem_result_field_local(&r, &part)); // takes the result (and frees its samples)
+        char wpath[4096], spath[4096];
+        snprintf(wpath, sizeof wpath, "%s/whole.csv", argv[4]);
+        snprintf(spath, sizeof spath, "%s/split.csv", argv[4]);
+        if (ms_parallel_rank() == 0) TRY(ms_fem_write_map_csv(r, wpath));
+        // each rank samples its share of the lines: the peak above the start (the result, which it
+        // frees, and its whole-grid samples held) is about the share, not the whole grid
+        core_bytes_peak_reset();
+        const int64_t s0 = ms_bytes_allocated();
+        TRY(ms_parallel_fem_map(s.w, &r, ms_parallel_rank() == 0 ? spath : NULL, &part)); // takes the result
+        const double srise = (double)(ms_bytes_peak() - s0);
         CHECK(r == NULL && field_map_deferred(part), "the map did not take the FEM result");
+        CHECK(srise < (double)wbytes / ms_parallel_size() + 0.1 * (double)wbytes,
+              "sampling by parts rose %.0f bytes above the start on %d ranks (the whole map has %zu)", srise, ms_parallel_size(), wbytes);
+        if (ms_parallel_rank() == 0) {
+            size_t nw = 0, ns = 0;
+            char* tw = read_all(wpath, &nw);
+            char* ts = read_all(spath, &ns);
+            CHECK(tw && ts && nw == ns && nw > 0 && !memcmp(tw, ts, nw), "field_map.csv from the ranks' lines (%zu bytes) differs from "
+                  "the whole grid's (%zu bytes)", ns, nw);
+            free(tw);
+            free(ts);
+        }
         TRY(ms_magnetic_attach(s.w, &s.c->magnetic->def, part, &s.mag));
         TRY(ms_parallel_local_field(s.w, part));
         core_bytes_peak_reset();
@@ -372,11 +416,11 @@ int main(int argc, char** argv)
             TRY(ms_field_eval(part, np, v.x, Hp, Gp, NULL));
             CHECK(!memcmp(Hw, Hp, 3 * np * sizeof(double)) && !memcmp(Gw, Gp, 9 * np * sizeof(double)), "the field at the particles differs");
         }
-        double t[3] = {(double)pbytes, rise, (double)np};
-        ms_parallel_reduce(t, 3, 1);
+        double t[4] = {(double)pbytes, rise, (double)np, srise};
+        ms_parallel_reduce(t, 4, 1);
         if (ms_parallel_rank() == 0)
-            printf("femmap, %d ranks: the largest part %.0f of %zu bytes, its first step's peak +%.0f bytes; up to %.0f particles "
-                   "compared\n", ms_parallel_size(), t[0], wbytes, t[1], t[2]);
+            printf("femmap, %d ranks: the largest part %.0f of %zu bytes, its first step's peak +%.0f bytes, the sampling's +%.0f; "
+                   "up to %.0f particles compared\n", ms_parallel_size(), t[0], wbytes, t[1], t[3], t[2]);
         ms_world_destroy(&s.w);
         ms_magnetic_destroy(&s.mag);
         ms_field_destroy(&part);

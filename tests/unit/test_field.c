@@ -1227,7 +1227,7 @@ static void test_map_deferred_block(void** state)
             const size_t* a = blocks[t];
             const size_t* b = blocks[t] + 3;
             rows_ctx rc = {Hs, n[0], n[1], 0, 0, (size_t)-1};
-            const field_map_rows rows = {grid_row, grid_release, &rc};
+            const field_map_rows rows = {grid_row, grid_release, &rc, NULL};
             ms_field* part = NULL;
             assert_int_equal(field_map_defer(dims, n, o, h, MS_FIELDMAP_CLAMP, &rows, &part), MS_OK);
             assert_true(field_map_deferred(part));
@@ -1258,7 +1258,7 @@ static void test_map_deferred_block(void** state)
         // in a sum, built whole (a run that is not distributed): the whole map's field, bitwise
         {
             rows_ctx rc = {Hs, n[0], n[1], 0, 0, (size_t)-1};
-            const field_map_rows rows = {grid_row, grid_release, &rc};
+            const field_map_rows rows = {grid_row, grid_release, &rc, NULL};
             ms_field* part = NULL;
             assert_int_equal(field_map_defer(dims, n, o, h, MS_FIELDMAP_CLAMP, &rows, &part), MS_OK);
             const double Hb[3] = {0, 0, 0};
@@ -1279,7 +1279,7 @@ static void test_map_deferred_block(void** state)
         }
         // a NaN sample: an error naming it; a map destroyed unbuilt releases its samples
         rows_ctx rc = {Hs, n[0], n[1], 0, 0, 2};
-        const field_map_rows rows = {grid_row, grid_release, &rc};
+        const field_map_rows rows = {grid_row, grid_release, &rc, NULL};
         ms_field* part = NULL;
         assert_int_equal(field_map_defer(dims, n, o, h, MS_FIELDMAP_CLAMP, &rows, &part), MS_OK);
         assert_int_equal(field_map_build_block(part, blocks[0], blocks[0] + 3), MS_ERR_NAN);
