@@ -77,15 +77,15 @@ ms_status field_map_shrink_block(ms_field* f, const size_t a[3], const size_t b[
 /// called from several threads at once (OpenMP builds). release(ctx), if not NULL, is called
 /// once when the samples are no longer needed (after the block is built, or with the map).
 /// Or, with xpass instead of row (a map sampled by parts, src/parallel/localmap.c): xpass(ctx,
-/// c, a0, b0, P1) writes the x pass of the block's columns: for every grid line (j, k) the x
+/// c, a0, b0) writes the x pass of the block's columns: for every grid line L = j + n1 k the x
 /// coefficients a0 .. b0 - 1 of the line's 1-D prefilter (field_map_xfilter_lines) at
-/// c + 3 (b0 - a0) (j + P1 k). It is collective under MPI (every rank calls it once), with c NULL
-/// on a rank that could not allocate (it then takes part and fails on every rank).
+/// c + 3 (b0 - a0) L. It may be collective (MPI: every rank calls it once), and is called with c
+/// NULL on a rank that could not allocate (it must then take part and fail).
 typedef struct field_map_rows {
     ms_status (*row)(void* ctx, size_t j, size_t k, double* H);
     void (*release)(void* ctx);
     void* ctx;
-    ms_status (*xpass)(void* ctx, double* c, size_t a0, size_t b0, size_t P1);
+    ms_status (*xpass)(void* ctx, double* c, size_t a0, size_t b0);
 } field_map_rows;
 /// A map of the grid (dims, n, origin, spacing as ms_field_map_from_grid) that holds no
 /// coefficients yet (every evaluation is outside the part kept, FIELD_OUT_LOCAL) until

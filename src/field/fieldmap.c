@@ -463,9 +463,14 @@ static ms_status map_build(map_field* mp, const double* H, const field_map_rows*
     const size_t pl = w[0] * P1; // a plane k, in points
     // x: lines (j, k) of the grid -> columns a0 .. b0 - 1 (or from the parts' x pass, collective:
     // called also without c)
-    ms_status st = xpass ? rows->xpass(rows->ctx, c, a[0], b[0], P1)
+    ms_status st = xpass ? rows->xpass(rows->ctx, c, a[0], b[0])
                          : spline_lines(H, n[0], n[1], n[2], n[0], n[0] * n[1], 1, c, w[0], pl, 1, a[0], b[0], rows);
     if (!c) return st != MS_OK ? st : ms_error(MS_ERR_INTERNAL, "field map: the x pass went on without the block");
+    // xpass writes line L = j + n1 k at 3 w0 L: to 3 w0 (j + P1 k), never backward (P1 >= n1),
+    // so in decreasing order each line is read before an earlier one overwrites it
+    const size_t row0 = 3 * w[0];
+    for (size_t L = n[1] * n[2]; xpass && st == MS_OK && P1 != n[1] && L-- > 0;)
+        memmove(c + row0 * (L % n[1] + P1 * (L / n[1])), c + row0 * L, row0 * sizeof(double));
     // y: columns (i, k), in place
     if (st == MS_OK) st = spline_lines(c, n[1], w[0], n[2], 1, pl, w[0], c, 1, pl, w[0], a[1], b[1], NULL);
     // z: columns (i, j), in place

@@ -278,8 +278,8 @@ static void split_release(void* ctx)
     ms_free(q, sizeof *q);
 }
 
-// field_map_rows.xpass: columns a0 .. b0 - 1 of every line into c + 3 w0 (j + P1 k).
-static ms_status split_xpass(void* ctx, double* c, size_t a0, size_t b0, size_t P1)
+// field_map_rows.xpass: columns a0 .. b0 - 1 of every line L into c + 3 w0 L.
+static ms_status split_xpass(void* ctx, double* c, size_t a0, size_t b0)
 {
     map_split* q = ctx;
     const int R = q->R;
@@ -314,7 +314,7 @@ static ms_status split_xpass(void* ctx, double* c, size_t a0, size_t b0, size_t 
         if (rc == MPI_SUCCESS) rc = MPI_Type_commit(&row);
         if (rc != MPI_SUCCESS) st = map_fail(rc, "MPI_Type_contiguous");
     }
-    // receive rank s's lines into the compact layout c + 3 w0 L, then move to the pitch P1
+    // receive rank s's lines into c + 3 w0 L
     for (int s = 0; s < R && st == MS_OK; s++) {
         const size_t Ls = split_first(q->N, R, s), ns = split_first(q->N, R, s + 1) - Ls;
         if (!ns) continue;
@@ -344,10 +344,6 @@ static ms_status split_xpass(void* ctx, double* c, size_t a0, size_t b0, size_t 
     for (int t = 0; t < nty; t++) MPI_Type_free(&ty[t]);
     if (row != MPI_DATATYPE_NULL) MPI_Type_free(&row);
     ms_free(ab, 0); ms_free(rq, 0); ms_free(ty, 0);
-    // line L = j + n1 k from 3 w0 L to 3 w0 (j + P1 k): never backward (P1 >= n1), so in
-    // decreasing order each line is read before an earlier one overwrites it
-    for (size_t L = q->N; st == MS_OK && P1 != q->n1 && L-- > 0;)
-        memmove(c + 3 * w0 * (L % q->n1 + P1 * (L / q->n1)), c + 3 * w0 * L, sizeof(double) * 3 * w0);
     return ms_parallel_agree(st, true);
 }
 

@@ -1195,7 +1195,8 @@ static void test_map_block(void** state)
 // field map under MPI") from the rows of the samples: each block's coefficients equal, bit for
 // bit, the same block of the whole map of the same samples (the block needs every x line but
 // computes only its columns), the samples are released once, and before its block is built the
-// map holds nothing (every point is outside its part).
+// map holds nothing (every point is outside its part). The same from the x coefficients of the
+// lines (a map sampled by parts under MPI, ms_parallel_fem_map).
 typedef struct rows_ctx { const double* H; size_t n0, n1; int calls, released; size_t nan_row; } rows_ctx;
 static ms_status grid_row(void* ctx, size_t j, size_t k, double* H)
 {
@@ -1207,6 +1208,17 @@ static ms_status grid_row(void* ctx, size_t j, size_t k, double* H)
     return MS_OK;
 }
 static void grid_release(void* ctx) { ((rows_ctx*)ctx)->released++; }
+// The x pass of a map sampled by parts (src/parallel/localmap.c) on one process: the lines'
+// x coefficients (field_map_xfilter_lines of every line) give the block's columns.
+typedef struct xpass_ctx { const double* X; size_t m0, nl; int released; } xpass_ctx;
+static ms_status grid_xpass(void* ctx, double* c, size_t a0, size_t b0)
+{
+    xpass_ctx* r = ctx;
+    if (!c) return MS_ERR_NOMEM;
+    for (size_t L = 0; L < r->nl; L++) memcpy(c + 3 * (b0 - a0) * L, r->X + 3 * r->m0 * L + 3 * a0, 3 * (b0 - a0) * sizeof(double));
+    return MS_OK;
+}
+static void grid_xrelease(void* ctx) { ((xpass_ctx*)ctx)->released++; }
 
 static void test_map_deferred_block(void** state)
 {
@@ -1223,11 +1235,20 @@ static void test_map_deferred_block(void** state)
         // only (3-D); a corner; the whole map
         const size_t blocks[5][6] = {{3, 0, 0, 9, m[1], m[2]}, {0, 2, 0, m[0], 6, m[2]}, {0, 0, dims == 3 ? 1 : 0, m[0], m[1], dims == 3 ? 5 : 1},
                                      {m[0] - 4, m[1] - 5, 0, m[0], m[1], dims == 3 ? 4 : 1}, {0, 0, 0, m[0], m[1], m[2]}};
-        for (int t = 0; t < 5; t++) {
-            const size_t* a = blocks[t];
-            const size_t* b = blocks[t] + 3;
+        // every line's x coefficients, filtered in place (pitch m0), for the x pass by parts
+        const size_t nl = n[1] * n[2];
+        double* X = calloc(3 * m[0] * nl, sizeof(double));
+        assert_non_null(X);
+        for (size_t L = 0; L < nl; L++) memcpy(X + 3 * m[0] * L, Hs + 3 * n[0] * L, 3 * n[0] * sizeof(double));
+        assert_int_equal(field_map_xfilter_lines(n[0], nl, X), MS_OK);
+        for (int t = 0; t < 10; t++) {
+            const size_t* a = blocks[t % 5];
+            const size_t* b = blocks[t % 5] + 3;
             rows_ctx rc = {Hs, n[0], n[1], 0, 0, (size_t)-1};
-            const field_map_rows rows = {grid_row, grid_release, &rc, NULL};
+            xpass_ctx xc = {X, m[0], nl, 0};
+            // t < 5: from the rows; t >= 5: from the x pass by parts
+            const field_map_rows rows = t < 5 ? (field_map_rows){grid_row, grid_release, &rc, NULL}
+                                              : (field_map_rows){NULL, grid_xrelease, &xc, grid_xpass};
             ms_field* part = NULL;
             assert_int_equal(field_map_defer(dims, n, o, h, MS_FIELDMAP_CLAMP, &rows, &part), MS_OK);
             assert_true(field_map_deferred(part));
@@ -1239,8 +1260,8 @@ static void test_map_deferred_block(void** state)
             if (bs != MS_OK) fprintf(stderr, "block %d: %s\n", t, ms_last_error());
             assert_int_equal(bs, MS_OK);
             assert_false(field_map_deferred(part));
-            assert_int_equal(rc.released, 1);
-            assert_int_equal(rc.calls, (int)(n[1] * n[2])); // every x line, once
+            assert_int_equal(rc.released + xc.released, 1);
+            if (t < 5) assert_int_equal(rc.calls, (int)(n[1] * n[2])); // every x line, once
             size_t pa[3], pb[3];
             const double* pc = field_map_block(part, pa, pb, NULL);
             const size_t w0 = b[0] - a[0], w1 = b[1] - a[1];
@@ -1253,8 +1274,9 @@ static void test_map_deferred_block(void** state)
             assert_int_equal(diff, 0);
             assert_int_equal(field_map_build_block(part, a, b), MS_ERR_INTERNAL); // built once
             ms_field_destroy(&part);
-            assert_int_equal(rc.released, 1);
+            assert_int_equal(rc.released + xc.released, 1);
         }
+        free(X);
         // in a sum, built whole (a run that is not distributed): the whole map's field, bitwise
         {
             rows_ctx rc = {Hs, n[0], n[1], 0, 0, (size_t)-1};
