@@ -55,12 +55,13 @@ MS_API ms_status ms_parallel_local_field(ms_world* w, ms_field* f);
 
 /// The FEM field's map for a distributed run whose ranks keep only their part of it
 /// (docs/parallel.md "The field map under MPI"): each rank samples its share of the map grid's
-/// x lines from the solution r (taken over: *r is NULL after, also on failure, and the result is
-/// freed once sampled), rank 0 writes csv (field_map.csv, the bytes of ms_fem_write_map_csv of
-/// the whole grid; NULL on rank 0: none) from the ranks' lines, and the map holds no coefficients
-/// until ms_parallel_local_field's first localisation builds the rank's block from the ranks'
-/// lines (bitwise the coefficients of ms_fem_result_field's whole map). Call on every rank after
-/// ms_parallel_attach(); r may be solved with map.defer (no whole grid sampled by the solve).
+/// x lines from the solution r (taken over by the map: *r is NULL after, also on failure; its
+/// whole-grid samples, if the solve took them, are freed now, the rest once the block is built),
+/// in pieces: rank 0 writes csv (field_map.csv, the bytes of ms_fem_write_map_csv of the whole
+/// grid; NULL on rank 0: none) from the ranks' lines now, and the map holds no coefficients until
+/// ms_parallel_local_field's first localisation builds the rank's block from the x-filtered
+/// pieces of every rank's lines (bitwise the coefficients of ms_fem_result_field's whole map).
+/// Call on every rank after ms_parallel_attach(); solve r with map.defer (no whole grid sampled).
 MS_API ms_status ms_parallel_fem_map(ms_world* w, ms_fem_result** r, const char* csv, ms_field** map);
 
 /// Communication and balance statistics of an attached world (zeros otherwise).

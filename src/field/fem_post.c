@@ -568,6 +568,13 @@ ms_status fem_result_map_grid(const ms_fem_result* r, int* dims, size_t n[3], do
     return MS_OK;
 }
 
+void fem_result_drop_samples(ms_fem_result* r)
+{
+    if (!r->map_H) return;
+    ms_free(r->map_H, sizeof(double) * 3 * r->map_n[0] * r->map_n[1] * r->map_n[2]);
+    r->map_H = NULL;
+}
+
 ms_status fem_result_sample_lines(const ms_fem_result* r, size_t L0, size_t L1, double* H, size_t pitch)
 {
     int64_t missing = 0, first = -1, nonfinite = -1;

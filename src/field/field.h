@@ -106,6 +106,8 @@ ms_status fem_result_map_grid(const ms_fem_result* r, int* dims, size_t n[3], do
 /// as ms_fem_result_field's map samples them (the same bits): line L's n0 points (3 components
 /// each) at H + 3 pitch (L - L0). An error names the first point outside the mesh or not finite.
 ms_status fem_result_sample_lines(const ms_fem_result* r, size_t L0, size_t L1, double* H, size_t pitch);
+/// Free the whole grid's samples of a solve without map.defer (a map sampled by lines instead).
+void fem_result_drop_samples(ms_fem_result* r);
 /// field_map.csv (ms_fem_write_map_csv): the column header, then the points of lines L0 .. L1 - 1
 /// (samples at H + 3 pitch (L - L0), as fem_result_sample_lines).
 void fem_map_csv_header(FILE* f, int dims);

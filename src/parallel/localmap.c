@@ -243,25 +243,32 @@ ms_status ms_parallel_local_field(ms_world* w, ms_field* f)
 // ---- the FEM map sampled by parts (docs/parallel.md "The field map under MPI") ---------------
 //
 // The map grid's x lines L = j + n1 k are split in R contiguous ranges, rank r's
-// [L_r, L_{r+1}) with L_r = floor(r N / R) (N = n1 n2 lines): each rank samples only its lines
-// from the FEM solution, rank 0 writes field_map.csv from every rank's lines received in rank
-// order (the lines of ms_fem_write_map_csv, in its order: the same bytes), and each rank then
-// applies the x pass of the prefilter (one tridiagonal solve per whole x line, so a line's
-// coefficients need nothing but its own samples) to its lines, in place, and frees the FEM
-// result. At the first localisation a rank's block [a, b) needs the x pass's columns a0 .. b0 - 1
-// of every line (the y and z passes filter whole columns): each rank sends those columns of its
-// lines to every rank (one message per pair, a strided MPI datatype: no send buffer), straight
-// into the receiver's block storage; the y and z passes then run there as for the whole map
-// (fieldmap.c map_build). The same samples and the same arithmetic: bitwise the whole map's
-// coefficients, and no rank samples or holds more than its share of the lines and its block.
+// [L_r, L_{r+1}) with L_r = floor(r N / R) (N = n1 n2 lines), and each rank samples only its
+// lines from the FEM solution (which it keeps, 0.2 MB for hgms-small, not the samples), in
+// pieces of 64 kB (CHUNK_DOUBLES) or 1/64 of the rank's share of the map if larger (at most
+// about 64 pieces a rank), twice:
+//   - right after the solve, for field_map.csv: rank 0 writes its own pieces, then every other
+//     rank's received in rank order (the lines of ms_fem_write_map_csv, in its order: the same
+//     bytes);
+//   - at the first localisation, for the blocks: a rank's block [a, b) needs the x pass's
+//     columns a0 .. b0 - 1 of every line (the y and z passes filter whole columns), and a
+//     line's x pass needs nothing but its own samples; so each rank filters each piece of its
+//     lines along x (field_map_xfilter_lines) and sends every rank its columns of it (a strided
+//     MPI datatype, no send buffer) straight into the receiver's block storage; the y and z
+//     passes then run there as for the whole map (fieldmap.c map_build), and the FEM solution
+//     is freed.
+// The same samples and the same arithmetic: bitwise the whole map's coefficients. No rank
+// samples more than twice its share of the lines, and none holds more than its block and a piece.
+
+enum { CHUNK_DOUBLES = 1 << 13 }; // at least 64 kB a piece
 
 typedef struct map_split {
     MPI_Comm comm;
     int R, me;
     size_t n0, m0, n1, N; // samples per x line, coefficients per line, lines per plane, lines
     size_t L0, L1;        // this rank's lines
-    double* x;            // their x coefficients, 3 m0 each (its samples before the x pass)
-    size_t bytes;
+    size_t chunk;         // lines per piece
+    ms_fem_result* r;     // the solution, sampled by pieces
 } map_split;
 
 static size_t split_first(size_t N, int R, int r)
@@ -274,7 +281,7 @@ static void split_release(void* ctx)
 {
     map_split* q = ctx;
     if (!q) return;
-    ms_free(q->x, q->bytes);
+    ms_fem_result_destroy(&q->r);
     ms_free(q, sizeof *q);
 }
 
@@ -283,83 +290,95 @@ static ms_status split_xpass(void* ctx, double* c, size_t a0, size_t b0)
 {
     map_split* q = ctx;
     const int R = q->R;
-    int ok = c != NULL;
-    MAP_TRY(MPI_Allreduce(MPI_IN_PLACE, &ok, 1, MPI_INT, MPI_MIN, q->comm), "MPI_Allreduce");
-    if (!ok) return c ? ms_error(MS_ERR_NOMEM, "field map: another rank is out of memory for its block")
-                      : ms_error(MS_ERR_NOMEM, "field map: out of memory (the block of columns %zu .. %zu)", a0, b0);
+    const size_t w0 = b0 - a0, line = 3 * q->m0, chunk = q->chunk;
+    double* piece = ms_alloc(sizeof(double) * line * chunk);
     int64_t mine[2] = {(int64_t)a0, (int64_t)b0};
     int64_t* ab = ms_alloc(sizeof(int64_t) * 2 * (size_t)R);
-    MPI_Request* rq = ms_alloc(sizeof(MPI_Request) * 2 * (size_t)R);
-    MPI_Datatype* ty = ms_alloc(sizeof(MPI_Datatype) * (size_t)R);
-    ok = ab && rq && ty;
+    // the receives: every other rank's pieces
+    size_t nrecv = 0;
+    for (int s = 0; s < R; s++)
+        if (s != q->me) nrecv += (split_first(q->N, R, s + 1) - split_first(q->N, R, s) + chunk - 1) / chunk;
+    MPI_Request* rq = ms_alloc(sizeof(MPI_Request) * (nrecv + (size_t)R + 1));
+    MPI_Datatype* ty = ms_alloc(sizeof(MPI_Datatype) * ((size_t)R + 1));
+    int ok = c && piece && ab && rq && ty;
     MAP_TRY(MPI_Allreduce(MPI_IN_PLACE, &ok, 1, MPI_INT, MPI_MIN, q->comm), "MPI_Allreduce");
-    if (!ok) { ms_free(ab, 0); ms_free(rq, 0); ms_free(ty, 0); return ms_error(MS_ERR_NOMEM, "out of memory (field map blocks)"); }
+    if (!ok) {
+        ms_free(piece, 0); ms_free(ab, 0); ms_free(rq, 0); ms_free(ty, 0);
+        return ms_error(MS_ERR_NOMEM, "field map: out of memory for the block of columns %zu .. %zu (on this rank or another)", a0, b0);
+    }
     ms_status st = MS_OK;
     int rc = MPI_Allgather(mine, 2, MPI_INT64_T, ab, 2, MPI_INT64_T, q->comm);
     if (rc != MPI_SUCCESS) st = map_fail(rc, "MPI_Allgather");
-    const size_t w0 = b0 - a0, nl = q->L1 - q->L0;
-    // the message sizes are int counts of one datatype each: a line's columns, lines of them
-    int big = 0;
+    // one datatype per receiver: k lines of 3 w_r, stride 3 m0 (k = chunk; the last piece is
+    // sent as chunk-less lines of the same type, one count per line of 3 w_r doubles)
+    int nty = 0;
     for (int r = 0; r < R && st == MS_OK; r++) {
-        const size_t wr = (size_t)(ab[2 * r + 1] - ab[2 * r]), nr = split_first(q->N, R, r + 1) - split_first(q->N, R, r);
-        if (3 * wr > INT_MAX || 3 * q->m0 > INT_MAX || nl > INT_MAX || nr > INT_MAX) big = 1;
-    }
-    if (st == MS_OK && big)
-        st = ms_error(MS_ERR_RANGE, "field map: more than %d lines or coefficients per line to exchange between ranks "
-                      "(use numerics.local_field_map: false)", INT_MAX);
-    int nreq = 0, nty = 0;
-    MPI_Datatype row = MPI_DATATYPE_NULL;
-    if (st == MS_OK) {
-        rc = MPI_Type_contiguous((int)(3 * w0), MPI_DOUBLE, &row);
-        if (rc == MPI_SUCCESS) rc = MPI_Type_commit(&row);
-        if (rc != MPI_SUCCESS) st = map_fail(rc, "MPI_Type_contiguous");
-    }
-    // receive rank s's lines into c + 3 w0 L
-    for (int s = 0; s < R && st == MS_OK; s++) {
-        const size_t Ls = split_first(q->N, R, s), ns = split_first(q->N, R, s + 1) - Ls;
-        if (!ns) continue;
-        if (s == q->me) {
-            for (size_t L = q->L0; L < q->L1; L++) memcpy(c + 3 * w0 * L, q->x + 3 * q->m0 * (L - q->L0) + 3 * a0, sizeof(double) * 3 * w0);
-            continue;
+        const size_t wr = (size_t)(ab[2 * r + 1] - ab[2 * r]);
+        if (3 * q->m0 > INT_MAX || chunk * 3 * wr > INT_MAX) {
+            st = ms_error(MS_ERR_RANGE, "field map: lines of more than %d values to exchange (use numerics.local_field_map: false)", INT_MAX);
+            break;
         }
-        rc = MPI_Irecv(c + 3 * w0 * Ls, (int)ns, row, s, 7, q->comm, &rq[nreq]);
-        if (rc != MPI_SUCCESS) { st = map_fail(rc, "MPI_Irecv"); break; }
-        nreq++;
-    }
-    // send columns a_r .. b_r - 1 of this rank's lines to rank r: nl blocks of 3 w_r, stride 3 m0
-    for (int r = 0; r < R && st == MS_OK && nl; r++) {
-        if (r == q->me) continue;
-        const size_t ar = (size_t)ab[2 * r], wr = (size_t)(ab[2 * r + 1] - ab[2 * r]);
-        rc = MPI_Type_vector((int)nl, (int)(3 * wr), (int)(3 * q->m0), MPI_DOUBLE, &ty[nty]);
-        if (rc == MPI_SUCCESS) rc = MPI_Type_commit(&ty[nty]);
+        rc = MPI_Type_vector(1, (int)(3 * wr), (int)line, MPI_DOUBLE, &ty[r]);
+        MPI_Datatype t1 = ty[r];
+        if (rc == MPI_SUCCESS) rc = MPI_Type_create_resized(t1, 0, (MPI_Aint)(sizeof(double) * line), &ty[r]); // one line apart
+        if (rc == MPI_SUCCESS) MPI_Type_free(&t1);
+        if (rc == MPI_SUCCESS) rc = MPI_Type_commit(&ty[r]);
         if (rc != MPI_SUCCESS) { st = map_fail(rc, "MPI_Type_vector"); break; }
-        rc = MPI_Isend(q->x + 3 * ar, 1, ty[nty++], r, 7, q->comm, &rq[nreq]);
-        if (rc != MPI_SUCCESS) { st = map_fail(rc, "MPI_Isend"); break; }
-        nreq++;
+        nty = r + 1;
     }
-    // (an MPI failure above is fatal under the default error handler: the requests posted are
-    // completed here in any case)
-    rc = nreq ? MPI_Waitall(nreq, rq, MPI_STATUSES_IGNORE) : MPI_SUCCESS;
+    st = ms_parallel_agree(st, true);
+    int nreq = 0;
+    for (int s = 0; s < R && st == MS_OK; s++) {
+        if (s == q->me) continue;
+        const size_t Ls = split_first(q->N, R, s), Le = split_first(q->N, R, s + 1);
+        for (size_t L = Ls; L < Le; L += chunk) {
+            const size_t k = Le - L < chunk ? Le - L : chunk;
+            rc = MPI_Irecv(c + 3 * w0 * L, (int)(3 * w0 * k), MPI_DOUBLE, s, 7, q->comm, &rq[nreq++]);
+            if (rc != MPI_SUCCESS) { st = map_fail(rc, "MPI_Irecv"); break; }
+        }
+    }
+    // this rank's pieces: sampled, filtered along x, their columns sent to every rank
+    const int r0 = nreq;
+    for (size_t L = q->L0; L < q->L1 && st == MS_OK; L += chunk) {
+        const size_t k = q->L1 - L < chunk ? q->L1 - L : chunk;
+        st = fem_result_sample_lines(q->r, L, L + k, piece, q->m0);
+        if (st == MS_OK) st = field_map_xfilter_lines(q->n0, k, piece);
+        if (st != MS_OK) break; // (the other ranks then wait on this rank's pieces: MPI_Abort below)
+        int ns = r0;
+        for (int r = 0; r < R && st == MS_OK; r++) {
+            const size_t ar = (size_t)ab[2 * r];
+            if (r == q->me) {
+                for (size_t t = 0; t < k; t++) memcpy(c + 3 * w0 * (L + t), piece + line * t + 3 * a0, sizeof(double) * 3 * w0);
+                continue;
+            }
+            rc = MPI_Isend(piece + 3 * ar, (int)k, ty[r], r, 7, q->comm, &rq[ns++]);
+            if (rc != MPI_SUCCESS) st = map_fail(rc, "MPI_Isend");
+        }
+        rc = MPI_Waitall(ns - r0, rq + r0, MPI_STATUSES_IGNORE); // the piece is reused
+        if (rc != MPI_SUCCESS && st == MS_OK) st = map_fail(rc, "MPI_Waitall");
+    }
+    if (st != MS_OK) {
+        // a rank that cannot sample its lines leaves the others waiting for them: stop the run
+        ms_log(MS_LOG_ERROR, "%s", ms_last_error());
+        MPI_Abort(q->comm, 1);
+    }
+    rc = r0 ? MPI_Waitall(r0, rq, MPI_STATUSES_IGNORE) : MPI_SUCCESS;
     if (rc != MPI_SUCCESS && st == MS_OK) st = map_fail(rc, "MPI_Waitall");
     for (int t = 0; t < nty; t++) MPI_Type_free(&ty[t]);
-    if (row != MPI_DATATYPE_NULL) MPI_Type_free(&row);
-    ms_free(ab, 0); ms_free(rq, 0); ms_free(ty, 0);
+    ms_free(piece, 0); ms_free(ab, 0); ms_free(rq, 0); ms_free(ty, 0);
     return ms_parallel_agree(st, true);
 }
 
-// field_map.csv on rank 0 from every rank's samples (lines in rank order), written in pieces
-// of about 256 kB received at a time.
+// field_map.csv on rank 0 from every rank's samples, lines in rank order, in pieces.
 static ms_status split_write_csv(const map_split* q, int dims, const size_t n[3], const double o[3], const double h[3],
                                  const char* path)
 {
     core_afile af;
     ms_status st = q->me == 0 ? core_afile_open(&af, path) : MS_OK;
     const bool opened = q->me == 0 && st == MS_OK;
-    st = ms_parallel_agree(st, false); // rank 0's: no rank sends to a file that is not open
-    if (st != MS_OK) return st;
-    const size_t line = 3 * q->m0, chunk = (size_t)1 + ((size_t)1 << 15) / line; // lines per message (256 kB)
-    double* buf = q->me == 0 && q->R > 1 ? ms_alloc(sizeof(double) * line * chunk) : NULL;
-    if (q->me == 0 && q->R > 1 && !buf) st = ms_error(MS_ERR_NOMEM, "out of memory (field_map.csv)");
+    const size_t line = 3 * q->m0, chunk = q->chunk;
+    double* buf = ms_alloc(sizeof(double) * line * chunk);
+    if (!buf) st = ms_error(MS_ERR_NOMEM, "out of memory (field_map.csv)");
     if (line * chunk > INT_MAX) st = ms_error(MS_ERR_RANGE, "field_map.csv: map lines of more than %d values", INT_MAX);
     st = ms_parallel_agree(st, true);
     if (st != MS_OK) {
@@ -369,24 +388,32 @@ static ms_status split_write_csv(const map_split* q, int dims, const size_t n[3]
     }
     if (q->me == 0) {
         fem_map_csv_header(af.fp, dims);
-        fem_map_csv_lines(af.fp, dims, n, o, h, q->L0, q->L1, q->x, q->m0);
-        for (int s = 1; s < q->R; s++) {
+        for (int s = 0; s < q->R && st == MS_OK; s++) {
             const size_t Ls = split_first(q->N, q->R, s), Le = split_first(q->N, q->R, s + 1);
-            for (size_t L = Ls; L < Le; L += chunk) {
+            for (size_t L = Ls; L < Le && st == MS_OK; L += chunk) {
                 const size_t k = Le - L < chunk ? Le - L : chunk;
-                int rc = MPI_Recv(buf, (int)(line * k), MPI_DOUBLE, s, 8, q->comm, MPI_STATUS_IGNORE);
-                if (rc != MPI_SUCCESS && st == MS_OK) st = map_fail(rc, "MPI_Recv");
+                if (s == 0) st = fem_result_sample_lines(q->r, L, L + k, buf, q->m0);
+                else {
+                    int rc = MPI_Recv(buf, (int)(line * k), MPI_DOUBLE, s, 8, q->comm, MPI_STATUS_IGNORE);
+                    if (rc != MPI_SUCCESS) st = map_fail(rc, "MPI_Recv");
+                }
                 if (st == MS_OK) fem_map_csv_lines(af.fp, dims, n, o, h, L, L + k, buf, q->m0);
             }
         }
         if (st == MS_OK) st = core_afile_commit(&af);
         else core_afile_abort(&af);
     } else {
-        for (size_t L = q->L0; L < q->L1; L += chunk) {
+        for (size_t L = q->L0; L < q->L1 && st == MS_OK; L += chunk) {
             const size_t k = q->L1 - L < chunk ? q->L1 - L : chunk;
-            int rc = MPI_Send(q->x + line * (L - q->L0), (int)(line * k), MPI_DOUBLE, 0, 8, q->comm);
-            if (rc != MPI_SUCCESS) { st = map_fail(rc, "MPI_Send"); break; }
+            st = fem_result_sample_lines(q->r, L, L + k, buf, q->m0);
+            int rc = st == MS_OK ? MPI_Send(buf, (int)(line * k), MPI_DOUBLE, 0, 8, q->comm) : MPI_SUCCESS;
+            if (rc != MPI_SUCCESS) st = map_fail(rc, "MPI_Send");
         }
+    }
+    if (st != MS_OK) {
+        // rank 0 waits for every rank's lines in turn: a rank that cannot sample its lines stops the run
+        ms_log(MS_LOG_ERROR, "%s", ms_last_error());
+        MPI_Abort(q->comm, 1);
     }
     ms_free(buf, 0);
     return ms_parallel_agree(st, true);
@@ -399,7 +426,7 @@ ms_status ms_parallel_fem_map(ms_world* w, ms_fem_result** rp, const char* csv, 
     ms_par* P = (ms_par*)w->par;
     ms_fem_result* r = *rp;
     *rp = NULL; // taken over, also on failure
-    if (!P) { // not distributed: the whole map
+    if (!P) {
         ms_fem_result_destroy(&r);
         return ms_error(MS_ERR_INPUT, "ms_parallel_fem_map: the world is not distributed (call ms_parallel_attach first)");
     }
@@ -410,21 +437,20 @@ ms_status ms_parallel_fem_map(ms_world* w, ms_fem_result** rp, const char* csv, 
     ms_status st = fem_result_map_grid(r, &dims, n, o, h, &pol);
     map_split* q = st == MS_OK ? ms_calloc(1, sizeof *q) : NULL;
     if (st == MS_OK && !q) st = ms_error(MS_ERR_NOMEM, "out of memory (field map)");
-    if (q) {
-        q->comm = P->comm; q->R = P->size; q->me = P->rank;
-        q->n0 = n[0]; q->m0 = n[0] + 2; q->n1 = n[1]; q->N = n[1] * n[2];
-        q->L0 = split_first(q->N, q->R, q->me); q->L1 = split_first(q->N, q->R, q->me + 1);
-        q->bytes = sizeof(double) * 3 * q->m0 * (q->L1 - q->L0) + sizeof(double);
-        q->x = ms_alloc(q->bytes);
-        if (!q->x) st = ms_error(MS_ERR_NOMEM, "fem: out of memory (map, %zu lines of %zu points)", q->L1 - q->L0, n[0]);
+    if (!q) {
+        ms_fem_result_destroy(&r);
+        return ms_parallel_agree(st, true);
     }
-    if (st == MS_OK) st = fem_result_sample_lines(r, q->L0, q->L1, q->x, q->m0);
-    ms_fem_result_destroy(&r); // sampled: the FEM result is not read again
+    q->comm = P->comm; q->R = P->size; q->me = P->rank; q->r = r;
+    q->n0 = n[0]; q->m0 = n[0] + 2; q->n1 = n[1]; q->N = n[1] * n[2];
+    q->L0 = split_first(q->N, q->R, q->me); q->L1 = split_first(q->N, q->R, q->me + 1);
+    const size_t share = 3 * q->m0 * (q->N / (size_t)q->R + 1) / 64;
+    q->chunk = 1 + (share > CHUNK_DOUBLES ? share : CHUNK_DOUBLES) / (3 * q->m0);
+    fem_result_drop_samples(r); // the solve's samples of the whole grid (without map.defer): not read
     st = ms_parallel_agree(st, true);
     int write = csv != NULL; // rank 0's path decides
     if (MPI_Bcast(&write, 1, MPI_INT, 0, P->comm) != MPI_SUCCESS && st == MS_OK) st = ms_error(MS_ERR_IO, "MPI: MPI_Bcast failed (field map)");
     if (st == MS_OK && write) st = split_write_csv(q, dims, n, o, h, csv);
-    if (st == MS_OK) st = ms_parallel_agree(field_map_xfilter_lines(q->n0, q->L1 - q->L0, q->x), true);
     if (st != MS_OK) { split_release(q); return st; }
     const field_map_rows rows = {NULL, split_release, q, split_xpass};
     return field_map_defer(dims, n, o, h, pol, &rows, map);
