@@ -293,15 +293,17 @@ PY
     for np in 2 4; do
       cmp "$WORK/local_np1.txt" "$WORK/local_np$np.txt" || { echo "FAIL: local map: -np $np differs from -np 1"; FAILS=$((FAILS + 1)); }
     done
-    # the FEM map built per rank from the solution (only the rank's part, no whole map): bitwise
-    # the whole map's field over the part and at the particles, and no whole map at the first
-    # step's memory peak (test_mpi femmap); hgms-small's map enlarged to 401 x 201 points so that
-    # the map, not the step's other allocations, sets that peak
+    # the FEM map built per rank from the lines the ranks sampled (only the rank's part, no whole
+    # map, no whole grid sampled): bitwise the whole map's field over the part and at the
+    # particles, field_map.csv from the ranks' lines byte for byte, and no whole map at the first
+    # step's memory peak (test_mpi femmap); 2 ranks and 4 (three senders in order); hgms-small's
+    # map enlarged to 401 x 201 points so that the map, not the step's other allocations, sets
+    # that peak
     sed -e 's/cells: \[100, 50\]/cells: [400, 200]/' -e 's/spacing: \[2.0e-5, 2.0e-5\]/spacing: [5.0e-6, 5.0e-6]/' \
       "$MS_SOURCE_DIR/tests/data/cases/hgms-small.yaml" > "$WORK/femmap.yaml"
     grep -q "cells: \[400, 200\]" "$WORK/femmap.yaml" && grep -q "spacing: \[5.0e-6, 5.0e-6\]" "$WORK/femmap.yaml" \
       || { echo "FAIL: hgms-small.yaml changed: update this test"; FAILS=$((FAILS + 1)); }
-    for np in 1 2 4; do run "$np" femmap "$WORK/femmap.yaml" 200 "$WORK"; done
+    for np in 2 4; do run "$np" femmap "$WORK/femmap.yaml" 200 "$WORK"; done
     # `mpirun -np P magsep run` of a FEM-map case (hgms-small without its fluid): numerics.local_field_map
     # on and off give the same checkpoint bytes; summary.json "memory" shows the smaller part
     : "${MAGSEP:?}"
