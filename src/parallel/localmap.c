@@ -309,8 +309,8 @@ static ms_status split_xpass(void* ctx, double* c, size_t a0, size_t b0)
     ms_status st = MS_OK;
     int rc = MPI_Allgather(mine, 2, MPI_INT64_T, ab, 2, MPI_INT64_T, q->comm);
     if (rc != MPI_SUCCESS) st = map_fail(rc, "MPI_Allgather");
-    // one datatype per receiver: k lines of 3 w_r, stride 3 m0 (k = chunk; the last piece is
-    // sent as chunk-less lines of the same type, one count per line of 3 w_r doubles)
+    // one datatype per receiver r: a line's 3 w_r doubles of its columns, with the extent of a
+    // whole line (3 m0), so that a count of k sends k lines of a piece
     int nty = 0;
     for (int r = 0; r < R && st == MS_OK; r++) {
         const size_t wr = (size_t)(ab[2 * r + 1] - ab[2 * r]);
@@ -327,10 +327,16 @@ static ms_status split_xpass(void* ctx, double* c, size_t a0, size_t b0)
         nty = r + 1;
     }
     st = ms_parallel_agree(st, true);
+    if (st != MS_OK) { // before any message: every rank returns
+        for (int t = 0; t < nty; t++) MPI_Type_free(&ty[t]);
+        ms_free(piece, 0); ms_free(ab, 0); ms_free(rq, 0); ms_free(ty, 0);
+        return st;
+    }
     int nreq = 0;
     for (int s = 0; s < R && st == MS_OK; s++) {
         if (s == q->me) continue;
         const size_t Ls = split_first(q->N, R, s), Le = split_first(q->N, R, s + 1);
+        // (an MPI failure from here on is fatal under MPI's default error handler)
         for (size_t L = Ls; L < Le; L += chunk) {
             const size_t k = Le - L < chunk ? Le - L : chunk;
             rc = MPI_Irecv(c + 3 * w0 * L, (int)(3 * w0 * k), MPI_DOUBLE, s, 7, q->comm, &rq[nreq++]);
@@ -437,9 +443,11 @@ ms_status ms_parallel_fem_map(ms_world* w, ms_fem_result** rp, const char* csv, 
     ms_status st = fem_result_map_grid(r, &dims, n, o, h, &pol);
     map_split* q = st == MS_OK ? ms_calloc(1, sizeof *q) : NULL;
     if (st == MS_OK && !q) st = ms_error(MS_ERR_NOMEM, "out of memory (field map)");
-    if (!q) {
+    st = ms_parallel_agree(st, true); // all ranks go on, or none
+    if (st != MS_OK) {
+        ms_free(q, q ? sizeof *q : 0);
         ms_fem_result_destroy(&r);
-        return ms_parallel_agree(st, true);
+        return st;
     }
     q->comm = P->comm; q->R = P->size; q->me = P->rank; q->r = r;
     q->n0 = n[0]; q->m0 = n[0] + 2; q->n1 = n[1]; q->N = n[1] * n[2];
@@ -447,9 +455,9 @@ ms_status ms_parallel_fem_map(ms_world* w, ms_fem_result** rp, const char* csv, 
     const size_t share = 3 * q->m0 * (q->N / (size_t)q->R + 1) / 64;
     q->chunk = 1 + (share > CHUNK_DOUBLES ? share : CHUNK_DOUBLES) / (3 * q->m0);
     fem_result_drop_samples(r); // the solve's samples of the whole grid (without map.defer): not read
-    st = ms_parallel_agree(st, true);
     int write = csv != NULL; // rank 0's path decides
-    if (MPI_Bcast(&write, 1, MPI_INT, 0, P->comm) != MPI_SUCCESS && st == MS_OK) st = ms_error(MS_ERR_IO, "MPI: MPI_Bcast failed (field map)");
+    if (MPI_Bcast(&write, 1, MPI_INT, 0, P->comm) != MPI_SUCCESS) st = ms_error(MS_ERR_IO, "MPI: MPI_Bcast failed (field map)");
+    st = ms_parallel_agree(st, true);
     if (st == MS_OK && write) st = split_write_csv(q, dims, n, o, h, csv);
     if (st != MS_OK) { split_release(q); return st; }
     const field_map_rows rows = {NULL, split_release, q, split_xpass};
