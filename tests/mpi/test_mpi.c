@@ -361,13 +361,14 @@ int main(int argc, char** argv)
         snprintf(spath, sizeof spath, "%s/split.csv", argv[4]);
         if (ms_parallel_rank() == 0) TRY(ms_fem_write_map_csv(r, wpath));
         // each rank samples its share of the lines in pieces of 64 kB here: the peak above the
-        // start (the result and its whole-grid samples, which it frees, held) is a piece
+        // start (the FEM solution held) is a piece, not the grid nor the rank's share of it
+        fem_result_drop_samples(r); // (the solve's whole grid: the whole map above was built from it)
         core_bytes_peak_reset();
         const int64_t s0 = ms_bytes_allocated();
         TRY(ms_parallel_fem_map(s.w, &r, ms_parallel_rank() == 0 ? spath : NULL, &part)); // takes the result
         const double srise = (double)(ms_bytes_peak() - s0);
         CHECK(r == NULL && field_map_deferred(part), "the map did not take the FEM result");
-        CHECK(srise < 0.3 * (double)wbytes,
+        CHECK(srise < 0.15 * (double)wbytes,
               "sampling by parts rose %.0f bytes above the start on %d ranks (the whole map has %zu)", srise, ms_parallel_size(), wbytes);
         if (ms_parallel_rank() == 0) {
             size_t nw = 0, ns = 0;
