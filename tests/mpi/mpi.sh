@@ -35,6 +35,18 @@ s = s.replace("  solver: navier-stokes\n", "  solver: navier-stokes\n  pressure_
 open(sys.argv[2], "w").write(s)
 PY
 }
+# two runs of case $2 on $1 ranks (outputs $WORK/$3a, $WORK/$3b) must write the files $5.. byte for
+# byte; $4 names the runs in the messages
+twice_same() {
+    local np=$1 yaml=$2 tag=$3 what=$4 r f; shift 4
+    for r in a b; do
+      timeout 300 "${MPI[@]}" -np "$np" "$MAGSEP" run "$yaml" -o "$WORK/$tag$r" --quiet --threads 1 \
+        || { echo "FAIL: magsep run -np $np ($what), run $r (exit $?; 124: it hung)"; FAILS=$((FAILS + 1)); }
+    done
+    for f in "$@"; do
+      cmp "$WORK/${tag}a/$f" "$WORK/${tag}b/$f" || { echo "FAIL: two identical runs ($what) on $np ranks: $f differs"; FAILS=$((FAILS + 1)); }
+    done
+}
 case "$1" in
   traj)
     for np in 1 2 4; do run "$np" traj "$CASE" 1000 "$WORK/np$np.txt"; done
@@ -491,13 +503,7 @@ PY
         "$MS_SOURCE_DIR/tests/data/cases/hgms-small.yaml" > "$WORK/d.yaml"
     grep -q "distributed_fluid: true" "$WORK/d.yaml" && grep -q "h_body: 6.0e-5" "$WORK/d.yaml" && grep -q "end_time: 2.0e-5" "$WORK/d.yaml" \
       || { echo "FAIL: hgms-small.yaml changed: update this test"; FAILS=$((FAILS + 1)); }
-    for r in a b; do
-      timeout 300 "${MPI[@]}" -np 4 "$MAGSEP" run "$WORK/d.yaml" -o "$WORK/$r" --quiet --threads 1 \
-        || { echo "FAIL: magsep run -np 4, run $r (exit $?; 124: it hung)"; FAILS=$((FAILS + 1)); }
-    done
-    for f in field/field_map.csv checkpoint.bin fluid_state.bin particles_final.csv timeseries.csv; do
-      cmp "$WORK/a/$f" "$WORK/b/$f" || { echo "FAIL: two identical runs on 4 ranks: $f differs"; FAILS=$((FAILS + 1)); }
-    done
+    twice_same 4 "$WORK/d.yaml" "" "coupled" field/field_map.csv checkpoint.bin fluid_state.bin particles_final.csv timeseries.csv
     n=$(/usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['particles'])" "$WORK/a/summary.json" 2>/dev/null || echo 0)
     [ "${n:-0}" -ge 1 ] || { echo "FAIL: no particle in the run: the test no longer covers the coupling"; FAILS=$((FAILS + 1)); }
     # the 3-D pressure solve (GAMG, src/fluid/poisson.c) on 3 ranks: slabs along z of 2 layers,
@@ -509,13 +515,7 @@ PY
         -e 's/^numerics:/numerics:\n  distributed_fluid: true/' "$WORK/u.yaml" > "$WORK/d3.yaml"
     grep -q "cells: \[20, 10, 6\]" "$WORK/d3.yaml" && grep -q "distributed_fluid: true" "$WORK/d3.yaml" && grep -q "end_time: 1.0e-5" "$WORK/d3.yaml" \
       || { echo "FAIL: hgms-small.yaml changed: update this test"; FAILS=$((FAILS + 1)); }
-    for r in a3 b3; do
-      timeout 300 "${MPI[@]}" -np 3 "$MAGSEP" run "$WORK/d3.yaml" -o "$WORK/$r" --quiet --threads 1 \
-        || { echo "FAIL: magsep run -np 3 (3-D fluid), run $r (exit $?; 124: it hung)"; FAILS=$((FAILS + 1)); }
-    done
-    for f in checkpoint.bin fluid_state.bin particles_final.csv timeseries.csv; do
-      cmp "$WORK/a3/$f" "$WORK/b3/$f" || { echo "FAIL: two identical 3-D fluid runs on 3 ranks: $f differs"; FAILS=$((FAILS + 1)); }
-    done
+    twice_same 3 "$WORK/d3.yaml" 3d "3-D fluid" checkpoint.bin fluid_state.bin particles_final.csv timeseries.csv
     ;;
   *) echo "usage: mpi.sh traj|dipole|columns|checkpoint|cli|restart|fluid|fluid3d|fem|localmap|faults|sample|determinism"; exit 2 ;;
 esac
