@@ -607,28 +607,15 @@ DEM_INLINE CORE_AVX2 void batch_flush(const contact_in* K, contact_eval eval, co
     // (uni: the batch has one coefficient set, B->c[0], and no springs, rs)
     const int64_t* restrict bk = B->k;
     double* restrict hist = P->hist;
-    bool springs_stored = false; // (by the intrinsics blocks)
+    int q0 = 0; // entries [0, q0) were evaluated, their springs stored, by the intrinsics blocks
     if (uni) { // one radius, mass and coefficient set: R*, m*, r_i + r_j loop invariants, ovb = dn
         const dem_pair_coef* restrict c0 = &Kl.coef[B->c[0]];
         const double r = Kl.r0, rs0 = r + r, rstar = r * r / rs0, mstar = 1.0 / (Kl.im0 + Kl.im0);
-        int q0 = 0;
 #if CORE_HAVE_AVX2
-        if (eval == hertz_mindlin) { // blocks of four in intrinsics, the springs stored by them
+        if (eval == hertz_mindlin) // blocks of four in intrinsics; the last 0-3 entries in the loop below
             for (; q0 + 4 <= nb; q0 += 4)
                 hm_block4_u(&Kl, c0, &bi[q0], &bj[q0], &bk[q0], &d0[q0], &d1[q0], &d2[q0], &dist2[q0], rs0, r, rstar,
                             mstar, hist, &F0[q0], &F1[q0], &F2[q0], &U0[q0], &U1[q0], &U2[q0], &ovb[q0]);
-            for (int q = q0; q < nb; q++) {
-                const double d[3] = {d0[q], d1[q], d2[q]};
-                double* h = &hist[3 * (size_t)bk[q]];
-                double xi[3] = {h[0], h[1], h[2]}, F[3], U[3];
-                ovb[q] = pair_kernel_u(&Kl, eval, (size_t)bi[q], (size_t)bj[q], d, dist2[q], rs0, r, rstar, mstar, c0, xi, F, U);
-                h[0] = xi[0]; h[1] = xi[1]; h[2] = xi[2];
-                F0[q] = F[0]; F1[q] = F[1]; F2[q] = F[2];
-                U0[q] = U[0]; U1[q] = U[1]; U2[q] = U[2];
-            }
-            q0 = nb;
-            springs_stored = true;
-        }
 #endif
 #pragma GCC ivdep
         for (int q = q0; q < nb; q++) {
@@ -684,11 +671,10 @@ DEM_INLINE CORE_AVX2 void batch_flush(const contact_in* K, contact_eval eval, co
         m0 = m1 > m0 ? m1 : m0; m2 = m3 > m2 ? m3 : m2;
         mx = m2 > m0 ? m2 : m0;
     }
-    if (!springs_stored)
-        for (int q = 0; q < nb; q++) {
-            double* restrict h = &hist[3 * (size_t)bk[q]];
-            h[0] = x0[q]; h[1] = x1[q]; h[2] = x2[q];
-        }
+    for (int q = q0; q < nb; q++) {
+        double* restrict h = &hist[3 * (size_t)bk[q]];
+        h[0] = x0[q]; h[1] = x1[q]; h[2] = x2[q];
+    }
     if (direct) { // both members' sums, in pair order (the summation order of half_segment)
         double* restrict f = Kl.f; double* restrict t = Kl.t;
         const double* restrict rad = Kl.rad;
