@@ -58,18 +58,15 @@ ms_status core_petsc_init(const char* who)
 {
     PetscBool done = PETSC_FALSE;
     PetscInitialized(&done);
-    if (done) {
-        deterministic_products();
-        blas_one_thread();
-        return MS_OK;
+    if (!done) {
+        PetscOptionsSetValue(NULL, "-no_signal_handler", NULL);
+        PetscOptionsSetValue(NULL, "-options_left", "no");
+        PetscErrorCode ierr = PetscInitializeNoArguments();
+        if (ierr) return ms_error(MS_ERR_INTERNAL, "%s: PETSc (and MPI) could not be initialised (error %d)", who, (int)ierr);
+        PetscPushErrorHandler(PetscReturnErrorHandler, NULL);
+        petsc_ours = true;
+        atexit(petsc_fini);
     }
-    PetscOptionsSetValue(NULL, "-no_signal_handler", NULL);
-    PetscOptionsSetValue(NULL, "-options_left", "no");
-    PetscErrorCode ierr = PetscInitializeNoArguments();
-    if (ierr) return ms_error(MS_ERR_INTERNAL, "%s: PETSc (and MPI) could not be initialised (error %d)", who, (int)ierr);
-    PetscPushErrorHandler(PetscReturnErrorHandler, NULL);
-    petsc_ours = true;
-    atexit(petsc_fini);
     deterministic_products();
     blas_one_thread();
     return MS_OK;
