@@ -138,6 +138,26 @@ static ms_world* bed_make(ms_contact_law law)
     return w;
 }
 
+/// Steps bed w, asserts it has more than min_contacts contacts at the end and returns their count.
+static size_t bed_step(ms_world* w, int steps, size_t min_contacts)
+{
+    assert_int_equal(ms_world_step(w, steps), MS_OK);
+    ms_world_stats ws;
+    ms_world_stats_get(w, &ws);
+    assert_true(ws.contacts > min_contacts);
+    return ws.contacts;
+}
+
+/// The defaults back after a comparison of paths: the bed options, the SIMD choice, one thread.
+static void paths_restore(void)
+{
+    bed_opt = (bed_opts){0.0, false, 0, false, false};
+    core_simd_set(-1);
+#ifdef MS_HAVE_OPENMP
+    omp_set_num_threads(1);
+#endif
+}
+
 static void contacts_paths(ms_contact_law law)
 {
     state s[2];
@@ -146,11 +166,7 @@ static void contacts_paths(ms_contact_law law)
     for (int mode = 0; mode < 2; mode++) {
         core_simd_set(mode);
         ms_world* w = bed_make(law);
-        assert_int_equal(ms_world_step(w, 4000), MS_OK);
-        ms_world_stats ws;
-        ms_world_stats_get(w, &ws);
-        nc = ws.contacts;
-        assert_true(nc > 100); // the bed is packed: the batched loop had work
+        nc = bed_step(w, 4000, 100); // the bed is packed: the batched loop had work
         ms_overlap_stats o;
         ms_world_overlap_get(w, &o);
         ovmax[mode] = o.max_particle;
@@ -206,19 +222,11 @@ static double sums_paths(ms_contact_law law, double rolling, bool periodic, int 
 #endif
         bed_opt = (bed_opts){rolling, periodic, mode ? 1 : (size_t)1 << 40, false, false};
         ms_world* w = bed_make(law);
-        assert_int_equal(ms_world_step(w, steps), MS_OK);
-        ms_world_stats ws;
-        ms_world_stats_get(w, &ws);
-        nc = ws.contacts;
-        assert_true(nc > 20);
+        nc = bed_step(w, steps, 20);
         state_take(w, &s[mode]);
         ms_world_destroy(&w);
     }
-    bed_opt = (bed_opts){0.0, false, 0, false, false};
-    core_simd_set(-1);
-#ifdef MS_HAVE_OPENMP
-    omp_set_num_threads(1);
-#endif
+    paths_restore();
     double d = state_diff(&s[1], &s[0]);
     print_message("sums (%s, rolling %g, periodic %d, %s loop), %d steps, %zu contacts: direct (1 thread) against "
                   "slots (2 threads) %.3e\n", law == MS_CONTACT_HOOKE ? "hooke" : "hertz-mindlin", rolling, periodic,
@@ -248,21 +256,13 @@ static double near_paths(ms_contact_law law, bool mono, int threads, int steps)
         bed_opt = (bed_opts){0.0, false, threads > 1 ? 1 : (size_t)1 << 40, false, mono};
         ms_world* w = bed_make(law);
         w->no_near_list = !near;
-        assert_int_equal(ms_world_step(w, steps), MS_OK);
-        ms_world_stats ws;
-        ms_world_stats_get(w, &ws);
-        nc = ws.contacts;
-        assert_true(nc > 20);
+        nc = bed_step(w, steps, 20);
         if (near) { filters = w->pairs.near_filters; uses = w->pairs.near_steps; }
         else assert_true(w->pairs.near_filters == 0 && w->pairs.near_steps == 0);
         state_take(w, &s[near]);
         ms_world_destroy(&w);
     }
-    bed_opt = (bed_opts){0.0, false, 0, false, false};
-    core_simd_set(-1);
-#ifdef MS_HAVE_OPENMP
-    omp_set_num_threads(1);
-#endif
+    paths_restore();
     double d = state_diff(&s[1], &s[0]);
     print_message("near pairs (%s, %s, %d thread(s)), %d steps, %zu contacts: %zu filters, %zu evaluations over the near "
                   "pairs; against the whole list %.3e\n", law == MS_CONTACT_HOOKE ? "hooke" : "hertz-mindlin",
