@@ -63,7 +63,8 @@ static char* read_all(const char* path, size_t* n)
     return b;
 }
 
-static void sim_open(sim* s, const char* path, bool distribute)
+// The case at path and its world (distributed or not), without the magnetic module.
+static void sim_world(sim* s, const char* path, bool distribute)
 {
     ms_log_set_level(MS_LOG_WARN);
     TRY(ms_case_load(path, stderr, &s->c));
@@ -72,6 +73,11 @@ static void sim_open(sim* s, const char* path, bool distribute)
     if (!s->w) { fprintf(stderr, "world: %s\n", ms_last_error()); exit(1); }
     if (distribute) TRY(ms_parallel_attach(s->w, 0));
     s->mag = NULL;
+}
+
+static void sim_open(sim* s, const char* path, bool distribute)
+{
+    sim_world(s, path, distribute);
     if (s->c->magnetic && s->c->magnetic->enabled) TRY(ms_magnetic_attach(s->w, &s->c->magnetic->def, s->c->magnetic->field, &s->mag));
 }
 
@@ -300,12 +306,7 @@ int main(int argc, char** argv)
         col_check(&s, k, idmax, "after a checkpoint round trip");
         sim_close(&s);
     } else if (!strcmp(mode, "localmap") && argc == 6) {
-        ms_log_set_level(MS_LOG_WARN);
-        TRY(ms_case_load(cs, stderr, &s.c));
-        ms_status st;
-        s.w = ms_world_create(&s.c->world, &st);
-        if (!s.w) { fprintf(stderr, "world: %s\n", ms_last_error()); exit(1); }
-        TRY(ms_parallel_attach(s.w, 0));
+        sim_world(&s, cs, true);
         ms_field* map = sampled_map(&s);
         const size_t whole = field_map_bytes(map);
         TRY(ms_magnetic_attach(s.w, &s.c->magnetic->def, map, &s.mag));
@@ -344,12 +345,7 @@ int main(int argc, char** argv)
         sim_close(&s);
         ms_field_destroy(&map);
     } else if (!strcmp(mode, "femmap") && argc == 5) {
-        ms_log_set_level(MS_LOG_WARN);
-        TRY(ms_case_load(cs, stderr, &s.c));
-        ms_status st;
-        s.w = ms_world_create(&s.c->world, &st);
-        if (!s.w) { fprintf(stderr, "world: %s\n", ms_last_error()); exit(1); }
-        TRY(ms_parallel_attach(s.w, 0));
+        sim_world(&s, cs, true);
         if (!s.c->fem) { fprintf(stderr, "femmap: the case has no fem section\n"); exit(1); }
         ms_fem_result* r = NULL;
         TRY(ms_fem_solve(s.c->fem, &r));
