@@ -522,6 +522,20 @@ static void cut_couette_m(int n, bool quadratic, bool merge, double* eu, double*
 
 static void cut_couette(int n, bool quadratic, double* eu, double* et, double* ep) { cut_couette_m(n, quadratic, false, eu, et, ep, NULL); }
 
+// A cut-cell option (quadratic links, merging) set with ghost cells: refused with message msg.
+static void refused_without_cut_cell(bool quadratic, bool merge, const char* msg)
+{
+    ms_wall_def w[2];
+    ms_fluid_def d = couette_def(0.25, 0.5, 1.0, 24, MS_IBM_GHOST_CELL, w);
+    d.ibm_quadratic_links = quadratic;
+    d.ibm_merge_cells = merge;
+    ms_status st;
+    ms_fluid* f = ms_fluid_create(&d, &st);
+    assert_null(f);
+    assert_int_equal(st, MS_ERR_INPUT);
+    assert_non_null(strstr(ms_last_error(), msg));
+}
+
 // The centroid-located cut-face flux (docs/fluid.md section 4) makes the wall shear second order
 // (measured 1.28e-2, 2.27e-3, 4.75e-4 at 24, 48, 96 cells: order 2.5, 2.3; velocity 4.16e-3,
 // 1.41e-3, 3.75e-4). With the face-centre flux (fl_cut_face_centre_flux) it is first order
@@ -557,14 +571,7 @@ static void test_cut_cell_couette_pressure(void** state)
     cut_couette(48, true, &eu[1], &et[1], &ep[1]);
     print_message("  pressure order %.2f, velocity order %.2f\n", log2(ep[0] / ep[1]), log2(eu[0] / eu[1]));
     // the links are the cut cells' only: refused with another method
-    ms_wall_def w[2];
-    ms_fluid_def d = couette_def(0.25, 0.5, 1.0, 24, MS_IBM_GHOST_CELL, w);
-    d.ibm_quadratic_links = true;
-    ms_status st;
-    ms_fluid* f = ms_fluid_create(&d, &st);
-    assert_null(f);
-    assert_int_equal(st, MS_ERR_INPUT);
-    assert_non_null(strstr(ms_last_error(), "needs fluid.ibm.method: cut_cell"));
+    refused_without_cut_cell(true, false, "quadratic_links: true needs fluid.ibm.method: cut_cell");
     assert_true(ep[1] < CUT_COUETTE_P_TOL);
     assert_true(log2(ep[0] / ep[1]) > 1.3);
     assert_true(eu[1] < CUT_COUETTE_QU_TOL);
@@ -604,13 +611,7 @@ static void test_cut_cell_merge(void** state)
     assert_true(dmax < 1e-6);
     ms_fluid_destroy(&f3);
     // cut cells only: refused with another method
-    d = couette_def(0.25, 0.5, 1.0, 24, MS_IBM_GHOST_CELL, w);
-    d.ibm_merge_cells = true;
-    ms_status st;
-    ms_fluid* f = ms_fluid_create(&d, &st);
-    assert_null(f);
-    assert_int_equal(st, MS_ERR_INPUT);
-    assert_non_null(strstr(ms_last_error(), "merge_cells: true needs fluid.ibm.method: cut_cell"));
+    refused_without_cut_cell(false, true, "merge_cells: true needs fluid.ibm.method: cut_cell");
 }
 
 // A drum shell one cell thick cannot hold a ghost layer (liquid on both sides of its ghost
