@@ -266,7 +266,7 @@ ms_status fl_poisson_create(ms_fluid* f)
     PCHK(KSPSetNormType(P->ksp, KSP_NORM_UNPRECONDITIONED));
     PC pc;
     PCHK(KSPGetPC(P->ksp, &pc));
-    // default preconditioner, measured on these grids (bench/README-fluid.md): hypre BoomerAMG
+    // default preconditioner, measured on these grids (bench/README.md, "fluid"): hypre BoomerAMG
     // in 2-D (about half the time of GAMG), PETSc's GAMG in 3-D (about a third of BoomerAMG's
     // time with default settings); GAMG when PETSc was built without hypre. A 2-D grid of at
     // most FL_DIRECT_MAX_CELLS cells on one rank with an outlet (a regular operator) gets a
