@@ -155,6 +155,10 @@ MS_API void ms_par_reset(void);
 /// Record that the calling thread runs region r inside its team (called once per execution
 /// of a region, by the thread that runs its first iteration; see src/core/par.h).
 MS_API void ms_par_note(ms_par_region r);
+/// As ms_par_note, for a loop that runs inside the parallel region of an earlier loop (an
+/// `omp for` after that loop's, docs/parallel.md "Thread use record"): records the team size of r
+/// but not a run, so ms_par_region_runs counts the teams that were started, not the loops.
+MS_API void ms_par_note_shared(ms_par_region r);
 
 #ifdef __cplusplus
 }

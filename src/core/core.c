@@ -209,3 +209,13 @@ void ms_par_note(ms_par_region r)
     // one writer per region execution; regions do not nest, so a relaxed max is enough
     if (t > __atomic_load_n(&par_team[r], __ATOMIC_RELAXED)) __atomic_store_n(&par_team[r], t, __ATOMIC_RELAXED);
 }
+
+void ms_par_note_shared(ms_par_region r)
+{
+    if (r < 0 || r >= MS_PAR_NREGIONS) return;
+    int t = 1;
+#ifdef MS_HAVE_OPENMP
+    t = omp_get_num_threads();
+#endif
+    if (t > __atomic_load_n(&par_team[r], __ATOMIC_RELAXED)) __atomic_store_n(&par_team[r], t, __ATOMIC_RELAXED);
+}

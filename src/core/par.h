@@ -12,4 +12,11 @@
         if (first) ms_par_note(MS_PAR_##region);    \
     } while (0)
 
+/// The same for a loop that shares the parallel region of an earlier loop (an orphaned `omp for`
+/// inside it): the team size is recorded, the region's run was counted by the first loop.
+#define MS_PAR_NOTE_SHARED(region, first)                 \
+    do {                                                  \
+        if (first) ms_par_note_shared(MS_PAR_##region);   \
+    } while (0)
+
 #endif

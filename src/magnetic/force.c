@@ -299,10 +299,17 @@ ms_status mag_field_pass(ms_magnetic* M)
     return MS_OK;
 }
 
-// 3. Forces: after the force sweep, fmag = applied-field force + pair sum.
-void mag_force_finish(ms_magnetic* M, double* f, bool held, size_t* npairs, double* mmax_out, double* change)
+// 3. Forces: after the force sweep, fmag = applied-field force + pair sum. The loop runs as the
+// tail of the force sweep (mag_tail, one parallel region for both) or in a region of its own;
+// its per-block partials are reduced in block order by mag_force_sum_end.
+static void force_sum_run(void* ctx)
 {
+    const mag_force_sum* S = ctx;
+    ms_magnetic* M = S->M;
     dem_particles* p = &M->w->p;
+    double* restrict f = S->f;
+    const bool held = S->held;
+    double* restrict blk = M->blk; // per block: pairs, largest moment, largest change
     const size_t n = p->n;
     const size_t nb = (n + MAG_BLOCK - 1) / MAG_BLOCK;
     const double* restrict mom = mag_col(M, M->col_moment);
@@ -321,12 +328,11 @@ void mag_force_finish(ms_magnetic* M, double* f, bool held, size_t* npairs, doub
     const double* restrict H0 = M->H0;
     const bool cmp = fph && !held && M->held_ok; // measure the change since the last evaluation
     const double* restrict nff = held ? NULL : mag_nf_force(M); // near-field residual forces (NULL: none)
-    double t0 = ms_wtime();
-    size_t np = 0;
-    double mmax = 0.0, chg = 0.0;
-#pragma omp parallel for schedule(static) if (MAG_PAR(M, n)) reduction(+ : np) reduction(max : mmax, chg)
+#pragma omp for schedule(static) nowait // the last loop of its region (mag_tail)
     for (size_t b = 0; b < nb; b++) {
-        MS_PAR_NOTE(MAG_FORCE_SUM, b == 0);
+        MS_PAR_NOTE_SHARED(MAG_FORCE_SUM, b == 0);
+        size_t np = 0;
+        double mmax = 0.0, chg = 0.0;
         size_t i1 = (b + 1) * MAG_BLOCK < n ? (b + 1) * MAG_BLOCK : n;
         for (size_t i = b * MAG_BLOCK; i < i1; i++) {
             double* F = &fmag[3 * i];
@@ -371,11 +377,46 @@ void mag_force_finish(ms_magnetic* M, double* f, bool held, size_t* npairs, doub
             F[0] = fa[0] + s[0]; F[1] = fa[1] + s[1]; F[2] = fa[2] + s[2];
             if (f) { f[3 * i] += F[0]; f[3 * i + 1] += F[1]; f[3 * i + 2] += F[2]; }
         }
+        blk[3 * b] = (double)np; blk[3 * b + 1] = mmax; blk[3 * b + 2] = chg;
     }
-    M->t.force += ms_wtime() - t0;
+}
+
+ms_status mag_force_sum_begin(mag_force_sum* S, ms_magnetic* M, double* f, bool held)
+{
+    const size_t nb = (M->w->p.n + MAG_BLOCK - 1) / MAG_BLOCK;
+    const size_t need = 3 * nb + 64;
+    if (need > M->blk_cap) MS_TRY(mag_grow((void**)&M->blk, &M->blk_cap, need, sizeof(double)));
+    S->M = M; S->f = f; S->held = held;
+    S->t0 = ms_wtime();
+    S->tail = (mag_tail){force_sum_run, S, MS_PAR_MAG_FORCE_SUM};
+    return MS_OK;
+}
+
+void mag_force_sum_end(mag_force_sum* S, size_t* npairs, double* mmax_out, double* change)
+{
+    ms_magnetic* M = S->M;
+    const size_t nb = (M->w->p.n + MAG_BLOCK - 1) / MAG_BLOCK;
+    const double* restrict blk = M->blk;
+    size_t np = 0;
+    double mmax = 0.0, chg = 0.0;
+    for (size_t b = 0; b < nb; b++) { // a count and two maxima: exact in any order
+        np += (size_t)blk[3 * b];
+        mmax = blk[3 * b + 1] > mmax ? blk[3 * b + 1] : mmax;
+        chg = blk[3 * b + 2] > chg ? blk[3 * b + 2] : chg;
+    }
+    M->t.force += ms_wtime() - S->t0;
     *npairs = np;
     *mmax_out = mmax;
     *change = chg;
+}
+
+ms_status mag_force_finish(ms_magnetic* M, double* f, bool held, size_t* npairs, double* mmax_out, double* change)
+{
+    mag_force_sum S;
+    MS_TRY(mag_force_sum_begin(&S, M, f, held));
+    mag_tail_alone(M, &S.tail);
+    mag_force_sum_end(&S, npairs, mmax_out, change);
+    return MS_OK;
 }
 
 void mag_held_moments(ms_magnetic* M)

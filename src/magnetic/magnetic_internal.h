@@ -255,23 +255,51 @@ static inline double mag_nf_weight(const mag_law* L, const double m[3], const do
 /// The same for the streaming loops (clearing, warm start, mixing): DEM_PAR_LIGHT.
 #define MAG_PAR_LIGHT(M, n) DEM_PAR_LIGHT((M)->w, n)
 
+/// Work that a sweep's team runs after the rows, inside the sweep's parallel region: run(ctx) is
+/// called by every thread of the team (once, serially, when the region is serial) and holds an
+/// orphaned `omp for`, the last construct of the region, so it may be `nowait` (the region's
+/// join follows; mutual.c: a cycle's moments and residuals). The rows' last `omp for`
+/// barrier comes first, so the tail reads every row's sums; a cycle then costs one fork and join
+/// instead of two (bench/README.md "smallteam").
+typedef struct mag_tail {
+    void (*run)(void* ctx);
+    void* ctx;
+    ms_par_region region; // its loop's thread-use record (a run counted when it needs its own region)
+} mag_tail;
+
+/// Run a tail in a parallel region of its own (where no sweep's region carries it).
+void mag_tail_alone(const ms_magnetic* m, const mag_tail* tail);
+
 /// Run rows in the two chunk phases (see magnetic_internal.h): fixed order, no write conflicts.
 /// One parallel region for both phases (the barrier of the first `omp for` separates them): a
-/// fork and a join fewer per sweep. The pragma names M and n literally: the caller's
-/// ms_magnetic* M and particle count n.
-#define MAG_CHUNK_PHASES(M, n, REGION, BODY)                                                \
+/// fork and a join fewer per sweep; TAIL (a const mag_tail*, or NULL) runs in the same region
+/// after the rows. The pragma names M and n literally: the caller's ms_magnetic* M and particle
+/// count n.
+#define MAG_CHUNK_PHASES_TAIL(M, n, REGION, TAIL, BODY)                                     \
     do {                                                                                    \
         const size_t C_ = (M)->chunk, nchk_ = ((n) + C_ - 1) / C_;                          \
+        const mag_tail* tail_ = (TAIL);                                                     \
         _Pragma("omp parallel if (MAG_PAR(M, n))")                                          \
-        for (size_t par_ = 0; par_ < 2; par_++) {                                           \
+        {                                                                                   \
             _Pragma("omp for schedule(dynamic, 1)")                                         \
-            for (size_t c_ = par_; c_ < nchk_; c_ += 2) {                                   \
-                MS_PAR_NOTE(REGION, c_ == 0); /* once per sweep, in its first phase */    \
+            for (size_t c_ = 0; c_ < nchk_; c_ += 2) {                                      \
+                MS_PAR_NOTE(REGION, c_ == 0); /* once per sweep, in its first phase */      \
                 const size_t i1_ = (c_ + 1) * C_ < (n) ? (c_ + 1) * C_ : (n);               \
                 for (size_t i = c_ * C_; i < i1_; i++) { BODY; }                            \
             }                                                                               \
+            /* the second phase: the region's join (or the tail's barrier) ends it */       \
+            _Pragma("omp for schedule(dynamic, 1) nowait")                                  \
+            for (size_t c_ = 1; c_ < nchk_; c_ += 2) {                                      \
+                const size_t i1_ = (c_ + 1) * C_ < (n) ? (c_ + 1) * C_ : (n);               \
+                for (size_t i = c_ * C_; i < i1_; i++) { BODY; }                            \
+            }                                                                               \
+            if (tail_) {                                                                    \
+                _Pragma("omp barrier")                                                      \
+                tail_->run(tail_->ctx);                                                     \
+            }                                                                               \
         }                                                                                   \
     } while (0)
+#define MAG_CHUNK_PHASES(M, n, REGION, BODY) MAG_CHUNK_PHASES_TAIL(M, n, REGION, NULL, BODY)
 
 // mutual.c: the step and the solve controller (both back-ends)
 /// One step of the module; force_full: evaluate the interactions whatever the clock says.
@@ -290,18 +318,21 @@ ms_status mag_reserve_particles(ms_magnetic* m, size_t n);
 /// Candidates from the back-end's pair list (at every list rebuild).
 ms_status mag_topology(ms_magnetic* m);
 /// One sweep over the pairs: geom compacts the rows to the interacting pairs and stores their
-/// geometry; field sets acc (and the far slots) to the sums of the dipole fields T m_in.
-void mag_field_sweep(ms_magnetic* m, bool geom, bool field, const double* min);
+/// geometry; field sets acc (and the far slots) to the sums of the dipole fields T m_in. Then
+/// tail (NULL: none) runs once, in the sweep's parallel region where it can (mag_tail).
+void mag_field_sweep(ms_magnetic* m, bool geom, bool field, const double* min, const mag_tail* tail);
 /// The geometry sweep (as mag_field_sweep(m, true, false, NULL)) that also sets acc (and the
 /// far slots of the interacting far pairs) to the jump field: +-T m_j of the pairs that began or
 /// ceased to interact since the last geometry, of the moments mom (half list, cact_ok).
 void mag_geometry_jump(ms_magnetic* m, const double* mom);
-/// acc (and the far slots) = the sums of the pair forces of the moments mom.
-void mag_force_sweep(ms_magnetic* m, const double* mom);
+/// acc (and the far slots) = the sums of the pair forces of the moments mom; then tail as in
+/// mag_field_sweep.
+void mag_force_sweep(ms_magnetic* m, const double* mom, const mag_tail* tail);
 /// The fused last cycle (mutual.c): acc (and the far slots) = the fields T min as
 /// mag_field_sweep(m, false, true, min), and acc2 (and fslot2) = the pair forces of min as
-/// mag_force_sweep(m, min) writes them, each bitwise as those sweeps compute it.
-void mag_field_force_sweep(ms_magnetic* m, const double* min);
+/// mag_force_sweep(m, min) writes them, each bitwise as those sweeps compute it. Then tail as in
+/// mag_field_sweep.
+void mag_field_force_sweep(ms_magnetic* m, const double* min, const mag_tail* tail);
 /// After a fused last cycle: the forces in acc2, fslot2 become acc, fslot (as after mag_force_sweep).
 void mag_take_fused_forces(ms_magnetic* m);
 /// The pair sum of owned particle i: its accumulator plus the far slots of its interacting pairs,
@@ -348,7 +379,20 @@ ms_status mag_field_pass(ms_magnetic* m);
 /// interaction clock (col_fpair >= 0): held = false stores the pair sum and the interaction field
 /// hloc - H0 as the held values and sets *change to the largest relative change of either since
 /// the last evaluation (0 without one); held = true takes the pair sum from the held column.
-void mag_force_finish(ms_magnetic* m, double* f, bool held, size_t* npairs, double* mmax, double* change);
+ms_status mag_force_finish(ms_magnetic* m, double* f, bool held, size_t* npairs, double* mmax, double* change);
+/// mag_force_finish in parts, so that its loop can run as the tail of the force sweep (mag_tail):
+/// begin prepares S (and room for its per-block partials in m->blk), S->tail runs the loop, end
+/// reduces the partials in block order (exact: a count and two maxima) and returns what
+/// mag_force_finish returns.
+typedef struct mag_force_sum {
+    ms_magnetic* M;
+    double* f;
+    bool held;
+    double t0;
+    mag_tail tail;
+} mag_force_sum;
+ms_status mag_force_sum_begin(mag_force_sum* S, ms_magnetic* m, double* f, bool held);
+void mag_force_sum_end(mag_force_sum* S, size_t* npairs, double* mmax, double* change);
 /// A step between two evaluations of the interactions: moments law(H0 + held interaction field)
 /// and their fields into the moment and hloc columns (the last ones kept for the warm start).
 void mag_held_moments(ms_magnetic* m);

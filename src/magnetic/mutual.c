@@ -58,12 +58,69 @@ static size_t nblocks(size_t n) { return (n + MAG_BLOCK - 1) / MAG_BLOCK; }
 
 typedef enum { PASS_GEOMETRY = 0, PASS_GEOMETRY_FIELD = 1, PASS_FIELD = 2, PASS_FIELD_FORCE = 3 } pass_kind;
 
+/// A cycle's moments and residuals (the tail of its sweep, mag_tail): for each block of owned
+/// particles h = H0 + the pair sums, mout = law(h), the block's partial maxima and sums into blk
+/// (and the active set's flags and counts), in a fixed block order whatever the team.
+typedef struct cycle_tail {
+    ms_magnetic* M;
+    const double* min;
+    double* mout;
+    double* hout;
+    size_t n, nb;
+} cycle_tail;
+
+static void cycle_reduce(void* ctx)
+{
+    const cycle_tail* C = ctx;
+    const ms_magnetic* M = C->M;
+    const size_t n = C->n, nb = C->nb;
+    const double* restrict min = C->min;
+    double* restrict mout = C->mout;
+    double* restrict hout = C->hout;
+    const uint8_t* restrict mg = M->magn;
+    const double* restrict H0 = M->H0;
+    const mag_law* restrict law = M->law;
+    const double floor = M->mom_floor;
+    const double* restrict img = M->def.wall_image ? M->img : NULL;
+    const double* restrict nfd = mag_nf_dm(M); // near-field moment corrections (NULL: none)
+    double* restrict blk = M->blk;
+    // the active set (active.c): the pair sums and the flags of the particles still changing
+    double* restrict S = M->act_on ? M->S : NULL;
+    uint8_t* restrict act = M->act;
+    int64_t* restrict cblk = M->cblk;
+    const double tol = M->def.tol;
+#pragma omp for schedule(static) nowait // the last loop of its region (mag_tail): the join ends it
+    for (size_t b = 0; b < nb; b++) {
+        MS_PAR_NOTE_SHARED(MAG_REDUCE, b == 0);
+        double q[MAG_NQ] = {0.0, 0.0, 0.0, 0.0};
+        int64_t cnt = 0;
+        size_t i1 = (b + 1) * MAG_BLOCK < n ? (b + 1) * MAG_BLOCK : n;
+        for (size_t i = b * MAG_BLOCK; i < i1; i++) {
+            double* hi = &hout[3 * i];
+            if (!mg[i]) { // non-magnetic: no moment, the applied field only
+                mout[3 * i] = mout[3 * i + 1] = mout[3 * i + 2] = 0.0;
+                hi[0] = H0[3 * i]; hi[1] = H0[3 * i + 1]; hi[2] = H0[3 * i + 2];
+                if (S) act[i] = 0;
+                continue;
+            }
+            double s[3];
+            mag_gather(M, i, s);
+            if (S) { S[3 * i] = s[0]; S[3 * i + 1] = s[1]; S[3 * i + 2] = s[2]; }
+            const double rel = mag_cycle_finish(H0, law, img, nfd, floor, i, s, &min[3 * i], &mout[3 * i], hi, q);
+            if (S) { act[i] = !(rel < tol); cnt += act[i]; } // the complement of the stopping test
+        }
+        for (int k = 0; k < MAG_NQ; k++) blk[MAG_NQ * b + k] = q[k];
+        if (S) cblk[b] = cnt;
+    }
+}
+
 /// One pass. GEOMETRY: compact the rows and store the geometry. GEOMETRY_FIELD: the same
 /// and a cycle with the input moments min. FIELD: a cycle on the stored geometry. FIELD_FORCE:
 /// the same cycle that also sums the pair forces of min into acc2, fslot2 (the fused last cycle). A cycle
 /// refreshes the ghosts of min, writes h = H0 + sum T m_in and mout = law(h) for every owned
 /// magnetic particle and returns, reduced over the ranks, max relative change, sum |dm|^2,
-/// max |m_out| and a non-finite flag.
+/// max |m_out| and a non-finite flag. The moments and residuals (cycle_reduce) run in the
+/// sweep's parallel region, after its rows.
 static ms_status pass(ms_magnetic* M, pass_kind kind, double* restrict min, double* restrict mout, double* restrict hout,
                       double out[MAG_NQ])
 {
@@ -75,48 +132,15 @@ static ms_status pass(ms_magnetic* M, pass_kind kind, double* restrict min, doub
     out[0] = out[1] = out[2] = out[3] = 0.0;
     if (field) MS_TRY(B->ghost_moments(w, min));
     double t0 = ms_wtime();
+    cycle_tail C = {M, min, mout, hout, n, nb};
+    const mag_tail tail = {cycle_reduce, &C, MS_PAR_MAG_REDUCE};
     if (kind == PASS_FIELD_FORCE) {
-        mag_field_force_sweep(M, min);
+        mag_field_force_sweep(M, min, &tail);
         M->t.fused_passes++;
     } else
-        mag_field_sweep(M, geom, field, min);
+        mag_field_sweep(M, geom, field, min, field ? &tail : NULL);
     if (field) {
-        const uint8_t* restrict mg = M->magn;
-        const double* restrict H0 = M->H0;
-        const mag_law* restrict law = M->law;
-        const double floor = M->mom_floor;
-        const double* restrict img = M->def.wall_image ? M->img : NULL;
-        const double* restrict nfd = mag_nf_dm(M); // near-field moment corrections (NULL: none)
-        double* restrict blk = M->blk;
-        // the active set (active.c): the pair sums and the flags of the particles still changing
-        double* restrict S = M->act_on ? M->S : NULL;
-        uint8_t* restrict act = M->act;
-        int64_t* restrict cblk = M->cblk;
-        const double tol = M->def.tol;
-#pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
-        for (size_t b = 0; b < nb; b++) {
-            MS_PAR_NOTE(MAG_REDUCE, b == 0);
-            double q[MAG_NQ] = {0.0, 0.0, 0.0, 0.0};
-            int64_t cnt = 0;
-            size_t i1 = (b + 1) * MAG_BLOCK < n ? (b + 1) * MAG_BLOCK : n;
-            for (size_t i = b * MAG_BLOCK; i < i1; i++) {
-                double* hi = &hout[3 * i];
-                if (!mg[i]) { // non-magnetic: no moment, the applied field only
-                    mout[3 * i] = mout[3 * i + 1] = mout[3 * i + 2] = 0.0;
-                    hi[0] = H0[3 * i]; hi[1] = H0[3 * i + 1]; hi[2] = H0[3 * i + 2];
-                    if (S) act[i] = 0;
-                    continue;
-                }
-                double s[3];
-                mag_gather(M, i, s);
-                if (S) { S[3 * i] = s[0]; S[3 * i + 1] = s[1]; S[3 * i + 2] = s[2]; }
-                const double rel = mag_cycle_finish(H0, law, img, nfd, floor, i, s, &min[3 * i], &mout[3 * i], hi, q);
-                if (S) { act[i] = !(rel < tol); cnt += act[i]; } // the complement of the stopping test
-            }
-            for (int k = 0; k < MAG_NQ; k++) blk[MAG_NQ * b + k] = q[k];
-            if (S) cblk[b] = cnt;
-        }
-        M->nact = mag_reduce_blocks(blk, S ? cblk : NULL, nb, out);
+        M->nact = mag_reduce_blocks(M->blk, M->act_on ? M->cblk : NULL, nb, out);
         M->t.cycle_passes++;
     }
     double dt = ms_wtime() - t0;
@@ -644,14 +668,19 @@ ms_status mag_evaluate(ms_magnetic* M, double* f, bool force_full)
         if (M->nf) MS_TRY(mag_nf_prepare(M)); // close pairs: moment corrections for the solve
         MS_TRY(solve(M));
         MS_TRY(B->ghost_moments(w, mag_col(M, M->col_moment))); // final moments of the ghosts, for the forces
+        const bool had = M->held_ok;
         if (M->fused_ok) { // the fused last cycle summed the forces of its input moments
             mag_take_fused_forces(M);
             M->t.fused_used++;
+        } else if (!M->nf) { // the force sums as the force sweep's tail: one parallel region
+            mag_force_sum S;
+            MS_TRY(mag_force_sum_begin(&S, M, f, false));
+            mag_force_sweep(M, mag_col(M, M->col_moment), &S.tail);
+            mag_force_sum_end(&S, &np, &r[1], &r[2]);
         } else
-            mag_force_sweep(M, mag_col(M, M->col_moment));
+            mag_force_sweep(M, mag_col(M, M->col_moment), NULL);
         if (M->nf) MS_TRY(mag_nf_forces(M)); // their residual forces (added by mag_force_finish)
-        const bool had = M->held_ok;
-        mag_force_finish(M, f, false, &np, &r[1], &r[2]);
+        if (M->fused_ok || M->nf) MS_TRY(mag_force_finish(M, f, false, &np, &r[1], &r[2]));
         r[0] = (double)np;
         MS_TRY(B->reduce(w, r, 1, 0));
         MS_TRY(B->reduce(w, &r[1], 2, 1));
@@ -672,7 +701,7 @@ ms_status mag_evaluate(ms_magnetic* M, double* f, bool force_full)
         M->t_last = ms_world_time(w);
         M->hist++;
         M->st.cycles = 0;
-        mag_force_finish(M, f, true, &np, &r[1], &r[2]);
+        MS_TRY(mag_force_finish(M, f, true, &np, &r[1], &r[2]));
         MS_TRY(B->reduce(w, &r[1], 1, 1));
     }
     M->st.max_moment = r[1];

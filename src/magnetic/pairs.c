@@ -539,7 +539,7 @@ static void pad_single(ms_magnetic* M, const double* restrict mom, int ks)
     const size_t n = M->w->p.n, nm = M->be->half ? n : n + M->w->p.ng;
     float* restrict m4f = M->m4f;
     const double s = ldexp(1.0, ks);
-#pragma omp parallel for schedule(static) if (MAG_PAR(M, nm))
+#pragma omp parallel for schedule(static) if (MAG_PAR_LIGHT(M, nm)) // streaming, as pad_moments
     for (size_t i = 0; i < nm; i++) {
         MS_PAR_NOTE(MAG_CLEAR, i == 0);
         m4f[4 * i] = (float)(s * mom[3 * i]); m4f[4 * i + 1] = (float)(s * mom[3 * i + 1]);
@@ -1095,7 +1095,8 @@ static bool pad_moments(ms_magnetic* M, const double* restrict mom)
     if (!M->be->half || !core_simd_avx2()) return false;
     if (GROW(M->m4, M->m4_cap, MAG_ACC_STRIDE * (n + 1)) != MS_OK) return false; // (out of memory: the scalar rows)
     double* restrict m4 = M->m4;
-#pragma omp parallel for schedule(static) if (MAG_PAR(M, n))
+    // a streaming copy (four stores a particle): on the team only where it outweighs a fork
+#pragma omp parallel for schedule(static) if (MAG_PAR_LIGHT(M, n))
     for (size_t i = 0; i < n; i++) {
         MS_PAR_NOTE(MAG_CLEAR, i == 0);
         m4[4 * i] = mom[3 * i]; m4[4 * i + 1] = mom[3 * i + 1]; m4[4 * i + 2] = mom[3 * i + 2]; m4[4 * i + 3] = 0.0;
@@ -1140,42 +1141,62 @@ static void sweep_single(ms_magnetic* M, bool geom, const double* min, bool fld,
     if (geom && half) M->cact_ok = true;
 }
 
-void mag_field_sweep(ms_magnetic* M, bool geom, bool field, const double* min)
+void mag_tail_alone(const ms_magnetic* M, const mag_tail* tail)
+{
+    const size_t n = M->w->p.n;
+    if (!tail) return;
+#pragma omp parallel if (MAG_PAR(M, n))
+    {
+#pragma omp master
+        ms_par_note(tail->region); // a team of its own: counted as a run
+        tail->run(tail->ctx);
+    }
+}
+
+void mag_field_sweep(ms_magnetic* M, bool geom, bool field, const double* min, const mag_tail* tail)
 {
     const size_t n = M->w->p.n;
     const uint8_t* restrict mg = M->magn;
     double* restrict acc = M->acc;
     if (field) clear_sums(M);
-    if (M->nent == 0) return;
-    if (M->def.precision == 1) {
-        sweep_single(M, geom, min, field, false, acc, M->fslot, NULL, NULL);
+    if (M->nent == 0) {
+        mag_tail_alone(M, tail);
         return;
     }
+    if (M->def.precision == 1) {
+        sweep_single(M, geom, min, field, false, acc, M->fslot, NULL, NULL);
+        mag_tail_alone(M, tail);
+        return;
+    }
+    // the far slots' compaction after a geometry precedes a tail (mag_gather reads it)
+    const mag_tail* in = geom && M->nfar ? NULL : tail;
     if (M->be->half) {
 #if CORE_HAVE_AVX2
         if (core_simd_avx2() && (!field || pad_moments(M, min))) {
             const double* m4 = M->m4;
-            MAG_CHUNK_PHASES(M, n, MAG_ROWS, {
+            MAG_CHUNK_PHASES_TAIL(M, n, MAG_ROWS, in, {
                 if (geom) row_geometry_avx2(M, i, NULL);
                 if (field && mg[i]) row_field_avx2(M, i, min, m4, acc);
             });
             if (geom && M->nfar) far_compact(M);
             if (geom) M->cact_ok = true;
+            if (!in) mag_tail_alone(M, tail);
             return;
         }
 #endif
-        MAG_CHUNK_PHASES(M, n, MAG_ROWS, {
+        MAG_CHUNK_PHASES_TAIL(M, n, MAG_ROWS, in, {
             if (geom) row_geometry(M, true, i, NULL);
             if (field && mg[i]) row_field(M, true, i, min, acc);
         });
     } else {
-        MAG_CHUNK_PHASES(M, n, MAG_ROWS, {
+        MAG_CHUNK_PHASES_TAIL(M, n, MAG_ROWS, in, {
             if (geom) row_geometry(M, false, i, NULL);
             if (field && mg[i]) row_field(M, false, i, min, acc);
         });
     }
     if (geom && M->nfar) far_compact(M);
     if (geom && M->be->half) M->cact_ok = true;
+    if (!in) mag_tail_alone(M, tail);
 }
 
 void mag_geometry_jump(ms_magnetic* M, const double* mom)
@@ -1223,7 +1244,7 @@ static inline __attribute__((always_inline)) void field_force_row(ms_magnetic* M
     fi[0] += f0; fi[1] += f1; fi[2] += f2;
 }
 
-void mag_field_force_sweep(ms_magnetic* M, const double* min)
+void mag_field_force_sweep(ms_magnetic* M, const double* min, const mag_tail* tail)
 {
     const size_t n = M->w->p.n;
     const uint8_t* restrict mg = M->magn;
@@ -1232,20 +1253,24 @@ void mag_field_force_sweep(ms_magnetic* M, const double* min)
     const double c3 = 3.0 * M->def.mu_f;
     clear_acc(M, acc);
     clear_acc(M, acc2);
-    if (M->nent == 0) return;
+    if (M->nent == 0) {
+        mag_tail_alone(M, tail);
+        return;
+    }
     if (M->def.precision == 1) {
         sweep_single(M, false, min, true, true, acc, M->fslot, acc2, M->fslot2);
+        mag_tail_alone(M, tail);
         return;
     }
 #if CORE_HAVE_AVX2
     if (pad_moments(M, min)) {
         const double* m4 = M->m4;
-        MAG_CHUNK_PHASES(M, n, MAG_FORCE_ROWS, if (mg[i]) field_force_row_avx2(M, i, min, m4, acc, acc2, c3));
+        MAG_CHUNK_PHASES_TAIL(M, n, MAG_FORCE_ROWS, tail, if (mg[i]) field_force_row_avx2(M, i, min, m4, acc, acc2, c3));
         return;
     }
 #endif
-    if (M->be->half) MAG_CHUNK_PHASES(M, n, MAG_FORCE_ROWS, if (mg[i]) field_force_row(M, true, i, min, acc, acc2, c3));
-    else MAG_CHUNK_PHASES(M, n, MAG_FORCE_ROWS, if (mg[i]) field_force_row(M, false, i, min, acc, acc2, c3));
+    if (M->be->half) MAG_CHUNK_PHASES_TAIL(M, n, MAG_FORCE_ROWS, tail, if (mg[i]) field_force_row(M, true, i, min, acc, acc2, c3));
+    else MAG_CHUNK_PHASES_TAIL(M, n, MAG_FORCE_ROWS, tail, if (mg[i]) field_force_row(M, false, i, min, acc, acc2, c3));
 }
 
 void mag_take_fused_forces(ms_magnetic* M)
@@ -1255,25 +1280,29 @@ void mag_take_fused_forces(ms_magnetic* M)
     size_t c = M->fslot_cap; M->fslot_cap = M->fslot2_cap; M->fslot2_cap = c;
 }
 
-void mag_force_sweep(ms_magnetic* M, const double* mom)
+void mag_force_sweep(ms_magnetic* M, const double* mom, const mag_tail* tail)
 {
     const size_t n = M->w->p.n;
     const uint8_t* restrict mg = M->magn;
     double* restrict acc = M->acc;
     const double c3 = 3.0 * M->def.mu_f;
     clear_sums(M);
-    if (M->def.model == MS_INTERACT_NONE || M->nent == 0) return;
+    if (M->def.model == MS_INTERACT_NONE || M->nent == 0) {
+        mag_tail_alone(M, tail);
+        return;
+    }
     if (M->def.precision == 1) {
         sweep_single(M, false, mom, false, true, NULL, NULL, acc, M->fslot);
+        mag_tail_alone(M, tail);
         return;
     }
 #if CORE_HAVE_AVX2
     if (pad_moments(M, mom)) {
         const double* m4 = M->m4;
-        MAG_CHUNK_PHASES(M, n, MAG_FORCE_ROWS, if (mg[i]) force_row_avx2(M, i, mom, m4, acc, c3));
+        MAG_CHUNK_PHASES_TAIL(M, n, MAG_FORCE_ROWS, tail, if (mg[i]) force_row_avx2(M, i, mom, m4, acc, c3));
         return;
     }
 #endif
-    if (M->be->half) MAG_CHUNK_PHASES(M, n, MAG_FORCE_ROWS, if (mg[i]) force_row(M, true, i, mom, acc, c3));
-    else MAG_CHUNK_PHASES(M, n, MAG_FORCE_ROWS, if (mg[i]) force_row(M, false, i, mom, acc, c3));
+    if (M->be->half) MAG_CHUNK_PHASES_TAIL(M, n, MAG_FORCE_ROWS, tail, if (mg[i]) force_row(M, true, i, mom, acc, c3));
+    else MAG_CHUNK_PHASES_TAIL(M, n, MAG_FORCE_ROWS, tail, if (mg[i]) force_row(M, false, i, mom, acc, c3));
 }

@@ -34,9 +34,9 @@ static size_t fused_vs_separate(ms_magnetic* M)
     mag_take_fused_forces(M);
     size_t nd = 0;
     double s[3];
-    mag_force_sweep(M, M->ma);
+    mag_force_sweep(M, M->ma, NULL);
     for (size_t i = 0; i < n; i++) { mag_gather(M, i, s); nd += memcmp(s, &g[3 * i], sizeof s) != 0; }
-    mag_field_sweep(M, false, true, M->ma);
+    mag_field_sweep(M, false, true, M->ma, NULL);
     for (size_t i = 0; i < n; i++) { mag_gather(M, i, s); nd += memcmp(s, &g[3 * (n + i)], sizeof s) != 0; }
     free(g);
     return nd;
