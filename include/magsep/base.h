@@ -132,7 +132,8 @@ MS_API double ms_wtime(void);
     X(MAG_FIELD, "mag_field")                   /* src/magnetic/force.c, applied field pass */ \
     X(MAG_FORCE_ROWS, "mag_force_rows")         /* src/magnetic/pairs.c, pair force rows */    \
     X(MAG_FORCE_SUM, "mag_force_sum")           /* src/magnetic/force.c, per-particle sums */ \
-    X(MAG_NEAR_FIELD, "mag_near_field")         /* src/magnetic/nearfield.c, close-pair corrections */
+    X(MAG_NEAR_FIELD, "mag_near_field")         /* src/magnetic/nearfield.c, close-pair corrections */ \
+    X(MAG_FAR, "mag_far")                       /* src/magnetic/pairs.c, far slots after a geometry */
 
 typedef enum ms_par_region {
 #define MS_PAR_ENUM_(id, name) MS_PAR_##id,

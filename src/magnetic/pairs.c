@@ -449,8 +449,9 @@ static void clear_acc(ms_magnetic* M, double* restrict acc)
 static void clear_sums(ms_magnetic* M) { clear_acc(M, M->acc); }
 
 /// After the geometry: for each owner the far slots of its interacting pairs, in slot order
-/// (compacted within the owner's range of the transposed far index).
-static void far_compact(ms_magnetic* M)
+/// (compacted within the owner's range of the transposed far index). far_compact_rows is the
+/// loop as an orphaned `omp for` (its barrier ends it), for a team that is already running.
+static void far_compact_rows(ms_magnetic* M, bool shared)
 {
     const size_t n = M->w->p.n;
     const int64_t* restrict fts = M->fts;
@@ -458,9 +459,10 @@ static void far_compact(ms_magnetic* M)
     const uint8_t* restrict fact = M->fact;
     int32_t* restrict gftp = M->gftp;
     int32_t* restrict gcnt = M->gcnt;
-#pragma omp parallel for schedule(static) if (MAG_PAR_LIGHT(M, n))
+#pragma omp for schedule(static)
     for (size_t o = 0; o < n; o++) {
-        MS_PAR_NOTE(MAG_CLEAR, o == 0);
+        if (shared) MS_PAR_NOTE_SHARED(MAG_FAR, o == 0);
+        else MS_PAR_NOTE(MAG_FAR, o == 0);
         int64_t g = fts[o];
         for (int64_t k = fts[o]; k < fts[o + 1]; k++) {
             const int32_t t = ftp[k];
@@ -469,6 +471,27 @@ static void far_compact(ms_magnetic* M)
         }
         gcnt[o] = (int32_t)(g - fts[o]);
     }
+}
+
+static void far_compact(ms_magnetic* M)
+{
+    const size_t n = M->w->p.n;
+#pragma omp parallel if (MAG_PAR_LIGHT(M, n))
+    far_compact_rows(M, false);
+}
+
+/// The tail of a geometry sweep with far pairs: the compaction, then the caller's tail (which
+/// reads it through mag_gather), in the sweep's region.
+typedef struct far_then {
+    ms_magnetic* M;
+    const mag_tail* next;
+} far_then;
+
+static void far_then_run(void* ctx)
+{
+    const far_then* F = ctx;
+    far_compact_rows(F->M, true);
+    F->next->run(F->next->ctx);
 }
 
 /// One record e of the fused last cycle (field_force_row's body, and the tail of its AVX2 row):
@@ -1168,8 +1191,12 @@ void mag_field_sweep(ms_magnetic* M, bool geom, bool field, const double* min, c
         mag_tail_alone(M, tail);
         return;
     }
-    // the far slots' compaction after a geometry precedes a tail (mag_gather reads it)
-    const mag_tail* in = geom && M->nfar ? NULL : tail;
+    // the far slots' compaction after a geometry precedes a tail (mag_gather reads it): both in
+    // the sweep's region
+    const far_then ft = {M, tail};
+    const mag_tail fat = {far_then_run, (void*)&ft, MS_PAR_MAG_FAR};
+    const bool far = geom && M->nfar;
+    const mag_tail* in = far && tail ? &fat : tail;
     if (M->be->half) {
 #if CORE_HAVE_AVX2
         if (core_simd_avx2() && (!field || pad_moments(M, min))) {
@@ -1178,9 +1205,8 @@ void mag_field_sweep(ms_magnetic* M, bool geom, bool field, const double* min, c
                 if (geom) row_geometry_avx2(M, i, NULL);
                 if (field && mg[i]) row_field_avx2(M, i, min, m4, acc);
             });
-            if (geom && M->nfar) far_compact(M);
+            if (far && !tail) far_compact(M);
             if (geom) M->cact_ok = true;
-            if (!in) mag_tail_alone(M, tail);
             return;
         }
 #endif
@@ -1194,9 +1220,8 @@ void mag_field_sweep(ms_magnetic* M, bool geom, bool field, const double* min, c
             if (field && mg[i]) row_field(M, false, i, min, acc);
         });
     }
-    if (geom && M->nfar) far_compact(M);
+    if (far && !tail) far_compact(M);
     if (geom && M->be->half) M->cact_ok = true;
-    if (!in) mag_tail_alone(M, tail);
 }
 
 void mag_geometry_jump(ms_magnetic* M, const double* mom)
