@@ -137,6 +137,7 @@ ms_status ms_magnetic_attach(ms_world* w, const ms_magnetic_def* d, const ms_fie
     M->builds_seen = -1;
     M->tix_builds = -1;
     M->t_last = M->t_prev = M->t_prev2 = -INFINITY;
+    M->ntot_topo = -1.0;
     // the module's particle columns (docs/architecture.md, "Per-particle data"): moment, hloc,
     // fmag saved in checkpoints and sent with a migrating particle (ghost moments are refreshed
     // by the back-end); the extrapolation history moment_prev (and moment_prev2) travels too, so
