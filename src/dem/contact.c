@@ -493,95 +493,107 @@ typedef struct contact_batch {
         Z = _mm256_permute2f128_pd(t0_, t2_, 0x31);                                                    \
     } while (0)
 
-DEM_INLINE CORE_AVX2 void hm_block4_u(const contact_in* restrict K, const dem_pair_coef* restrict c, const int64_t* bi,
-                                      const int64_t* bj, const int64_t* bk, const double* d0, const double* d1,
-                                      const double* d2, const double* dist2, double rs, double r, double rstar,
-                                      double mstar, double* restrict hist, double* F0, double* F1, double* F2,
-                                      double* U0, double* U1, double* U2, double* ov)
+// G groups of four contacts (entries [4g, 4g + 4) of the arrays), each statement written for
+// every group in turn (HM_G): with G = 2 the two groups' chains of square roots and divisions
+// (dist, 1/dist, the spring's rescaling, the Coulomb cap) are independent work side by side in
+// program order, so one group's latency is covered by the other's instructions (perf showed
+// the block stalled behind them). Each group's arithmetic is that of one block of four.
+#define HM_G(...) for (int g = 0; g < G; g++) { __VA_ARGS__; }
+DEM_INLINE CORE_AVX2 void hm_blocks_u(const int G, const contact_in* restrict K, const dem_pair_coef* restrict c,
+                                      const int64_t* bi, const int64_t* bj, const int64_t* bk, const double* d0,
+                                      const double* d1, const double* d2, const double* dist2, double rs, double r,
+                                      double rstar, double mstar, double* restrict hist, double* F0, double* F1,
+                                      double* F2, double* U0, double* U1, double* U2, double* ov)
 {
     const double* restrict v = K->v; const double* restrict om = K->om;
     const __m256i m3 = _mm256_setr_epi64x(-1, -1, -1, 0);
     const __m256d R = _mm256_set1_pd(r), sgn = _mm256_set1_pd(-0.0);
-    __m256d W[4], D[4], H[4];
-    for (int l = 0; l < 4; l++) {
-        const size_t i = (size_t)bi[l], j = (size_t)bj[l], k = (size_t)bk[l];
-        W[l] = _mm256_add_pd(_mm256_mul_pd(R, _mm256_maskload_pd(&om[3 * i], m3)),
-                             _mm256_mul_pd(R, _mm256_maskload_pd(&om[3 * j], m3)));
-        D[l] = _mm256_sub_pd(_mm256_maskload_pd(&v[3 * i], m3), _mm256_maskload_pd(&v[3 * j], m3));
-        H[l] = _mm256_maskload_pd(&hist[3 * k], m3);
-    }
-    __m256d ws0, ws1, ws2, dv0, dv1, dv2, x0, x1, x2;
-    HM_RECS(W[0], W[1], W[2], W[3], ws0, ws1, ws2);
-    HM_RECS(D[0], D[1], D[2], D[3], dv0, dv1, dv2);
-    HM_RECS(H[0], H[1], H[2], H[3], x0, x1, x2);
+    const __m256d RSTAR = _mm256_set1_pd(rstar), MSTAR = _mm256_set1_pd(mstar), RS = _mm256_set1_pd(rs);
+    const __m256d KE = _mm256_set1_pd((4.0 / 3.0) * c->estar), CN = _mm256_set1_pd(c->cn);
+    const __m256d KG = _mm256_set1_pd(8.0 * c->gstar), CT = _mm256_set1_pd(c->ct), MU = _mm256_set1_pd(c->mu);
+    const __m256d DT = _mm256_set1_pd(K->dt), Z = _mm256_setzero_pd(), ONE = _mm256_set1_pd(1.0), M1 = _mm256_set1_pd(-1.0);
+    __m256d W[2][4], D[2][4], H[2][4];
+    HM_G(for (int l = 0; l < 4; l++) {
+        const size_t i = (size_t)bi[4 * g + l], j = (size_t)bj[4 * g + l], k = (size_t)bk[4 * g + l];
+        W[g][l] = _mm256_add_pd(_mm256_mul_pd(R, _mm256_maskload_pd(&om[3 * i], m3)),
+                                _mm256_mul_pd(R, _mm256_maskload_pd(&om[3 * j], m3)));
+        D[g][l] = _mm256_sub_pd(_mm256_maskload_pd(&v[3 * i], m3), _mm256_maskload_pd(&v[3 * j], m3));
+        H[g][l] = _mm256_maskload_pd(&hist[3 * k], m3);
+    })
+    __m256d ws0[2], ws1[2], ws2[2], dv0[2], dv1[2], dv2[2], x0[2], x1[2], x2[2];
+    HM_G(HM_RECS(W[g][0], W[g][1], W[g][2], W[g][3], ws0[g], ws1[g], ws2[g]))
+    HM_G(HM_RECS(D[g][0], D[g][1], D[g][2], D[g][3], dv0[g], dv1[g], dv2[g]))
+    HM_G(HM_RECS(H[g][0], H[g][1], H[g][2], H[g][3], x0[g], x1[g], x2[g]))
     // pair_kernel_u: the normal, the overlap
-    const __m256d dist = _mm256_sqrt_pd(_mm256_loadu_pd(dist2));
-    const __m256d idist = _mm256_div_pd(_mm256_set1_pd(1.0), dist);
-    const __m256d n0 = _mm256_mul_pd(_mm256_loadu_pd(d0), idist), n1 = _mm256_mul_pd(_mm256_loadu_pd(d1), idist),
-                  n2 = _mm256_mul_pd(_mm256_loadu_pd(d2), idist);
-    const __m256d dn = _mm256_sub_pd(_mm256_set1_pd(rs), dist);
+    __m256d dist[2], idist[2], n0[2], n1[2], n2[2], dn[2];
+    HM_G(dist[g] = _mm256_sqrt_pd(_mm256_loadu_pd(&dist2[4 * g])))
+    HM_G(idist[g] = _mm256_div_pd(ONE, dist[g]))
+    HM_G(n0[g] = _mm256_mul_pd(_mm256_loadu_pd(&d0[4 * g]), idist[g]); n1[g] = _mm256_mul_pd(_mm256_loadu_pd(&d1[4 * g]), idist[g]);
+         n2[g] = _mm256_mul_pd(_mm256_loadu_pd(&d2[4 * g]), idist[g]))
+    HM_G(dn[g] = _mm256_sub_pd(RS, dist[g]))
     // pair_law: v_rel = (v_i - v_j) + wsum x n
-    const __m256d vr0 = _mm256_add_pd(dv0, _mm256_sub_pd(_mm256_mul_pd(ws1, n2), _mm256_mul_pd(ws2, n1)));
-    const __m256d vr1 = _mm256_add_pd(dv1, _mm256_sub_pd(_mm256_mul_pd(ws2, n0), _mm256_mul_pd(ws0, n2)));
-    const __m256d vr2 = _mm256_add_pd(dv2, _mm256_sub_pd(_mm256_mul_pd(ws0, n1), _mm256_mul_pd(ws1, n0)));
+    __m256d vr0[2], vr1[2], vr2[2];
+    HM_G(vr0[g] = _mm256_add_pd(dv0[g], _mm256_sub_pd(_mm256_mul_pd(ws1[g], n2[g]), _mm256_mul_pd(ws2[g], n1[g])));
+         vr1[g] = _mm256_add_pd(dv1[g], _mm256_sub_pd(_mm256_mul_pd(ws2[g], n0[g]), _mm256_mul_pd(ws0[g], n2[g])));
+         vr2[g] = _mm256_add_pd(dv2[g], _mm256_sub_pd(_mm256_mul_pd(ws0[g], n1[g]), _mm256_mul_pd(ws1[g], n0[g]))))
     // hertz_mindlin
-    const __m256d vn = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(vr0, n0), _mm256_mul_pd(vr1, n1)), _mm256_mul_pd(vr2, n2));
-    const __m256d vt0 = _mm256_sub_pd(vr0, _mm256_mul_pd(vn, n0)), vt1 = _mm256_sub_pd(vr1, _mm256_mul_pd(vn, n1)),
-                  vt2 = _mm256_sub_pd(vr2, _mm256_mul_pd(vn, n2));
-    const __m256d sr = _mm256_sqrt_pd(_mm256_mul_pd(_mm256_set1_pd(rstar), dn));
-    const __m256d q = _mm256_sqrt_pd(_mm256_mul_pd(sr, _mm256_set1_pd(mstar)));
-    const __m256d fn = _mm256_add_pd(_mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd((4.0 / 3.0) * c->estar), sr), dn),
-                                     _mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd(c->cn), q), vn));
-    const __m256d st = _mm256_mul_pd(_mm256_set1_pd(8.0 * c->gstar), sr);
-    const __m256d ct = _mm256_mul_pd(_mm256_set1_pd(c->ct), q);
+    __m256d vn[2], vt0[2], vt1[2], vt2[2], sr[2], q[2], fn[2], st[2], ct[2];
+    HM_G(vn[g] = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(vr0[g], n0[g]), _mm256_mul_pd(vr1[g], n1[g])), _mm256_mul_pd(vr2[g], n2[g])))
+    HM_G(vt0[g] = _mm256_sub_pd(vr0[g], _mm256_mul_pd(vn[g], n0[g])); vt1[g] = _mm256_sub_pd(vr1[g], _mm256_mul_pd(vn[g], n1[g]));
+         vt2[g] = _mm256_sub_pd(vr2[g], _mm256_mul_pd(vn[g], n2[g])))
+    HM_G(sr[g] = _mm256_sqrt_pd(_mm256_mul_pd(RSTAR, dn[g])))
+    HM_G(q[g] = _mm256_sqrt_pd(_mm256_mul_pd(sr[g], MSTAR)))
+    HM_G(fn[g] = _mm256_add_pd(_mm256_mul_pd(_mm256_mul_pd(KE, sr[g]), dn[g]), _mm256_mul_pd(_mm256_mul_pd(CN, q[g]), vn[g])))
+    HM_G(st[g] = _mm256_mul_pd(KG, sr[g]); ct[g] = _mm256_mul_pd(CT, q[g]))
     // tangential: the spring rotated into the tangent plane (length kept), advanced by v_t dt
-    const __m256d xn = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(x0, n0), _mm256_mul_pd(x1, n1)), _mm256_mul_pd(x2, n2));
-    const __m256d l0 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(x0, x0), _mm256_mul_pd(x1, x1)), _mm256_mul_pd(x2, x2));
-    const __m256d p0 = _mm256_sub_pd(x0, _mm256_mul_pd(xn, n0)), p1 = _mm256_sub_pd(x1, _mm256_mul_pd(xn, n1)),
-                  p2 = _mm256_sub_pd(x2, _mm256_mul_pd(xn, n2));
-    const __m256d l1 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(p0, p0), _mm256_mul_pd(p1, p1)), _mm256_mul_pd(p2, p2));
-    const __m256d sq = _mm256_sqrt_pd(_mm256_div_pd(l0, l1));
-    const __m256d proj = _mm256_cmp_pd(xn, _mm256_setzero_pd(), _CMP_NEQ_UQ);
-    const __m256d keep = _mm256_cmp_pd(l1, _mm256_setzero_pd(), _CMP_GT_OQ);
-    const __m256d DT = _mm256_set1_pd(K->dt);
-    x0 = _mm256_add_pd(_mm256_blendv_pd(x0, _mm256_blendv_pd(p0, _mm256_mul_pd(p0, sq), keep), proj), _mm256_mul_pd(vt0, DT));
-    x1 = _mm256_add_pd(_mm256_blendv_pd(x1, _mm256_blendv_pd(p1, _mm256_mul_pd(p1, sq), keep), proj), _mm256_mul_pd(vt1, DT));
-    x2 = _mm256_add_pd(_mm256_blendv_pd(x2, _mm256_blendv_pd(p2, _mm256_mul_pd(p2, sq), keep), proj), _mm256_mul_pd(vt2, DT));
-    const __m256d nst = _mm256_xor_pd(st, sgn);
-    __m256d f0 = _mm256_sub_pd(_mm256_mul_pd(nst, x0), _mm256_mul_pd(ct, vt0));
-    __m256d f1 = _mm256_sub_pd(_mm256_mul_pd(nst, x1), _mm256_mul_pd(ct, vt1));
-    __m256d f2 = _mm256_sub_pd(_mm256_mul_pd(nst, x2), _mm256_mul_pd(ct, vt2));
-    const __m256d ftm2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(f0, f0), _mm256_mul_pd(f1, f1)), _mm256_mul_pd(f2, f2));
-    const __m256d lim = _mm256_mul_pd(_mm256_set1_pd(c->mu), _mm256_andnot_pd(sgn, fn));
+    __m256d xn[2], l0[2], p0[2], p1[2], p2[2], l1[2], sq[2], proj[2], keep[2];
+    HM_G(xn[g] = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(x0[g], n0[g]), _mm256_mul_pd(x1[g], n1[g])), _mm256_mul_pd(x2[g], n2[g])))
+    HM_G(l0[g] = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(x0[g], x0[g]), _mm256_mul_pd(x1[g], x1[g])), _mm256_mul_pd(x2[g], x2[g])))
+    HM_G(p0[g] = _mm256_sub_pd(x0[g], _mm256_mul_pd(xn[g], n0[g])); p1[g] = _mm256_sub_pd(x1[g], _mm256_mul_pd(xn[g], n1[g]));
+         p2[g] = _mm256_sub_pd(x2[g], _mm256_mul_pd(xn[g], n2[g])))
+    HM_G(l1[g] = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(p0[g], p0[g]), _mm256_mul_pd(p1[g], p1[g])), _mm256_mul_pd(p2[g], p2[g])))
+    HM_G(sq[g] = _mm256_sqrt_pd(_mm256_div_pd(l0[g], l1[g])))
+    HM_G(proj[g] = _mm256_cmp_pd(xn[g], Z, _CMP_NEQ_UQ); keep[g] = _mm256_cmp_pd(l1[g], Z, _CMP_GT_OQ))
+    HM_G(x0[g] = _mm256_add_pd(_mm256_blendv_pd(x0[g], _mm256_blendv_pd(p0[g], _mm256_mul_pd(p0[g], sq[g]), keep[g]), proj[g]), _mm256_mul_pd(vt0[g], DT));
+         x1[g] = _mm256_add_pd(_mm256_blendv_pd(x1[g], _mm256_blendv_pd(p1[g], _mm256_mul_pd(p1[g], sq[g]), keep[g]), proj[g]), _mm256_mul_pd(vt1[g], DT));
+         x2[g] = _mm256_add_pd(_mm256_blendv_pd(x2[g], _mm256_blendv_pd(p2[g], _mm256_mul_pd(p2[g], sq[g]), keep[g]), proj[g]), _mm256_mul_pd(vt2[g], DT)))
+    __m256d f0[2], f1[2], f2[2], ftm2[2], lim[2], slide[2], sc[2], is[2], carry[2];
+    HM_G(const __m256d nst = _mm256_xor_pd(st[g], sgn);
+         f0[g] = _mm256_sub_pd(_mm256_mul_pd(nst, x0[g]), _mm256_mul_pd(ct[g], vt0[g]));
+         f1[g] = _mm256_sub_pd(_mm256_mul_pd(nst, x1[g]), _mm256_mul_pd(ct[g], vt1[g]));
+         f2[g] = _mm256_sub_pd(_mm256_mul_pd(nst, x2[g]), _mm256_mul_pd(ct[g], vt2[g])))
+    HM_G(ftm2[g] = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(f0[g], f0[g]), _mm256_mul_pd(f1[g], f1[g])), _mm256_mul_pd(f2[g], f2[g])))
+    HM_G(lim[g] = _mm256_mul_pd(MU, _mm256_andnot_pd(sgn, fn[g])))
     // gross sliding: cap the force, let the spring carry it alone
-    const __m256d slide = _mm256_cmp_pd(ftm2, _mm256_mul_pd(lim, lim), _CMP_GT_OQ);
-    const __m256d sc = _mm256_div_pd(lim, _mm256_sqrt_pd(ftm2));
-    f0 = _mm256_blendv_pd(f0, _mm256_mul_pd(f0, sc), slide);
-    f1 = _mm256_blendv_pd(f1, _mm256_mul_pd(f1, sc), slide);
-    f2 = _mm256_blendv_pd(f2, _mm256_mul_pd(f2, sc), slide);
-    const __m256d is = _mm256_div_pd(_mm256_set1_pd(-1.0), st);
-    const __m256d carry = _mm256_and_pd(slide, _mm256_cmp_pd(st, _mm256_setzero_pd(), _CMP_GT_OQ));
-    x0 = _mm256_blendv_pd(x0, _mm256_mul_pd(f0, is), carry);
-    x1 = _mm256_blendv_pd(x1, _mm256_mul_pd(f1, is), carry);
-    x2 = _mm256_blendv_pd(x2, _mm256_mul_pd(f2, is), carry);
-    const __m256d nfn = _mm256_xor_pd(fn, sgn);
-    _mm256_storeu_pd(F0, _mm256_add_pd(_mm256_mul_pd(nfn, n0), f0));
-    _mm256_storeu_pd(F1, _mm256_add_pd(_mm256_mul_pd(nfn, n1), f1));
-    _mm256_storeu_pd(F2, _mm256_add_pd(_mm256_mul_pd(nfn, n2), f2));
-    _mm256_storeu_pd(U0, _mm256_sub_pd(_mm256_mul_pd(n1, f2), _mm256_mul_pd(n2, f1)));
-    _mm256_storeu_pd(U1, _mm256_sub_pd(_mm256_mul_pd(n2, f0), _mm256_mul_pd(n0, f2)));
-    _mm256_storeu_pd(U2, _mm256_sub_pd(_mm256_mul_pd(n0, f1), _mm256_mul_pd(n1, f0)));
-    _mm256_storeu_pd(ov, dn);
+    HM_G(slide[g] = _mm256_cmp_pd(ftm2[g], _mm256_mul_pd(lim[g], lim[g]), _CMP_GT_OQ))
+    HM_G(sc[g] = _mm256_div_pd(lim[g], _mm256_sqrt_pd(ftm2[g])))
+    HM_G(is[g] = _mm256_div_pd(M1, st[g]))
+    HM_G(f0[g] = _mm256_blendv_pd(f0[g], _mm256_mul_pd(f0[g], sc[g]), slide[g]);
+         f1[g] = _mm256_blendv_pd(f1[g], _mm256_mul_pd(f1[g], sc[g]), slide[g]);
+         f2[g] = _mm256_blendv_pd(f2[g], _mm256_mul_pd(f2[g], sc[g]), slide[g]))
+    HM_G(carry[g] = _mm256_and_pd(slide[g], _mm256_cmp_pd(st[g], Z, _CMP_GT_OQ)))
+    HM_G(x0[g] = _mm256_blendv_pd(x0[g], _mm256_mul_pd(f0[g], is[g]), carry[g]);
+         x1[g] = _mm256_blendv_pd(x1[g], _mm256_mul_pd(f1[g], is[g]), carry[g]);
+         x2[g] = _mm256_blendv_pd(x2[g], _mm256_mul_pd(f2[g], is[g]), carry[g]))
+    HM_G(const __m256d nfn = _mm256_xor_pd(fn[g], sgn);
+         _mm256_storeu_pd(&F0[4 * g], _mm256_add_pd(_mm256_mul_pd(nfn, n0[g]), f0[g]));
+         _mm256_storeu_pd(&F1[4 * g], _mm256_add_pd(_mm256_mul_pd(nfn, n1[g]), f1[g]));
+         _mm256_storeu_pd(&F2[4 * g], _mm256_add_pd(_mm256_mul_pd(nfn, n2[g]), f2[g])))
+    HM_G(_mm256_storeu_pd(&U0[4 * g], _mm256_sub_pd(_mm256_mul_pd(n1[g], f2[g]), _mm256_mul_pd(n2[g], f1[g])));
+         _mm256_storeu_pd(&U1[4 * g], _mm256_sub_pd(_mm256_mul_pd(n2[g], f0[g]), _mm256_mul_pd(n0[g], f2[g])));
+         _mm256_storeu_pd(&U2[4 * g], _mm256_sub_pd(_mm256_mul_pd(n0[g], f1[g]), _mm256_mul_pd(n1[g], f0[g]))))
+    HM_G(_mm256_storeu_pd(&ov[4 * g], dn[g]))
     // the springs back into the list: (x, y) of each lane from the two unpacks, z from x2
-    const __m256d t0 = _mm256_unpacklo_pd(x0, x1), t1 = _mm256_unpackhi_pd(x0, x1);
-    const __m128d zl = _mm256_castpd256_pd128(x2), zh = _mm256_extractf128_pd(x2, 1);
-    double* h0 = &hist[3 * (size_t)bk[0]]; double* h1 = &hist[3 * (size_t)bk[1]];
-    double* h2 = &hist[3 * (size_t)bk[2]]; double* h3 = &hist[3 * (size_t)bk[3]];
-    _mm_storeu_pd(h0, _mm256_castpd256_pd128(t0)); _mm_store_sd(h0 + 2, zl);
-    _mm_storeu_pd(h1, _mm256_castpd256_pd128(t1)); _mm_storeh_pd(h1 + 2, zl);
-    _mm_storeu_pd(h2, _mm256_extractf128_pd(t0, 1)); _mm_store_sd(h2 + 2, zh);
-    _mm_storeu_pd(h3, _mm256_extractf128_pd(t1, 1)); _mm_storeh_pd(h3 + 2, zh);
+    HM_G(const __m256d t0 = _mm256_unpacklo_pd(x0[g], x1[g]), t1 = _mm256_unpackhi_pd(x0[g], x1[g]);
+         const __m128d zl = _mm256_castpd256_pd128(x2[g]), zh = _mm256_extractf128_pd(x2[g], 1);
+         double* h0 = &hist[3 * (size_t)bk[4 * g]]; double* h1 = &hist[3 * (size_t)bk[4 * g + 1]];
+         double* h2 = &hist[3 * (size_t)bk[4 * g + 2]]; double* h3 = &hist[3 * (size_t)bk[4 * g + 3]];
+         _mm_storeu_pd(h0, _mm256_castpd256_pd128(t0)); _mm_store_sd(h0 + 2, zl);
+         _mm_storeu_pd(h1, _mm256_castpd256_pd128(t1)); _mm_storeh_pd(h1 + 2, zl);
+         _mm_storeu_pd(h2, _mm256_extractf128_pd(t0, 1)); _mm_store_sd(h2 + 2, zh);
+         _mm_storeu_pd(h3, _mm256_extractf128_pd(t1, 1)); _mm_storeh_pd(h3 + 2, zh))
 }
+#undef HM_G
 #undef HM_RECS
 #endif
 
@@ -612,10 +624,16 @@ DEM_INLINE CORE_AVX2 void batch_flush(const contact_in* K, contact_eval eval, co
         const dem_pair_coef* restrict c0 = &Kl.coef[B->c[0]];
         const double r = Kl.r0, rs0 = r + r, rstar = r * r / rs0, mstar = 1.0 / (Kl.im0 + Kl.im0);
 #if CORE_HAVE_AVX2
-        if (eval == hertz_mindlin) // blocks of four in intrinsics; the last 0-3 entries in the loop below
-            for (; q0 + 4 <= nb; q0 += 4)
-                hm_block4_u(&Kl, c0, &bi[q0], &bj[q0], &bk[q0], &d0[q0], &d1[q0], &d2[q0], &dist2[q0], rs0, r, rstar,
+        if (eval == hertz_mindlin) { // pairs of blocks of four in intrinsics, then one block; the last 0-3 entries in the loop below
+            for (; q0 + 8 <= nb; q0 += 8)
+                hm_blocks_u(2, &Kl, c0, &bi[q0], &bj[q0], &bk[q0], &d0[q0], &d1[q0], &d2[q0], &dist2[q0], rs0, r, rstar,
                             mstar, hist, &F0[q0], &F1[q0], &F2[q0], &U0[q0], &U1[q0], &U2[q0], &ovb[q0]);
+            if (q0 + 4 <= nb) {
+                hm_blocks_u(1, &Kl, c0, &bi[q0], &bj[q0], &bk[q0], &d0[q0], &d1[q0], &d2[q0], &dist2[q0], rs0, r, rstar,
+                            mstar, hist, &F0[q0], &F1[q0], &F2[q0], &U0[q0], &U1[q0], &U2[q0], &ovb[q0]);
+                q0 += 4;
+            }
+        }
 #endif
 #pragma GCC ivdep
         for (int q = q0; q < nb; q++) {
