@@ -478,7 +478,7 @@ typedef struct contact_batch {
 } contact_batch;
 
 #if CORE_HAVE_AVX2
-// Hertz-Mindlin on four contacts of a one-size batch in AVX2 intrinsics: pair_kernel_u with
+// Hertz-Mindlin on groups of four contacts of a one-size batch in AVX2 intrinsics: pair_kernel_u with
 // hertz_mindlin, every operation the scalar one in the same order (no fused multiply-adds), so
 // each lane is bitwise the scalar contact (test_simd_paths). What it does that gcc's vector loop
 // does not: each lane's records of x, y, z (v, omega, the spring) come in as one masked 4-double
