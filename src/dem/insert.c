@@ -229,7 +229,7 @@ static ms_status insert_batch(ms_world* w, int si, int64_t count, double target_
     place_grid g = {0};
     g.cs = cs;
     size_t hs = 1024;
-    size_t expect = (size_t)(count > 0 ? count : 0) + w->p.n;
+    size_t expect = (size_t)(count > 0 ? count : 0) + w->p.n + w->nplaced;
     while (hs < 2 * expect) hs <<= 1;
     g.mask = hs - 1;
     g.head = ms_alloc(8 * hs);
@@ -243,6 +243,15 @@ static ms_status insert_batch(ms_world* w, int si, int64_t count, double target_
         for (int c = 0; c < 3; c++)
             if (!w->def.periodic[c] && (xi[c] < blo[c] - 2 * cs || xi[c] > bhi[c] + 2 * cs)) near = false;
         if (near) st = pg_add(&g, xi, w->p.radius[i]);
+    }
+    // the first insertion of a distributed world: the particles placed so far, not in the
+    // store (the sets before this one; ordered_insert, src/dem/ordered.c)
+    for (size_t i = 0; i < w->nplaced && st == MS_OK; i++) {
+        const double* xi = w->placed[i].x;
+        bool near = true;
+        for (int c = 0; c < 3; c++)
+            if (!w->def.periodic[c] && (xi[c] < blo[c] - 2 * cs || xi[c] > bhi[c] + 2 * cs)) near = false;
+        if (near) st = pg_add(&g, xi, w->placed[i].r);
     }
     // under MPI: the other ranks' particles (ordered_insert, src/dem/ordered.c)
     for (size_t i = 0; i < w->ins_n && st == MS_OK; i++) {

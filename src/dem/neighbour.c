@@ -55,13 +55,8 @@ static void wrap_periodic(ms_world* w)
     dem_particles* p = &w->p;
     for (int d = 0; d < 3; d++) {
         if (!w->def.periodic[d]) continue;
-        double lo = w->def.lo[d], hi = w->def.hi[d], L = hi - lo;
-        for (size_t i = 0; i < p->n; i++) {
-            double* xi = &p->x[3 * i + d];
-            if (*xi < lo) *xi += L * ceil((lo - *xi) / L);
-            if (*xi >= hi) *xi -= L * (floor((*xi - hi) / L) + 1.0);
-            if (*xi < lo || *xi >= hi) *xi = lo; // round-off guard
-        }
+        const double lo = w->def.lo[d], hi = w->def.hi[d];
+        for (size_t i = 0; i < p->n; i++) p->x[3 * i + d] = dem_wrap_coord(p->x[3 * i + d], lo, hi);
     }
 }
 

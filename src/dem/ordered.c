@@ -199,6 +199,16 @@ static ms_status ordered_build(ms_world* w)
 // ---------------------------------------------------------------------------------------------
 // Insertion: every rank places the same particles (same random numbers) against every rank's
 // particles, and keeps those it owns.
+//
+// The first insertion, before any decomposition (the particles placed at t = 0 by count or
+// fraction): without a decomposition every particle would be rank 0's until the first list
+// build, so rank 0 would hold them all (and every rank would have grown its store to them all)
+// and send them out at the first migration. Instead the placed particles are kept as records
+// (dem_placed, a fifth of a stored particle), the decomposition is computed from them (the same
+// one as the first build would compute: the same positions, wrapped, and the same counts summed
+// over the ranks), and each rank adds to its store only the particles of its box, in placement
+// order and with the ids of that order, which is the order in which the first migration used to
+// deliver them (docs/parallel.md "Memory per rank").
 
 static bool insert_pending(const ms_world* w)
 {
@@ -216,6 +226,38 @@ static bool insert_pending(const ms_world* w)
     return false;
 }
 
+// The particles placed by the first insertion (w->placed): the decomposition from their
+// positions, then this rank's ones into the store.
+static ms_status keep_placed(ms_world* w)
+{
+    const size_t np = w->nplaced;
+    if (np == 0) return MS_OK; // (the same on every rank) the first list build decomposes
+    const int64_t id_end = w->next_id, id0 = id_end - (int64_t)np, inserted = w->inserted;
+    // the positions as the list build wraps them; each rank counts a share of them (the
+    // decomposition sums the counts over the ranks)
+    const size_t a = np * (size_t)w->rank / (size_t)w->nranks, b = np * (size_t)(w->rank + 1) / (size_t)w->nranks;
+    double* xs = ms_alloc(sizeof(double) * 3 * (b - a + 1));
+    if (!xs) return ms_error(MS_ERR_NOMEM, "out of memory (insertion)");
+    for (size_t k = a; k < b; k++)
+        for (int c = 0; c < 3; c++) {
+            double x = w->placed[k].x[c];
+            xs[3 * (k - a) + c] = w->def.periodic[c] ? dem_wrap_coord(x, w->def.lo[c], w->def.hi[c]) : x;
+        }
+    ms_status st = w->par_ops->decompose(w, xs, b - a);
+    ms_free(xs, 0);
+    for (size_t k = 0; k < np && st == MS_OK; k++) {
+        const dem_placed* q = &w->placed[k];
+        double y[3];
+        for (int c = 0; c < 3; c++) y[c] = w->def.periodic[c] ? dem_wrap_coord(q->x[c], w->def.lo[c], w->def.hi[c]) : q->x[c];
+        if (!w->par_ops->owns(w, y)) continue;
+        w->next_id = id0 + (int64_t)k;
+        st = dem_add_particle(w, q->x, q->v, q->w, q->r, q->mat, q->set, NULL);
+    }
+    w->next_id = id_end;
+    w->inserted = inserted;
+    return st;
+}
+
 static ms_status ordered_insert(ms_world* w)
 {
     if (!insert_pending(w)) return MS_OK;
@@ -225,9 +267,21 @@ static ms_status ordered_insert(ms_world* w)
     w->ins_n = no; w->ins_x = xo; w->ins_r = ro;
     dem_particles* p = &w->p;
     size_t n0 = p->n;
-    ms_status st = dem_insert_due(w);
+    // the first insertion, no particle stored on any rank yet: as records, then by box (above)
+    double q = (double)p->n;
+    ms_status st = w->nranks > 1 && !w->par_ops->decomposed(w) ? dem_reduce(w, &q, 1, 1) : MS_OK;
+    w->placing = st == MS_OK && w->nranks > 1 && !w->par_ops->decomposed(w) && q == 0.0;
+    w->nplaced = 0;
+    if (st == MS_OK) st = dem_insert_due(w);
     w->ins_n = 0; w->ins_x = w->ins_r = NULL;
     ms_free(xo, 0); ms_free(ro, 0); // ms_alloc'ed by gather_xr (src/parallel/decomp.c)
+    if (w->placing) {
+        w->placing = false;
+        if (st == MS_OK) st = keep_placed(w);
+        ms_free(w->placed, sizeof(dem_placed) * w->placed_cap);
+        w->placed = NULL; w->nplaced = w->placed_cap = 0;
+        return st;
+    }
     if (st != MS_OK) return st;
     size_t k = n0;
     for (size_t i = n0; i < p->n; i++) {

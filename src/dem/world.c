@@ -194,6 +194,7 @@ void ms_world_destroy(ms_world** pw)
     ms_free(w->wpairs.start, 0); ms_free(w->wpairs.wall, 0); ms_free(w->wpairs.hist, 0); ms_free(w->wpairs.who, 0);
     ms_free(P->seg, 0); ms_free(w->wpairs.seg, 0); ms_free(w->oc.seg, 0);
     ms_free(w->x_build, 0);
+    ms_free(w->placed, 0);
     ms_free(w->lstash, 0);
     ms_free(w->lstash_block, 0);
     ms_free(w->lsoa, 0);
@@ -218,6 +219,24 @@ ms_status dem_add_particle(ms_world* w, const double x[3], const double v[3], co
 {
     if (!(r > 0)) return ms_error(MS_ERR_INPUT, "particle radius must be > 0");
     if (mat < 0 || mat >= w->nmat) return ms_error(MS_ERR_INPUT, "unknown material index %d", mat);
+    if (w->placing) { // the first insertion of a distributed world: a record (ordered_insert)
+        if (w->nplaced == w->placed_cap) {
+            size_t nc = w->placed_cap ? 2 * w->placed_cap : 1024;
+            dem_placed* a = ms_realloc(w->placed, sizeof(dem_placed) * w->placed_cap, sizeof(dem_placed) * nc);
+            if (!a) return ms_error(MS_ERR_NOMEM, "out of memory (insertion)");
+            w->placed = a; w->placed_cap = nc;
+        }
+        dem_placed* q = &w->placed[w->nplaced++];
+        for (int c = 0; c < 3; c++) { q->x[c] = x[c]; q->v[c] = v ? v[c] : 0.0; q->w[c] = om ? om[c] : 0.0; }
+        q->r = r; q->mat = mat; q->set = set;
+        if (id) *id = w->next_id;
+        w->next_id++;
+        if (r > w->rmax) w->rmax = r;
+        w->inserted++;
+        w->need_rebuild = true;
+        w->lists_valid = false;
+        return MS_OK;
+    }
     dem_particles* p = &w->p;
     // ghosts are rebuilt at the next list build; drop them now so owned stay contiguous
     p->ng = 0;

@@ -3,6 +3,7 @@
 #define MS_DEM_WORLD_H
 
 #include <gsl/gsl_rng.h>
+#include <math.h>
 
 #include "magsep/dem.h"
 #include "shape/shape.h"
@@ -65,6 +66,24 @@ typedef struct dem_column {
     size_t off;         ///< offset in dem_particles of the column's data pointer
     size_t row;         ///< bytes per particle
 } dem_column;
+
+/// A particle placed by the first insertion of a distributed world, not yet in a store
+/// (ms_world.placed): what dem_add_particle takes; its id is the first id of the insertion
+/// plus its index.
+typedef struct dem_placed {
+    double x[3], v[3], w[3], r;
+    int32_t mat, set;
+} dem_placed;
+
+/// Periodic wrapping of one coordinate into [lo, hi) (the list build's, neighbour.c).
+static inline double dem_wrap_coord(double x, double lo, double hi)
+{
+    const double L = hi - lo;
+    if (x < lo) x += L * ceil((lo - x) / L);
+    if (x >= hi) x -= L * (floor((x - hi) / L) + 1.0);
+    if (x < lo || x >= hi) x = lo; // round-off guard
+    return x;
+}
 
 /// Structure-of-arrays particle store. Indices [0, n) are owned, [n, n + ng) are ghosts
 /// (periodic images and other ranks' particles). The core columns are named fields; a module's
@@ -214,6 +233,11 @@ typedef struct dem_par_ops {
     ms_status (*gather_xr)(ms_world* w, size_t* n, double** x, double** r);
     /// Does this rank own position x (after wrapping)? Used to keep inserted particles.
     bool (*owns)(ms_world* w, const double x[3]);
+    /// Is there a decomposition yet (before it every particle is rank 0's)?
+    bool (*decomposed)(const ms_world* w);
+    /// Decompose now (collective), counting this rank's owned particles and the points
+    /// x[3 k] (wrapped), k in [0, n): the points of the first insertion (ordered_insert).
+    ms_status (*decompose)(ms_world* w, const double* x, size_t n);
     /// Write a checkpoint gathered on rank 0 in id order (collective).
     ms_status (*save)(const ms_world* w, const char* path);
 } dem_par_ops;
@@ -386,6 +410,11 @@ struct ms_world {
     dem_hist_rec* ohist;             // directed history records between rebuilds (owner id in a)
     size_t nohist, nowhist, ohist_cap; // particle records first, then wall records
     size_t ins_n; const double* ins_x; const double* ins_r; // other ranks' particles during insertion
+    // the first insertion before any decomposition (ordered_insert): every rank places every
+    // particle, dem_add_particle records them here instead of in the store, and each rank then
+    // keeps those of its box of the decomposition computed from them
+    bool placing;
+    dem_placed* placed; size_t nplaced, placed_cap;
 };
 
 // columns.c (the column table) and particles.c (the store operations)

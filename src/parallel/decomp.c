@@ -74,10 +74,9 @@ int par_owner(const ms_par* P, const double x[3])
     return P->node[k].r0;
 }
 
-static ms_status rcb(ms_par* P, ms_world* w)
+// The decomposition of the n positions x[3 i] of this rank (every rank's count summed).
+static ms_status rcb(ms_par* P, ms_world* w, const double* x, size_t n)
 {
-    const dem_particles* p = &w->p;
-    const size_t n = p->n;
     const int R = P->size;
     P->nnode = 1;
     P->node[0] = (par_node){-1, 0.0, -1, -1, 0, R, {0}, {0}};
@@ -122,7 +121,7 @@ static ms_status rcb(ms_par* P, ms_world* w)
                 int a = slot[pn[i]];
                 if (a < 0) continue;
                 const par_node* q = &P->node[act[a]];
-                if (p->x[3 * i + q->axis] < 0.5 * (blo[a] + bhi[a])) cnt[a] += 1.0;
+                if (x[3 * i + q->axis] < 0.5 * (blo[a] + bhi[a])) cnt[a] += 1.0;
             }
             MPI_Allreduce(MPI_IN_PLACE, cnt, na, MPI_DOUBLE, MPI_SUM, P->comm);
             for (int a = 0; a < na; a++) {
@@ -149,7 +148,7 @@ static ms_status rcb(ms_par* P, ms_world* w)
         for (size_t i = 0; i < n; i++) {
             int k = pn[i];
             if (slot[k] < 0) continue;
-            pn[i] = p->x[3 * i + P->node[k].axis] < P->node[k].cut ? P->node[k].left : P->node[k].right;
+            pn[i] = x[3 * i + P->node[k].axis] < P->node[k].cut ? P->node[k].left : P->node[k].right;
         }
         ms_free(slot, 0); ms_free(total, 0);
     }
@@ -493,7 +492,10 @@ static ms_status op_exchange(ms_world* w, double halo)
     // repeat bit for bit.
     const bool canon = w->canonical_build;
     w->canonical_build = false;
-    if (canon || !P->have_decomp || imb > P->threshold) MS_TRY(rcb(P, w));
+    // (a decomposition just computed from the first insertion's particles, op_decompose, is
+    // the one this first build would compute)
+    if (canon || !P->have_decomp || (imb > P->threshold && !P->fresh)) MS_TRY(rcb(P, w, w->p.x, w->p.n));
+    P->fresh = false;
     MS_TRY(migrate(P, w));
     MS_TRY(par_maps_localise(P, w)); // the part of the field maps this box reads (localmap.c)
     if (canon) MS_TRY(dem_sort_canonical(w, halo));
@@ -581,6 +583,27 @@ static ms_status op_gather_xr(ms_world* w, size_t* nout, double** xo, double** r
 
 static bool op_owns(ms_world* w, const double x[3]) { return par_owner(PAR(w), x) == PAR(w)->rank; }
 
+static bool op_decomposed(const ms_world* w) { return PAR(w)->have_decomp; }
+
+// The owned particles' positions and the n points x: rcb counts one array, so a rank holding
+// both (only when particles were added before the first insertion) copies them together.
+static ms_status op_decompose(ms_world* w, const double* x, size_t n)
+{
+    ms_par* P = PAR(w);
+    const size_t m = w->p.n;
+    double* all = (double*)x;
+    if (m > 0) {
+        all = ms_alloc(sizeof(double) * 3 * (m + n + 1));
+        if (!all) return ms_error(MS_ERR_NOMEM, "out of memory (decomposition)");
+        memcpy(all, w->p.x, sizeof(double) * 3 * m);
+        if (n) memcpy(all + 3 * m, x, sizeof(double) * 3 * n);
+    }
+    ms_status st = rcb(P, w, all, m + n);
+    if (all != x) ms_free(all, 0);
+    if (st == MS_OK) P->fresh = true;
+    return st;
+}
+
 // Gather the owned particles (and optionally the history records) on rank 0, sorted by id.
 static int rec_cmp(const void* x, const void* y)
 {
@@ -605,26 +628,53 @@ static ms_status gatherv_bytes(ms_par* P, const void* sb, size_t ns, size_t elem
     return MS_OK;
 }
 
+// The records travel in pieces of about GATHER_PIECE bytes, rank after rank, and rank 0 unpacks
+// each piece as it arrives: rank 0 holds the gathered store and one piece (not also a buffer of
+// every record, which doubled its peak at every output: docs/parallel.md "Memory per rank"), a
+// sender one piece (not a packed copy of its particles). The store is filled in the order of
+// the one gather it replaces (rank order, index order within a rank), so it is the same.
+#define GATHER_PIECE 65536
+#define GATHER_TAG 11
 ms_status par_gather_particles(ms_par* P, const ms_world* w, dem_particles* out)
 {
     const dem_particles* p = &w->p;
     const size_t rs = dem_record_size(p);
-    unsigned char* sb = ms_alloc(rs * (p->n + 1));
-    if (!sb) return ms_error(MS_ERR_NOMEM, "out of memory (gather)");
-    for (size_t i = 0; i < p->n; i++) pack(p, i, NULL, sb + rs * i);
-    void* rb = NULL;
-    size_t nr = 0;
-    ms_status st = gatherv_bytes(P, sb, p->n, rs, &rb, &nr);
-    ms_free(sb, 0);
-    if (st != MS_OK) return st;
+    const size_t per = GATHER_PIECE / rs > 0 ? GATHER_PIECE / rs : 1; // records per piece
+    const int R = P->size;
+    int mine = (int)p->n;
+    int* cnt = P->i_c;
+    MPI_TRY(MPI_Gather(&mine, 1, MPI_INT, cnt, 1, MPI_INT, 0, P->comm), "MPI_Gather");
     dem_particles_init_like(out, p);
-    if (P->rank == 0) {
-        st = dem_particles_reserve(out, nr + 1);
-        for (size_t k = 0; k < nr && st == MS_OK; k++) dem_record_unpack(out, k, (unsigned char*)rb + rs * k);
-        out->n = st == MS_OK ? nr : 0;
-        if (st == MS_OK) st = dem_particles_sort(out, out->id); // ids are unique: id order
+    unsigned char* buf = ms_alloc(rs * per);
+    if (!buf) return ms_error(MS_ERR_NOMEM, "out of memory (gather)");
+    if (P->rank != 0) {
+        for (size_t k0 = 0; k0 < p->n; k0 += per) {
+            const size_t m = p->n - k0 < per ? p->n - k0 : per;
+            for (size_t k = 0; k < m; k++) pack(p, k0 + k, NULL, buf + rs * k);
+            int rc = MPI_Send(buf, (int)(m * rs), MPI_BYTE, 0, GATHER_TAG, P->comm);
+            if (rc != MPI_SUCCESS) { ms_free(buf, 0); return mpi_fail(rc, "MPI_Send"); }
+        }
+        ms_free(buf, 0);
+        return MS_OK;
     }
-    ms_free(rb, 0);
+    size_t tot = 0;
+    for (int r = 0; r < R; r++) tot += (size_t)cnt[r];
+    ms_status st = dem_particles_reserve(out, tot + 1);
+    size_t o = 0;
+    for (int r = 0; r < R && st == MS_OK; r++)
+        for (size_t k0 = 0; k0 < (size_t)cnt[r] && st == MS_OK; k0 += per) {
+            const size_t m = (size_t)cnt[r] - k0 < per ? (size_t)cnt[r] - k0 : per;
+            if (r == 0) for (size_t k = 0; k < m; k++) pack(p, k0 + k, NULL, buf + rs * k);
+            else {
+                int rc = MPI_Recv(buf, (int)(m * rs), MPI_BYTE, r, GATHER_TAG, P->comm, MPI_STATUS_IGNORE);
+                if (rc != MPI_SUCCESS) st = mpi_fail(rc, "MPI_Recv");
+            }
+            if (st == MS_OK) for (size_t k = 0; k < m; k++) dem_record_unpack(out, o + k, buf + rs * k);
+            o += m;
+        }
+    ms_free(buf, 0);
+    out->n = st == MS_OK ? tot : 0;
+    if (st == MS_OK) st = dem_particles_sort(out, out->id); // ids are unique: id order
     return st;
 }
 
@@ -673,7 +723,8 @@ static ms_status op_save(const ms_world* w, const char* path)
     return (ms_status)code;
 }
 
-static const dem_par_ops OPS = {op_exchange, op_update, op_ghost_vec3, op_ghost_vecn, op_reduce, op_gather_xr, op_owns, op_save};
+static const dem_par_ops OPS = {op_exchange, op_update,  op_ghost_vec3, op_ghost_vecn, op_reduce,
+                                op_gather_xr, op_owns,    op_decomposed, op_decompose,  op_save};
 
 ms_status par_attach(ms_world* w, MPI_Comm comm, double threshold)
 {

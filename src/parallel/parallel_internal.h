@@ -17,6 +17,7 @@ typedef struct ms_par {
     int rank, size;
     double threshold;          // rebalance above this max/mean owned
     bool have_decomp;
+    bool fresh;                // decomposed by op_decompose since the last list build
     par_node* node; int nnode; // RCB tree, 2 size - 1 nodes
     double* boxes;             // 6 size: lo, hi of each rank (outer faces infinite where not periodic)
     // ghost plan: send entries grouped by destination rank (this rank included: periodic images)
