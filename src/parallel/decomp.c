@@ -628,18 +628,17 @@ static ms_status gatherv_bytes(ms_par* P, const void* sb, size_t ns, size_t elem
     return MS_OK;
 }
 
-// The records travel in pieces of about GATHER_PIECE bytes, rank after rank, and rank 0 unpacks
+// The records travel in pieces of about PAR_GATHER_PIECE bytes, rank after rank, and rank 0 unpacks
 // each piece as it arrives: rank 0 holds the gathered store and one piece (not also a buffer of
 // every record, which doubled its peak at every output: docs/parallel.md "Memory per rank"), a
 // sender one piece (not a packed copy of its particles). The store is filled in the order of
 // the one gather it replaces (rank order, index order within a rank), so it is the same.
-#define GATHER_PIECE 65536
 #define GATHER_TAG 11
 ms_status par_gather_particles(ms_par* P, const ms_world* w, dem_particles* out)
 {
     const dem_particles* p = &w->p;
     const size_t rs = dem_record_size(p);
-    const size_t per = GATHER_PIECE / rs > 0 ? GATHER_PIECE / rs : 1; // records per piece
+    const size_t per = PAR_GATHER_PIECE / rs > 0 ? PAR_GATHER_PIECE / rs : 1; // records per piece
     const int R = P->size;
     int mine = (int)p->n;
     int* cnt = P->i_c;

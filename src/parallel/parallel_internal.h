@@ -44,6 +44,8 @@ ms_status par_attach(ms_world* w, MPI_Comm comm, double threshold);
 void par_free(ms_par* P);
 void par_free_void(void* p);
 void par_stats(const ms_world* w, ms_parallel_stats* s);
+/// Bytes of the pieces in which par_gather_particles sends the particle records (at most).
+#define PAR_GATHER_PIECE 65536
 /// Owned particles of every rank into *out on rank 0, sorted by id (collective; out is
 /// zeroed on the other ranks). Free with dem_particles_free on rank 0.
 ms_status par_gather_particles(ms_par* P, const ms_world* w, dem_particles* out);

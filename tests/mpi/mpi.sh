@@ -6,7 +6,7 @@
 # multi model, with a wall image and with the near-field corrections pair and pair-hybrid, linear and saturating); a checkpoint written on 2 ranks restarts on 1 and on 4 ranks and continues as
 # the uninterrupted run; two identical 4-rank runs of a coupled case give the same bytes.
 # Environment (CTest): TEST_MPI (the driver), MPIEXEC, MS_SOURCE_DIR, MS_BINARY_DIR.
-# Argument: traj | dipole | columns | checkpoint | cli | fluid | fluid3d | fem | localmap | faults | sample | determinism
+# Argument: traj | dipole | columns | checkpoint | cli | fluid | fluid3d | fem | placement | localmap | faults | sample | determinism
 set -u
 : "${TEST_MPI:?}" "${MPIEXEC:?}" "${MS_SOURCE_DIR:?}" "${MS_BINARY_DIR:?}"
 export OMP_NUM_THREADS=1 OMP_WAIT_POLICY=passive
@@ -291,6 +291,18 @@ sys.exit(0 if d / s < 1e-8 else 1)
 PY
     done
     ;;
+  placement)
+    # the particles placed at t = 0 (docs/parallel.md "Memory per rank"): each rank keeps those of
+    # its box from the insertion on (none holds them all until the first migration), they are
+    # the serial run's bit for bit, the gather on rank 0 holds the gathered store and one piece
+    # (test_mpi placement); the state after the first step the same bytes on 2 and 4 ranks.
+    # mpi-mixed with twice its volume fractions (1524 particles: the gather's buffers show)
+    sed -e 's/volume_fraction: 0.07/volume_fraction: 0.14/' -e 's/volume_fraction: 0.05/volume_fraction: 0.10/' "$CASE" > "$WORK/dense.yaml"
+    grep -q "volume_fraction: 0.14" "$WORK/dense.yaml" && grep -q "volume_fraction: 0.10" "$WORK/dense.yaml" \
+      || { echo "FAIL: mpi-mixed.yaml changed: update this test"; FAILS=$((FAILS + 1)); }
+    for np in 2 4; do run "$np" placement "$WORK/dense.yaml" "$WORK/np$np.txt"; done
+    cmp "$WORK/np2.txt" "$WORK/np4.txt" || { echo "FAIL: the first step's state differs on 2 and 4 ranks"; FAILS=$((FAILS + 1)); }
+    ;;
   localmap)
     # docs/parallel.md "The field map under MPI": a 3-D field map kept per rank (the part of each
     # rank's box and halo, moved between the ranks when the decomposition is recomputed) gives
@@ -517,7 +529,7 @@ PY
       || { echo "FAIL: hgms-small.yaml changed: update this test"; FAILS=$((FAILS + 1)); }
     twice_same 3 "$WORK/d3.yaml" 3d "3-D fluid" checkpoint.bin fluid_state.bin particles_final.csv timeseries.csv
     ;;
-  *) echo "usage: mpi.sh traj|dipole|columns|checkpoint|cli|restart|fluid|fluid3d|fem|localmap|faults|sample|determinism"; exit 2 ;;
+  *) echo "usage: mpi.sh traj|dipole|columns|checkpoint|cli|restart|fluid|fluid3d|fem|placement|localmap|faults|sample|determinism"; exit 2 ;;
 esac
 if [ "$FAILS" -eq 0 ]; then rm -rf "$WORK"; echo "mpi $1: passed"; else echo "mpi $1: $FAILS failure(s); files kept in $WORK"; fi
 [ "$FAILS" -eq 0 ]

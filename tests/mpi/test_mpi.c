@@ -20,6 +20,13 @@
 //                                    byte for byte ms_fem_write_map_csv's (DIR/whole.csv); no
 //                                    rank samples more than its share of the lines, and none
 //                                    holds the whole map (the first step's memory peak)
+//   placement CASE OUT               the particles the case places at t = 0: after the insertion
+//                                    (before the first list build) each rank holds, and has grown
+//                                    its store for, only those of its box, none holds them all;
+//                                    after the first step they are the serial run's bit for bit;
+//                                    gathering them on rank 0 rises its memory by the gathered
+//                                    store and a piece (not also a buffer of every record), a
+//                                    sender's by a piece; the state after the first step to OUT
 // Every mode checks that no particle is lost or duplicated (ids unique, count = inserted -
 // removed) and that the momentum of the gathered particles equals the reduced statistics.
 #include <math.h>
@@ -29,6 +36,7 @@
 
 #include "dem/world.h"
 #include "field/field.h"
+#include "parallel/parallel_internal.h"
 #include "magsep/internal/alloc.h"
 #include "case/case_magnetic.h"
 #include "magsep/magsep.h"
@@ -127,6 +135,18 @@ static void run_steps(sim* s, long steps)
 {
     TRY(ms_world_step(s->w, 0));
     TRY(ms_world_step(s->w, steps));
+}
+
+// The `placement` mode: the store right after the insertion (the first `inserted` hook call).
+typedef struct placed_probe { ms_world* w; bool seen; size_t n, cap; } placed_probe;
+static void on_inserted(void* ctx, const ms_particle_view* v, size_t i)
+{
+    placed_probe* q = ctx;
+    (void)i;
+    if (q->seen) return;
+    q->seen = true;
+    q->n = v->n;
+    q->cap = q->w->p.cap;
 }
 
 // The `columns` mode: an int64 column tag = 7 id + 3 (0 for particles inserted after it was set).
@@ -423,6 +443,61 @@ int main(int argc, char** argv)
         ms_field_destroy(&part);
         ms_field_destroy(&whole);
         ms_case_free(&s.c);
+    } else if (!strcmp(mode, "placement") && argc == 4) {
+        sim ref;
+        sim_world(&ref, cs, false); // the serial placement (on every rank; rank 0 compares)
+        TRY(ms_world_step(ref.w, 0));
+        sim_world(&s, cs, true);
+        placed_probe q = {s.w, false, 0, 0};
+        s.w->hooks.inserted = on_inserted;
+        s.w->hooks.ctx = &q;
+        TRY(ms_world_step(s.w, 0));
+        s.w->hooks.inserted = NULL;
+        const ms_particle_view rv = ms_world_particles(ref.w);
+        const size_t N = rv.n;
+        CHECK(N > 1000, "the case places %zu particles: too few to see the memory of the gather", N);
+        if (ms_parallel_size() > 1) {
+            CHECK(q.seen && q.n < N, "this rank held %zu of the %zu placed particles after the insertion", q.n, N);
+            CHECK(q.cap <= 2 * q.n + 64, "this rank's store grew to %zu particles for its %zu after the insertion", q.cap, q.n);
+        }
+        // the gather: the store of every particle on rank 0 and one piece in flight
+        size_t row = 0;
+        for (int k = 0; k < s.w->p.ncols; k++) row += s.w->p.col[k].row;
+        core_bytes_peak_reset();
+        const int64_t g0 = ms_bytes_allocated();
+        ms_gathered* g = NULL;
+        ms_particle_view v;
+        TRY(ms_parallel_gather(s.w, &g, &v));
+        const double rise = (double)(ms_bytes_peak() - g0);
+        const double sort = 48.0 * (double)N; // the id sort's permutation and scratch (particles.c)
+        const double bound = ms_parallel_rank() == 0 ? (double)row * (double)(N + 1) + (sort > PAR_GATHER_PIECE ? sort : PAR_GATHER_PIECE) + 4096
+                                                     : PAR_GATHER_PIECE + 4096;
+        CHECK(rise <= bound, "the gather rose this rank's memory by %.0f bytes (bound %.0f; %zu particles of %zu bytes stored)", rise, bound, N, row);
+        if (ms_parallel_rank() == 0) {
+            CHECK(v.n == N, "%zu particles gathered, the serial run placed %zu", v.n, N);
+            // the serial run's particles by id (its lists may have sorted them)
+            int64_t* at = malloc(sizeof(int64_t) * (N + 1));
+            for (size_t i = 0; i < N; i++) at[i] = -1;
+            for (size_t i = 0; i < N; i++) if (rv.id[i] >= 0 && (size_t)rv.id[i] < N) at[rv.id[i]] = (int64_t)i;
+            size_t bad = 0;
+            for (size_t k = 0; k < v.n && k < N; k++) {
+                const int64_t i = v.id[k] >= 0 && (size_t)v.id[k] < N ? at[v.id[k]] : -1;
+                if (i < 0 || memcmp(&v.x[3 * k], &rv.x[3 * i], 24) || memcmp(&v.v[3 * k], &rv.v[3 * i], 24) ||
+                    memcmp(&v.radius[k], &rv.radius[i], 8))
+                    bad++;
+            }
+            CHECK(bad == 0, "%zu of %zu particles differ from the serial run's placement (id, x, v, radius)", bad, N);
+            free(at);
+        }
+        double t[3] = {(double)q.n, (double)q.cap, rise};
+        ms_parallel_reduce(t, 3, 1);
+        if (ms_parallel_rank() == 0)
+            printf("placement, %d ranks: %zu particles; after the insertion at most %.0f on a rank (store %.0f); the gather's rise up to %.0f bytes\n",
+                   ms_parallel_size(), N, t[0], t[1], t[2]);
+        ms_parallel_gather_free(&g);
+        write_state(&s, argv[3]);
+        sim_close(&s);
+        sim_close(&ref);
     } else {
         fprintf(stderr, "test_mpi: bad mode or arguments\n");
         return 2;
