@@ -17,6 +17,7 @@ typedef struct ms_par {
     int rank, size;
     double threshold;          // rebalance above this max/mean owned
     bool have_decomp;
+    bool fresh;                // decomposed by op_decompose since the last list build
     par_node* node; int nnode; // RCB tree, 2 size - 1 nodes
     double* boxes;             // 6 size: lo, hi of each rank (outer faces infinite where not periodic)
     // ghost plan: send entries grouped by destination rank (this rank included: periodic images)
@@ -43,6 +44,8 @@ ms_status par_attach(ms_world* w, MPI_Comm comm, double threshold);
 void par_free(ms_par* P);
 void par_free_void(void* p);
 void par_stats(const ms_world* w, ms_parallel_stats* s);
+/// Bytes of the pieces in which par_gather_particles sends the particle records (at most).
+#define PAR_GATHER_PIECE 65536
 /// Owned particles of every rank into *out on rank 0, sorted by id (collective; out is
 /// zeroed on the other ranks). Free with dem_particles_free on rank 0.
 ms_status par_gather_particles(ms_par* P, const ms_world* w, dem_particles* out);
