@@ -113,11 +113,15 @@ typedef struct fl_cc_link {
 /// Test hook: true makes the cut-cell method take the face flux at the face centre (the
 /// flux of earlier versions), for the convergence test that compares the two. Default false.
 extern bool fl_cut_face_centre_flux;
+/// Test hook: true makes the faces inside merged cells (fluid.ibm.merge_cells) take the flux at
+/// the face centre (the flux of earlier versions), for the test that compares the two. Default false.
+extern bool fl_merge_face_centre_flux;
 
 /// Cut-cell merging (fluid.ibm.merge_cells): an open cell s whose centre lies in a solid is
 /// merged with a liquid neighbour m across the face node `face` of component c (m = s + sg st_c):
 /// one pressure unknown for both (the Poisson rows summed, phi(s) = phi(m)), and after the
-/// projection the face's velocity takes up the divergence left in s (a = its aperture).
+/// projection the face's velocity takes up the divergence left in s (a = the weight of the face's
+/// own velocity in its flux: its aperture times its own weight in the centroid-located flux).
 typedef struct fl_merge {
     size_t s, m, face;
     int c, sg;

@@ -407,6 +407,7 @@ static ms_status apertures_build(ms_fluid* f)
 }
 
 bool fl_cut_face_centre_flux = false;
+bool fl_merge_face_centre_flux = false;
 
 // The centroid-located face flux of the cut-cell pressure (fl_cc_node, docs/fluid.md section 4).
 // The aperture-weighted divergence sum +-A u / h takes u at the face centre; on a cut face the
@@ -455,7 +456,10 @@ static ms_status centroids_build(ms_fluid* f)
                     size_t m = fl_idx(G, i, j, k);
                     if (!(A[m] > 0 && A[m] < 1)) continue;
                     if (mk[m] != FL_FREE && mk[m] != FL_SOLID && mk[m] != FL_FORCED) continue;
-                    if (f->mface && (f->mface[m] >> c & 1u)) continue; // inside a merged cell (merges_build)
+                    // a face inside a merged cell (merges_build) is a cut row like any other (its
+                    // velocity, which the small cell's mass balance sets, is read by its neighbours'
+                    // viscous stencils as a nodal value), but never a partner (below)
+                    if (fl_merge_face_centre_flux && f->mface && (f->mface[m] >> c & 1u)) continue;
                     // the liquid part's centroid, relative to the face centre, in units of h
                     double x[3], ca = 0, cb = 0, tot = 0;
                     fl_node_pos(G, c, i, j, k, x);
@@ -577,10 +581,14 @@ done:
 // weakly determined and drifts. It is merged with a liquid neighbour (the small cell and its
 // neighbour one control volume, one pressure) [Ye, Mittal, Udaykumar & Shyy, J. Comput. Phys. 156
 // (1999) 209]: the neighbour across the open interior face of largest aperture whose centre is in
-// the liquid. That face, inside the merged volume, keeps the face-centre flux A u / h (it is
-// neither a cut row nor a partner of the centroid-located flux: f->mface, read by
-// centroids_build), so that the divergence the projection leaves in the small cell can be moved
-// onto it. A small cell without such a face stays as it is (counted in nunmerged).
+// the liquid. That face, inside the merged volume, is never a partner of the centroid-located
+// flux of another face (f->mface, read by centroids_build), so that the divergence the projection
+// leaves in the small cell can be moved onto it without changing another cell's flux; a cut one
+// is itself a cut row, its flux taken at its liquid part's centroid (merges_weigh): with the
+// face-centre flux its velocity, which the small cell's mass balance sets, was O(h) wrong, and
+// the viscous stencils of its neighbours carried that into the pressure of the cells next to the
+// surface (docs/fluid.md section 4, "Cell merging"). A small cell without such a face stays as it
+// is (counted in nunmerged).
 static ms_status merges_build(ms_fluid* f)
 {
     const fl_grid* G = &f->g;
@@ -627,6 +635,24 @@ static ms_status merges_build(ms_fluid* f)
         f->mface[f->merge[q].face] |= (uint8_t)(1u << f->merge[q].c);
     }
     return MS_OK;
+}
+
+// The weight of a merged face's own velocity in its flux, aperture included: A (1 - sum w) with
+// the centroid-located flux (fl_cc_node: the face is a cut row, its partners never change after
+// the projection), A with the face-centre flux. The projection's last step moves the divergence
+// left in the small cell onto that face through it (projection.c).
+static void merges_weigh(ms_fluid* f)
+{
+    for (size_t q = 0; q < f->nmerge; q++) {
+        fl_merge* M = &f->merge[q];
+        for (size_t r = 0; r < f->ncc[M->c]; r++) {
+            const fl_cc_node* R = &f->cc[M->c][r];
+            if (R->m != M->face || !R->np) continue;
+            double own = 1.0;
+            for (int e = 0; e < R->np; e++) own -= R->w[e];
+            M->a *= own;
+        }
+    }
 }
 
 ms_status fl_ibm_build(ms_fluid* f)
@@ -753,6 +779,7 @@ ms_status fl_ibm_build(ms_fluid* f)
     if (st == MS_OK && f->def.ibm_method == MS_IBM_CUT_CELL) st = apertures_build(f);
     if (st == MS_OK && f->def.ibm_method == MS_IBM_CUT_CELL && f->def.ibm_merge_cells) st = merges_build(f);
     if (st == MS_OK && f->def.ibm_method == MS_IBM_CUT_CELL && !fl_cut_face_centre_flux) st = centroids_build(f);
+    if (st == MS_OK) merges_weigh(f);
     if (st == MS_OK && f->def.ibm_method != MS_IBM_DIRECT_FORCING) st = pressure_ghosts_build(f);
     if (st == MS_OK) st = dead_cells_build(f);
     return st;

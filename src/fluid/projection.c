@@ -458,8 +458,9 @@ ms_status fl_ns_step(ms_fluid* f, double dt)
     }
     if (f->nmerge) {
         // cut-cell merging: the projection made the merged pair's summed divergence vanish; the
-        // face between the two takes up what is left in the merged cell (its flux is A u / h
-        // alone: ibm.c merges_build), so that both vanish (f->div holds the divergence before it)
+        // face between the two takes up what is left in the merged cell (a the weight of its own
+        // velocity in its flux: ibm.c merges_weigh; no other face's flux reads it), so that both
+        // vanish (f->div holds the divergence before it)
         fl_divergence(f, (const double* const*)uv, f->div);
         for (size_t q = 0; q < f->nmerge; q++) {
             const fl_merge* M = &f->merge[q];

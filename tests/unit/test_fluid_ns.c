@@ -23,8 +23,8 @@
 #define CUT_COUETTE_U_TOL 4e-3     // measured 1.41e-3 at 48 cells (face-centre flux 2.38e-2)
 #define CUT_COUETTE_P_TOL 0.08     // quadratic links: measured 0.067 of (Omega R1)^2 at 48 cells (linear links 0.093)
 #define CUT_COUETTE_QU_TOL 1.3e-3  // quadratic links: measured 1.08e-3 of Omega R1 at 48 cells (linear links 1.41e-3)
-#define CUT_MERGE_SMALL_P_TOL 3.0  // merged cells: measured 1.73 of (Omega R1)^2 at 48 cells (unmerged 8.43)
-#define CUT_MERGE_U_TOL 1e-2       // merged cells: measured 6.99e-3 of Omega R1 at 48 cells, at a face inside a merged cell (unmerged 1.08e-3)
+#define CUT_MERGE_SMALL_P_TOL 1.0  // merged cells: measured 0.558 of (Omega R1)^2 at 48 cells (face-centre flux inside merged cells 1.73, unmerged 8.43)
+#define CUT_MERGE_U_TOL 1.5e-3     // merged cells: measured 1.07e-3 of Omega R1 at 48 cells (face-centre flux inside merged cells 6.99e-3, unmerged 1.08e-3)
 
 #define NEED_SOLVER()                                                                   \
     do {                                                                                \
@@ -581,10 +581,15 @@ static void test_cut_cell_couette_pressure(void** state)
 // centre lies in a solid share the pressure of a liquid neighbour. Without it their pressure is
 // weakly determined (set by the momentum equation of their one or two liquid face nodes) and
 // drifts: measured, the max pressure error over those cells / (Omega R1)^2 at 24, 48 cells with
-// the quadratic links 4.60, 8.43 unmerged, 1.14, 1.73 merged (cut_couette_m: against the closed
-// form, the constant of the cells >= h from the walls removed). Without the merging
-// (merge = false below) the pressure assertion fails; without the face that takes up the merged
-// cell's divergence (projection.c) the divergence assertion in cut_couette_m does.
+// the quadratic links 4.60, 8.43 unmerged, 0.753, 0.558 merged (cut_couette_m: against the closed
+// form, the constant of the cells >= h from the walls removed); the cells >= h from the walls
+// 0.2015, 0.068 merged (unmerged 0.201, 0.067), the velocity 3.25e-3, 1.07e-3 (unmerged the
+// same). With the face inside each merged cell at its face-centre flux (fl_merge_face_centre_flux,
+// the flux before the centroid-located one) the small cells' pressure is 1.14, 1.73, the cells
+// >= h 0.216, 0.181, the velocity at those faces 3.39e-3, 6.99e-3: the pressure, small-cell and
+// velocity assertions fail. Without the merging (merge = false below) the small-cell assertion
+// fails; without the face that takes up the merged cell's divergence (projection.c) the
+// divergence assertion in cut_couette_m does.
 static void test_cut_cell_merge(void** state)
 {
     (void)state;
@@ -592,6 +597,7 @@ static void test_cut_cell_merge(void** state)
     double eu, et, ep, es;
     cut_couette_m(48, true, true, &eu, &et, &ep, &es);
     assert_true(es < CUT_MERGE_SMALL_P_TOL);
+    assert_true(ep < CUT_COUETTE_P_TOL);
     assert_true(eu < CUT_MERGE_U_TOL);
     // 3-D, closed box (the null space without the merged cells): test_cut_cell_divergence's
     // finite turning cylinder, merged; the weighted divergence vanishes in every open cell
