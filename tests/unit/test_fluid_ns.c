@@ -587,7 +587,8 @@ static void test_cut_cell_couette_pressure(void** state)
 // same). With the face inside each merged cell at its face-centre flux (fl_merge_face_centre_flux,
 // the flux before the centroid-located one) the small cells' pressure is 1.14, 1.73, the cells
 // >= h 0.216, 0.181, the velocity at those faces 3.39e-3, 6.99e-3: the pressure, small-cell and
-// velocity assertions fail. Without the merging (merge = false below) the small-cell assertion
+// velocity assertions fail, and the test checks that the hook still gives the larger errors.
+// Without the merging (merge = false below) the small-cell assertion
 // fails; without the face that takes up the merged cell's divergence (projection.c) the
 // divergence assertion in cut_couette_m does.
 static void test_cut_cell_merge(void** state)
@@ -599,6 +600,13 @@ static void test_cut_cell_merge(void** state)
     assert_true(es < CUT_MERGE_SMALL_P_TOL);
     assert_true(ep < CUT_COUETTE_P_TOL);
     assert_true(eu < CUT_MERGE_U_TOL);
+    // the faces inside merged cells at their face centre (the flux before): measured 0.181 and
+    // 1.73 (cells >= h, small cells), the velocity 6.99e-3
+    double eu0, et0, ep0, es0;
+    fl_merge_face_centre_flux = true;
+    cut_couette_m(48, true, true, &eu0, &et0, &ep0, &es0);
+    fl_merge_face_centre_flux = false;
+    assert_true(ep0 > 2 * ep && es0 > 2 * es && eu0 > 2 * eu);
     // 3-D, closed box (the null space without the merged cells): test_cut_cell_divergence's
     // finite turning cylinder, merged; the weighted divergence vanishes in every open cell
     ms_wall_def w[2];
