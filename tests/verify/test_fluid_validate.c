@@ -84,7 +84,7 @@ static void test_cylinder_2d1_cut(void** state)
 
 // The cut cells merged (fluid.ibm.merge_cells, docs/fluid.md section 4 "Cell merging") at 20
 // cells per diameter, measured 2026-12-18 with the merged faces' centroid-located flux: la
-// 0.08446 inside, cd 5.5454 (0.44% below), cl 0.01014 (2.4%), dp 0.11514 (1.8%); the
+// 0.08446 inside, cd 5.5454 (0.44% below), cl 0.01014 (2.45%), dp 0.11514 (1.75%); the
 // control-volume cd 5.5930 (with the merged faces' face-centre flux: cd 5.5513, cl 0.01022, the
 // same la and dp). Unmerged at 20 (docs/validation.md): la 0.08413 (0.08% below) and cd 5.5267
 // (0.78%), so that both la's and cd's margins fail without the merging.
