@@ -31,10 +31,11 @@ const char* const VALIDATE_CLUSTER_HELP =
     "            the run with exit status 1).\n"
     "            Prints the distribution (RMS, median, 90th percentile, max) of the per-sphere relative\n"
     "            force error |F_model - F_exact| / max(|F_exact|, 0.1 F_rms), F_rms the cluster's RMS force.\n"
-    "            --model LIST: default (magsep's model, the DEM code path) or a comma list of at most 4 study\n"
+    "            --model LIST: default (magsep's model, the DEM code path) or a comma list of at most 8 study\n"
     "            models of a near-field\n"
     "            correction (docs/magnetics.md): dipole, pair, pair-local, pair-gap, pair-hybrid, pair-resist,\n"
-    "            split-1, split-2, split-3, split-1-3b, split-2-3b, split-3-3b, multi-P, multi-P-gap, multi-P-mom,\n"
+    "            split-1, split-2, split-3, split-1-3b, split-2-3b, split-3-3b, split-P-3b-rem (P = 1 to 3),\n"
+    "            split-3-3b-rem0, multi-P, multi-P-gap, multi-P-mom,\n"
     "            multi-P-mom2 (P = 1 to 4), multi-4-near1.25, multi-4-near1.5 (equal spheres; not the DEM path);\n"
     "            contact: the reference to contact itself (docs/magnetics.md section 6d), to check it.\n"
     "            --near-field LIST: the DEM code path with magnetic.near_field each of the comma list (none, pair,\n"
@@ -181,13 +182,16 @@ int app_parse_study_model(const char* cmd, const char* v, int* kind)
     else if (v && !strcmp(v, "split-1-3b")) *kind = MS_PAIR_MODEL_SPLIT1_3B;
     else if (v && !strcmp(v, "split-2-3b")) *kind = MS_PAIR_MODEL_SPLIT2_3B;
     else if (v && !strcmp(v, "split-3-3b")) *kind = MS_PAIR_MODEL_SPLIT3_3B;
+    else if (v && !strncmp(v, "split-", 6) && v[6] >= '1' && v[6] <= '3' && !strcmp(v + 7, "-3b-rem"))
+        *kind = MS_PAIR_MODEL_SPLIT1_3B_REM + (v[6] - '1');
+    else if (v && !strcmp(v, "split-3-3b-rem0")) *kind = MS_PAIR_MODEL_SPLIT3_3B_REM0;
     else if (v && !strcmp(v, "multi-4-near1.25")) *kind = MS_PAIR_MODEL_MULTI4_NEAR125;
     else if (v && !strcmp(v, "multi-4-near1.5")) *kind = MS_PAIR_MODEL_MULTI4_NEAR15;
     else if (v && !strcmp(v, "contact")) *kind = MS_PAIR_MODEL_CONTACT;
     else if (v && !strncmp(v, "multi-", 6) && v[6] >= '1' && v[6] <= '4' && (!v[7] || !strcmp(v + 7, "-gap") || !strcmp(v + 7, "-mom") || !strcmp(v + 7, "-mom2")))
         *kind = (!v[7] ? MS_PAIR_MODEL_MULTI1 : v[8] == 'g' ? MS_PAIR_MODEL_MULTI1_GAP : v[11] ? MS_PAIR_MODEL_MULTI1_MOMB : MS_PAIR_MODEL_MULTI1_MOM) + (v[6] - '1');
     else {
-        fprintf(stderr, "magsep validate %s: option --model: bad value '%s' (allowed: default, dipole, pair, pair-local, pair-gap, pair-hybrid, pair-resist, split-1, split-2, split-3, split-1-3b, split-2-3b, split-3-3b, multi-P, multi-P-gap, multi-P-mom, multi-P-mom2 with P 1 to 4, multi-4-near1.25, multi-4-near1.5, contact)\n",
+        fprintf(stderr, "magsep validate %s: option --model: bad value '%s' (allowed: default, dipole, pair, pair-local, pair-gap, pair-hybrid, pair-resist, split-1, split-2, split-3, split-1-3b, split-2-3b, split-3-3b, split-P-3b-rem with P 1 to 3, split-3-3b-rem0, multi-P, multi-P-gap, multi-P-mom, multi-P-mom2 with P 1 to 4, multi-4-near1.25, multi-4-near1.5, contact)\n",
                 cmd, v ? v : "");
         return 0;
     }
@@ -241,8 +245,9 @@ int validate_cluster(int argc, char** argv)
 {
     double chis[3] = {1.0, 3.0, 10.0}, G = 0.05;
     int nchi = 3, n = 10, samples = 20, csv = 0, nnf = 1, nf_given = 0, nmod = 0;
-    int models[4] = {-1, -1, -1, -1}; // --model LIST: study models, rows after the --near-field ones
-    char mnames[4][24];
+    enum { MAX_MODELS = 8 };
+    int models[MAX_MODELS] = {-1, -1, -1, -1, -1, -1, -1, -1}; // --model LIST: study models, rows after the --near-field ones
+    char mnames[MAX_MODELS][24];
     ms_near_field nfs[3] = {MS_NEAR_FIELD_NONE, MS_NEAR_FIELD_NONE, MS_NEAR_FIELD_NONE};
     double seedd = 1.0;
     for (int i = 0; i < argc; i++) {
@@ -277,16 +282,16 @@ int validate_cluster(int argc, char** argv)
             }
             i++;
         } else if (!strcmp(a, "--model")) {
-            char buf[128];
+            char buf[256];
             if (!v || strlen(v) >= sizeof buf) {
-                fprintf(stderr, "magsep validate cluster: option --model: needs a model or a comma list of at most 4\n");
+                fprintf(stderr, "magsep validate cluster: option --model: needs a model or a comma list of at most %d\n", MAX_MODELS);
                 return 2;
             }
             snprintf(buf, sizeof buf, "%s", v);
             nmod = 0;
             for (char *save = NULL, *t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
-                if (nmod >= 4 || strlen(t) >= sizeof mnames[0]) {
-                    fprintf(stderr, "magsep validate cluster: option --model: '%s' in '%s' (allowed: a comma list of at most 4 models)\n", t, v);
+                if (nmod >= MAX_MODELS || strlen(t) >= sizeof mnames[0]) {
+                    fprintf(stderr, "magsep validate cluster: option --model: '%s' in '%s' (allowed: a comma list of at most %d models)\n", t, v, MAX_MODELS);
                     return 2;
                 }
                 if (!app_parse_study_model("cluster", t, &models[nmod])) return 2;
@@ -345,7 +350,7 @@ int validate_cluster(int argc, char** argv)
                n, G, 2.0 * G, seedd);
     for (int c = 0; c < nchi && rc == 0; c++) {
         uint64_t s = (uint64_t)seedd * 0x100000001B3ull + (uint64_t)(c + 1);
-        int ne[7] = {0, 0, 0, 0, 0, 0, 0}, pmax = 0;
+        int ne[3 + MAX_MODELS] = {0}, pmax = 0;
         double worst_change = 0.0, dipole_check = 0.0;
         for (int k = 0; k < samples && rc == 0; k++) {
             ms_cluster_def d;

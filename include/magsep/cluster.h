@@ -94,7 +94,11 @@ enum {
     MS_PAIR_MODEL_MULTI4_MOMB = 27, ///< the same with p = 4
     MS_PAIR_MODEL_MULTI4_NEAR125 = 28, ///< MS_PAIR_MODEL_MULTI4_MOMB with the degrees above 1 coupled only between pairs closer than L/d = 1.25 (the others: dipoles, and the exact pair minus the dipole pair)
     MS_PAIR_MODEL_MULTI4_NEAR15 = 29,  ///< the same, pairs closer than L/d = 1.5
-    MS_PAIR_MODEL_CONTACT = 30         ///< not a model: the reference to contact, ms_cluster_contact() to 1e-3 (to check it against the other references)
+    MS_PAIR_MODEL_CONTACT = 30,        ///< not a model: the reference to contact, ms_cluster_contact() to 1e-3 (to check it against the other references)
+    MS_PAIR_MODEL_SPLIT1_3B_REM = 31,  ///< MS_PAIR_MODEL_SPLIT1_3B plus, per pair whose order P is capped (touching), the exact pair minus the split's own order-P pair; forces driven by the field that gives the order-P pair its mean moment, moments by H0
+    MS_PAIR_MODEL_SPLIT2_3B_REM = 32,  ///< the same with p = 2
+    MS_PAIR_MODEL_SPLIT3_3B_REM = 33,  ///< the same with p = 3
+    MS_PAIR_MODEL_SPLIT3_3B_REM0 = 34  ///< MS_PAIR_MODEL_SPLIT3_3B_REM with both remainders driven by H0 (pairwise additive)
 };
 
 /// Moments and forces of the study model kind for the cluster d (all radii and susceptibilities

@@ -316,3 +316,111 @@ ms_status ms_cluster_contact(const ms_cluster_def* d, double tol, int pmax, ms_c
     ms_free(tab, (size_t)n * (size_t)n * sizeof(ms_two_sphere));
     return st;
 }
+
+// ---------------------------------------------------------------------------------------------
+// Study model (docs/magnetics.md, "Near-field corrections: what has been measured", split-p-3b
+// with the remainder of capped pairs): ms_cluster_split_3body eliminates every close pair's
+// degrees p+1..P into the many-body solve, with P = 4 + 4/sqrt(gap/a) capped at 20; at contact
+// the order-20 pair is still 5.9 % low along its line for chi = 10 (the exact pair needs about 350
+// multipoles there). For every capped pair this adds the exact pair (two_sphere.c) minus the split
+// model's own isolated pair at the same distance, as the multi-p models add the exact minus the
+// order-p pair: moments dm = V (dA_par (H0.e) e + dA_perp H0_t) on both spheres, force on i
+// dF = a^2 (-[(Hl.e)^2 dF_par + |Hl_t|^2 dF_perp] e + 2 dT (Hl.e) Hl_t), with dX = X_exact - X_split
+// and Hl = H0 (drive 0) or the uniform field in which the split's isolated pair has the pair's
+// mean moment (drive 2). An isolated pair is then the exact pair for any field direction.
+// The split pair's coefficients come from the split model itself (two spheres on the z axis,
+// fields along z, along x and at 45 degrees), so the remainder is exactly what the split misses.
+
+typedef struct sr_coef {
+    double L, Apar, Aperp, Fpar, Fperp, T; // the split's isolated pair at centre distance L [a]
+} sr_coef;
+
+static ms_status split_pair_coef(const ms_cluster_def* d, int p, double range, double L, sr_coef* c)
+{
+    const double a = d->radius[0], V = 4.0 * PI * a * a * a, s = sqrt(0.5);
+    const double H[3][3] = {{0.0, 0.0, 1.0}, {1.0, 0.0, 0.0}, {s, 0.0, s}};
+    ms_cluster_def q;
+    memset(&q, 0, sizeof q);
+    q.n = 2;
+    q.x[0][2] = L * a; // e, from sphere 1 to sphere 0, is +z
+    q.radius[0] = q.radius[1] = a;
+    q.chi[0] = q.chi[1] = d->chi[0];
+    ms_cluster_result r[3];
+    for (int k = 0; k < 3; k++) {
+        memcpy(q.H0, H[k], sizeof q.H0);
+        MS_TRY(ms_cluster_split(&q, p, range, 0, &r[k]));
+    }
+    c->L = L;
+    c->Apar = r[0].m[0][2] / V;
+    c->Fpar = -r[0].F[0][2] / (a * a);
+    c->Aperp = r[1].m[0][0] / V;
+    c->Fperp = -r[1].F[0][2] / (a * a);
+    c->T = r[2].F[0][0] / (a * a); // 2 T (H.e) |H_t| = T at 45 degrees
+    return MS_OK;
+}
+
+ms_status cluster_split_rem(const ms_cluster_def* d, int p, int drive, double range, ms_cluster_result* out)
+{
+    MS_TRY(ms_cluster_split_3body(d, p, range, 0, out));
+    const int n = d->n;
+    const double a = d->radius[0], chi = d->chi[0], V = 4.0 * PI * a * a * a;
+    const int Pmax = 20; // ms_cluster_split's cap (Pmax <= 0)
+    sr_coef split[8];
+    ms_two_sphere ex[8];
+    int ncoef = 0;
+    double Fadd[MS_CLUSTER_MAX][3], madd[MS_CLUSTER_MAX][3];
+    memset(Fadd, 0, sizeof Fadd);
+    memset(madd, 0, sizeof madd);
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < i; j++) {
+            double e[3], r2 = 0.0;
+            for (int c = 0; c < 3; c++) { e[c] = d->x[i][c] - d->x[j][c]; r2 += e[c] * e[c]; }
+            const double r = sqrt(r2), L = r / a, gap = fmax(L - 2.0, 0.0);
+            if (!(L < range)) continue;
+            if (L < 2.0 * (1.0 - 1e-12))
+                return ms_error(MS_ERR_RANGE, "split model: spheres %d and %d overlap (L/a = %g)", j, i, L);
+            if (!(ceil(4.0 + 4.0 / sqrt(fmax(gap, 1e-6))) > Pmax)) continue; // P not capped: the split's pair is exact
+            for (int c = 0; c < 3; c++) e[c] /= r;
+            const double Lc = fmax(L, 2.0);
+            int k = 0;
+            while (k < ncoef && !(fabs(split[k].L - Lc) < 1e-12)) k++;
+            if (k == ncoef) {
+                if (ncoef == 8) return ms_error(MS_ERR_INPUT, "split model: more than 8 distinct capped pair distances");
+                MS_TRY(split_pair_coef(d, p, range, Lc, &split[k]));
+                MS_TRY(exact_pair(chi, Lc, &ex[k]));
+                ncoef++;
+            }
+            const sr_coef* s = &split[k];
+            const ms_two_sphere* t = &ex[k];
+            const double dApar = t->A1_par - s->Apar, dAperp = t->A1_perp - s->Aperp;
+            const double dFpar = t->F_par - s->Fpar, dFperp = t->F_perp - s->Fperp;
+            const double dT = 4.0 * PI * (t->A1_par - t->A1_perp) / Lc - s->T;
+            double Hl[3];
+            const double h0e = d->H0[0] * e[0] + d->H0[1] * e[1] + d->H0[2] * e[2];
+            if (drive == 2) {
+                double mm[3], me = 0.0;
+                for (int c = 0; c < 3; c++) { mm[c] = 0.5 * (out->m[i][c] + out->m[j][c]); me += mm[c] * e[c]; }
+                for (int c = 0; c < 3; c++) Hl[c] = (me * e[c] / s->Apar + (mm[c] - me * e[c]) / s->Aperp) / V;
+            } else {
+                memcpy(Hl, d->H0, sizeof Hl);
+            }
+            const double he = Hl[0] * e[0] + Hl[1] * e[1] + Hl[2] * e[2];
+            double ht2 = 0.0;
+            for (int c = 0; c < 3; c++) ht2 += (Hl[c] - he * e[c]) * (Hl[c] - he * e[c]);
+            for (int c = 0; c < 3; c++) {
+                const double dm = V * (dApar * h0e * e[c] + dAperp * (d->H0[c] - h0e * e[c]));
+                const double dF = a * a * (-(he * he * dFpar + ht2 * dFperp) * e[c] + 2.0 * dT * he * (Hl[c] - he * e[c]));
+                madd[i][c] += dm;
+                madd[j][c] += dm;
+                Fadd[i][c] += dF;
+                Fadd[j][c] -= dF;
+            }
+        }
+    for (int i = 0; i < n; i++)
+        for (int c = 0; c < 3; c++) {
+            out->m[i][c] += madd[i][c];
+            out->F[i][c] += Fadd[i][c];
+        }
+    out->order = p;
+    return MS_OK;
+}

@@ -12,6 +12,12 @@
 /// remainder is the exact pair minus the dipole pair); INFINITY: every pair at order p.
 ms_status cluster_multi_model(const ms_cluster_def* d, int p, int drive, double range, double near, ms_cluster_result* out);
 
+/// ms_cluster_split_3body(d, p, range, 0) (pair order capped at 20) plus, for every pair whose
+/// order P was capped (gap below a/16: touching or nearly), the exact pair minus the split model's
+/// own isolated pair at that order: the forces' remainder driven by H0 (drive 0) or by the uniform
+/// field that gives the order-P pair the pair's mean moment (2); the moments' by H0. order is p.
+ms_status cluster_split_rem(const ms_cluster_def* d, int p, int drive, double range, ms_cluster_result* out);
+
 /// ms_cluster_series with the coupling of spheres farther apart than near x their mean radius
 /// truncated to the dipoles (cluster.c); near = INFINITY is ms_cluster_series.
 ms_status cluster_series_near(const ms_cluster_def* d, int p, double near, ms_cluster_result* out);
