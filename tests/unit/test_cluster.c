@@ -393,6 +393,61 @@ static void test_split_models(void** state)
     assert_true(fabs(eF[3]) < 0.02 && fabs(eM[3]) < 0.002); // with the three-body term: within the targets
 }
 
+// 8b. split-p-3b-rem (pair_multi.c, cluster_split_rem): the split models cap a close pair's order
+// at P = 20, which at contact leaves the pair itself several percent off for chi = 10 (5.9 % along
+// the line). The remainder of a capped pair, the exact pair minus the split's own order-P pair,
+// makes an isolated touching pair in an oblique field exact in every component (against the
+// two-sphere series of two_sphere.c, which reaches contact) for p = 1 and 3 and both drives, where
+// split-3-3b alone is more than 3 % off; a pair whose order is not capped (L/d = 1.1) is left to
+// the split model, bit for bit.
+static void test_split_rem(void** state)
+{
+    (void)state;
+    ms_cluster_def d;
+    memset(&d, 0, sizeof d);
+    d.n = 2;
+    d.radius[0] = d.radius[1] = 1.0;
+    d.chi[0] = d.chi[1] = 10.0;
+    const double u[3] = {1.2, 0.9, 1.6}, nu = sqrt(1.2 * 1.2 + 0.9 * 0.9 + 1.6 * 1.6);
+    for (int c = 0; c < 3; c++) d.x[1][c] = 2.0 * u[c] / nu; // touching
+    d.H0[0] = 0.2; d.H0[1] = -0.4; d.H0[2] = 0.9;
+    ms_two_sphere t;
+    const ms_status st = ms_two_sphere_exact(10.0, 2.0, 1e-7, 0, &t);
+    assert_true(st == MS_OK || (st == MS_ERR_NOT_CONVERGED && t.rel_change < 1e-5));
+    double e[3], he = 0.0, F0[3], m0[3], fmax_ = 0.0; // e from sphere 1 to sphere 0
+    for (int c = 0; c < 3; c++) { e[c] = -u[c] / nu; he += d.H0[c] * e[c]; }
+    double ht2 = 0.0;
+    for (int c = 0; c < 3; c++) ht2 += (d.H0[c] - he * e[c]) * (d.H0[c] - he * e[c]);
+    const double T = 4.0 * PI * (t.A1_par - t.A1_perp) / 2.0;
+    for (int c = 0; c < 3; c++) {
+        const double ht = d.H0[c] - he * e[c];
+        F0[c] = -(he * he * t.F_par + ht2 * t.F_perp) * e[c] + 2.0 * T * he * ht;
+        m0[c] = 4.0 * PI * (t.A1_par * he * e[c] + t.A1_perp * ht);
+        fmax_ = fmax(fmax_, fabs(F0[c]));
+    }
+    ms_cluster_result r;
+    const int kinds[3] = {MS_PAIR_MODEL_SPLIT1_3B_REM, MS_PAIR_MODEL_SPLIT3_3B_REM, MS_PAIR_MODEL_SPLIT3_3B_REM0};
+    for (int k = 0; k < 3; k++) {
+        ASSERT_OK(ms_cluster_pair_model(&d, kinds[k], 0.0, &r));
+        for (int a = 0; a < 3; a++) {
+            ASSERT_ABS(r.F[0][a], F0[a], 1e-4 * fmax_);
+            ASSERT_ABS(r.F[1][a], -F0[a], 1e-4 * fmax_);
+            ASSERT_ABS(r.m[0][a], m0[a], 1e-6 * 4.0 * PI);
+            ASSERT_ABS(r.m[1][a], m0[a], 1e-6 * 4.0 * PI);
+        }
+    }
+    ASSERT_OK(ms_cluster_pair_model(&d, MS_PAIR_MODEL_SPLIT3_3B, 0.0, &r));
+    double df2 = 0.0, f2 = 0.0;
+    for (int a = 0; a < 3; a++) { df2 += (r.F[0][a] - F0[a]) * (r.F[0][a] - F0[a]); f2 += F0[a] * F0[a]; }
+    assert_true(sqrt(df2 / f2) > 0.03); // the capped order-20 pair alone
+    for (int c = 0; c < 3; c++) d.x[1][c] = 2.2 * u[c] / nu; // L/d = 1.1: P = 17, not capped
+    ms_cluster_result s;
+    ASSERT_OK(ms_cluster_pair_model(&d, MS_PAIR_MODEL_SPLIT3_3B, 0.0, &s));
+    ASSERT_OK(ms_cluster_pair_model(&d, MS_PAIR_MODEL_SPLIT3_3B_REM, 0.0, &r));
+    assert_memory_equal(&r.F, &s.F, sizeof r.F);
+    assert_memory_equal(&r.m, &s.m, sizeof r.m);
+}
+
 // 9. The many-body series of order p plus the exact pair's remainder (pair_multi.c): an isolated
 // oblique pair in an oblique field is exact for every p and every drive (the general solution
 // here as the reference; for the moment-matched drive this needs the two-sphere series of order p
@@ -560,6 +615,7 @@ int main(void)
         cmocka_unit_test(test_order_one_is_point_dipoles),
         cmocka_unit_test(test_pair_models),
         cmocka_unit_test(test_split_models),
+        cmocka_unit_test(test_split_rem),
         cmocka_unit_test(test_multi_models),
         cmocka_unit_test(test_contact_reference),
         cmocka_unit_test(test_contact_bent),
