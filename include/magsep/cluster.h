@@ -98,7 +98,8 @@ enum {
     MS_PAIR_MODEL_SPLIT1_3B_REM = 31,  ///< MS_PAIR_MODEL_SPLIT1_3B plus, per pair whose order P is capped (touching), the exact pair minus the split's own order-P pair; forces driven by the field that gives the order-P pair its mean moment, moments by H0
     MS_PAIR_MODEL_SPLIT2_3B_REM = 32,  ///< the same with p = 2
     MS_PAIR_MODEL_SPLIT3_3B_REM = 33,  ///< the same with p = 3
-    MS_PAIR_MODEL_SPLIT3_3B_REM0 = 34  ///< MS_PAIR_MODEL_SPLIT3_3B_REM with both remainders driven by H0 (pairwise additive)
+    MS_PAIR_MODEL_SPLIT3_3B_REM0 = 34, ///< MS_PAIR_MODEL_SPLIT3_3B_REM with both remainders driven by H0 (pairwise additive)
+    MS_PAIR_MODEL_SPLIT23_3B_REM = 35  ///< the mean of MS_PAIR_MODEL_SPLIT2_3B_REM and MS_PAIR_MODEL_SPLIT3_3B_REM (their errors alternate in sign with p)
 };
 
 /// Moments and forces of the study model kind for the cluster d (all radii and susceptibilities

@@ -316,7 +316,7 @@ ms_status ms_cluster_pair_model(const ms_cluster_def* d, int kind, double range,
     if (!d || !out) return ms_error(MS_ERR_INPUT, "pair model: NULL argument");
     if (d->n < 1 || d->n > MS_CLUSTER_MAX)
         return ms_error(MS_ERR_INPUT, "pair model: %d spheres (allowed: 1 to %d)", d->n, MS_CLUSTER_MAX);
-    if (kind < MS_PAIR_MODEL_DIPOLE || kind > MS_PAIR_MODEL_SPLIT3_3B_REM0)
+    if (kind < MS_PAIR_MODEL_DIPOLE || kind > MS_PAIR_MODEL_SPLIT23_3B_REM)
         return ms_error(MS_ERR_INPUT, "pair model: unknown kind %d", kind);
     for (int i = 1; i < d->n; i++)
         if (d->radius[i] != d->radius[0] || d->chi[i] != d->chi[0])
@@ -327,6 +327,17 @@ ms_status ms_cluster_pair_model(const ms_cluster_def* d, int kind, double range,
     memset(out, 0, sizeof *out);
     if (kind == MS_PAIR_MODEL_RESIST) return resist_model(d, range, out);
     if (kind == MS_PAIR_MODEL_CONTACT) return ms_cluster_contact(d, 1e-3, 0, out);
+    if (kind == MS_PAIR_MODEL_SPLIT23_3B_REM) {
+        ms_cluster_result r2;
+        MS_TRY(cluster_split_rem(d, 2, 2, range, &r2));
+        MS_TRY(cluster_split_rem(d, 3, 2, range, out));
+        for (int i = 0; i < d->n; i++)
+            for (int c = 0; c < 3; c++) {
+                out->F[i][c] = 0.5 * (out->F[i][c] + r2.F[i][c]);
+                out->m[i][c] = 0.5 * (out->m[i][c] + r2.m[i][c]);
+            }
+        return MS_OK;
+    }
     if (kind == MS_PAIR_MODEL_SPLIT3_3B_REM0) return cluster_split_rem(d, 3, 0, range, out);
     if (kind >= MS_PAIR_MODEL_SPLIT1_3B_REM) return cluster_split_rem(d, kind - MS_PAIR_MODEL_SPLIT1_3B_REM + 1, 2, range, out);
     if (kind == MS_PAIR_MODEL_MULTI4_NEAR125) return cluster_multi_model(d, 4, 3, range, 2.5, out);
