@@ -399,7 +399,8 @@ static void test_split_models(void** state)
 // makes an isolated touching pair in an oblique field exact in every component (against the
 // two-sphere series of two_sphere.c, which reaches contact) for p = 1 and 3 and both drives, where
 // split-3-3b alone is more than 3 % off; a pair whose order is not capped (L/d = 1.1) is left to
-// the split model, bit for bit.
+// the split model, bit for bit; in a touching triplet the errors of p = 2 and 3 alternate in sign
+// and their mean (split-23-3b-rem) is within 1 %.
 static void test_split_rem(void** state)
 {
     (void)state;
@@ -446,6 +447,22 @@ static void test_split_rem(void** state)
     ASSERT_OK(ms_cluster_pair_model(&d, MS_PAIR_MODEL_SPLIT3_3B_REM, 0.0, &r));
     assert_memory_equal(&r.F, &s.F, sizeof r.F);
     assert_memory_equal(&r.m, &s.m, sizeof r.m);
+    // A touching triplet along the field, chi = 10, against the coaxial series: with its pairs
+    // exact, split-2-3b-rem is more than 5 % low and split-3-3b-rem more than 5 % high in the end
+    // force (measured -7.9 %, +7.8 %), their mean (split-23-3b-rem) within 1 % (-0.06 %).
+    ms_coaxial_def c = ms_coaxial_chain(3, 2.0, 10.0, 0);
+    ms_coaxial_result cx;
+    ASSERT_OK(ms_coaxial_exact(&c, 1e-6, 0, &cx));
+    const double H0[3] = {0.0, 0.0, 1.0};
+    ms_cluster_def l = line_def(&c, H0);
+    const int tk[3] = {MS_PAIR_MODEL_SPLIT2_3B_REM, MS_PAIR_MODEL_SPLIT3_3B_REM, MS_PAIR_MODEL_SPLIT23_3B_REM};
+    double eF[3];
+    for (int k = 0; k < 3; k++) {
+        ASSERT_OK(ms_cluster_pair_model(&l, tk[k], 0.0, &r));
+        eF[k] = r.F[0][2] / cx.Fz[0] - 1.0;
+    }
+    assert_true(eF[0] < -0.05 && eF[1] > 0.05);
+    assert_true(fabs(eF[2]) < 0.01);
 }
 
 // 9. The many-body series of order p plus the exact pair's remainder (pair_multi.c): an isolated
