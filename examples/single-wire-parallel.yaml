@@ -39,8 +39,9 @@ particles:
     material: magnetite
     size: {distribution: lognormal, diameter: 2.0e-5, sigma: 0.25, min: 1.2e-5, max: 3.0e-5}
     insert:
-      # feed concentration: rate x particle volume / (V0 x inlet area) = 1e5/s x 4.4e-15 m^3 /
-      # (0.05 m/s x 4e-3 m x 4e-4 m) ~ 0.5 % by volume
+      # feed concentration: rate x mean particle volume / (V0 x inlet area) = 1e5/s x 4.8e-15 m^3
+      # (the mean of the clipped lognormal; 4.2e-15 at the median diameter) /
+      # (0.05 m/s x 4e-3 m x 4e-4 m) ~ 0.6 % by volume
       region: {type: box, min: [5.0e-5, 5.0e-4, 0.0], max: [3.0e-4, 4.5e-3, 4.0e-4]}
       rate: 1.0e5                     # particles per second: 20000 over 0.2 s
       stop: 0.2
