@@ -209,10 +209,8 @@ static ms_status resist_pair(double chi, double L, pm_res* q)
     return MS_OK;
 }
 
-// The pair (i, j), j < i, of the cluster d, for both models' pair lists: L, the centre distance in
-// radii, and e, the unit vector from j to i, when L < range (*close); spheres that overlap are an
-// error.
-static ms_status close_pair(const ms_cluster_def* d, int i, int j, double range, bool* close, double* L, double* e)
+ms_status pm_close_pair(const ms_cluster_def* d, int i, int j, double range, const char* model, bool* close, double* L,
+                        double* e)
 {
     const double a = d->radius[0];
     double r2 = 0.0;
@@ -221,7 +219,7 @@ static ms_status close_pair(const ms_cluster_def* d, int i, int j, double range,
     *close = !(*L >= range);
     if (!*close) return MS_OK;
     if (*L < 2.0 * (1.0 - 1e-12))
-        return ms_error(MS_ERR_RANGE, "pair model: spheres %d and %d overlap (L/a = %g)", j, i, *L);
+        return ms_error(MS_ERR_RANGE, "%s: spheres %d and %d overlap (L/a = %g)", model, j, i, *L);
     for (int c = 0; c < 3; c++) e[c] = e[c] / (*L * a);
     return MS_OK;
 }
@@ -246,7 +244,7 @@ static ms_status resist_model(const ms_cluster_def* d, double range, ms_cluster_
         for (int j = 0; j < i; j++) {
             double e[3], L;
             bool close;
-            MS_TRY(close_pair(d, i, j, range, &close, &L, e));
+            MS_TRY(pm_close_pair(d, i, j, range, "pair model", &close, &L, e));
             if (!close) continue;
             pm_res* q = &P[np++];
             q->i = i; q->j = j; q->L = fmax(L, 2.0);
@@ -356,7 +354,7 @@ ms_status ms_cluster_pair_model(const ms_cluster_def* d, int kind, double range,
         for (int j = 0; j < i; j++) {
             double e[3], L;
             bool close;
-            MS_TRY(close_pair(d, i, j, range, &close, &L, e));
+            MS_TRY(pm_close_pair(d, i, j, range, "pair model", &close, &L, e));
             if (!close) continue;
             ms_two_sphere t;
             ms_status st = ms_two_sphere_exact(chi, fmax(L, 2.0), L < 2.02 ? 1e-7 : 1e-10, 0, &t);

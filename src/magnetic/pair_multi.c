@@ -98,13 +98,10 @@ static ms_status multi_impl(const ms_cluster_def* d, int p_near, int drive, doub
     memset(madd, 0, sizeof madd);
     for (int i = 0; i < n; i++)
         for (int j = 0; j < i; j++) {
-            double e[3], r2 = 0.0;
-            for (int c = 0; c < 3; c++) { e[c] = d->x[i][c] - d->x[j][c]; r2 += e[c] * e[c]; }
-            const double L = sqrt(r2) / a;
-            if (!(L < range)) continue;
-            if (L < 2.0 * (1.0 - 1e-12))
-                return ms_error(MS_ERR_RANGE, "multi model: spheres %d and %d overlap (L/a = %g)", j, i, L);
-            for (int c = 0; c < 3; c++) e[c] /= L * a;
+            double e[3], L;
+            bool close;
+            MS_TRY(pm_close_pair(d, i, j, range, "multi model", &close, &L, e));
+            if (!close) continue;
             const int p = L < near ? p_near : 1; // the order at which this pair is coupled in the series
             ms_two_sphere t;
             if (tab) t = tab[i * n + j];
@@ -373,14 +370,12 @@ ms_status cluster_split_rem(const ms_cluster_def* d, int p, int drive, double ra
     memset(madd, 0, sizeof madd);
     for (int i = 0; i < n; i++)
         for (int j = 0; j < i; j++) {
-            double e[3], r2 = 0.0;
-            for (int c = 0; c < 3; c++) { e[c] = d->x[i][c] - d->x[j][c]; r2 += e[c] * e[c]; }
-            const double r = sqrt(r2), L = r / a, gap = fmax(L - 2.0, 0.0);
-            if (!(L < range)) continue;
-            if (L < 2.0 * (1.0 - 1e-12))
-                return ms_error(MS_ERR_RANGE, "split model: spheres %d and %d overlap (L/a = %g)", j, i, L);
+            double e[3], L;
+            bool close;
+            MS_TRY(pm_close_pair(d, i, j, range, "split model", &close, &L, e));
+            if (!close) continue;
+            const double gap = fmax(L - 2.0, 0.0);
             if (!(ceil(4.0 + 4.0 / sqrt(fmax(gap, 1e-6))) > Pmax)) continue; // P not capped: the split's pair is exact
-            for (int c = 0; c < 3; c++) e[c] /= r;
             const double Lc = fmax(L, 2.0);
             int k = 0;
             while (k < ncoef && !(fabs(split[k].L - Lc) < 1e-12)) k++;

@@ -4,6 +4,8 @@
 
 #include "magsep/cluster.h"
 
+#include <stdbool.h>
+
 /// The cluster d (equal spheres, checked by the caller) at order p (1..8) plus, for every pair
 /// closer than range radii, the exact pair minus the order-p pair; the forces' remainder driven by
 /// H0 (drive 0), by the dipole field in the pair's gap (1) or by the uniform field that gives the
@@ -25,6 +27,12 @@ ms_status cluster_series_near(const ms_cluster_def* d, int p, double near, ms_cl
 /// Largest change between two solutions of n spheres, relative to b's largest force component
 /// and largest moment component (cluster.c).
 double cluster_sol_change(const ms_cluster_result* a, const ms_cluster_result* b, int n);
+
+/// The pair (i, j), j < i, of the cluster d, for the models' pair lists (pair_model.c): L, the
+/// centre distance in radii, and e, the unit vector from j to i, when L < range (*close); spheres
+/// that overlap are an error naming the model.
+ms_status pm_close_pair(const ms_cluster_def* d, int i, int j, double range, const char* model, bool* close, double* L,
+                        double* e);
 
 /// Adds to H the dipole field at x of the moment m at y (pair_model.c).
 void pm_dip_field(const double* x, const double* y, const double* m, double* H);
