@@ -660,14 +660,14 @@ ms_status par_gather_particles(ms_par* P, const ms_world* w, dem_particles* out)
     for (int r = 0; r < R; r++) tot += (size_t)cnt[r];
     ms_status st = dem_particles_reserve(out, tot + 1);
     size_t o = 0;
-    for (int r = 0; r < R && st == MS_OK; r++)
-        for (size_t k0 = 0; k0 < (size_t)cnt[r] && st == MS_OK; k0 += per) {
+    for (int r = 0; r < R; r++)
+        for (size_t k0 = 0; k0 < (size_t)cnt[r]; k0 += per) {
             const size_t m = (size_t)cnt[r] - k0 < per ? (size_t)cnt[r] - k0 : per;
-            if (r == 0) for (size_t k = 0; k < m; k++) pack(p, k0 + k, NULL, buf + rs * k);
-            else {
+            if (r != 0) { // received after a failure here too, so that no sender waits for ever
                 int rc = MPI_Recv(buf, (int)(m * rs), MPI_BYTE, r, GATHER_TAG, P->comm, MPI_STATUS_IGNORE);
-                if (rc != MPI_SUCCESS) st = mpi_fail(rc, "MPI_Recv");
-            }
+                if (rc != MPI_SUCCESS && st == MS_OK) st = mpi_fail(rc, "MPI_Recv");
+            } else if (st == MS_OK)
+                for (size_t k = 0; k < m; k++) pack(p, k0 + k, NULL, buf + rs * k);
             if (st == MS_OK) for (size_t k = 0; k < m; k++) dem_record_unpack(out, o + k, buf + rs * k);
             o += m;
         }
