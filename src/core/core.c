@@ -198,18 +198,6 @@ void ms_par_reset(void)
     }
 }
 
-void ms_par_note(ms_par_region r)
-{
-    if (r < 0 || r >= MS_PAR_NREGIONS) return;
-    int t = 1;
-#ifdef MS_HAVE_OPENMP
-    t = omp_get_num_threads();
-#endif
-    __atomic_fetch_add(&par_runs[r], 1, __ATOMIC_RELAXED);
-    // one writer per region execution; regions do not nest, so a relaxed max is enough
-    if (t > __atomic_load_n(&par_team[r], __ATOMIC_RELAXED)) __atomic_store_n(&par_team[r], t, __ATOMIC_RELAXED);
-}
-
 void ms_par_note_shared(ms_par_region r)
 {
     if (r < 0 || r >= MS_PAR_NREGIONS) return;
@@ -217,5 +205,13 @@ void ms_par_note_shared(ms_par_region r)
 #ifdef MS_HAVE_OPENMP
     t = omp_get_num_threads();
 #endif
+    // one writer per region execution; regions do not nest, so a relaxed max is enough
     if (t > __atomic_load_n(&par_team[r], __ATOMIC_RELAXED)) __atomic_store_n(&par_team[r], t, __ATOMIC_RELAXED);
+}
+
+void ms_par_note(ms_par_region r)
+{
+    if (r < 0 || r >= MS_PAR_NREGIONS) return;
+    __atomic_fetch_add(&par_runs[r], 1, __ATOMIC_RELAXED);
+    ms_par_note_shared(r); // the team size, as for a loop inside another loop's region
 }
