@@ -113,10 +113,10 @@ int app_validate_cylinder(int argc, char** argv)
     if (ms_fluid_cylinder_opts(cs, (int)n, im, ql != 0, mc != 0, &r) != MS_OK) { fprintf(stderr, "magsep: error: %s\n", ms_last_error()); return 1; }
     const char* name = cs == 1 ? "2D-1" : "2D-2";
     if (csv) {
-        printf("case,ibm,cells_per_diameter,quantity,computed,reference_low,reference_high,other_force_evaluation\n");
+        printf("case,ibm,cells_per_diameter,quantity,computed,reference_low,reference_high,other_force_evaluation,surface_fit\n");
         for (int k = 0; k < r.nq; k++)
-            printf("%s,%s,%d,%s,%.6f,%.4f,%.4f,%.6f\n", name, ms_ibm_method_names[im], r.cells_per_diameter, r.name[k], r.value[k], r.ref_low[k],
-                   r.ref_high[k], r.alt_value[k]);
+            printf("%s,%s,%d,%s,%.6f,%.4f,%.4f,%.6f,%.6f\n", name, ms_ibm_method_names[im], r.cells_per_diameter, r.name[k], r.value[k], r.ref_low[k],
+                   r.ref_high[k], r.alt_value[k], r.fit_value[k]);
         return 0;
     }
     const bool surf = im != MS_IBM_DIRECT_FORCING;
@@ -125,11 +125,14 @@ int app_validate_cylinder(int argc, char** argv)
            "forces from the %s (the %s in the last column)\n",
            name, cs == 1 ? 20 : 100, ql && mc ? "cut_cell, quadratic links, merged cells" : ql ? "cut_cell, quadratic links" : mc ? "cut_cell, merged cells" : ms_ibm_method_names[im], r.cells_per_diameter, r.time, (long long)r.steps, r.wall_seconds,
            1e3 * r.seconds_per_step, surf ? "surface stress" : "control-volume momentum balance", surf ? "control volume" : "surface stress");
-    printf("  quantity      computed    reference range   inside   other force evaluation\n");
+    printf("  quantity      computed    reference range   inside   other force evaluation   surface fit   inside\n");
     for (int k = 0; k < r.nq; k++) {
         printf("  %-10s %10.5f    [%.4f, %.4f]   %-6s", r.name[k], r.value[k], r.ref_low[k], r.ref_high[k],
                r.value[k] >= r.ref_low[k] && r.value[k] <= r.ref_high[k] ? "yes" : "no");
         if (r.alt_value[k] == r.alt_value[k]) printf("   %10.5f", r.alt_value[k]);
+        else printf("   %10s", "");
+        if (r.fit_value[k] == r.fit_value[k])
+            printf("               %10.5f   %s", r.fit_value[k], r.fit_value[k] >= r.ref_low[k] && r.fit_value[k] <= r.ref_high[k] ? "yes" : "no");
         printf("\n");
     }
     return 0;

@@ -288,6 +288,14 @@ void fl_fluid_disown(ms_fluid* f);
 void fl_node_pos(const fl_grid* G, int comp, int i, int j, int k, double x[3]);
 /// Trilinear interpolation of a field (comp as in fl_node_pos) at x; ghosts must be filled.
 double fl_interp(const fl_grid* G, const double* a, int comp, const double x[3]);
+/// Surface pressure and wall-normal velocity derivative on a fixed 2-D cylinder (centre c, radius
+/// R, axis z) at the point of angle th (outward normal (cos th, sin th)), read from the solved
+/// fields: probes 1 h and 2 h along the normal (fl_surface_probe: p extrapolated linearly,
+/// du/dn = (4 u(h) - u(2 h)) / (2 h)), or weighted least-squares fits over the liquid nodes within
+/// rf of the point (fl_surface_fit: p quadratic, u = eta times a quadratic in the local polar
+/// coordinates, eta = r - R; validate.c, docs/fluid.md section 9 "The surface fit").
+void fl_surface_probe(const ms_fluid* f, const double c[3], double R, double th, double* p, double dudn[2]);
+void fl_surface_fit(const ms_fluid* f, const double c[3], double R, double th, double rf, double* p, double dudn[2]);
 /// The 8 (4 in 2-D) indices and weights of fl_interp at x.
 int fl_interp_stencil(const fl_grid* G, int comp, const double x[3], size_t idx[8], double w[8]);
 /// sum_k a[list[k]] b[list[k]] over fixed blocks, summed in order: bitwise independent of the

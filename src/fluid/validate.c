@@ -5,6 +5,7 @@
 //   a 3-D channel benchmark (time per step and per cell).
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "fluid/fluid_internal.h"
@@ -115,6 +116,9 @@ ms_status ms_fluid_cavity(int re, int n, ms_cavity_result* r)
 
 // ---- flow around a cylinder (Schaefer & Turek 1996) ----------------------------------------
 
+// The surface fit's radius in cells (fl_surface_fit; docs/fluid.md section 9, "The surface fit")
+#define CYL_FIT_RADIUS 3.0
+
 // Force on the solids inside the control volume of cells [i0, i1) x [j0, j1) (2-D, per unit
 // depth) from the momentum balance
 //   F = oint_S (-p n + tau n - rho u (u.n)) dS - d/dt int_CV rho u dV,
@@ -170,43 +174,137 @@ static void cv_force(const ms_fluid* f, int i0, int i1, int j0, int j1, double F
     mom[1] = my;
 }
 
-// Pressure on the surface at xs (outward normal nrm), linearly extrapolated from probes at
-// 1 h and 2 h into the liquid.
-static double surface_pressure(const ms_fluid* f, const double xs[3], const double nrm[3])
+// The surface values of a fixed cylinder read from the solved fields (fluid_internal.h). The
+// probes: the bilinear interpolant at 1 h and 2 h along the normal, p extrapolated linearly
+// (second order), du/dn the one-sided difference of the parabola through u = 0 on the surface
+// and the probes, (4 u(h) - u(2 h)) / (2 h): first order for a smooth field, since the
+// interpolant's O(h^2) error is divided by h.
+void fl_surface_probe(const ms_fluid* f, const double c[3], double R, double th, double* p, double dudn[2])
 {
-    double h = f->g.h[0];
-    double x1[3] = {xs[0] + h * nrm[0], xs[1] + h * nrm[1], xs[2]};
-    double x2[3] = {xs[0] + 2 * h * nrm[0], xs[1] + 2 * h * nrm[1], xs[2]};
-    return 2.0 * ms_fluid_pressure(f, x1) - ms_fluid_pressure(f, x2);
+    const double h = f->g.h[0];
+    double n[3] = {cos(th), sin(th), 0};
+    double xs[3] = {c[0] + R * n[0], c[1] + R * n[1], c[2]};
+    double x1[3] = {xs[0] + h * n[0], xs[1] + h * n[1], xs[2]}, x2[3] = {xs[0] + 2 * h * n[0], xs[1] + 2 * h * n[1], xs[2]};
+    double u1[3], u2[3];
+    ms_fluid_velocity(f, x1, u1);
+    ms_fluid_velocity(f, x2, u2);
+    *p = 2.0 * ms_fluid_pressure(f, x1) - ms_fluid_pressure(f, x2);
+    dudn[0] = (4.0 * u1[0] - u2[0]) / (2.0 * h);
+    dudn[1] = (4.0 * u1[1] - u2[1]) / (2.0 * h);
+}
+
+// Weighted least squares over the nodes of field a (comp as in fl_node_pos) whose centre is in
+// the liquid (r > R) within rf of the surface point (angle th): in the local polar coordinates
+// s = R (theta - th), e = r - R, both in units of h, the basis 1, s, e, s^2, s e, e^2, times e
+// when vanish (the no-slip velocity, which is then exactly zero on the surface). Weights
+// (1 - d^2/rf^2)^2 (d the distance to the surface point), so that nodes enter and leave the fit
+// smoothly as th moves along the surface. Returns the first coefficient (vanish: du/de on the
+// surface times h; otherwise the value on the surface), NaN with fewer than 9 nodes or a
+// singular system.
+static double surface_lsq(const ms_fluid* f, const double* a, int comp, const double c[3], double R, double th, double rf, bool vanish)
+{
+    const fl_grid* G = &f->g;
+    const double h = G->h[0];
+    const double xs = c[0] + R * cos(th), ys = c[1] + R * sin(th);
+    double M[6][7];
+    memset(M, 0, sizeof M);
+    int cnt = 0;
+    int ilo = (int)floor((xs - rf - G->lo[0]) / h) - 1, ihi = (int)ceil((xs + rf - G->lo[0]) / h) + 1;
+    int jlo = (int)floor((ys - rf - G->lo[1]) / h) - 1, jhi = (int)ceil((ys + rf - G->lo[1]) / h) + 1;
+    int imin = comp == 0 ? 0 : -1, jmin = comp == 1 ? 0 : -1; // faces 0..n, cells -1..n (ghosts)
+    if (ilo < imin) ilo = imin;
+    if (jlo < jmin) jlo = jmin;
+    if (ihi > G->n[0]) ihi = G->n[0];
+    if (jhi > G->n[1]) jhi = G->n[1];
+    for (int j = jlo; j <= jhi; j++)
+        for (int i = ilo; i <= ihi; i++) {
+            double x[3];
+            fl_node_pos(G, comp, i, j, 0, x);
+            double dx = x[0] - xs, dy = x[1] - ys, d2 = dx * dx + dy * dy;
+            if (d2 >= rf * rf) continue;
+            double rx = x[0] - c[0], ry = x[1] - c[1], r = hypot(rx, ry);
+            if (!(r > R)) continue;
+            double dth = atan2(cos(th) * ry - sin(th) * rx, cos(th) * rx + sin(th) * ry);
+            double sv = R * dth / h, ev = (r - R) / h, q = 1 - d2 / (rf * rf), w = q * q;
+            double b[6] = {1, sv, ev, sv * sv, sv * ev, ev * ev};
+            if (vanish)
+                for (int k = 0; k < 6; k++) b[k] *= ev;
+            double val = a[fl_idx(G, i, j, 0)];
+            for (int k = 0; k < 6; k++) {
+                for (int l = 0; l < 6; l++) M[k][l] += w * b[k] * b[l];
+                M[k][6] += w * b[k] * val;
+            }
+            cnt++;
+        }
+    if (cnt < 9) return NAN;
+    // Gaussian elimination with partial pivoting (6 x 6)
+    for (int k = 0; k < 6; k++) {
+        int piv = k;
+        for (int r = k + 1; r < 6; r++)
+            if (fabs(M[r][k]) > fabs(M[piv][k])) piv = r;
+        if (!(fabs(M[piv][k]) > 1e-12 * fabs(M[0][0]))) return NAN;
+        if (piv != k)
+            for (int l = 0; l < 7; l++) { double t = M[k][l]; M[k][l] = M[piv][l]; M[piv][l] = t; }
+        for (int r = k + 1; r < 6; r++) {
+            double m = M[r][k] / M[k][k];
+            for (int l = k; l < 7; l++) M[r][l] -= m * M[k][l];
+        }
+    }
+    double x[6];
+    for (int k = 5; k >= 0; k--) {
+        double s = M[k][6];
+        for (int l = k + 1; l < 6; l++) s -= M[k][l] * x[l];
+        x[k] = s / M[k][k];
+    }
+    return x[0];
+}
+
+// The surface fit (fluid_internal.h): third order in p and second in du/dn for smooth fields,
+// where the probes' du/dn is first order (tests/unit/test_fluid_ns.c
+// test_surface_fit_order).
+void fl_surface_fit(const ms_fluid* f, const double c[3], double R, double th, double rf, double* p, double dudn[2])
+{
+    const double h = f->g.h[0];
+    *p = surface_lsq(f, f->p, 3, c, R, th, rf, false);
+    dudn[0] = surface_lsq(f, f->u[0], 0, c, R, th, rf, true) / h;
+    dudn[1] = surface_lsq(f, f->u[1], 1, c, R, th, rf, true) / h;
 }
 
 // Force per unit depth on a fixed cylinder (centre c, radius R, axis z) from its surface stress
 //   F = oint (-p n + mu du/dn) dS,
 // n the outward normal (the transpose part of the stress vanishes on a no-slip wall: du_n/dn = 0
-// by continuity, and tangential derivatives of u are zero). On each of nth points the pressure
-// is extrapolated linearly from probes 1 h and 2 h along n, du/dn is the one-sided difference of
-// the parabola through u = 0 on the surface and the probes: (4 u(h) - u(2 h)) / (2 h); midpoint
-// rule in theta (spectrally accurate for a periodic integrand).
-static void surface_force(const ms_fluid* f, const double c[3], double R, int nth, double F[2])
+// by continuity, and tangential derivatives of u are zero), p and du/dn at nth points from the
+// probes (rf = 0) or the surface fit within rf; midpoint rule in theta (spectrally accurate for a
+// periodic integrand).
+static void surface_force(const ms_fluid* f, const double c[3], double R, int nth, double rf, double F[2])
 {
-    const double h = f->g.h[0], mu = f->mu;
+    const double mu = f->mu;
     double fx = 0, fy = 0;
     for (int k = 0; k < nth; k++) {
         double th = 2.0 * M_PI * (k + 0.5) / nth;
-        double n[3] = {cos(th), sin(th), 0};
-        double xs[3] = {c[0] + R * n[0], c[1] + R * n[1], c[2]};
-        double x1[3] = {xs[0] + h * n[0], xs[1] + h * n[1], xs[2]}, x2[3] = {xs[0] + 2 * h * n[0], xs[1] + 2 * h * n[1], xs[2]};
-        double u1[3], u2[3];
-        ms_fluid_velocity(f, x1, u1);
-        ms_fluid_velocity(f, x2, u2);
-        double ps = 2.0 * ms_fluid_pressure(f, x1) - ms_fluid_pressure(f, x2);
-        double dux = (4.0 * u1[0] - u2[0]) / (2.0 * h), duy = (4.0 * u1[1] - u2[1]) / (2.0 * h);
-        fx += -ps * n[0] + mu * dux;
-        fy += -ps * n[1] + mu * duy;
+        double n[2] = {cos(th), sin(th)}, ps, du[2];
+        if (rf > 0) fl_surface_fit(f, c, R, th, rf, &ps, du);
+        else fl_surface_probe(f, c, R, th, &ps, du);
+        fx += -ps * n[0] + mu * du[0];
+        fy += -ps * n[1] + mu * du[1];
     }
     double ds = 2.0 * M_PI * R / nth;
     F[0] = fx * ds;
     F[1] = fy * ds;
+}
+
+// dp = p(front) - p(back) on the surface (Schaefer & Turek's points (0.15, 0.2), (0.25, 0.2)).
+static double surface_dp(const ms_fluid* f, const double c[3], double R, double rf)
+{
+    double pf, pb, du[2];
+    if (rf > 0) {
+        fl_surface_fit(f, c, R, M_PI, rf, &pf, du);
+        fl_surface_fit(f, c, R, 0.0, rf, &pb, du);
+    } else {
+        fl_surface_probe(f, c, R, M_PI, &pf, du);
+        fl_surface_probe(f, c, R, 0.0, &pb, du);
+    }
+    return pf - pb;
 }
 
 ms_status ms_fluid_cylinder(int case_id, int npd, ms_ibm_method method, ms_cylinder_result* r)
@@ -267,21 +365,21 @@ ms_status ms_fluid_cylinder_opts(int case_id, int npd, ms_ibm_method method, boo
     int i0 = (int)lround(0.10 / h), i1 = (int)lround(0.30 / h), j0 = (int)lround(0.10 / h), j1 = (int)lround(0.30 / h);
     const double cf = 2.0 / (f->rho * Ubar * Ubar * D);
     const int nth = 4 * (int)ceil(M_PI * D / h); // surface points: about 4 per cell along the circumference
-    double F[2], Fs[2], mom[2], mom0[2] = {0, 0};
-    const double xf[3] = {0.15, 0.2, 0.5 * D}, xb[3] = {0.25, 0.2, 0.5 * D}, nf[3] = {-1, 0, 0}, nb[3] = {1, 0, 0};
+    const double rf = CYL_FIT_RADIUS * h; // the surface fit's radius
+    double F[2], Fs[2], Ff[2], mom[2], mom0[2] = {0, 0};
     // 2D-2: the shedding grows from the asymmetry of the channel and saturates by t = 6 s at 20
     // cells per diameter; the last 4 s (about 12 periods) are sampled
     double tmax = case_id == 1 ? 30.0 : 12.0;
     double tsample = case_id == 1 ? tmax : tmax - 4.0;
     double cd = 0, cl = 0, cd_old = INFINITY, cda = 0, cla = 0;
-    double cdmax = -INFINITY, clmax = -INFINITY, cdmax_a = -INFINITY, clmax_a = -INFINITY;
+    double cdmax = -INFINITY, clmax = -INFINITY, cdmax_a = -INFINITY, clmax_a = -INFINITY, cdf = 0, clf = 0, cdmax_f = -INFINITY, clmax_f = -INFINITY;
     double last_peak_t[64];
     int npeaks = 0;
     double clm2 = NAN, clm1 = NAN, tm1 = 0, tm2 = 0;
     int64_t nsteps = 0;
     double tcheck = 0, tstep = 0;
     bool first = true;
-    double *ts = NULL, *dps = NULL; // 2D-2: the pressure difference over the sampled window
+    double *ts = NULL, *dps = NULL, *dpf = NULL; // 2D-2: the pressure difference over the sampled window (probes, fit)
     size_t nts = 0, cap = 0;
     while (f->t < tmax) {
         double dt = ms_fluid_dt(f);
@@ -291,7 +389,10 @@ ms_status ms_fluid_cylinder_opts(int case_id, int npd, ms_ibm_method method, boo
         if (st != MS_OK) break;
         nsteps++;
         cv_force(f, i0, i1, j0, j1, F, mom);
-        surface_force(f, cyl.center, cyl.radius, nth, Fs);
+        surface_force(f, cyl.center, cyl.radius, nth, 0.0, Fs);
+        surface_force(f, cyl.center, cyl.radius, nth, rf, Ff);
+        cdf = cf * Ff[0];
+        clf = cf * Ff[1];
         double dmx = first ? 0 : (mom[0] - mom0[0]) / dt, dmy = first ? 0 : (mom[1] - mom0[1]) / dt;
         first = false;
         mom0[0] = mom[0];
@@ -312,17 +413,22 @@ ms_status ms_fluid_cylinder_opts(int case_id, int npd, ms_ibm_method method, boo
             if (cl > clmax) clmax = cl;
             if (cda > cdmax_a) cdmax_a = cda;
             if (cla > clmax_a) clmax_a = cla;
+            if (cdf > cdmax_f) cdmax_f = cdf;
+            if (clf > clmax_f) clmax_f = clf;
             if (nts == cap) {
                 size_t nc = cap ? 2 * cap : 4096;
                 double* a = ms_realloc(ts, cap * sizeof(double), nc * sizeof(double));
                 if (a) ts = a;
                 double* b = a ? ms_realloc(dps, cap * sizeof(double), nc * sizeof(double)) : NULL;
                 if (b) dps = b;
-                if (!a || !b) { st = ms_error(MS_ERR_NOMEM, "cylinder: out of memory"); break; }
+                double* e = b ? ms_realloc(dpf, cap * sizeof(double), nc * sizeof(double)) : NULL;
+                if (e) dpf = e;
+                if (!a || !b || !e) { st = ms_error(MS_ERR_NOMEM, "cylinder: out of memory"); break; }
                 cap = nc;
             }
             ts[nts] = f->t;
-            dps[nts++] = surface_pressure(f, xf, nf) - surface_pressure(f, xb, nb);
+            dps[nts] = surface_dp(f, cyl.center, cyl.radius, 0.0);
+            dpf[nts++] = surface_dp(f, cyl.center, cyl.radius, rf);
             // lift maxima (parabola through the last three samples) for the period
             if (clm1 == clm1 && clm2 == clm2 && clm1 > clm2 && clm1 >= cl && npeaks < 64) {
                 double den = clm2 - 2 * clm1 + cl;
@@ -336,10 +442,19 @@ ms_status ms_fluid_cylinder_opts(int case_id, int npd, ms_ibm_method method, boo
         r->case_id = case_id;
         r->cells_per_diameter = npd;
         r->method = method;
-        for (int k = 0; k < 4; k++) r->alt_value[k] = NAN;
+        for (int k = 0; k < 4; k++) r->alt_value[k] = r->fit_value[k] = NAN;
         if (case_id == 1) {
             r->nq = 4;
-            double dp = surface_pressure(f, xf, nf) - surface_pressure(f, xb, nb);
+            double dp = surface_dp(f, cyl.center, cyl.radius, 0.0);
+            r->fit_value[0] = cdf;
+            r->fit_value[1] = clf;
+            r->fit_value[2] = surface_dp(f, cyl.center, cyl.radius, rf);
+            if (getenv("MS_SURF_DEBUG")) // development: the fit's radius
+                for (double q = 1.5; q <= 4.01; q += 0.5) {
+                    double Fq[2];
+                    surface_force(f, cyl.center, cyl.radius, nth, q * h, Fq);
+                    fprintf(stderr, "fit rf %.1f h: cd %.5f cl %.6f dp %.6f\n", q, cf * Fq[0], cf * Fq[1], surface_dp(f, cyl.center, cyl.radius, q * h));
+                }
             // recirculation length: first sign change of u from negative to positive behind the cylinder
             double la = NAN, xprev = 0.25 + 0.5 * h, uprev;
             {
@@ -374,7 +489,7 @@ ms_status ms_fluid_cylinder_opts(int case_id, int npd, ms_ibm_method method, boo
             if (npeaks >= 3) per = (last_peak_t[npeaks - 1] - last_peak_t[1]) / (npeaks - 2);
             double stn = D / (per * Ubar);
             // dp at half a period after the last lift maximum t0 inside the window (Schaefer & Turek: dp(t0 + 1/(2 f)))
-            double dph = NAN;
+            double dph = NAN, dphf = NAN;
             for (int q = npeaks - 1; q >= 0 && per == per && dph != dph; q--) {
                 double tt = last_peak_t[q] + 0.5 * per;
                 if (nts < 2 || tt > ts[nts - 1] || tt < ts[0]) continue;
@@ -382,6 +497,7 @@ ms_status ms_fluid_cylinder_opts(int case_id, int npd, ms_ibm_method method, boo
                     if (ts[k] >= tt) {
                         double w = (tt - ts[k - 1]) / (ts[k] - ts[k - 1]);
                         dph = (1 - w) * dps[k - 1] + w * dps[k];
+                        dphf = (1 - w) * dpf[k - 1] + w * dpf[k];
                         break;
                     }
             }
@@ -395,6 +511,9 @@ ms_status ms_fluid_cylinder_opts(int case_id, int npd, ms_ibm_method method, boo
             }
             r->alt_value[1] = cdmax_a;
             r->alt_value[2] = clmax_a;
+            r->fit_value[1] = cdmax_f;
+            r->fit_value[2] = clmax_f;
+            r->fit_value[3] = dphf;
         }
         r->time = f->t;
         r->steps = nsteps;
@@ -402,6 +521,7 @@ ms_status ms_fluid_cylinder_opts(int case_id, int npd, ms_ibm_method method, boo
     }
     if (ts) ms_free(ts, cap * sizeof(double));
     if (dps) ms_free(dps, cap * sizeof(double));
+    if (dpf) ms_free(dpf, cap * sizeof(double));
     ms_fluid_destroy(&f);
     r->wall_seconds = ms_wtime() - t0;
     return st;

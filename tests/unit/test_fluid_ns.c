@@ -577,6 +577,105 @@ static void test_cut_cell_couette_pressure(void** state)
     assert_true(eu[1] < CUT_COUETTE_QU_TOL);
 }
 
+// The exact fields of the surface-fit check: circular Couette flow between a fixed inner cylinder
+// (centre SF_CX, SF_CY, radius SF_R1) and an outer one turning at Omega = 1 (radius 2 SF_R1),
+// u_theta = A r + B / r, A = Omega R2^2 / (R2^2 - R1^2), B = -A R1^2 (zero on the inner
+// surface), p = rho (A^2 r^2 / 2 + 2 A B ln r - B^2 / (2 r^2)) (Landau & Lifshitz, Fluid
+// Mechanics, section 18), plus what varies along the surface: the divergence-free velocity of the
+// stream function psi = EPS q^2 sin(X / R1 + 0.4), q = r - R1 (it vanishes with its normal
+// derivative on the surface), and p' = P1 cos(2 X / R1 + 0.3) sin(Y / R1) (X, Y = x - centre).
+// comp 0, 1: velocity components, 3: pressure; exact du/dn and p on the surface in sf_surface.
+#define SF_CX 0.013
+#define SF_CY -0.007
+#define SF_R1 0.25
+#define SF_EPS 2.0
+#define SF_P1 0.05
+static double sf_field(int comp, double x, double y)
+{
+    const double R1 = SF_R1, R2 = 2 * SF_R1, A = R2 * R2 / (R2 * R2 - R1 * R1), B = -A * R1 * R1;
+    double X = x - SF_CX, Y = y - SF_CY, r = hypot(X, Y), q = r - R1, g = sin(X / R1 + 0.4);
+    if (comp == 3) return 0.5 * A * A * r * r + 2 * A * B * log(r) - 0.5 * B * B / (r * r) + SF_P1 * cos(2 * X / R1 + 0.3) * sin(Y / R1);
+    double ut = A * r + B / r;
+    double psx = SF_EPS * (2 * q * X / r * g + q * q * cos(X / R1 + 0.4) / R1), psy = SF_EPS * 2 * q * Y / r * g;
+    return comp == 0 ? -ut * Y / r + psy : ut * X / r - psx;
+}
+
+static void sf_surface(double th, double* p, double dudn[2])
+{
+    const double R1 = SF_R1, R2 = 2 * SF_R1, A = R2 * R2 / (R2 * R2 - R1 * R1);
+    double nx = cos(th), ny = sin(th), X = R1 * nx, Y = R1 * ny, g = sin(X / R1 + 0.4);
+    *p = sf_field(3, SF_CX + X, SF_CY + Y);
+    double dut = 2 * A; // d(A r + B / r)/dr at R1 with B = -A R1^2
+    dudn[0] = -dut * ny + SF_EPS * 2 * ny * g;
+    dudn[1] = dut * nx - SF_EPS * 2 * nx * g;
+}
+
+// Max errors of the surface pressure and of du/dn over the surface on n x n cells, by the probes
+// (rf = 0) or the surface fit within rf = 3 h, relative to the max of the exact values.
+static void sf_errors(int n, bool fit, double* ep, double* ed)
+{
+    ms_fluid_def d = ms_fluid_def_default();
+    d.solver = MS_FLUID_NAVIER_STOKES;
+    d.density = 1.0;
+    d.viscosity = 1.0;
+    d.lo[0] = d.lo[1] = -0.55; d.hi[0] = d.hi[1] = 0.55;
+    d.lo[2] = -0.05; d.hi[2] = 0.05;
+    d.cells[0] = d.cells[1] = n; d.cells[2] = 1;
+    ms_fluid* f = make(&d);
+    const fl_grid* G = &f->g;
+    for (int comp = 0; comp < 4; comp++) {
+        if (comp == 2) continue;
+        double* a = comp == 3 ? f->p : f->u[comp];
+        for (int j = -1; j <= G->n[1] + 1; j++)
+            for (int i = -1; i <= G->n[0] + 1; i++) {
+                double x[3];
+                fl_node_pos(G, comp, i, j, 0, x);
+                a[fl_idx(G, i, j, 0)] = sf_field(comp, x[0], x[1]);
+            }
+    }
+    const double c[3] = {SF_CX, SF_CY, 0}, h = G->h[0];
+    const int nth = 4 * (int)ceil(2 * M_PI * SF_R1 / h);
+    double mp = 0, md = 0, xp = 0, xd = 0;
+    for (int k = 0; k < nth; k++) {
+        double th = 2 * M_PI * (k + 0.5) / nth, pe, de[2], pv, dv[2];
+        sf_surface(th, &pe, de);
+        if (fit) fl_surface_fit(f, c, SF_R1, th, 3 * h, &pv, dv);
+        else fl_surface_probe(f, c, SF_R1, th, &pv, dv);
+        mp = fmax(mp, fabs(pv - pe));
+        md = fmax(md, hypot(dv[0] - de[0], dv[1] - de[1]));
+        xp = fmax(xp, fabs(pe));
+        xd = fmax(xd, hypot(de[0], de[1]));
+    }
+    ms_fluid_destroy(&f);
+    *ep = mp / xp;
+    *ed = md / xd;
+}
+
+// The surface fit (fl_surface_fit, docs/fluid.md section 9 "The surface fit"), on exact fields
+// sampled at the nodes (circular Couette flow plus a part that varies along the surface,
+// sf_field), R1 = 5, 10, 20 h (the cylinder benchmark's 10, 20, 40 cells per diameter): the
+// pressure and du/dn on the surface converge at third and second order or better, where the
+// probes' du/dn (the evaluation before) is first order. With the probes in place of the fit the
+// du/dn order assertion fails.
+static void test_surface_fit_order(void** state)
+{
+    (void)state;
+    NEED_SOLVER();
+    const int ns[3] = {22, 44, 88};
+    double fp[3], fd[3], pp[3], pd[3];
+    for (int q = 0; q < 3; q++) {
+        sf_errors(ns[q], true, &fp[q], &fd[q]);
+        sf_errors(ns[q], false, &pp[q], &pd[q]);
+        print_message("  R1 = %2d h: fit p %.2e du/dn %.2e | probes p %.2e du/dn %.2e\n", ns[q] / 22 * 5, fp[q], fd[q], pp[q], pd[q]);
+    }
+    double op = log2(fp[1] / fp[2]), od = log2(fd[1] / fd[2]), opd = log2(pd[1] / pd[2]);
+    print_message("  orders (10 -> 20 h): fit p %.2f du/dn %.2f, probes p %.2f du/dn %.2f\n", op, od, log2(pp[1] / pp[2]), opd);
+    assert_true(op > 2.0);
+    assert_true(od > 1.8);
+    assert_true(fp[2] < pp[2] && fd[2] < pd[2]);
+    assert_true(opd < 1.5); // the check can tell first order from second
+}
+
 // Cut-cell merging (fluid.ibm.merge_cells, docs/fluid.md section 4): the open cut cells whose
 // centre lies in a solid share the pressure of a liquid neighbour. Without it their pressure is
 // weakly determined (set by the momentum equation of their one or two liquid face nodes) and
@@ -842,6 +941,7 @@ int main(void)
         cmocka_unit_test(test_cut_cell_couette_order),
         cmocka_unit_test(test_cut_cell_couette_pressure),
         cmocka_unit_test(test_cut_cell_merge),
+        cmocka_unit_test(test_surface_fit_order),
         cmocka_unit_test(test_cavity_coarse),
         cmocka_unit_test(test_restart_and_output),
         cmocka_unit_test(test_threads),
