@@ -293,7 +293,7 @@ double fl_interp(const fl_grid* G, const double* a, int comp, const double x[3])
 /// fields: probes 1 h and 2 h along the normal (fl_surface_probe: p extrapolated linearly,
 /// du/dn = (4 u(h) - u(2 h)) / (2 h)), or weighted least-squares fits over the liquid nodes within
 /// rf of the point (fl_surface_fit: p quadratic, u = eta times a quadratic in the local polar
-/// coordinates, eta = r - R; validate.c, docs/fluid.md section 9 "The surface fit").
+/// coordinates, eta = r - R; dudn may be NULL; validate.c, docs/fluid.md section 9 "The surface fit").
 void fl_surface_probe(const ms_fluid* f, const double c[3], double R, double th, double* p, double dudn[2]);
 void fl_surface_fit(const ms_fluid* f, const double c[3], double R, double th, double rf, double* p, double dudn[2]);
 /// The 8 (4 in 2-D) indices and weights of fl_interp at x.

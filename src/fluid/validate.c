@@ -5,7 +5,6 @@
 //   a 3-D channel benchmark (time per step and per cell).
 #include <math.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
 #include "fluid/fluid_internal.h"
@@ -266,6 +265,7 @@ void fl_surface_fit(const ms_fluid* f, const double c[3], double R, double th, d
 {
     const double h = f->g.h[0];
     *p = surface_lsq(f, f->p, 3, c, R, th, rf, false);
+    if (!dudn) return;
     dudn[0] = surface_lsq(f, f->u[0], 0, c, R, th, rf, true) / h;
     dudn[1] = surface_lsq(f, f->u[1], 1, c, R, th, rf, true) / h;
 }
@@ -274,8 +274,10 @@ void fl_surface_fit(const ms_fluid* f, const double c[3], double R, double th, d
 //   F = oint (-p n + mu du/dn) dS,
 // n the outward normal (the transpose part of the stress vanishes on a no-slip wall: du_n/dn = 0
 // by continuity, and tangential derivatives of u are zero), p and du/dn at nth points from the
-// probes (rf = 0) or the surface fit within rf; midpoint rule in theta (spectrally accurate for a
-// periodic integrand).
+// probes (rf = 0), or p from the surface fit within rf and du/dn from the probes (the fit's du/dn,
+// third order on smooth fields, is biased at first order on the solved flow: circular Couette
+// flow, docs/fluid.md section 9); midpoint rule in theta (spectrally accurate for a periodic
+// integrand).
 static void surface_force(const ms_fluid* f, const double c[3], double R, int nth, double rf, double F[2])
 {
     const double mu = f->mu;
@@ -283,8 +285,8 @@ static void surface_force(const ms_fluid* f, const double c[3], double R, int nt
     for (int k = 0; k < nth; k++) {
         double th = 2.0 * M_PI * (k + 0.5) / nth;
         double n[2] = {cos(th), sin(th)}, ps, du[2];
-        if (rf > 0) fl_surface_fit(f, c, R, th, rf, &ps, du);
-        else fl_surface_probe(f, c, R, th, &ps, du);
+        fl_surface_probe(f, c, R, th, &ps, du);
+        if (rf > 0) fl_surface_fit(f, c, R, th, rf, &ps, NULL); // the fit's pressure, the probes' shear
         fx += -ps * n[0] + mu * du[0];
         fy += -ps * n[1] + mu * du[1];
     }
@@ -298,8 +300,8 @@ static double surface_dp(const ms_fluid* f, const double c[3], double R, double 
 {
     double pf, pb, du[2];
     if (rf > 0) {
-        fl_surface_fit(f, c, R, M_PI, rf, &pf, du);
-        fl_surface_fit(f, c, R, 0.0, rf, &pb, du);
+        fl_surface_fit(f, c, R, M_PI, rf, &pf, NULL);
+        fl_surface_fit(f, c, R, 0.0, rf, &pb, NULL);
     } else {
         fl_surface_probe(f, c, R, M_PI, &pf, du);
         fl_surface_probe(f, c, R, 0.0, &pb, du);
@@ -449,12 +451,6 @@ ms_status ms_fluid_cylinder_opts(int case_id, int npd, ms_ibm_method method, boo
             r->fit_value[0] = cdf;
             r->fit_value[1] = clf;
             r->fit_value[2] = surface_dp(f, cyl.center, cyl.radius, rf);
-            if (getenv("MS_SURF_DEBUG")) // development: the fit's radius
-                for (double q = 1.5; q <= 4.01; q += 0.5) {
-                    double Fq[2];
-                    surface_force(f, cyl.center, cyl.radius, nth, q * h, Fq);
-                    fprintf(stderr, "fit rf %.1f h: cd %.5f cl %.6f dp %.6f\n", q, cf * Fq[0], cf * Fq[1], surface_dp(f, cyl.center, cyl.radius, q * h));
-                }
             // recirculation length: first sign change of u from negative to positive behind the cylinder
             double la = NAN, xprev = 0.25 + 0.5 * h, uprev;
             {

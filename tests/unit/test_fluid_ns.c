@@ -25,6 +25,7 @@
 #define CUT_COUETTE_QU_TOL 1.3e-3  // quadratic links: measured 1.08e-3 of Omega R1 at 48 cells (linear links 1.41e-3)
 #define CUT_MERGE_SMALL_P_TOL 1.0  // merged cells: measured 0.558 of (Omega R1)^2 at 48 cells (face-centre flux inside merged cells 1.73, unmerged 8.43)
 #define CUT_MERGE_U_TOL 1.5e-3     // merged cells: measured 1.07e-3 of Omega R1 at 48 cells (face-centre flux inside merged cells 6.99e-3, unmerged 1.08e-3)
+#define SURF_FIT_COUETTE_P_TOL 4e-4 // surface fit: mean surface pressure error, measured 1.5e-4 of rho (Omega R2)^2 at 48 cells (probes 2.35e-3)
 
 #define NEED_SOLVER()                                                                   \
     do {                                                                                \
@@ -651,13 +652,62 @@ static void sf_errors(int n, bool fit, double* ep, double* ed)
     *ed = md / xd;
 }
 
-// The surface fit (fl_surface_fit, docs/fluid.md section 9 "The surface fit"), on exact fields
-// sampled at the nodes (circular Couette flow plus a part that varies along the surface,
-// sf_field), R1 = 5, 10, 20 h (the cylinder benchmark's 10, 20, 40 cells per diameter): the
-// pressure and du/dn on the surface converge at third and second order or better, where the
-// probes' du/dn (the evaluation before) is first order. With the probes in place of the fit the
-// du/dn order assertion fails.
-static void test_surface_fit_order(void** state)
+// Circular Couette flow solved with cut cells (linear links, not merged), the inner cylinder
+// fixed and the outer one turning: the errors of the mean over the inner surface of the pressure
+// (relative to rho (Omega R2)^2, against the closed form with the constant of the cells >= h from
+// the walls) and of the tangential du/dn (relative to 2 A), by the probes ([0], [1]) and the fit
+// ([2], [3]).
+static void sf_couette(int n, double err[4])
+{
+    const double R1 = 0.25, R2 = 0.5, Om = 1.0, A = Om * R2 * R2 / (R2 * R2 - R1 * R1), B = -A * R1 * R1;
+    ms_wall_def w[2];
+    ms_fluid_def d = couette_def(R1, R2, 0.0, n, MS_IBM_CUT_CELL, w);
+    w[1].angular_velocity = Om;
+    ms_fluid* f = make(&d);
+    run_to(f, 0.5, 0.005 * 24.0 / n);
+    const fl_grid* G = &f->g;
+    const double h = G->h[0], c[3] = {0, 0, 0};
+    double sum = 0;
+    int cnt = 0;
+    for (int j = 0; j < G->n[1]; j++)
+        for (int i = 0; i < G->n[0]; i++) {
+            double x[3];
+            fl_node_pos(G, 3, i, j, 0, x);
+            double r = hypot(x[0], x[1]);
+            if (r < R1 + h || r > R2 - h) continue;
+            sum += f->p[fl_idx(G, i, j, 0)] - (0.5 * A * A * r * r + 2 * A * B * log(r) - 0.5 * B * B / (r * r));
+            cnt++;
+        }
+    const double pex = 0.5 * A * A * R1 * R1 + 2 * A * B * log(R1) - 0.5 * B * B / (R1 * R1) + sum / cnt;
+    const int nth = 4 * (int)ceil(2 * M_PI * R1 / h);
+    double mp[2] = {0, 0}, mt[2] = {0, 0};
+    for (int k = 0; k < nth; k++) {
+        double th = 2 * M_PI * (k + 0.5) / nth, nx = cos(th), ny = sin(th), p[2], du[2][2];
+        fl_surface_probe(f, c, R1, th, &p[0], du[0]);
+        fl_surface_fit(f, c, R1, th, 3 * h, &p[1], du[1]);
+        for (int e = 0; e < 2; e++) {
+            mp[e] += p[e] / nth;
+            mt[e] += (-ny * du[e][0] + nx * du[e][1]) / nth;
+        }
+    }
+    for (int e = 0; e < 2; e++) {
+        err[2 * e] = fabs(mp[e] - pex) / (Om * Om * R2 * R2);
+        err[2 * e + 1] = fabs(mt[e] / (2 * A) - 1);
+    }
+    ms_fluid_destroy(&f);
+}
+
+// The surface fit's pressure (fl_surface_fit, docs/fluid.md section 9 "The surface fit"). On
+// exact fields sampled at the nodes (sf_field), R1 = 5, 10, 20 h (the cylinder benchmark's 10,
+// 20, 40 cells per diameter), measured: the fit's p errors 1.43e-2, 2.97e-3, 5.27e-4 (orders 2.27,
+// 2.49), the probes' 2.18e-2, 4.81e-3, 1.04e-3 (2.18, 2.21); the fit's du/dn 2.02e-2, 3.46e-3,
+// 4.26e-4 (order 3.0), the probes' 1.02e-1, 4.91e-2, 2.35e-2 (1.06). On the solved Couette flow
+// (sf_couette) at 24 and 48 cells the mean surface pressure errors are 6.6e-4, 1.5e-4 (fit)
+// against 1.34e-2, 2.35e-3 (probes), but the mean wall shear 1.65e-2, 7.2e-3 (fit, first order,
+// too high) against 1.27e-2, 2.28e-3 (probes): so the forces take the fit's p and the probes'
+// du/dn, and du/dn is printed here, not asserted. With the probes in place of the fit
+// (fl_surface_fit -> fl_surface_probe in sf_errors and sf_couette) the p assertions fail.
+static void test_surface_fit_pressure(void** state)
 {
     (void)state;
     NEED_SOLVER();
@@ -666,14 +716,21 @@ static void test_surface_fit_order(void** state)
     for (int q = 0; q < 3; q++) {
         sf_errors(ns[q], true, &fp[q], &fd[q]);
         sf_errors(ns[q], false, &pp[q], &pd[q]);
-        print_message("  R1 = %2d h: fit p %.2e du/dn %.2e | probes p %.2e du/dn %.2e\n", ns[q] / 22 * 5, fp[q], fd[q], pp[q], pd[q]);
+        print_message("  exact fields, R1 = %2d h: fit p %.2e du/dn %.2e | probes p %.2e du/dn %.2e\n", ns[q] / 22 * 5, fp[q], fd[q], pp[q], pd[q]);
     }
-    double op = log2(fp[1] / fp[2]), od = log2(fd[1] / fd[2]), opd = log2(pd[1] / pd[2]);
-    print_message("  orders (10 -> 20 h): fit p %.2f du/dn %.2f, probes p %.2f du/dn %.2f\n", op, od, log2(pp[1] / pp[2]), opd);
-    assert_true(op > 2.0);
-    assert_true(od > 1.8);
-    assert_true(fp[2] < pp[2] && fd[2] < pd[2]);
-    assert_true(opd < 1.5); // the check can tell first order from second
+    double op = log2(fp[1] / fp[2]);
+    print_message("  orders (10 -> 20 h): fit p %.2f du/dn %.2f, probes p %.2f du/dn %.2f\n", op, log2(fd[1] / fd[2]), log2(pp[1] / pp[2]),
+                  log2(pd[1] / pd[2]));
+    assert_true(op > 2.3);
+    assert_true(fp[1] < 0.8 * pp[1] && fp[2] < 0.8 * pp[2]);
+    double e24[4], e48[4];
+    sf_couette(24, e24);
+    sf_couette(48, e48);
+    print_message("  solved Couette flow, 24 / 48 cells: mean p error probes %.2e / %.2e, fit %.2e / %.2e; mean wall shear error probes %.2e / %.2e, fit %.2e / %.2e\n",
+                  e24[0], e48[0], e24[2], e48[2], e24[1], e48[1], e24[3], e48[3]);
+    assert_true(e48[2] < SURF_FIT_COUETTE_P_TOL);
+    assert_true(e48[2] < 0.25 * e48[0]);
+    assert_true(log2(e24[2] / e48[2]) > 1.5);
 }
 
 // Cut-cell merging (fluid.ibm.merge_cells, docs/fluid.md section 4): the open cut cells whose
@@ -941,7 +998,7 @@ int main(void)
         cmocka_unit_test(test_cut_cell_couette_order),
         cmocka_unit_test(test_cut_cell_couette_pressure),
         cmocka_unit_test(test_cut_cell_merge),
-        cmocka_unit_test(test_surface_fit_order),
+        cmocka_unit_test(test_surface_fit_pressure),
         cmocka_unit_test(test_cavity_coarse),
         cmocka_unit_test(test_restart_and_output),
         cmocka_unit_test(test_threads),
