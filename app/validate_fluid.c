@@ -24,8 +24,9 @@ const char* APP_HELP_VALIDATE_FLUID =
     "            (defaults 50 and 20); --ibm the immersed-boundary method (default direct_forcing; forces\n"
     "            from a control volume, with ghost_cell and cut_cell from the surface stress);\n"
     "            --quadratic-links: cut_cell with fluid.ibm.quadratic_links; --merge-cells: cut_cell with\n"
-    "            fluid.ibm.merge_cells. CSV:\n"
-    "            case,ibm,cells_per_diameter,quantity,computed,reference_low,reference_high,other_force_evaluation\n";
+    "            fluid.ibm.merge_cells. surface_fit: cd, cl (cd_max, cl_max) and dp with p from a\n"
+    "            least-squares fit of the liquid cells near the surface (docs/fluid.md section 9). CSV:\n"
+    "            case,ibm,cells_per_diameter,quantity,computed,reference_low,reference_high,other_force_evaluation,surface_fit\n";
 
 const char* APP_HELP_BENCH_FLUID =
     "  fluid [--cells N] [--steps S] [--threads T]\n"
