@@ -137,19 +137,21 @@ ms_status ms_magnetic_attach(ms_world* w, const ms_magnetic_def* d, const ms_fie
     M->builds_seen = -1;
     M->tix_builds = -1;
     M->t_last = M->t_prev = M->t_prev2 = -INFINITY;
+    M->ntot_topo = -1.0;
     // the module's particle columns (docs/architecture.md, "Per-particle data"): moment, hloc,
     // fmag saved in checkpoints and sent with a migrating particle (ghost moments are refreshed
-    // by the back-end); the extrapolation history moment_prev neither: the solve reads it only
-    // after two evaluations with the same topology (mutual.c), and a list build (the only time
-    // particles move between ranks or rows) or a restart starts that count again. With a slower
+    // by the back-end); the extrapolation history moment_prev (and moment_prev2) travels too, so
+    // the warm start survives a list build (the only time particles move between ranks or rows;
+    // mutual.c keeps the count of evaluations then unless the particle count changed), but is
+    // not saved: a checkpoint starts that count again, as a restart does. With a slower
     // interaction clock (def.interaction_every) the held interaction field and pair force travel
     // with their particles but are not checkpointed: a checkpoint forces a list build, and the
     // step after a build evaluates the interactions anew (mutual.c), in the restarted run too.
     static const dem_column_def cols[4] = {{"moment", DEM_COL_F64, 3, true, DEM_COL_TRAVELS},
                                            {"hloc", DEM_COL_F64, 3, true, DEM_COL_TRAVELS},
                                            {"fmag", DEM_COL_F64, 3, true, DEM_COL_TRAVELS},
-                                           {"moment_prev", DEM_COL_F64, 3, false, DEM_COL_REBUILT}};
-    static const dem_column_def prev2 = {"moment_prev2", DEM_COL_F64, 3, false, DEM_COL_REBUILT};
+                                           {"moment_prev", DEM_COL_F64, 3, false, DEM_COL_TRAVELS}};
+    static const dem_column_def prev2 = {"moment_prev2", DEM_COL_F64, 3, false, DEM_COL_TRAVELS};
     static const dem_column_def held[2] = {{"hint_held", DEM_COL_F64, 3, false, DEM_COL_TRAVELS},
                                            {"fpair_held", DEM_COL_F64, 3, false, DEM_COL_TRAVELS}};
     M->col_hint = M->col_fpair = M->col_mprev2 = -1;

@@ -163,6 +163,7 @@ struct ms_magnetic {
 
     // ---- extrapolation history ----
     int hist;                  // evaluations since the last topology change (0, 1, 2+)
+    double ntot_topo;          // particles on all ranks at the last list build (-1: a topology change without one)
     double t_last, t_prev, t_prev2; // times of the last three evaluations
 
     // ---- the interaction clock (def.interaction_every, mutual.c) ----

@@ -646,12 +646,27 @@ ms_status mag_evaluate(ms_magnetic* M, double* f, bool force_full)
         M->ckpt_seen = w->checkpoints;
         if (M->def.interaction_every == 0) M->k_cur = M->st.interaction_every = 1;
         M->held_ok = false;
+        M->hist = 0; // a restarted run has no warm-start history either (moment_prev is not saved)
     }
     double full = M->col_fpair < 0 || force_full || topo || !M->held_ok || step - M->step_full >= M->k_cur;
     MS_TRY(B->reduce(w, &full, 1, 1));
+    // The warm start's history (the moment and moment_prev columns travel with their particles
+    // through a list build's sort and migration) survives a build of the lists: kept unless the
+    // back-end or the total number of particles changed, a decision the same on every rank (a
+    // build is collective), so the start does not depend on the rank layout (docs/magnetics.md,
+    // "Convergence control")
+    double ntot = -1.0;
+    if (M->builds_seen != w->builds) {
+        ntot = (double)p->n;
+        MS_TRY(B->reduce(w, &ntot, 1, 0));
+    }
     if (topo) {
+        const bool keep = M->be == B && ntot >= 0.0 && ntot == M->ntot_topo;
+        const int hist = M->hist;
         M->be = B;
+        M->ntot_topo = ntot;
         MS_TRY(mag_topology(M));
+        if (keep) M->hist = hist;
     }
     // the applied field: a local failure is reported on every rank (collective decision)
     ms_status fst = mag_field_pass(M);

@@ -212,7 +212,7 @@ ms_status mag_topology(ms_magnetic* M)
     M->builds_seen = w->builds;
     M->n_topo = n;
     M->ng_topo = p->ng;
-    M->hist = 0; // the extrapolation needs two evaluations with this topology
+    M->hist = 0; // the extrapolation needs two evaluations (mag_evaluate keeps the count across a list build)
     M->cact_ok = false; // the candidates' states of the last geometry belong to the old list
     M->tix_builds = -1; // the active set's transposed index belongs to the old list (active.c)
     M->jm_ok = false;

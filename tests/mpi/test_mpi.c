@@ -284,7 +284,7 @@ int main(int argc, char** argv)
         run_steps(&s, n);
         snprintf(path, sizeof path, "%s/checkpoint.bin", argv[4]);
         TRY(ms_world_save(s.w, path));
-        ms_world_request_rebuild(s.w); // as the run driver does: restarts continue bit for bit
+        TRY(ms_world_checkpoint_build(s.w)); // as the run driver does: restarts continue bit for bit (and the warm start's history restarts)
         TRY(ms_world_step(s.w, n));
         snprintf(path, sizeof path, "%s/ref.txt", argv[4]);
         write_state(&s, path);
@@ -294,6 +294,7 @@ int main(int argc, char** argv)
         sim_open(&s, cs, true);
         snprintf(path, sizeof path, "%s/checkpoint.bin", argv[4]);
         TRY(ms_world_load(s.w, path));
+        TRY(ms_world_checkpoint_build(s.w)); // as the run driver after a load
         TRY(ms_world_step(s.w, atol(argv[3])));
         write_state(&s, argv[5]);
         sim_close(&s);

@@ -18,7 +18,7 @@
 #include "magsep/magnetic.h"
 #include "test_util.h"
 
-typedef struct run { size_t n; double* a; size_t nfar, pairs; double cycles; int64_t fused, made, steps; } run;
+typedef struct run { size_t n; double* a; size_t nfar, pairs; double cycles; int64_t fused, made, steps, builds; } run;
 
 /// After a step whose forces came from the fused last cycle: the pair sums of that cycle's forces
 /// and fields (gathered per particle) must be bitwise those of the separate force sweep and field
@@ -47,6 +47,8 @@ static int g_precision = 0; // magnetic.precision of cluster_run (the default: d
 static double g_scale = 1.0; // length scale of cluster_run's cluster (1: radii 6-15 um)
 static double g_tol = 1e-8;  // magnetic.tol of cluster_run
 static int g_steps = 30;     // steps of cluster_run
+static double g_skin = 3e-6; // world skin of cluster_run (m, times g_scale)
+static int g_sort = -1;      // world sort_every of cluster_run (-1: the default)
 
 static void cluster_run(double taper, int mode, bool no_jump, bool fused, run* out)
 {
@@ -63,7 +65,8 @@ static void cluster_run(double taper, int mode, bool no_jump, bool fused, run* o
         def.lo[c] = -0.5 * L[c]; def.hi[c] = 0.5 * L[c]; def.periodic[c] = per[c]; def.gravity[c] = 0.0;
     }
     def.dt = 1e-6 * g_scale; // (the motion per step in radii does not depend on the scale)
-    def.skin = 3e-6 * g_scale;
+    def.skin = g_skin * g_scale;
+    if (g_sort >= 0) def.sort_every = g_sort;
     def.nmaterials = 1; def.materials = &mat;
     ms_status st;
     ms_world* w = ms_world_create(&def, &st);
@@ -134,6 +137,19 @@ static void cluster_run(double taper, int mode, bool no_jump, bool fused, run* o
     memcpy(out->a + 3 * v.n, v.hloc, sizeof(double) * 3 * v.n);
     memcpy(out->a + 6 * v.n, v.fmag, sizeof(double) * 3 * v.n);
     memcpy(out->a + 9 * v.n, v.x, sizeof(double) * 3 * v.n);
+    // in the order of the ids (0 .. n - 1 as added), so that runs whose lists re-sorted the
+    // particles differently compare particle by particle
+    double* byid = malloc(sizeof(double) * 12 * v.n);
+    assert_non_null(byid);
+    for (size_t i = 0; i < v.n; i++) {
+        assert_true(v.id[i] >= 0 && (size_t)v.id[i] < v.n);
+        for (int q = 0; q < 4; q++) memcpy(&byid[3 * (q * v.n + (size_t)v.id[i])], &out->a[3 * (q * v.n + i)], sizeof(double) * 3);
+    }
+    free(out->a);
+    out->a = byid;
+    ms_world_stats ws;
+    ms_world_stats_get(w, &ws);
+    out->builds = ws.list_builds;
     ms_world_destroy(&w);
     ms_magnetic_destroy(&mag);
     ms_field_destroy(&f);
@@ -230,6 +246,41 @@ static void fused(double taper)
     assert_true(worst < 1e-6);
     assert_true(r[0].fused > r[0].steps / 2);
     assert_int_equal(r[1].fused, 0);
+    free(r[0].a); free(r[1].a);
+}
+// The warm start across list builds (src/magnetic/mutual.c, mag_evaluate; docs/magnetics.md
+// "Convergence control"): the moment history travels with the particles through a build's
+// re-sort, and the count of evaluations is kept, so the extrapolated start does not depend on when
+// the lists are built. The moving cluster (taper 0.5: no jump predictor) once with a wide skin
+// (one build at the start) and once with the lists built and the particles re-sorted at every step:
+// both take the extrapolated start at every step but the first two, so they need the same cycles
+// per step (a history restarted at every build would never extrapolate: more cycles; one not
+// permuted with the particles would extrapolate from another particle's moments: many more), and
+// the moments, fields and forces agree to the tolerance (1e-8; the list order differs, so not
+// bitwise).
+static void test_history_across_builds(void** st)
+{
+    (void)st;
+    run r[2];
+    for (int k = 0; k < 2; k++) {
+        g_skin = k == 0 ? 3e-5 : 1e-15;
+        g_sort = k == 0 ? -1 : 1;
+        cluster_run(0.5, -1, false, true, &r[k]);
+    }
+    g_skin = 3e-6; g_sort = -1;
+    const char* what[3] = {"moment", "field", "force"};
+    double worst = 0.0;
+    for (int q = 0; q < 3; q++) {
+        double dmax, scale;
+        run_diff(&r[0], &r[1], &r[0], q, &dmax, &scale);
+        print_message("history across builds: %s: largest difference to one list %.3e relative\n", what[q], dmax / scale);
+        if (!(dmax / scale <= worst)) worst = dmax / scale;
+    }
+    print_message("history across builds: %lld / %lld list builds, %.3f / %.3f cycles per step\n", (long long)r[0].builds,
+                  (long long)r[1].builds, r[0].cycles, r[1].cycles);
+    assert_true(r[0].builds <= 2 && r[1].builds >= r[1].steps); // one list against a build (and sort) at every step
+    assert_true(worst < 1e-6);
+    assert_true(fabs(r[1].cycles - r[0].cycles) < 0.05);
     free(r[0].a); free(r[1].a);
 }
 static void test_fused_hard_cutoff(void** st) { (void)st; fused(0.0); }
@@ -329,6 +380,7 @@ int main(void)
         cmocka_unit_test(test_jump_predictor),
         cmocka_unit_test(test_fused_hard_cutoff),
         cmocka_unit_test(test_fused_taper),
+        cmocka_unit_test(test_history_across_builds),
         cmocka_unit_test(test_single_paths_hard_cutoff),
         cmocka_unit_test(test_single_paths_taper),
         cmocka_unit_test(test_single_accuracy),
