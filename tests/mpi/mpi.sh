@@ -162,14 +162,39 @@ case "$1" in
       || { echo "FAIL: one rank: numerics.distributed_fluid changed the result"; FAILS=$((FAILS + 1)); }
     for b in np2 np4 dist2 dist4; do
       /usr/bin/python3 - "$WORK/np1" "$WORK/$b" <<'PY' || FAILS=$((FAILS + 1))
-import csv, json, struct, sys
+import json, os, struct, sys
+import xml.etree.ElementTree as ET
+sys.path.insert(0, os.environ["MS_SOURCE_DIR"] + "/tests/tools")
+import vtk_read
 a, b = sys.argv[1], sys.argv[2]
-pa = {r["id"]: r for r in csv.DictReader(open(a + "/particles_final.csv"))}
-pb = {r["id"]: r for r in csv.DictReader(open(b + "/particles_final.csv"))}
+# positions and velocities at full precision: the last particle frame (Float64), not
+# particles_final.csv, whose 7 printed digits of a velocity (a step of 1e-8 m/s at 0.05 m/s)
+# are coarser than the limits below: a round-off difference of 1e-16 that crosses a rounding
+# boundary shows there as 1e-8 (measured: vz of particle 5, -4.821071e-02 vs -4.821070e-02
+# printed, 7e-11 m/s apart at most in the frames)
+def final_frame(d):
+    c = vtk_read.read_dataset(d + "/particles.pvd")
+    t = max(x["timestep"] for x in c["datasets"])
+    out = {}
+    for x in c["datasets"]:
+        if x["timestep"] != t: continue
+        f = os.path.join(d, x["file"])
+        parts = [f]
+        if f.endswith(".pvtp"):  # one piece per rank
+            parts = [os.path.join(os.path.dirname(f), q.get("Source")) for q in ET.parse(f).getroot().iter("Piece")]
+        for q in parts:
+            ds = vtk_read.read_dataset(q, keep=True)
+            if not ds["npoints"]: continue
+            arr = {y["name"]: y["values"] for y in ds["point_data"]}
+            pts = ds["points"]["values"]
+            for k, i in enumerate(arr["id"]):
+                out[i] = (pts[3 * k:3 * k + 3], arr["velocity"][3 * k:3 * k + 3])
+    return out
+pa, pb = final_frame(a), final_frame(b)
 if set(pa) != set(pb) or len(pa) < 50:
     print(f"FAIL: {b}: particle sets differ ({len(pa)} vs {len(pb)})"); sys.exit(1)
-dx = max(abs(float(pa[k][c]) - float(pb[k][c])) for k in pa for c in "xyz")
-dv = max(abs(float(pa[k][c]) - float(pb[k][c])) for k in pa for c in ("vx", "vy", "vz"))
+dx = max(abs(pa[k][0][c] - pb[k][0][c]) for k in pa for c in range(3))
+dv = max(abs(pa[k][1][c] - pb[k][1][c]) for k in pa for c in range(3))
 fa, fb = open(a + "/fluid_state.bin", "rb").read(), open(b + "/fluid_state.bin", "rb").read()
 if len(fa) != len(fb):
     print(f"FAIL: {b}: fluid states of different size"); sys.exit(1)

@@ -161,13 +161,15 @@ def summarize(elem, app, endian, ntuples_expected, where):
     return s, values
 
 
-def attribute_arrays(piece, tag, app, endian, ntuples, where):
+def attribute_arrays(piece, tag, app, endian, ntuples, where, keep=False):
     out = []
     elem = piece.find(tag)
     if elem is None:
         return out
     for i, da in enumerate(elem):
-        s, _ = summarize(da, app, endian, ntuples, "%s %s[%d]" % (where, tag, i))
+        s, v = summarize(da, app, endian, ntuples, "%s %s[%d]" % (where, tag, i))
+        if keep:
+            s["values"] = v
         out.append(s)
     return out
 
@@ -225,16 +227,20 @@ def read_topology(elem, app, endian, ncells, npoints, where, with_types):
     return out
 
 
-def read_points(piece, app, endian, npoints, where):
+def read_points(piece, app, endian, npoints, where, keep=False):
     pts = piece.find("Points")
     need(pts is not None, where + " lacks <Points>")
     need(len(pts) == 1, where + " <Points> must hold one DataArray")
-    s, _ = summarize(pts[0], app, endian, npoints, where + " Points")
+    s, v = summarize(pts[0], app, endian, npoints, where + " Points")
     need(s["ncomp"] == 3, where + " Points must have 3 components")
+    if keep:
+        s["values"] = v
     return s
 
 
-def read_dataset(path):
+def read_dataset(path, keep=False):
+    """The summary of one file; keep=True also gives each array's decoded values (a flat
+    tuple, components interleaved) under "values" (for comparisons at full precision)."""
     with open(path, "rb") as f:
         raw = f.read()
     cut = raw.find(b"<AppendedData")
@@ -311,7 +317,7 @@ def read_dataset(path):
         out["npoints"] = npoints
         out["ncells"] = ncells
         out["nverts"] = counts["Verts"]
-        out["points"] = read_points(piece, app, endian, npoints, "PolyData")
+        out["points"] = read_points(piece, app, endian, npoints, "PolyData", keep)
         for k, n in counts.items():
             elem = piece.find(k)
             if n > 0 or elem is not None:
@@ -346,7 +352,7 @@ def read_dataset(path):
         raise ReadError("unsupported VTKFile type %r" % ftype)
 
     out["field_data"] = field_arrays(dset, app, ftype)
-    out["point_data"] = attribute_arrays(piece, "PointData", app, endian, npoints, ftype)
+    out["point_data"] = attribute_arrays(piece, "PointData", app, endian, npoints, ftype, keep)
     out["cell_data"] = attribute_arrays(piece, "CellData", app, endian, ncells, ftype)
     if app is not None:
         app.check_tiling()
