@@ -381,7 +381,7 @@ static int bench_case(int argc, char** argv)
                 r.magnetic_seconds, r.mean_particles, r.candidates_per_pair, (long long)r.list_builds);
         fprintf(stderr, "  (interactions evaluated at %lld of %lld steps, interval k = %d now; relative change of a held "
                         "pair force or interaction field between evaluations: max %.3g, mean %.3g; processor time of the timed "
-                        "steps %.3f s; %.1f parallel loops per step, %.1f of them on a team)\n",
+                        "steps %.3f s; %.1f parallel loops per step, %.1f of them in regions that ran on a team at least once)\n",
                 (long long)r.interaction_steps, (long long)r.steps, r.interaction_every, r.interaction_change_max,
                 r.interaction_change_mean, r.cpu_seconds, r.regions_per_step, r.parallel_regions_per_step);
         fprintf(stderr, "  (state digest %016llx: equal digests, bitwise equal particle states)\n", (unsigned long long)r.digest);

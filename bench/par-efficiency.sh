@@ -5,7 +5,9 @@
 # usage: bench/par-efficiency.sh MAGSEP [REPEATS] [LABEL] [PARALLEL_MIN]   (prints one line per run)
 # PARALLEL_MIN: passed as --parallel-min to every run (numerics.parallel_min_particles; default:
 # the case's), to measure whether a lower threshold pays at 322 and 1000 particles
-# Lines: LABEL case threads wall_s cpu_s mean_particles parallel_loops_per_step loops_on_a_team
+# Lines: LABEL case threads wall_s cpu_s mean_particles parallel_loops_per_step loops_of_team_regions
+# (the last: runs per step of the regions that ran on a team at least once in the timed steps;
+# a region that also ran serially, below the threshold, counts those runs too)
 set -u
 bin=$1; reps=${2:-2}; label=${3:-run}; pmin=()
 [ -n "${4:-}" ] && pmin=(--parallel-min "$4")

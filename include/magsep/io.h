@@ -130,7 +130,7 @@ typedef struct ms_bench_case_result {
     double cpu_seconds;             ///< processor time of the process during the timed steps (all threads), s:
                                     ///< on a shared machine a steadier measure of the work than the wall time
     double regions_per_step;        ///< executions of the recorded parallel loops (base.h MS_PAR_REGION_LIST) per timed step
-    double parallel_regions_per_step; ///< of which on a team of more than one thread (each a fork and a join)
+    double parallel_regions_per_step; ///< of which runs of regions that ran on a team of more than one thread at least once (ms_par_threads_used > 1; their serial runs count too)
     uint64_t digest;                ///< ms_world_digest of the state after the timed steps (serial runs: equal digests, bitwise equal runs)
 } ms_bench_case_result;
 

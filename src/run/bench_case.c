@@ -94,7 +94,7 @@ ms_status ms_bench_case(const ms_case* c, const ms_bench_case_def* d, ms_bench_c
         if (m1.interaction_steps > m0.interaction_steps && m1.interaction_change > chg_max) chg_max = m1.interaction_change;
     }
     r->cpu_seconds = cpu;
-    for (int k = 0; k < MS_PAR_NREGIONS; k++) { // regions per step; on a team when their record says so
+    for (int k = 0; k < MS_PAR_NREGIONS; k++) { // regions per step; all runs of a region count as on a team once any ran on one (its record is the largest team)
         const double runs = (double)ms_par_region_runs((ms_par_region)k) / (double)d->steps;
         r->regions_per_step += runs;
         if (ms_par_threads_used((ms_par_region)k) > 1) r->parallel_regions_per_step += runs;
