@@ -957,7 +957,8 @@ ms_status dem_forces(ms_world* w)
     // apparent gravity (rho_p - rho_f) V g sets the force; torques start at zero; ghosts at zero
     const double g0 = w->def.gravity[0], g1 = w->def.gravity[1], g2 = w->def.gravity[2];
     const double vf = w->def.fluid_density * (4.0 / 3.0) * M_PI;
-    {
+    // (f_preset: kick_drift wrote these values for the owned particles, world.c "Forces preset")
+    if (!w->f_preset) {
         double* restrict f = p->f;
         double* restrict t = p->t;
         const double* restrict rad = p->radius;
@@ -970,10 +971,11 @@ ms_status dem_forces(ms_world* w)
             f[3 * i] = mapp * g0; f[3 * i + 1] = mapp * g1; f[3 * i + 2] = mapp * g2;
             t[3 * i] = 0.0; t[3 * i + 1] = 0.0; t[3 * i + 2] = 0.0;
         }
-        if (m > n) {
-            memset(p->f + 3 * n, 0, sizeof(double) * 3 * (m - n));
-            memset(p->t + 3 * n, 0, sizeof(double) * 3 * (m - n));
-        }
+    }
+    w->f_preset = false;
+    if (m > n) {
+        memset(p->f + 3 * n, 0, sizeof(double) * 3 * (m - n));
+        memset(p->t + 3 * n, 0, sizeof(double) * 3 * (m - n));
     }
     for (int k = 0; k < w->nterms; k++) MS_TRY(w->terms[k].apply(w->terms[k].ctx, w, p->f, p->t));
     dem_contact_sums s = {0.0, 0.0, 0, 0};

@@ -352,6 +352,7 @@ static ms_status adapt_skin(ms_world* w)
 
 static ms_status rebuild(ms_world* w)
 {
+    w->f_preset = false; // a build may sort, remove or receive particles ("Forces preset")
     if (w->skin <= 0) w->skin = w->rmax > 0 ? 0.2 * w->rmax : 1e-6;
     if (w->def.skin_steps > 0) MS_TRY(adapt_skin(w));
     return dem_neighbour_build(w);
@@ -377,6 +378,22 @@ static void kick(ms_world* w)
     }
 }
 
+// Forces preset. Every force evaluation starts from f = m_app g (m_app = m - rho_f (4/3) pi r^3,
+// the apparent mass) and t = 0 for the owned particles (dem_forces). kick_drift is the last pass
+// of a step to read f and t, so it writes those starting values while it holds them: one pass
+// over f and t (48 bytes a particle, written back from memory at 20000 particles) and the
+// radius and mass fewer a step (bench/README.md "demfast5"). The values are the same IEEE
+// operations as dem_forces's, so the results are bitwise unchanged (test_simd_paths
+// "force_preset"). Only where nothing between the drift and the forces can change them or the
+// particles' order: no moved hook (a user's code), and no list build (it may sort, remove or
+// receive particles), else dem_forces sets them itself.
+typedef struct force_preset {
+    const double* rad;
+    const double* mass;
+    double vf;        // rho_f (4/3) pi, kg/m^3
+    double g[3];      // m/s^2
+} force_preset;
+
 #if CORE_HAVE_AVX2
 // kick_drift's loop over the particles [0, 4 nb4) as AVX2 vectors: the xyz columns of 4 particles
 // are 12 doubles, 3 vectors; the per-particle factors h/m and h/I are spread over them by
@@ -387,9 +404,9 @@ static void kick(ms_world* w)
 // one vector compare per bound; a block with a particle outside repeats it per particle.
 static CORE_AVX2 void kick_drift_avx2(size_t nb4, bool pre, bool chk, bool par, double h, double dt, const double lo[3],
                                       const double hi[3], double* restrict x, double* restrict v, double* restrict om,
-                                      const double* restrict f, const double* restrict t, const double* restrict im,
+                                      double* restrict f, double* restrict t, const double* restrict im,
                                       const double* restrict ii, const double* restrict xb, uint8_t* restrict fl,
-                                      size_t* out_, int* nan_, double* md_, double* mv_)
+                                      const force_preset* gp, size_t* out_, int* nan_, double* md_, double* mv_)
 {
     size_t out = 0;
     int nan = 0;
@@ -407,12 +424,24 @@ static CORE_AVX2 void kick_drift_avx2(size_t nb4, bool pre, bool chk, bool par, 
         const __m256d a = _mm256_mul_pd(H, _mm256_loadu_pd(&im[i])), c = _mm256_mul_pd(H, _mm256_loadu_pd(&ii[i]));
         const __m256d A[3] = {_mm256_permute4x64_pd(a, 0x40), _mm256_permute4x64_pd(a, 0xA5), _mm256_permute4x64_pd(a, 0xFE)};
         const __m256d C[3] = {_mm256_permute4x64_pd(c, 0x40), _mm256_permute4x64_pd(c, 0xA5), _mm256_permute4x64_pd(c, 0xFE)};
+        __m256d M[3] = {a, a, a}, G[3] = {a, a, a}; // (gp: the apparent masses spread like A, g over the xyz columns)
+        if (gp) {
+            const double g0 = gp->g[0], g1 = gp->g[1], g2 = gp->g[2];
+            G[0] = _mm256_setr_pd(g0, g1, g2, g0); G[1] = _mm256_setr_pd(g1, g2, g0, g1); G[2] = _mm256_setr_pd(g2, g0, g1, g2); // mapp = m - ((vf r) r) r, the scalar order
+            const __m256d r = _mm256_loadu_pd(&gp->rad[i]), VF = _mm256_set1_pd(gp->vf);
+            const __m256d mp = _mm256_sub_pd(_mm256_loadu_pd(&gp->mass[i]), _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(VF, r), r), r));
+            M[0] = _mm256_permute4x64_pd(mp, 0x40); M[1] = _mm256_permute4x64_pd(mp, 0xA5); M[2] = _mm256_permute4x64_pd(mp, 0xFE);
+        }
         double xs[12], ds[12], vs[12];
         __m256d outside = _mm256_setzero_pd();
         for (int q = 0; q < 3; q++) {
             const size_t e = o + 4 * (size_t)q;
             const __m256d af = _mm256_mul_pd(A[q], _mm256_loadu_pd(&f[e]));
             const __m256d bt = _mm256_mul_pd(C[q], _mm256_loadu_pd(&t[e]));
+            if (gp) { // the next evaluation's start: f = mapp g, t = 0
+                _mm256_storeu_pd(&f[e], _mm256_mul_pd(M[q], G[q]));
+                _mm256_storeu_pd(&t[e], _mm256_setzero_pd());
+            }
             __m256d vq = _mm256_loadu_pd(&v[e]), wq = _mm256_loadu_pd(&om[e]);
             if (pre) { vq = _mm256_add_pd(vq, af); wq = _mm256_add_pd(wq, bt); }
             vq = _mm256_add_pd(vq, af);
@@ -456,8 +485,9 @@ static CORE_AVX2 void kick_drift_avx2(size_t nb4, bool pre, bool chk, bool par, 
 // by this loop, so the results are bitwise unchanged). Also measures the largest displacement
 // since the last list build (skin criterion), flags particles that left the domain through a
 // non-periodic side (returns how many) and detects non-finite positions. *max_v2: the largest
-// |v|^2 of the drift (the near pairs' displacement bound, contact.c "Near pairs").
-static size_t kick_drift(ms_world* w, bool pre, bool* bad, double* max_disp2, double* max_v2)
+// |v|^2 of the drift (the near pairs' displacement bound, contact.c "Near pairs"). preset: also
+// writes the next evaluation's starting f and t ("Forces preset" above) and sets w->f_preset.
+static size_t kick_drift(ms_world* w, bool pre, bool preset, bool* bad, double* max_disp2, double* max_v2)
 {
     dem_particles* p = &w->p;
     const size_t n = p->n;
@@ -471,10 +501,16 @@ static size_t kick_drift(ms_world* w, bool pre, bool* bad, double* max_disp2, do
     double* restrict x = p->x;
     double* restrict v = p->v;
     double* restrict om = p->w;
-    const double* restrict f = p->f;
-    const double* restrict t = p->t;
+    double* restrict f = p->f;
+    double* restrict t = p->t;
     const double* restrict im = p->inv_mass;
     const double* restrict ii = p->inv_inertia;
+    // the same values as dem_forces's starting f and t (its vf, the same operations)
+    const force_preset gset = {p->radius, p->mass, w->def.fluid_density * (4.0 / 3.0) * M_PI,
+                               {w->def.gravity[0], w->def.gravity[1], w->def.gravity[2]}};
+    const force_preset* gp = preset ? &gset : NULL;
+    const double* restrict rad = gset.rad; const double* restrict mass = gset.mass;
+    const double vf = gset.vf, g0 = gset.g[0], g1 = gset.g[1], g2 = gset.g[2];
     // compare with the build positions only when they exist for every particle
     const bool chk = !w->need_rebuild && w->n_built == n && w->x_build;
     const double* restrict xb = w->x_build;
@@ -485,7 +521,8 @@ static size_t kick_drift(ms_world* w, bool pre, bool* bad, double* max_disp2, do
     size_t i0 = 0; // the scalar loop's first particle (after the vector blocks)
 #if CORE_HAVE_AVX2
     if (core_simd_avx2() && n >= 4) {
-        kick_drift_avx2(n / 4, pre, chk, DEM_PAR_LIGHT(w, n), h, dt, lo, hi, x, v, om, f, t, im, ii, xb, fl, &out, &nan, &md, &mv);
+        kick_drift_avx2(n / 4, pre, chk, DEM_PAR_LIGHT(w, n), h, dt, lo, hi, x, v, om, f, t, im, ii, xb, fl, gp, &out, &nan, &md,
+                        &mv);
         i0 = 4 * (n / 4);
     }
 #endif
@@ -495,6 +532,12 @@ static size_t kick_drift(ms_world* w, bool pre, bool* bad, double* max_disp2, do
         double a = h * im[i], b = h * ii[i];
         const double af0 = a * f[3 * i], af1 = a * f[3 * i + 1], af2 = a * f[3 * i + 2];
         const double bt0 = b * t[3 * i], bt1 = b * t[3 * i + 1], bt2 = b * t[3 * i + 2];
+        if (preset) {
+            const double r = rad[i];
+            const double mapp = mass[i] - vf * r * r * r;
+            f[3 * i] = mapp * g0; f[3 * i + 1] = mapp * g1; f[3 * i + 2] = mapp * g2;
+            t[3 * i] = 0.0; t[3 * i + 1] = 0.0; t[3 * i + 2] = 0.0;
+        }
         double v0 = v[3 * i], v1 = v[3 * i + 1], v2 = v[3 * i + 2];
         double w0 = om[3 * i], w1 = om[3 * i + 1], w2 = om[3 * i + 2];
         if (pre) { v0 += af0; v1 += af1; v2 += af2; w0 += bt0; w1 += bt1; w2 += bt2; }
@@ -521,6 +564,7 @@ static size_t kick_drift(ms_world* w, bool pre, bool* bad, double* max_disp2, do
     *bad = nan != 0 || (chk && !isfinite(md));
     *max_disp2 = chk ? md : 0.0;
     *max_v2 = mv;
+    w->f_preset = preset;
     return out;
 }
 
@@ -565,7 +609,8 @@ ms_status ms_world_step(ms_world* w, int64_t nsteps)
         if (w->nsets) MS_TRY(insert_due(w));
         bool bad;
         double md2, mv2;
-        size_t out = kick_drift(w, pending, &bad, &md2, &mv2);
+        // (a moved hook is a user's code that may read f: no preset then)
+        size_t out = kick_drift(w, pending, !w->hooks.moved && !w->no_f_preset, &bad, &md2, &mv2);
         pending = false;
         near_moved(w, mv2);
         if (w->hooks.moved && !bad) { // e.g. product bins that take particles (docs/analysis.md)

@@ -358,6 +358,11 @@ struct ms_world {
     double* x_build;        // positions at the last build (3 n)
     size_t x_build_cap;
     bool need_rebuild;
+    // kick_drift wrote the next force evaluation's starting values (apparent gravity into f, 0
+    // into t) for the owned particles while it read f and t, so dem_forces skips that pass
+    // (world.c "Forces preset"); cleared by dem_forces and by every list build
+    bool f_preset;
+    bool no_f_preset;       // tests: kick_drift never presets f and t (dem_forces sets them; the same results)
     int64_t checkpoints;    // checkpoint builds of this world (ms_world_checkpoint_build): a module's history across steps starts again there, as in a restart (mutual.c)
     bool canonical_build;   // the next build re-decomposes and orders the particles by (cell, id) (distributed runs, checkpoints; decomp.c)
     bool lists_valid;      // pair lists match the particle indices (false after a hand insertion)
