@@ -736,8 +736,8 @@ DEM_INLINE CORE_AVX2 void batch_flush(const contact_in* K, contact_eval eval, co
 // others are farther from contact than the particles move in many steps. So the batched loop,
 // when it scans the whole list (NEAR_MAKE), also writes the list indices of the pairs closer
 // than g = near_gap beyond contact (|d| < r_i + r_j + g, tested as |d|^2 < (r_i + r_j + g)^2)
-// into nk, row i at [start[i], nend[i]), in list order; later evaluations (NEAR_USE) visit only
-// those. A skipped pair had |d_f| >= r_i + r_j + g at the filter; since then each particle moved
+// into nk and their second members into nj (both 32-bit), row i at [start[i], nend[i]), in
+// list order; later evaluations (NEAR_USE) visit only those. A skipped pair had |d_f| >= r_i + r_j + g at the filter; since then each particle moved
 // at most near_moved (the sum over the drifts of dt |v|max and the rounding, world.c), so
 // |d| >= r_i + r_j + g - 2 near_moved, and it cannot touch while 2 near_moved + m < g (the margin
 // m = 1e-9 (2 r_max + skin) covers the rounding of the distances). A skipped pair is not
@@ -757,6 +757,7 @@ static inline double near_margin(const ms_world* w) { return 1e-9 * (2.0 * w->rm
 static int near_mode(const ms_world* w, dem_pairs* P)
 {
     if (w->no_near_list) return NEAR_NONE;
+    if (P->npairs > INT32_MAX || w->p.n + w->p.ng > INT32_MAX) return NEAR_NONE; // (nk, nj are 32-bit)
     const double m = near_margin(w);
     if (P->near_ok && 2.0 * P->near_moved + m < P->near_gap) return NEAR_USE;
     const double g = NEAR_GAP_SKIN * w->skin;
@@ -778,7 +779,7 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
 {
     const int64_t* restrict start = P->start;
     const int64_t* restrict jj = P->j;
-    int64_t* restrict nk = P->nk; int64_t* restrict nend = P->nend;
+    int32_t* restrict nk = P->nk; int32_t* restrict nj = P->nj; int64_t* restrict nend = P->nend;
     const double gap = P->near_gap, ng0 = K->r0 + K->r0 + gap, ng20 = ng0 * ng0;
     double* restrict hist = P->hist;
     uint8_t* restrict touch = P->touch;
@@ -797,13 +798,13 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
         const int64_t e0 = start[i], e1 = near == NEAR_USE ? nend[i] : start[i + 1]; // (held: the stores into the batch could alias them)
         int64_t nn = e0; // NEAR_MAKE: the next near entry of the row
         for (int64_t e = e0; e < e1; e++) {
-            const int64_t k = near == NEAR_USE ? nk[e] : e;
+            const int64_t k = near == NEAR_USE ? (int64_t)nk[e] : e;
             // Branch-free collection (the touching test is a coin toss in a bed: 2.3 of 3.5 list
             // pairs touch, and a mispredicted branch per pair cost a third of this loop,
             // bench/README.md): every pair is written into the next batch entry, and the entry
             // is kept (nb advanced) only if the pair touches. The same separation arithmetic as
             // separation().
-            const size_t j = (size_t)jj[k];
+            const size_t j = near == NEAR_USE ? (size_t)nj[e] : (size_t)jj[k]; // (the near pairs' own copy: no dependent load)
             const double d0 = x[3 * j] - xi0, d1 = x[3 * j + 1] - xi1, d2 = x[3 * j + 2] - xi2;
             const double rs = uni ? rs0 : ri + rad[j]; // (uni: the same value)
             const double dist2 = d0 * d0 + d1 * d1 + d2 * d2;
@@ -823,7 +824,7 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
             touch[k] = (uint8_t)t;
             if (near == NEAR_MAKE) { // (branch-free like the batch entry)
                 const double g = uni ? ng0 : rs + gap;
-                nk[nn] = k;
+                nk[nn] = (int32_t)k; nj[nn] = (int32_t)j;
                 nn += dist2 < (uni ? ng20 : g * g);
             }
             nb = q + (int)t;

@@ -43,9 +43,12 @@ static ms_status pairs_reserve(dem_pairs* P, size_t np, bool rolling)
     int64_t* tp = ms_realloc(P->tpair, sizeof(int64_t) * P->cap, sizeof(int64_t) * nc);
     if (!tp) return ms_error(MS_ERR_NOMEM, "out of memory (pair list)");
     P->tpair = tp;
-    int64_t* nk = ms_realloc(P->nk, sizeof(int64_t) * P->cap, sizeof(int64_t) * nc);
+    int32_t* nk = ms_realloc(P->nk, sizeof(int32_t) * P->cap, sizeof(int32_t) * nc);
     if (!nk) return ms_error(MS_ERR_NOMEM, "out of memory (pair list)");
     P->nk = nk;
+    int32_t* nj = ms_realloc(P->nj, sizeof(int32_t) * P->cap, sizeof(int32_t) * nc);
+    if (!nj) return ms_error(MS_ERR_NOMEM, "out of memory (pair list)");
+    P->nj = nj;
     P->cap = nc;
     return MS_OK;
 }

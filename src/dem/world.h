@@ -146,9 +146,12 @@ typedef struct dem_pairs {
     double r0, im0;
     // The near pairs (contact.c, "Near pairs"): the list pairs that were closer than near_gap
     // beyond contact when the batched loop last filtered them, row i at [start[i], nend[i]) of
-    // nk (their list indices, in list order). A skipped pair cannot touch while two particles'
-    // displacements since the filter, each at most near_moved, cannot close its gap.
-    int64_t* nk;         // npairs (capacity cap)
+    // nk (their list indices, in list order) and nj (their second members). A skipped pair cannot
+    // touch while two particles' displacements since the filter, each at most near_moved, cannot
+    // close its gap. 32-bit (a list and a store of fewer than 2^31 entries, else no near pairs):
+    // 8 bytes a near pair instead of 16 streamed by each evaluation (bench/README.md "demfast5").
+    int32_t* nk;         // npairs (capacity cap)
+    int32_t* nj;         // npairs (capacity cap): nj[e] = j[nk[e]]
     int64_t* nend;       // n (capacity start_cap)
     bool near_ok;        // nk, nend hold a filter of the current list (cleared by every build)
     double near_gap;     // the filter's gap, m
