@@ -973,6 +973,7 @@ ms_status dem_forces(ms_world* w)
             t[3 * i] = 0.0; t[3 * i + 1] = 0.0; t[3 * i + 2] = 0.0;
         }
     }
+    w->f_presets += w->f_preset;
     w->f_preset = false;
     if (m > n) {
         memset(p->f + 3 * n, 0, sizeof(double) * 3 * (m - n));

@@ -15,6 +15,8 @@
 // pairs and with the whole list scanned at every step (ms_world.no_near_list), one and two
 // threads, one and two sizes; expected exact, and the near pairs used for most evaluations.
 // Kick-drift's AVX2 blocks against its scalar loop (test_kick_drift); expected exact.
+// The forces preset by kick-drift (world.c "Forces preset") against dem_forces's own pass
+// (ms_world.no_f_preset), on the AVX2 and the scalar kick-drift (test_force_preset); expected exact.
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -283,6 +285,41 @@ static void test_near_pairs(void** st)
     assert_true(near_paths(MS_CONTACT_HOOKE, true, 2, 2000) <= TOL_SUMS);
 }
 
+/// The bed (two sizes, a fluid density: the apparent masses differ) stepped with kick-drift's
+/// preset of f and t and with dem_forces's own pass; the largest relative difference. simd: the
+/// AVX2 kick-drift (1) or its scalar loop (0).
+static double preset_paths(int simd, int steps)
+{
+    state s[2];
+    size_t uses = 0, nc = 0;
+    core_simd_set(simd);
+    for (int pre = 0; pre < 2; pre++) {
+        bed_opt = (bed_opts){0.0, false, (size_t)1 << 40, false, false};
+        ms_world* w = bed_make(MS_CONTACT_HERTZ_MINDLIN);
+        w->def.fluid_density = 1000.0;
+        w->no_f_preset = !pre;
+        nc = bed_step(w, steps, 20);
+        if (pre) uses = w->f_presets;
+        else assert_true(w->f_presets == 0);
+        state_take(w, &s[pre]);
+        ms_world_destroy(&w);
+    }
+    paths_restore();
+    double d = state_diff(&s[1], &s[0]);
+    print_message("forces preset (%s kick-drift), %d steps, %zu contacts: %zu evaluations from the preset; against "
+                  "dem_forces's pass %.3e\n", simd && core_simd_avx2() ? "AVX2" : "scalar", steps, nc, uses, d);
+    assert_true(uses > (size_t)steps / 2);
+    free(s[0].a); free(s[1].a);
+    return d;
+}
+
+static void test_force_preset(void** st)
+{
+    (void)st;
+    assert_true(preset_paths(1, 2000) <= TOL_SUMS);
+    assert_true(preset_paths(0, 2000) <= TOL_SUMS);
+}
+
 /// Kick-drift (world.c): its AVX2 blocks of 4 particles against the scalar loop. 403 spheres
 /// (blocks and a scalar tail) in a box without walls, spread at random with random velocities and
 /// spins: many leave the domain through each side (removed), the rest collide; expected exact and
@@ -343,6 +380,7 @@ int main(void)
         cmocka_unit_test(test_sums_direct_slots),
         cmocka_unit_test(test_near_pairs),
         cmocka_unit_test(test_kick_drift),
+        cmocka_unit_test(test_force_preset),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
