@@ -146,9 +146,12 @@ typedef struct dem_pairs {
     double r0, im0;
     // The near pairs (contact.c, "Near pairs"): the list pairs that were closer than near_gap
     // beyond contact when the batched loop last filtered them, row i at [start[i], nend[i]) of
-    // nk (their list indices, in list order). A skipped pair cannot touch while two particles'
-    // displacements since the filter, each at most near_moved, cannot close its gap.
-    int64_t* nk;         // npairs (capacity cap)
+    // nk (their list indices, in list order) and nj (their second members). A skipped pair cannot
+    // touch while two particles' displacements since the filter, each at most near_moved, cannot
+    // close its gap. 32-bit (a list and a store of fewer than 2^31 entries, else no near pairs):
+    // 8 bytes a near pair instead of 16 streamed by each evaluation (bench/README.md "demfast5").
+    int32_t* nk;         // npairs (capacity cap)
+    int32_t* nj;         // npairs (capacity cap): nj[e] = j[nk[e]]
     int64_t* nend;       // n (capacity start_cap)
     bool near_ok;        // nk, nend hold a filter of the current list (cleared by every build)
     double near_gap;     // the filter's gap, m
@@ -358,6 +361,12 @@ struct ms_world {
     double* x_build;        // positions at the last build (3 n)
     size_t x_build_cap;
     bool need_rebuild;
+    // kick_drift wrote the next force evaluation's starting values (apparent gravity into f, 0
+    // into t) for the owned particles while it read f and t, so dem_forces skips that pass
+    // (world.c "Forces preset"); cleared by dem_forces and by every list build
+    bool f_preset;
+    bool no_f_preset;       // tests: kick_drift never presets f and t (dem_forces sets them; the same results)
+    size_t f_presets;       // tests: force evaluations that started from kick_drift's preset
     int64_t checkpoints;    // checkpoint builds of this world (ms_world_checkpoint_build): a module's history across steps starts again there, as in a restart (mutual.c)
     bool canonical_build;   // the next build re-decomposes and orders the particles by (cell, id) (distributed runs, checkpoints; decomp.c)
     bool lists_valid;      // pair lists match the particle indices (false after a hand insertion)
