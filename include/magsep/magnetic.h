@@ -126,6 +126,12 @@ typedef struct ms_magnetic_def {
                                   ///< pair force or interaction field between two evaluations that k may
                                   ///< allow, (0, 1); default 0.01
     int interaction_max_every;    ///< interaction_every = 0: the largest k, >= 1; default 16
+    double field_hold;            ///< m, >= 0: the held applied field (docs/magnetics.md, "The held applied
+                                  ///< field"): H0 and grad H0 of a particle are evaluated anew after every
+                                  ///< neighbour-list build, particle-count change and checkpoint, and when it
+                                  ///< has moved farther than this from where they were last evaluated; in
+                                  ///< between H0 is carried by the first-order Taylor step and grad H0 held;
+                                  ///< default 0 (every step)
     ms_near_field near_field;     ///< near-field correction of close pairs (models
                                   ///< cyclic and selfconsistent); default MS_NEAR_FIELD_NONE
     double near_field_range;      ///< pairs closer than this many diameters, r < range (r_i + r_j), are
@@ -188,6 +194,8 @@ typedef struct ms_magnetic_stats {
     double interaction_change_max; ///< the largest interaction_change since attach
     double interaction_change_sum; ///< the sum of interaction_change over the evaluations (its mean:
                                    ///< / (interaction_steps - 1))
+    int64_t field_evaluations;  ///< particle evaluations of the applied field since attach (particle-steps
+                                ///< with def.field_hold = 0; fewer with the held applied field)
 } ms_magnetic_stats;
 
 /// Fill *s (zeros for m == NULL).

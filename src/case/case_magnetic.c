@@ -94,6 +94,7 @@ static void parse_def(cfg_doc* d, const cfg_node* mg, ms_magnetic_def* def, bool
     long km = def->interaction_max_every;
     cfg_int(d, mg, "interaction_max_every", km, 1, 1000000, &km);
     def->interaction_max_every = (int)km;
+    cfg_double(d, mg, "field_hold", def->field_hold, CFG_NONNEG, "m", &def->field_hold);
     int nfk = (int)def->near_field;
     cfg_enum(d, mg, "near_field", ms_near_field_names, nfk, &nfk);
     def->near_field = (ms_near_field)nfk;

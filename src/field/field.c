@@ -59,6 +59,66 @@ ms_status ms_field_eval(const ms_field* f, size_t n, const double* x, double* H,
     return MS_OK;
 }
 
+// The held evaluation (docs/magnetics.md, "The held applied field"): a point is evaluated anew
+// when it has no valid hold (reset, first call, its last evaluation outside the map's extent) or
+// has moved farther than dmax from where it was last evaluated; otherwise H is carried to the
+// point by the first-order Taylor step H(x) = H(x_e) + G(x_e) (x - x_e) and G is held. The error
+// is bounded by the field's second derivatives K = max |d2 H_q / dx_a dx_b| over the ball:
+// |delta H_q| <= (3/2) K d^2 and |delta G_qa| <= sqrt(3) K d, d = |x - x_e| <= dmax (Taylor's
+// theorem with the remainder). The decision is per point, so the result does not depend on the
+// thread count; an evaluated point gets the bits of ms_field_eval.
+ms_status field_eval_held(const ms_field* f, size_t n, const double* x, double* H, double* G, uint8_t* outside,
+                          double* hold, double dmax, bool reset, size_t* evaluated)
+{
+    if (evaluated) *evaluated = 0;
+    if (!f) return ms_error(MS_ERR_INPUT, "field_eval_held: field is NULL");
+    if (n == 0) return MS_OK;
+    if (!x || !H || !hold) return ms_error(MS_ERR_INPUT, "field_eval_held: x, H or hold is NULL");
+    if (!(dmax >= 0.0) || !isfinite(dmax)) return ms_error(MS_ERR_INPUT, "field_eval_held: dmax must be >= 0 m and finite, got %g", dmax);
+    int (*eval1)(const ms_field*, const double*, double*, double*) = f->ops->eval1;
+    const double d2 = dmax * dmax;
+    size_t n_out = 0, n_eval = 0;
+    int local = 0;
+#ifdef MS_HAVE_OPENMP
+    int par = n >= FIELD_PARALLEL_MIN && !omp_in_parallel();
+#pragma omp parallel for schedule(static) reduction(+ : n_out, n_eval) reduction(| : local) if (par)
+#endif
+    for (size_t i = 0; i < n; i++) {
+        double* restrict e = hold + FIELD_HOLD_STRIDE * i;
+        const double* xi = x + 3 * i;
+        const double dx = xi[0] - e[0], dy = xi[1] - e[1], dz = xi[2] - e[2];
+        double* Hi = H + 3 * i;
+        if (reset || e[15] != 1.0 || !(dx * dx + dy * dy + dz * dz <= d2)) {
+            const int r = eval1(f, xi, e + 3, e + 6);
+            e[0] = xi[0]; e[1] = xi[1]; e[2] = xi[2];
+            e[15] = r == 0 ? 1.0 : 0.0; // outside the extent (or NaN): evaluated again next time
+            for (int q = 0; q < 3; q++) Hi[q] = e[3 + q];
+            if (outside) outside[i] = (r & FIELD_OUT_FLAG) ? 1 : 0;
+            n_out += (r & FIELD_OUT_EXTENT) ? 1 : 0;
+            local |= r & FIELD_OUT_LOCAL;
+            n_eval++;
+        } else {
+            const double* g = e + 6;
+            for (int q = 0; q < 3; q++) Hi[q] = e[3 + q] + (g[3 * q] * dx + g[3 * q + 1] * dy + g[3 * q + 2] * dz);
+            if (outside) outside[i] = 0;
+        }
+        if (G) for (int c = 0; c < 9; c++) G[9 * i + c] = e[6 + c];
+    }
+    if (local) {
+        for (size_t i = 0; i < n; i++) {
+            double h[3], g[9];
+            if (eval1(f, x + 3 * i, h, g) & FIELD_OUT_LOCAL)
+                return ms_error(MS_ERR_RANGE, "field map: the point (%.9g, %.9g, %.9g) m lies outside the part of the map "
+                                "this rank keeps (its sub-domain and halo, docs/parallel.md \"The field map under MPI\"); "
+                                "set numerics.local_field_map: false to keep the whole map on every rank",
+                                x[3 * i], x[3 * i + 1], x[3 * i + 2]);
+        }
+    }
+    if (n_out) atomic_fetch_add_explicit((_Atomic size_t*)&f->n_outside, n_out, memory_order_relaxed);
+    if (evaluated) *evaluated = n_eval;
+    return MS_OK;
+}
+
 void ms_field_destroy(ms_field** f)
 {
     if (!f || !*f) return;

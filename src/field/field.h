@@ -41,6 +41,18 @@ struct ms_field {
 /// Initialise the common header.
 void field_init(ms_field* f, const field_ops* ops);
 
+/// Doubles per point of the hold of field_eval_held: x_e[3], H(x_e)[3], G(x_e)[9], valid flag.
+#define FIELD_HOLD_STRIDE 16
+
+/// ms_field_eval with a held evaluation (docs/magnetics.md, "The held applied field"): point i
+/// (hold[FIELD_HOLD_STRIDE i ..]) is evaluated anew when reset is true, when its hold is not
+/// valid (zeroed, or its last evaluation fell outside a map's extent) or when it lies farther than
+/// dmax (m) from the point x_e of its last evaluation; otherwise H = H(x_e) + G(x_e) (x - x_e)
+/// and G = G(x_e). Points not evaluated are not counted outside and get outside[i] = 0.
+/// *evaluated (may be NULL) is set to the number of points evaluated.
+ms_status field_eval_held(const ms_field* f, size_t n, const double* x, double* H, double* G, uint8_t* outside,
+                          double* hold, double dmax, bool reset, size_t* evaluated);
+
 /// The checks every body field makes of its radius (> 0, finite) and relative permeability
 /// (> 0): false with ms_error (naming `who` and the value) otherwise.
 bool field_check_body(const char* who, double radius, double mu_r);

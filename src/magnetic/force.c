@@ -47,6 +47,7 @@ ms_magnetic_def ms_magnetic_def_default(void)
     d.interaction_every = 1;
     d.interaction_tol = 0.01;
     d.interaction_max_every = 16;
+    d.field_hold = 0.0;
     d.near_field = MS_NEAR_FIELD_NONE;
     d.near_field_range = 3.0;
     d.near_field_ratio_max = 3.0;
@@ -79,6 +80,8 @@ static ms_status check_def(const ms_magnetic_def* d)
         return ms_error(MS_ERR_INPUT, "magnetic: interaction_every must be >= 1 (or 0: auto), got %d", d->interaction_every);
     if (!(d->interaction_tol > 0.0 && d->interaction_tol < 1.0))
         return ms_error(MS_ERR_INPUT, "magnetic: interaction_tol must be in (0, 1), got %g", d->interaction_tol);
+    if (!(d->field_hold >= 0.0) || !isfinite(d->field_hold))
+        return ms_error(MS_ERR_INPUT, "magnetic: field_hold must be >= 0 m and finite, got %g", d->field_hold);
     if (d->interaction_max_every < 1)
         return ms_error(MS_ERR_INPUT, "magnetic: interaction_max_every must be >= 1, got %d", d->interaction_max_every);
     if ((int)d->near_field < MS_NEAR_FIELD_NONE || (int)d->near_field > MS_NEAR_FIELD_PAIR_HYBRID)
@@ -135,6 +138,7 @@ ms_status ms_magnetic_attach(ms_world* w, const ms_magnetic_def* d, const ms_fie
     M->def = *d;
     M->field = applied;
     M->builds_seen = -1;
+    M->fh_builds = M->fh_ckpt = -1;
     M->tix_builds = -1;
     M->t_last = M->t_prev = M->t_prev2 = -INFINITY;
     // the module's particle columns (docs/architecture.md, "Per-particle data"): moment, hloc,
@@ -196,6 +200,7 @@ static void mag_free(void* ctx)
     ms_free(M->acc, 0); ms_free(M->acc2, 0); ms_free(M->img, 0); ms_free(M->m4, 0); ms_free(M->m4f, 0); ms_free(M->cact, 0); ms_free(M->jm, 0);
     ms_free(M->dF, 0); ms_free(M->dG, 0); ms_free(M->fprev, 0); ms_free(M->gprev, 0);
     ms_free(M->blk, 0);
+    ms_free(M->fhold, 0);
     ms_free(M->act, 0); ms_free(M->act2, 0); ms_free(M->S, 0); ms_free(M->D, 0);
     ms_free(M->tstart, 0); ms_free(M->tcand, 0); ms_free(M->trow, 0); ms_free(M->tch, 0); ms_free(M->tblk, 0);
     ms_free(M->cblk, 0);
@@ -260,7 +265,21 @@ ms_status mag_field_pass(ms_magnetic* M)
     // particles outside a map's extent, whatever its policy (the field's own counter: the
     // outside[] flags are set for the `flag` policy only)
     const size_t out0 = ms_field_outside_count(M->field);
-    MS_TRY(ms_field_eval(M->field, n, p->x, M->H0, M->def.applied_force ? M->G0 : NULL, M->outside));
+    if (M->def.field_hold > 0.0) {
+        // held between list builds (the rows stay put), particle-count changes and checkpoints (a
+        // restart evaluates anew at its first step: the uninterrupted run does so at the checkpoint)
+        const ms_world* w = M->w;
+        const bool reset = M->fh_builds != w->builds || M->fh_n != n || M->fh_ckpt != w->checkpoints;
+        MS_TRY(mag_grow((void**)&M->fhold, &M->fhold_cap, FIELD_HOLD_STRIDE * n, sizeof(double)));
+        size_t ne = 0;
+        MS_TRY(field_eval_held(M->field, n, p->x, M->H0, M->def.applied_force ? M->G0 : NULL, M->outside, M->fhold,
+                               M->def.field_hold, reset, &ne));
+        M->fh_builds = w->builds; M->fh_n = n; M->fh_ckpt = w->checkpoints;
+        M->st.field_evaluations += (int64_t)ne;
+    } else {
+        MS_TRY(ms_field_eval(M->field, n, p->x, M->H0, M->def.applied_force ? M->G0 : NULL, M->outside));
+        M->st.field_evaluations += (int64_t)n;
+    }
     const size_t nout = ms_field_outside_count(M->field) - out0;
     const double* restrict H0 = M->H0;
     const double* restrict G0 = M->G0;

@@ -415,11 +415,11 @@ static ms_status write_summary(const char* dir, const ms_case* c, ms_world* w, m
                     "\"nonconverged_steps\": %lld, \"diverged_steps\": %lld, \"rescued_steps\": %lld, \"outside\": %zu, "
                     "\"outside_total\": %lld, \"outside_max\": %zu, \"outside_steps\": %lld, "
                     "\"max_moment\": %.6g, \"seconds\": %.3f, \"interaction_steps\": %lld, \"interaction_every\": %d, "
-                    "\"interaction_change_max\": %.6g}",
+                    "\"interaction_change_max\": %.6g, \"field_evaluations\": %lld}",
                 ms_interaction_model_name(c->magnetic->def.model), m.pairs, (long long)m.steps, (long long)m.total_cycles,
                 (long long)m.nonconverged_steps, (long long)m.diverged_steps, (long long)m.rescued_steps, m.outside,
                 (long long)m.outside_total, m.outside_max, (long long)m.outside_steps, m.max_moment, m.seconds,
-                (long long)m.interaction_steps, m.interaction_every, m.interaction_change_max);
+                (long long)m.interaction_steps, m.interaction_every, m.interaction_change_max, (long long)m.field_evaluations);
     }
     if (fl) {
         ms_fluid_stats f;

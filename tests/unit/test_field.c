@@ -1317,6 +1317,94 @@ static void test_map_deferred_block(void** state)
     }
 }
 
+
+// The held evaluation (field_eval_held, docs/magnetics.md "The held applied field") on the
+// closed-form wire field (the parallel example's wire, saturating): points evaluated anew get the
+// bits of ms_field_eval; points moved less than dmax are carried by the Taylor step, whose error
+// against the closed form falls as d^2 in H and as d in grad H (observed orders over three
+// displacements); points moved farther, and a reset, are evaluated anew; the result is the same
+// on one and on two threads.
+static void test_held_eval(void** state)
+{
+    (void)state;
+    const double a = 5e-4;
+    ms_wire_def wd = {{3e-3, 2.5e-3, 2e-4}, {0, 0, 1}, a, {4e5, 0, 0}, 1000.0, 1.35e6};
+    ms_field* f = ms_field_wire(&wd);
+    assert_non_null(f);
+    enum { N = 600 }; // above FIELD_PARALLEL_MIN: the loop runs on a team when threads are there
+    static double x0[3 * N], x[3 * N], u[3 * N], hold[FIELD_HOLD_STRIDE * N], H[3 * N], G[9 * N], He[3 * N], Ge[9 * N];
+    for (int i = 0; i < N; i++) {
+        const double r = a * urange(1.1, 3.0), t = urange(0.0, 2.0 * PI);
+        x0[3 * i] = wd.center[0] + r * cos(t); x0[3 * i + 1] = wd.center[1] + r * sin(t); x0[3 * i + 2] = urange(0.0, 4e-4);
+        double v[3] = {urange(-1, 1), urange(-1, 1), urange(-1, 1)}, l = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+        for (int c = 0; c < 3; c++) u[3 * i + c] = v[c] / l;
+    }
+    const double ds[3] = {8e-6, 4e-6, 2e-6};
+    double eh[3], eg[3];
+    size_t ne = 0;
+    for (int k = 0; k < 3; k++) {
+        const double dmax = ds[k];
+        memset(hold, 0, sizeof hold);
+        // first call: no valid hold, every point evaluated, the bits of ms_field_eval
+        assert_int_equal(field_eval_held(f, N, x0, H, G, NULL, hold, dmax, false, &ne), MS_OK);
+        assert_int_equal(ne, N);
+        assert_int_equal(ms_field_eval(f, N, x0, He, Ge, NULL), MS_OK);
+        assert_memory_equal(H, He, sizeof H);
+        assert_memory_equal(G, Ge, sizeof G);
+        // moved just inside dmax: held (nothing evaluated), against the closed form
+        for (int i = 0; i < 3 * N; i++) x[i] = x0[i] + 0.999 * dmax * u[i];
+        assert_int_equal(field_eval_held(f, N, x, H, G, NULL, hold, dmax, false, &ne), MS_OK);
+        assert_int_equal(ne, 0);
+        assert_int_equal(ms_field_eval(f, N, x, He, Ge, NULL), MS_OK);
+        eh[k] = eg[k] = 0.0;
+        for (int i = 0; i < N; i++) {
+            double hn = 0, gn = 0, dh = 0, dg = 0;
+            for (int c = 0; c < 3; c++) { hn += He[3 * i + c] * He[3 * i + c]; dh = fmax(dh, fabs(H[3 * i + c] - He[3 * i + c])); }
+            for (int c = 0; c < 9; c++) { gn += Ge[9 * i + c] * Ge[9 * i + c]; dg = fmax(dg, fabs(G[9 * i + c] - Ge[9 * i + c])); }
+            eh[k] = fmax(eh[k], dh / sqrt(hn));
+            eg[k] = fmax(eg[k], dg / sqrt(gn));
+        }
+        assert_true(eh[k] > 0.0 && eg[k] > 0.0); // the hold did carry the values (not re-evaluated)
+        // a reset evaluates every point
+        assert_int_equal(field_eval_held(f, N, x, H, G, NULL, hold, dmax, true, &ne), MS_OK);
+        assert_int_equal(ne, N);
+        assert_memory_equal(H, He, sizeof H);
+        // moved just beyond dmax from there: evaluated anew
+        for (int i = 0; i < 3 * N; i++) x[i] += 1.001 * dmax * u[i];
+        assert_int_equal(field_eval_held(f, N, x, H, G, NULL, hold, dmax, false, &ne), MS_OK);
+        assert_int_equal(ne, N);
+        assert_int_equal(ms_field_eval(f, N, x, He, Ge, NULL), MS_OK);
+        assert_memory_equal(H, He, sizeof H);
+        assert_memory_equal(G, Ge, sizeof G);
+    }
+    printf("  held field: d (um)   max rel err H    max rel err grad H\n");
+    for (int k = 0; k < 3; k++) printf("              %6.1f   %.3e      %.3e\n", 1e6 * ds[k], eh[k], eg[k]);
+    for (int k = 1; k < 3; k++) {
+        const double ph = log(eh[k - 1] / eh[k]) / log(2.0), pg = log(eg[k - 1] / eg[k]) / log(2.0);
+        printf("              order H %.2f, grad H %.2f\n", ph, pg);
+        assert_true(ph > 1.8 && ph < 2.2);
+        assert_true(pg > 0.8 && pg < 1.2);
+    }
+#ifdef MS_HAVE_OPENMP
+    // thread independence: the same bits on one and two threads
+    static double H1[3 * N], G1[9 * N], hold1[FIELD_HOLD_STRIDE * N];
+    const int nt = omp_get_max_threads();
+    for (int run = 0; run < 2; run++) {
+        omp_set_num_threads(run == 0 ? 1 : 2);
+        double* hh = run == 0 ? hold1 : hold;
+        memset(hh, 0, sizeof hold);
+        assert_int_equal(field_eval_held(f, N, x0, run ? H : H1, run ? G : G1, NULL, hh, ds[0], false, &ne), MS_OK);
+        for (int i = 0; i < 3 * N; i++) x[i] = x0[i] + (i % 2 ? 0.5 : 1.5) * ds[0] * u[i]; // half held, half not
+        assert_int_equal(field_eval_held(f, N, x, run ? H : H1, run ? G : G1, NULL, hh, ds[0], false, &ne), MS_OK);
+    }
+    omp_set_num_threads(nt);
+    assert_memory_equal(H, H1, sizeof H);
+    assert_memory_equal(G, G1, sizeof G);
+#endif
+    assert_int_equal(field_eval_held(f, N, x, H, G, NULL, hold, -1.0, false, &ne), MS_ERR_INPUT);
+    ms_field_destroy(&f);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1336,6 +1424,7 @@ int main(void)
         cmocka_unit_test_setup(test_determinism, reseed),
         cmocka_unit_test_setup(test_map_block, reseed),
         cmocka_unit_test_setup(test_map_deferred_block, reseed),
+        cmocka_unit_test_setup(test_held_eval, reseed),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
