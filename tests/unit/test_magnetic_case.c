@@ -64,6 +64,7 @@ static void test_full_section(void** state)
         "  interaction_every: auto\n"
         "  interaction_tol: 0.02\n"
         "  interaction_max_every: 5\n"
+        "  field_hold: 5.0e-8\n"
         "field:\n"
         "  - type: uniform\n"
         "    B: [0.0, 0.0, 0.13]\n"
@@ -98,6 +99,7 @@ static void test_full_section(void** state)
     assert_int_equal(c.def.interaction_every, 0); // auto
     ASSERT_REL(c.def.interaction_tol, 0.02, 0);
     assert_int_equal(c.def.interaction_max_every, 5);
+    ASSERT_REL(c.def.field_hold, 5e-8, 0);
     assert_non_null(c.field);
     // the same field by hand: background B/mu_f, the bodies' perturbations, the gradient
     double H0[3] = {0, 0, 0.13 / 1.3e-6};
@@ -207,6 +209,7 @@ static void test_errors(void** state)
         {"magnetic:\n  interaction_every: often\nfield: {type: uniform, H: [0, 0, 1]}\n", "or auto, got 'often'"},
         {"magnetic:\n  interaction_tol: 0\nfield: {type: uniform, H: [0, 0, 1]}\n", "key 'magnetic.interaction_tol'"},
         {"magnetic:\n  interaction_max_every: 0\nfield: {type: uniform, H: [0, 0, 1]}\n", "key 'magnetic.interaction_max_every'"},
+        {"magnetic:\n  field_hold: -1.0e-7\nfield: {type: uniform, H: [0, 0, 1]}\n", "key 'magnetic.field_hold'"},
         {"field: []\n", "at least one provider"},
         {"field:\n  - type: unifrm\n    H: [0, 0, 1]\n", "did you mean 'uniform'"},
         {"field:\n  - type: uniform\n    H: [0, 0, 1]\n    B: [0, 0, 1]\n", "give either H (A/m) or B (T), not both"},
