@@ -311,14 +311,17 @@ int main(int argc, char** argv)
     // A step per pair: the dipoles' geometry + C cycles + force; a split-p-3b model at least 2 C
     // cycles (the moments and the adjoint of its forces) of the pair and triplet blocks plus one
     // dS sweep over the close pairs (the dipoles' geometry and force sweeps not even counted).
-    // "near" keeps the order-p blocks on the close pairs only and the dipole cycle on the rest.
+    // "near" keeps the order-p blocks on the close pairs only and the dipole cycle on the rest (the
+    // study models couple degrees 1..p between every pair: "all"). For p = 1 the pair blocks are
+    // the dipole cycle itself (the generic blk-1 kernel is timed only as a check of the loops).
     const double dstep = dns[0] + C * dns[1] + dns[2];
     const double tp = (double)ntri / npair, cp = (double)nclose / npair;
     printf("per pair and step, %d cycles: dipoles %.1f ns\n", C, dstep);
     double sum23 = 0.0, near23 = 0.0;
     for (int p = 1; p <= 3; p++) {
-        const double all = 2.0 * C * (tm[p][0] + tp * tm[p][1]) + cp * tm[p][2];
-        const double near = 2.0 * C * (cp * tm[p][0] + (1.0 - cp) * dns[1] + tp * tm[p][1]) + cp * tm[p][2];
+        const double blk = p == 1 ? dns[1] : tm[p][0]; // p = 1: the pair blocks are the dipoles' own
+        const double all = 2.0 * C * (blk + tp * tm[p][1]) + cp * tm[p][2];
+        const double near = 2.0 * C * (cp * blk + (1.0 - cp) * dns[1] + tp * tm[p][1]) + cp * tm[p][2];
         if (p >= 2) { sum23 += all; near23 += near; }
         printf("split-%d-3b: %.1f ns (%.1f x the dipoles); near only: %.1f ns (%.1f x)\n", p, all, all / dstep, near,
                near / dstep);
