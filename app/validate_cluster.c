@@ -19,7 +19,7 @@
 
 const char* const VALIDATE_CLUSTER_HELP =
     "  cluster [--n N] [--chi X] [--samples S] [--seed K] [--gap G] [--model LIST] [--near-field LIST]\n"
-    "          [--near-field-range R] [--csv]\n"
+    "          [--near-field-range R] [--model-range R] [--csv]\n"
     "            S (default 20) random clusters of N (default 10, 2 to 10) equal spheres of radius a, each\n"
     "            sphere attached to a random earlier one at a surface gap drawn in [G, 2G] diameters\n"
     "            (default G = 0.05, 0.01 <= G <= 1; at least G to every other sphere), in a unit field of random\n"
@@ -44,7 +44,9 @@ const char* const VALIDATE_CLUSTER_HELP =
     "            --csv: one row per sphere: sample,N,chi,sphere,Fx_exact,Fy_exact,Fz_exact,Fx_model,Fy_model,\n"
     "            Fz_model,rel_err (forces in mu_f H0^2 a^2); with --near-field or several models a last column\n"
     "            near_field (the near_field value or the model's name).\n"
-    "            --near-field-range R: magnetic.near_field_range of those runs (diameters, default 3).\n";
+    "            --near-field-range R: magnetic.near_field_range of those runs (diameters, default 3).\n"
+    "            --model-range R: the study models' range: pairs closer than R diameters get the model's pair\n"
+    "            terms (and, in split-P-3b, its three-body terms; default 3, 1 to 100).\n";
 
 // splitmix64: a small deterministic generator, the same stream on every platform.
 static uint64_t sm_next(uint64_t* s)
@@ -244,7 +246,7 @@ static double quantile(const double* v, int n, double q)
 
 int validate_cluster(int argc, char** argv)
 {
-    double chis[3] = {1.0, 3.0, 10.0}, G = 0.05;
+    double chis[3] = {1.0, 3.0, 10.0}, G = 0.05, model_range = 3.0; // --model-range: diameters
     int nchi = 3, n = 10, samples = 20, csv = 0, nnf = 1, nf_given = 0, nmod = 0;
     enum { MAX_MODELS = 8 };
     int models[MAX_MODELS] = {-1, -1, -1, -1, -1, -1, -1, -1}; // --model LIST: study models, rows after the --near-field ones
@@ -314,11 +316,18 @@ int validate_cluster(int argc, char** argv)
         } else if (!strcmp(a, "--near-field-range")) {
             if (!app_parse_near_field_range("cluster", v)) return 2;
             i++;
+        } else if (!strcmp(a, "--model-range")) {
+            if (!v) {
+                fprintf(stderr, "magsep validate cluster: option --model-range needs a value (diameters, 1 to 100)\n");
+                return 2;
+            }
+            if (!app_parse_double("--model-range", v, 1.0, 100.0, &model_range)) return 2;
+            i++;
         } else if (!strcmp(a, "--csv")) csv = 1;
         else if (!strcmp(a, "--help") || !strcmp(a, "-h")) { fputs("magsep validate\n", stdout); fputs(VALIDATE_CLUSTER_HELP, stdout); return 0; }
         else {
             fprintf(stderr, "magsep validate cluster: unknown option '%s' (allowed: --n N, --chi X, --samples S, "
-                            "--seed K, --gap G, --model M, --near-field LIST, --near-field-range R, --csv)\n", a);
+                            "--seed K, --gap G, --model M, --near-field LIST, --near-field-range R, --model-range R, --csv)\n", a);
             return 2;
         }
     }
@@ -392,7 +401,7 @@ int validate_cluster(int argc, char** argv)
                 if (q < nnf) st = app_dem_cluster(&d, 0.0, nfs[q], F, m);
                 else {
                     ms_cluster_result pm;
-                    st = ms_cluster_pair_model(&d, models[q - nnf], 0.0, &pm);
+                    st = ms_cluster_pair_model(&d, models[q - nnf], 2.0 * model_range, &pm); // radii
                     memcpy(F, pm.F, sizeof pm.F);
                     memcpy(m, pm.m, sizeof pm.m);
                 }

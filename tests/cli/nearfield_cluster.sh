@@ -83,6 +83,22 @@ assert e < 1e-3, e  # the exact side is converged to 1e-4; the model's pair is e
 print("ok", e)
 PY
 check "validate cluster --model multi-4-mom2: an isolated pair is exact ($(cat pmu.txt))" grep -q ok pmu.txt
+# --model-range reaches the study models: the same pairs (L/d 1.05 to 1.1) exact with the
+# default range (3 d) and uncorrected (split-3-3b's dipoles and octupoles alone, > 1% off) with a
+# range of 1.02 d; a range below 1 d is refused.
+run_cli pr1 validate cluster --n 2 --chi 10 --samples 2 --model split-3-3b --model-range 1.02 --csv
+expect_rc 0 "validate cluster --model-range 1.02"
+"$PY" - ps.out pr1.out > pr.txt 2>&1 <<'PY'
+import csv, sys
+e3 = max(float(r["rel_err"]) for r in csv.DictReader(open(sys.argv[1])))
+e1 = max(float(r["rel_err"]) for r in csv.DictReader(open(sys.argv[2])))
+assert e3 < 1e-3 and e1 > 1e-2, (e3, e1)
+print("ok", e3, e1)
+PY
+check "validate cluster --model-range: pairs beyond the range are not corrected ($(cat pr.txt))" grep -q ok pr.txt
+run_cli badr validate cluster --model split-2 --model-range 0.5
+expect_rc 2 "validate cluster --model-range 0.5"
+contains badr.err "option --model-range: bad value '0.5'" "validate cluster --model-range 0.5 message"
 run_cli badm validate cluster --model nope
 expect_rc 2 "validate cluster --model nope"
 contains badm.err "option --model: bad value 'nope'" "validate cluster --model nope message"
