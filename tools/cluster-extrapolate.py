@@ -13,7 +13,9 @@ for every sphere with all three of split-1/2/3-3b-rem, e_p = F_p - F_exact, and 
   p = 1, 2, 3 per component (x_3 - (x_3 - x_2)^2 / (x_3 - 2 x_2 + x_1), the mean of 2 and 3 where
   the denominator is below 1e-12 of the force scale);
 - whether the sequence alternates: the share of spheres with e_2 . e_3 < 0, with e_1 . e_2 < 0,
-  and the median of |e_3| / |e_2|.
+  and the median of |e_3| / |e_2|;
+- the factor by which an error of the reference relative to the cluster's largest force (its
+  stopping test) enters a sphere's rel_err: largest |F_exact| / max(|F_exact|, 0.1 F_rms).
 Standard library only:  /usr/bin/python3 tools/cluster-extrapolate.py out/c10/*.csv
 """
 import csv
@@ -59,6 +61,7 @@ def main(paths):
         errs = {}
         alt12 = alt23 = cnt = 0
         ratios = []
+        amp = []
         clusters = set()
         for key, s in spheres.items():
             if key[0] != chi or any(m not in s for m in names):
@@ -68,6 +71,8 @@ def main(paths):
             fe = s["exact"]
             f1, f2, f3 = (s[m] for m in names)
             den = max(math.sqrt(dot(fe, fe)), floor[(key[0], key[1], key[2])])
+            fmax = max(math.sqrt(dot(t["exact"], t["exact"])) for t in by[(key[0], key[1], key[2])])
+            amp.append(fmax / den)
             e = [[f[c] - fe[c] for c in range(3)] for f in (f1, f2, f3)]
             alt12 += dot(e[0], e[1]) < 0
             alt23 += dot(e[1], e[2]) < 0
@@ -93,8 +98,12 @@ def main(paths):
                 errs.setdefault(name, []).append(math.sqrt(dot(d, d)) / den)
         if not cnt:
             continue
+        amp.sort()
         print("chi %g: %d clusters, %d spheres; e_2.e_3 < 0 for %.0f %%, e_1.e_2 < 0 for %.0f %%, median |e_3|/|e_2| %.2f"
               % (chi, len(clusters), cnt, 100.0 * alt23 / cnt, 100.0 * alt12 / cnt, quantile(sorted(ratios), 0.5)))
+        print("  largest force / the sphere's denominator (what a reference error relative to the largest force "
+              "becomes in rel_err): median %.1f, 90th percentile %.1f, max %.1f" % (
+                  quantile(amp, 0.5), quantile(amp, 0.9), amp[-1]))
         print("| chi | sequence | median | 90th percentile | max | RMS |")
         print("|---|---|---|---|---|---|")
         for name, v in errs.items():
