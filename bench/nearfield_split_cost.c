@@ -1,7 +1,7 @@
 // A lower bound on what the split-by-degree study models (docs/magnetics.md section 6a,
 // "split-p", "split-p-3b", "The remainder of the capped pairs") would cost per pair in a DEM
 // magnetic step, against the point dipoles' own sweeps timed in the same program
-// (docs/validation.md, "Touching clusters: more clusters at chi = 10, and the cost").
+// (docs/validation.md, "Touching clusters: more clusters at chi = 10, the alternation, and the cost").
 //
 // n random non-overlapping spheres (d = 1) in a periodic cube at volume fraction phi; pairs within
 // the cut-off rc (diameters), close pairs (centre distance below lc diameters) and close triplets

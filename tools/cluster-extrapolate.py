@@ -4,7 +4,7 @@
   magsep validate cluster --n N --chi X --samples 1 --gap 0 --seed K \\
       --model split-1-3b-rem,split-2-3b-rem,split-3-3b-rem[,...] --csv > FILE
 
-(docs/validation.md, "Touching clusters: more clusters at chi = 10, and the cost"). Per chi,
+(docs/validation.md, "Touching clusters: more clusters at chi = 10, the alternation, and the cost"). Per chi,
 for every sphere with all three of split-1/2/3-3b-rem, e_p = F_p - F_exact, and prints:
 - the distribution (median, 90th percentile, max, RMS) of the relative error
   |F - F_exact| / max(|F_exact|, 0.1 F_rms) (as validate cluster) of
