@@ -227,6 +227,20 @@ static void test_immersed_plane_ghost(void** state)
 // Omega about its own axis) and a fixed outer pipe (R2), 2-D, against the closed form
 //   u_theta(r) = A r + B / r,  A = -Omega R1^2 / (R2^2 - R1^2),  B = Omega R1^2 R2^2 / (R2^2 - R1^2)
 // (the steady Navier-Stokes solution). The wall's surface velocity enters the reconstruction.
+// The unit Navier-Stokes box of the Couette and surface-fit tests: 2-D on [-0.55, 0.55]^2 with
+// n^2 cells, density and viscosity 1.
+static ms_fluid_def unit_box_def(int n)
+{
+    ms_fluid_def d = ms_fluid_def_default();
+    d.solver = MS_FLUID_NAVIER_STOKES;
+    d.density = 1.0;
+    d.viscosity = 1.0;
+    d.lo[0] = d.lo[1] = -0.55; d.hi[0] = d.hi[1] = 0.55;
+    d.lo[2] = -0.05; d.hi[2] = 0.05;
+    d.cells[0] = d.cells[1] = n; d.cells[2] = 1;
+    return d;
+}
+
 // The Couette set-up of the moving-wall and cut-cell tests: an inner cylinder (radius R1, turning
 // at Om) and a fixed outer pipe (R2) in w[2], 2-D on [-0.55, 0.55]^2 with n^2 cells, density and
 // viscosity 1, the given immersed-boundary method.
@@ -235,13 +249,7 @@ static ms_fluid_def couette_def(double R1, double R2, double Om, int n, ms_ibm_m
     memset(w, 0, 2 * sizeof *w);
     w[0].type = MS_WALL_CYLINDER; w[0].axis[2] = 1; w[0].radius = R1; w[0].angular_velocity = Om;
     w[1].type = MS_WALL_CYLINDER; w[1].axis[2] = 1; w[1].radius = R2; w[1].inside = true;
-    ms_fluid_def d = ms_fluid_def_default();
-    d.solver = MS_FLUID_NAVIER_STOKES;
-    d.density = 1.0;
-    d.viscosity = 1.0;
-    d.lo[0] = d.lo[1] = -0.55; d.hi[0] = d.hi[1] = 0.55;
-    d.lo[2] = -0.05; d.hi[2] = 0.05;
-    d.cells[0] = d.cells[1] = n; d.cells[2] = 1;
+    ms_fluid_def d = unit_box_def(n);
     d.nwalls = 2;
     d.walls = w;
     d.ibm_method = method;
@@ -615,13 +623,7 @@ static void sf_surface(double th, double* p, double dudn[2])
 // (rf = 0) or the surface fit within rf = 3 h, relative to the max of the exact values.
 static void sf_errors(int n, bool fit, double* ep, double* ed)
 {
-    ms_fluid_def d = ms_fluid_def_default();
-    d.solver = MS_FLUID_NAVIER_STOKES;
-    d.density = 1.0;
-    d.viscosity = 1.0;
-    d.lo[0] = d.lo[1] = -0.55; d.hi[0] = d.hi[1] = 0.55;
-    d.lo[2] = -0.05; d.hi[2] = 0.05;
-    d.cells[0] = d.cells[1] = n; d.cells[2] = 1;
+    ms_fluid_def d = unit_box_def(n);
     ms_fluid* f = make(&d);
     const fl_grid* G = &f->g;
     for (int comp = 0; comp < 4; comp++) {
