@@ -227,6 +227,30 @@ static void test_immersed_plane_ghost(void** state)
 // Omega about its own axis) and a fixed outer pipe (R2), 2-D, against the closed form
 //   u_theta(r) = A r + B / r,  A = -Omega R1^2 / (R2^2 - R1^2),  B = Omega R1^2 R2^2 / (R2^2 - R1^2)
 // (the steady Navier-Stokes solution). The wall's surface velocity enters the reconstruction.
+// The circular Couette pressure u_theta = A r + B / r gives, without its constant:
+// p = A^2 r^2 / 2 + 2 A B ln r - B^2 / (2 r^2) (density 1).
+static double couette_p(double A, double B, double r) { return 0.5 * A * A * r * r + 2 * A * B * log(r) - 0.5 * B * B / (r * r); }
+
+// The constant of a solved Couette pressure: the mean of p - couette_p over the cells at least h
+// from both walls (R1 < R2).
+static double couette_p_offset(const ms_fluid* f, double R1, double R2, double A, double B)
+{
+    const fl_grid* G = &f->g;
+    const double h = G->h[0];
+    double sum = 0;
+    int cnt = 0;
+    for (int j = 0; j < G->n[1]; j++)
+        for (int i = 0; i < G->n[0]; i++) {
+            double x[3];
+            fl_node_pos(G, 3, i, j, 0, x);
+            double r = hypot(x[0], x[1]);
+            if (r < R1 + h || r > R2 - h) continue;
+            sum += f->p[fl_idx(G, i, j, 0)] - couette_p(A, B, r);
+            cnt++;
+        }
+    return sum / cnt;
+}
+
 // The unit Navier-Stokes box of the Couette and surface-fit tests: 2-D on [-0.55, 0.55]^2 with
 // n^2 cells, density and viscosity 1.
 static ms_fluid_def unit_box_def(int n)
@@ -481,19 +505,16 @@ static void cut_couette_m(int n, bool quadratic, bool merge, double* eu, double*
         ts += (4 * t1 - t2 - 3 * us) / (2 * h) - us / R1; // r d(u/r)/dr = du/dr - u/r
     }
     ts /= nth;
-    double sum = 0, pm = 0;
-    int cnt = 0;
-    for (int pass = 0; pass < 2; pass++)
-        for (int j = 0; j < G->n[1]; j++)
-            for (int i = 0; i < G->n[0]; i++) {
-                double x[3];
-                fl_node_pos(G, 3, i, j, 0, x);
-                double r = hypot(x[0], x[1]);
-                if (r < R1 + h || r > R2 - h) continue;
-                double e = f->p[fl_idx(G, i, j, 0)] - (0.5 * A * A * r * r + 2 * A * B * log(r) - 0.5 * B * B / (r * r));
-                if (!pass) { sum += e; cnt++; }
-                else pm = fmax(pm, fabs(e - sum / cnt));
-            }
+    const double off = couette_p_offset(f, R1, R2, A, B);
+    double pm = 0;
+    for (int j = 0; j < G->n[1]; j++)
+        for (int i = 0; i < G->n[0]; i++) {
+            double x[3];
+            fl_node_pos(G, 3, i, j, 0, x);
+            double r = hypot(x[0], x[1]);
+            if (r < R1 + h || r > R2 - h) continue;
+            pm = fmax(pm, fabs(f->p[fl_idx(G, i, j, 0)] - couette_p(A, B, r) - off));
+        }
     // the open cut cells whose centre lies in a solid (inside the inner cylinder or beyond the pipe)
     double sm = 0;
     for (int j = 0; j < G->n[1]; j++)
@@ -503,8 +524,7 @@ static void cut_couette_m(int n, bool quadratic, bool merge, double* eu, double*
             double x[3];
             fl_node_pos(G, 3, i, j, 0, x);
             double r = hypot(x[0], x[1]);
-            double e = f->p[m] - (0.5 * A * A * r * r + 2 * A * B * log(r) - 0.5 * B * B / (r * r));
-            sm = fmax(sm, fabs(e - sum / cnt));
+            sm = fmax(sm, fabs(f->p[m] - couette_p(A, B, r) - off));
         }
     if (es) *es = sm / (Om * Om * R1 * R1);
     if (merge) { // every small cell merged, and the weighted divergence vanishes in every open cell (merged or not)
@@ -603,7 +623,7 @@ static double sf_field(int comp, double x, double y)
 {
     const double R1 = SF_R1, R2 = 2 * SF_R1, A = R2 * R2 / (R2 * R2 - R1 * R1), B = -A * R1 * R1;
     double X = x - SF_CX, Y = y - SF_CY, r = hypot(X, Y), q = r - R1, g = sin(X / R1 + 0.4);
-    if (comp == 3) return 0.5 * A * A * r * r + 2 * A * B * log(r) - 0.5 * B * B / (r * r) + SF_P1 * cos(2 * X / R1 + 0.3) * sin(Y / R1);
+    if (comp == 3) return couette_p(A, B, r) + SF_P1 * cos(2 * X / R1 + 0.3) * sin(Y / R1);
     double ut = A * r + B / r;
     double psx = SF_EPS * (2 * q * X / r * g + q * q * cos(X / R1 + 0.4) / R1), psy = SF_EPS * 2 * q * Y / r * g;
     return comp == 0 ? -ut * Y / r + psy : ut * X / r - psx;
@@ -669,18 +689,7 @@ static void sf_couette(int n, double err[4])
     run_to(f, 0.5, 0.005 * 24.0 / n);
     const fl_grid* G = &f->g;
     const double h = G->h[0], c[3] = {0, 0, 0};
-    double sum = 0;
-    int cnt = 0;
-    for (int j = 0; j < G->n[1]; j++)
-        for (int i = 0; i < G->n[0]; i++) {
-            double x[3];
-            fl_node_pos(G, 3, i, j, 0, x);
-            double r = hypot(x[0], x[1]);
-            if (r < R1 + h || r > R2 - h) continue;
-            sum += f->p[fl_idx(G, i, j, 0)] - (0.5 * A * A * r * r + 2 * A * B * log(r) - 0.5 * B * B / (r * r));
-            cnt++;
-        }
-    const double pex = 0.5 * A * A * R1 * R1 + 2 * A * B * log(R1) - 0.5 * B * B / (R1 * R1) + sum / cnt;
+    const double pex = couette_p(A, B, R1) + couette_p_offset(f, R1, R2, A, B);
     const int nth = 4 * (int)ceil(2 * M_PI * R1 / h);
     double mp[2] = {0, 0}, mt[2] = {0, 0};
     for (int k = 0; k < nth; k++) {
