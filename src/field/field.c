@@ -23,6 +23,26 @@ void field_init(ms_field* f, const field_ops* ops)
     atomic_init(&f->n_outside, 0);
 }
 
+// The end of an evaluation of the n points x: local (the FIELD_OUT_LOCAL bit of some point) is an
+// error naming the first such point; n_out points outside the extent are counted.
+static ms_status eval_finish(const ms_field* f, size_t n, const double* x, int local, size_t n_out)
+{
+    if (local) { // a distributed map's point outside this rank's part (docs/parallel.md): never a silent value
+        double h[3], g[9];
+        for (size_t i = 0; i < n; i++)
+            if (f->ops->eval1(f, x + 3 * i, h, g) & FIELD_OUT_LOCAL)
+                return ms_error(MS_ERR_RANGE, "field map: the point (%.9g, %.9g, %.9g) m lies outside the part of the map "
+                                "this rank keeps (its sub-domain and halo, docs/parallel.md \"The field map under MPI\"); "
+                                "set numerics.local_field_map: false to keep the whole map on every rank",
+                                x[3 * i], x[3 * i + 1], x[3 * i + 2]);
+    }
+    if (n_out) {
+        // The counter is bookkeeping, not part of the field's value: a const field may count.
+        atomic_fetch_add_explicit((_Atomic size_t*)&f->n_outside, n_out, memory_order_relaxed);
+    }
+    return MS_OK;
+}
+
 ms_status ms_field_eval(const ms_field* f, size_t n, const double* x, double* H, double* G,
                         uint8_t* outside)
 {
@@ -43,20 +63,7 @@ ms_status ms_field_eval(const ms_field* f, size_t n, const double* x, double* H,
         n_out += (r & FIELD_OUT_EXTENT) ? 1 : 0;
         local |= r & FIELD_OUT_LOCAL;
     }
-    if (local) { // a distributed map's point outside this rank's part (docs/parallel.md): never a silent value
-        double h[3], g[9];
-        for (size_t i = 0; i < n; i++)
-            if (eval1(f, x + 3 * i, h, g) & FIELD_OUT_LOCAL)
-                return ms_error(MS_ERR_RANGE, "field map: the point (%.9g, %.9g, %.9g) m lies outside the part of the map "
-                                "this rank keeps (its sub-domain and halo, docs/parallel.md \"The field map under MPI\"); "
-                                "set numerics.local_field_map: false to keep the whole map on every rank",
-                                x[3 * i], x[3 * i + 1], x[3 * i + 2]);
-    }
-    if (n_out) {
-        // The counter is bookkeeping, not part of the field's value: a const field may count.
-        atomic_fetch_add_explicit((_Atomic size_t*)&f->n_outside, n_out, memory_order_relaxed);
-    }
-    return MS_OK;
+    return eval_finish(f, n, x, local, n_out);
 }
 
 // The held evaluation (docs/magnetics.md, "The held applied field"): a point is evaluated anew
@@ -104,19 +111,8 @@ ms_status field_eval_held(const ms_field* f, size_t n, const double* x, double* 
         }
         if (G) for (int c = 0; c < 9; c++) G[9 * i + c] = e[6 + c];
     }
-    if (local) {
-        for (size_t i = 0; i < n; i++) {
-            double h[3], g[9];
-            if (eval1(f, x + 3 * i, h, g) & FIELD_OUT_LOCAL)
-                return ms_error(MS_ERR_RANGE, "field map: the point (%.9g, %.9g, %.9g) m lies outside the part of the map "
-                                "this rank keeps (its sub-domain and halo, docs/parallel.md \"The field map under MPI\"); "
-                                "set numerics.local_field_map: false to keep the whole map on every rank",
-                                x[3 * i], x[3 * i + 1], x[3 * i + 2]);
-        }
-    }
-    if (n_out) atomic_fetch_add_explicit((_Atomic size_t*)&f->n_outside, n_out, memory_order_relaxed);
     if (evaluated) *evaluated = n_eval;
-    return MS_OK;
+    return eval_finish(f, n, x, local, n_out);
 }
 
 void ms_field_destroy(ms_field** f)
