@@ -54,6 +54,8 @@
 #include <math.h>
 #include <string.h>
 
+#include <gsl/gsl_linalg.h>
+
 #include "field.h"
 
 #define RA_PI 3.14159265358979323846
@@ -233,37 +235,20 @@ static double binom(int n, int k)
     return c;
 }
 
-// Solve the 2N x 2N real system A x = b (Gaussian elimination, partial pivoting). 0 on success.
+// Solve the n x n real system A x = b (row-major, overwritten; x returned in b) with GSL's LU
+// (partial pivoting). A zero or non-finite pivot is refused here: gsl_linalg_LU_svx would call
+// GSL's aborting error handler on a singular factor. 0 on success.
 static int dense_solve(int n, double* A, double* b)
 {
-    for (int k = 0; k < n; k++) {
-        int p = k;
-        for (int i = k + 1; i < n; i++)
-            if (fabs(A[i * n + k]) > fabs(A[p * n + k])) p = i;
-        if (!(fabs(A[p * n + k]) > 0)) return -1;
-        if (p != k) {
-            for (int j = 0; j < n; j++) {
-                double t = A[k * n + j];
-                A[k * n + j] = A[p * n + j];
-                A[p * n + j] = t;
-            }
-            double t = b[k];
-            b[k] = b[p];
-            b[p] = t;
-        }
-        for (int i = k + 1; i < n; i++) {
-            double f = A[i * n + k] / A[k * n + k];
-            if (f == 0) continue;
-            for (int j = k; j < n; j++) A[i * n + j] -= f * A[k * n + j];
-            b[i] -= f * b[k];
-        }
-    }
-    for (int k = n - 1; k >= 0; k--) {
-        double s = b[k];
-        for (int j = k + 1; j < n; j++) s -= A[k * n + j] * b[j];
-        b[k] = s / A[k * n + k];
-    }
-    return 0;
+    size_t piv[2 * RA_NMAX];
+    gsl_matrix_view Av = gsl_matrix_view_array(A, (size_t)n, (size_t)n);
+    gsl_vector_view bv = gsl_vector_view_array(b, (size_t)n);
+    gsl_permutation perm = {(size_t)n, piv};
+    int signum = 0;
+    if (gsl_linalg_LU_decomp(&Av.matrix, &perm, &signum) != 0) return -1;
+    for (int k = 0; k < n; k++)
+        if (!(fabs(A[k * n + k]) > 0)) return -1;
+    return gsl_linalg_LU_svx(&Av.matrix, &perm, &bv.vector) != 0 ? -1 : 0;
 }
 
 // The background h_bg for coefficients P (the mean-field convention of the arrays).
@@ -320,7 +305,9 @@ static ms_status solve_order(rod_array_field* R, int N, cplx* P)
         b[2 * r] = -creal(F0[r + 1]);
         b[2 * r + 1] = -cimag(F0[r + 1]);
     }
-    if (dense_solve(n2, A, b) != 0) return ms_error(MS_ERR_NOT_CONVERGED, "rod_array: singular multipole system at order %d", N);
+    if (dense_solve(n2, A, b) != 0)
+        return ms_error(MS_ERR_NOT_CONVERGED,
+                        "rod_array: the multipole system at order %d is singular (a zero or non-finite pivot in its LU factorisation)", N);
     P[0] = 0;
     for (int n = 1; n <= N; n++) P[n] = b[2 * (n - 1)] + I * b[2 * (n - 1) + 1];
     local_expansion(R, N, P, G, R->alpha);
