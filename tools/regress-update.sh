@@ -4,7 +4,8 @@
 # their reasons are kept; only "value" is rewritten. Say in the commit why the results changed.
 #   tools/regress-update.sh [--build DIR] [--probe] [NAME ...]    (default: every tests/regress/*.json)
 #   --probe  also rerun each case with every density and Young's modulus x (1 + 1e-12), and with dt x (1 + 1e-12), and print how far each quantity moves: the
-#            round-off sensitivity that the tolerances must cover (tests/regress/README.md)
+#            round-off sensitivity that the tolerances must cover (tests/regress/README.md); a case with magnetic interactions
+#            also with magnetic.tol 1e-12 (what the dipole solver's tolerance itself moves)
 set -eu
 top=$(cd "$(dirname "$0")/.." && pwd)
 build=$top/build

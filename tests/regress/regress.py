@@ -8,7 +8,10 @@ usage: regress.py check  NAME --magsep BIN --work DIR     compare (exit 1 on a d
        regress.py probe  NAME --magsep BIN --work DIR     run twice more, with every density and
                                                            Young's modulus x (1 + 1e-12) and with
                                                            dt x (1 + 1e-12), and print how far
-                                                           each quantity moves
+                                                           each quantity moves; a case with a
+                                                           magnetic section once more with
+                                                           magnetic.tol 1e-12 (what the dipole
+                                                           solver's tolerance itself moves)
 
 The reference file:
   {"case": "tests/data/cases/X.yaml",         path from the source tree
@@ -99,12 +102,24 @@ def extract(out, source):
     raise SystemExit("regress: unknown source '%s'" % source)
 
 
-def run_case(ref, magsep, work, tag, factor=None, dt_factor=None):
+def case_text(ref):
     text = open(os.path.join(SRC, ref["case"])).read()
     for pat, rep in ref.get("edits", []):
         text, n = re.subn(pat, rep, text, flags=re.M)
         if n == 0:
             raise SystemExit("regress: edit %r matched nothing in %s" % (pat, ref["case"]))
+    return text
+
+
+def run_case(ref, magsep, work, tag, factor=None, dt_factor=None, mag_tol=None):
+    text = case_text(ref)
+    if mag_tol is not None:
+        # the dipole solver's tolerance (magnetic.tol, default 1e-6) replaced by mag_tol
+        if re.search(r"^magnetic:\n(?:  .*\n)*?  tol:", text, flags=re.M):
+            raise SystemExit("regress: the case sets magnetic.tol: the tolerance probe would need to replace it")
+        text, n = re.subn(r"^magnetic:\n", "magnetic:\n  tol: %r\n" % mag_tol, text, count=1, flags=re.M)
+        if n != 1:
+            raise SystemExit("regress: no magnetic section for the tolerance probe")
     if dt_factor is not None:
         def scale_dt(m):
             return m.group(1) + repr(float(m.group(2)) * dt_factor)
@@ -152,11 +167,17 @@ def main(argv):
     if mode == "probe":
         out2 = run_case(ref, magsep, work, name + "-probe-mat", factor=1.0 + 1e-12)
         out3 = run_case(ref, magsep, work, name + "-probe-dt", dt_factor=1.0 + 1e-12)
-        print("%-28s %16s %10s %10s %10s" % ("quantity", "value", "|d| mat", "|d| dt", "allowed"))
+        # magnetic.tol 1e-6 -> 1e-12: not round-off but the solver's own error, which a chaotic
+        # run amplifies like any other perturbation (the why of a moment or force quantity says
+        # which of the two its tolerance covers)
+        magnetic = re.search(r"^magnetic:\n(?:  .*\n)*?  model: (?!none)", case_text(ref), flags=re.M) is not None
+        out4 = run_case(ref, magsep, work, name + "-probe-tol", mag_tol=1e-12) if magnetic else None
+        print("%-28s %16s %10s %10s %10s %10s" % ("quantity", "value", "|d| mat", "|d| dt", "|d| tol", "allowed"))
         for k, spec in q.items():
             a, b, c = extract(out, spec["from"]), extract(out2, spec["from"]), extract(out3, spec["from"])
+            d = "%10.3g" % abs(a - extract(out4, spec["from"])) if out4 else "%10s" % "-"
             tol = spec.get("abs", 0.0) + spec.get("rel", 0.0) * abs(spec.get("value", a))
-            print("%-28s %16.9g %10.3g %10.3g %10.3g" % (k, a, abs(a - b), abs(a - c), tol))
+            print("%-28s %16.9g %10.3g %10.3g %s %10.3g" % (k, a, abs(a - b), abs(a - c), d, tol))
         return 0
     bad = 0
     for k, spec in q.items():
