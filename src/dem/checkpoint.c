@@ -333,6 +333,9 @@ ms_status ms_world_load(ms_world* w, const char* path)
     w->wpairs.npairs = 0;
     w->need_rebuild = true;
     w->lists_valid = false;
+    // the modules' state across steps starts again, as at a checkpoint build: the build count just
+    // read may equal one that a module saw before this load (the held field, mag_field_pass)
+    w->checkpoints++;
     if (w->rank != 0) { // distributed (rank is 0 when serial): rank 0 holds the particles until the first rebuild
         p->n = 0;
         w->npending_hist = w->npending_whist = 0;

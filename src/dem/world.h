@@ -367,7 +367,7 @@ struct ms_world {
     bool f_preset;
     bool no_f_preset;       // tests: kick_drift never presets f and t (dem_forces sets them; the same results)
     size_t f_presets;       // tests: force evaluations that started from kick_drift's preset
-    int64_t checkpoints;    // checkpoint builds of this world (ms_world_checkpoint_build): a module's history across steps starts again there, as in a restart (mutual.c)
+    int64_t checkpoints;    // checkpoint builds (ms_world_checkpoint_build) and loads (ms_world_load) of this world: a module's history across steps starts again there, as in a restart (mutual.c, force.c)
     bool canonical_build;   // the next build re-decomposes and orders the particles by (cell, id) (distributed runs, checkpoints; decomp.c)
     bool lists_valid;      // pair lists match the particle indices (false after a hand insertion)
     int64_t builds;

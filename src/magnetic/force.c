@@ -268,15 +268,19 @@ ms_status mag_field_pass(ms_magnetic* M)
     // outside[] flags are set for the `flag` policy only)
     const size_t out0 = ms_field_outside_count(M->field);
     if (M->def.field_hold > 0.0) {
-        // held between list builds (the rows stay put), particle-count changes and checkpoints (a
-        // restart evaluates anew at its first step: the uninterrupted run does so at the checkpoint)
+        // held between list builds (the rows stay put) and checkpoints (a restart evaluates anew
+        // at its first step: the uninterrupted run does so at the checkpoint). The particle count
+        // changes only inside a list build (compaction, migration) or where a build is forced
+        // before the next force evaluation (insertion and ms_world_load set need_rebuild and clear
+        // lists_valid; ms_world_step and ms_magnetic_evaluate build first), so a new build count
+        // covers every count change
         const ms_world* w = M->w;
-        const bool reset = M->fh_builds != w->builds || M->fh_n != n || M->fh_ckpt != w->checkpoints;
+        const bool reset = M->fh_builds != w->builds || M->fh_ckpt != w->checkpoints;
         MS_TRY(mag_grow((void**)&M->fhold, &M->fhold_cap, FIELD_HOLD_STRIDE * n, sizeof(double)));
         size_t ne = 0;
         MS_TRY(field_eval_held(M->field, n, p->x, M->H0, M->def.applied_force ? M->G0 : NULL, M->outside, M->fhold,
                                M->def.field_hold, reset, &ne));
-        M->fh_builds = w->builds; M->fh_n = n; M->fh_ckpt = w->checkpoints;
+        M->fh_builds = w->builds; M->fh_ckpt = w->checkpoints;
         M->st.field_evaluations += (int64_t)ne;
     } else {
         MS_TRY(ms_field_eval(M->field, n, p->x, M->H0, M->def.applied_force ? M->G0 : NULL, M->outside));

@@ -135,12 +135,12 @@ struct ms_magnetic {
     double* H0;      // 3n applied field
     double* G0;      // 9n applied gradient
     // the held applied field (def.field_hold > 0; docs/magnetics.md "The held applied field"):
-    // FIELD_HOLD_STRIDE doubles per owned particle, valid while w->builds, the particle count
-    // and w->checkpoints stay those of fh_builds, fh_n, fh_ckpt (the rows do not move in between)
+    // FIELD_HOLD_STRIDE doubles per owned particle, valid while w->builds and w->checkpoints
+    // stay those of fh_builds, fh_ckpt (the rows do not move in between, and the particle count
+    // changes only with a build: mag_field_pass)
     double* fhold;
     size_t fhold_cap;
     int64_t fh_builds, fh_ckpt;
-    size_t fh_n;
     uint8_t* outside;// n
     uint8_t* magn;   // n: 1 if the particle's material has chi > 0
     mag_law* law;    // n
