@@ -163,34 +163,11 @@ case "$1" in
     for b in np2 np4 dist2 dist4; do
       /usr/bin/python3 - "$WORK/np1" "$WORK/$b" <<'PY' || FAILS=$((FAILS + 1))
 import json, os, struct, sys
-import xml.etree.ElementTree as ET
-sys.path.insert(0, os.environ["MS_SOURCE_DIR"] + "/tests/tools")
-import vtk_read
+sys.path.insert(0, os.environ["MS_SOURCE_DIR"] + "/tests/mpi")
+from last_frame import last_frame
 a, b = sys.argv[1], sys.argv[2]
-# positions and velocities at full precision: the last particle frame (Float64), not
-# particles_final.csv, whose 7 printed digits of a velocity (a step of 1e-8 m/s at 0.05 m/s)
-# are coarser than the limits below: a round-off difference of 1e-16 that crosses a rounding
-# boundary shows there as 1e-8 (measured: vz of particle 5, -4.821071e-02 vs -4.821070e-02
-# printed, 7e-11 m/s apart at most in the frames)
-def final_frame(d):
-    c = vtk_read.read_dataset(d + "/particles.pvd")
-    t = max(x["timestep"] for x in c["datasets"])
-    out = {}
-    for x in c["datasets"]:
-        if x["timestep"] != t: continue
-        f = os.path.join(d, x["file"])
-        parts = [f]
-        if f.endswith(".pvtp"):  # one piece per rank
-            parts = [os.path.join(os.path.dirname(f), q.get("Source")) for q in ET.parse(f).getroot().iter("Piece")]
-        for q in parts:
-            ds = vtk_read.read_dataset(q, keep=True)
-            if not ds["npoints"]: continue
-            arr = {y["name"]: y["values"] for y in ds["point_data"]}
-            pts = ds["points"]["values"]
-            for k, i in enumerate(arr["id"]):
-                out[i] = (pts[3 * k:3 * k + 3], arr["velocity"][3 * k:3 * k + 3])
-    return out
-pa, pb = final_frame(a), final_frame(b)
+# positions and velocities at full precision (the last particle frame, tests/mpi/last_frame.py)
+pa, pb = last_frame(a), last_frame(b)
 if set(pa) != set(pb) or len(pa) < 50:
     print(f"FAIL: {b}: particle sets differ ({len(pa)} vs {len(pb)})"); sys.exit(1)
 dx = max(abs(pa[k][0][c] - pb[k][0][c]) for k in pa for c in range(3))
@@ -259,17 +236,18 @@ PY
           || { echo "FAIL: magsep run $v.yaml -np $np (exit $?; 124: it hung)"; FAILS=$((FAILS + 1)); }
       done
       /usr/bin/python3 - "$WORK/${nm}_rep" "$WORK/$nm" <<'PY' || FAILS=$((FAILS + 1))
-import csv, json, struct, sys
+import json, os, struct, sys
+sys.path.insert(0, os.environ["MS_SOURCE_DIR"] + "/tests/mpi")
+from last_frame import last_frame
 a, b = sys.argv[1], sys.argv[2]
-try:
-    pa = {r["id"]: r for r in csv.DictReader(open(a + "/particles_final.csv"))}
-    pb = {r["id"]: r for r in csv.DictReader(open(b + "/particles_final.csv"))}
+try:  # positions at full precision (the last particle frame, tests/mpi/last_frame.py)
+    pa, pb = last_frame(a), last_frame(b)
     fa, fb = open(a + "/fluid_state.bin", "rb").read(), open(b + "/fluid_state.bin", "rb").read()
-except OSError as e:
+except Exception as e:
     print(f"FAIL: {b}: {e}"); sys.exit(1)
 if set(pa) != set(pb) or len(pa) < 20:
     print(f"FAIL: {b}: particle sets differ ({len(pa)} vs {len(pb)})"); sys.exit(1)
-dx = max(abs(float(pa[k][c]) - float(pb[k][c])) for k in pa for c in "xyz")
+dx = max(abs(pa[k][0][c] - pb[k][0][c]) for k in pa for c in range(3))
 # the arrays after the 96-byte header (n[3] at byte 8), before the 24-byte CRC trailer, each of
 # (n0 + 3)(n1 + 3)(n2 + 3) doubles in 3-D, (n0 + 3)(n1 + 3) 2 in 2-D, of which the k = 0 block is
 # the state (k = 1 is padding that no stencil reads, src/fluid/fluid_internal.h)
@@ -492,18 +470,19 @@ PY
     done
     for b in held_np2 held_d_np2 every_np1; do
       /usr/bin/python3 - "$WORK/held_np1" "$WORK/$b" <<'PY' || FAILS=$((FAILS + 1))
-import csv, struct, sys
+import os, struct, sys
+sys.path.insert(0, os.environ["MS_SOURCE_DIR"] + "/tests/mpi")
+from last_frame import last_frame
 a, b = sys.argv[1], sys.argv[2]
-try:
-    pa = {r["id"]: r for r in csv.DictReader(open(a + "/particles_final.csv"))}
-    pb = {r["id"]: r for r in csv.DictReader(open(b + "/particles_final.csv"))}
+try:  # positions and velocities at full precision (the last particle frame, tests/mpi/last_frame.py)
+    pa, pb = last_frame(a), last_frame(b)
     fa, fb = open(a + "/fluid_state.bin", "rb").read(), open(b + "/fluid_state.bin", "rb").read()
-except OSError as e:
+except Exception as e:
     print(f"FAIL: {b}: {e}"); sys.exit(1)
 if set(pa) != set(pb) or len(pa) < 30:
     print(f"FAIL: {b}: particle sets differ ({len(pa)} vs {len(pb)})"); sys.exit(1)
-dx = max(abs(float(pa[k][c]) - float(pb[k][c])) for k in pa for c in "xyz")
-dv = max(abs(float(pa[k][c]) - float(pb[k][c])) for k in pa for c in ("vx", "vy", "vz"))
+dx = max(abs(pa[k][0][c] - pb[k][0][c]) for k in pa for c in range(3))
+dv = max(abs(pa[k][1][c] - pb[k][1][c]) for k in pa for c in range(3))
 # the arrays after the 96-byte header (n[3] at byte 8), before the 24-byte CRC trailer, each of
 # (n0 + 3)(n1 + 3) 2 doubles in 2-D, of which the k = 0 block is the state (fluid_internal.h)
 n0, n1, n2 = struct.unpack_from("3i", fa, 8)
