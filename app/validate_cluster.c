@@ -35,7 +35,9 @@ const char* const VALIDATE_CLUSTER_HELP =
     "            models of a near-field\n"
     "            correction (docs/magnetics.md): dipole, pair, pair-local, pair-gap, pair-hybrid, pair-resist,\n"
     "            split-1, split-2, split-3, split-1-3b, split-2-3b, split-3-3b, split-P-3b-rem (P = 1 to 3),\n"
-    "            split-3-3b-rem0, split-23-3b-rem, multi-P, multi-P-gap, multi-P-mom,\n"
+    "            split-3-3b-rem0, split-23-3b-rem, split-23-3b-rem-near1.25, split-23-3b-rem-near1.5 (its\n"
+    "            range cut to L/d 1.25 or 1.5 and the degrees above the dipoles only between pairs closer than\n"
+    "            that), multi-P, multi-P-gap, multi-P-mom,\n"
     "            multi-P-mom2 (P = 1 to 4), multi-4-near1.25, multi-4-near1.5 (equal spheres; not the DEM path);\n"
     "            contact: the reference to contact itself (docs/magnetics.md section 6d), to check it.\n"
     "            --near-field LIST: the DEM code path with magnetic.near_field each of the comma list (none, pair,\n"
@@ -188,13 +190,15 @@ int app_parse_study_model(const char* cmd, const char* v, int* kind)
         *kind = MS_PAIR_MODEL_SPLIT1_3B_REM + (v[6] - '1');
     else if (v && !strcmp(v, "split-3-3b-rem0")) *kind = MS_PAIR_MODEL_SPLIT3_3B_REM0;
     else if (v && !strcmp(v, "split-23-3b-rem")) *kind = MS_PAIR_MODEL_SPLIT23_3B_REM;
+    else if (v && !strcmp(v, "split-23-3b-rem-near1.25")) *kind = MS_PAIR_MODEL_SPLIT23_3B_REM_NEAR125;
+    else if (v && !strcmp(v, "split-23-3b-rem-near1.5")) *kind = MS_PAIR_MODEL_SPLIT23_3B_REM_NEAR15;
     else if (v && !strcmp(v, "multi-4-near1.25")) *kind = MS_PAIR_MODEL_MULTI4_NEAR125;
     else if (v && !strcmp(v, "multi-4-near1.5")) *kind = MS_PAIR_MODEL_MULTI4_NEAR15;
     else if (v && !strcmp(v, "contact")) *kind = MS_PAIR_MODEL_CONTACT;
     else if (v && !strncmp(v, "multi-", 6) && v[6] >= '1' && v[6] <= '4' && (!v[7] || !strcmp(v + 7, "-gap") || !strcmp(v + 7, "-mom") || !strcmp(v + 7, "-mom2")))
         *kind = (!v[7] ? MS_PAIR_MODEL_MULTI1 : v[8] == 'g' ? MS_PAIR_MODEL_MULTI1_GAP : v[11] ? MS_PAIR_MODEL_MULTI1_MOMB : MS_PAIR_MODEL_MULTI1_MOM) + (v[6] - '1');
     else {
-        fprintf(stderr, "magsep validate %s: option --model: bad value '%s' (allowed: default, dipole, pair, pair-local, pair-gap, pair-hybrid, pair-resist, split-1, split-2, split-3, split-1-3b, split-2-3b, split-3-3b, split-P-3b-rem with P 1 to 3, split-3-3b-rem0, split-23-3b-rem, multi-P, multi-P-gap, multi-P-mom, multi-P-mom2 with P 1 to 4, multi-4-near1.25, multi-4-near1.5, contact)\n",
+        fprintf(stderr, "magsep validate %s: option --model: bad value '%s' (allowed: default, dipole, pair, pair-local, pair-gap, pair-hybrid, pair-resist, split-1, split-2, split-3, split-1-3b, split-2-3b, split-3-3b, split-P-3b-rem with P 1 to 3, split-3-3b-rem0, split-23-3b-rem, split-23-3b-rem-near1.25, split-23-3b-rem-near1.5, multi-P, multi-P-gap, multi-P-mom, multi-P-mom2 with P 1 to 4, multi-4-near1.25, multi-4-near1.5, contact)\n",
                 cmd, v ? v : "");
         return 0;
     }
@@ -250,7 +254,7 @@ int validate_cluster(int argc, char** argv)
     int nchi = 3, n = 10, samples = 20, csv = 0, nnf = 1, nf_given = 0, nmod = 0;
     enum { MAX_MODELS = 8 };
     int models[MAX_MODELS] = {-1, -1, -1, -1, -1, -1, -1, -1}; // --model LIST: study models, rows after the --near-field ones
-    char mnames[MAX_MODELS][24];
+    char mnames[MAX_MODELS][32];
     ms_near_field nfs[3] = {MS_NEAR_FIELD_NONE, MS_NEAR_FIELD_NONE, MS_NEAR_FIELD_NONE};
     double seedd = 1.0;
     for (int i = 0; i < argc; i++) {

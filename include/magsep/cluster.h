@@ -99,7 +99,9 @@ enum {
     MS_PAIR_MODEL_SPLIT2_3B_REM = 32,  ///< the same with p = 2
     MS_PAIR_MODEL_SPLIT3_3B_REM = 33,  ///< the same with p = 3
     MS_PAIR_MODEL_SPLIT3_3B_REM0 = 34, ///< MS_PAIR_MODEL_SPLIT3_3B_REM with both remainders driven by H0 (pairwise additive)
-    MS_PAIR_MODEL_SPLIT23_3B_REM = 35  ///< the mean of MS_PAIR_MODEL_SPLIT2_3B_REM and MS_PAIR_MODEL_SPLIT3_3B_REM (their errors alternate in sign with p)
+    MS_PAIR_MODEL_SPLIT23_3B_REM = 35, ///< the mean of MS_PAIR_MODEL_SPLIT2_3B_REM and MS_PAIR_MODEL_SPLIT3_3B_REM (their errors alternate in sign with p)
+    MS_PAIR_MODEL_SPLIT23_3B_REM_NEAR125 = 36, ///< MS_PAIR_MODEL_SPLIT23_3B_REM with its range cut to L/d = 1.25 and the degrees above the dipoles exchanged only between pairs closer than that (the others: dipoles only)
+    MS_PAIR_MODEL_SPLIT23_3B_REM_NEAR15 = 37   ///< the same at L/d = 1.5
 };
 
 /// Moments and forces of the study model kind for the cluster d (all radii and susceptibilities

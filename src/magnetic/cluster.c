@@ -549,19 +549,30 @@ static ms_status add_three_body(const ms_cluster_def* d, const cl_pair* Q, int n
     return MS_OK;
 }
 
-static ms_status split_impl(const ms_cluster_def* d, int p, double range, int Pmax, int three, ms_cluster_result* out);
+static ms_status split_impl(const ms_cluster_def* d, int p, double range, int Pmax, int three, double near,
+                            ms_cluster_result* out);
 
 ms_status ms_cluster_split(const ms_cluster_def* d, int p, double range, int Pmax, ms_cluster_result* out)
 {
-    return split_impl(d, p, range, Pmax, 0, out);
+    return split_impl(d, p, range, Pmax, 0, INFINITY, out);
 }
 
 ms_status ms_cluster_split_3body(const ms_cluster_def* d, int p, double range, int Pmax, ms_cluster_result* out)
 {
-    return split_impl(d, p, range, Pmax, 1, out);
+    return split_impl(d, p, range, Pmax, 1, INFINITY, out);
 }
 
-static ms_status split_impl(const ms_cluster_def* d, int p, double range, int Pmax, int three, ms_cluster_result* out)
+ms_status cluster_split_near(const ms_cluster_def* d, int p, double range, int three, double near, ms_cluster_result* out)
+{
+    if (!(near > 2.0)) return ms_error(MS_ERR_INPUT, "cluster split: near-pair distance %g radii (allowed: > 2)", near);
+    return split_impl(d, p, fmin(range > 2.0 ? range : 6.0, near), 0, three, near, out);
+}
+
+// near (radii): a pair whose centres are at least near x their mean radius apart keeps only the
+// dipole-dipole blocks of its coupling (S and dS; the degrees 2..p of the two spheres then see
+// each other only through closer pairs); INFINITY: every pair at order p.
+static ms_status split_impl(const ms_cluster_def* d, int p, double range, int Pmax, int three, double near,
+                            ms_cluster_result* out)
 {
     MS_TRY(check_def(d));
     if (!out) return ms_error(MS_ERR_INPUT, "cluster split: NULL output");
@@ -636,6 +647,11 @@ static ms_status split_impl(const ms_cluster_def* d, int p, double range, int Pm
                 }
                 ms_free(Sa, (2 * B2 + 2 * nX) * sizeof(double));
             }
+            if (st == MS_OK && !(r < 0.5 * near * (d->radius[i] + d->radius[s]))) // far: dipoles only
+                for (size_t rr = 0; rr < nl; rr++)
+                    for (size_t cc = 0; cc < nl; cc++)
+                        if (rr / Ul != cc / Ul && (rr % Ul >= 3 || cc % Ul >= 3))
+                            for (int t = 0; t < 4; t++) q->S[(size_t)t * B2 + rr * nl + cc] = 0.0;
         }
     if (st != MS_OK) goto done;
     // M = I + sum_pairs (S - I); the transpose for the adjoint.

@@ -314,7 +314,7 @@ ms_status ms_cluster_pair_model(const ms_cluster_def* d, int kind, double range,
     if (!d || !out) return ms_error(MS_ERR_INPUT, "pair model: NULL argument");
     if (d->n < 1 || d->n > MS_CLUSTER_MAX)
         return ms_error(MS_ERR_INPUT, "pair model: %d spheres (allowed: 1 to %d)", d->n, MS_CLUSTER_MAX);
-    if (kind < MS_PAIR_MODEL_DIPOLE || kind > MS_PAIR_MODEL_SPLIT23_3B_REM)
+    if (kind < MS_PAIR_MODEL_DIPOLE || kind > MS_PAIR_MODEL_SPLIT23_3B_REM_NEAR15)
         return ms_error(MS_ERR_INPUT, "pair model: unknown kind %d", kind);
     for (int i = 1; i < d->n; i++)
         if (d->radius[i] != d->radius[0] || d->chi[i] != d->chi[0])
@@ -325,10 +325,12 @@ ms_status ms_cluster_pair_model(const ms_cluster_def* d, int kind, double range,
     memset(out, 0, sizeof *out);
     if (kind == MS_PAIR_MODEL_RESIST) return resist_model(d, range, out);
     if (kind == MS_PAIR_MODEL_CONTACT) return ms_cluster_contact(d, 1e-3, 0, out);
-    if (kind == MS_PAIR_MODEL_SPLIT23_3B_REM) {
+    if (kind == MS_PAIR_MODEL_SPLIT23_3B_REM || kind == MS_PAIR_MODEL_SPLIT23_3B_REM_NEAR125 ||
+        kind == MS_PAIR_MODEL_SPLIT23_3B_REM_NEAR15) {
+        const double near = kind == MS_PAIR_MODEL_SPLIT23_3B_REM ? INFINITY : kind == MS_PAIR_MODEL_SPLIT23_3B_REM_NEAR125 ? 2.5 : 3.0;
         ms_cluster_result r2;
-        MS_TRY(cluster_split_rem(d, 2, 2, range, &r2));
-        MS_TRY(cluster_split_rem(d, 3, 2, range, out));
+        MS_TRY(cluster_split_rem(d, 2, 2, range, near, &r2));
+        MS_TRY(cluster_split_rem(d, 3, 2, range, near, out));
         for (int i = 0; i < d->n; i++)
             for (int c = 0; c < 3; c++) {
                 out->F[i][c] = 0.5 * (out->F[i][c] + r2.F[i][c]);
@@ -336,8 +338,8 @@ ms_status ms_cluster_pair_model(const ms_cluster_def* d, int kind, double range,
             }
         return MS_OK;
     }
-    if (kind == MS_PAIR_MODEL_SPLIT3_3B_REM0) return cluster_split_rem(d, 3, 0, range, out);
-    if (kind >= MS_PAIR_MODEL_SPLIT1_3B_REM) return cluster_split_rem(d, kind - MS_PAIR_MODEL_SPLIT1_3B_REM + 1, 2, range, out);
+    if (kind == MS_PAIR_MODEL_SPLIT3_3B_REM0) return cluster_split_rem(d, 3, 0, range, INFINITY, out);
+    if (kind >= MS_PAIR_MODEL_SPLIT1_3B_REM) return cluster_split_rem(d, kind - MS_PAIR_MODEL_SPLIT1_3B_REM + 1, 2, range, INFINITY, out);
     if (kind == MS_PAIR_MODEL_MULTI4_NEAR125) return cluster_multi_model(d, 4, 3, range, 2.5, out);
     if (kind == MS_PAIR_MODEL_MULTI4_NEAR15) return cluster_multi_model(d, 4, 3, range, 3.0, out);
     if (kind >= MS_PAIR_MODEL_MULTI1_MOMB) return cluster_multi_model(d, kind - MS_PAIR_MODEL_MULTI1_MOMB + 1, 3, range, INFINITY, out);

@@ -332,7 +332,7 @@ typedef struct sr_coef {
     double L, Apar, Aperp, Fpar, Fperp, T; // the split's isolated pair at centre distance L [a]
 } sr_coef;
 
-static ms_status split_pair_coef(const ms_cluster_def* d, int p, double range, double L, sr_coef* c)
+static ms_status split_pair_coef(const ms_cluster_def* d, int p, double range, double near, double L, sr_coef* c)
 {
     const double a = d->radius[0], V = 4.0 * PI * a * a * a, s = sqrt(0.5);
     const double H[3][3] = {{0.0, 0.0, 1.0}, {1.0, 0.0, 0.0}, {s, 0.0, s}};
@@ -345,7 +345,7 @@ static ms_status split_pair_coef(const ms_cluster_def* d, int p, double range, d
     ms_cluster_result r[3];
     for (int k = 0; k < 3; k++) {
         memcpy(q.H0, H[k], sizeof q.H0);
-        MS_TRY(ms_cluster_split(&q, p, range, 0, &r[k]));
+        MS_TRY(near == INFINITY ? ms_cluster_split(&q, p, range, 0, &r[k]) : cluster_split_near(&q, p, range, 0, near, &r[k]));
     }
     c->L = L;
     c->Apar = r[0].m[0][2] / V;
@@ -356,9 +356,10 @@ static ms_status split_pair_coef(const ms_cluster_def* d, int p, double range, d
     return MS_OK;
 }
 
-ms_status cluster_split_rem(const ms_cluster_def* d, int p, int drive, double range, ms_cluster_result* out)
+ms_status cluster_split_rem(const ms_cluster_def* d, int p, int drive, double range, double near, ms_cluster_result* out)
 {
-    MS_TRY(ms_cluster_split_3body(d, p, range, 0, out));
+    if (near != INFINITY) range = fmin(range, near);
+    MS_TRY(near == INFINITY ? ms_cluster_split_3body(d, p, range, 0, out) : cluster_split_near(d, p, range, 1, near, out));
     const int n = d->n;
     const double a = d->radius[0], chi = d->chi[0], V = 4.0 * PI * a * a * a;
     const int Pmax = 20; // ms_cluster_split's cap (Pmax <= 0)
@@ -381,7 +382,7 @@ ms_status cluster_split_rem(const ms_cluster_def* d, int p, int drive, double ra
             while (k < ncoef && !(fabs(split[k].L - Lc) < 1e-12)) k++;
             if (k == ncoef) {
                 if (ncoef == 8) return ms_error(MS_ERR_INPUT, "split model: more than 8 distinct capped pair distances");
-                MS_TRY(split_pair_coef(d, p, range, Lc, &split[k]));
+                MS_TRY(split_pair_coef(d, p, range, near, Lc, &split[k]));
                 MS_TRY(exact_pair(chi, Lc, &ex[k]));
                 ncoef++;
             }

@@ -18,7 +18,14 @@ ms_status cluster_multi_model(const ms_cluster_def* d, int p, int drive, double 
 /// order P was capped (gap below a/16: touching or nearly), the exact pair minus the split model's
 /// own isolated pair at that order: the forces' remainder driven by H0 (drive 0) or by the uniform
 /// field that gives the order-P pair the pair's mean moment (2); the moments' by H0. order is p.
-ms_status cluster_split_rem(const ms_cluster_def* d, int p, int drive, double range, ms_cluster_result* out);
+/// near (radii; INFINITY: off): cluster_split_near instead, the range cut to near.
+ms_status cluster_split_rem(const ms_cluster_def* d, int p, int drive, double range, double near, ms_cluster_result* out);
+
+/// ms_cluster_split (three = 0) or ms_cluster_split_3body (three = 1) with the range cut to near
+/// (radii, > 2) and every pair at least near x the mean radius apart coupled by its dipoles only
+/// (its coupling's blocks of degrees 2..p dropped): the degrees above the dipoles exchanged between
+/// close pairs only (cluster.c; docs/magnetics.md 6a, "The degrees above the dipoles on close pairs only").
+ms_status cluster_split_near(const ms_cluster_def* d, int p, double range, int three, double near, ms_cluster_result* out);
 
 /// ms_cluster_series with the coupling of spheres farther apart than near x their mean radius
 /// truncated to the dipoles (cluster.c); near = INFINITY is ms_cluster_series.
