@@ -37,6 +37,7 @@
 
 #include <complex.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -728,4 +729,146 @@ done:
     ms_free(work, (size_t)(npair > 0 ? npair : 1) * 4 * B2 * sizeof(double));
     ms_free(Q, (size_t)(npair > 0 ? npair : 1) * sizeof(cl_pair));
     return st;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The pair's coupling in its own frame (docs/magnetics.md 6a, "Cheaper blocks for a close pair").
+// Placed along z (source at the origin, target on +z), the translation keeps the azimuthal order:
+// the coefficient of O_n^m in L_j^k carries P_(j+n)^(m-k)(+-1), zero unless m = k, so in the
+// real layout the block couples (n, |m|, re/im) only to (j, |m|, same part), with the same
+// number for both parts. A pair along e is the z pair rotated by Q (Q z = e): B(e) = R B(z) R^-1,
+// R the rotation of the coefficients of each degree (multipoles and local expansions of this
+// normalisation transform alike: the pairing sum_m L_n^m O_n^(-m) of the force is invariant).
+
+#define PF_DEGMAX 8
+
+ms_status cluster_coupling_block(const ms_cluster_def* d, int p, int i, int s, double* B)
+{
+    if (!d || !B || p < 1 || p > PF_DEGMAX || i == s || i < 0 || s < 0 || i >= d->n || s >= d->n)
+        return ms_error(MS_ERR_INPUT, "cluster: coupling block of spheres %d <- %d at order %d (allowed: two different spheres, order 1 to %d)",
+                        i, s, p, PF_DEGMAX);
+    const size_t U1 = (size_t)p * (size_t)(p + 2);
+    double lnf[4 * PF_DEGMAX + 8];
+    for (int j = 0; j < 4 * PF_DEGMAX + 8; j++) lnf[j] = lgamma(j + 1.0);
+    m2l_geo g = {0};
+    MS_TRY(geo_alloc(&g, 2 * p + 1));
+    memset(B, 0, U1 * U1 * sizeof(double));
+    coupling_add(d, p, i, s, &g, lnf, B, U1, 1, 0, 0);
+    geo_free(&g);
+    return MS_OK;
+}
+
+// Real local coefficients (degree n, the layout of ridx) of a unit source at the unit vector u.
+static void pf_local(m2l_geo* g, const double* lnf, int n, const double* u, double* l)
+{
+    const double o[3] = {0.0, 0.0, 0.0};
+    geo_set(g, o, u);
+    for (int k = 0; k <= n; k++) {
+        const double complex c = m2l_coef(g, lnf, n, k, 0, 0, 0.0);
+        l[ridx(n, k, 0) - ridx(n, 0, 0)] = creal(c);
+        if (k > 0) l[ridx(n, k, 1) - ridx(n, 0, 0)] = cimag(c);
+    }
+}
+
+// X = Bm A^-1 for K x K row-major matrices (A overwritten), by Gauss-Jordan with partial pivoting on
+// A^T X^T = Bm^T.
+static int pf_right_divide(int K, double* A, const double* Bm, double* X)
+{
+    double T[(2 * PF_DEGMAX + 1) * (2 * PF_DEGMAX + 1)], Y[(2 * PF_DEGMAX + 1) * (2 * PF_DEGMAX + 1)];
+    for (int r = 0; r < K; r++)
+        for (int c = 0; c < K; c++) { T[r * K + c] = A[c * K + r]; Y[r * K + c] = Bm[c * K + r]; }
+    for (int c = 0; c < K; c++) {
+        int piv = c;
+        for (int r = c + 1; r < K; r++) if (fabs(T[r * K + c]) > fabs(T[piv * K + c])) piv = r;
+        if (!(fabs(T[piv * K + c]) > 1e-300)) return 0;
+        for (int k = 0; k < K; k++) {
+            double t = T[c * K + k]; T[c * K + k] = T[piv * K + k]; T[piv * K + k] = t;
+            t = Y[c * K + k]; Y[c * K + k] = Y[piv * K + k]; Y[piv * K + k] = t;
+        }
+        const double inv = 1.0 / T[c * K + c];
+        for (int k = 0; k < K; k++) { T[c * K + k] *= inv; Y[c * K + k] *= inv; }
+        for (int r = 0; r < K; r++) {
+            if (r == c) continue;
+            const double f = T[r * K + c];
+            if (f == 0.0) continue;
+            for (int k = 0; k < K; k++) { T[r * K + k] -= f * T[c * K + k]; Y[r * K + k] -= f * Y[c * K + k]; }
+        }
+    }
+    for (int r = 0; r < K; r++)
+        for (int c = 0; c < K; c++) X[r * K + c] = Y[c * K + r];
+    return 1;
+}
+
+ms_status cluster_rotation(const double* Q, int p, double* R, double* Rinv)
+{
+    if (!Q || !R || !Rinv || p < 1 || p > PF_DEGMAX)
+        return ms_error(MS_ERR_INPUT, "cluster: coefficient rotation at order %d (allowed: 1 to %d)", p, PF_DEGMAX);
+    double lnf[4 * PF_DEGMAX + 8];
+    for (int j = 0; j < 4 * PF_DEGMAX + 8; j++) lnf[j] = lgamma(j + 1.0);
+    m2l_geo g = {0};
+    MS_TRY(geo_alloc(&g, p));
+    ms_status st = MS_OK;
+    size_t off = 0;
+    for (int n = 1; n <= p && st == MS_OK; n++) {
+        // R maps the coefficients of a source at u to those of the source at Q u: R A = Bm, with the
+        // columns of A and Bm those of K = 2n + 1 directions (fixed pseudo-random ones: a regular
+        // pattern can make the K columns dependent; these give a well-conditioned A for n <= 8).
+        const int K = 2 * n + 1;
+        uint64_t sd = 0x9E3779B97F4A7C15ull * (uint64_t)n;
+        double A[(2 * PF_DEGMAX + 1) * (2 * PF_DEGMAX + 1)], Bm[(2 * PF_DEGMAX + 1) * (2 * PF_DEGMAX + 1)],
+            A2[(2 * PF_DEGMAX + 1) * (2 * PF_DEGMAX + 1)], l[2 * PF_DEGMAX + 1];
+        for (int s = 0; s < K; s++) {
+            sd = sd * 6364136223846793005ull + 1442695040888963407ull;
+            const double z = 2.0 * (double)(sd >> 11) * 0x1.0p-53 - 1.0;
+            sd = sd * 6364136223846793005ull + 1442695040888963407ull;
+            const double ph = 6.283185307179586 * (double)(sd >> 11) * 0x1.0p-53, rr = sqrt(fmax(0.0, 1.0 - z * z));
+            const double u[3] = {rr * cos(ph), rr * sin(ph), z};
+            double qu[3];
+            for (int c = 0; c < 3; c++) qu[c] = Q[3 * c] * u[0] + Q[3 * c + 1] * u[1] + Q[3 * c + 2] * u[2];
+            pf_local(&g, lnf, n, u, l);
+            for (int r = 0; r < K; r++) A[r * K + s] = l[r];
+            pf_local(&g, lnf, n, qu, l);
+            for (int r = 0; r < K; r++) Bm[r * K + s] = l[r];
+        }
+        memcpy(A2, A, sizeof A2);
+        if (!pf_right_divide(K, A, Bm, R + off) || !pf_right_divide(K, Bm, A2, Rinv + off))
+            st = ms_error(MS_ERR_INTERNAL, "cluster: coefficient rotation of degree %d singular", n);
+        off += (size_t)K * (size_t)K;
+    }
+    geo_free(&g);
+    return st;
+}
+
+void cluster_pair_frame_apply(int p, const double* R, const double* Rinv, const double* Bz, const double* x, double* y)
+{
+    const size_t U1 = (size_t)p * (size_t)(p + 2);
+    double xr[PF_DEGMAX * (PF_DEGMAX + 2)], yr[PF_DEGMAX * (PF_DEGMAX + 2)];
+    size_t off = 0;
+    for (int n = 1; n <= p; n++) { // into the pair's frame
+        const size_t K = (size_t)(2 * n + 1), b = ridx(n, 0, 0);
+        for (size_t r = 0; r < K; r++) {
+            double v = 0.0;
+            for (size_t c = 0; c < K; c++) v += Rinv[off + r * K + c] * x[b + c];
+            xr[b + r] = v;
+        }
+        off += K * K;
+    }
+    for (int j = 1; j <= p; j++) // the z translation: same |m|, same part
+        for (int k = 0; k <= j; k++)
+            for (int im = 0; im < (k > 0 ? 2 : 1); im++) {
+                const size_t r = ridx(j, k, im);
+                double v = 0.0;
+                for (int n = k > 1 ? k : 1; n <= p; n++) v += Bz[r * U1 + ridx(n, k, im)] * xr[ridx(n, k, im)];
+                yr[r] = v;
+            }
+    off = 0;
+    for (int n = 1; n <= p; n++) { // back
+        const size_t K = (size_t)(2 * n + 1), b = ridx(n, 0, 0);
+        for (size_t r = 0; r < K; r++) {
+            double v = 0.0;
+            for (size_t c = 0; c < K; c++) v += R[off + r * K + c] * yr[b + c];
+            y[b + r] += v;
+        }
+        off += K * K;
+    }
 }

@@ -31,6 +31,22 @@ ms_status cluster_split_near(const ms_cluster_def* d, int p, double range, int t
 /// truncated to the dipoles (cluster.c); near = INFINITY is ms_cluster_series.
 ms_status cluster_series_near(const ms_cluster_def* d, int p, double near, ms_cluster_result* out);
 
+/// The order-p (1..8) coupling of source s into target i as the cluster's system holds it (the rows
+/// of i, degrees 1..p, the columns of s; the scaled real unknowns of cluster.c): U1 x U1 row-major
+/// into B, U1 = p (p + 2) (cluster.c).
+ms_status cluster_coupling_block(const ms_cluster_def* d, int p, int i, int s, double* B);
+
+/// The rotation of the real coefficients of degrees 1..p (1..8) for the rotation Q of space
+/// (3 x 3 row-major, x -> Q x): the coefficients of the rotated field are R times the field's. R and
+/// its inverse Rinv hold one (2n + 1)^2 row-major block per degree n = 1..p, in order (cluster.c).
+ms_status cluster_rotation(const double* Q, int p, double* R, double* Rinv);
+
+/// y += R Bz Rinv x: the coupling of a pair along e = Q z applied in the pair's own frame, with
+/// R, Rinv from cluster_rotation(Q) and Bz the block of the same pair placed along +z
+/// (cluster_coupling_block; only its entries of equal azimuthal order and part are read: the
+/// others are zero along z). About 2 sum_n (2n + 1)^2 + (z entries) multiply-adds instead of U1^2.
+void cluster_pair_frame_apply(int p, const double* R, const double* Rinv, const double* Bz, const double* x, double* y);
+
 /// Largest change between two solutions of n spheres, relative to b's largest force component
 /// and largest moment component (cluster.c).
 double cluster_sol_change(const ms_cluster_result* a, const ms_cluster_result* b, int n);

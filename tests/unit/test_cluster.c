@@ -9,11 +9,13 @@
 #include "test_util.h"
 #include "unit/assert_ok.h"
 
+#include <stdlib.h>
 #include <string.h>
 
 #include "magsep/cluster.h"
 #include "magsep/multipole.h"
 #include "magsep/two_sphere.h"
+#include "magnetic/pair_multi.h"
 
 static const double PI = 3.14159265358979323846;
 
@@ -604,6 +606,55 @@ static void test_contact_bent(void** state)
 }
 
 // 12. Bad input is refused with the status of multipole.c.
+// The pair's coupling in its own frame (docs/magnetics.md 6a, "Cheaper blocks for a close pair"):
+// for a random unequal pair at orders 1 to 4, the block along z keeps the azimuthal order (every
+// entry between different |m| or parts is zero) and R Bz R^-1, applied by cluster_pair_frame_apply
+// with R for Q z = e, equals the dense block of the pair along e to 1e-12 of its largest entry, in
+// both directions of the pair.
+static void test_pair_frame(void** state)
+{
+    (void)state;
+    ms_cluster_def d = random_cluster(2, 5u);
+    for (int p = 1; p <= 4; p++)
+        for (int dir = 0; dir < 2; dir++) {
+            const int ti = dir, si = 1 - dir;
+            const size_t U1 = (size_t)p * (size_t)(p + 2);
+            double B[24 * 24], Bz[24 * 24], R[4 * 81], Ri[4 * 81], e[3], L = 0.0;
+            for (int c = 0; c < 3; c++) { e[c] = d.x[ti][c] - d.x[si][c]; L += e[c] * e[c]; }
+            L = sqrt(L);
+            for (int c = 0; c < 3; c++) e[c] /= L;
+            ASSERT_OK(cluster_coupling_block(&d, p, ti, si, B));
+            ms_cluster_def z = d; // the same pair along +z: target at L z, source at the origin
+            memset(z.x, 0, sizeof z.x);
+            z.x[ti][2] = L;
+            ASSERT_OK(cluster_coupling_block(&z, p, ti, si, Bz));
+            // Q = Rz(phi) Ry(theta): Q z = e.
+            const double th = acos(e[2]), ph = atan2(e[1], e[0]);
+            const double ct = cos(th), st = sin(th), cp = cos(ph), sp = sin(ph);
+            const double Q[9] = {cp * ct, -sp, cp * st, sp * ct, cp, sp * st, -st, 0.0, ct};
+            ASSERT_OK(cluster_rotation(Q, p, R, Ri));
+            double bmax = 0.0, zoff = 0.0, err = 0.0;
+            for (size_t k = 0; k < U1 * U1; k++) bmax = fmax(bmax, fabs(B[k]));
+            // |m| and part (0: re, 1: im) of a real unknown (the layout n^2 - 1 + (0 | 2m - 1 + im))
+            int am[24], part[24];
+            for (int n = 1, r = 0; n <= p; n++)
+                for (int k = 0; k < 2 * n + 1; k++, r++) { am[r] = (k + 1) / 2; part[r] = k > 0 && !(k & 1); }
+            for (size_t r = 0; r < U1; r++)
+                for (size_t c = 0; c < U1; c++)
+                    if (am[r] != am[c] || part[r] != part[c]) zoff = fmax(zoff, fabs(Bz[r * U1 + c]));
+            for (size_t c = 0; c < U1; c++) { // column c of R Bz R^-1 against column c of B
+                double x[24] = {0}, y[24] = {0};
+                x[c] = 1.0;
+                cluster_pair_frame_apply(p, R, Ri, Bz, x, y);
+                for (size_t r = 0; r < U1; r++) err = fmax(err, fabs(y[r] - B[r * U1 + c]));
+            }
+            print_message("pair frame p %d dir %d: |B| %.3e, z block off |m| %.1e, rotated - dense %.2e\n", p, dir, bmax, zoff, err / bmax);
+            assert_true(bmax > 1e-3);
+            assert_true(zoff <= 1e-14 * bmax);
+            assert_true(err <= 1e-12 * bmax);
+        }
+}
+
 static void test_bad_input(void** state)
 {
     (void)state;
@@ -623,6 +674,7 @@ static void test_bad_input(void** state)
 
 int main(void)
 {
+    if (getenv("MS_TEST_FILTER")) cmocka_set_test_filter(getenv("MS_TEST_FILTER"));
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_line_equals_coaxial),
         cmocka_unit_test(test_pair_converged),
@@ -636,6 +688,7 @@ int main(void)
         cmocka_unit_test(test_multi_models),
         cmocka_unit_test(test_contact_reference),
         cmocka_unit_test(test_contact_bent),
+        cmocka_unit_test(test_pair_frame),
         cmocka_unit_test(test_bad_input),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
