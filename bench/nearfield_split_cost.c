@@ -156,6 +156,26 @@ static void dip_force(const rec_t* restrict r, const double* restrict m, double*
     }
 }
 
+
+// The far pairs' dipole cycle applied to V moment vectors at once (V = 4: the p = 2 and p = 3
+// systems and their adjoints iterated together, sharing the record and the indices).
+static void dip_cycle_v(int V, const rec_t* restrict r, const double* restrict m, double* restrict h)
+{
+    for (int q = 0; q < npair; q++) {
+        const int i = pairs[q].i, j = pairs[q].j;
+        const double* nn = r[q].n;
+        for (int v = 0; v < V; v++) {
+            const double* mi = &m[(size_t)(V * i + v) * 3];
+            const double* mj = &m[(size_t)(V * j + v) * 3];
+            const double nmj = nn[0] * mj[0] + nn[1] * mj[1] + nn[2] * mj[2];
+            const double nmi = nn[0] * mi[0] + nn[1] * mi[1] + nn[2] * mi[2];
+            for (int c = 0; c < 3; c++) {
+                h[(size_t)(V * i + v) * 3 + c] += r[q].c * (3.0 * nmj * nn[c] - mj[c]);
+                h[(size_t)(V * j + v) * 3 + c] += r[q].c * (3.0 * nmi * nn[c] - mi[c]);
+            }
+        }
+    }
+}
 // ---- the split models' block products ------------------------------------------------------------
 static void blk_cycle(int U, const double* restrict B, const double* restrict sg, const double* restrict xv,
                       double* restrict y)
@@ -221,6 +241,128 @@ static void ds_sweep(int U, const double* restrict D, const double* restrict xv,
     }
 }
 
+
+// ---- the close pairs' blocks in the pair's own frame (docs/magnetics.md 6a, "Cheaper blocks") ----
+// Along the line of centres the translation keeps the azimuthal order: rotate both spheres'
+// coefficients into the pair frame (Rinv, one (2n+1)^2 block per degree), translate along z (per
+// |m| a small matrix over the degrees n >= max(1, |m|), applied to the re and im parts alike;
+// i <- j and j <- i), rotate back (R). Per close pair per record: R, Rinv (2 sum_n (2n+1)^2),
+// the z entries of both directions (2 nz). src/magnetic/cluster.c, cluster_pair_frame_apply, is the
+// tested form of one direction.
+static int rot_len(int p) { int s = 0; for (int n = 1; n <= p; n++) s += (2 * n + 1) * (2 * n + 1); return s; }
+static int z_len(int p) { int s = 0; for (int k = 0; k <= p; k++) { const int c = p - (k > 1 ? k : 1) + 1; s += c * c; } return s; }
+static int ridx_b(int n, int k, int im) { return n * n - 1 + (k == 0 ? 0 : 2 * k - 1 + im); }
+
+static void rot_in(int p, const double* restrict Ri, const double* restrict x, double* restrict xr)
+{
+    for (int n = 1, off = 0; n <= p; off += (2 * n + 1) * (2 * n + 1), n++) {
+        const int K = 2 * n + 1, b = n * n - 1;
+        for (int r = 0; r < K; r++) {
+            double v = 0.0;
+            for (int c = 0; c < K; c++) v += Ri[off + r * K + c] * x[b + c];
+            xr[b + r] = v;
+        }
+    }
+}
+
+static void rot_out(int p, const double* restrict R, const double* restrict yr, double* restrict y)
+{
+    for (int n = 1, off = 0; n <= p; off += (2 * n + 1) * (2 * n + 1), n++) {
+        const int K = 2 * n + 1, b = n * n - 1;
+        for (int r = 0; r < K; r++) {
+            double v = 0.0;
+            for (int c = 0; c < K; c++) v += R[off + r * K + c] * yr[b + c];
+            y[b + r] += v;
+        }
+    }
+}
+
+static void z_apply(int p, const double* restrict z, const double* restrict xr, double* restrict yr)
+{
+    for (int k = 0, off = 0; k <= p; k++) {
+        const int n0 = k > 1 ? k : 1, c = p - n0 + 1;
+        for (int im = 0; im < (k > 0 ? 2 : 1); im++)
+            for (int j = n0; j <= p; j++) {
+                double v = 0.0;
+                for (int n = n0; n <= p; n++) v += z[off + (j - n0) * c + (n - n0)] * xr[ridx_b(n, k, im)];
+                yr[ridx_b(j, k, im)] = v;
+            }
+        off += c * c;
+    }
+}
+
+static void rot_cycle(int p, const double* restrict RR, const double* restrict Z, const double* restrict xv,
+                      double* restrict y)
+{
+    const int U = p * (p + 2), rl = rot_len(p), zl = z_len(p);
+    double xi[24], xj[24], yi[24], yj[24];
+    for (int q = 0; q < nclose; q++) {
+        const int i = close_p[q].i, j = close_p[q].j;
+        const double* R = &RR[(size_t)q * 2 * rl];
+        const double* z = &Z[(size_t)q * 2 * zl];
+        rot_in(p, R + rl, &xv[(size_t)i * U], xi);
+        rot_in(p, R + rl, &xv[(size_t)j * U], xj);
+        z_apply(p, z, xj, yi);
+        z_apply(p, z + zl, xi, yj);
+        rot_out(p, R, yi, &y[(size_t)i * U]);
+        rot_out(p, R, yj, &y[(size_t)j * U]);
+    }
+}
+
+// y . (dS/dr_c) x per close pair in the pair frame: S = R Sz(L) R^-1 with Sz m-diagonal (2 U1 x 2 U1:
+// the self and the cross blocks), so along the line y'.Sz'(L) x' and across it, for the two axes t
+// normal to the line, y'.[Sz, G_t] x'/L with G_t the generator of the rotation about t (couples m
+// to m +- 1 within a degree: 2 (2n + 1) entries per degree); x', y' the rotated vectors. Counted:
+// the four rotations, Sz x', Sz' x', Sz (G_t x') and G_t^T y' for both t, and the dots.
+static void ds_rot(int p, const double* restrict RR, const double* restrict Z, const double* restrict G,
+                   const double* restrict xv, const double* restrict yv, double* restrict f)
+{
+    const int U = p * (p + 2), rl = rot_len(p), zl = z_len(p);
+    double x2[48], y2[48], sx[48], dsx[48], gx[2][48], gy[2][48], sgx[48];
+    for (int q = 0; q < nclose; q++) {
+        const int i = close_p[q].i, j = close_p[q].j;
+        const double* Ri = &RR[(size_t)q * 2 * rl + rl];
+        const double* z = &Z[(size_t)q * 2 * zl]; // stands for the four blocks of Sz and of Sz'
+        rot_in(p, Ri, &xv[(size_t)i * U], x2);
+        rot_in(p, Ri, &xv[(size_t)j * U], x2 + U);
+        rot_in(p, Ri, &yv[(size_t)i * U], y2);
+        rot_in(p, Ri, &yv[(size_t)j * U], y2 + U);
+        for (int h = 0; h < 2; h++) { // Sz x' and Sz' x' (self + cross blocks, both spheres)
+            double* o = h ? dsx : sx;
+            z_apply(p, z, x2, o);
+            z_apply(p, z, x2 + U, o + U);
+            double t[24];
+            z_apply(p, z + zl, x2 + U, t);
+            for (int k = 0; k < U; k++) o[k] += t[k];
+            z_apply(p, z + zl, x2, t);
+            for (int k = 0; k < U; k++) o[U + k] += t[k];
+        }
+        for (int a = 0; a < 2; a++) // G_t x', G_t^T y': two entries per row (m -> m +- 1)
+            for (int r = 0; r < 2 * U; r++) {
+                const int r1 = r + 1 < 2 * U ? r + 1 : r, r2 = r >= 2 ? r - 2 : r;
+                gx[a][r] = G[a * 2 * U * 2 + 2 * r] * x2[r1] + G[a * 2 * U * 2 + 2 * r + 1] * x2[r2];
+                gy[a][r] = G[a * 2 * U * 2 + 2 * r] * y2[r1] + G[a * 2 * U * 2 + 2 * r + 1] * y2[r2];
+            }
+        double fe = 0.0, ft[2] = {0.0, 0.0};
+        for (int k = 0; k < 2 * U; k++) fe += y2[k] * dsx[k];
+        for (int a = 0; a < 2; a++) {
+            z_apply(p, z, gx[a], sgx); // Sz (G x'), the self and cross parts as above
+            z_apply(p, z, gx[a] + U, sgx + U);
+            double t[24];
+            z_apply(p, z + zl, gx[a] + U, t);
+            for (int k = 0; k < U; k++) sgx[k] += t[k];
+            z_apply(p, z + zl, gx[a], t);
+            for (int k = 0; k < U; k++) sgx[U + k] += t[k];
+            for (int k = 0; k < 2 * U; k++) ft[a] += y2[k] * sgx[k] - gy[a][k] * sx[k];
+        }
+        for (int c = 0; c < 3; c++) { // back to the lab frame: e and the two normals (a 3 x 3 rotation)
+            const double v = Ri[c] * fe + Ri[3 + c] * ft[0] + Ri[6 + c] * ft[1];
+            f[3 * i + c] += v;
+            f[3 * j + c] -= v;
+        }
+    }
+}
+
 static double* rand_block(size_t count, double scale)
 {
     double* b = xalloc(count * sizeof(double));
@@ -242,7 +384,7 @@ int main(int argc, char** argv)
     const double lc = argc > 4 ? atof(argv[4]) : 1.25;
     const int reps = argc > 5 ? atoi(argv[5]) : 3;
     const int C = argc > 6 ? atoi(argv[6]) : 4;
-    double tm[4][3] = {{0}}, dns[3];
+    double tm[4][3] = {{0}}, tmx[4][6] = {{0}}, dns[3];
     if (n < 2 || n > 200000 || !(phi > 0.0 && phi < 0.5) || !(rc >= 1.0) || !(lc >= 1.0 && lc <= rc) || reps < 1 || C < 1) {
         fprintf(stderr, "nearfield_split_cost: n %d (2..200000), phi %g (0..0.5), rc %g (>= 1), lc %g (1..rc), reps %d (>= 1), cycles %d (>= 1)\n",
                 n, phi, rc, lc, reps, C);
@@ -267,6 +409,21 @@ int main(int argc, char** argv)
         double t3 = cpu_s();
         best[0] = fmin(best[0], t1 - t0); best[1] = fmin(best[1], t2 - t1); best[2] = fmin(best[2], t3 - t2);
     }
+    double best4 = 1e30;
+    {
+        double* m4 = rand_block(12 * (size_t)n, 1.0);
+        double* h4 = xalloc(sizeof(double) * 12 * (size_t)n);
+        for (int r = 0; r < reps; r++) {
+            double t0 = cpu_s();
+            for (int s = 0; s < sweeps; s++) { dip_cycle(rec, m, h); relax(3 * (size_t)n, m, h); }
+            double t1 = cpu_s();
+            for (int s = 0; s < sweeps; s++) { dip_cycle_v(4, rec, m4, h4); relax(12 * (size_t)n, m4, h4); }
+            double t2 = cpu_s();
+            best[1] = fmin(best[1], t1 - t0); best4 = fmin(best4, t2 - t1);
+        }
+        free(m4); free(h4);
+    }
+    const double dns4 = 1e9 * best4 / sweeps / npair;
     const char* dn[3] = {"dip-geom", "dip-cycle", "dip-force"};
     const double df[3] = {25, 36, 44};
     for (int k = 0; k < 3; k++) {
@@ -274,6 +431,7 @@ int main(int argc, char** argv)
         dns[k] = ns;
         printf("%-10s %6d %12.2f %12.0f %10.2f\n", dn[k], 3, ns, df[k], df[k] / ns);
     }
+    printf("%-10s %6d %12.2f %12.0f %10.2f\n", "dip-cyc4", 12, dns4, 144.0, 144.0 / dns4);
     for (int p = 1; p <= 3; p++) {
         const int U = p * (p + 2), W = 2 * U;
         double sg[24];
@@ -286,8 +444,12 @@ int main(int argc, char** argv)
         double* xv = rand_block((size_t)n * U, 1.0);
         double* yv = xalloc(sizeof(double) * (size_t)n * U);
         double* f = xalloc(sizeof(double) * 3 * (size_t)n);
-        double bb[3] = {1e30, 1e30, 1e30};
-        for (int r = 0; r < reps; r++) {
+        const int rl = rot_len(p), zl = z_len(p);
+        double* RR = rand_block((size_t)(nclose + 1) * 2 * rl, 1.0 / (2 * p + 1));
+        double* ZZ = rand_block((size_t)(nclose + 1) * 2 * zl, sc);
+        double* GG = rand_block((size_t)2 * 2 * W * 2, 1.0);
+        double bb[5] = {1e30, 1e30, 1e30, 1e30, 1e30}, bl[2] = {1e30, 1e30}; // bl: the dense blocks on the close pairs only
+        for (int r = 0; r < reps; r++) { // alternated: dense and rotated in each repetition
             double t0 = cpu_s();
             for (int s = 0; s < sweeps; s++) { blk_cycle(U, B, sg, xv, yv); relax((size_t)n * U, xv, yv); }
             double t1 = cpu_s();
@@ -295,18 +457,37 @@ int main(int argc, char** argv)
             double t2 = cpu_s();
             for (int s = 0; s < sweeps; s++) ds_sweep(U, D, xv, xv, f);
             double t3 = cpu_s();
+            for (int s = 0; s < sweeps; s++) { rot_cycle(p, RR, ZZ, xv, yv); relax((size_t)n * U, xv, yv); }
+            double t4 = cpu_s();
+            for (int s = 0; s < sweeps; s++) ds_rot(p, RR, ZZ, GG, xv, xv, f);
+            double t5 = cpu_s();
+            const int npair0 = npair; const pair_t* p0 = pairs;
+            npair = nclose; pairs = close_p; // the dense block kernel over the close pairs alone
+            for (int s = 0; s < sweeps; s++) { blk_cycle(U, B, sg, xv, yv); relax((size_t)n * U, xv, yv); }
+            npair = npair0; pairs = (pair_t*)p0;
+            double t6 = cpu_s();
             bb[0] = fmin(bb[0], t1 - t0); bb[1] = fmin(bb[1], t2 - t1); bb[2] = fmin(bb[2], t3 - t2);
+            bb[3] = fmin(bb[3], t4 - t3); bb[4] = fmin(bb[4], t5 - t4); bl[0] = fmin(bl[0], t6 - t5);
         }
-        const double items[3] = {(double)npair, (double)ntri, (double)nclose};
-        const double fl[3] = {4.0 * U * U, 4.0 * U * U, 24.0 * U * U};
-        const char* nm[3] = {"blk", "tri", "dS"};
-        for (int k = 0; k < 3; k++) tm[p][k] = items[k] > 0 ? 1e9 * bb[k] / sweeps / items[k] : 0.0;
-        for (int k = 0; k < 3; k++) {
+        (void)bl[1];
+        const double items[6] = {(double)npair, (double)ntri, (double)nclose, (double)nclose, (double)nclose, (double)nclose};
+        bb[5 - 5] = bb[0];
+        double b6[6] = {bb[0], bb[1], bb[2], bb[3], bb[4], bl[0]};
+        // flops: rot both ways 2 (2 rot_len in + 2 z_len-applied + 2 rot_len out) multiply-adds
+        double zf = 0.0; // multiply-adds of one z_apply
+        for (int k = 0; k <= p; k++) { const int c = p - (k > 1 ? k : 1) + 1; zf += (k > 0 ? 2.0 : 1.0) * c * c; }
+        const double rotf = 2.0 * (4.0 * rl + 2.0 * zf);
+        const double dsrf = 2.0 * (4.0 * rl + 16.0 * zf + 16.0 * W + 5.0 * W + 9.0);
+        const double fl[6] = {4.0 * U * U, 4.0 * U * U, 24.0 * U * U, rotf, dsrf, 4.0 * U * U};
+        const char* nm[6] = {"blk", "tri", "dS", "rot", "dSrot", "blkclose"};
+        for (int k = 0; k < 6; k++) tmx[p][k] = items[k] > 0 ? 1e9 * b6[k] / sweeps / items[k] : 0.0;
+        for (int k = 0; k < 3; k++) tm[p][k] = tmx[p][k];
+        for (int k = 0; k < 6; k++) {
             if (items[k] == 0) continue;
-            const double ns = 1e9 * bb[k] / sweeps / items[k];
+            const double ns = 1e9 * b6[k] / sweeps / items[k];
             printf("%s-%d%*s %6d %12.2f %12.0f %10.2f\n", nm[k], p, (int)(8 - strlen(nm[k])), "", U, ns, fl[k], fl[k] / ns);
         }
-        free(B); free(C); free(D); free(xv); free(yv); free(f);
+        free(B); free(C); free(D); free(xv); free(yv); free(f); free(RR); free(ZZ); free(GG);
     }
     // A step per pair: the dipoles' geometry + C cycles + force; a split-p-3b model at least 2 C
     // cycles (the moments and the adjoint of its forces) of the pair and triplet blocks plus one
@@ -328,6 +509,24 @@ int main(int argc, char** argv)
     }
     printf("split-23-3b-rem (p = 2 and 3): %.1f ns (%.1f x); near only: %.1f ns (%.1f x); target 1.3 x\n", sum23,
            sum23 / dstep, near23, near23 / dstep);
+    // The same near-only step with the close pairs' blocks and dS in the pair frame (rot, dSrot),
+    // and with the dense blocks timed over the close pairs alone (blkclose: the same memory traffic).
+    double nearr23 = 0.0, neard23 = 0.0;
+    for (int p = 2; p <= 3; p++) {
+        const double nr = 2.0 * C * (cp * tmx[p][3] + (1.0 - cp) * dns[1] + tp * tm[p][1]) + cp * tmx[p][4];
+        const double nd = 2.0 * C * (cp * tmx[p][5] + (1.0 - cp) * dns[1] + tp * tm[p][1]) + cp * tm[p][2];
+        const double far = 2.0 * C * (1.0 - cp) * dns[1];
+        nearr23 += nr; neard23 += nd;
+        printf("split-%d-3b near only: dense (close pairs timed alone) %.1f ns (%.2f x), pair frame %.1f ns (%.2f x); of which the far pairs' dipole cycles %.1f ns (%.2f x)\n",
+               p, nd, nd / dstep, nr, nr / dstep, far, far / dstep);
+    }
+    printf("split-23-3b-rem near only: dense %.1f ns (%.2f x), pair frame %.1f ns (%.2f x)\n", neard23, neard23 / dstep, nearr23,
+           nearr23 / dstep);
+    // Both models and their adjoints iterated together: C sweeps of the four-vector far cycle.
+    double sh = C * (1.0 - cp) * dns4;
+    for (int p = 2; p <= 3; p++) sh += 2.0 * C * (cp * tmx[p][5] + tp * tm[p][1]) + cp * tm[p][2];
+    printf("split-23-3b-rem near only, the four systems sharing the far sweep (dip-cyc4), dense close blocks: %.1f ns (%.2f x); the far sweep alone %.2f x\n",
+           sh, sh / dstep, C * (1.0 - cp) * dns4 / dstep);
     double chk = 0.0;
     for (int k = 0; k < 3 * n; k++) chk += m[k] + h[k];
     printf("checksum %.6e\n", chk); // keeps the sweeps from being optimised away
