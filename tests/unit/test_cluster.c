@@ -655,6 +655,47 @@ static void test_pair_frame(void** state)
         }
 }
 
+// The close-pairs-only split (split-23-3b-rem-near1.25, -near1.5; docs/magnetics.md 6a): an
+// isolated oblique pair at L/d = 1.3 is beyond the first's range, so its coupling is cut to the
+// dipoles (the order-1 series: point dipoles; moments to 1e-12, forces, which the split takes from
+// differences of its blocks, to 1e-7), and inside the second's, where it is the
+// full model's pair (split-23-3b-rem, the exact pair, to 1e-12 of the largest component).
+static void test_split_near(void** state)
+{
+    (void)state;
+    ms_cluster_def d = oblique_pair();
+    double e[3], L = 0.0;
+    for (int c = 0; c < 3; c++) { e[c] = d.x[1][c] - d.x[0][c]; L += e[c] * e[c]; }
+    L = sqrt(L);
+    for (int c = 0; c < 3; c++) d.x[1][c] = d.x[0][c] + 2.6 * e[c] / L;
+    d.chi[0] = d.chi[1] = 10.0;
+    ms_cluster_result a, b, r;
+    ASSERT_OK(ms_cluster_series(&d, 1, &a));
+    ASSERT_OK(ms_cluster_pair_model(&d, MS_PAIR_MODEL_SPLIT23_3B_REM, 0.0, &b));
+    double fs = 0.0, ms = 0.0, dfa = 0.0, dab = 0.0;
+    for (int i = 0; i < 2; i++)
+        for (int c = 0; c < 3; c++) {
+            fs = fmax(fs, fabs(b.F[i][c]));
+            ms = fmax(ms, fabs(b.m[i][c]));
+            dab = fmax(dab, fabs(a.F[i][c] - b.F[i][c]));
+        }
+    assert_true(dab > 0.01 * fs); // the dipole pair and the exact pair differ at this distance
+    ASSERT_OK(ms_cluster_pair_model(&d, MS_PAIR_MODEL_SPLIT23_3B_REM_NEAR125, 0.0, &r));
+    for (int i = 0; i < 2; i++)
+        for (int c = 0; c < 3; c++) {
+            ASSERT_ABS(r.F[i][c], a.F[i][c], 1e-7 * fs); // the split's forces: differences of its blocks (1e-4 a)
+            ASSERT_ABS(r.m[i][c], a.m[i][c], 1e-12 * ms);
+            dfa = fmax(dfa, fabs(r.F[i][c] - a.F[i][c]));
+        }
+    ASSERT_OK(ms_cluster_pair_model(&d, MS_PAIR_MODEL_SPLIT23_3B_REM_NEAR15, 0.0, &r));
+    for (int i = 0; i < 2; i++)
+        for (int c = 0; c < 3; c++) {
+            ASSERT_ABS(r.F[i][c], b.F[i][c], 1e-12 * fs);
+            ASSERT_ABS(r.m[i][c], b.m[i][c], 1e-12 * ms);
+        }
+    print_message("split near: dipole pair vs exact %.2e, near1.25 vs dipoles %.1e (of the largest force)\n", dab / fs, dfa / fs);
+}
+
 static void test_bad_input(void** state)
 {
     (void)state;
@@ -689,6 +730,7 @@ int main(void)
         cmocka_unit_test(test_contact_reference),
         cmocka_unit_test(test_contact_bent),
         cmocka_unit_test(test_pair_frame),
+        cmocka_unit_test(test_split_near),
         cmocka_unit_test(test_bad_input),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
