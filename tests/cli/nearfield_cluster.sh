@@ -83,6 +83,17 @@ assert e < 1e-3, e  # the exact side is converged to 1e-4; the model's pair is e
 print("ok", e)
 PY
 check "validate cluster --model multi-4-mom2: an isolated pair is exact ($(cat pmu.txt))" grep -q ok pmu.txt
+# The close-pairs-only split (24 characters, the longest model name): pairs at L/d 1.05-1.1 are
+# inside its range of 1.25 d, so an isolated pair is exact.
+run_cli psn validate cluster --n 2 --chi 10 --samples 2 --model split-23-3b-rem-near1.25 --csv
+expect_rc 0 "validate cluster --model split-23-3b-rem-near1.25"
+"$PY" - psn.out > psn.txt 2>&1 <<'PY'
+import csv, sys
+e = max(float(r["rel_err"]) for r in csv.DictReader(open(sys.argv[1])))
+assert e < 1e-3, e
+print("ok", e)
+PY
+check "validate cluster --model split-23-3b-rem-near1.25: an isolated close pair is exact ($(cat psn.txt))" grep -q ok psn.txt
 # --model-range reaches the study models: the same pairs (L/d 1.05 to 1.1) exact with the
 # default range (3 d) and uncorrected (split-3-3b's dipoles and octupoles alone, > 1% off) with a
 # range of 1.02 d; a range below 1 d is refused.
