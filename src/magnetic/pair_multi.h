@@ -18,11 +18,34 @@ ms_status cluster_multi_model(const ms_cluster_def* d, int p, int drive, double 
 /// order P was capped (gap below a/16: touching or nearly), the exact pair minus the split model's
 /// own isolated pair at that order: the forces' remainder driven by H0 (drive 0) or by the uniform
 /// field that gives the order-P pair the pair's mean moment (2); the moments' by H0. order is p.
-ms_status cluster_split_rem(const ms_cluster_def* d, int p, int drive, double range, ms_cluster_result* out);
+/// near (radii; INFINITY: off): cluster_split_near instead, the range cut to near.
+ms_status cluster_split_rem(const ms_cluster_def* d, int p, int drive, double range, double near, ms_cluster_result* out);
+
+/// ms_cluster_split (three = 0) or ms_cluster_split_3body (three = 1) with the range cut to near
+/// (radii, > 2) and every pair at least near x the mean radius apart coupled by its dipoles only
+/// (its coupling's blocks of degrees 2..p dropped): the degrees above the dipoles exchanged between
+/// close pairs only (cluster.c; docs/magnetics.md 6a, "The degrees above the dipoles on close pairs only").
+ms_status cluster_split_near(const ms_cluster_def* d, int p, double range, int three, double near, ms_cluster_result* out);
 
 /// ms_cluster_series with the coupling of spheres farther apart than near x their mean radius
 /// truncated to the dipoles (cluster.c); near = INFINITY is ms_cluster_series.
 ms_status cluster_series_near(const ms_cluster_def* d, int p, double near, ms_cluster_result* out);
+
+/// The order-p (1..8) coupling of source s into target i as the cluster's system holds it (the rows
+/// of i, degrees 1..p, the columns of s; the scaled real unknowns of cluster.c): U1 x U1 row-major
+/// into B, U1 = p (p + 2) (cluster.c).
+ms_status cluster_coupling_block(const ms_cluster_def* d, int p, int i, int s, double* B);
+
+/// The rotation of the real coefficients of degrees 1..p (1..8) for the rotation Q of space
+/// (3 x 3 row-major, x -> Q x): the coefficients of the rotated field are R times the field's. R and
+/// its inverse Rinv hold one (2n + 1)^2 row-major block per degree n = 1..p, in order (cluster.c).
+ms_status cluster_rotation(const double* Q, int p, double* R, double* Rinv);
+
+/// y += R Bz Rinv x: the coupling of a pair along e = Q z applied in the pair's own frame, with
+/// R, Rinv from cluster_rotation(Q) and Bz the block of the same pair placed along +z
+/// (cluster_coupling_block; only its entries of equal azimuthal order and part are read: the
+/// others are zero along z). About 2 sum_n (2n + 1)^2 + (z entries) multiply-adds instead of U1^2.
+void cluster_pair_frame_apply(int p, const double* R, const double* Rinv, const double* Bz, const double* x, double* y);
 
 /// Largest change between two solutions of n spheres, relative to b's largest force component
 /// and largest moment component (cluster.c).
