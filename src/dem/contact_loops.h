@@ -23,6 +23,10 @@ static void CONTACT_LOOP(half_pairs)(ms_world* w, dem_contact_sums* s)
     double* restrict f = w->p.f; double* restrict t = w->p.t;
     const bool pc = w->def.particle_contacts; // off: particles pass through each other (walls still act)
     const bool direct = contact_direct(w, n);
+    // Off: no pair is visited. No spring is ever made then (the list build carries only nonzero
+    // springs, so every touch flag stays 0), and the loop below would only find each pair apart:
+    // bitwise the same forces without the walk over the list.
+    if (!pc) { s->contacts = 0; s->max_overlap = 0.0; return; }
 #ifdef CONTACT_BATCHED
     // one law, no rolling friction: the batched vector loop on an AVX2 CPU (contact.c)
     if (pc && !w->any_rolling && core_simd_avx2()) { CONTACT_BATCHED(w, s, direct); return; }
@@ -132,8 +136,9 @@ static void CONTACT_LOOP(full)(ms_world* w, dem_contact_sums* s)
     for (size_t i = 0; i < n; i++) {
         MS_PAR_NOTE(DEM_ORDERED_CONTACTS, i == 0);
         double F[3] = {0, 0, 0}, U[3] = {0, 0, 0}, R[3] = {0, 0, 0};
+        // (contacts off: the pairs are not visited, their springs stay zero; see half_pairs)
 #define CONTACT_SEG(eval, lo, hi) full_segment(&K, eval, L, pc, i, lo, hi, F, U, R, &maxov, &contacts);
-        CONTACT_ROW(L->start, L->seg, i)
+        if (pc) CONTACT_ROW(L->start, L->seg, i)
 #undef CONTACT_SEG
 #define CONTACT_SEG(eval, lo, hi) walls_of(&K, eval, i, lo, hi, F, U, R, &wmax, &wc);
         CONTACT_ROW(K.wstart, K.wseg, i)

@@ -141,13 +141,15 @@ ms_status ms_magnetic_attach(ms_world* w, const ms_magnetic_def* d, const ms_fie
     M->fh_builds = M->fh_ckpt = -1;
     M->tix_builds = -1;
     M->t_last = M->t_prev = M->t_prev2 = -INFINITY;
-    M->ntot_topo = -1.0;
     // the module's particle columns (docs/architecture.md, "Per-particle data"): moment, hloc,
     // fmag saved in checkpoints and sent with a migrating particle (ghost moments are refreshed
     // by the back-end); the extrapolation history moment_prev (and moment_prev2) travels too, so
     // the warm start survives a list build (the only time particles move between ranks or rows;
     // mutual.c keeps the count of evaluations then unless the particle count changed), but is
-    // not saved: a checkpoint starts that count again, as a restart does. With a slower
+    // not saved: a checkpoint starts that count again, as a restart does. Each particle also
+    // counts its own evaluations (moment_nev, travelling, not saved: 0 for a new particle and
+    // after a restart), so that one inserted while the lists keep the history starts from its
+    // last moment or law(H0), never from an extrapolation through the zero moments before it. With a slower
     // interaction clock (def.interaction_every) the held interaction field and pair force travel
     // with their particles but are not checkpointed: a checkpoint forces a list build, and the
     // step after a build evaluates the interactions anew (mutual.c), in the restarted run too.
@@ -156,14 +158,16 @@ ms_status ms_magnetic_attach(ms_world* w, const ms_magnetic_def* d, const ms_fie
                                            {"fmag", DEM_COL_F64, 3, true, DEM_COL_TRAVELS},
                                            {"moment_prev", DEM_COL_F64, 3, false, DEM_COL_TRAVELS}};
     static const dem_column_def prev2 = {"moment_prev2", DEM_COL_F64, 3, false, DEM_COL_TRAVELS};
+    static const dem_column_def nev = {"moment_nev", DEM_COL_U8, 1, false, DEM_COL_TRAVELS};
     static const dem_column_def held[2] = {{"hint_held", DEM_COL_F64, 3, false, DEM_COL_TRAVELS},
                                            {"fpair_held", DEM_COL_F64, 3, false, DEM_COL_TRAVELS}};
-    M->col_hint = M->col_fpair = M->col_mprev2 = -1;
+    M->col_hint = M->col_fpair = M->col_mprev2 = M->col_nev = -1;
     ms_status st = dem_column_add(w, &cols[0], &M->col_moment);
     if (st == MS_OK) st = dem_column_add(w, &cols[1], &M->col_hloc);
     if (st == MS_OK) st = dem_column_add(w, &cols[2], &M->col_fmag);
     if (st == MS_OK) st = dem_column_add(w, &cols[3], &M->col_mprev);
     if (st == MS_OK && d->extrapolate && d->predictor == 1) st = dem_column_add(w, &prev2, &M->col_mprev2);
+    if (st == MS_OK && d->extrapolate) st = dem_column_add(w, &nev, &M->col_nev);
     if (st == MS_OK && d->interaction_every != 1 && d->model != MS_INTERACT_NONE) { // only runs that hold need them
         st = dem_column_add(w, &held[0], &M->col_hint);
         if (st == MS_OK) st = dem_column_add(w, &held[1], &M->col_fpair);

@@ -91,6 +91,8 @@ struct ms_magnetic {
     int col_moment, col_hloc, col_fmag; // the module's particle columns (mag_col; registered at attach)
     int col_mprev2;  // quadratic predictor: moments of the evaluation before col_mprev's (-1: linear predictor)
     int col_mprev;   // moments of the evaluation before the last (extrapolation), valid between rebuilds
+    int col_nev;     // uint8: evaluations in the particle's own warm-start history, saturating at MAG_NEV_MAX
+                     // (0 at insertion; travels with the particle, not saved; -1: extrapolate off)
     int col_hint, col_fpair; // held interaction field hloc - H0 and pair force (interaction clock; -1: k = 1)
     const mag_backend_ops* be;  // back-end of the current topology
     ms_magnetic_def def;
@@ -169,8 +171,9 @@ struct ms_magnetic {
     size_t blk_cap;
 
     // ---- extrapolation history ----
-    int hist;                  // evaluations since the last topology change (0, 1, 2+)
-    double ntot_topo;          // particles on all ranks at the last list build (-1: a topology change without one)
+    int hist;                  // evaluations since the last back-end change or checkpoint (0, 1, 2+); a
+                               // particle's history is the smaller of this and its own count (col_nev)
+    double* probe_start;       // tests: if set (room for 3 n), solve copies each iterative solve's starting guess here
     double t_last, t_prev, t_prev2; // times of the last three evaluations
 
     // ---- the interaction clock (def.interaction_every, mutual.c) ----
@@ -478,4 +481,10 @@ ms_status mag_grow(void** ptr, size_t* cap, size_t need, size_t elem);
 /// The module's particle column k (M->col_*) of the world's store: moment (A m^2), local field
 /// H (A/m) or magnetic force (N), 3 per particle. Read once per kernel (growth moves it).
 static inline double* mag_col(const ms_magnetic* M, int k) { return dem_col(&M->w->p, k); }
+
+/// The largest count of col_nev: the quadratic predictor needs three evaluations.
+#define MAG_NEV_MAX 3
+/// One more evaluation (or held step) in the warm start's history: the module's count and each
+/// owned particle's own (mutual.c).
+void mag_hist_advance(ms_magnetic* M);
 #endif

@@ -13,9 +13,9 @@
 //                   (2011) 1715], which converges where Jacobi stalls or diverges (spectral radius
 //                   of chi_eff V T near or above 1: dense clusters of high-chi particles). For a
 //                   linear law it is equivalent to GMRES on (I - chi_eff V T) m = chi_eff V H0.
-// Both iterative models start from the last step's moments (extrapolated in time when the last
-// steps share the neighbour list: linearly from two, or by def.predictor quadratically from three,
-// docs/magnetics.md "Convergence control"), so a step usually needs one to four cycles.
+// Both iterative models start from the last step's moments (extrapolated in time from the
+// particle's own last evaluations: linearly from two, or by def.predictor quadratically from
+// three, docs/magnetics.md "Convergence control"), so a step usually needs one to four cycles.
 // The jump predictor (hard cut-off, serial back-end; docs/magnetics.md "Convergence control"):
 // the pairs that crossed the cut-off since the last geometry change the fields of their members
 // by +-T m; a geometry sweep of its own (mag_geometry_jump) sums these jumps, the start gets
@@ -457,6 +457,12 @@ static ms_status solve(ms_magnetic* M)
         const double* restrict m0 = M->m0;
         double* restrict x0 = M->ma;
         const uint8_t* mg = M->magn;
+        // The per-particle guard: a particle extrapolates only through evaluations of its own (its
+        // count nev, travelling with it; registered whenever extrapolate is on), so one inserted
+        // since starts from law(H0), then from its last moment, then linearly, and never from an
+        // extrapolation through the zero moment_prev (moment_prev2) it had before. A property of
+        // the particle: the same start on any rank layout and thread count.
+        const uint8_t* restrict nev = M->col_nev >= 0 ? (const uint8_t*)dem_col(p, M->col_nev) : NULL;
         // the last evaluation's jumps are not part of the smooth motion: not extrapolated
         const double* restrict jl = ex && M->jm_ok ? M->jm : NULL;
 #pragma omp parallel for schedule(static) if (MAG_PAR_LIGHT(M, n))
@@ -464,9 +470,12 @@ static ms_status solve(ms_magnetic* M)
             MS_PAR_NOTE(MAG_GUESS, i == 0);
             const double* mi = &mom[3 * i];
             double* xi = &x0[3 * i];
+            const int ne = nev ? nev[i] : 0;
             if (!mg[i] || (mi[0] == 0.0 && mi[1] == 0.0 && mi[2] == 0.0)) {
                 xi[0] = m0[3 * i]; xi[1] = m0[3 * i + 1]; xi[2] = m0[3 * i + 2];
-            } else if (mp2) {
+            } else if (ne < 2) { // one evaluation of its own (or none since a restart): its last moment
+                xi[0] = mi[0]; xi[1] = mi[1]; xi[2] = mi[2];
+            } else if (mp2 && ne >= 3) {
                 double l[3], c2[3], ll = 0.0, cc = 0.0;
                 for (int c = 0; c < 3; c++) {
                     const double d1 = mi[c] - mpv[3 * i + c], d0 = mpv[3 * i + c] - mp2[3 * i + c];
@@ -484,6 +493,7 @@ static ms_status solve(ms_magnetic* M)
                 xi[0] = mi[0]; xi[1] = mi[1]; xi[2] = mi[2];
             }
         }
+        if (M->probe_start && n) memcpy(M->probe_start, x0, sizeof(double) * 3 * n);
         if (jump) {
             double tj = ms_wtime();
             mag_geometry_jump(M, x0);
@@ -583,10 +593,19 @@ static ms_status solve(ms_magnetic* M)
     M->t_prev2 = M->t_prev;
     M->t_prev = M->t_last;
     M->t_last = ms_world_time(w);
-    M->hist++;
+    mag_hist_advance(M);
     M->st.cycles = cycles;
     M->st.total_cycles += cycles;
     return MS_OK;
+}
+
+void mag_hist_advance(ms_magnetic* M)
+{
+    M->hist++;
+    if (M->col_nev < 0) return;
+    uint8_t* restrict nev = dem_col(&M->w->p, M->col_nev);
+    const size_t n = M->w->p.n;
+    for (size_t i = 0; i < n; i++) nev[i] = (uint8_t)(nev[i] + (nev[i] < MAG_NEV_MAX));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -650,21 +669,15 @@ ms_status mag_evaluate(ms_magnetic* M, double* f, bool force_full)
     }
     double full = M->col_fpair < 0 || force_full || topo || !M->held_ok || step - M->step_full >= M->k_cur;
     MS_TRY(B->reduce(w, &full, 1, 1));
-    // The warm start's history (the moment and moment_prev columns travel with their particles
-    // through a list build's sort and migration) survives a build of the lists: kept unless the
-    // back-end or the total number of particles changed, a decision the same on every rank (a
-    // build is collective), so the start does not depend on the rank layout (docs/magnetics.md,
-    // "Convergence control")
-    double ntot = -1.0;
-    if (M->builds_seen != w->builds) {
-        ntot = (double)p->n;
-        MS_TRY(B->reduce(w, &ntot, 1, 0));
-    }
+    // The warm start's history (the moment, moment_prev and moment_nev columns travel with their
+    // particles through a list build's sort and migration, an insertion and a removal) survives a
+    // topology change unless the back-end changed: a particle inserted since has a count of its
+    // own that guards its start (solve), so the start does not depend on the rank layout
+    // (docs/magnetics.md, "Convergence control")
     if (topo) {
-        const bool keep = M->be == B && ntot >= 0.0 && ntot == M->ntot_topo;
+        const bool keep = M->be == B;
         const int hist = M->hist;
         M->be = B;
-        M->ntot_topo = ntot;
         MS_TRY(mag_topology(M));
         if (keep) M->hist = hist;
     }
@@ -714,7 +727,7 @@ ms_status mag_evaluate(ms_magnetic* M, double* f, bool force_full)
         M->t_prev2 = M->t_prev;
         M->t_prev = M->t_last; // the held moments are the warm start's history too
         M->t_last = ms_world_time(w);
-        M->hist++;
+        mag_hist_advance(M);
         M->st.cycles = 0;
         MS_TRY(mag_force_finish(M, f, true, &np, &r[1], &r[2]));
         MS_TRY(B->reduce(w, &r[1], 1, 1));

@@ -810,6 +810,146 @@ static void run_threads(int threads, ms_interaction_model model, double* out, si
 #endif
 }
 
+// The warm start's per-particle guard (src/magnetic/mutual.c, solve; docs/magnetics.md
+// "Convergence control"): in one step a particle is removed and another inserted in its place,
+// so the particle count stays the same and the others keep their history through the build. At
+// its second evaluation the new particle must start from its one moment (its moment_prev is
+// zero: the linear extrapolation would start it from 2 m), while the old particles start from
+// their extrapolation. Returns the moments, fields, forces, positions and ids after a few more
+// steps (compared over thread counts by the caller) and the new particle's start error.
+// The fraction of the magnetic particles other than particle skip whose start (start, this
+// step's rows) differs from their moment before the step (last, in the rows of ids[0 .. nids)).
+static double extrapolated(const ms_world* w, const double* start, const double* last, const int64_t* ids, size_t nids,
+                           int64_t skip)
+{
+    ms_particle_view v = ms_world_particles(w);
+    size_t moved = 0, magn = 0;
+    for (size_t i = 0; i < v.n; i++) {
+        if (v.id[i] == skip || v.material[i] == 2) continue;
+        size_t j = 0;
+        while (j < nids && ids[j] != v.id[i]) j++;
+        assert_true(j < nids);
+        magn++;
+        moved += memcmp(&start[3 * i], &last[3 * j], sizeof(double) * 3) != 0;
+    }
+    print_message("%zu of %zu old magnetic particles started from an extrapolation\n", moved, magn);
+    return magn ? (double)moved / (double)magn : 0.0;
+}
+
+static void swap_run(int threads, double* out, size_t* nout, double* new_err, int* swap_cycles)
+{
+#ifdef MS_HAVE_OPENMP
+    omp_set_num_threads(threads);
+#else
+    (void)threads;
+#endif
+    const bool per[3] = {true, true, true};
+    const double H0[3] = {1e3, 2e3, 8e3};
+    ms_magnetic_def md = ms_magnetic_def_default();
+    md.model = MS_INTERACT_CYCLIC;
+    md.tol = 1e-10;
+    cluster c;
+    cluster_make(&c, 1500, 6e-3, per, 3e-3, md, H0, NULL, 21, 6.0);
+    c.w->def.parallel_min_particles = 1; // parallel regions even for this small system
+    ms_particle_view v = ms_world_particles(c.w);
+    gsl_rng* g = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(g, 4);
+    double* vel = (double*)v.v;
+    for (size_t i = 0; i < 3 * v.n; i++) vel[i] = 1.0 * (gsl_rng_uniform(g) - 0.5);
+    gsl_rng_free(g);
+    assert_int_equal(ms_world_step(c.w, 4), MS_OK); // a history of three evaluations and more
+    // the swap: particle 11 (magnetic) out, a new one of its size, material and velocity in its place
+    v = ms_world_particles(c.w);
+    const size_t k = by_id(c.w, 11);
+    assert_true(v.material[k] != 2);
+    double x[3], u[3];
+    for (int q = 0; q < 3; q++) { x[q] = v.x[3 * k + q]; u[q] = v.v[3 * k + q]; }
+    const double r = v.radius[k];
+    const int mat = v.material[k];
+    const size_t n0 = v.n;
+    int64_t id = -1;
+    ms_world_remove_particle(c.w, k);
+    assert_int_equal(ms_world_add_particle(c.w, x, u, NULL, r, mat, 0, &id), MS_OK);
+    const int64_t b0 = c.w->builds;
+    assert_int_equal(ms_world_step(c.w, 1), MS_OK); // the new particle's first evaluation: law(H0)
+    assert_true(c.w->builds > b0);
+    v = ms_world_particles(c.w);
+    assert_int_equal(v.n, n0);
+    size_t kn = by_id(c.w, id);
+    assert_true(kn < v.n);
+    const double m1[3] = {v.moment[3 * kn], v.moment[3 * kn + 1], v.moment[3 * kn + 2]};
+    assert_true(m1[0] != 0.0 || m1[1] != 0.0 || m1[2] != 0.0);
+    double* last = malloc(sizeof(double) * 3 * v.n);
+    int64_t* ids = malloc(sizeof(int64_t) * v.n);
+    memcpy(last, v.moment, sizeof(double) * 3 * v.n);
+    memcpy(ids, v.id, sizeof(int64_t) * v.n);
+    double* start = malloc(sizeof(double) * 3 * (v.n + 16));
+    c.mag->probe_start = start;
+    assert_int_equal(ms_world_step(c.w, 1), MS_OK); // its second evaluation
+    c.mag->probe_start = NULL;
+    ms_magnetic_stats st;
+    ms_magnetic_stats_get(c.mag, &st);
+    *swap_cycles = st.cycles;
+    v = ms_world_particles(c.w);
+    kn = by_id(c.w, id);
+    // the new particle: its last moment exactly, not 2 m1 - 0
+    for (int q = 0; q < 3; q++) assert_true(start[3 * kn + q] == m1[q]);
+    double e = 0.0, mm = 0.0;
+    for (int q = 0; q < 3; q++) { e += (start[3 * kn + q] - v.moment[3 * kn + q]) * (start[3 * kn + q] - v.moment[3 * kn + q]); mm += v.moment[3 * kn + q] * v.moment[3 * kn + q]; }
+    *new_err = sqrt(e / mm);
+    // the old particles kept their history through the swap: an extrapolated start, not their last
+    // moment (except where that did not change: a particle with no partner in a uniform field)
+    assert_true(extrapolated(c.w, start, last, ids, n0, id) > 0.5);
+    // a removal alone (the count changes): the step of its build still extrapolates
+    memcpy(last, v.moment, sizeof(double) * 3 * v.n);
+    memcpy(ids, v.id, sizeof(int64_t) * v.n);
+    ms_world_remove_particle(c.w, by_id(c.w, 12));
+    ms_world_request_rebuild(c.w); // (an outlet's removal asks for the build itself)
+    c.mag->probe_start = start;
+    assert_int_equal(ms_world_step(c.w, 1), MS_OK);
+    c.mag->probe_start = NULL;
+    assert_int_equal(ms_world_particles(c.w).n, n0 - 1);
+    assert_true(extrapolated(c.w, start, last, ids, n0, id) > 0.5);
+    free(last); free(ids); free(start);
+    assert_int_equal(ms_world_step(c.w, 2), MS_OK);
+    v = ms_world_particles(c.w);
+    size_t o = 0;
+    for (size_t i = 0; i < v.n; i++) {
+        for (int q = 0; q < 3; q++) {
+            out[o++] = v.moment[3 * i + q]; out[o++] = v.hloc[3 * i + q];
+            out[o++] = v.fmag[3 * i + q]; out[o++] = v.x[3 * i + q];
+        }
+        out[o++] = (double)v.id[i];
+    }
+    *nout = o;
+    cluster_free(&c);
+#ifdef MS_HAVE_OPENMP
+    omp_set_num_threads(2);
+#endif
+}
+
+static void test_history_insert_remove(void** state)
+{
+    (void)state;
+    size_t cap = 1500 * 13 + 16;
+    double* a = malloc(sizeof(double) * cap);
+    double* b = malloc(sizeof(double) * cap);
+    size_t na, nb;
+    double ea, eb;
+    int ca, cb;
+    swap_run(1, a, &na, &ea, &ca);
+    print_message("insert + remove in one step: the new particle's start %.3e from its result, %d cycles\n", ea, ca);
+#ifdef MS_HAVE_OPENMP
+    swap_run(2, b, &nb, &eb, &cb);
+    assert_int_equal(na, nb);
+    assert_memory_equal(a, b, sizeof(double) * na);
+    assert_int_equal(ca, cb);
+#else
+    (void)b; (void)nb; (void)eb; (void)cb;
+#endif
+    free(a); free(b);
+}
+
 static void test_thread_independence(void** state)
 {
     (void)state;
@@ -1305,6 +1445,7 @@ int main(void)
         cmocka_unit_test(test_wire_applied_force),
         cmocka_unit_test(test_periodic_images),
         cmocka_unit_test(test_thread_independence),
+        cmocka_unit_test(test_history_insert_remove),
         cmocka_unit_test(test_restart),
         cmocka_unit_test(test_warm_start),
         cmocka_unit_test(test_predictor),
