@@ -23,9 +23,9 @@ static void CONTACT_LOOP(half_pairs)(ms_world* w, dem_contact_sums* s)
     double* restrict f = w->p.f; double* restrict t = w->p.t;
     const bool pc = w->def.particle_contacts; // off: particles pass through each other (walls still act)
     const bool direct = contact_direct(w, n);
-    // Off: no pair is visited. No spring is ever made then (the list build carries only nonzero
-    // springs, so every touch flag stays 0), and the loop below would only find each pair apart:
-    // bitwise the same forces without the walk over the list.
+    // Off: no pair is visited. No spring is ever made then, and the list build carries none (not
+    // even a checkpoint's: neighbour.c), so every touch flag stays 0 and the loop below would
+    // only find each pair apart: bitwise the same forces and checkpoints without the walk.
     if (!pc) { s->contacts = 0; s->max_overlap = 0.0; return; }
 #ifdef CONTACT_BATCHED
     // one law, no rolling friction: the batched vector loop on an AVX2 CPU (contact.c)

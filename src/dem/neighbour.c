@@ -774,16 +774,19 @@ ms_status dem_serial_build(ms_world* w)
     {
         int64_t* jj = P->j;
         double* hist = P->hist;
+        const bool pc = w->def.particle_contacts;
 #pragma omp parallel for schedule(static) if (DEM_PAR_LIGHT(w, n))
         for (size_t i = 0; i < n; i++) {
             MS_PAR_NOTE(DEM_HISTORY, i == 0);
             for (int64_t k = start[i]; k < start[i + 1]; k++) {
                 int64_t a = id[i], b = id[jj[k]];
-                const double* h = dem_hist_get(&ht, a, b);
+                // (contacts off: no spring is carried, not even a checkpoint's; the contact loop,
+                // which visits no pair then, used to clear them before their first use)
+                const double* h = pc ? dem_hist_get(&ht, a, b) : NULL;
                 double* d = &hist[3 * k];
                 P->jid[k] = b;
                 if (h) { d[0] = h[0]; d[1] = h[1]; d[2] = h[2]; }
-                else if ((h = dem_hist_get(&ht, b, a))) { d[0] = -h[0]; d[1] = -h[1]; d[2] = -h[2]; }
+                else if (pc && (h = dem_hist_get(&ht, b, a))) { d[0] = -h[0]; d[1] = -h[1]; d[2] = -h[2]; }
                 else { d[0] = d[1] = d[2] = 0.0; }
                 // force slots start at zero; a carried spring must be cleared if the pair no longer touches
                 double* fz = &P->fpair[3 * k];

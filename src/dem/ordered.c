@@ -180,10 +180,11 @@ static ms_status ordered_build(ms_world* w)
     // carry the directed springs
     dem_hist_table ht = {0}, wt = {0};
     MS_TRY(dem_hist_tables(w->ohist, w->nohist, w->nowhist, &ht, &wt));
+    const bool pc = w->def.particle_contacts; // off: no spring carried (contact_loops.h, half_pairs)
     for (size_t i = 0; i < n; i++)
         for (int64_t k = w->oc.start[i]; k < w->oc.start[i + 1]; k++) {
             int64_t b = p->id[w->oc.j[k]];
-            const double* h = dem_hist_get(&ht, p->id[i], b);
+            const double* h = pc ? dem_hist_get(&ht, p->id[i], b) : NULL;
             double* d = &w->oc.hist[3 * k];
             w->oc.jid_cache[k] = b;
             if (h) { d[0] = h[0]; d[1] = h[1]; d[2] = h[2]; } else d[0] = d[1] = d[2] = 0.0;
