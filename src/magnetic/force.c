@@ -145,14 +145,15 @@ ms_status ms_magnetic_attach(ms_world* w, const ms_magnetic_def* d, const ms_fie
     // fmag saved in checkpoints and sent with a migrating particle (ghost moments are refreshed
     // by the back-end); the extrapolation history moment_prev (and moment_prev2) travels too, so
     // the warm start survives a list build (the only time particles move between ranks or rows;
-    // mutual.c keeps the count of evaluations then unless the particle count changed), but is
+    // mutual.c keeps the count of evaluations then unless the back-end changed), but is
     // not saved: a checkpoint starts that count again, as a restart does. Each particle also
     // counts its own evaluations (moment_nev, travelling, not saved: 0 for a new particle and
     // after a restart), so that one inserted while the lists keep the history starts from its
-    // last moment or law(H0), never from an extrapolation through the zero moments before it. With a slower
-    // interaction clock (def.interaction_every) the held interaction field and pair force travel
-    // with their particles but are not checkpointed: a checkpoint forces a list build, and the
-    // step after a build evaluates the interactions anew (mutual.c), in the restarted run too.
+    // last moment or law(H0), never from an extrapolation through the zero moments before it.
+    // With a slower interaction clock (def.interaction_every) the held interaction field and
+    // pair force travel with their particles but are not checkpointed: a checkpoint forces a list
+    // build, and the step after a build evaluates the interactions anew (mutual.c), in the
+    // restarted run too.
     static const dem_column_def cols[4] = {{"moment", DEM_COL_F64, 3, true, DEM_COL_TRAVELS},
                                            {"hloc", DEM_COL_F64, 3, true, DEM_COL_TRAVELS},
                                            {"fmag", DEM_COL_F64, 3, true, DEM_COL_TRAVELS},
