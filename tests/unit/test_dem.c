@@ -9,6 +9,7 @@
 #include <omp.h>
 #endif
 
+#include "dem/history.h"
 #include "dem/world.h"
 #include "contact_work.h"
 #include "pair_ids.h"
@@ -369,6 +370,44 @@ static void test_rolling_friction(void** state)
     ms_world_destroy(&w);
 }
 
+// numerics.particle_contacts false: the contact loop visits no pair (contact_loops.h), so the
+// list build must not carry a spring into the new list (neighbour.c; a checkpoint of a run with
+// contacts carries them the same way). Two spheres meet off-centre, so their pair holds a
+// tangential spring; then contacts are switched off and the lists rebuilt: no pair may keep a
+// spring or a touch flag, and the two pass through each other with the walls' forces only.
+static void test_contacts_off_no_springs(void** state)
+{
+    (void)state;
+    ms_material_def m = mat_default("glass");
+    ms_world_def def = ms_world_def_default();
+    for (int c = 0; c < 3; c++) { def.lo[c] = -0.05; def.hi[c] = 0.05; def.gravity[c] = 0.0; }
+    def.dt = 1e-6;
+    def.nmaterials = 1; def.materials = &m;
+    ms_status st;
+    ms_world* w = ms_world_create(&def, &st);
+    assert_non_null(w);
+    const double R = 0.002;
+    const double xa[3] = {-0.0025, -0.0005, 0}, xb[3] = {0.0025, 0.0005, 0};
+    const double va[3] = {0.05, 0.01, 0}, vb[3] = {-0.05, -0.01, 0};
+    assert_int_equal(ms_world_add_particle(w, xa, va, NULL, R, 0, 0, NULL), MS_OK);
+    assert_int_equal(ms_world_add_particle(w, xb, vb, NULL, R, 0, 0, NULL), MS_OK);
+    size_t springs = 0;
+    for (int k = 0; k < 20000 && !springs; k++) {
+        assert_int_equal(ms_world_step(w, 1), MS_OK);
+        for (size_t q = 0; q < w->pairs.npairs; q++) springs += w->pairs.touch[q] && dem_nonzero3(&w->pairs.hist[3 * q]);
+    }
+    assert_true(springs > 0); // the pair touches and holds a spring
+    w->def.particle_contacts = false;
+    ms_world_request_rebuild(w);
+    assert_int_equal(ms_world_step(w, 1), MS_OK);
+    assert_true(w->pairs.npairs > 0);
+    for (size_t q = 0; q < w->pairs.npairs; q++) {
+        assert_int_equal(w->pairs.touch[q], 0);
+        assert_false(dem_nonzero3(&w->pairs.hist[3 * q]));
+    }
+    ms_world_destroy(&w);
+}
+
 // Same world stepped with 1, 2 and 3 threads: bitwise identical positions, velocities and spins
 // (pair forces gathered in a fixed order). The threshold numerics.parallel_min_particles is lowered
 // to 1 and 1500 particles (3 chunks of the 512-particle dynamic schedule of the pair loop) make
@@ -515,6 +554,7 @@ int main(void)
         cmocka_unit_test(test_thread_determinism_small),
         cmocka_unit_test(test_contact_energy_is_work),
         cmocka_unit_test(test_adaptive_skin),
+        cmocka_unit_test(test_contacts_off_no_springs),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
