@@ -736,8 +736,10 @@ DEM_INLINE CORE_AVX2 void batch_flush(const contact_in* K, contact_eval eval, co
 // others are farther from contact than the particles move in many steps. So the batched loop,
 // when it scans the whole list (NEAR_MAKE), also writes the list indices of the pairs closer
 // than g = near_gap beyond contact (|d| < r_i + r_j + g, tested as |d|^2 < (r_i + r_j + g)^2)
-// into nk and their second members into nj (both 32-bit), row i at [start[i], nend[i]), in
-// list order; later evaluations (NEAR_USE) visit only those. A skipped pair had |d_f| >= r_i + r_j + g at the filter; since then each particle moved
+// into nk and their second members into nj (both 32-bit), in list order, the rows of a block of
+// CONTACT_RB rows one after the other from start[i0] (row i ends at nend[i], 32-bit: 4 bytes a
+// particle streamed by each evaluation instead of start[i] and a 64-bit nend[i], 16, and no gaps
+// between the rows; bench/README.md "demfast6"); later evaluations (NEAR_USE) visit only those. A skipped pair had |d_f| >= r_i + r_j + g at the filter; since then each particle moved
 // at most near_moved (the sum over the drifts of dt |v|max and the rounding, world.c), so
 // |d| >= r_i + r_j + g - 2 near_moved, and it cannot touch while 2 near_moved + m < g (the margin
 // m = 1e-9 (2 r_max + skin) covers the rounding of the distances). A skipped pair is not
@@ -779,7 +781,7 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
 {
     const int64_t* restrict start = P->start;
     const int64_t* restrict jj = P->j;
-    int32_t* restrict nk = P->nk; int32_t* restrict nj = P->nj; int64_t* restrict nend = P->nend;
+    int32_t* restrict nk = P->nk; int32_t* restrict nj = P->nj; int32_t* restrict nend = P->nend;
     const double gap = P->near_gap, ng0 = K->r0 + K->r0 + gap, ng20 = ng0 * ng0;
     double* restrict hist = P->hist;
     uint8_t* restrict touch = P->touch;
@@ -792,11 +794,14 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
     const double rs0 = K->r0 + K->r0;
     if (uni) B.c[0] = i0 < i1 ? mat[i0] * nmat + mat[i0] : 0; // the one coefficient set
     int nb = 0; // B.nb, held in a register (stored before each flush, which clears the batch)
+    // the near rows of the block [i0, i1) lie one after the other from start[i0] (the block's
+    // list entries): row i ends at nend[i] and begins where row i - 1 ends
+    int64_t nn = i0 < i1 ? start[i0] : 0; // NEAR_MAKE: the next near entry; NEAR_USE: row i's first
     for (size_t i = i0; i < i1; i++) {
         const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2], ri = rad[i];
         const int32_t ci = mat[i] * nmat;
-        const int64_t e0 = start[i], e1 = near == NEAR_USE ? nend[i] : start[i + 1]; // (held: the stores into the batch could alias them)
-        int64_t nn = e0; // NEAR_MAKE: the next near entry of the row
+        // (held: the stores into the batch could alias them)
+        const int64_t e0 = near == NEAR_USE ? nn : start[i], e1 = near == NEAR_USE ? (int64_t)nend[i] : start[i + 1];
         for (int64_t e = e0; e < e1; e++) {
             const int64_t k = near == NEAR_USE ? (int64_t)nk[e] : e;
             // Branch-free collection (the touching test is a coin toss in a bed: 2.3 of 3.5 list
@@ -830,7 +835,8 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
             nb = q + (int)t;
             if (nb == CONTACT_VB) { *contacts += (size_t)nb; B.nb = nb; flush(K, &B, P, direct, maxov); nb = 0; }
         }
-        if (near == NEAR_MAKE) nend[i] = nn;
+        if (near == NEAR_MAKE) nend[i] = (int32_t)nn;
+        if (near == NEAR_USE) nn = e1;
     }
     *contacts += (size_t)nb;
     B.nb = nb;

@@ -596,6 +596,16 @@ ms_status dem_lists_built(ms_world* w)
         w->x_build = q; w->x_build_cap = nc;
     }
     if (n) memcpy(w->x_build, p->x, sizeof(double) * 3 * n);
+    // one radius, mass, 1/m and 1/I for every owned particle (kick_drift's constants, world.c "One size")
+    {
+        const double* rad = p->radius; const double* ms = p->mass; const double* im = p->inv_mass;
+        const double* ii = p->inv_inertia;
+        bool u = n > 0;
+        for (size_t i = 1; i < n && u; i++) u = rad[i] == rad[0] && ms[i] == ms[0] && im[i] == im[0] && ii[i] == ii[0];
+        w->kd_uni = u;
+        w->kd_r0 = u ? rad[0] : 0.0; w->kd_m0 = u ? ms[0] : 0.0;
+        w->kd_im0 = u ? im[0] : 0.0; w->kd_ii0 = u ? ii[0] : 0.0;
+    }
     w->need_rebuild = false;
     w->n_built = n;
     w->lists_valid = true;
@@ -744,7 +754,7 @@ ms_status dem_serial_build(ms_world* w)
         int64_t* q = ms_realloc(P->start, sizeof(int64_t) * P->start_cap, sizeof(int64_t) * nc);
         if (!q) { st = ms_error(MS_ERR_NOMEM, "out of memory (pair list)"); goto done; }
         P->start = q;
-        int64_t* ne = ms_realloc(P->nend, sizeof(int64_t) * P->start_cap, sizeof(int64_t) * nc);
+        int32_t* ne = ms_realloc(P->nend, sizeof(int32_t) * P->start_cap, sizeof(int32_t) * nc);
         if (!ne) { st = ms_error(MS_ERR_NOMEM, "out of memory (pair list)"); goto done; }
         P->nend = ne; P->start_cap = nc;
     }

@@ -378,6 +378,14 @@ static void kick(ms_world* w)
     }
 }
 
+// One size. In a bed of one size and material every particle has the same radius, mass, 1/m and
+// 1/I; the build notes it (dem_lists_built: w->kd_uni and the values) and kick_drift then takes
+// them as constants, not four streams of 8 bytes a particle (32 bytes a particle-step, half a
+// cache line; bench/README.md "demfast6"). Only while the build's particles stand (no build
+// due, as many owned particles as built: an insertion or a load asks for a build first, and
+// removals, sorts and migrations happen at builds). The products are those of the per-particle
+// values, bit for bit (test_simd_paths "kick_drift").
+
 // Forces preset. Every force evaluation starts from f = m_app g (m_app = m - rho_f (4/3) pi r^3,
 // the apparent mass) and t = 0 for the owned particles (dem_forces). kick_drift is the last pass
 // of a step to read f and t, so it writes those starting values while it holds them: one pass
@@ -406,7 +414,8 @@ static CORE_AVX2 void kick_drift_avx2(size_t nb4, bool pre, bool chk, bool par, 
                                       const double hi[3], double* restrict x, double* restrict v, double* restrict om,
                                       double* restrict f, double* restrict t, const double* restrict im,
                                       const double* restrict ii, const double* restrict xb, uint8_t* restrict fl,
-                                      const force_preset* gp, size_t* out_, int* nan_, double* md_, double* mv_)
+                                      const force_preset* gp, const double* uc, size_t* out_, int* nan_, double* md_,
+                                      double* mv_)
 {
     size_t out = 0;
     int nan = 0;
@@ -421,16 +430,26 @@ static CORE_AVX2 void kick_drift_avx2(size_t nb4, bool pre, bool chk, bool par, 
                               _mm256_setr_pd(lo2, lo0, lo1, lo2)};
         const __m256d U[3] = {_mm256_setr_pd(hi0, hi1, hi2, hi0), _mm256_setr_pd(hi1, hi2, hi0, hi1),
                               _mm256_setr_pd(hi2, hi0, hi1, hi2)};
-        const __m256d a = _mm256_mul_pd(H, _mm256_loadu_pd(&im[i])), c = _mm256_mul_pd(H, _mm256_loadu_pd(&ii[i]));
-        const __m256d A[3] = {_mm256_permute4x64_pd(a, 0x40), _mm256_permute4x64_pd(a, 0xA5), _mm256_permute4x64_pd(a, 0xFE)};
-        const __m256d C[3] = {_mm256_permute4x64_pd(c, 0x40), _mm256_permute4x64_pd(c, 0xA5), _mm256_permute4x64_pd(c, 0xFE)};
-        __m256d M[3] = {a, a, a}, G[3] = {a, a, a}; // (gp: the apparent masses spread like A, g over the xyz columns)
+        __m256d A[3], C[3], M[3], G[3]; // (gp: the apparent masses spread like A, g over the xyz columns)
+        if (uc) { // one size: h/m, h/I and mapp the same in every lane (the same products, "One size")
+            const __m256d a = _mm256_mul_pd(H, _mm256_set1_pd(uc[0])), c = _mm256_mul_pd(H, _mm256_set1_pd(uc[1]));
+            A[0] = A[1] = A[2] = a; C[0] = C[1] = C[2] = c;
+            M[0] = M[1] = M[2] = _mm256_set1_pd(uc[2]);
+        } else {
+            const __m256d a = _mm256_mul_pd(H, _mm256_loadu_pd(&im[i])), c = _mm256_mul_pd(H, _mm256_loadu_pd(&ii[i]));
+            A[0] = _mm256_permute4x64_pd(a, 0x40); A[1] = _mm256_permute4x64_pd(a, 0xA5); A[2] = _mm256_permute4x64_pd(a, 0xFE);
+            C[0] = _mm256_permute4x64_pd(c, 0x40); C[1] = _mm256_permute4x64_pd(c, 0xA5); C[2] = _mm256_permute4x64_pd(c, 0xFE);
+            M[0] = M[1] = M[2] = a;
+            if (gp) { // mapp = m - ((vf r) r) r, the scalar order
+                const __m256d r = _mm256_loadu_pd(&gp->rad[i]), VF = _mm256_set1_pd(gp->vf);
+                const __m256d mp = _mm256_sub_pd(_mm256_loadu_pd(&gp->mass[i]), _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(VF, r), r), r));
+                M[0] = _mm256_permute4x64_pd(mp, 0x40); M[1] = _mm256_permute4x64_pd(mp, 0xA5); M[2] = _mm256_permute4x64_pd(mp, 0xFE);
+            }
+        }
+        G[0] = G[1] = G[2] = A[0];
         if (gp) {
             const double g0 = gp->g[0], g1 = gp->g[1], g2 = gp->g[2];
-            G[0] = _mm256_setr_pd(g0, g1, g2, g0); G[1] = _mm256_setr_pd(g1, g2, g0, g1); G[2] = _mm256_setr_pd(g2, g0, g1, g2); // mapp = m - ((vf r) r) r, the scalar order
-            const __m256d r = _mm256_loadu_pd(&gp->rad[i]), VF = _mm256_set1_pd(gp->vf);
-            const __m256d mp = _mm256_sub_pd(_mm256_loadu_pd(&gp->mass[i]), _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(VF, r), r), r));
-            M[0] = _mm256_permute4x64_pd(mp, 0x40); M[1] = _mm256_permute4x64_pd(mp, 0xA5); M[2] = _mm256_permute4x64_pd(mp, 0xFE);
+            G[0] = _mm256_setr_pd(g0, g1, g2, g0); G[1] = _mm256_setr_pd(g1, g2, g0, g1); G[2] = _mm256_setr_pd(g2, g0, g1, g2);
         }
         double xs[12], ds[12], vs[12];
         __m256d outside = _mm256_setzero_pd();
@@ -511,6 +530,11 @@ static size_t kick_drift(ms_world* w, bool pre, bool preset, bool* bad, double* 
     const force_preset* gp = preset ? &gset : NULL;
     const double* restrict rad = gset.rad; const double* restrict mass = gset.mass;
     const double vf = gset.vf, g0 = gset.g[0], g1 = gset.g[1], g2 = gset.g[2];
+    // one size ("One size" above): 1/m, 1/I and mapp as constants while the build's particles stand
+    const bool uni = w->kd_uni && !w->no_kd_uni && !w->need_rebuild && w->n_built == n;
+    w->kd_uni_steps += uni;
+    const double r0 = w->kd_r0, im0 = w->kd_im0, ii0 = w->kd_ii0, mp0 = w->kd_m0 - vf * r0 * r0 * r0;
+    const double uc[3] = {im0, ii0, mp0};
     // compare with the build positions only when they exist for every particle
     const bool chk = !w->need_rebuild && w->n_built == n && w->x_build;
     const double* restrict xb = w->x_build;
@@ -521,20 +545,20 @@ static size_t kick_drift(ms_world* w, bool pre, bool preset, bool* bad, double* 
     size_t i0 = 0; // the scalar loop's first particle (after the vector blocks)
 #if CORE_HAVE_AVX2
     if (core_simd_avx2() && n >= 4) {
-        kick_drift_avx2(n / 4, pre, chk, DEM_PAR_LIGHT(w, n), h, dt, lo, hi, x, v, om, f, t, im, ii, xb, fl, gp, &out, &nan, &md,
-                        &mv);
+        kick_drift_avx2(n / 4, pre, chk, DEM_PAR_LIGHT(w, n), h, dt, lo, hi, x, v, om, f, t, im, ii, xb, fl, gp, uni ? uc : NULL, &out,
+                        &nan, &md, &mv);
         i0 = 4 * (n / 4);
     }
 #endif
 #pragma omp parallel for schedule(static) reduction(+ : out) reduction(| : nan) reduction(max : md, mv) if (DEM_PAR_LIGHT(w, n - i0))
     for (size_t i = i0; i < n; i++) {
         MS_PAR_NOTE(DEM_KICK_DRIFT, i == 0);
-        double a = h * im[i], b = h * ii[i];
+        double a = h * (uni ? im0 : im[i]), b = h * (uni ? ii0 : ii[i]);
         const double af0 = a * f[3 * i], af1 = a * f[3 * i + 1], af2 = a * f[3 * i + 2];
         const double bt0 = b * t[3 * i], bt1 = b * t[3 * i + 1], bt2 = b * t[3 * i + 2];
         if (preset) {
             const double r = rad[i];
-            const double mapp = mass[i] - vf * r * r * r;
+            const double mapp = uni ? mp0 : mass[i] - vf * r * r * r;
             f[3 * i] = mapp * g0; f[3 * i + 1] = mapp * g1; f[3 * i + 2] = mapp * g2;
             t[3 * i] = 0.0; t[3 * i + 1] = 0.0; t[3 * i + 2] = 0.0;
         }

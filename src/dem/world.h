@@ -145,14 +145,15 @@ typedef struct dem_pairs {
     bool uniform;
     double r0, im0;
     // The near pairs (contact.c, "Near pairs"): the list pairs that were closer than near_gap
-    // beyond contact when the batched loop last filtered them, row i at [start[i], nend[i]) of
-    // nk (their list indices, in list order) and nj (their second members). A skipped pair cannot
+    // beyond contact when the batched loop last filtered them, in nk (their list indices, in
+    // list order) and nj (their second members); the rows of a block of rows [i0, i1) one after
+    // the other from start[i0], row i ending at nend[i] (the next row begins there). A skipped pair cannot
     // touch while two particles' displacements since the filter, each at most near_moved, cannot
     // close its gap. 32-bit (a list and a store of fewer than 2^31 entries, else no near pairs):
     // 8 bytes a near pair instead of 16 streamed by each evaluation (bench/README.md "demfast5").
     int32_t* nk;         // npairs (capacity cap)
     int32_t* nj;         // npairs (capacity cap): nj[e] = j[nk[e]]
-    int64_t* nend;       // n (capacity start_cap)
+    int32_t* nend;       // n (capacity start_cap)
     bool near_ok;        // nk, nend hold a filter of the current list (cleared by every build)
     double near_gap;     // the filter's gap, m
     double near_moved;   // bound on any particle's displacement since the filter, m (world.c kick_drift)
@@ -367,6 +368,8 @@ struct ms_world {
     bool f_preset;
     bool no_f_preset;       // tests: kick_drift never presets f and t (dem_forces sets them; the same results)
     size_t f_presets;       // tests: force evaluations that started from kick_drift's preset
+    bool no_kd_uni;         // tests: kick_drift reads 1/m, 1/I, r and m per particle even in a bed of one size (the same results)
+    size_t kd_uni_steps;    // tests: kick-drifts that took them as constants (world.c "One size")
     int64_t checkpoints;    // checkpoint builds of this world (ms_world_checkpoint_build): a module's history across steps starts again there, as in a restart (mutual.c)
     bool canonical_build;   // the next build re-decomposes and orders the particles by (cell, id) (distributed runs, checkpoints; decomp.c)
     bool lists_valid;      // pair lists match the particle indices (false after a hand insertion)
@@ -405,6 +408,11 @@ struct ms_world {
     struct dem_hist_rec* pending_hist;
     size_t npending_hist, npending_whist; // pairs first, then wall records
     size_t n_built;       // owned particles when the lists were built
+    // set by every list build (dem_lists_built): the n_built owned particles have one radius,
+    // mass, inverse mass and inverse inertia, bit for bit (kd_r0 ..): kick_drift takes them as
+    // constants until the next build (world.c "One size").
+    bool kd_uni;
+    double kd_r0, kd_m0, kd_im0, kd_ii0;
     size_t contacts_last;
     double max_overlap_last;      // this step's largest overlap / smaller radius (particles and walls)
     ms_overlap_stats overlaps;    // the run's largest overlaps and the warning (ms_world_overlap_get)

@@ -14,7 +14,8 @@
 // The batched loop's near pairs (contact.c "Near pairs"): the same beds stepped with the near
 // pairs and with the whole list scanned at every step (ms_world.no_near_list), one and two
 // threads, one and two sizes; expected exact, and the near pairs used for most evaluations.
-// Kick-drift's AVX2 blocks against its scalar loop (test_kick_drift); expected exact.
+// Kick-drift's AVX2 blocks against its scalar loop (test_kick_drift); expected exact. Its one-size
+// constants (world.c "One size") against the per-particle values (test_kick_drift_one_size); exact.
 // The forces preset by kick-drift (world.c "Forces preset") against dem_forces's own pass
 // (ms_world.no_f_preset), on the AVX2 and the scalar kick-drift (test_force_preset); expected exact.
 #include <math.h>
@@ -320,54 +321,86 @@ static void test_force_preset(void** st)
     assert_true(preset_paths(0, 2000) <= TOL_SUMS);
 }
 
-/// Kick-drift (world.c): its AVX2 blocks of 4 particles against the scalar loop. 403 spheres
-/// (blocks and a scalar tail) in a box without walls, spread at random with random velocities and
-/// spins: many leave the domain through each side (removed), the rest collide; expected exact and
-/// the same number removed. Seen failing with the second factor permute wrong ([a1 a1 a2 a1]) and
-/// with the lower domain bound not tested in the vector compare.
+/// The scene of the kick-drift tests: 403 spheres (blocks and a scalar tail) in a box without
+/// walls, spread at random with random velocities and spins: many leave the domain through each
+/// side (removed), the rest collide; stepped 2000 steps on the AVX2 kick-drift (simd 1) or its
+/// scalar loop (0), of two sizes or one (mono), with the one-size constants or without (no_uni,
+/// ms_world.no_kd_uni). *left: the particles left; *uses: kick-drifts that took the constants.
+static void kd_scene(int simd, bool mono, bool no_uni, state* s, size_t* left, size_t* uses)
+{
+    core_simd_set(simd);
+    static ms_material_def mat;
+    memset(&mat, 0, sizeof mat);
+    strcpy(mat.name, "beads");
+    mat.density = 2500; mat.youngs_modulus = 1e7; mat.poisson_ratio = 0.3; mat.restitution = 0.5; mat.friction = 0.3;
+    ms_world_def def = ms_world_def_default();
+    for (int c = 0; c < 3; c++) { def.lo[c] = -0.01; def.hi[c] = 0.01; }
+    def.dt = 5e-6;
+    def.skin = 0.2e-3;
+    def.fluid_density = 1000.0; // (the apparent mass of the forces preset: m - rho_f V)
+    def.nmaterials = 1; def.materials = &mat;
+    ms_status e;
+    ms_world* w = ms_world_create(&def, &e);
+    assert_non_null(w);
+    w->no_kd_uni = no_uni;
+    unsigned r = 777;
+    for (int k = 0; k < 403; k++) {
+        double u[9];
+        for (int c = 0; c < 9; c++) { r = r * 1103515245u + 12345u; u[c] = (double)(r >> 8) / 16777216.0 - 0.5; }
+        const int ix = k % 8, iy = (k / 8) % 8, iz = k / 64; // a jittered 2.5 mm lattice
+        double x[3] = {-8.75e-3 + 2.5e-3 * ix + 0.4e-3 * u[0], -8.75e-3 + 2.5e-3 * iy + 0.4e-3 * u[1],
+                       -8.75e-3 + 2.5e-3 * iz + 0.4e-3 * u[2]};
+        double v[3] = {2.0 * u[3], 2.0 * u[4], 2.0 * u[5]}, om[3] = {100.0 * u[6], 100.0 * u[7], 100.0 * u[8]};
+        assert_int_equal(ms_world_add_particle(w, x, v, om, mono || k % 2 ? 0.5e-3 : 0.4e-3, 0, 0, NULL), MS_OK);
+    }
+    assert_int_equal(ms_world_step(w, 2000), MS_OK);
+    ms_world_stats ws;
+    ms_world_stats_get(w, &ws);
+    *left = ws.particles;
+    *uses = w->kd_uni_steps;
+    state_take(w, s);
+    ms_world_destroy(&w);
+    core_simd_set(-1);
+}
+
+/// Kick-drift (world.c): its AVX2 blocks of 4 particles against the scalar loop (kd_scene, two
+/// sizes); expected exact and the same number removed. Seen failing with the second factor
+/// permute wrong ([a1 a1 a2 a1]) and with the lower domain bound not tested in the vector compare.
 static void test_kick_drift(void** st)
 {
     (void)st;
     state s[2];
-    size_t left[2];
-    for (int mode = 0; mode < 2; mode++) {
-        core_simd_set(mode);
-        static ms_material_def mat;
-        memset(&mat, 0, sizeof mat);
-        strcpy(mat.name, "beads");
-        mat.density = 2500; mat.youngs_modulus = 1e7; mat.poisson_ratio = 0.3; mat.restitution = 0.5; mat.friction = 0.3;
-        ms_world_def def = ms_world_def_default();
-        for (int c = 0; c < 3; c++) { def.lo[c] = -0.01; def.hi[c] = 0.01; }
-        def.dt = 5e-6;
-        def.skin = 0.2e-3;
-        def.nmaterials = 1; def.materials = &mat;
-        ms_status e;
-        ms_world* w = ms_world_create(&def, &e);
-        assert_non_null(w);
-        unsigned r = 777;
-        for (int k = 0; k < 403; k++) {
-            double u[9];
-            for (int c = 0; c < 9; c++) { r = r * 1103515245u + 12345u; u[c] = (double)(r >> 8) / 16777216.0 - 0.5; }
-            const int ix = k % 8, iy = (k / 8) % 8, iz = k / 64; // a jittered 2.5 mm lattice
-            double x[3] = {-8.75e-3 + 2.5e-3 * ix + 0.4e-3 * u[0], -8.75e-3 + 2.5e-3 * iy + 0.4e-3 * u[1],
-                           -8.75e-3 + 2.5e-3 * iz + 0.4e-3 * u[2]};
-            double v[3] = {2.0 * u[3], 2.0 * u[4], 2.0 * u[5]}, om[3] = {100.0 * u[6], 100.0 * u[7], 100.0 * u[8]};
-            assert_int_equal(ms_world_add_particle(w, x, v, om, k % 2 ? 0.5e-3 : 0.4e-3, 0, 0, NULL), MS_OK);
-        }
-        assert_int_equal(ms_world_step(w, 2000), MS_OK);
-        ms_world_stats ws;
-        ms_world_stats_get(w, &ws);
-        left[mode] = ws.particles;
-        state_take(w, &s[mode]);
-        ms_world_destroy(&w);
-    }
-    core_simd_set(-1);
+    size_t left[2], uses[2];
+    for (int mode = 0; mode < 2; mode++) kd_scene(mode, false, false, &s[mode], &left[mode], &uses[mode]);
     double d = state_diff(&s[1], &s[0]);
     print_message("kick-drift: 403 spheres, 2000 steps, %zu and %zu left in the domain; AVX2 against the scalar loop %.3e\n",
                   left[1], left[0], d);
     assert_true(left[0] == left[1] && left[0] < 390 && left[0] > 10);
+    assert_true(uses[0] == 0 && uses[1] == 0); // (two sizes: no constants)
     assert_true(d <= TOL_SUMS);
     free(s[0].a); free(s[1].a);
+}
+
+/// Kick-drift's one-size constants (world.c "One size"): the scene of one size with the constants
+/// against the per-particle values (ms_world.no_kd_uni), on the AVX2 and the scalar kick-drift;
+/// expected exact, the same number removed (each removal a build), and the constants used for
+/// most kick-drifts.
+static void test_kick_drift_one_size(void** st)
+{
+    (void)st;
+    for (int simd = 1; simd >= 0; simd--) {
+        state s[2];
+        size_t left[2], uses[2];
+        for (int mode = 0; mode < 2; mode++) kd_scene(simd, true, mode == 0, &s[mode], &left[mode], &uses[mode]);
+        double d = state_diff(&s[1], &s[0]);
+        print_message("kick-drift, one size (%s): %zu and %zu left in the domain, %zu of 2000 kick-drifts with the constants; "
+                      "against the per-particle values %.3e\n", simd && core_simd_avx2() ? "AVX2" : "scalar", left[1], left[0],
+                      uses[1], d);
+        assert_true(left[0] == left[1] && left[0] < 390 && left[0] > 10);
+        assert_true(uses[0] == 0 && uses[1] > 1000);
+        assert_true(d <= TOL_SUMS);
+        free(s[0].a); free(s[1].a);
+    }
 }
 
 int main(void)
@@ -380,6 +413,7 @@ int main(void)
         cmocka_unit_test(test_sums_direct_slots),
         cmocka_unit_test(test_near_pairs),
         cmocka_unit_test(test_kick_drift),
+        cmocka_unit_test(test_kick_drift_one_size),
         cmocka_unit_test(test_force_preset),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
