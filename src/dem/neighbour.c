@@ -596,6 +596,7 @@ ms_status dem_lists_built(ms_world* w)
         w->x_build = q; w->x_build_cap = nc;
     }
     if (n) memcpy(w->x_build, p->x, sizeof(double) * 3 * n);
+    w->skin_moved = 0.0; // (x_build = x: world.c "Skin bound")
     // one radius, mass, 1/m and 1/I for every owned particle (kick_drift's constants, world.c "One size")
     {
         const double* rad = p->radius; const double* ms = p->mass; const double* im = p->inv_mass;

@@ -506,7 +506,7 @@ static CORE_AVX2 void kick_drift_avx2(size_t nb4, bool pre, bool chk, bool par, 
 // non-periodic side (returns how many) and detects non-finite positions. *max_v2: the largest
 // |v|^2 of the drift (the near pairs' displacement bound, contact.c "Near pairs"). preset: also
 // writes the next evaluation's starting f and t ("Forces preset" above) and sets w->f_preset.
-static size_t kick_drift(ms_world* w, bool pre, bool preset, bool* bad, double* max_disp2, double* max_v2)
+static size_t kick_drift(ms_world* w, bool pre, bool preset, bool skin_skip, bool* bad, double* max_disp2, double* max_v2)
 {
     dem_particles* p = &w->p;
     const size_t n = p->n;
@@ -536,7 +536,8 @@ static size_t kick_drift(ms_world* w, bool pre, bool preset, bool* bad, double* 
     const double r0 = w->kd_r0, im0 = w->kd_im0, ii0 = w->kd_ii0, mp0 = w->kd_m0 - vf * r0 * r0 * r0;
     const double uc[3] = {im0, ii0, mp0};
     // compare with the build positions only when they exist for every particle
-    const bool chk = !w->need_rebuild && w->n_built == n && w->x_build;
+    // (skin_skip: the bound on the displacements decides, ms_world_step "Skin bound")
+    const bool chk = !skin_skip && !w->need_rebuild && w->n_built == n && w->x_build;
     const double* restrict xb = w->x_build;
     uint8_t* restrict fl = p->flags;
     size_t out = 0;
@@ -592,6 +593,39 @@ static size_t kick_drift(ms_world* w, bool pre, bool preset, bool* bad, double* 
     return out;
 }
 
+// Skin bound. The list is built again when some particle moved more than skin / 2 since the
+// build (|x - x_build|^2 > skin^2 / 4, the largest over the particles). Each drift moves every
+// particle by at most near_step (near_moved below: dt |v|max and the rounding), so
+// skin_moved = sqrt(the last measured largest |x - x_build|^2) + the near_steps since bounds
+// every particle's displacement from its build position. While it stays below skin / 2 (less a
+// relative 1e-9 for the rounding of the measured value and of the test) the test cannot trip,
+// and kick_drift skips it: not the build positions (24 bytes a particle, a fifth of its stream)
+// nor the distances are read (bench/README.md "demfast6"). Measured again (skin_measure) at the
+// first step whose bound reaches the limit, fused into kick_drift when the last step's increment
+// says it will; the rebuilds are the same steps, so the results are bitwise those of the test at
+// every step (test_simd_paths "skin_bound"). A build measures 0 (x_build = x).
+static inline double skin_limit(const ms_world* w) { return 0.5 * w->skin * (1.0 - 1e-9); }
+
+// The largest |x - x_build|^2 over the owned particles, as kick_drift computes it (the same
+// operations), and whether one was not finite.
+static double skin_measure(const ms_world* w, bool* bad)
+{
+    const size_t n = w->p.n;
+    const double* restrict x = w->p.x;
+    const double* restrict xb = w->x_build;
+    double md = 0.0;
+    int nan = 0;
+#pragma omp parallel for schedule(static) reduction(| : nan) reduction(max : md) if (DEM_PAR_LIGHT(w, n))
+    for (size_t i = 0; i < n; i++) {
+        const double d0 = x[3 * i] - xb[3 * i], d1 = x[3 * i + 1] - xb[3 * i + 1], d2 = x[3 * i + 2] - xb[3 * i + 2];
+        const double dd = d0 * d0 + d1 * d1 + d2 * d2;
+        nan |= !(dd == dd);
+        md = dd > md ? dd : md;
+    }
+    *bad = nan != 0 || !isfinite(md);
+    return md;
+}
+
 static ms_status nan_error(ms_world* w)
 {
     dem_particles* p = &w->p;
@@ -634,9 +668,23 @@ ms_status ms_world_step(ms_world* w, int64_t nsteps)
         bool bad;
         double md2, mv2;
         // (a moved hook is a user's code that may read f: no preset then)
-        size_t out = kick_drift(w, pending, !w->hooks.moved && !w->no_f_preset, &bad, &md2, &mv2);
+        // Skin bound (above): skip the test while the bound, grown by twice the last increment, stays below the limit
+        const bool measured = !w->need_rebuild && w->n_built == w->p.n && w->x_build; // (kick_drift's chk)
+        const double lim = skin_limit(w);
+        const bool skip = measured && !w->no_skin_bound && w->skin_moved + 2.0 * w->pairs.near_step < lim;
+        size_t out = kick_drift(w, pending, !w->hooks.moved && !w->no_f_preset, skip, &bad, &md2, &mv2);
         pending = false;
         near_moved(w, mv2);
+        if (skip) {
+            w->skin_moved += w->pairs.near_step;
+            w->skin_skips++;
+            if (!(w->skin_moved < lim)) { // (it moved faster than the last step said: measure)
+                bool b2;
+                md2 = skin_measure(w, &b2);
+                bad = bad || b2;
+                w->skin_moved = sqrt(md2) * (1.0 + 1e-12);
+            }
+        } else if (measured) w->skin_moved = sqrt(md2) * (1.0 + 1e-12);
         if (w->hooks.moved && !bad) { // e.g. product bins that take particles (docs/analysis.md)
             size_t sunk = 0;
             MS_TRY(w->hooks.moved(w->hooks.ctx, w, &sunk));

@@ -368,6 +368,9 @@ struct ms_world {
     bool f_preset;
     bool no_f_preset;       // tests: kick_drift never presets f and t (dem_forces sets them; the same results)
     size_t f_presets;       // tests: force evaluations that started from kick_drift's preset
+    double skin_moved;      // bound on any owned particle's displacement since the build, m (world.c "Skin bound")
+    bool no_skin_bound;     // tests: kick_drift measures the displacements at every step (the same results)
+    size_t skin_skips;      // tests: steps whose skin test the bound decided
     bool no_kd_uni;         // tests: kick_drift reads 1/m, 1/I, r and m per particle even in a bed of one size (the same results)
     size_t kd_uni_steps;    // tests: kick-drifts that took them as constants (world.c "One size")
     int64_t checkpoints;    // checkpoint builds of this world (ms_world_checkpoint_build): a module's history across steps starts again there, as in a restart (mutual.c)

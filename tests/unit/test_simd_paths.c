@@ -16,6 +16,7 @@
 // threads, one and two sizes; expected exact, and the near pairs used for most evaluations.
 // Kick-drift's AVX2 blocks against its scalar loop (test_kick_drift); expected exact. Its one-size
 // constants (world.c "One size") against the per-particle values (test_kick_drift_one_size); exact.
+// Its skin bound (world.c "Skin bound") against the skin test at every step (test_skin_bound); exact.
 // The forces preset by kick-drift (world.c "Forces preset") against dem_forces's own pass
 // (ms_world.no_f_preset), on the AVX2 and the scalar kick-drift (test_force_preset); expected exact.
 #include <math.h>
@@ -403,6 +404,47 @@ static void test_kick_drift_one_size(void** st)
     }
 }
 
+/// Kick-drift's skin bound (world.c "Skin bound"): the falling bed stepped with the bound deciding
+/// the skin test where it can and with the test measured at every step (ms_world.no_skin_bound);
+/// expected exact, the same list builds, and the bound deciding in at least a quarter of the steps
+/// (threads: 1 or 2).
+static double skin_paths(int threads, int steps)
+{
+    state s[2];
+    size_t skips = 0, builds[2];
+#ifdef MS_HAVE_OPENMP
+    omp_set_num_threads(threads);
+#endif
+    for (int bound = 0; bound < 2; bound++) {
+        bed_opt = (bed_opts){0.0, false, threads > 1 ? 1 : (size_t)1 << 40, false, false};
+        ms_world* w = bed_make(MS_CONTACT_HERTZ_MINDLIN);
+        w->no_skin_bound = !bound;
+        bed_step(w, steps, 20);
+        if (bound) skips = w->skin_skips;
+        else assert_true(w->skin_skips == 0);
+        ms_world_stats ws;
+        ms_world_stats_get(w, &ws);
+        builds[bound] = ws.list_builds;
+        state_take(w, &s[bound]);
+        ms_world_destroy(&w);
+    }
+    paths_restore();
+    double d = state_diff(&s[1], &s[0]);
+    print_message("skin bound (%d thread(s)), %d steps: %zu and %zu list builds, the bound decided %zu steps; against the "
+                  "test at every step %.3e\n", threads, steps, builds[1], builds[0], skips, d);
+    assert_true(builds[0] == builds[1] && builds[0] > 10);
+    assert_true(skips > (size_t)steps / 4);
+    free(s[0].a); free(s[1].a);
+    return d;
+}
+
+static void test_skin_bound(void** st)
+{
+    (void)st;
+    assert_true(skin_paths(1, 4000) <= TOL_SUMS);
+    assert_true(skin_paths(2, 2000) <= TOL_SUMS);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -414,6 +456,7 @@ int main(void)
         cmocka_unit_test(test_near_pairs),
         cmocka_unit_test(test_kick_drift),
         cmocka_unit_test(test_kick_drift_one_size),
+        cmocka_unit_test(test_skin_bound),
         cmocka_unit_test(test_force_preset),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
