@@ -671,7 +671,7 @@ ms_status ms_world_step(ms_world* w, int64_t nsteps)
         // Skin bound (above): skip the test while the bound, grown by twice the last increment, stays below the limit
         const bool measured = !w->need_rebuild && w->n_built == w->p.n && w->x_build; // (kick_drift's chk)
         const double lim = skin_limit(w);
-        const bool skip = measured && !w->no_skin_bound && w->skin_moved + 2.0 * w->pairs.near_step < lim;
+        const bool skip = measured && !w->no_skin_bound && w->skin_moved + (w->skin_no_guess ? 0.0 : 2.0) * w->pairs.near_step < lim;
         size_t out = kick_drift(w, pending, !w->hooks.moved && !w->no_f_preset, skip, &bad, &md2, &mv2);
         pending = false;
         near_moved(w, mv2);
@@ -681,6 +681,7 @@ ms_status ms_world_step(ms_world* w, int64_t nsteps)
             if (!(w->skin_moved < lim)) { // (it moved faster than the last step said: measure)
                 bool b2;
                 md2 = skin_measure(w, &b2);
+                w->skin_measures++;
                 bad = bad || b2;
                 w->skin_moved = sqrt(md2) * (1.0 + 1e-12);
             }

@@ -371,6 +371,8 @@ struct ms_world {
     double skin_moved;      // bound on any owned particle's displacement since the build, m (world.c "Skin bound")
     bool no_skin_bound;     // tests: kick_drift measures the displacements at every step (the same results)
     size_t skin_skips;      // tests: steps whose skin test the bound decided
+    bool skin_no_guess;     // tests: skip on the bound alone, not grown by the last increment (skin_measure then runs often)
+    size_t skin_measures;   // tests: skin_measure passes (the bound reached the limit in a skipped step)
     bool no_kd_uni;         // tests: kick_drift reads 1/m, 1/I, r and m per particle even in a bed of one size (the same results)
     size_t kd_uni_steps;    // tests: kick-drifts that took them as constants (world.c "One size")
     int64_t checkpoints;    // checkpoint builds of this world (ms_world_checkpoint_build): a module's history across steps starts again there, as in a restart (mutual.c)

@@ -407,11 +407,12 @@ static void test_kick_drift_one_size(void** st)
 /// Kick-drift's skin bound (world.c "Skin bound"): the falling bed stepped with the bound deciding
 /// the skin test where it can and with the test measured at every step (ms_world.no_skin_bound);
 /// expected exact, the same list builds, and the bound deciding in at least a quarter of the steps
-/// (threads: 1 or 2).
-static double skin_paths(int threads, int steps)
+/// (threads: 1 or 2). no_guess (ms_world.skin_no_guess): the skip decided on the bound alone, so
+/// that the measure after a skipped drift (skin_measure) runs too, at least 10 times.
+static double skin_paths(int threads, int steps, bool no_guess)
 {
     state s[2];
-    size_t skips = 0, builds[2];
+    size_t skips = 0, measures = 0, builds[2];
 #ifdef MS_HAVE_OPENMP
     omp_set_num_threads(threads);
 #endif
@@ -419,8 +420,9 @@ static double skin_paths(int threads, int steps)
         bed_opt = (bed_opts){0.0, false, threads > 1 ? 1 : (size_t)1 << 40, false, false};
         ms_world* w = bed_make(MS_CONTACT_HERTZ_MINDLIN);
         w->no_skin_bound = !bound;
+        w->skin_no_guess = no_guess;
         bed_step(w, steps, 20);
-        if (bound) skips = w->skin_skips;
+        if (bound) { skips = w->skin_skips; measures = w->skin_measures; }
         else assert_true(w->skin_skips == 0);
         ms_world_stats ws;
         ms_world_stats_get(w, &ws);
@@ -430,10 +432,12 @@ static double skin_paths(int threads, int steps)
     }
     paths_restore();
     double d = state_diff(&s[1], &s[0]);
-    print_message("skin bound (%d thread(s)), %d steps: %zu and %zu list builds, the bound decided %zu steps; against the "
-                  "test at every step %.3e\n", threads, steps, builds[1], builds[0], skips, d);
+    print_message("skin bound (%d thread(s)%s), %d steps: %zu and %zu list builds, the bound decided %zu steps (%zu measured "
+                  "after the drift); against the test at every step %.3e\n", threads, no_guess ? ", no guess" : "", steps,
+                  builds[1], builds[0], skips, measures, d);
     assert_true(builds[0] == builds[1] && builds[0] > 10);
     assert_true(skips > (size_t)steps / 4);
+    if (no_guess) assert_true(measures >= 10);
     free(s[0].a); free(s[1].a);
     return d;
 }
@@ -441,8 +445,9 @@ static double skin_paths(int threads, int steps)
 static void test_skin_bound(void** st)
 {
     (void)st;
-    assert_true(skin_paths(1, 4000) <= TOL_SUMS);
-    assert_true(skin_paths(2, 2000) <= TOL_SUMS);
+    assert_true(skin_paths(1, 4000, false) <= TOL_SUMS);
+    assert_true(skin_paths(2, 2000, false) <= TOL_SUMS);
+    assert_true(skin_paths(1, 2000, true) <= TOL_SUMS);
 }
 
 int main(void)
