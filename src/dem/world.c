@@ -384,7 +384,7 @@ static void kick(ms_world* w)
 // cache line; bench/README.md "demfast6"). Only while the build's particles stand (no build
 // due, as many owned particles as built: an insertion or a load asks for a build first, and
 // removals, sorts and migrations happen at builds). The products are those of the per-particle
-// values, bit for bit (test_simd_paths "kick_drift").
+// values, bit for bit (test_simd_paths "kick_drift_one_size").
 
 // Forces preset. Every force evaluation starts from f = m_app g (m_app = m - rho_f (4/3) pi r^3,
 // the apparent mass) and t = 0 for the owned particles (dem_forces). kick_drift is the last pass
