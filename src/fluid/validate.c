@@ -3,6 +3,7 @@
 //   laminar flow around a cylinder vs Schaefer & Turek (1996), cases 2D-1 and 2D-2;
 //   circular Couette flow around a turning cylinder or drum shell (closed form);
 //   a 3-D channel benchmark (time per step and per cell).
+#include <gsl/gsl_linalg.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -205,8 +206,9 @@ static double surface_lsq(const ms_fluid* f, const double* a, int comp, const do
     const fl_grid* G = &f->g;
     const double h = G->h[0];
     const double xs = c[0] + R * cos(th), ys = c[1] + R * sin(th);
-    double M[6][7];
+    double M[6][6], rhs[6]; // the normal equations
     memset(M, 0, sizeof M);
+    memset(rhs, 0, sizeof rhs);
     int cnt = 0;
     int ilo = (int)floor((xs - rf - G->lo[0]) / h) - 1, ihi = (int)ceil((xs + rf - G->lo[0]) / h) + 1;
     int jlo = (int)floor((ys - rf - G->lo[1]) / h) - 1, jhi = (int)ceil((ys + rf - G->lo[1]) / h) + 1;
@@ -231,31 +233,24 @@ static double surface_lsq(const ms_fluid* f, const double* a, int comp, const do
             double val = a[fl_idx(G, i, j, 0)];
             for (int k = 0; k < 6; k++) {
                 for (int l = 0; l < 6; l++) M[k][l] += w * b[k] * b[l];
-                M[k][6] += w * b[k] * val;
+                rhs[k] += w * b[k] * val;
             }
             cnt++;
         }
     if (cnt < 9) return NAN;
-    // Gaussian elimination with partial pivoting (6 x 6)
-    for (int k = 0; k < 6; k++) {
-        int piv = k;
-        for (int r = k + 1; r < 6; r++)
-            if (fabs(M[r][k]) > fabs(M[piv][k])) piv = r;
-        if (!(fabs(M[piv][k]) > 1e-12 * fabs(M[0][0]))) return NAN;
-        if (piv != k)
-            for (int l = 0; l < 7; l++) { double t = M[k][l]; M[k][l] = M[piv][l]; M[piv][l] = t; }
-        for (int r = k + 1; r < 6; r++) {
-            double m = M[r][k] / M[k][k];
-            for (int l = k; l < 7; l++) M[r][l] -= m * M[k][l];
-        }
-    }
-    double x[6];
-    for (int k = 5; k >= 0; k--) {
-        double s = M[k][6];
-        for (int l = k + 1; l < 6; l++) s -= M[k][l] * x[l];
-        x[k] = s / M[k][k];
-    }
-    return x[0];
+    // LU with partial pivoting (GSL); the pivots are checked against U_00 before the solve, which
+    // would call GSL's aborting error handler on an exactly zero pivot (and would not notice a
+    // nearly singular system: too few nodes spread along the surface)
+    gsl_matrix_view Av = gsl_matrix_view_array(&M[0][0], 6, 6);
+    gsl_vector_view bv = gsl_vector_view_array(rhs, 6);
+    size_t pv[6];
+    gsl_permutation perm = {6, pv};
+    int signum = 0;
+    if (gsl_linalg_LU_decomp(&Av.matrix, &perm, &signum) != 0) return NAN;
+    for (int k = 0; k < 6; k++)
+        if (!(fabs(M[k][k]) > 1e-12 * fabs(M[0][0]))) return NAN;
+    if (gsl_linalg_LU_svx(&Av.matrix, &perm, &bv.vector) != 0) return NAN;
+    return rhs[0];
 }
 
 // The surface fit (fluid_internal.h): third order in p and second in du/dn for smooth fields,
