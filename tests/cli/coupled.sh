@@ -8,8 +8,13 @@
 . "$(dirname "$0")/lib.sh"
 cd "$WORK"
 CASE="$MS_SOURCE_DIR/tests/data/cases/hgms-small.yaml"
-sed -e 's/^  end_time: .*/  end_time: 4.0e-4/' -e 's/^  interval: .*/  interval: 2.0e-4/' "$CASE" > full.yaml
-sed -e 's/^  end_time: .*/  end_time: 2.0e-4/' -e 's/^  interval: .*/  interval: 2.0e-4/' "$CASE" > half.yaml
+# Both runs write a checkpoint every 2000 steps (T/2 = step 2000): a restart repeats the
+# uninterrupted run bit for bit only where that run wrote a checkpoint too (docs/case-format.md,
+# "--restart"); the magnetic warm start's history restarts at a checkpoint and is kept through
+# insertions, so without one at T/2 the two runs' starts differ at O(magnetic.tol)
+CK='s/^  interval: .*/  interval: 2.0e-4\n  checkpoint_every: 2000/'
+sed -e 's/^  end_time: .*/  end_time: 4.0e-4/' -e "$CK" "$CASE" > full.yaml
+sed -e 's/^  end_time: .*/  end_time: 2.0e-4/' -e "$CK" "$CASE" > half.yaml
 "$MAGSEP" run full.yaml -o full --quiet --threads 1 >full.out 2>full.err
 RC=$?
 expect_rc 0 "run full.yaml"
