@@ -723,6 +723,33 @@ static void test_periodic_images(void** state)
     }
 }
 
+// The periodic polydisperse suspension of the thread-count and warm-start tests: 1500 particles
+// (several chunks, near and far pairs, ghosts) with the magnetic definition md, every loop on
+// the team of `threads` (numerics.parallel_min_particles 1), gentle random velocities (seed 4)
+// so that the particles move and the lists change.
+static void suspension_make(cluster* c, int threads, ms_magnetic_def md)
+{
+#ifdef MS_HAVE_OPENMP
+    omp_set_num_threads(threads);
+#else
+    (void)threads;
+#endif
+    const bool per[3] = {true, true, true};
+    const double H0[3] = {1e3, 2e3, 8e3};
+    cluster_make(c, 1500, 6e-3, per, 3e-3, md, H0, NULL, 21, 6.0);
+    c->w->def.parallel_min_particles = 1; // parallel regions even for this small system
+}
+
+static void suspension_stir(cluster* c)
+{
+    ms_particle_view v = ms_world_particles(c->w);
+    gsl_rng* g = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(g, 4);
+    double* vel = (double*)v.v;
+    for (size_t i = 0; i < 3 * v.n; i++) vel[i] = 1.0 * (gsl_rng_uniform(g) - 0.5);
+    gsl_rng_free(g);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Thread-count independence: a periodic polydisperse suspension (several chunks, near and far
 // pairs, ghosts) stepped with 1, 2 and 3 threads gives bitwise identical moments, fields, forces
@@ -732,34 +759,20 @@ static bool g_active_set = false; // run_threads: magnetic.active_set (src/magne
 static bool g_no_block_skip = false; // run_threads: the sparse cycles recompute every block's statistics
 static void run_threads(int threads, ms_interaction_model model, double* out, size_t* nout, double taper, int every)
 {
-#ifdef MS_HAVE_OPENMP
-    omp_set_num_threads(threads);
-#else
-    (void)threads;
-#endif
-    const bool per[3] = {true, true, true};
-    const double H0[3] = {1e3, 2e3, 8e3};
     ms_magnetic_def md = ms_magnetic_def_default();
     md.model = model;
     md.taper = taper;
     md.interaction_every = every;
     md.active_set = g_active_set;
     cluster c;
-    cluster_make(&c, 1500, 6e-3, per, 3e-3, md, H0, NULL, 21, 6.0);
+    suspension_make(&c, threads, md);
     c.mag->no_block_skip = g_no_block_skip;
-    c.w->def.parallel_min_particles = 1; // parallel regions even for this small system
     ms_par_reset();
-    ms_particle_view v = ms_world_particles(c.w);
-    // gentle random velocities so that the particles move and the lists change
-    gsl_rng* g = gsl_rng_alloc(gsl_rng_mt19937);
-    gsl_rng_set(g, 4);
-    double* vel = (double*)v.v;
-    for (size_t i = 0; i < 3 * v.n; i++) vel[i] = 1.0 * (gsl_rng_uniform(g) - 0.5);
-    gsl_rng_free(g);
+    suspension_stir(&c);
     int64_t b0 = c.w->builds;
     assert_int_equal(ms_world_step(c.w, 25), MS_OK);
     assert_true(c.w->builds > b0 + 1); // the lists were rebuilt during the run
-    v = ms_world_particles(c.w);
+    ms_particle_view v = ms_world_particles(c.w);
     size_t k = 0;
     for (size_t i = 0; i < v.n; i++) {
         for (int q = 0; q < 3; q++) {
@@ -838,25 +851,13 @@ static double extrapolated(const ms_world* w, const double* start, const double*
 
 static void swap_run(int threads, double* out, size_t* nout, double* new_err, int* swap_cycles)
 {
-#ifdef MS_HAVE_OPENMP
-    omp_set_num_threads(threads);
-#else
-    (void)threads;
-#endif
-    const bool per[3] = {true, true, true};
-    const double H0[3] = {1e3, 2e3, 8e3};
     ms_magnetic_def md = ms_magnetic_def_default();
     md.model = MS_INTERACT_CYCLIC;
     md.tol = 1e-10;
     cluster c;
-    cluster_make(&c, 1500, 6e-3, per, 3e-3, md, H0, NULL, 21, 6.0);
-    c.w->def.parallel_min_particles = 1; // parallel regions even for this small system
-    ms_particle_view v = ms_world_particles(c.w);
-    gsl_rng* g = gsl_rng_alloc(gsl_rng_mt19937);
-    gsl_rng_set(g, 4);
-    double* vel = (double*)v.v;
-    for (size_t i = 0; i < 3 * v.n; i++) vel[i] = 1.0 * (gsl_rng_uniform(g) - 0.5);
-    gsl_rng_free(g);
+    suspension_make(&c, threads, md);
+    suspension_stir(&c);
+    ms_particle_view v;
     assert_int_equal(ms_world_step(c.w, 4), MS_OK); // a history of three evaluations and more
     // the swap: particle 11 (magnetic) out, a new one of its size, material and velocity in its place
     v = ms_world_particles(c.w);
