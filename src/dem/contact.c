@@ -843,31 +843,6 @@ DEM_INLINE void batched_rows(const contact_in* K, contact_flush flush, dem_pairs
     if (nb) flush(K, &B, P, direct, maxov);
 }
 
-/// Direct mode (one thread), the walls fused into the pair loop: the wall contacts of the
-/// particles with wall candidates below i1 (wpairs.who from entry *e on, increasing), added to
-/// f and t as CONTACT_LOOP(half_gather) adds them. A half list holds owned pairs with j > i
-/// (ghosts j >= n), so once the rows below i1 are flushed no later row adds to f[i] or t[i] of
-/// an owned i < i1: their pair sums are final, and the walls' sums come next, as in the
-/// separate pass ("Summation order" above): bitwise the same, with f[i], t[i] still in cache.
-DEM_INLINE void walls_below(const contact_in* K, contact_eval eval, const int64_t* restrict who, size_t nwho, size_t* e,
-                            size_t i1, double* restrict f, double* restrict t, double* maxov, size_t* wc)
-{
-    const double* restrict rad = K->rad;
-    for (; *e < nwho && (size_t)who[*e] < i1; (*e)++) {
-        MS_PAR_NOTE(DEM_GATHER, *e == 0); // (the gather's wall work, on one thread)
-        const size_t i = (size_t)who[*e];
-        double F[3] = {0, 0, 0}, U[3] = {0, 0, 0}, R[3] = {0, 0, 0};
-        walls_of(K, eval, i, K->wstart[i], K->wstart[i + 1], F, U, R, maxov, wc);
-        double fi[3] = {f[3 * i], f[3 * i + 1], f[3 * i + 2]}, ti[3] = {t[3 * i], t[3 * i + 1], t[3 * i + 2]};
-        fi[0] += F[0]; fi[1] += F[1]; fi[2] += F[2];
-        ti[0] += rad[i] * U[0] + R[0];
-        ti[1] += rad[i] * U[1] + R[1];
-        ti[2] += rad[i] * U[2] + R[2];
-        f[3 * i] = fi[0]; f[3 * i + 1] = fi[1]; f[3 * i + 2] = fi[2];
-        t[3 * i] = ti[0]; t[3 * i + 1] = ti[1]; t[3 * i + 2] = ti[2];
-    }
-}
-
 /// The batched pair loop of law eval as AVX2 functions: the vector loop in a function of its own
 /// (gcc drops the vector loop when it is inlined into the OpenMP region), the parallel region
 /// in the function that carries the target (OpenMP outlines it before inlining).
@@ -900,8 +875,7 @@ DEM_INLINE void walls_below(const contact_in* K, contact_eval eval, const int64_
             else batched_rows(K, flush, P, i0, i1, direct, false, NEAR_NONE, contacts, maxov); \
         }                                                                                              \
     }                                                                                                  \
-    /* direct: the walls too (walls_below), their sums into s; returns direct */                      \
-    static CORE_AVX2 bool name(ms_world* w, dem_contact_sums* s, bool direct)                          \
+    static CORE_AVX2 void name(ms_world* w, dem_contact_sums* s, bool direct)                          \
     {                                                                                                  \
         const contact_in K = contact_in_of(w);                                                         \
         dem_pairs* P = &w->pairs;                                                                      \
@@ -909,20 +883,13 @@ DEM_INLINE void walls_below(const contact_in* K, contact_eval eval, const int64_
         const int near = near_mode(w, P);                                                              \
         size_t contacts = 0;                                                                           \
         double maxov = 0.0;                                                                            \
-        if (direct) { /* one thread, the blocks in order, each followed by its walls */               \
-            const int64_t* who = w->wpairs.who;                                                        \
-            const size_t nwho = w->wpairs.nwho;                                                        \
-            size_t e = 0, wc = 0;                                                                      \
-            double wmax = 0.0;                                                                         \
+        if (direct) /* one thread, the blocks in order */                                             \
             for (size_t b = 0; b < nrb; b++) {                                                         \
                 MS_PAR_NOTE(DEM_PAIR_FORCES, b == 0);                                                  \
                 const size_t i0 = b * CONTACT_RB, i1 = i0 + CONTACT_RB < n ? i0 + CONTACT_RB : n;      \
                 name##_rows(&K, P, i0, i1, true, near, &contacts, &maxov);                             \
-                walls_below(&K, eval, who, nwho, &e, i1, K.f, K.t, &wmax, &wc);                        \
             }                                                                                          \
-            s->max_wall_overlap = wmax;                                                                \
-            s->wall_contacts = wc;                                                                     \
-        } else {                                                                                       \
+        else {                                                                                         \
             _Pragma("omp parallel for schedule(dynamic, 8) reduction(+ : contacts) reduction(max : maxov) if (DEM_PAR(w, n))") \
             for (size_t b = 0; b < nrb; b++) {                                                         \
                 MS_PAR_NOTE(DEM_PAIR_FORCES, b == 0);                                                  \
@@ -934,7 +901,6 @@ DEM_INLINE void walls_below(const contact_in* K, contact_eval eval, const int64_
         if (near == NEAR_USE) P->near_steps++;                                                         \
         s->contacts = contacts;                                                                        \
         s->max_overlap = maxov;                                                                        \
-        return direct;                                                                                 \
     }
 #if CORE_HAVE_AVX2
 BATCHED_HALF_PAIRS(hm_half_pairs_avx2, hertz_mindlin)

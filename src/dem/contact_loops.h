@@ -14,9 +14,7 @@
 // Each pair once. Direct (one thread, contact_direct): the force and torque of each touching
 // pair are added to both members at once, in row order; otherwise into the pair's slots, summed
 // per particle by CONTACT_LOOP(half_gather) in the same order (contact.c, "Summation order").
-// Returns true if it added the wall contacts too (the batched loop, direct: contact.c
-// walls_below), false if CONTACT_LOOP(half_gather) is to add them.
-static bool CONTACT_LOOP(half_pairs)(ms_world* w, dem_contact_sums* s)
+static void CONTACT_LOOP(half_pairs)(ms_world* w, dem_contact_sums* s)
 {
     const contact_in K = contact_in_of(w);
     dem_pairs* P = &w->pairs;
@@ -28,10 +26,10 @@ static bool CONTACT_LOOP(half_pairs)(ms_world* w, dem_contact_sums* s)
     // Off: no pair is visited. No spring is ever made then, and the list build carries none (not
     // even a checkpoint's: neighbour.c), so every touch flag stays 0 and the loop below would
     // only find each pair apart: bitwise the same forces and checkpoints without the walk.
-    if (!pc) { s->contacts = 0; s->max_overlap = 0.0; return false; }
+    if (!pc) { s->contacts = 0; s->max_overlap = 0.0; return; }
 #ifdef CONTACT_BATCHED
     // one law, no rolling friction: the batched vector loop on an AVX2 CPU (contact.c)
-    if (pc && !w->any_rolling && core_simd_avx2()) return CONTACT_BATCHED(w, s, direct);
+    if (pc && !w->any_rolling && core_simd_avx2()) { CONTACT_BATCHED(w, s, direct); return; }
 #endif
     size_t contacts = 0;
     double maxov = 0.0;
@@ -53,14 +51,12 @@ static bool CONTACT_LOOP(half_pairs)(ms_world* w, dem_contact_sums* s)
     }
     s->contacts = contacts;
     s->max_overlap = maxov;
-    return false;
 }
 
 // Per particle in a fixed order: the pair slots (slot mode: first those where the index is the
 // second member, in pair order, then its own row in row order), then the sum of its wall
-// contacts (if it has wall candidates; not if walls_done: the pair loop added them and their
-// sums); then the ghost forces folded into their owners, in ghost order.
-static void CONTACT_LOOP(half_gather)(ms_world* w, dem_contact_sums* s, bool walls_done)
+// contacts (if it has wall candidates); then the ghost forces folded into their owners, in ghost order.
+static void CONTACT_LOOP(half_gather)(ms_world* w, dem_contact_sums* s)
 {
     const contact_in K = contact_in_of(w);
     dem_particles* p = &w->p;
@@ -80,7 +76,7 @@ static void CONTACT_LOOP(half_gather)(ms_world* w, dem_contact_sums* s, bool wal
     size_t wc = 0;
     // direct: only the particles with wall candidates (wpairs.who, in increasing order)
     const int64_t* restrict who = w->wpairs.who;
-    const size_t cnt = slots ? m : walls_done ? 0 : w->wpairs.nwho;
+    const size_t cnt = slots ? m : w->wpairs.nwho;
 #pragma omp parallel for schedule(static) reduction(max : maxov) reduction(+ : wc) if (DEM_PAR(w, cnt))
     for (size_t e = 0; e < cnt; e++) {
         MS_PAR_NOTE(DEM_GATHER, e == 0);
@@ -114,10 +110,8 @@ static void CONTACT_LOOP(half_gather)(ms_world* w, dem_contact_sums* s, bool wal
         f[3 * i] = fi[0]; f[3 * i + 1] = fi[1]; f[3 * i + 2] = fi[2];
         t[3 * i] = ti[0]; t[3 * i + 1] = ti[1]; t[3 * i + 2] = ti[2];
     }
-    if (!walls_done) {
-        s->max_wall_overlap = maxov;
-        s->wall_contacts = wc;
-    }
+    s->max_wall_overlap = maxov;
+    s->wall_contacts = wc;
     for (size_t gi = n; gi < m; gi++) {
         size_t src = (size_t)p->ghost_src[gi];
         for (int c = 0; c < 3; c++) { p->f[3 * src + c] += p->f[3 * gi + c]; p->t[3 * src + c] += p->t[3 * gi + c]; }
@@ -160,8 +154,8 @@ static void CONTACT_LOOP(full)(ms_world* w, dem_contact_sums* s)
 
 static void CONTACT_LOOP(half)(ms_world* w, dem_contact_sums* s)
 {
-    const bool walls_done = CONTACT_LOOP(half_pairs)(w, s);
-    CONTACT_LOOP(half_gather)(w, s, walls_done);
+    CONTACT_LOOP(half_pairs)(w, s);
+    CONTACT_LOOP(half_gather)(w, s);
 }
 
 #undef CONTACT_EVAL
