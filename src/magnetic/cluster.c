@@ -36,8 +36,8 @@
 #include "magnetic/pair_multi.h"
 
 #include <complex.h>
+#include <gsl/gsl_rng.h>
 #include <math.h>
-#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -770,33 +770,19 @@ static void pf_local(m2l_geo* g, const double* lnf, int n, const double* u, doub
     }
 }
 
-// X = Bm A^-1 for K x K row-major matrices (A overwritten), by Gauss-Jordan with partial pivoting on
-// A^T X^T = Bm^T.
-static int pf_right_divide(int K, double* A, const double* Bm, double* X)
+// X = Bm A^-1 for K x K row-major matrices: A^T X^T = Bm^T by the references' dense LU solve
+// (dense.h: LAPACK or GSL). Bm's rows are the right-hand sides (column c of Bm^T), and the
+// solutions come back in their place: X's rows. @return MS_OK, MS_ERR_NAN for a singular A.
+static ms_status pf_right_divide(int K, const double* A, const double* Bm, double* X)
 {
-    double T[(2 * PF_DEGMAX + 1) * (2 * PF_DEGMAX + 1)], Y[(2 * PF_DEGMAX + 1) * (2 * PF_DEGMAX + 1)];
+    ms_dense D;
+    MS_TRY(ms_dense_alloc(&D, (size_t)K, 1, "cluster: coefficient rotation"));
     for (int r = 0; r < K; r++)
-        for (int c = 0; c < K; c++) { T[r * K + c] = A[c * K + r]; Y[r * K + c] = Bm[c * K + r]; }
-    for (int c = 0; c < K; c++) {
-        int piv = c;
-        for (int r = c + 1; r < K; r++) if (fabs(T[r * K + c]) > fabs(T[piv * K + c])) piv = r;
-        if (!(fabs(T[piv * K + c]) > 1e-300)) return 0;
-        for (int k = 0; k < K; k++) {
-            double t = T[c * K + k]; T[c * K + k] = T[piv * K + k]; T[piv * K + k] = t;
-            t = Y[c * K + k]; Y[c * K + k] = Y[piv * K + k]; Y[piv * K + k] = t;
-        }
-        const double inv = 1.0 / T[c * K + c];
-        for (int k = 0; k < K; k++) { T[c * K + k] *= inv; Y[c * K + k] *= inv; }
-        for (int r = 0; r < K; r++) {
-            if (r == c) continue;
-            const double f = T[r * K + c];
-            if (f == 0.0) continue;
-            for (int k = 0; k < K; k++) { T[r * K + k] -= f * T[c * K + k]; Y[r * K + k] -= f * Y[c * K + k]; }
-        }
-    }
-    for (int r = 0; r < K; r++)
-        for (int c = 0; c < K; c++) X[r * K + c] = Y[c * K + r];
-    return 1;
+        for (int c = 0; c < K; c++) MS_DENSE_AT(&D, r, c) = A[c * K + r];
+    memcpy(X, Bm, sizeof(double) * (size_t)K * (size_t)K);
+    const ms_status st = ms_dense_solve_many(&D, X, (size_t)K, "cluster", "coefficient rotation");
+    ms_dense_free(&D);
+    return st;
 }
 
 ms_status cluster_rotation(const double* Q, int p, double* R, double* Rinv)
@@ -807,21 +793,24 @@ ms_status cluster_rotation(const double* Q, int p, double* R, double* Rinv)
     for (int j = 0; j < 4 * PF_DEGMAX + 8; j++) lnf[j] = lgamma(j + 1.0);
     m2l_geo g = {0};
     MS_TRY(geo_alloc(&g, p));
+    gsl_rng* rng = gsl_rng_alloc(gsl_rng_mt19937);
+    if (!rng) {
+        geo_free(&g);
+        return ms_error(MS_ERR_NOMEM, "cluster: coefficient rotation: no memory for the random directions");
+    }
     ms_status st = MS_OK;
     size_t off = 0;
     for (int n = 1; n <= p && st == MS_OK; n++) {
         // R maps the coefficients of a source at u to those of the source at Q u: R A = Bm, with the
-        // columns of A and Bm those of K = 2n + 1 directions (fixed pseudo-random ones: a regular
-        // pattern can make the K columns dependent; these give a well-conditioned A for n <= 8).
+        // columns of A and Bm those of K = 2n + 1 directions (fixed pseudo-random ones, GSL's mt19937
+        // seeded with n: a regular pattern can make the K columns dependent).
         const int K = 2 * n + 1;
-        uint64_t sd = 0x9E3779B97F4A7C15ull * (uint64_t)n;
+        gsl_rng_set(rng, (unsigned long)n);
         double A[(2 * PF_DEGMAX + 1) * (2 * PF_DEGMAX + 1)], Bm[(2 * PF_DEGMAX + 1) * (2 * PF_DEGMAX + 1)],
-            A2[(2 * PF_DEGMAX + 1) * (2 * PF_DEGMAX + 1)], l[2 * PF_DEGMAX + 1];
+            l[2 * PF_DEGMAX + 1];
         for (int s = 0; s < K; s++) {
-            sd = sd * 6364136223846793005ull + 1442695040888963407ull;
-            const double z = 2.0 * (double)(sd >> 11) * 0x1.0p-53 - 1.0;
-            sd = sd * 6364136223846793005ull + 1442695040888963407ull;
-            const double ph = 6.283185307179586 * (double)(sd >> 11) * 0x1.0p-53, rr = sqrt(fmax(0.0, 1.0 - z * z));
+            const double z = 2.0 * gsl_rng_uniform(rng) - 1.0;
+            const double ph = 2.0 * M_PI * gsl_rng_uniform(rng), rr = sqrt(fmax(0.0, 1.0 - z * z));
             const double u[3] = {rr * cos(ph), rr * sin(ph), z};
             double qu[3];
             for (int c = 0; c < 3; c++) qu[c] = Q[3 * c] * u[0] + Q[3 * c + 1] * u[1] + Q[3 * c + 2] * u[2];
@@ -830,11 +819,11 @@ ms_status cluster_rotation(const double* Q, int p, double* R, double* Rinv)
             pf_local(&g, lnf, n, qu, l);
             for (int r = 0; r < K; r++) Bm[r * K + s] = l[r];
         }
-        memcpy(A2, A, sizeof A2);
-        if (!pf_right_divide(K, A, Bm, R + off) || !pf_right_divide(K, Bm, A2, Rinv + off))
-            st = ms_error(MS_ERR_INTERNAL, "cluster: coefficient rotation of degree %d singular", n);
+        st = pf_right_divide(K, A, Bm, R + off);
+        if (st == MS_OK) st = pf_right_divide(K, Bm, A, Rinv + off);
         off += (size_t)K * (size_t)K;
     }
+    gsl_rng_free(rng);
     geo_free(&g);
     return st;
 }
