@@ -231,13 +231,13 @@ static void test_immersed_plane_ghost(void** state)
 // p = A^2 r^2 / 2 + 2 A B ln r - B^2 / (2 r^2) (density 1).
 static double couette_p(double A, double B, double r) { return 0.5 * A * A * r * r + 2 * A * B * log(r) - 0.5 * B * B / (r * r); }
 
-// The constant of a solved Couette pressure: the mean of p - couette_p over the cells at least h
-// from both walls (R1 < R2).
-static double couette_p_offset(const ms_fluid* f, double R1, double R2, double A, double B)
+// Over the cells at least h from both walls (R1 < R2) of a solved Couette pressure: the mean of
+// p - couette_p (the pressure's constant), and in *dev the largest |p - couette_p - off|.
+static double couette_p_cells(const ms_fluid* f, double R1, double R2, double A, double B, double off, double* dev)
 {
     const fl_grid* G = &f->g;
     const double h = G->h[0];
-    double sum = 0;
+    double sum = 0, dmax = 0;
     int cnt = 0;
     for (int j = 0; j < G->n[1]; j++)
         for (int i = 0; i < G->n[0]; i++) {
@@ -245,10 +245,20 @@ static double couette_p_offset(const ms_fluid* f, double R1, double R2, double A
             fl_node_pos(G, 3, i, j, 0, x);
             double r = hypot(x[0], x[1]);
             if (r < R1 + h || r > R2 - h) continue;
-            sum += f->p[fl_idx(G, i, j, 0)] - couette_p(A, B, r);
+            const double d = f->p[fl_idx(G, i, j, 0)] - couette_p(A, B, r);
+            sum += d;
+            dmax = fmax(dmax, fabs(d - off));
             cnt++;
         }
+    *dev = dmax;
     return sum / cnt;
+}
+
+// The constant of a solved Couette pressure (couette_p_cells).
+static double couette_p_offset(const ms_fluid* f, double R1, double R2, double A, double B)
+{
+    double dev;
+    return couette_p_cells(f, R1, R2, A, B, 0.0, &dev);
 }
 
 // The unit Navier-Stokes box of the Couette and surface-fit tests: 2-D on [-0.55, 0.55]^2 with
@@ -506,15 +516,8 @@ static void cut_couette_m(int n, bool quadratic, bool merge, double* eu, double*
     }
     ts /= nth;
     const double off = couette_p_offset(f, R1, R2, A, B);
-    double pm = 0;
-    for (int j = 0; j < G->n[1]; j++)
-        for (int i = 0; i < G->n[0]; i++) {
-            double x[3];
-            fl_node_pos(G, 3, i, j, 0, x);
-            double r = hypot(x[0], x[1]);
-            if (r < R1 + h || r > R2 - h) continue;
-            pm = fmax(pm, fabs(f->p[fl_idx(G, i, j, 0)] - couette_p(A, B, r) - off));
-        }
+    double pm;
+    couette_p_cells(f, R1, R2, A, B, off, &pm);
     // the open cut cells whose centre lies in a solid (inside the inner cylinder or beyond the pipe)
     double sm = 0;
     for (int j = 0; j < G->n[1]; j++)
