@@ -383,10 +383,11 @@ DEM_INLINE void slot_take(double f[3], double t[3], double r, double sign, const
     if (R) { t[0] += R[0]; t[1] += R[1]; t[2] += R[2]; }
 }
 
-/// The half-list pairs [lo, hi) of owned particle i (serial mode). direct: each touching pair's
+/// The half-list pairs [lo, hi) of owned particle i (serial mode; particle contacts on: with them
+/// off the loops visit no pair, contact_loops.h). direct: each touching pair's
 /// force, n x F_t and rolling torques added to both members' f and t; else into the pair's
 /// slots (summed by half_gather). The springs and slots are cleared once when a contact ends.
-DEM_INLINE void half_segment(const contact_in* K, contact_eval eval, dem_pairs* P, bool pc, bool direct, size_t i,
+DEM_INLINE void half_segment(const contact_in* K, contact_eval eval, dem_pairs* P, bool direct, size_t i,
                              int64_t lo, int64_t hi, double* restrict f, double* restrict t, double* maxov,
                              size_t* contacts)
 {
@@ -400,7 +401,7 @@ DEM_INLINE void half_segment(const contact_in* K, contact_eval eval, dem_pairs* 
         size_t j = (size_t)jj[k];
         double d[3], rs;
         double dist2 = separation(K, i, j, d, &rs);
-        if (dist2 >= rs * rs || !pc) {
+        if (dist2 >= rs * rs) {
             if (touch[k]) { // contact just ended: clear the spring once
                 hist[3 * k] = hist[3 * k + 1] = hist[3 * k + 2] = 0.0;
                 touch[k] = 0;
@@ -429,7 +430,7 @@ DEM_INLINE void half_segment(const contact_in* K, contact_eval eval, dem_pairs* 
 
 /// The full-list contacts [lo, hi) of owned particle i from its own side (ordered mode), with
 /// i's directed springs in L->hist; the force on i, n x F_t and the rolling torque added to F, U, R.
-DEM_INLINE void full_segment(const contact_in* K, contact_eval eval, const dem_full_list* L, bool pc, size_t i,
+DEM_INLINE void full_segment(const contact_in* K, contact_eval eval, const dem_full_list* L, size_t i,
                              int64_t lo, int64_t hi, double F[3], double U[3], double R[3], double* maxov,
                              size_t* contacts)
 {
@@ -440,7 +441,7 @@ DEM_INLINE void full_segment(const contact_in* K, contact_eval eval, const dem_f
         double* xi = &L->hist[3 * k];
         double d[3], rs;
         double dist2 = separation(K, i, j, d, &rs);
-        if (dist2 >= rs * rs || !pc) { xi[0] = xi[1] = xi[2] = 0.0; continue; }
+        if (dist2 >= rs * rs) { xi[0] = xi[1] = xi[2] = 0.0; continue; }
         const dem_pair_coef* c;
         double Fp[3], Up[3];
         double fn = pair_contact(K, eval, i, j, d, dist2, rs, xi, Fp, Up, &c, maxov, contacts);

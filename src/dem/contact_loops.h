@@ -21,22 +21,22 @@ static void CONTACT_LOOP(half_pairs)(ms_world* w, dem_contact_sums* s)
     const size_t n = w->p.n;
     const int64_t* restrict start = P->start; const int64_t* restrict seg = P->seg;
     double* restrict f = w->p.f; double* restrict t = w->p.t;
-    const bool pc = w->def.particle_contacts; // off: particles pass through each other (walls still act)
     const bool direct = contact_direct(w, n);
-    // Off: no pair is visited. No spring is ever made then, and the list build carries none (not
+    // Contacts off (numerics.particle_contacts: particles pass through each other, walls still
+    // act): no pair is visited. No spring is ever made then, and the list build carries none (not
     // even a checkpoint's: neighbour.c), so every touch flag stays 0 and the loop below would
     // only find each pair apart: bitwise the same forces and checkpoints without the walk.
-    if (!pc) { s->contacts = 0; s->max_overlap = 0.0; return; }
+    if (!w->def.particle_contacts) { s->contacts = 0; s->max_overlap = 0.0; return; }
 #ifdef CONTACT_BATCHED
     // one law, no rolling friction: the batched vector loop on an AVX2 CPU (contact.c)
-    if (pc && !w->any_rolling && core_simd_avx2()) { CONTACT_BATCHED(w, s, direct); return; }
+    if (!w->any_rolling && core_simd_avx2()) { CONTACT_BATCHED(w, s, direct); return; }
 #endif
     size_t contacts = 0;
     double maxov = 0.0;
     if (direct) {
         for (size_t i = 0; i < n; i++) {
             MS_PAR_NOTE(DEM_PAIR_FORCES, i == 0);
-#define CONTACT_SEG(eval, lo, hi) half_segment(&K, eval, P, pc, true, i, lo, hi, f, t, &maxov, &contacts);
+#define CONTACT_SEG(eval, lo, hi) half_segment(&K, eval, P, true, i, lo, hi, f, t, &maxov, &contacts);
             CONTACT_ROW(start, seg, i)
 #undef CONTACT_SEG
         }
@@ -44,7 +44,7 @@ static void CONTACT_LOOP(half_pairs)(ms_world* w, dem_contact_sums* s)
 #pragma omp parallel for schedule(dynamic, 512) reduction(+ : contacts) reduction(max : maxov) if (DEM_PAR(w, n))
         for (size_t i = 0; i < n; i++) {
             MS_PAR_NOTE(DEM_PAIR_FORCES, i == 0);
-#define CONTACT_SEG(eval, lo, hi) half_segment(&K, eval, P, pc, false, i, lo, hi, f, t, &maxov, &contacts);
+#define CONTACT_SEG(eval, lo, hi) half_segment(&K, eval, P, false, i, lo, hi, f, t, &maxov, &contacts);
             CONTACT_ROW(start, seg, i)
 #undef CONTACT_SEG
         }
@@ -137,7 +137,7 @@ static void CONTACT_LOOP(full)(ms_world* w, dem_contact_sums* s)
         MS_PAR_NOTE(DEM_ORDERED_CONTACTS, i == 0);
         double F[3] = {0, 0, 0}, U[3] = {0, 0, 0}, R[3] = {0, 0, 0};
         // (contacts off: the pairs are not visited, their springs stay zero; see half_pairs)
-#define CONTACT_SEG(eval, lo, hi) full_segment(&K, eval, L, pc, i, lo, hi, F, U, R, &maxov, &contacts);
+#define CONTACT_SEG(eval, lo, hi) full_segment(&K, eval, L, i, lo, hi, F, U, R, &maxov, &contacts);
         if (pc) CONTACT_ROW(L->start, L->seg, i)
 #undef CONTACT_SEG
 #define CONTACT_SEG(eval, lo, hi) walls_of(&K, eval, i, lo, hi, F, U, R, &wmax, &wc);
