@@ -345,7 +345,7 @@ static ms_status split_pair_coef(const ms_cluster_def* d, int p, double range, d
     ms_cluster_result r[3];
     for (int k = 0; k < 3; k++) {
         memcpy(q.H0, H[k], sizeof q.H0);
-        MS_TRY(near == INFINITY ? ms_cluster_split(&q, p, range, 0, &r[k]) : cluster_split_near(&q, p, range, 0, near, &r[k]));
+        MS_TRY(cluster_split_near(&q, p, range, 0, near, &r[k]));
     }
     c->L = L;
     c->Apar = r[0].m[0][2] / V;
@@ -358,8 +358,8 @@ static ms_status split_pair_coef(const ms_cluster_def* d, int p, double range, d
 
 ms_status cluster_split_rem(const ms_cluster_def* d, int p, int drive, double range, double near, ms_cluster_result* out)
 {
-    if (near != INFINITY) range = fmin(range, near);
-    MS_TRY(near == INFINITY ? ms_cluster_split_3body(d, p, range, 0, out) : cluster_split_near(d, p, range, 1, near, out));
+    range = fmin(range, near);
+    MS_TRY(cluster_split_near(d, p, range, 1, near, out));
     const int n = d->n;
     const double a = d->radius[0], chi = d->chi[0], V = 4.0 * PI * a * a * a;
     const int Pmax = 20; // ms_cluster_split's cap (Pmax <= 0)

@@ -21,8 +21,8 @@ ms_status cluster_multi_model(const ms_cluster_def* d, int p, int drive, double 
 /// near (radii; INFINITY: off): cluster_split_near instead, the range cut to near.
 ms_status cluster_split_rem(const ms_cluster_def* d, int p, int drive, double range, double near, ms_cluster_result* out);
 
-/// ms_cluster_split (three = 0) or ms_cluster_split_3body (three = 1) with the range cut to near
-/// (radii, > 2) and every pair at least near x the mean radius apart coupled by its dipoles only
+/// ms_cluster_split (three = 0) or ms_cluster_split_3body (three = 1), pair order capped at 20,
+/// with the range cut to near (radii, > 2; INFINITY: no cut, those two themselves) and every pair at least near x the mean radius apart coupled by its dipoles only
 /// (its coupling's blocks of degrees 2..p dropped): the degrees above the dipoles exchanged between
 /// close pairs only (cluster.c; docs/magnetics.md 6a, "The degrees above the dipoles on close pairs only").
 ms_status cluster_split_near(const ms_cluster_def* d, int p, double range, int three, double near, ms_cluster_result* out);
